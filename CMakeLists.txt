@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(projmark VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PROJMARK_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PROJMARK_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(PROJMARK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(ProjmarkDependencies)
+include(ProjmarkModule)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(PROJMARK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(PROJMARK_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# Dependencies point one way: core <- scenes <- renderer <- generator <- eval;
+# trainer depends on core only. app/ holds the thin `projmark` main.
+foreach(module core scenes renderer assets trainer generator eval tests bench app)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    if(module STREQUAL "bench" AND NOT PROJMARK_BUILD_BENCH)
+      continue()
+    endif()
+    if(module STREQUAL "tests" AND NOT PROJMARK_BUILD_TESTS)
+      continue()
+    endif()
+    add_subdirectory(${module})
+  endif()
+endforeach()
