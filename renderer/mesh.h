@@ -1,0 +1,30 @@
+// Triangle meshes loaded from glTF 2.0 (tinygltf): every triangle primitive of
+// every mesh reachable from the default scene's nodes, with node transforms
+// applied, in the glTF's metres.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace projmark {
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> positions;
+  std::vector<Eigen::Vector3f>
+      normals;  // per vertex, unit; computed (area-weighted) if the file has none
+  std::vector<std::uint32_t> indices;  // 3 per triangle
+  std::size_t triangleCount() const { return indices.size() / 3; }
+  Eigen::AlignedBox3f bounds() const;
+};
+
+// Throws InputError naming the file for unreadable or unsupported files.
+TriangleMesh loadGltfMesh(const std::filesystem::path& file);
+
+// Applies scale then pose to positions and normals.
+void transformMesh(TriangleMesh& mesh, const Eigen::Isometry3d& transform, double scale = 1.0);
+
+}  // namespace projmark

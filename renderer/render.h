@@ -1,0 +1,53 @@
+// The path tracer's entry point: a Scene in, linear radiance and AOVs out.
+#pragma once
+
+#include <cstdint>
+
+#include <opencv2/core.hpp>
+
+#include "core/progress.h"
+#include "scenes/scene.h"
+
+namespace projmark {
+
+struct RenderSettings {
+  int spp = 16;                  // samples per pixel (camera paths)
+  std::uint64_t seed = 0;        // with imageIndex keys every random stream
+  std::uint64_t imageIndex = 0;  // a second key so dataset frames differ with one seed
+  int threads = 0;               // 0 = all hardware threads
+  int maxDepth = 4;              // path vertices after the camera (1 = direct light only)
+  ProgressCallback progress;     // called with done/total rows ("render")
+};
+
+struct RenderResult {
+  // CV_32FC1, camera-band radiance arriving at each sensor pixel, W/(m^2 sr),
+  // averaged over the pixel footprint and the lens.
+  cv::Mat radiance;
+  // CV_32FC1, the part of `radiance` whose light came from the projector(s),
+  // direct and interreflected, same units.
+  cv::Mat projectorLight;
+  // CV_32SC1, panel id-map value of the marker whose light reaches the pixel's
+  // primary hit (through the pixel centre, lens centre) directly and
+  // unoccluded from the projector's aperture centre; -1 if none.
+  cv::Mat markerId;
+  // CV_32FC2, continuous panel coordinates (x right, y down; pixel i covers
+  // [i, i+1)) of the primary hit seen from projector 0; NaN if outside its
+  // panel, behind it, or occluded.
+  cv::Mat projectorPx;
+  // CV_32FC1, distance along the camera z axis to the primary hit (m), +inf
+  // for no hit.
+  cv::Mat depth;
+  // CV_32FC3, world-space shading normal (x, y, z) of the primary hit, 0 if none.
+  cv::Mat normal;
+};
+
+// Loads the parts and renders. Throws InputError for unloadable parts.
+RenderResult render(const Scene& scene, const RenderSettings& settings);
+
+class SceneGeometry;
+// Renders with geometry already built (the generator renders many frames of
+// one part): `geometry` must have been built from `scene`'s parts.
+RenderResult render(const Scene& scene, const SceneGeometry& geometry,
+                    const RenderSettings& settings);
+
+}  // namespace projmark
