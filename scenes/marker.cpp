@@ -226,6 +226,7 @@ MarkerSpec parseMarkerSpec(const JsonReader& r) {
     default:
       break;
   }
+  r.finish();
   return m;
 }
 

@@ -53,7 +53,9 @@ MarkerShape parseMarkerShape(const std::string& name);
 std::string markerShapeName(MarkerShape shape);
 
 // Reads {"shape": ..., "size_px": ..., ...} (fields in the table above) and
-// calls finish() on the object. Template images are loaded here, so a missing
+// calls finish() on the object: a caller that keeps its own keys in the same
+// object (e.g. "center_px") reads them first. Shape-specific keys on another
+// shape (code_id on a square) are unknown fields. Template images are loaded here, so a missing
 // or unreadable file is an InputError naming the JSON path.
 MarkerSpec parseMarkerSpec(const JsonReader& r);
 
