@@ -1,0 +1,409 @@
+#include "trainer/boost.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "core/error.h"
+
+namespace projmark::trainer {
+
+std::string_view boostTypeName(BoostType b) {
+  switch (b) {
+    case BoostType::Discrete:
+      return "DAB";
+    case BoostType::Real:
+      return "RAB";
+    case BoostType::Logit:
+      return "LB";
+    case BoostType::Gentle:
+      return "GAB";
+  }
+  return "GAB";
+}
+
+BoostType parseBoostType(std::string_view s) {
+  if (s == "DAB") return BoostType::Discrete;
+  if (s == "RAB") return BoostType::Real;
+  if (s == "LB") return BoostType::Logit;
+  if (s == "GAB") return BoostType::Gentle;
+  throw std::invalid_argument("expected DAB, RAB, LB or GAB, got '" + std::string(s) + "'");
+}
+
+namespace {
+
+constexpr int kBins = 256;
+constexpr int kFineBins = 1024;
+
+// Equal-frequency quantisation of one feature's values: a fine uniform
+// histogram between min and max, then fine bins are merged into 256 bins of
+// roughly equal counts. The mapping is monotone in the value, so "bin <= b" is
+// "value < some threshold" for every sample.
+void quantise(const float* v, int n, std::uint8_t* out) {
+  float mn = v[0], mx = v[0];
+  for (int i = 1; i < n; ++i) {
+    mn = std::min(mn, v[i]);
+    mx = std::max(mx, v[i]);
+  }
+  if (!(mx > mn)) {
+    std::fill(out, out + n, 0);
+    return;
+  }
+  const double scale = kFineBins / (static_cast<double>(mx) - mn);
+  auto fine = [&](float x) {
+    return std::min(kFineBins - 1, static_cast<int>((static_cast<double>(x) - mn) * scale));
+  };
+  std::array<int, kFineBins> count{};
+  for (int i = 0; i < n; ++i) ++count[fine(v[i])];
+  std::array<std::uint8_t, kFineBins> map{};
+  double cum = 0;
+  for (int j = 0; j < kFineBins; ++j) {
+    map[j] = static_cast<std::uint8_t>(
+        std::min(kBins - 1, static_cast<int>((cum + 0.5 * count[j]) * kBins / n)));
+    cum += count[j];
+  }
+  for (int i = 0; i < n; ++i) out[i] = map[fine(v[i])];
+}
+
+struct Split {
+  double gain = 0;  // improvement of sum S^2/W over the unsplit node
+  int feature = -1;
+  int bin = -1;
+};
+
+Split better(const Split& a, const Split& b) {
+  if (a.feature < 0) return b;
+  if (b.feature < 0) return a;
+  if (a.gain != b.gain) return a.gain > b.gain ? a : b;
+  return a.feature < b.feature ? a : b;
+}
+
+// Best split of the samples `idx` over all features: maximises
+// S_L^2/W_L + S_R^2/W_R (weighted least squares on targets z; with z = y it
+// is also the Gini criterion of a classification tree).
+Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::vector<double>& wz,
+                const std::vector<double>& w) {
+  double S = 0, W = 0;
+  for (int i : idx) {
+    S += wz[i];
+    W += w[i];
+  }
+  if (!(W > 0)) return {};
+  const double base = S * S / W;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, m.features(), 256), Split{},
+      [&](const tbb::blocked_range<int>& r, Split best) {
+        std::array<double, kBins> hs, hw;
+        for (int f = r.begin(); f != r.end(); ++f) {
+          hs.fill(0);
+          hw.fill(0);
+          const std::uint8_t* row = m.row(f);
+          for (int i : idx) {
+            hs[row[i]] += wz[i];
+            hw[row[i]] += w[i];
+          }
+          double sl = 0, wl = 0;
+          for (int b = 0; b < kBins - 1; ++b) {
+            if (hw[b] == 0) continue;
+            sl += hs[b];
+            wl += hw[b];
+            const double wr = W - wl;
+            if (wr <= W * 1e-12) break;
+            const double sr = S - sl;
+            const double gain = sl * sl / wl + sr * sr / wr - base;
+            if (gain > best.gain || best.feature < 0) {
+              if (gain > 1e-12 * (std::abs(base) + W)) best = {gain, f, b};
+            }
+          }
+        }
+        return best;
+      },
+      better);
+}
+
+float leafValue(BoostType type, double S, double W) {
+  if (!(W > 0)) return 0.f;
+  switch (type) {
+    case BoostType::Gentle:
+      return static_cast<float>(S / W);
+    case BoostType::Logit:
+      return static_cast<float>(0.5 * S / W);
+    case BoostType::Real: {
+      const double eps = 1e-10 + 1e-7 * W;
+      const double wp = 0.5 * (W + S), wn = 0.5 * (W - S);
+      return static_cast<float>(0.5 *
+                                std::log((std::max(wp, 0.0) + eps) / (std::max(wn, 0.0) + eps)));
+    }
+    case BoostType::Discrete:
+      return S >= 0 ? 1.f : -1.f;
+  }
+  return 0.f;
+}
+
+class TreeBuilder {
+ public:
+  TreeBuilder(const SampleSet& s, const std::vector<CompiledFeature>& f, const FeatureMatrix& m,
+              const StageParams& p, const std::vector<double>& wz, const std::vector<double>& w)
+      : samples_(s), features_(f), m_(m), p_(p), wz_(wz), w_(w) {}
+
+  // Returns false if not even the root can be split.
+  bool build(const std::vector<int>& active, WeakTree& tree, std::vector<int>& leafOf) {
+    tree = {};
+    splitBin_.clear();
+    if (!grow(active, 0, tree, true)) return false;
+    // Assign every sample (trimmed ones too) to its leaf through the bins;
+    // the thresholds were chosen so this equals "value < threshold".
+    leafOf.assign(samples_.size(), 0);
+    for (int i = 0; i < samples_.size(); ++i) {
+      int node = 0;
+      while (true) {
+        const TreeNode& n = tree.nodes[node];
+        int next = m_.row(n.feature)[i] <= splitBin_[node] ? n.left : n.right;
+        if (next <= 0) {
+          leafOf[i] = -next;
+          break;
+        }
+        node = next;
+      }
+    }
+    return true;
+  }
+
+ private:
+  // Grows the subtree for `idx`; returns its child code (internal index > 0
+  // or -leaf). For the root, returns false if it cannot be split.
+  int grow(const std::vector<int>& idx, int depth, WeakTree& tree, bool root) {
+    Split s;
+    if (depth < p_.maxDepth && static_cast<int>(idx.size()) >= p_.minSplitSamples)
+      s = findSplit(m_, idx, wz_, w_);
+    if (s.feature < 0) {
+      if (root) return 0;
+      double S = 0, W = 0;
+      for (int i : idx) {
+        S += wz_[i];
+        W += w_[i];
+      }
+      tree.leaves.push_back(leafValue(p_.boost, S, W));
+      return -static_cast<int>(tree.leaves.size() - 1);
+    }
+    const int self = static_cast<int>(tree.nodes.size());
+    tree.nodes.push_back({0, 0, s.feature, threshold(s)});
+    splitBin_.push_back(s.bin);
+    std::vector<int> left, right;
+    const std::uint8_t* row = m_.row(s.feature);
+    for (int i : idx) (row[i] <= s.bin ? left : right).push_back(i);
+    int l = grow(left, depth + 1, tree, false);
+    int r = grow(right, depth + 1, tree, false);
+    tree.nodes[self].left = l;
+    tree.nodes[self].right = r;
+    return root ? 1 : self;
+  }
+
+  // A float threshold with every sample of bin <= s.bin strictly below it and
+  // every other sample at or above it, midway between the two groups.
+  float threshold(const Split& s) const {
+    const std::uint8_t* row = m_.row(s.feature);
+    float maxLeft = -std::numeric_limits<float>::infinity();
+    float minRight = std::numeric_limits<float>::infinity();
+    for (int i = 0; i < samples_.size(); ++i) {
+      float v = samples_.value(features_[s.feature], i);
+      if (row[i] <= s.bin)
+        maxLeft = std::max(maxLeft, v);
+      else
+        minRight = std::min(minRight, v);
+    }
+    float t = 0.5f * (maxLeft + minRight);
+    if (!(t > maxLeft) || !(t <= minRight)) t = minRight;
+    return t;
+  }
+
+  const SampleSet& samples_;
+  const std::vector<CompiledFeature>& features_;
+  const FeatureMatrix& m_;
+  const StageParams& p_;
+  const std::vector<double>& wz_;
+  const std::vector<double>& w_;
+  std::vector<int> splitBin_;
+};
+
+std::vector<int> trimmed(const std::vector<double>& w, double rate) {
+  std::vector<double> sorted(w);
+  std::sort(sorted.begin(), sorted.end());
+  double total = 0;
+  for (double x : sorted) total += x;
+  const double drop = (1.0 - rate) * total;
+  double cum = 0, thr = sorted.empty() ? 0 : sorted.back();
+  for (double x : sorted) {
+    if (cum + x > drop) {
+      thr = x;
+      break;
+    }
+    cum += x;
+  }
+  std::vector<int> idx;
+  for (int i = 0; i < static_cast<int>(w.size()); ++i)
+    if (w[i] >= thr && w[i] > 0) idx.push_back(i);
+  return idx;
+}
+
+}  // namespace
+
+FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                             std::size_t bufferBytes)
+    : numFeatures_(static_cast<int>(features.size())), numSamples_(samples.size()) {
+  const std::size_t need = static_cast<std::size_t>(numFeatures_) * numSamples_;
+  if (need > bufferBytes)
+    throw LimitError(
+        "the quantised feature matrix needs " + std::to_string((need >> 20) + 1) + " MB (" +
+        std::to_string(numFeatures_) + " features x " + std::to_string(numSamples_) +
+        " samples, one byte each) but the buffers allow " + std::to_string(bufferBytes >> 20) +
+        " MB: raise -precalcValBufSize/-precalcIdxBufSize or lower -numPos/-numNeg");
+  bins_.resize(need);
+  constexpr int kChunk = 64, kSampleBlock = 64;
+  tbb::parallel_for(tbb::blocked_range<int>(0, numFeatures_, kChunk),
+                    [&](const tbb::blocked_range<int>& r) {
+                      const int nf = r.end() - r.begin();
+                      std::vector<float> vals(static_cast<std::size_t>(nf) * numSamples_);
+                      // Samples in blocks so their integral tables stay in cache across features.
+                      for (int s0 = 0; s0 < numSamples_; s0 += kSampleBlock) {
+                        const int s1 = std::min(numSamples_, s0 + kSampleBlock);
+                        for (int k = 0; k < nf; ++k) {
+                          const CompiledFeature& f = features[r.begin() + k];
+                          float* out = &vals[static_cast<std::size_t>(k) * numSamples_];
+                          for (int i = s0; i < s1; ++i) out[i] = samples.value(f, i);
+                        }
+                      }
+                      for (int k = 0; k < nf; ++k)
+                        quantise(&vals[static_cast<std::size_t>(k) * numSamples_], numSamples_,
+                                 &bins_[static_cast<std::size_t>(r.begin() + k) * numSamples_]);
+                    });
+}
+
+double stageScore(const Stage& stage, const std::vector<CompiledFeature>& features,
+                  const SampleSet& samples, int i) {
+  double score = 0;
+  for (const WeakTree& t : stage.weak) {
+    int node = 0;
+    while (true) {
+      const TreeNode& n = t.nodes[node];
+      int next = samples.value(features[n.feature], i) < n.threshold ? n.left : n.right;
+      if (next <= 0) {
+        score += t.leaves[-next];
+        break;
+      }
+      node = next;
+    }
+  }
+  return score;
+}
+
+Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                 const StageParams& params, StageTrace* trace,
+                 const std::function<void(const StageProgress&)>& progress) {
+  const int n = samples.size();
+  const int numPos = samples.countLabel(1), numNeg = n - numPos;
+  if (numPos == 0 || numNeg == 0)
+    throw std::invalid_argument("trainStage: needs both positive and negative samples");
+  FeatureMatrix matrix(samples, features, params.bufferBytes);
+
+  std::vector<double> y(n), w(n, 1.0 / n), wz(n), F(n, 0.0);
+  for (int i = 0; i < n; ++i) y[i] = samples.label(i);
+  const bool logit = params.boost == BoostType::Logit;
+  auto logitTargets = [&] {
+    // LogitBoost: p = 1/(1+exp(-2F)), weights p(1-p), working response
+    // z = (y01 - p) / (p(1-p)), clamped as OpenCV does.
+    for (int i = 0; i < n; ++i) {
+      const double p = 1.0 / (1.0 + std::exp(-2.0 * F[i]));
+      w[i] = std::max(p * (1 - p), 1e-7);
+      const double z = std::clamp(((y[i] > 0 ? 1.0 : 0.0) - p) / w[i], -10.0, 10.0);
+      wz[i] = w[i] * z;
+    }
+  };
+  if (logit)
+    logitTargets();
+  else
+    for (int i = 0; i < n; ++i) wz[i] = w[i] * y[i];
+
+  Stage stage;
+  TreeBuilder builder(samples, features, matrix, params, wz, w);
+  std::vector<int> leafOf;
+  std::vector<double> posScores;
+  while (static_cast<int>(stage.weak.size()) < params.maxWeakCount) {
+    std::vector<int> active = trimmed(w, params.weightTrimRate);
+    if (active.empty()) break;
+    WeakTree tree;
+    if (!builder.build(active, tree, leafOf)) break;  // nothing separates the samples any more
+
+    if (params.boost == BoostType::Discrete) {
+      double err = 0, tot = 0;
+      for (int i = 0; i < n; ++i) {
+        tot += w[i];
+        if (tree.leaves[leafOf[i]] * y[i] < 0) err += w[i];
+      }
+      err = std::clamp(err / tot, 1e-10, 1 - 1e-10);
+      const double C = std::log((1 - err) / err);
+      for (float& l : tree.leaves) l = static_cast<float>(l * C);
+      for (int i = 0; i < n; ++i)
+        if (tree.leaves[leafOf[i]] * y[i] < 0) w[i] *= std::exp(C);
+    }
+    for (int i = 0; i < n; ++i) F[i] += tree.leaves[leafOf[i]];
+    if (logit) {
+      logitTargets();
+    } else {
+      if (params.boost != BoostType::Discrete)
+        for (int i = 0; i < n; ++i) w[i] *= std::exp(-y[i] * tree.leaves[leafOf[i]]);
+      double tot = 0;
+      for (double x : w) tot += x;
+      for (int i = 0; i < n; ++i) {
+        w[i] /= tot;
+        wz[i] = w[i] * y[i];
+      }
+    }
+    stage.weak.push_back(std::move(tree));
+
+    // The threshold keeping ceil(minHitRate * numPos) positives; lowered by
+    // a small margin so float rounding at detection time cannot drop them.
+    posScores.clear();
+    for (int i = 0; i < n; ++i)
+      if (y[i] > 0) posScores.push_back(F[i]);
+    std::sort(posScores.begin(), posScores.end());
+    int keep = static_cast<int>(std::ceil(params.minHitRate * numPos - 1e-9));
+    keep = std::clamp(keep, 1, numPos);
+    const double t = posScores[numPos - keep];
+    stage.threshold = static_cast<float>(t - 1e-5 * std::max(1.0, std::abs(t)));
+    int hits = 0, falseAlarms = 0, errors = 0;
+    double loss = 0;
+    for (int i = 0; i < n; ++i) {
+      const bool accepted = F[i] >= static_cast<double>(stage.threshold);
+      if (y[i] > 0)
+        hits += accepted;
+      else
+        falseAlarms += accepted;
+      errors += (F[i] > 0) != (y[i] > 0);
+      loss += std::exp(-y[i] * F[i]);
+    }
+    StageProgress pr{static_cast<int>(stage.weak.size()), static_cast<double>(hits) / numPos,
+                     static_cast<double>(falseAlarms) / numNeg};
+    if (trace) {
+      trace->hitRate.push_back(pr.hitRate);
+      trace->falseAlarm.push_back(pr.falseAlarm);
+      trace->trainingError.push_back(static_cast<double>(errors) / n);
+      trace->exponentialLoss.push_back(loss / n);
+    }
+    if (progress) progress(pr);
+    if (pr.falseAlarm <= params.maxFalseAlarm) break;
+  }
+  if (stage.weak.empty())
+    throw std::runtime_error(
+        "trainStage: no Haar feature separates the positives from the negatives");
+  return stage;
+}
+
+}  // namespace projmark::trainer

@@ -1,0 +1,110 @@
+// Boosted stage classifiers (one cascade stage) on Haar features:
+// Discrete, Real, Logit and Gentle AdaBoost (Friedman, Hastie & Tibshirani
+// 2000) on regression/classification trees of depth maxDepth, with weight
+// trimming, the stage threshold that keeps minHitRate of the positives, and
+// weak classifiers added until the false alarm rate is at most
+// maxFalseAlarmRate or maxWeakCount is reached -- the stage training of
+// opencv_traincascade.
+//
+// Parameters (StageParams):
+//   name            type    default  meaning
+//   boost           enum    Gentle   DAB | RAB | LB | GAB
+//   minHitRate      double  0.995    fraction of the stage's positives it must accept
+//   maxFalseAlarm   double  0.5      stop adding weak classifiers at this negative acceptance
+//   weightTrimRate  double  0.95     train each weak classifier on the heaviest samples
+//                                    holding this fraction of the weight (1 = all)
+//   maxDepth        int     1        depth of each tree (1 = stump)
+//   maxWeakCount    int     100      weak classifiers per stage at most
+//   minSplitSamples int     10       a node with fewer samples is not split (CvDTree's
+//                                    min_sample_count)
+//   bufferBytes     size    2 GiB    the quantised feature matrix (features x samples
+//                                    bytes) must fit (-precalcValBufSize + -precalcIdxBufSize)
+//
+// Speed: every feature's values on the current samples are computed once per
+// stage and quantised to 256 equal-frequency bins (one byte per value); a
+// split search is then a 256-bin weighted histogram per feature, run in
+// parallel over features with TBB. The chosen split's threshold is recovered
+// from the exact float values, so the partition of the training samples is the
+// same one the detector computes.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string_view>
+#include <vector>
+
+#include "trainer/haar_features.h"
+#include "trainer/samples.h"
+
+namespace projmark::trainer {
+
+enum class BoostType { Discrete, Real, Logit, Gentle };
+std::string_view boostTypeName(BoostType b);   // "DAB", "RAB", "LB", "GAB"
+BoostType parseBoostType(std::string_view s);  // throws std::invalid_argument
+
+// A node of a weak tree as cv::CascadeClassifier reads it: go left if
+// value < threshold; a child > 0 is an internal node index, a child <= 0 is
+// -(leaf index).
+struct TreeNode {
+  int left = 0, right = 0;
+  int feature = 0;  // index into the feature list the stage was trained with
+  float threshold = 0;
+};
+
+struct WeakTree {
+  std::vector<TreeNode> nodes;
+  std::vector<float> leaves;
+};
+
+struct Stage {
+  std::vector<WeakTree> weak;
+  float threshold = 0;
+};
+
+struct StageParams {
+  BoostType boost = BoostType::Gentle;
+  double minHitRate = 0.995;
+  double maxFalseAlarm = 0.5;
+  double weightTrimRate = 0.95;
+  int maxDepth = 1;
+  int maxWeakCount = 100;
+  int minSplitSamples = 10;
+  std::size_t bufferBytes = std::size_t{2048} << 20;
+};
+
+// What training a stage measured, per weak classifier added.
+struct StageTrace {
+  std::vector<double> hitRate, falseAlarm;  // at the stage threshold
+  std::vector<double> trainingError;        // fraction misclassified by sign(F)
+  std::vector<double> exponentialLoss;      // mean exp(-y F)
+};
+
+struct StageProgress {
+  int weakCount = 0;
+  double hitRate = 0, falseAlarm = 0;
+};
+
+// Quantised values of every feature on every sample (feature-major).
+class FeatureMatrix {
+ public:
+  FeatureMatrix(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                std::size_t bufferBytes);
+  int features() const { return numFeatures_; }
+  int samples() const { return numSamples_; }
+  const std::uint8_t* row(int f) const { return &bins_[static_cast<std::size_t>(f) * numSamples_]; }
+
+ private:
+  int numFeatures_, numSamples_;
+  std::vector<std::uint8_t> bins_;
+};
+
+// Trains one stage on `samples` (labels +1/-1).
+Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                 const StageParams& params, StageTrace* trace = nullptr,
+                 const std::function<void(const StageProgress&)>& progress = {});
+
+// The stage's sum of leaf values for sample i (double, as the detector sums).
+double stageScore(const Stage& stage, const std::vector<CompiledFeature>& features,
+                  const SampleSet& samples, int i);
+
+}  // namespace projmark::trainer

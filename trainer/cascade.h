@@ -1,0 +1,91 @@
+// A trained cascade, its evaluation at a window of an image (the detector's
+// arithmetic: variance check, float feature values, stage sums in double,
+// "score < stageThreshold" rejects), and its files in OpenCV's formats:
+//
+//   cascade.xml  opencv_storage/cascade: stageType BOOST, featureType HAAR,
+//                height, width, stageParams, featureParams, stageNum, stages
+//                (maxWeakCount, stageThreshold, weakClassifiers with
+//                internalNodes "left right featureIdx threshold" and
+//                leafValues), features (rects "x y w h weight", tilted). Only
+//                the features the stages use are written, renumbered.
+//                Loadable by cv::CascadeClassifier(file) and ::read(FileNode).
+//   params.xml   opencv_storage/params as traincascade writes it, plus a
+//                "projmark" node with our own options (OpenCV ignores it).
+//   stageN.xml   opencv_storage/stageN: one finished stage, feature indices
+//                into the full enumeration of the window and mode (as
+//                traincascade writes them), for resuming.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "trainer/boost.h"
+#include "trainer/haar_features.h"
+
+namespace projmark::trainer {
+
+// Options of ours that change the result; recorded in params.xml so that a
+// resumed run continues exactly the run it resumes.
+struct ProjmarkOptions {
+  std::uint64_t seed = 0;
+  double rotateDeg = 0;
+  int rotateCopies = 1;
+  double negScaleFactor = 1.1;
+  int negStride = 1;
+  int numPos = 2000;
+  int numNeg = 1000;
+};
+
+struct CascadeParams {
+  cv::Size window{24, 24};
+  HaarMode mode = HaarMode::Basic;
+  StageParams stage;
+  ProjmarkOptions projmark;
+};
+
+struct Cascade {
+  CascadeParams params;
+  std::vector<Stage> stages;  // feature indices into enumerateHaarFeatures(window, mode)
+};
+
+// The cascade compiled for integral tables of a given row stride.
+class CascadeEvaluator {
+ public:
+  CascadeEvaluator(const std::vector<Stage>& stages, const std::vector<HaarFeature>& features,
+                   int stride);
+  // Whether every stage accepts the window whose top-left corner is at `sum`
+  // / `tilted` (pointers into the tables), with the window's norm factor.
+  bool accepts(const int* sum, const int* tilted, float norm) const;
+  int stages() const { return static_cast<int>(stageEnd_.size()); }
+
+ private:
+  struct Node {
+    CompiledFeature feature;
+    float threshold;
+    int left, right;
+  };
+  std::vector<Node> nodes_;
+  std::vector<float> leaves_;
+  std::vector<int> treeNode_, treeLeaf_;  // first node / leaf of each tree
+  std::vector<int> stageEnd_;             // one past the last tree of each stage
+  std::vector<float> stageThreshold_;
+};
+
+std::string cascadeXml(const Cascade& cascade);
+std::string paramsXml(const CascadeParams& params);
+std::string stageXml(const Stage& stage, int index);
+
+void writeCascade(const std::filesystem::path& file, const Cascade& cascade);
+void writeParams(const std::filesystem::path& file, const CascadeParams& params);
+void writeStage(const std::filesystem::path& file, const Stage& stage, int index);
+
+// Readers for resuming; InputError names the file and node on bad content.
+CascadeParams readParams(const std::filesystem::path& file);
+Stage readStage(const std::filesystem::path& file, int index, int numFeatures);
+
+// Fields of `a` and `b` that differ (empty if none; numStages is not part of it).
+std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeParams& b);
+
+}  // namespace projmark::trainer

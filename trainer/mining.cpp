@@ -1,0 +1,173 @@
+#include "trainer/mining.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <queue>
+#include <tuple>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/rng.h"
+#include "trainer/cascade.h"
+
+namespace projmark::trainer {
+
+namespace {
+
+struct Candidate {
+  std::uint64_t key;
+  int image, level, x, y;
+  bool operator<(const Candidate& o) const {
+    return std::tie(key, image, level, y, x) < std::tie(o.key, o.image, o.level, o.y, o.x);
+  }
+};
+
+struct Level {
+  int image, level;
+  cv::Size size;
+};
+
+cv::Mat levelImage(const cv::Mat& img, cv::Size size) {
+  if (size == img.size()) return img;
+  cv::Mat out;
+  cv::resize(img, out, size, 0, 0, cv::INTER_LINEAR);
+  return out;
+}
+
+}  // namespace
+
+MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
+                             const std::vector<Stage>& stages,
+                             const std::vector<HaarFeature>& features, int count,
+                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex) {
+  std::vector<Level> levels;
+  for (int i = 0; i < static_cast<int>(backgrounds.size()); ++i) {
+    const cv::Mat& b = backgrounds[i];
+    for (int l = 0;; ++l) {
+      const double s = std::pow(scaleFactor, l);
+      cv::Size sz(static_cast<int>(std::lround(b.cols / s)),
+                  static_cast<int>(std::lround(b.rows / s)));
+      if (sz.width < window.width || sz.height < window.height) break;
+      levels.push_back({i, l, sz});
+      if (scaleFactor <= 1.0) break;
+    }
+  }
+  std::vector<std::vector<Candidate>> found(levels.size());
+  std::vector<std::uint64_t> scanned(levels.size(), 0), accepted(levels.size(), 0);
+  tbb::parallel_for(std::size_t{0}, levels.size(), [&](std::size_t li) {
+    const Level& L = levels[li];
+    cv::Mat img = levelImage(backgrounds[L.image], L.size);
+    cv::Mat sum, sq, tilted;
+    cv::integral(img, sum, sq, tilted, CV_32S, CV_64F);
+    const int strideS = static_cast<int>(sum.step1());
+    CascadeEvaluator eval(stages, features, strideS);
+    // A max-heap of the `count` smallest keys seen on this level.
+    std::priority_queue<Candidate> heap;
+    std::uint64_t sc = 0, acc = 0;
+    for (int y = 0; y + window.height <= img.rows; y += stride)
+      for (int x = 0; x + window.width <= img.cols; x += stride) {
+        ++sc;
+        const int* s = sum.ptr<int>(y) + x;
+        WindowNorm nf = windowNormAt(s, sq.ptr<double>(y) + x, strideS, window);
+        if (!nf.passes) continue;
+        if (!eval.accepts(s, tilted.ptr<int>(y) + x, nf.factor)) continue;
+        ++acc;
+        Candidate c{
+            hashKey({seed, 0x6E6567ull, static_cast<std::uint64_t>(stageIndex),
+                     static_cast<std::uint64_t>(L.image), static_cast<std::uint64_t>(L.level),
+                     static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(x)}),
+            L.image, L.level, x, y};
+        if (static_cast<int>(heap.size()) < count) {
+          heap.push(c);
+        } else if (count > 0 && c < heap.top()) {
+          heap.pop();
+          heap.push(c);
+        }
+      }
+    scanned[li] = sc;
+    accepted[li] = acc;
+    auto& out = found[li];
+    while (!heap.empty()) {
+      out.push_back(heap.top());
+      heap.pop();
+    }
+  });
+  MinedNegatives result;
+  std::vector<Candidate> all;
+  for (std::size_t li = 0; li < levels.size(); ++li) {
+    result.scanned += scanned[li];
+    result.accepted += accepted[li];
+    all.insert(all.end(), found[li].begin(), found[li].end());
+  }
+  std::sort(all.begin(), all.end());
+  if (static_cast<int>(all.size()) > count) all.resize(count);
+
+  // Cut the chosen windows out of their levels, one resize per level.
+  std::map<std::pair<int, int>, std::vector<int>> byLevel;
+  for (int k = 0; k < static_cast<int>(all.size()); ++k)
+    byLevel[{all[k].image, all[k].level}].push_back(k);
+  std::vector<std::pair<std::pair<int, int>, std::vector<int>>> groups(byLevel.begin(),
+                                                                       byLevel.end());
+  result.windows.resize(all.size());
+  tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t g) {
+    const auto [image, level] = groups[g].first;
+    const cv::Mat& b = backgrounds[image];
+    const double s = std::pow(scaleFactor, level);
+    cv::Mat img = levelImage(b, cv::Size(static_cast<int>(std::lround(b.cols / s)),
+                                         static_cast<int>(std::lround(b.rows / s))));
+    for (int k : groups[g].second)
+      result.windows[k] = img(cv::Rect(all[k].x, all[k].y, window.width, window.height)).clone();
+  });
+  return result;
+}
+
+PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
+                              const std::vector<HaarFeature>& features, int count) {
+  PickedPositives out;
+  if (pool.empty() || count <= 0) return out;
+  const cv::Size window = pool[0].size();
+  CascadeEvaluator eval(stages, features, window.width + 1);
+  // Decide in parallel blocks, then take them in order.
+  constexpr int kBlock = 512;
+  std::vector<char> pass;
+  for (int start = 0; start < static_cast<int>(pool.size()); start += kBlock) {
+    const int end = std::min<int>(static_cast<int>(pool.size()), start + kBlock);
+    pass.assign(end - start, 0);
+    tbb::parallel_for(start, end, [&](int i) {
+      IntegralImages ii = computeIntegrals(pool[i]);
+      WindowNorm nf = windowNorm(ii, window);
+      pass[i - start] =
+          nf.passes && eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor);
+    });
+    for (int i = start; i < end; ++i) {
+      out.consumed = i + 1;
+      if (pass[i - start]) out.indices.push_back(i);
+      if (static_cast<int>(out.indices.size()) == count) return out;
+    }
+  }
+  return out;
+}
+
+std::vector<cv::Mat> augmentWithRotations(const std::vector<cv::Mat>& samples, double maxDeg,
+                                          int copies, std::uint64_t seed) {
+  if (maxDeg <= 0 || copies <= 0) return samples;
+  std::vector<cv::Mat> out(samples.size() * (1 + copies));
+  tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
+    const cv::Mat& s = samples[i];
+    out[i * (1 + copies)] = s;
+    for (int k = 0; k < copies; ++k) {
+      Rng rng{seed, 0x726F74ull, static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(k)};
+      const double angle = rng.uniform(-maxDeg, maxDeg);
+      const cv::Point2f centre((s.cols - 1) * 0.5f, (s.rows - 1) * 0.5f);
+      cv::Mat m = cv::getRotationMatrix2D(centre, angle, 1.0), r;
+      cv::warpAffine(s, r, m, s.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT_101);
+      out[i * (1 + copies) + 1 + k] = r;
+    }
+  });
+  return out;
+}
+
+}  // namespace projmark::trainer

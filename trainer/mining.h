@@ -1,0 +1,58 @@
+// Training windows for one cascade stage: positives re-filtered through the
+// cascade trained so far, negatives mined from background images, and the
+// in-plane rotation augmentation of positives.
+//
+// Negative mining (mineNegatives) parameters:
+//   name         type    unit     default  meaning
+//   scaleFactor  double  -        1.1      ratio between pyramid levels of a background
+//   stride       int     pixels   1        step of the sliding window on each level
+//   count        int     windows  numNeg   how many accepted windows to return
+// Every window of every level is evaluated with the current cascade in place
+// (integral images of the level, the detector's variance check first); among
+// the accepted windows the `count` with the smallest hash key
+// hashKey(seed, stage, image, level, y, x) are returned: a uniform random
+// sample, the same on any thread count. The acceptance ratio is accepted /
+// scanned windows: the false alarm rate of the cascade on the backgrounds.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "trainer/boost.h"
+#include "trainer/haar_features.h"
+
+namespace projmark::trainer {
+
+struct MinedNegatives {
+  std::vector<cv::Mat> windows;  // CV_8UC1 of the window size
+  std::uint64_t scanned = 0;     // windows looked at
+  std::uint64_t accepted = 0;    // of which the cascade accepted
+  double acceptanceRatio() const {
+    return scanned ? static_cast<double>(accepted) / static_cast<double>(scanned) : 0.0;
+  }
+};
+
+MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
+                             const std::vector<Stage>& stages,
+                             const std::vector<HaarFeature>& features, int count,
+                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex);
+
+// Indices of the first `count` samples of `pool` (in order) that pass the
+// detector's variance check and every stage; `consumed` = how many samples
+// were looked at to find them.
+struct PickedPositives {
+  std::vector<int> indices;
+  int consumed = 0;
+};
+PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
+                              const std::vector<HaarFeature>& features, int count);
+
+// Each sample followed by `copies` rotations about its centre by angles
+// uniform in [-maxDeg, maxDeg] (keyed by seed and sample index; borders
+// reflected). maxDeg <= 0 returns the samples unchanged.
+std::vector<cv::Mat> augmentWithRotations(const std::vector<cv::Mat>& samples, double maxDeg,
+                                          int copies, std::uint64_t seed);
+
+}  // namespace projmark::trainer

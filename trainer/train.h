@@ -1,0 +1,76 @@
+// The cascade trainer as a pure function of in-memory data and parameters
+// (Viola & Jones 2001/2004): stage after stage, re-filter the positives
+// through the cascade so far, mine negatives that it still accepts from the
+// backgrounds, and boost a stage on them. Files (params.xml, stageN.xml,
+// cascade.xml) are written by the caller from the callbacks; see cli_train.cpp.
+//
+// Stopping, as opencv_traincascade does it but never by hanging:
+//   Completed            numStages stages trained
+//   FalseAlarmReached    the acceptance ratio of the backgrounds is at or below
+//                        maxFalseAlarm^numStages / maxDepth (the target)
+//   AcceptanceRatioBreak acceptance ratio below -acceptanceRatioBreakValue
+//   OutOfNegatives       the backgrounds have fewer than numNeg windows the
+//                        cascade accepts (the message gives the ratio reached)
+//   OutOfPositives       fewer than numPos positives pass the cascade
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "trainer/cascade.h"
+
+namespace projmark::trainer {
+
+enum class StopReason {
+  Completed,
+  FalseAlarmReached,
+  AcceptanceRatioBreak,
+  OutOfNegatives,
+  OutOfPositives
+};
+std::string_view stopReasonName(StopReason r);
+
+struct StageReport {
+  int index = 0;
+  int weakCount = 0;
+  double hitRate = 0, falseAlarm = 0;  // on the stage's own training samples
+  double acceptanceRatio = 0;          // of the background windows before this stage
+  int positives = 0, positivesConsumed = 0;
+  int negatives = 0;
+  std::uint64_t negWindowsScanned = 0, negWindowsAccepted = 0;
+  double miningSeconds = 0, boostSeconds = 0, seconds = 0;
+};
+
+struct TrainCallbacks {
+  std::function<void(const std::string&)> log;
+  std::function<void(int stage, const StageProgress&)> weak;
+  // Called after each stage; the caller writes stageN.xml here.
+  std::function<void(const StageReport&, const std::vector<Stage>&)> stageDone;
+};
+
+struct TrainOptions {
+  int numStages = 20;
+  double acceptanceRatioBreakValue = -1;
+};
+
+struct TrainResult {
+  std::vector<Stage> stages;
+  StopReason reason = StopReason::Completed;
+  std::string message;  // why it stopped, with the numbers
+  std::vector<StageReport> reports;
+  double lastAcceptanceRatio = 1;
+};
+
+// `positives`: CV_8UC1 samples of the window size (rotation augmentation is
+// applied here from params.projmark); `backgrounds`: CV_8UC1 images without
+// markers. `done` holds stages already trained (resume); training continues
+// after them.
+TrainResult trainCascade(const std::vector<cv::Mat>& positives,
+                         const std::vector<cv::Mat>& backgrounds, const CascadeParams& params,
+                         const TrainOptions& options, std::vector<Stage> done = {},
+                         const TrainCallbacks& callbacks = {});
+
+}  // namespace projmark::trainer
