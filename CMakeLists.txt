@@ -30,7 +30,7 @@ endif()
 
 # Dependencies point one way: core <- scenes <- renderer <- generator <- eval;
 # trainer depends on core only. app/ holds the thin `projmark` main.
-foreach(module core scenes renderer assets trainer generator eval tests bench app)
+foreach(module core scenes renderer assets trainer generator farm eval tests bench app)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "bench" AND NOT PROJMARK_BUILD_BENCH)
       continue()
