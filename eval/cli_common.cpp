@@ -1,0 +1,39 @@
+#include "eval/cli_common.h"
+
+#include "core/error.h"
+
+namespace projmark {
+
+namespace {
+cv::Size toSize(const std::vector<int>& v, const char* option) {
+  if (v.empty()) return {};
+  for (int x : v)
+    if (x < 0) throwInputError("", option, "expected sizes >= 0 pixels");
+  return v.size() == 1 ? cv::Size(v[0], v[0]) : cv::Size(v[0], v[1]);
+}
+}  // namespace
+
+void addDetectorOptions(CLI::App& app, DetectorCliOptions& o) {
+  app.add_option("--scale-factor", o.scaleFactor, "Image pyramid step of detectMultiScale (> 1)")
+      ->capture_default_str();
+  app.add_option("--min-neighbors", o.minNeighbors,
+                 "Raw windows a detection must group (detectMultiScale minNeighbors)")
+      ->capture_default_str();
+  app.add_option("--min-size", o.minSize, "Smallest window: W H, or one number for a square (px)")
+      ->expected(1, 2);
+  app.add_option("--max-size", o.maxSize, "Largest window: W H, or one number for a square (px)")
+      ->expected(1, 2);
+}
+
+DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
+  DetectorOptions d;
+  d.scaleFactor = o.scaleFactor;
+  d.minNeighbors = o.minNeighbors;
+  d.minSize = toSize(o.minSize, "--min-size");
+  d.maxSize = toSize(o.maxSize, "--max-size");
+  if (!(d.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
+  if (d.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected an integer >= 0");
+  return d;
+}
+
+}  // namespace projmark

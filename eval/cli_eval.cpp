@@ -1,0 +1,135 @@
+// `projmark eval`: score a cascade (run here) or a COCO results file against a
+// COCO ground truth; write metrics tables, plots, overlays and, with
+// --feature-extraction, the local-versus-global feature extraction table.
+#include <cstdio>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/cli.h"
+#include "core/error.h"
+#include "eval/cli_common.h"
+#include "eval/coco.h"
+#include "eval/detector.h"
+#include "eval/feature_extraction.h"
+#include "eval/metrics.h"
+#include "eval/overlay.h"
+#include "eval/plots.h"
+#include "eval/tables.h"
+
+namespace projmark {
+
+int runEval(int argc, char** argv) {
+  CLI::App app(
+      "Score detections against a COCO set (paper Sect. 3.4 matching by default): "
+      "recall, precision, F1 overall, per exposure class and per image attribute",
+      argv[0]);
+  std::string cascade, detectionsFile, coco, images, out, match = "contain", overlays = "errors";
+  double iouThreshold = 0.5;
+  ContainmentRule containment;
+  DetectorCliOptions det;
+  bool featureExtraction = false, noPlots = false;
+  std::int64_t category = 0;
+  auto* cascadeOpt = app.add_option("--cascade", cascade, "OpenCV cascade XML to run");
+  auto* detOpt = app.add_option("--detections", detectionsFile,
+                                "COCO results JSON to score instead of running a cascade");
+  cascadeOpt->excludes(detOpt);
+  app.add_option("--coco", coco, "COCO ground-truth annotations JSON")->required();
+  app.add_option("--images", images, "Directory file_name is relative to (default: the JSON's)");
+  app.add_option("-o,--output", out, "Output directory")->required();
+  app.add_option("--match", match, "Matching rule: contain (paper) or iou")
+      ->check(CLI::IsMember({"contain", "iou"}))
+      ->capture_default_str();
+  app.add_option("--iou", iouThreshold, "IoU threshold for --match iou")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--tolerance-px", containment.tolerancePx,
+                 "Containment slack per side, pixels (slack = max(px, fraction x marker side))")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--tolerance-fraction", containment.toleranceFraction,
+                 "Containment slack per side as a fraction of the marker's shorter side")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
+  app.add_option("--overlays", overlays, "Overlay PNGs: errors (images with a FP or FN), all, none")
+      ->check(CLI::IsMember({"errors", "all", "none"}))
+      ->capture_default_str();
+  app.add_option("--category", category,
+                 "category_id given to cascade detections (default: the first COCO category)");
+  app.add_flag("--feature-extraction", featureExtraction,
+               "Also measure Otsu/Canny feature extraction, local in each TP region vs global");
+  app.add_flag("--no-plots", noPlots, "Do not write the PNG/CSV recall plots");
+  addDetectorOptions(app, det);
+  if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
+  if (cascade.empty() == detectionsFile.empty())
+    throwInputError("", "", "give exactly one of --cascade X.xml or --detections RESULTS.json");
+
+  CocoDataset dataset =
+      readCoco(coco, images.empty() ? std::nullopt : std::optional<std::filesystem::path>(images));
+  if (category == 0) category = dataset.categories.empty() ? 1 : dataset.categories.front().id;
+  std::filesystem::path dir(out);
+  std::filesystem::create_directories(dir);
+
+  ProgressBar bar;
+  std::vector<Detection> detections;
+  if (!cascade.empty()) {
+    CascadeDetector detector(cascade, toDetectorOptions(det));
+    detections = detectDataset(detector, dataset, category, bar.callback());
+    bar.finish();
+    writeFileAtomic(dir / "detections.json", detectionsToJson(detections));
+  } else {
+    detections = readDetections(detectionsFile, &dataset);
+  }
+
+  MatchRule rule = containment;
+  if (match == "iou") rule = IouRule{iouThreshold};
+  std::vector<ImageEvaluation> evals = matchDataset(dataset, detections, rule);
+  Metrics metrics = accumulate(evals);
+
+  nlohmann::ordered_json context;
+  context["coco"] = coco;
+  context[cascade.empty() ? "detections" : "cascade"] = cascade.empty() ? detectionsFile : cascade;
+  if (!cascade.empty()) {
+    context["scale_factor"] = det.scaleFactor;
+    context["min_neighbors"] = det.minNeighbors;
+  }
+  writeMetricsTables(dir, metrics, rule, context);
+  if (!noPlots) writeStandardPlots(dir, metrics);
+
+  bool needImages = overlays != "none" || featureExtraction;
+  FeatureTable features;
+  if (needImages) {
+    std::uint64_t done = 0;
+    for (const ImageEvaluation& ev : evals) {
+      bool wanted = overlays == "all" || (overlays == "errors" && (ev.match.fp || ev.match.fn));
+      if (wanted || featureExtraction) {
+        cv::Mat grey = loadGrey8(dataset.imagePath(*ev.image));
+        if (wanted)
+          writePngAtomic(dir / "overlays" / overlayFileName(ev.image->fileName),
+                         drawEvaluationOverlay(grey, ev));
+        if (featureExtraction) addFeatureExtraction(features, grey, ev);
+      }
+      bar.update({"overlays", ++done, evals.size(), "images"});
+    }
+    bar.finish();
+  }
+  if (featureExtraction) writeFeatureTables(dir, features);
+
+  const Counts& o = metrics.overall;
+  std::printf("%lld images: TP %lld  FP %lld  FN %lld  recall %s  precision %s  F1 %s\n",
+              static_cast<long long>(metrics.images), static_cast<long long>(o.tp),
+              static_cast<long long>(o.fp), static_cast<long long>(o.fn),
+              percentCell(o.recall()).c_str(), percentCell(o.precision()).c_str(),
+              percentCell(o.f1()).c_str());
+  for (ExposureClass c : kScoredExposureClasses) {
+    const Counts& k = metrics.byExposure.at(c);
+    std::printf("  %-13s recall %s (%lld/%lld)\n", std::string(exposureClassName(c)).c_str(),
+                percentCell(k.recall()).c_str(), static_cast<long long>(k.tp),
+                static_cast<long long>(k.tp + k.fn));
+  }
+  std::printf("tables: %s\n", (dir / "metrics.md").string().c_str());
+  return kExitOk;
+}
+
+}  // namespace projmark

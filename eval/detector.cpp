@@ -1,0 +1,99 @@
+#include "eval/detector.h"
+
+#include <algorithm>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "core/error.h"
+
+namespace projmark {
+
+CascadeDetector::CascadeDetector(const std::filesystem::path& cascadeXml, DetectorOptions options)
+    : cascade_(std::make_unique<cv::CascadeClassifier>()), options_(options) {
+  if (!(options_.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
+  if (options_.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected >= 0");
+  if (!std::filesystem::exists(cascadeXml))
+    throwInputError(cascadeXml.string(), "", "cascade file does not exist");
+  bool ok = false;
+  try {
+    ok = cascade_->load(cascadeXml.string());
+  } catch (const cv::Exception& e) {
+    throwInputError(cascadeXml.string(), "",
+                    std::string("OpenCV cannot load the cascade: ") + e.what());
+  }
+  if (!ok || cascade_->empty())
+    throwInputError(cascadeXml.string(), "",
+                    "OpenCV cannot load this as a cascade classifier (expected an OpenCV "
+                    "cascade XML)");
+}
+
+CascadeDetector::~CascadeDetector() = default;
+CascadeDetector::CascadeDetector(CascadeDetector&&) noexcept = default;
+
+cv::Size CascadeDetector::windowSize() const {
+  return cascade_->getOriginalWindowSize();
+}
+
+std::vector<Detection> CascadeDetector::detect(const cv::Mat& grey, std::int64_t imageId,
+                                               std::int64_t categoryId) {
+  CV_Assert(grey.type() == CV_8UC1);
+  std::vector<cv::Rect> rects;
+  std::vector<int> neighbours;
+  cascade_->detectMultiScale(grey, rects, neighbours, options_.scaleFactor, options_.minNeighbors,
+                             0, options_.minSize, options_.maxSize);
+  std::vector<Detection> out;
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    const cv::Rect& r = rects[i];
+    out.push_back({imageId,
+                   categoryId,
+                   {double(r.x), double(r.y), double(r.width), double(r.height)},
+                   double(i < neighbours.size() ? neighbours[i] : 0)});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) {
+    if (a.score != b.score) return a.score > b.score;
+    if (a.bbox.y != b.bbox.y) return a.bbox.y < b.bbox.y;
+    if (a.bbox.x != b.bbox.x) return a.bbox.x < b.bbox.x;
+    return a.bbox.w < b.bbox.w;
+  });
+  return out;
+}
+
+cv::Mat loadGrey8(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file))
+    throwInputError(file.string(), "", "image file does not exist");
+  cv::Mat img = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  if (img.empty()) throwInputError(file.string(), "", "cannot decode image");
+  if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+  if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+  if (img.depth() == CV_16U) {
+    img.convertTo(img, CV_8U, 255.0 / 65535.0);
+  } else if (img.depth() != CV_8U) {
+    cv::Mat tmp;
+    cv::normalize(img, tmp, 0, 255, cv::NORM_MINMAX, CV_8U);
+    img = tmp;
+  }
+  return img;
+}
+
+std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
+                                     std::int64_t categoryId, const ProgressCallback& progress) {
+  std::vector<Detection> all;
+  std::uint64_t done = 0;
+  for (const CocoImage& image : dataset.images) {
+    cv::Mat grey = loadGrey8(dataset.imagePath(image));
+    if ((image.width && grey.cols != image.width) || (image.height && grey.rows != image.height))
+      throwInputError(dataset.file.string(), "images id " + std::to_string(image.id),
+                      "width/height " + std::to_string(image.width) + "x" +
+                          std::to_string(image.height) + " differ from the image file " +
+                          dataset.imagePath(image).string() + " (" + std::to_string(grey.cols) +
+                          "x" + std::to_string(grey.rows) + ")");
+    std::vector<Detection> d = detector.detect(grey, image.id, categoryId);
+    all.insert(all.end(), d.begin(), d.end());
+    if (progress) progress({"detect", ++done, dataset.images.size(), "images"});
+  }
+  return all;
+}
+
+}  // namespace projmark

@@ -1,0 +1,66 @@
+// Running a Haar/LBP cascade (cv::CascadeClassifier::detectMultiScale) on
+// grey images. Parameters:
+//   name           type    unit  default  meaning
+//   scale_factor   double  -     1.1      image pyramid step (> 1)
+//   min_neighbors  int     -     3        raw windows a detection must group
+//   min_size       WxH     px    0x0      smallest window (0 = the cascade's)
+//   max_size       WxH     px    0x0      largest window (0 = the image)
+// The score of a detection is its neighbour count from detectMultiScale2
+// (how many raw windows were grouped into it): the same detections as
+// detectMultiScale, with a confidence that orders the matching. The level
+// weights of detectMultiScale3 are not used because asking for them
+// (outputRejectLevels) changes which windows are reported.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/progress.h"
+#include "eval/coco.h"
+
+namespace cv {
+class CascadeClassifier;
+}
+
+namespace projmark {
+
+struct DetectorOptions {
+  double scaleFactor = 1.1;
+  int minNeighbors = 3;
+  cv::Size minSize;
+  cv::Size maxSize;
+};
+
+class CascadeDetector {
+ public:
+  // Throws InputError naming the file if OpenCV cannot load it.
+  CascadeDetector(const std::filesystem::path& cascadeXml, DetectorOptions options);
+  ~CascadeDetector();
+  CascadeDetector(CascadeDetector&&) noexcept;
+
+  // `grey` is CV_8UC1. Detections sorted by score, then position.
+  std::vector<Detection> detect(const cv::Mat& grey, std::int64_t imageId,
+                                std::int64_t categoryId = 1);
+  cv::Size windowSize() const;
+  const DetectorOptions& options() const { return options_; }
+
+ private:
+  std::unique_ptr<cv::CascadeClassifier> cascade_;
+  DetectorOptions options_;
+};
+
+// Loads an image as 8-bit grey (16-bit images are scaled by 255/65535,
+// colour converted with OpenCV's luma weights). Throws InputError naming the
+// file if it cannot be read.
+cv::Mat loadGrey8(const std::filesystem::path& file);
+
+// Runs `detector` on every image of `dataset`.
+std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
+                                     std::int64_t categoryId,
+                                     const ProgressCallback& progress = {});
+
+}  // namespace projmark

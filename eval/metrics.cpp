@@ -1,0 +1,144 @@
+#include "eval/metrics.h"
+
+#include <algorithm>
+#include <set>
+
+namespace projmark {
+
+std::optional<double> Counts::recall() const {
+  if (tp + fn == 0) return std::nullopt;
+  return static_cast<double>(tp) / static_cast<double>(tp + fn);
+}
+
+std::optional<double> Counts::precision() const {
+  if (tp + fp == 0) return std::nullopt;
+  return static_cast<double>(tp) / static_cast<double>(tp + fp);
+}
+
+std::optional<double> Counts::f1() const {
+  // 2 TP / (2 TP + FP + FN) equals 2 r p / (r + p) and stays defined when
+  // one of them is.
+  if (2 * tp + fp + fn == 0) return std::nullopt;
+  return 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
+}
+
+Counts& Counts::operator+=(const Counts& o) {
+  tp += o.tp;
+  fp += o.fp;
+  fn += o.fn;
+  ignored += o.ignored;
+  return *this;
+}
+
+std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
+                                          const std::vector<Detection>& detections,
+                                          const MatchRule& rule) {
+  std::map<std::int64_t, std::vector<Detection>> byImage;
+  for (const Detection& d : detections) byImage[d.imageId].push_back(d);
+
+  std::vector<ImageEvaluation> out;
+  out.reserve(truth.images.size());
+  for (const CocoImage& image : truth.images) {
+    ImageEvaluation ev;
+    ev.image = &image;
+    ev.annotations = truth.annotationsOf(image.id);
+    for (const CocoAnnotation* a : ev.annotations) ev.truth.push_back({a->bbox, a->exposure});
+    auto it = byImage.find(image.id);
+    if (it != byImage.end()) ev.proposals = it->second;
+
+    std::set<std::int64_t> categories;
+    for (const CocoAnnotation* a : ev.annotations) categories.insert(a->categoryId);
+    for (const Detection& d : ev.proposals) categories.insert(d.categoryId);
+    ev.match.proposals.resize(ev.proposals.size());
+    ev.match.markerMatchedBy.assign(ev.truth.size(), -1);
+    for (std::int64_t cat : categories) {
+      std::vector<int> truthIdx, propIdx;
+      std::vector<TruthMarker> t;
+      std::vector<Detection> p;
+      for (std::size_t m = 0; m < ev.truth.size(); ++m)
+        if (ev.annotations[m]->categoryId == cat) truthIdx.push_back(m), t.push_back(ev.truth[m]);
+      for (std::size_t i = 0; i < ev.proposals.size(); ++i)
+        if (ev.proposals[i].categoryId == cat) propIdx.push_back(i), p.push_back(ev.proposals[i]);
+      MatchResult r = matchImage(t, p, rule);
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        ProposalResult pr = r.proposals[i];
+        if (pr.marker >= 0) pr.marker = truthIdx[pr.marker];
+        ev.match.proposals[propIdx[i]] = pr;
+      }
+      for (std::size_t m = 0; m < t.size(); ++m)
+        ev.match.markerMatchedBy[truthIdx[m]] =
+            r.markerMatchedBy[m] >= 0 ? propIdx[r.markerMatchedBy[m]] : -1;
+      ev.match.tp += r.tp;
+      ev.match.fp += r.fp;
+      ev.match.fn += r.fn;
+      ev.match.ignored += r.ignored;
+    }
+    out.push_back(std::move(ev));
+  }
+  return out;
+}
+
+Metrics accumulate(const std::vector<ImageEvaluation>& images) {
+  Metrics m;
+  for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
+  std::set<std::string> keys;
+  for (const ImageEvaluation& ev : images)
+    for (const auto& [k, v] : ev.image->attributes) keys.insert(k);
+  std::map<std::string, std::map<AttributeValue, GroupRow>> groups;
+
+  for (const ImageEvaluation& ev : images) {
+    ++m.images;
+    Counts c{ev.match.tp, ev.match.fp, ev.match.fn, ev.match.ignored};
+    m.overall += c;
+    for (const ProposalResult& pr : ev.match.proposals) {
+      switch (pr.outcome) {
+        case ProposalOutcome::Duplicate:
+          ++m.falsePositives.duplicate;
+          break;
+        case ProposalOutcome::Several:
+          ++m.falsePositives.several;
+          break;
+        case ProposalOutcome::Partial:
+          ++m.falsePositives.partial;
+          break;
+        case ProposalOutcome::Background:
+          ++m.falsePositives.background;
+          break;
+        default:
+          break;
+      }
+    }
+    for (std::size_t k = 0; k < ev.truth.size(); ++k) {
+      ExposureClass e = ev.truth[k].exposure;
+      if (e == ExposureClass::Excluded) {
+        ++m.excludedMarkers;
+        continue;
+      }
+      if (ev.match.markerMatchedBy[k] >= 0)
+        ++m.byExposure[e].tp;
+      else
+        ++m.byExposure[e].fn;
+    }
+    for (const std::string& key : keys) {
+      auto it = ev.image->attributes.find(key);
+      AttributeValue v =
+          it != ev.image->attributes.end() ? it->second : AttributeValue{kMissingAttribute, {}};
+      GroupRow& row = groups[key][v];
+      row.value = v;
+      ++row.images;
+      row.counts += c;
+    }
+  }
+  for (auto& [key, rows] : groups) {
+    AttributeBreakdown b{key, {}};
+    for (auto& [v, row] : rows) b.rows.push_back(row);
+    // Images without the attribute go last, after the real values.
+    std::stable_partition(b.rows.begin(), b.rows.end(), [](const GroupRow& r) {
+      return r.value.number || r.value.text != kMissingAttribute;
+    });
+    m.byAttribute.push_back(std::move(b));
+  }
+  return m;
+}
+
+}  // namespace projmark

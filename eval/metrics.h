@@ -1,0 +1,83 @@
+// Recall, precision and F1 from matched images: overall, per exposure class of
+// the labeled markers, and per value of every image attribute (tilt_deg,
+// exposure_ms, part, sensor, ...). Pure functions of in-memory data.
+//
+// Per exposure class only recall is defined: TP and FN belong to a marker and
+// so to its class, but a false positive on the background has no marker and
+// no class. The per-class rows therefore carry TP, FN and recall, with
+// precision and F1 left undefined (null in JSON, empty in CSV, "–" in
+// Markdown); the false positives are broken down by kind instead (duplicate,
+// several markers, partial marker, background). Per image attribute every
+// proposal belongs to one image and so to one value: those rows carry TP, FP,
+// FN, recall, precision and F1, and each attribute's rows sum to the total.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/coco.h"
+#include "eval/matching.h"
+
+namespace projmark {
+
+struct Counts {
+  std::int64_t tp = 0, fp = 0, fn = 0, ignored = 0;
+  // Undefined (nullopt) when the denominator is zero.
+  std::optional<double> recall() const;
+  std::optional<double> precision() const;
+  std::optional<double> f1() const;
+  Counts& operator+=(const Counts& o);
+  bool operator==(const Counts&) const = default;
+};
+
+struct FalsePositiveKinds {
+  std::int64_t duplicate = 0, several = 0, partial = 0, background = 0;
+  std::int64_t total() const { return duplicate + several + partial + background; }
+};
+
+struct GroupRow {
+  AttributeValue value;
+  std::int64_t images = 0;
+  Counts counts;
+};
+
+struct AttributeBreakdown {
+  std::string key;
+  std::vector<GroupRow> rows;  // ordered by value (numbers numerically)
+};
+
+// Images lacking an attribute other images have are grouped under this value.
+inline constexpr const char* kMissingAttribute = "(none)";
+
+struct Metrics {
+  std::int64_t images = 0;
+  std::int64_t excludedMarkers = 0;
+  Counts overall;
+  FalsePositiveKinds falsePositives;
+  // Underexposed, normal, overexposed: tp and fn only (see above).
+  std::map<ExposureClass, Counts> byExposure;
+  std::vector<AttributeBreakdown> byAttribute;  // sorted by key
+};
+
+// One image after matching: its markers, proposals, and the match.
+struct ImageEvaluation {
+  const CocoImage* image = nullptr;
+  std::vector<const CocoAnnotation*> annotations;  // parallel to truth
+  std::vector<TruthMarker> truth;
+  std::vector<Detection> proposals;
+  MatchResult match;
+};
+
+// Matches every image of `truth` with its detections. Markers and proposals
+// are matched within their category only. Images without detections still
+// count (all their markers are FN); detections are assigned by image_id.
+std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
+                                          const std::vector<Detection>& detections,
+                                          const MatchRule& rule);
+
+Metrics accumulate(const std::vector<ImageEvaluation>& images);
+
+}  // namespace projmark

@@ -1,0 +1,116 @@
+#include "eval/plots.h"
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "eval/tables.h"
+
+namespace projmark {
+
+std::vector<BarDatum> recallByExposure(const Metrics& m) {
+  std::vector<BarDatum> out;
+  for (ExposureClass c : kScoredExposureClasses) {
+    const Counts& k = m.byExposure.at(c);
+    out.push_back({std::string(exposureClassName(c)), k.tp, k.fn, k.recall()});
+  }
+  return out;
+}
+
+std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b) {
+  std::vector<BarDatum> out;
+  for (const GroupRow& r : b.rows)
+    out.push_back({r.value.text, r.counts.tp, r.counts.fn, r.counts.recall()});
+  return out;
+}
+
+cv::Mat drawRecallBars(const std::string& title, const std::string& xLabel,
+                       const std::vector<BarDatum>& data) {
+  const int left = 70, right = 20, top = 50, bottom = 70, plotH = 300;
+  const int barW = 60, gap = 30;
+  int n = static_cast<int>(data.size());
+  int plotW = std::max(200, n * (barW + gap) + gap);
+  cv::Mat img(top + plotH + bottom, left + plotW + right, CV_8UC3, cv::Scalar(255, 255, 255));
+  const cv::Scalar black(0, 0, 0), grid(220, 220, 220), bar(180, 119, 31);
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  auto yOf = [&](double r) { return top + plotH - static_cast<int>(std::lround(r * plotH)); };
+  for (int p = 0; p <= 100; p += 20) {
+    int y = yOf(p / 100.0);
+    cv::line(img, {left, y}, {left + plotW, y}, grid, 1);
+    cv::putText(img, std::to_string(p), {left - 40, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+  }
+  cv::line(img, {left, top}, {left, top + plotH}, black, 1);
+  cv::line(img, {left, top + plotH}, {left + plotW, top + plotH}, black, 1);
+  cv::putText(img, title, {left, 30}, font, 0.6, black, 1, cv::LINE_AA);
+  cv::putText(img, "recall %", {5, top - 10}, font, 0.45, black, 1, cv::LINE_AA);
+  cv::putText(img, xLabel, {left + plotW / 2 - 30, top + plotH + 60}, font, 0.5, black, 1,
+              cv::LINE_AA);
+  for (int i = 0; i < n; ++i) {
+    const BarDatum& d = data[i];
+    int x0 = left + gap + i * (barW + gap);
+    char value[48];
+    if (d.recall) {
+      int y = yOf(*d.recall);
+      cv::rectangle(img, cv::Rect(x0, y, barW, top + plotH - y), bar, cv::FILLED);
+      std::snprintf(value, sizeof value, "%.1f", *d.recall * 100.0);
+      cv::putText(img, value, {x0 + 8, y - 20}, font, 0.45, black, 1, cv::LINE_AA);
+      std::snprintf(value, sizeof value, "%lld/%lld", static_cast<long long>(d.tp),
+                    static_cast<long long>(d.tp + d.fn));
+      cv::putText(img, value, {x0 + 4, y - 5}, font, 0.35, black, 1, cv::LINE_AA);
+    } else {
+      cv::putText(img, "n/a", {x0 + 15, top + plotH - 5}, font, 0.45, black, 1, cv::LINE_AA);
+    }
+    std::string label = d.label.size() > 12 ? d.label.substr(0, 11) + "." : d.label;
+    cv::putText(img, label, {x0, top + plotH + 20}, font, 0.4, black, 1, cv::LINE_AA);
+  }
+  return img;
+}
+
+std::string barsToCsv(const std::string& labelName, const std::vector<BarDatum>& data) {
+  std::ostringstream s;
+  s << labelName << ",tp,fn,recall\n";
+  for (const BarDatum& d : data) {
+    std::string label = d.label;
+    if (label.find_first_of(",\"\n") != std::string::npos) {
+      std::string q = "\"";
+      for (char c : label) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+      label = q + "\"";
+    }
+    s << label << ',' << d.tp << ',' << d.fn << ',' << csvNumber(d.recall) << '\n';
+  }
+  return s.str();
+}
+
+void writePngAtomic(const std::filesystem::path& path, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", image, bytes))
+    throw std::runtime_error(path.string() + ": PNG encoding failed");
+  writeFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+void writeRecallPlot(const std::filesystem::path& stem, const std::string& title,
+                     const std::string& xLabel, const std::vector<BarDatum>& data) {
+  writePngAtomic(stem.string() + ".png", drawRecallBars(title, xLabel, data));
+  writeFileAtomic(stem.string() + ".csv", barsToCsv(xLabel, data));
+}
+
+std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::path& dir,
+                                                      const Metrics& m) {
+  std::vector<std::filesystem::path> stems;
+  stems.push_back(dir / "recall_by_exposure");
+  writeRecallPlot(stems.back(), "Recall per exposure class", "exposure", recallByExposure(m));
+  for (const AttributeBreakdown& b : m.byAttribute) {
+    std::string safe;
+    for (char c : b.key) safe += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+    stems.push_back(dir / ("recall_by_" + safe));
+    writeRecallPlot(stems.back(), "Recall per " + b.key, b.key, recallByAttribute(b));
+  }
+  return stems;
+}
+
+}  // namespace projmark

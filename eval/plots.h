@@ -1,0 +1,47 @@
+// Bar charts of recall (paper Figs. 9, 10, 15) drawn with OpenCV, each PNG
+// written beside a CSV holding exactly the numbers drawn, so a plot can be
+// checked against metrics.json and re-plotted elsewhere.
+//
+// CSV columns: LABEL_NAME,tp,fn,recall (recall empty when undefined).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "eval/metrics.h"
+
+namespace projmark {
+
+struct BarDatum {
+  std::string label;
+  std::int64_t tp = 0, fn = 0;
+  std::optional<double> recall;  // drawn as "n/a" when undefined
+};
+
+std::vector<BarDatum> recallByExposure(const Metrics& m);
+std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b);
+
+// An 8-bit BGR chart: one bar per datum, recall axis 0..100 %, the value and
+// TP/(TP+FN) written above each bar.
+cv::Mat drawRecallBars(const std::string& title, const std::string& xLabel,
+                       const std::vector<BarDatum>& data);
+std::string barsToCsv(const std::string& labelName, const std::vector<BarDatum>& data);
+
+// Writes STEM.png and STEM.csv atomically.
+void writeRecallPlot(const std::filesystem::path& stem, const std::string& title,
+                     const std::string& xLabel, const std::vector<BarDatum>& data);
+
+// DIR/recall_by_exposure.{png,csv} (Fig. 9) and DIR/recall_by_KEY.{png,csv}
+// for every image attribute KEY (tilt_deg: Fig. 15, sensor: Fig. 10, ...).
+// Returns the stems written.
+std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::path& dir,
+                                                      const Metrics& m);
+
+// Encodes `image` as PNG and writes it atomically.
+void writePngAtomic(const std::filesystem::path& path, const cv::Mat& image);
+
+}  // namespace projmark
