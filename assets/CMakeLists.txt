@@ -1,0 +1,15 @@
+# The part generator (sheet meshes, glTF writer) as a library, the
+# make_assets program that regenerates the committed assets, and the tests
+# that check the committed files.
+projmark_module(assets
+  SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/tinygltf_impl.cpp
+  DEPS projmark_core projmark_tinygltf Eigen3::Eigen
+  TESTS assets_test.cpp
+  TEST_DEPS projmark_scenes projmark_opencv)
+
+add_executable(make_assets tools/make_assets.cpp)
+target_link_libraries(make_assets PRIVATE projmark_assets projmark_scenes projmark_opencv CLI11::CLI11)
+target_compile_definitions(make_assets PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# No images in the parts: compile tinygltf without stb (same in every TU).
+target_compile_definitions(projmark_assets PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
+  TINYGLTF_NO_EXTERNAL_IMAGE)

@@ -1,0 +1,73 @@
+// make_assets: regenerates the committed assets (assets/parts/*.gltf + .bin,
+// assets/markers/*.png) from the part and marker definitions in code.
+//
+//   make_assets [--out DIR] [--roughness R] [--metallic M]
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "assets/tools/gltf_writer.h"
+#include "assets/tools/parts.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "scenes/coded_marker.h"
+#include "scenes/marker.h"
+
+namespace {
+
+void writeMarkerPng(const projmark::MarkerSpec& m, const std::filesystem::path& file) {
+  cv::Mat coverage = projmark::rasterizeMarker(m);
+  cv::Mat bytes8;
+  coverage.convertTo(bytes8, CV_8UC1, 255.0);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", bytes8, png))
+    throw std::runtime_error("cannot encode " + file.string());
+  projmark::writeFileAtomic(
+      file, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  std::cout << "wrote " << file.string() << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Regenerates projmark's committed parts (glTF) and marker PNGs"};
+  std::filesystem::path out = std::filesystem::path(PROJMARK_SOURCE_DIR) / "assets";
+  projmark::assets::SheetMaterial material;
+  double markerSizePx = 252;
+  app.add_option("--out", out, "assets directory (parts/ and markers/ are written below it)");
+  app.add_option("--roughness", material.roughness, "glTF roughnessFactor of the sheet metal")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--metallic", material.metallic, "glTF metallicFactor of the sheet metal")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--marker-size", markerSizePx, "marker PNG size (px)")
+      ->check(CLI::Range(8.0, 2048.0));
+  CLI11_PARSE(app, argc, argv);
+  try {
+    for (const auto& part : projmark::assets::makeAllParts(material)) {
+      auto file = projmark::assets::writePartGltf(part, out / "parts");
+      std::size_t tris = 0;
+      for (const auto& m : part.meshes) tris += m.mesh.indices.size() / 3;
+      std::cout << "wrote " << file.string() << " (" << tris << " triangles)\n";
+    }
+    projmark::MarkerSpec m;
+    m.sizePx = markerSizePx;
+    for (auto shape : {projmark::MarkerShape::Square, projmark::MarkerShape::Circle,
+                       projmark::MarkerShape::Cross}) {
+      m.shape = shape;
+      writeMarkerPng(m, out / "markers" / (projmark::markerShapeName(shape) + ".png"));
+    }
+    m.shape = projmark::MarkerShape::Coded;
+    for (int id : {0, 1, 2, 3, 4}) {
+      m.codeId = id;
+      writeMarkerPng(m, out / "markers" / ("coded_" + std::to_string(id) + ".png"));
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
