@@ -56,7 +56,8 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
     }
   }
   std::vector<std::vector<Candidate>> found(levels.size());
-  std::vector<std::uint64_t> scanned(levels.size(), 0), accepted(levels.size(), 0);
+  std::vector<std::uint64_t> scanned(levels.size(), 0), accepted(levels.size(), 0),
+      flat(levels.size(), 0);
   tbb::parallel_for(std::size_t{0}, levels.size(), [&](std::size_t li) {
     const Level& L = levels[li];
     cv::Mat img = levelImage(backgrounds[L.image], L.size);
@@ -66,13 +67,16 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
     CascadeEvaluator eval(stages, features, strideS);
     // A max-heap of the `count` smallest keys seen on this level.
     std::priority_queue<Candidate> heap;
-    std::uint64_t sc = 0, acc = 0;
+    std::uint64_t sc = 0, acc = 0, fl = 0;
     for (int y = 0; y + window.height <= img.rows; y += stride)
       for (int x = 0; x + window.width <= img.cols; x += stride) {
-        ++sc;
         const int* s = sum.ptr<int>(y) + x;
         WindowNorm nf = windowNormAt(s, sq.ptr<double>(y) + x, strideS, window);
-        if (!nf.passes) continue;
+        if (!nf.passes) {
+          ++fl;
+          continue;
+        }
+        ++sc;
         if (!eval.accepts(s, tilted.ptr<int>(y) + x, nf.factor)) continue;
         ++acc;
         Candidate c{
@@ -89,6 +93,7 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
       }
     scanned[li] = sc;
     accepted[li] = acc;
+    flat[li] = fl;
     auto& out = found[li];
     while (!heap.empty()) {
       out.push_back(heap.top());
@@ -100,6 +105,7 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
   for (std::size_t li = 0; li < levels.size(); ++li) {
     result.scanned += scanned[li];
     result.accepted += accepted[li];
+    result.flat += flat[li];
     all.insert(all.end(), found[li].begin(), found[li].end());
   }
   std::sort(all.begin(), all.end());

@@ -12,7 +12,9 @@
 // the accepted windows the `count` with the smallest hash key
 // hashKey(seed, stage, image, level, y, x) are returned: a uniform random
 // sample, the same on any thread count. The acceptance ratio is accepted /
-// scanned windows: the false alarm rate of the cascade on the backgrounds.
+// scanned windows, counting only windows that pass the detector's variance
+// check (as traincascade, whose ratio has no such check, would see them): the
+// false alarm rate of the cascade itself on the backgrounds.
 #pragma once
 
 #include <cstdint>
@@ -27,8 +29,9 @@ namespace projmark::trainer {
 
 struct MinedNegatives {
   std::vector<cv::Mat> windows;  // CV_8UC1 of the window size
-  std::uint64_t scanned = 0;     // windows looked at
+  std::uint64_t scanned = 0;     // windows the detector evaluates (variance check passed)
   std::uint64_t accepted = 0;    // of which the cascade accepted
+  std::uint64_t flat = 0;        // windows the detector skips (std deviation <= 10)
   double acceptanceRatio() const {
     return scanned ? static_cast<double>(accepted) / static_cast<double>(scanned) : 0.0;
   }

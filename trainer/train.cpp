@@ -1,5 +1,6 @@
 #include "trainer/train.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -71,7 +72,10 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   result.stages = std::move(done);
   const double requiredLeafFar =
       std::pow(params.stage.maxFalseAlarm, options.numStages) / params.stage.maxDepth;
-  for (int s = static_cast<int>(result.stages.size()); s < options.numStages; ++s) {
+  const int first = static_cast<int>(result.stages.size());
+  int last = options.numStages;
+  if (options.maxNewStages >= 0) last = std::min(last, first + options.maxNewStages);
+  for (int s = first; s < last; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     StageReport rep;
     rep.index = s;

@@ -54,6 +54,10 @@ struct TrainCallbacks {
 struct TrainOptions {
   int numStages = 20;
   double acceptanceRatioBreakValue = -1;
+  // Train at most this many new stages in this call (-1: no limit); the
+  // false alarm target still derives from numStages. For short benchmark runs
+  // and tests; the result's reason is then Completed.
+  int maxNewStages = -1;
 };
 
 struct TrainResult {

@@ -1,0 +1,240 @@
+#include "trainer/cascade.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "trainer/mining.h"
+#include "trainer/test_data.h"
+#include "trainer/train.h"
+
+namespace projmark::trainer {
+namespace {
+
+std::filesystem::path outDir(const std::string& name) {
+  auto d = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "trainer" / name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+CascadeParams smallParams(cv::Size win, HaarMode mode) {
+  CascadeParams p;
+  p.window = win;
+  p.mode = mode;
+  p.projmark.numPos = 250;
+  p.projmark.numNeg = 500;
+  p.projmark.seed = 7;
+  p.projmark.negStride = 2;
+  p.projmark.negScaleFactor = 1.25;
+  return p;
+}
+
+struct SmallSet {
+  std::vector<cv::Mat> positives, backgrounds;
+};
+
+const SmallSet& smallSet() {
+  static SmallSet s{testing::drawnPositives(DrawnShape::Square, {16, 16}, 270),
+                    testing::drawnBackgrounds(DrawnShape::Square, {200, 150}, 8)};
+  return s;
+}
+
+const TrainResult& smallCascade() {
+  static TrainResult r = [] {
+    TrainOptions o;
+    o.numStages = 20;
+    o.maxNewStages = 3;
+    return trainCascade(smallSet().positives, smallSet().backgrounds,
+                        smallParams({16, 16}, HaarMode::All), o);
+  }();
+  return r;
+}
+
+TEST(Cascade, XmlLoadsInOpenCvAndDecidesLikeOurEvaluator) {
+  const TrainResult& r = smallCascade();
+  ASSERT_EQ(r.stages.size(), 3u) << r.message;
+  Cascade c{smallParams({16, 16}, HaarMode::All), r.stages};
+  auto dir = outDir("xml");
+  writeCascade(dir / "cascade.xml", c);
+  cv::CascadeClassifier fromFile((dir / "cascade.xml").string());
+  ASSERT_FALSE(fromFile.empty());
+  cv::FileStorage fs(cascadeXml(c), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  cv::CascadeClassifier viaRead;
+  ASSERT_TRUE(viaRead.read(fs["cascade"]));
+  EXPECT_EQ(fromFile.getOriginalWindowSize(), cv::Size(16, 16));
+
+  // On window-sized images the detector evaluates exactly one window: its
+  // verdict must equal ours for positives and negatives alike (this checks
+  // the variance normalisation, the feature values, the tilted features and
+  // the thresholds against OpenCV's own code).
+  const auto features = enumerateHaarFeatures({16, 16}, HaarMode::All);
+  CascadeEvaluator ours(r.stages, features, 17);
+  std::vector<cv::Mat> probe = testing::drawnPositives(DrawnShape::Square, {16, 16}, 150, 99);
+  for (const cv::Mat& n : testing::randomCrops(smallSet().backgrounds, {16, 16}, 300, 98))
+    probe.push_back(n);
+  int agree = 0, accepted = 0;
+  for (const cv::Mat& w : probe) {
+    IntegralImages ii = computeIntegrals(w);
+    WindowNorm nf = windowNorm(ii, {16, 16});
+    const bool mine = nf.passes && ours.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor);
+    std::vector<cv::Rect> found;
+    fromFile.detectMultiScale(w, found, 1.1, 0, 0, cv::Size(16, 16), cv::Size(16, 16));
+    agree += mine == !found.empty();
+    accepted += mine;
+  }
+  EXPECT_EQ(agree, static_cast<int>(probe.size()));
+  EXPECT_GT(accepted, 100);                             // most positives pass
+  EXPECT_LT(accepted, static_cast<int>(probe.size()));  // not everything does
+}
+
+TEST(Cascade, StagesMeetTheirHitRateAndFalseAlarmsFall) {
+  const TrainResult& r = smallCascade();
+  ASSERT_EQ(r.reports.size(), 3u);
+  for (const StageReport& s : r.reports) {
+    EXPECT_GE(s.hitRate, 0.995);
+    EXPECT_LE(s.falseAlarm, 0.5);
+  }
+  EXPECT_DOUBLE_EQ(r.reports[0].acceptanceRatio,
+                   1.0 * r.reports[0].negWindowsAccepted / r.reports[0].negWindowsScanned);
+  EXPECT_LT(r.reports[2].acceptanceRatio, r.reports[1].acceptanceRatio);
+  EXPECT_LT(r.reports[1].acceptanceRatio, 0.6 * r.reports[0].acceptanceRatio);
+}
+
+TEST(Cascade, StageFilesRoundTrip) {
+  const TrainResult& r = smallCascade();
+  auto dir = outDir("stages");
+  const int nf = static_cast<int>(enumerateHaarFeatures({16, 16}, HaarMode::All).size());
+  for (int s = 0; s < 3; ++s) {
+    writeStage(dir / ("stage" + std::to_string(s) + ".xml"), r.stages[s], s);
+    Stage back = readStage(dir / ("stage" + std::to_string(s) + ".xml"), s, nf);
+    EXPECT_EQ(stageXml(back, s), stageXml(r.stages[s], s));
+  }
+  CascadeParams p = smallParams({16, 16}, HaarMode::All);
+  writeParams(dir / "params.xml", p);
+  EXPECT_TRUE(paramDifferences(readParams(dir / "params.xml"), p).empty());
+  CascadeParams q = p;
+  q.projmark.seed = 8;
+  q.mode = HaarMode::Basic;
+  EXPECT_EQ(paramDifferences(p, q), (std::vector<std::string>{"mode", "--seed"}));
+  writeFileAtomic(dir / "bad.xml",
+                  "<?xml "
+                  "version=\"1.0\"?>\n<opencv_storage><stage0><stageThreshold>x</stageThreshold></"
+                  "stage0></opencv_storage>\n");
+  EXPECT_THROW(readStage(dir / "bad.xml", 0, nf), InputError);
+}
+
+TEST(Cascade, ResumeAfterAStopBetweenStagesGivesTheSameCascade) {
+  const CascadeParams p = smallParams({16, 16}, HaarMode::All);
+  auto dir = outDir("resume");
+  const int nf = static_cast<int>(enumerateHaarFeatures({16, 16}, HaarMode::All).size());
+  struct Killed {};
+  TrainCallbacks cb;
+  cb.stageDone = [&](const StageReport& rep, const std::vector<Stage>& stages) {
+    writeStage(dir / ("stage" + std::to_string(rep.index) + ".xml"), stages.back(), rep.index);
+    if (rep.index == 1) throw Killed{};  // the process dies after writing stage1.xml
+  };
+  TrainOptions o;
+  o.numStages = 20;
+  o.maxNewStages = 3;
+  EXPECT_THROW(trainCascade(smallSet().positives, smallSet().backgrounds, p, o, {}, cb), Killed);
+  ASSERT_TRUE(std::filesystem::exists(dir / "stage1.xml"));
+  ASSERT_FALSE(std::filesystem::exists(dir / "stage2.xml"));
+  std::vector<Stage> done = {readStage(dir / "stage0.xml", 0, nf),
+                             readStage(dir / "stage1.xml", 1, nf)};
+  o.maxNewStages = 1;
+  TrainResult resumed = trainCascade(smallSet().positives, smallSet().backgrounds, p, o, done);
+  ASSERT_EQ(resumed.stages.size(), 3u);
+  EXPECT_EQ(cascadeXml({p, resumed.stages}), cascadeXml({p, smallCascade().stages}));
+}
+
+TEST(Cascade, OutOfNegativesStopsWithTheAcceptanceRatio) {
+  CascadeParams p = smallParams({16, 16}, HaarMode::Basic);
+  p.projmark.numNeg = 5000;  // far more than two small backgrounds hold
+  std::vector<cv::Mat> bgs(smallSet().backgrounds.begin(), smallSet().backgrounds.begin() + 2);
+  TrainOptions o;
+  o.numStages = 5;
+  const auto t0 = std::chrono::steady_clock::now();
+  TrainResult r = trainCascade(smallSet().positives, bgs, p, o);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 60.0);
+  EXPECT_EQ(r.reason, StopReason::OutOfNegatives);
+  EXPECT_NE(r.message.find("acceptance ratio"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("the false alarm target was not reached"), std::string::npos)
+      << r.message;
+  EXPECT_LT(r.stages.size(), 5u);
+}
+
+TEST(Cascade, AcceptanceRatioBreakValueStops) {
+  TrainOptions o;
+  o.numStages = 5;
+  o.acceptanceRatioBreakValue = 0.9;  // the first cascade stage already drops below it
+  TrainResult r = trainCascade(smallSet().positives, smallSet().backgrounds,
+                               smallParams({16, 16}, HaarMode::Basic), o);
+  EXPECT_EQ(r.reason, StopReason::AcceptanceRatioBreak) << r.message;
+  EXPECT_EQ(r.stages.size(), 1u);
+}
+
+TEST(Cascade, RotationAugmentationAddsRotatedCopies) {
+  auto pos = testing::drawnPositives(DrawnShape::Cross, {20, 20}, 4);
+  auto aug = augmentWithRotations(pos, 30, 2, 5);
+  ASSERT_EQ(aug.size(), 12u);
+  EXPECT_EQ(cv::norm(aug[0], pos[0], cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(aug[1], pos[0], cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(augmentWithRotations(pos, 30, 2, 5)[1], aug[1], cv::NORM_INF),
+            0.0);  // same seed, same pixels
+  // A cross rotated by 90 degrees is itself: rotation maps the marker onto a rotated marker.
+  cv::Mat r;
+  cv::rotate(pos[0], r, cv::ROTATE_90_CLOCKWISE);
+  EXPECT_EQ(augmentWithRotations(pos, 0, 2, 5).size(), 4u);
+}
+
+// The test the issue asks for: a cascade trained on drawn markers finds
+// markers in scenes it never saw, through cv::CascadeClassifier.
+TEST(Cascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
+  const cv::Size win(20, 20);
+  CascadeParams p = smallParams(win, HaarMode::Basic);
+  p.projmark.numPos = 400;
+  p.projmark.numNeg = 800;
+  auto pos = testing::drawnPositives(DrawnShape::Square, win, 440, 11);
+  auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {320, 240}, 16, 12);
+  TrainOptions o;
+  o.numStages = 10;
+  TrainResult r = trainCascade(pos, bgs, p, o);
+  ASSERT_GE(r.stages.size(), 6u) << r.message;
+  auto dir = outDir("detect");
+  writeCascade(dir / "cascade.xml", {p, r.stages});
+  cv::CascadeClassifier det((dir / "cascade.xml").string());
+  ASSERT_FALSE(det.empty());
+  DetectionScore total;
+  for (int k = 0; k < 12; ++k) {
+    DrawnScene sc = drawScene(DrawnShape::Square, {320, 240}, 3, 14, 40, 13, k);
+    std::vector<cv::Rect> found;
+    det.detectMultiScale(sc.image, found, 1.1, 3, 0, win);
+    DetectionScore s = scoreDetections(sc.windows, found);
+    total.truePositives += s.truePositives;
+    total.falsePositives += s.falsePositives;
+    total.falseNegatives += s.falseNegatives;
+    if (k < 2) {
+      cv::Mat overlay;
+      cv::cvtColor(sc.image, overlay, cv::COLOR_GRAY2BGR);
+      for (const cv::Rect& w : sc.windows) cv::rectangle(overlay, w, {0, 255, 0}, 1);
+      for (const cv::Rect& f : found) cv::rectangle(overlay, f, {0, 0, 255}, 1);
+      cv::imwrite((dir / ("scene" + std::to_string(k) + ".png")).string(), overlay);
+    }
+  }
+  std::printf("drawn squares: %d stages, recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
+              static_cast<int>(r.stages.size()), total.recall(), total.precision(),
+              total.truePositives, total.falsePositives, total.falseNegatives);
+  EXPECT_GE(total.recall(), 0.8);
+  EXPECT_GE(total.precision(), 0.8);
+}
+
+}  // namespace
+}  // namespace projmark::trainer
