@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/limits.h"
 
 namespace projmark {
 
@@ -99,6 +100,12 @@ void writeFileAtomic(const std::filesystem::path& path, std::string_view bytes) 
 std::string readFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throwInputError(path.string(), "", "cannot open file");
+  // Refuse before reading: a multi-gigabyte "spec" would otherwise exhaust memory.
+  std::error_code sizeError;
+  if (std::filesystem::is_regular_file(path, sizeError)) {
+    const auto bytes = std::filesystem::file_size(path, sizeError);
+    if (!sizeError) checkLimit(Limit::FileBytes, static_cast<double>(bytes), path.string(), "");
+  }
   std::ostringstream s;
   s << in.rdbuf();
   if (in.bad()) throwInputError(path.string(), "", "read error");

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/limits.h"
 
 namespace projmark {
 
@@ -131,6 +132,7 @@ VecHeader parseHeader(const std::filesystem::path& path, const std::string& byte
     throwInputError(file, "",
                     "bad .vec header: count " + std::to_string(h.count) + ", vecSize " +
                         std::to_string(h.vecSize));
+  checkLimit(Limit::VecSamples, h.count, file, "header", "samples the .vec header claims");
   const std::size_t expected = kHeaderBytes + static_cast<std::size_t>(h.count) *
                                                   (1 + 2 * static_cast<std::size_t>(h.vecSize));
   if (bytes.size() != expected)
