@@ -23,6 +23,8 @@
 #include <cstdint>
 #include <optional>
 
+#include <opencv2/core.hpp>
+
 namespace projmark {
 
 inline constexpr int kCodedMarkerBits = 12;
@@ -48,5 +50,35 @@ std::uint32_t canonicalRotation(std::uint32_t code);
 // point given in units of the outer radius relative to the centre (x right,
 // y down).
 bool codedMarkerInside(std::uint32_t code, double x, double y);
+// The ring sector index (0 .. kCodedMarkerBits - 1) of the direction (x, y).
+int codedMarkerSector(double x, double y);
+
+// Reads the ID of a coded marker from a grey image (any depth, one channel,
+// bright marker on a darker background) seen through blur, noise and
+// perspective:
+// 1. Otsu threshold of a mildly smoothed window around `approxCenter`
+//    (radius 1.6 x approxRadiusPx);
+// 2. the connected component nearest the centre is the dot; the ellipse of its
+//    second moments is the image of the dot circle (semi-axes 2 sqrt(eigen-
+//    values) for a filled ellipse), which fixes the affine map circle -> image
+//    up to a rotation;
+// 3. the ring is sampled on the concentric ellipses at 2.25, 2.5 and 2.75 dot
+//    radii (the ring spans 2..3), 32 samples per sector;
+// 4. the sector phase that maximises the contrast of the sector centres
+//    against the dot/gap mid level gives the bits; the necklace gives the ID.
+// nullopt when no dot is found, the contrast between dot and gap is too low,
+// or the word is no valid code. The marker must be seen unmirrored (camera
+// and projector on the same side of the surface).
+struct CodedMarkerReading {
+  int id = -1;
+  std::uint32_t code = 0;  // as read, in image orientation
+  cv::Point2d center;      // dot ellipse centre, image px (OpenCV convention)
+  cv::Size2d dotAxes;      // semi-axes of the dot ellipse, px
+  double contrast = 0;     // (dot level - gap level) / dot level
+};
+std::optional<CodedMarkerReading> readCodedMarker(const cv::Mat& greyImage,
+                                                  cv::Point2d approxCenter, double approxRadiusPx);
+std::optional<int> decodeCodedMarker(const cv::Mat& greyImage, cv::Point2d approxCenter,
+                                     double approxRadiusPx);
 
 }  // namespace projmark

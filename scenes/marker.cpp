@@ -125,6 +125,36 @@ class CoverageSampler {
                  clippedArea(rectangle(c, w, w), px, py);
       return static_cast<float>(std::clamp(a, 0.0, 1.0));
     }
+    if (m_.shape == MarkerShape::Coded) {
+      // Most pixels lie wholly in the dot, the gap, outside, or inside one
+      // ring sector: decide those from the radial range and corner sectors.
+      double r = 0.5 * m_.sizePx;
+      double fx = std::max(std::abs(px - c.x), std::abs(px + 1 - c.x));
+      double fy = std::max(std::abs(py - c.y), std::abs(py + 1 - c.y));
+      double rNear = std::sqrt(nx * nx + ny * ny) / r, rFar = std::hypot(fx, fy) / r;
+      if (rFar <= kCodedDotRadius) return 1.0f;
+      if (rNear >= 1.0 || (rNear > kCodedDotRadius && rFar < kCodedRingInner)) return 0.0f;
+      if (rNear > kCodedRingInner && rFar < 1.0) {
+        bool first = true, same = true, value = false;
+        int firstSector = 0;
+        for (auto [ox, oy] : {std::pair{0, 0}, {1, 0}, {0, 1}, {1, 1}}) {
+          double dx = px + ox - c.x, dy = py + oy - c.y;
+          double lx = dx * cos_ - dy * sin_, ly = dx * sin_ + dy * cos_;
+          bool v = codedMarkerInside(code_, lx / r, ly / r);
+          int sector = codedMarkerSector(lx, ly);
+          if (first) {
+            value = v;
+            firstSector = sector;
+            first = false;
+          } else if (sector != firstSector) {
+            same = false;
+          }
+        }
+        // A pixel is far smaller than a 30-degree sector here, so equal corner
+        // sectors mean the whole pixel is in that sector.
+        if (same) return value ? 1.0f : 0.0f;
+      }
+    }
     if (m_.shape == MarkerShape::Circle) {
       // Whole pixel inside: its farthest corner is within the radius.
       double fx = std::max(std::abs(px - c.x), std::abs(px + 1 - c.x));
