@@ -20,11 +20,13 @@ std::string arraySpec(const std::vector<int>& tasksIn) {
   return s;
 }
 
+// --no-merge: only the merge job writes the aggregate files, after checking
+// every shard, so no two shards finishing together write them at once.
 std::string shardCommand(const FarmJobs& farm) {
   std::string c = shellQuote(farm.projmark.string()) + " generate " +
                   shellQuote(farm.spec.string()) + " -o " + shellQuote(farm.output.string()) +
                   " --shard \"${SLURM_ARRAY_TASK_ID}/" + std::to_string(farm.shards) +
-                  "\" --threads " + std::to_string(farm.cpus);
+                  "\" --threads " + std::to_string(farm.cpus) + " --no-merge";
   if (farm.seed) c += " --seed " + std::to_string(*farm.seed);
   return c;
 }

@@ -31,7 +31,7 @@ TEST(ShardJob, RunsGenerateWithTheTaskIdAsShard) {
   FarmJobs farm = exampleFarm();
   EXPECT_EQ(shardCommand(farm),
             "/opt/projmark/bin/projmark generate '/data/specs/tiny spec.json' -o /data/out/tiny "
-            "--shard \"${SLURM_ARRAY_TASK_ID}/4\" --threads 2 --seed 7");
+            "--shard \"${SLURM_ARRAY_TASK_ID}/4\" --threads 2 --no-merge --seed 7");
   farm.seed.reset();
   EXPECT_EQ(shardCommand(farm).find("--seed"), std::string::npos);
 

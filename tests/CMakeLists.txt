@@ -1,0 +1,18 @@
+# End-to-end tests (CTest label "e2e"): they run the real `projmark` program.
+# Each engineer adds their own block; keep blocks independent.
+
+# eval: `projmark detect` and `projmark eval` on a drawn COCO set.
+add_executable(eval_e2e_tests eval_cli_test.cpp)
+target_link_libraries(eval_e2e_tests PRIVATE projmark_opencv nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(eval_e2e_tests PRIVATE
+  PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
+add_dependencies(eval_e2e_tests projmark)
+gtest_discover_tests(eval_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# farm: the Slurm integration test (label "slurm", run by .ci/slurm-test, not
+# with unit/e2e): a private single-node Slurm renders a dataset as 4 shards.
+add_test(NAME slurm_farm COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run.sh $<TARGET_FILE:projmark>)
+set_tests_properties(slurm_farm PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE)

@@ -1,0 +1,239 @@
+#!/bin/sh
+# Slurm integration test (CTest label "slurm"): a real single-node Slurm on
+# localhost runs a small dataset as 4 shards plus the merge job, and the merged
+# dataset must be byte-identical to a single-process run. Then a shard is
+# requeued while it runs (--requeue), and another is killed mid-run and
+# `projmark farm resume` resubmits it; both must again give identical bytes.
+# Merge must refuse a set with a missing or a corrupted shard. The Slurm
+# daemons the test starts are stopped on exit.
+#
+# usage: sh tests/slurm/run.sh PROJMARK_BINARY [SPEC.json]
+# env:   SLURM_TEST_KEEP=1 keeps the work directory; SLURM_TEST_NO_INSTALL=1
+#        skips the apt-get step; SLURM_TEST_TIMEOUT (s, default 840) bounds it.
+set -eu
+
+here=$(cd "$(dirname "$0")" && pwd)
+PROJMARK=${1:?usage: run.sh PROJMARK_BINARY [SPEC.json]}
+SPEC=${2:-$here/dataset.json}
+PROJMARK=$(cd "$(dirname "$PROJMARK")" && pwd)/$(basename "$PROJMARK")
+TIMEOUT=${SLURM_TEST_TIMEOUT:-840}
+T0=$(date +%s)
+
+say() { printf '[slurm-test %4ds] %s\n' "$(($(date +%s) - T0))" "$*"; }
+die() {
+  say "FAIL: $*"
+  exit 1
+}
+
+if [ "${SLURM_TEST_NO_INSTALL:-0}" != 1 ]; then sh "$here/install.sh"; fi
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/projmark-slurm.XXXXXX")
+chmod 755 "$WORK"
+SLURM_TEST_DIR=$WORK/slurm
+mkdir -p "$SLURM_TEST_DIR"
+. "$here/slurm_env.sh"
+
+watchdog_pid=""
+cleanup() {
+  status=$?
+  [ -z "$watchdog_pid" ] || kill "$watchdog_pid" 2>/dev/null || true
+  slurm_stop || true
+  if [ "${SLURM_TEST_KEEP:-0}" = 1 ] || [ "$status" -ne 0 ]; then
+    say "work directory kept: $WORK"
+  else
+    rm -rf "$WORK"
+  fi
+  exit "$status"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+# The whole test is bounded: the watchdog interrupts the script, whose EXIT
+# trap then stops the daemons.
+(sleep "$TIMEOUT" && echo "[slurm-test] timeout after ${TIMEOUT}s" >&2 && kill -TERM $$) &
+watchdog_pid=$!
+
+say "starting a private Slurm in $SLURM_TEST_DIR"
+slurm_start || die "Slurm did not start"
+sinfo
+
+# Waits until none of the given job ids is pending or running (one row per
+# array task); fails after $2 seconds.
+wait_jobs() {
+  ids=$1
+  limit=$2
+  t=0
+  while [ "$t" -lt "$limit" ]; do
+    live=$(squeue --noheader --array --jobs="$ids" --states=PENDING,RUNNING,CONFIGURING,COMPLETING,REQUEUED,SUSPENDED \
+      --format='%i %T %r' 2>/dev/null || true)
+    [ -n "$live" ] || return 0
+    sleep 1
+    t=$((t + 1))
+  done
+  squeue --array --jobs="$ids" --states=all >&2 || true
+  die "jobs $ids still active after ${limit}s"
+}
+
+# State word of one job or array task ("12" or "12_3") while Slurm remembers it.
+job_state() { squeue --noheader --array --states=all --jobs="${1%%_*}" --format='%i %T' 2>/dev/null | awk -v id="$1" '$1 == id {print $2}'; }
+
+job_id_of() { # $1 = dataset dir, $2 = kind (shards|merge): the latest such job id
+  awk -v want="\"$2\"" '
+    /"kind":/ {kind = $2; sub(/,$/, "", kind)}
+    /"job_id":/ && kind == want {id = $2; gsub(/[",]/, "", id)}
+    END {print id}' "$1/farm/jobs.json"
+}
+
+# Every file of the reference dataset, and no other, with the same bytes
+# (DIR/farm holds only the farm's scripts, logs and job record).
+compare_datasets() {
+  ref=$1
+  got=$2
+  (cd "$ref" && find . -type f ! -path './farm/*' | LC_ALL=C sort) >"$WORK/ref.files"
+  (cd "$got" && find . -type f ! -path './farm/*' | LC_ALL=C sort) >"$WORK/got.files"
+  if ! cmp -s "$WORK/ref.files" "$WORK/got.files"; then
+    diff "$WORK/ref.files" "$WORK/got.files" | head -20 >&2 || true
+    die "$got does not hold the same files as the single-process run"
+  fi
+  n=0
+  while IFS= read -r f; do
+    cmp -s "$ref/$f" "$got/$f" || die "$got/$f differs from the single-process run"
+    n=$((n + 1))
+  done <"$WORK/ref.files"
+  [ -f "$got/manifest.json" ] || die "$got has no manifest.json"
+  say "identical to the single-process run: $n files, manifest.json included"
+}
+
+print_shard_times() {
+  for log in "$1"/farm/logs/shard-*.out; do
+    [ -f "$log" ] || continue
+    awk -v f="$(basename "$log")" '
+      /projmark-farm: shard .* start/ {s = $5; tag = $3; rc = $9}
+      /projmark-farm: shard .* end/ {e = $5}
+      END {
+        if (s != "" && e != "") printf "  %-28s shard %s  %3d s  (restart %s)\n", f, tag, e - s, rc;
+        else if (s != "") printf "  %-28s shard %s  did not finish (restart %s)\n", f, tag, rc;
+      }' "$log"
+  done
+}
+
+# 1. The single-process reference.
+say "single-process reference run: projmark generate $(basename "$SPEC")"
+t=$(date +%s)
+"$PROJMARK" generate "$SPEC" -o "$WORK/ref" --threads 2 >"$WORK/ref.log" 2>&1 ||
+  { cat "$WORK/ref.log"; die "single-process generate failed"; }
+say "reference done in $(($(date +%s) - t)) s"
+
+# 2. Four shards and the merge job.
+say "farm submit --shards 4"
+"$PROJMARK" farm submit "$SPEC" -o "$WORK/farm4" --shards 4 --cpus 1 --time 00:10:00 ||
+  die "farm submit failed"
+shard_job=$(job_id_of "$WORK/farm4" shards)
+merge_job=$(job_id_of "$WORK/farm4" merge)
+t=$(date +%s)
+wait_jobs "$shard_job,$merge_job" 300
+say "4 shards + merge finished in $(($(date +%s) - t)) s; shard wall times:"
+print_shard_times "$WORK/farm4"
+[ "$(job_state "$merge_job")" = COMPLETED ] ||
+  { cat "$WORK"/farm4/farm/logs/merge-*.out >&2 || true; die "merge job $merge_job: $(job_state "$merge_job")"; }
+"$PROJMARK" farm status "$WORK/farm4"
+compare_datasets "$WORK/ref" "$WORK/farm4"
+
+# 3. Merge refuses a corrupted shard file and a missing one (on copies).
+say "merge must refuse a corrupted and a missing shard file"
+victim=$(cd "$WORK/farm4" && find . -name '*.png' ! -path './farm/*' | LC_ALL=C sort | head -n 1)
+[ -n "$victim" ] || die "no PNG in the dataset to corrupt"
+for mode in corrupt missing; do
+  cp -a "$WORK/farm4" "$WORK/broken-$mode"
+  if [ "$mode" = corrupt ]; then
+    printf 'X' | dd of="$WORK/broken-$mode/$victim" bs=1 seek=100 conv=notrunc 2>/dev/null
+  else
+    rm "$WORK/broken-$mode/$victim"
+  fi
+  set +e
+  "$PROJMARK" farm merge "$WORK/broken-$mode" --spec "$SPEC" --shards 4 >"$WORK/merge-$mode.log" 2>&1
+  rc=$?
+  set -e
+  cat "$WORK/merge-$mode.log"
+  [ "$rc" -eq 2 ] || die "merge of a $mode shard file exited $rc, expected 2"
+  grep -q "$(basename "$victim")" "$WORK/merge-$mode.log" ||
+    die "merge message does not name the $mode file $victim"
+  grep -q "shard [0-9]/4" "$WORK/merge-$mode.log" || die "merge message does not name the shard"
+done
+
+# Waits until task $1 runs and its dataset has at least one finished item
+# record newer than the submission, so that the interruption is mid-run.
+wait_running() {
+  task=$1
+  dir=$2
+  limit=$3
+  t=0
+  while [ "$t" -lt "$limit" ]; do
+    if [ "$(job_state "$task")" = RUNNING ]; then
+      shard=${task##*_}
+      done_items=$("$PROJMARK" farm status "$dir" 2>/dev/null | awk -v s="shard $shard/4:" 'index($0, s) == 1 {print $4}')
+      case "$done_items" in
+        "("0/*|"") ;;
+        *) say "task $task is running with $done_items items"; return 0 ;;
+      esac
+    fi
+    sleep 0.2
+    t=$((t + 1))
+  done
+  die "task $task did not get going within $((limit / 5)) s"
+}
+
+# 4. --requeue: Slurm requeues a running shard; its rerun ends in the same bytes.
+say "farm submit --requeue, then scontrol requeue of a running shard"
+"$PROJMARK" farm submit "$SPEC" -o "$WORK/requeue" --shards 4 --cpus 1 --requeue || die "submit failed"
+shard_job=$(job_id_of "$WORK/requeue" shards)
+merge_job=$(job_id_of "$WORK/requeue" merge)
+wait_running "${shard_job}_0" "$WORK/requeue" 1500
+scontrol requeue "${shard_job}_0" || die "scontrol requeue ${shard_job}_0 failed"
+say "requeued ${shard_job}_0"
+wait_jobs "$shard_job,$merge_job" 400
+print_shard_times "$WORK/requeue"
+grep -q "restart 1" "$WORK"/requeue/farm/logs/shard-"${shard_job}"_0.out ||
+  die "task ${shard_job}_0 did not run a second time"
+[ "$(job_state "$merge_job")" = COMPLETED ] || die "merge job $merge_job: $(job_state "$merge_job")"
+compare_datasets "$WORK/ref" "$WORK/requeue"
+
+# 5. Kill a shard mid-run; the merge must not run; farm resume finishes it.
+say "farm submit, then scancel of a running shard, then farm resume"
+"$PROJMARK" farm submit "$SPEC" -o "$WORK/killed" --shards 4 --cpus 1 || die "submit failed"
+shard_job=$(job_id_of "$WORK/killed" shards)
+merge_job=$(job_id_of "$WORK/killed" merge)
+wait_running "${shard_job}_1" "$WORK/killed" 1500
+# SIGKILL of the generator process, as a crash or an OOM kill would do it,
+# leaving whatever it had half-written; scancel if it cannot be found.
+gen_pid=$(pgrep -f -- "generate .* -o $WORK/killed --shard 1/4" | head -n 1 || true)
+if [ -n "$gen_pid" ]; then
+  kill -KILL "$gen_pid"
+  say "killed the generate process $gen_pid of ${shard_job}_1 mid-run"
+else
+  scancel "${shard_job}_1"
+  say "cancelled ${shard_job}_1 mid-run"
+fi
+wait_jobs "$shard_job,$merge_job" 400
+"$PROJMARK" farm status "$WORK/killed"
+[ ! -f "$WORK/killed/manifest.json" ] || die "a manifest was written although shard 1 was killed"
+set +e
+"$PROJMARK" farm merge "$WORK/killed" >"$WORK/merge-killed.log" 2>&1
+rc=$?
+set -e
+cat "$WORK/merge-killed.log"
+[ "$rc" -eq 2 ] || die "merge of a set with a killed shard exited $rc, expected 2"
+grep -q "shard 1/4" "$WORK/merge-killed.log" || die "merge message does not name shard 1/4"
+"$PROJMARK" farm resume "$WORK/killed" || die "farm resume failed"
+shard_job2=$(job_id_of "$WORK/killed" shards)
+merge_job2=$(job_id_of "$WORK/killed" merge)
+[ "$shard_job2" != "$shard_job" ] || die "resume submitted no shard job"
+t=$(date +%s)
+wait_jobs "$shard_job2,$merge_job2" 300
+say "resumed shard + merge finished in $(($(date +%s) - t)) s"
+print_shard_times "$WORK/killed"
+[ "$(job_state "$merge_job2")" = COMPLETED ] || die "merge job $merge_job2: $(job_state "$merge_job2")"
+"$PROJMARK" farm status "$WORK/killed"
+compare_datasets "$WORK/ref" "$WORK/killed"
+"$PROJMARK" farm resume "$WORK/killed" | grep -q "nothing to resume" || die "a second resume found work"
+
+say "all Slurm checks passed in $(($(date +%s) - T0)) s"
