@@ -1,0 +1,298 @@
+#include "generator/dataset_spec.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "core/error.h"
+#include "renderer/sensor.h"
+
+#ifndef PROJMARK_SOURCE_ASSET_DIR
+#define PROJMARK_SOURCE_ASSET_DIR ""
+#endif
+
+namespace projmark {
+
+double Distribution::sample(Rng& rng) const {
+  switch (kind) {
+    case Kind::Fixed:
+      return a;
+    case Kind::Uniform:
+      return rng.uniform(a, b);
+    case Kind::Choice:
+      return values[rng.below(values.size())];
+  }
+  return a;
+}
+
+double Distribution::minValue() const {
+  if (kind != Kind::Choice) return a;
+  double m = values.front();
+  for (double v : values) m = std::min(m, v);
+  return m;
+}
+
+double Distribution::maxValue() const {
+  if (kind == Kind::Fixed) return a;
+  if (kind == Kind::Uniform) return b;
+  double m = values.front();
+  for (double v : values) m = std::max(m, v);
+  return m;
+}
+
+nlohmann::json Distribution::toJson() const {
+  switch (kind) {
+    case Kind::Fixed:
+      return a;
+    case Kind::Uniform:
+      return {{"range", {a, b}}};
+    case Kind::Choice:
+      return {{"values", values}};
+  }
+  return nullptr;
+}
+
+Distribution parseDistribution(const JsonReader& parent, const std::string& key,
+                               const Distribution& def, NumberRange allowed) {
+  auto m = parent.optionalMember(key);
+  if (!m) return def;
+  if (m->isNumber()) return Distribution::fixed(parent.number(key, allowed));
+  if (!m->isObject())
+    parent.failAt(key, "expected a number, {\"range\": [min, max]} or {\"values\": [...]}, got " +
+                           jsonTypeName(m->json()));
+  Distribution d;
+  if (m->has("range") == m->has("values"))
+    m->fail("expected exactly one of \"range\": [min, max] or \"values\": [...]");
+  if (m->has("range")) {
+    auto r = m->numbers("range", 2, std::nullopt, allowed);
+    if (r[0] > r[1])
+      m->failAt("range",
+                "inverted range: min " + std::to_string(r[0]) + " > max " + std::to_string(r[1]));
+    d = Distribution::uniform(r[0], r[1]);
+  } else {
+    JsonReader arr = m->array("values");
+    if (arr.size() == 0) arr.fail("expected a non-empty array of numbers");
+    std::vector<double> v;
+    for (std::size_t i = 0; i < arr.size(); ++i) v.push_back(arr[i].asNumber(allowed));
+    d = Distribution::choice(std::move(v));
+  }
+  m->finish();
+  return d;
+}
+
+std::filesystem::path builtinAssetDir() {
+  if (const char* env = std::getenv("PROJMARK_ASSET_DIR"); env && *env) return env;
+  return PROJMARK_SOURCE_ASSET_DIR;
+}
+
+std::filesystem::path resolvePartPath(const JsonReader& r, const std::string& key,
+                                      const std::string& value) {
+  if (value.empty()) r.failAt(key, "expected a part name or glTF path, got an empty string");
+  std::filesystem::path asPath(value);
+  std::filesystem::path rel =
+      asPath.is_absolute() ? asPath : std::filesystem::path(r.file()).parent_path() / asPath;
+  if (value.find('/') != std::string::npos || asPath.has_extension()) {
+    if (!std::filesystem::is_regular_file(rel))
+      r.failAt(key, "part file \"" + rel.string() + "\" does not exist");
+    return rel;
+  }
+  std::filesystem::path builtin = builtinAssetDir() / "parts" / (value + ".gltf");
+  if (std::filesystem::is_regular_file(builtin)) return builtin;
+  // NAME_inside / NAME_outside: the part NAME seen from its back or front.
+  for (const std::string suffix : {"_inside", "_outside"})
+    if (value.size() > suffix.size() &&
+        value.compare(value.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      std::filesystem::path base =
+          builtinAssetDir() / "parts" / (value.substr(0, value.size() - suffix.size()) + ".gltf");
+      if (std::filesystem::is_regular_file(base)) return base;
+    }
+  std::string known;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(builtinAssetDir() / "parts", ec))
+    if (e.path().extension() == ".gltf")
+      known += (known.empty() ? "" : ", ") + ("\"" + e.path().stem().string() + "\"");
+  if (!known.empty()) known += " (NAME_inside / NAME_outside: seen from the back / front)";
+  r.failAt(key, "unknown part \"" + value + "\" (expected a glTF path or one of: " +
+                    (known.empty() ? std::string("none found in ") + builtinAssetDir().string()
+                                   : known) +
+                    ")");
+}
+
+bool partSeenFromBack(const std::string& name) {
+  const std::string suffix = "_inside";
+  return name.size() > suffix.size() &&
+         name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+namespace {
+
+constexpr NumberRange kPositive{.min = 0, .exclusiveMin = true};
+constexpr NumberRange kNonNegative{.min = 0};
+
+cv::Size parseSize(const JsonReader& r, const std::string& key, cv::Size def, int maxSide) {
+  auto v = r.numbers(key, 2, std::vector<double>{double(def.width), double(def.height)},
+                     {.min = 1, .max = double(maxSide)});
+  if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+    r.failAt(key, "expected two whole numbers of pixels");
+  return {int(v[0]), int(v[1])};
+}
+
+std::string parseSensorName(const JsonReader& r, const std::string& key) {
+  return r.choice(key, sensorPresetNames(), std::string("zeiss"));
+}
+
+std::vector<double> parseNumberList(const JsonReader& r, const std::string& key,
+                                    std::vector<double> def, NumberRange range) {
+  auto arr = r.optionalArray(key);
+  if (!arr) return def;
+  if (arr->size() == 0) arr->fail("expected a non-empty array of numbers");
+  std::vector<double> out;
+  for (std::size_t i = 0; i < arr->size(); ++i) out.push_back((*arr)[i].asNumber(range));
+  return out;
+}
+
+FrameSession parseSession(const JsonReader& s) {
+  FrameSession f;
+  f.part = s.string("part");
+  f.partPath = resolvePartPath(s, "part", f.part);
+  f.sensor = parseSensorName(s, "sensor");
+  f.poses = static_cast<int>(s.integer("poses", 1, {.min = 1, .max = 10000}));
+  f.exposureMs =
+      parseNumberList(s, "exposure_ms", {250}, {.min = 0, .max = 60000, .exclusiveMin = true});
+  f.tiltDeg = parseNumberList(s, "tilt_deg", {0}, {.min = 0, .max = 60});
+  f.markersPerFrame = static_cast<int>(s.integer("markers_per_frame", 12, {.min = 1, .max = 200}));
+  f.resolutionScale = s.number("resolution_scale", 0.25, {.min = 0.01, .max = 1});
+  s.finish();
+  return f;
+}
+
+std::vector<FrameSession> parseSessions(const JsonReader& root, const std::string& key) {
+  std::vector<FrameSession> out;
+  auto arr = root.optionalArray(key);
+  if (!arr) return out;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    JsonReader s = (*arr)[i];
+    if (!s.isObject()) s.fail("expected a session object {\"part\": ..., \"poses\": ...}");
+    out.push_back(parseSession(s));
+  }
+  return out;
+}
+
+}  // namespace
+
+DatasetSpec parseDatasetSpec(const JsonReader& root) {
+  if (!root.isObject()) root.fail("expected a dataset spec object");
+  DatasetSpec d;
+  d.source = root.json();
+  d.sourceName = root.file();
+  d.name = root.string("name", std::filesystem::path(root.file()).stem().string());
+
+  // The marker: a shape name or a full scenes/marker.h object.
+  JsonReader m = root.member("marker");
+  if (m.isString()) {
+    d.marker.shape = parseMarkerShape(m.asString());
+    if (d.marker.shape == MarkerShape::Template)
+      m.fail("a template marker needs an object with \"template\": PATH");
+  } else if (m.isObject()) {
+    d.marker = parseMarkerSpec(m);
+  } else {
+    m.fail("expected a marker shape name or a marker object, got " + jsonTypeName(m.json()));
+  }
+
+  if (auto e = root.optionalMember("effects"))
+    d.effects = parseEffects(*e);
+  else
+    d.effects = effectPreset("full");
+
+  d.sampleSize = parseSize(root, "sample_size", d.sampleSize, 1024);
+  d.primitiveToBackground = root.number("primitive_to_background", 2.0, {.min = 1.0, .max = 20.0});
+  d.vecSize = parseSize(root, "vec_size", d.vecSize, 256);
+  d.spp = static_cast<int>(root.integer("spp", 16, {.min = 1, .max = 4096}));
+  d.maxDepth = static_cast<int>(root.integer("max_depth", 3, {.min = 1, .max = 16}));
+
+  if (auto p = root.optionalObject("projector")) {
+    cv::Size panel =
+        parseSize(*p, "panel", {d.projector.panelWidth, d.projector.panelHeight}, 16384);
+    d.projector.panelWidth = panel.width;
+    d.projector.panelHeight = panel.height;
+    d.projector.horizontalFovDeg = p->number("horizontal_fov_deg", 40, {.min = 1, .max = 170});
+    d.projector.contrastRatio = p->number("contrast_ratio", 2000, {.min = 1});
+    d.projector.apertureRadiusMm = p->number("aperture_radius_mm", 5, kNonNegative);
+    d.projector.markerLevel = p->number("marker_level", 0.7, {.min = 0.001, .max = 100});
+    p->finish();
+  }
+
+  if (auto v = root.optionalObject("variation")) {
+    Variation& x = d.variation;
+    x.distanceMm = parseDistribution(*v, "distance_mm", x.distanceMm, {.min = 50, .max = 10000});
+    x.rollDeg = parseDistribution(*v, "roll_deg", x.rollDeg, {.min = -180, .max = 180});
+    x.projectorBaselineMm = parseDistribution(*v, "projector_baseline_mm", x.projectorBaselineMm,
+                                              {.min = 0, .max = 5000});
+    x.lamps = parseDistribution(*v, "lamps", x.lamps, {.min = 0, .max = 8});
+    x.lampRadiance = parseDistribution(*v, "lamp_radiance", x.lampRadiance, kNonNegative);
+    x.ambientRadiance = parseDistribution(*v, "ambient_radiance", x.ambientRadiance, kNonNegative);
+    if (v->has("roughness"))
+      x.roughness =
+          parseDistribution(*v, "roughness", Distribution::fixed(0.3), {.min = 0.001, .max = 1});
+    x.f0 = parseDistribution(*v, "f0", x.f0, {.min = 0, .max = 1});
+    v->finish();
+  }
+
+  if (auto p = root.optionalObject("positives")) {
+    PositiveSet& s = d.positives;
+    s.count = static_cast<int>(p->integer("count", 0, {.min = 0, .max = 10000000}));
+    s.part = p->string("part", "plate");
+    if (s.count > 0) s.partPath = resolvePartPath(*p, "part", s.part);
+    s.sensor = parseSensorName(*p, "sensor");
+    s.markersPerFrame =
+        static_cast<int>(p->integer("markers_per_frame", 12, {.min = 1, .max = 400}));
+    s.resolutionScale = p->number("resolution_scale", 0.5, {.min = 0.01, .max = 1});
+    if (p->has("tilt_deg"))
+      s.tiltDeg = parseDistribution(*p, "tilt_deg", Distribution::fixed(0), {.min = 0, .max = 60});
+    if (p->has("exposure_ms"))
+      s.exposureMs = parseDistribution(*p, "exposure_ms", Distribution::fixed(250),
+                                       {.min = 0, .max = 60000, .exclusiveMin = true});
+    s.spareFrames = p->number("spare_frames", 0.1, {.min = 0, .max = 10});
+    p->finish();
+  }
+
+  if (auto n = root.optionalObject("negatives")) {
+    NegativeSet& s = d.negatives;
+    s.count = static_cast<int>(n->integer("count", 0, {.min = 0, .max = 10000000}));
+    if (auto parts = n->optionalArray("parts")) {
+      s.parts.clear();
+      if (parts->size() == 0) parts->fail("expected a non-empty array of part names");
+      for (std::size_t i = 0; i < parts->size(); ++i) {
+        s.parts.push_back((*parts)[i].asString());
+        if (s.count > 0)
+          s.partPaths.push_back(resolvePartPath(*parts, std::to_string(i), s.parts.back()));
+      }
+    } else if (s.count > 0) {
+      for (const auto& p : s.parts) s.partPaths.push_back(resolvePartPath(*n, "parts", p));
+    }
+    s.sensor = parseSensorName(*n, "sensor");
+    s.resolutionScale = n->number("resolution_scale", 0.25, {.min = 0.01, .max = 1});
+    s.exposureMs = parseDistribution(*n, "exposure_ms", s.exposureMs,
+                                     {.min = 0, .max = 60000, .exclusiveMin = true});
+    s.tiltDeg = parseDistribution(*n, "tilt_deg", s.tiltDeg, {.min = 0, .max = 60});
+    s.blackLevel = n->number("black_level", 0.02, {.min = 0, .max = 1});
+    s.spareFrames = n->number("spare_frames", 0.25, {.min = 0, .max = 10});
+    n->finish();
+  }
+
+  d.validation = parseSessions(root, "validation");
+  d.test = parseSessions(root, "test");
+  root.finish();
+
+  if (d.positives.count + d.negatives.count == 0 && d.validation.empty() && d.test.empty())
+    throwInputError(root.file(), "/",
+                    "the spec asks for nothing: set positives.count, "
+                    "negatives.count, validation or test");
+  return d;
+}
+
+DatasetSpec loadDatasetSpec(const std::filesystem::path& file) {
+  JsonDocument doc = JsonDocument::load(file);
+  return parseDatasetSpec(doc.root());
+}
+
+}  // namespace projmark

@@ -1,0 +1,218 @@
+// A dataset spec: what `projmark generate` renders and how it randomises it.
+// Every field, with unit, default and meaning, is listed in
+// docs/dataset-spec.md; this header holds the typed records and the one
+// factory that reads JSON keys (parseDatasetSpec).
+//
+// Top level:
+//
+// | name                    | type          | unit | default      | meaning |
+// |-------------------------|---------------|------|--------------|------------------------------------------|
+// | name                    | string        | -    | file stem    | dataset name (COCO info,
+// manifest)       | | marker                  | object/string | -    | required     |
+// scenes/marker.h spec or a shape name     | | effects                 | string/object | -    |
+// "full"       | renderer/effects.h preset or switches    | | sample_size             | [int, int]
+// | px   | [100, 100]   | positive/negative crop size (w, h)       | | primitive_to_background |
+// number        | -    | 2            | crop side / marker box side (2:1)        | | vec_size |
+// [int, int]    | px   | [24, 24]     | .vec sample size (w, h)                  | | spp | int | -
+// | 16           | samples per pixel                        | | max_depth               | int | -
+// | 3            | path vertices after the camera           | | projector               | object |
+// -    | see below    | projector model and nominal brightness   | | variation               |
+// object        | -    | see below    | scene randomisation (all sets)           | | positives |
+// object        | -    | see below    | positive training crops                  | | negatives |
+// object        | -    | see below    | marker-free training crops               | | validation,
+// test        | [session]     | -    | []           | full frames with several markers         |
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "core/json_reader.h"
+#include "core/rng.h"
+#include "renderer/effects.h"
+#include "scenes/marker.h"
+
+namespace projmark {
+
+// A randomised scalar: a fixed number, {"range": [a, b]} (uniform, a <= b) or
+// {"values": [v1, v2, ...]} (uniform choice).
+struct Distribution {
+  enum class Kind { Fixed, Uniform, Choice };
+  Kind kind = Kind::Fixed;
+  double a = 0, b = 0;         // Fixed: a; Uniform: [a, b]
+  std::vector<double> values;  // Choice
+  static Distribution fixed(double v) { return {Kind::Fixed, v, v, {}}; }
+  static Distribution uniform(double lo, double hi) { return {Kind::Uniform, lo, hi, {}}; }
+  static Distribution choice(std::vector<double> v) { return {Kind::Choice, 0, 0, std::move(v)}; }
+  double sample(Rng& rng) const;
+  double minValue() const;
+  double maxValue() const;
+  nlohmann::json toJson() const;
+};
+
+// Reads key as a Distribution (absent -> def); every value must lie in `allowed`.
+Distribution parseDistribution(const JsonReader& parent, const std::string& key,
+                               const Distribution& def, NumberRange allowed = {});
+
+// Scene randomisation shared by all sets.
+//
+// | name                   | type  | unit | default        | meaning |
+// |------------------------|-------|------|----------------|----------------------------------------------|
+// | distance_mm            | dist  | mm   | range 540-600  | camera working distance to the target
+// point  | | roll_deg               | dist  | deg  | range -5..5    | camera roll about its optical
+// axis           | | projector_baseline_mm  | dist  | mm   | range 200-300  | projector offset
+// beside the camera           | | lamps                  | dist  | -    | values 0,1,2   | number
+// of ceiling area lamps                 | | lamp_radiance          | dist  | W/(m2 sr) | range 0-4
+// | radiance of each lamp (x effect's scale)     | | ambient_radiance       | dist  | W/(m2 sr) |
+// range 0.005-0.03 | dome radiance                         | | roughness              | dist  | -
+// | effect range   | GGX alpha of the part (absent: effect range) | | f0                     | dist
+// | -    | range 0.5-0.7  | metal reflectance at normal incidence        |
+struct Variation {
+  Distribution distanceMm = Distribution::uniform(540, 600);
+  Distribution rollDeg = Distribution::uniform(-5, 5);
+  Distribution projectorBaselineMm = Distribution::uniform(200, 300);
+  Distribution lamps = Distribution::choice({0, 1, 2});
+  Distribution lampRadiance = Distribution::uniform(0, 4);
+  Distribution ambientRadiance = Distribution::uniform(0.005, 0.03);
+  std::optional<Distribution> roughness;  // default: effects.ranges.roughness
+  Distribution f0 = Distribution::uniform(0.5, 0.7);
+};
+
+// The projector model's fixed parameters and its nominal brightness.
+//
+// | name               | type   | unit | default | meaning |
+// |--------------------|--------|------|---------|-------------------------------------------------|
+// | panel              | [w, h] | px   | [1920, 1200] | panel resolution | | horizontal_fov_deg |
+// number | deg  | 40      | full horizontal field of view                   | | contrast_ratio |
+// number | -    | 2000    | full white / full black                         | | aperture_radius_mm
+// | number | mm   | 5       | lens aperture radius (blur on)                  | | fill_factor |
+// number | -    | 0.85    | used when pixelation is off: 1; on: effect range| | marker_level |
+// number | -    | 0.7     | nominal marker radiance as a fraction of the    | | |        |      |
+// | sensor's saturation radiance at its nominal     | |                    |        |      | |
+// exposure (sets the projector power per frame)   |
+struct ProjectorSpec {
+  int panelWidth = 1920;
+  int panelHeight = 1200;
+  double horizontalFovDeg = 40;
+  double contrastRatio = 2000;
+  double apertureRadiusMm = 5;
+  double markerLevel = 0.7;
+};
+
+// positives: single-marker crops.
+//
+// | name              | type   | unit | default          | meaning |
+// |-------------------|--------|------|------------------|---------------------------------------------|
+// | count             | int    | -    | 0                | number of positive samples | | part |
+// string | -    | "plate"          | part name (assets/parts/NAME.gltf) or path  | | sensor |
+// string | -    | "zeiss"          | renderer/sensor.h preset                    | |
+// markers_per_frame | int    | -    | 12               | markers rendered per frame and cropped |
+// | resolution_scale  | number | -    | 0.5              | camera pixels / sensor pixels, same FOV
+// | | tilt_deg          | dist   | deg  | effect range     | camera tilt (perspective effect) | |
+// exposure_ms       | dist   | ms   | effect range     | exposure time (intensity effect) | |
+// spare_frames      | number | -    | 0.1              | extra frames planned, as a fraction, for |
+// |                   |        |      |                  | markers that fall off the part |
+struct PositiveSet {
+  int count = 0;
+  std::string part = "plate";
+  std::filesystem::path partPath;
+  std::string sensor = "zeiss";
+  int markersPerFrame = 12;
+  double resolutionScale = 0.5;
+  std::optional<Distribution> tiltDeg;
+  std::optional<Distribution> exposureMs;
+  double spareFrames = 0.1;
+};
+
+// negatives: marker-free crops (the projector shows a black image).
+//
+// | name             | type     | unit | default                 | meaning |
+// |------------------|----------|------|-------------------------|-----------------------------------------|
+// | count            | int      | -    | 0                       | number of negative crops | |
+// parts            | [string] | -    | ["door_inside", "door_outside"] | parts, one chosen per
+// frame     | | sensor           | string   | -    | "zeiss"                 | sensor preset | |
+// resolution_scale | number   | -    | 0.25                    | camera pixels / sensor pixels | |
+// exposure_ms      | dist     | ms   | values 250, 350, 550    | exposure time (paper Table 4) | |
+// tilt_deg         | dist     | deg  | range 0-30              | camera tilt | | black_level      |
+// number   | -    | 0.02                    | a crop is black (omitted) if its 95th   | | | | | |
+// percentile is <= this x full scale      | | spare_frames     | number   | -    | 0.25 | extra
+// frames for omitted black crops    |
+struct NegativeSet {
+  int count = 0;
+  std::vector<std::string> parts = {"door_inside", "door_outside"};
+  std::vector<std::filesystem::path> partPaths;
+  std::string sensor = "zeiss";
+  double resolutionScale = 0.25;
+  Distribution exposureMs = Distribution::choice({250, 350, 550});
+  Distribution tiltDeg = Distribution::uniform(0, 30);
+  double blackLevel = 0.02;
+  double spareFrames = 0.25;
+};
+
+// One acquisition session of a validation or test set (paper Table 4): every
+// combination of pose x exposure x tilt is one frame.
+//
+// | name              | type     | unit | default   | meaning |
+// |-------------------|----------|------|-----------|----------------------------------------------|
+// | part              | string   | -    | required  | part name or glTF path | | sensor | string |
+// -    | "zeiss"   | sensor preset                                | | poses             | int | -
+// | 1         | number of camera poses (drawn from the seed) | | exposure_ms       | [number] | ms
+// | [250]     | exposure times                               | | tilt_deg          | [number] | deg
+// | [0]       | camera tilts                                 | | markers_per_frame | int      | -
+// | 12        | markers placed region-specifically           | | resolution_scale  | number   | -
+// | 0.25      | camera pixels / sensor pixels                |
+struct FrameSession {
+  std::string part;
+  std::filesystem::path partPath;
+  std::string sensor = "zeiss";
+  int poses = 1;
+  std::vector<double> exposureMs = {250};
+  std::vector<double> tiltDeg = {0};
+  int markersPerFrame = 12;
+  double resolutionScale = 0.25;
+  int frames() const { return poses * static_cast<int>(exposureMs.size() * tiltDeg.size()); }
+};
+
+struct DatasetSpec {
+  std::string name;
+  MarkerSpec marker;
+  EffectSwitches effects;
+  cv::Size sampleSize{100, 100};
+  double primitiveToBackground = 2.0;
+  cv::Size vecSize{24, 24};
+  int spp = 16;
+  int maxDepth = 3;
+  ProjectorSpec projector;
+  Variation variation;
+  PositiveSet positives;
+  NegativeSet negatives;
+  std::vector<FrameSession> validation;
+  std::vector<FrameSession> test;
+  nlohmann::json source;   // the spec as written (for the manifest)
+  std::string sourceName;  // file name the spec was read from
+};
+
+// The only code that reads dataset-spec keys. Throws InputError naming the
+// file, the JSON path and what was expected; unknown fields are rejected.
+DatasetSpec parseDatasetSpec(const JsonReader& root);
+DatasetSpec loadDatasetSpec(const std::filesystem::path& file);
+
+// Resolves a part name: an existing path (relative to the spec's folder), or
+// a built-in part assets/parts/NAME.gltf (PROJMARK_ASSET_DIR environment
+// variable, else the source tree's assets/). Throws InputError at `where`.
+std::filesystem::path resolvePartPath(const JsonReader& r, const std::string& key,
+                                      const std::string& value);
+
+// The folder holding parts/NAME.gltf.
+std::filesystem::path builtinAssetDir();
+
+// A part named NAME_inside is seen from its back (-z of the glTF, e.g. the
+// door's inner panel), any other from its front (+z).
+bool partSeenFromBack(const std::string& name);
+
+}  // namespace projmark

@@ -1,0 +1,94 @@
+#include "generator/dataset_spec.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace projmark {
+namespace {
+
+std::string partFile() {
+  auto p = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "dataset_spec_test" / "part.gltf";
+  writeFileAtomic(p, "{}");
+  return p.string();
+}
+
+DatasetSpec parse(const std::string& text) {
+  JsonDocument doc = JsonDocument::parse(text, "spec.json");
+  return parseDatasetSpec(doc.root());
+}
+
+std::string errorOf(const std::string& text) {
+  try {
+    parse(text);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DatasetSpec, DefaultsAndFields) {
+  std::string part = partFile();
+  DatasetSpec d = parse(R"({"name": "t", "marker": "circle", "effects": "reduced",
+    "positives": {"count": 40, "part": ")" +
+                        part + R"(", "tilt_deg": {"range": [0, 30]}},
+    "negatives": {"count": 80, "parts": [")" +
+                        part + R"("], "exposure_ms": {"values": [250, 350]}},
+    "validation": [{"part": ")" +
+                        part + R"(", "poses": 5, "tilt_deg": [0, 15]}]})");
+  EXPECT_EQ(d.name, "t");
+  EXPECT_EQ(d.marker.shape, MarkerShape::Circle);
+  EXPECT_EQ(d.effects.preset, "reduced");
+  EXPECT_EQ(d.sampleSize, cv::Size(100, 100));
+  EXPECT_EQ(d.vecSize, cv::Size(24, 24));
+  EXPECT_DOUBLE_EQ(d.primitiveToBackground, 2.0);
+  EXPECT_EQ(d.positives.count, 40);
+  ASSERT_TRUE(d.positives.tiltDeg.has_value());
+  EXPECT_EQ(d.positives.tiltDeg->kind, Distribution::Kind::Uniform);
+  EXPECT_DOUBLE_EQ(d.positives.tiltDeg->maxValue(), 30);
+  EXPECT_EQ(d.negatives.exposureMs.values, (std::vector<double>{250, 350}));
+  ASSERT_EQ(d.validation.size(), 1u);
+  EXPECT_EQ(d.validation[0].frames(), 10);
+  EXPECT_EQ(d.validation[0].exposureMs, std::vector<double>{250});
+}
+
+TEST(DatasetSpec, DistributionsSampleInsideTheirSupport) {
+  Rng rng{7};
+  Distribution u = Distribution::uniform(2, 3), c = Distribution::choice({1, 5});
+  for (int i = 0; i < 100; ++i) {
+    double a = u.sample(rng), b = c.sample(rng);
+    EXPECT_GE(a, 2);
+    EXPECT_LT(a, 3);
+    EXPECT_TRUE(b == 1 || b == 5);
+  }
+  EXPECT_DOUBLE_EQ(Distribution::fixed(4).sample(rng), 4);
+}
+
+TEST(DatasetSpec, BadSpecsNameTheFieldAndWhatWasExpected) {
+  std::string part = partFile();
+  std::string e =
+      errorOf(R"({"marker": "hexagon", "positives": {"count": 1, "part": ")" + part + "\"}}");
+  EXPECT_NE(e.find("hexagon"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "positives": {"count": -5}})");
+  EXPECT_NE(e.find("spec.json: /positives/count"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "positives": {"count": 1, "part": ")" + part +
+              R"(", "tilt_deg": {"range": [30, 0]}}})");
+  EXPECT_NE(e.find("/positives/tilt_deg/range"), std::string::npos) << e;
+  EXPECT_NE(e.find("inverted"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "positivs": {"count": 1}})");
+  EXPECT_NE(e.find("/positivs"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown field"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "positives": {"count": 3, "part": "no_such_part"}})");
+  EXPECT_NE(e.find("/positives/part"), std::string::npos) << e;
+  EXPECT_NE(e.find("no_such_part"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square"})");
+  EXPECT_NE(e.find("asks for nothing"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "test": [{"part": ")" + part + R"(", "sensor": "webcam"}]})");
+  EXPECT_NE(e.find("/test/0/sensor"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace projmark

@@ -1,0 +1,369 @@
+#include "generator/dataset_writer.h"
+
+#include <algorithm>
+#include <map>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "core/sha256.h"
+#include "core/vec_file.h"
+
+#ifndef PROJMARK_VERSION
+#define PROJMARK_VERSION "unknown"
+#endif
+
+namespace projmark {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kPlanFormat = "projmark-dataset-plan/1";
+
+SetKind setFromName(const std::string& s) {
+  for (SetKind k : {SetKind::Positives, SetKind::Negatives, SetKind::Validation, SetKind::Test})
+    if (s == setName(k)) return k;
+  throw std::runtime_error("plan.json: unknown set \"" + s + "\"");
+}
+
+}  // namespace
+
+std::string writePngAtomic(const fs::path& path, const cv::Mat& image) {
+  std::vector<uchar> buf;
+  // Fixed compression level: the bytes (and so the checksums) do not depend
+  // on OpenCV's default.
+  if (!cv::imencode(".png", image, buf, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+    throw std::runtime_error("cannot encode PNG " + path.string());
+  std::string_view bytes(reinterpret_cast<const char*>(buf.data()), buf.size());
+  writeFileAtomic(path, bytes);
+  return sha256Hex(bytes);
+}
+
+nlohmann::json makePlanJson(const DatasetSpec& spec, std::uint64_t seed,
+                            const std::vector<WorkItem>& plan) {
+  nlohmann::json items = nlohmann::json::array();
+  for (const WorkItem& w : plan)
+    items.push_back({setName(w.set), w.index, w.session, w.pose, w.exposureMs, w.tiltDeg});
+  return {{"format", kPlanFormat},
+          {"projmark_version", PROJMARK_VERSION},
+          {"name", spec.name},
+          {"seed", seed},
+          {"category", markerShapeName(spec.marker.shape)},
+          {"preset", spec.effects.preset},
+          {"counts", {{"positives", spec.positives.count}, {"negatives", spec.negatives.count}}},
+          {"sample_size", {spec.sampleSize.width, spec.sampleSize.height}},
+          {"vec_size", {spec.vecSize.width, spec.vecSize.height}},
+          {"spec", spec.source},
+          {"items", items}};
+}
+
+std::vector<WorkItem> planFromJson(const nlohmann::json& j) {
+  std::vector<WorkItem> plan;
+  for (const auto& row : j.at("items")) {
+    WorkItem w;
+    w.set = setFromName(row.at(0).get<std::string>());
+    w.index = row.at(1).get<int>();
+    w.session = row.at(2).get<int>();
+    w.pose = row.at(3).get<int>();
+    w.exposureMs = row.at(4).get<double>();
+    w.tiltDeg = row.at(5).get<double>();
+    w.ordinal = static_cast<int>(plan.size());
+    plan.push_back(w);
+  }
+  return plan;
+}
+
+void writeOrCheckPlan(const fs::path& dir, const nlohmann::json& planJson) {
+  fs::path p = dir / "plan.json";
+  std::string text = dumpJson(planJson);
+  std::error_code ec;
+  if (fs::exists(p, ec)) {
+    if (readFile(p) != text)
+      throw InputError(p.string() +
+                       ": the output directory holds a different dataset (spec, seed or projmark "
+                       "version differ); use a new directory or remove it");
+    return;
+  }
+  writeFileAtomic(p, text);
+}
+
+std::vector<WorkItem> incompleteItems(const fs::path& dir, const std::vector<WorkItem>& plan) {
+  std::vector<WorkItem> out;
+  for (const WorkItem& w : plan)
+    if (!readCompleteRecord(dir, w)) out.push_back(w);
+  return out;
+}
+
+nlohmann::json cocoFromRecords(const std::vector<nlohmann::json>& records,
+                               const std::string& categoryName, const std::string& datasetName,
+                               const std::string& setLabel) {
+  nlohmann::json images = nlohmann::json::array(), annotations = nlohmann::json::array();
+  int imageId = 0, annId = 0;
+  for (const auto& r : records) {
+    const auto& f = r.at("frame");
+    ++imageId;
+    images.push_back({{"id", imageId},
+                      {"file_name", f.at("file_name")},
+                      {"width", f.at("width")},
+                      {"height", f.at("height")},
+                      {"attributes", f.at("attributes")}});
+    for (const auto& a : f.at("annotations")) {
+      const auto& b = a.at("bbox");
+      annotations.push_back(
+          {{"id", ++annId},
+           {"image_id", imageId},
+           {"category_id", 1},
+           {"bbox", b},
+           {"area", b.at(2).get<int>() * b.at(3).get<int>()},
+           {"iscrowd", 0},
+           {"attributes", {{"exposure", a.at("exposure")}, {"marker_id", a.at("marker_id")}}}});
+    }
+  }
+  return {{"info",
+           {{"description", datasetName + " " + setLabel + " set"},
+            {"version", PROJMARK_VERSION},
+            {"contributor", "projmark generate"}}},
+          {"categories", {{{"id", 1}, {"name", categoryName}}}},
+          {"images", images},
+          {"annotations", annotations}};
+}
+
+cv::Mat contactSheet(const std::vector<cv::Mat>& tiles, cv::Size tile, int columns) {
+  constexpr int kGap = 2;
+  int n = static_cast<int>(tiles.size());
+  int rows = std::max(1, (n + columns - 1) / columns);
+  cv::Mat sheet(rows * (tile.height + kGap) + kGap, columns * (tile.width + kGap) + kGap, CV_8UC1,
+                cv::Scalar(128));
+  for (int i = 0; i < n; ++i) {
+    cv::Mat t = tiles[i];
+    if (t.depth() == CV_16U) t.convertTo(t, CV_8U, 1.0 / 257.0);
+    cv::Mat fitted;
+    cv::resize(t, fitted, tile, 0, 0, cv::INTER_AREA);
+    int r = i / columns, c = i % columns;
+    fitted.copyTo(sheet(cv::Rect(kGap + c * (tile.width + kGap), kGap + r * (tile.height + kGap),
+                                 tile.width, tile.height)));
+  }
+  return sheet;
+}
+
+cv::Mat vecSample(const cv::Mat& crop, cv::Size vecSize) {
+  cv::Mat out;
+  bool shrink = crop.cols >= vecSize.width && crop.rows >= vecSize.height;
+  cv::resize(crop, out, vecSize, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return out;
+}
+
+namespace {
+
+cv::Mat readGrey8(const fs::path& p) {
+  cv::Mat m = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
+  if (m.empty()) throw std::runtime_error("cannot read image " + p.string());
+  if (m.channels() != 1) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  return m;
+}
+
+// Every file under dir (relative, generic form), except the manifest and
+// temporary files, sorted.
+std::vector<std::string> listFiles(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::string rel = e.path().lexically_relative(dir).generic_string();
+    if (rel == "manifest.json" || e.path().filename().string().rfind(".", 0) == 0) continue;
+    out.push_back(rel);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+MergeSummary mergeDataset(const fs::path& dir) {
+  fs::path planPath = dir / "plan.json";
+  nlohmann::json planJson;
+  try {
+    planJson = nlohmann::json::parse(readFile(planPath));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(planPath.string() + ": not a dataset plan (" + e.what() + ")");
+  }
+  if (planJson.value("format", "") != kPlanFormat)
+    throw InputError(planPath.string() + ": /format: expected \"" + kPlanFormat + "\"");
+  std::vector<WorkItem> plan = planFromJson(planJson);
+
+  std::vector<nlohmann::json> records;
+  std::vector<WorkItem> missing;
+  for (const WorkItem& w : plan) {
+    auto r = readCompleteRecord(dir, w);
+    if (!r)
+      missing.push_back(w);
+    else
+      records.push_back(std::move(*r));
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (std::size_t i = 0; i < missing.size() && i < 5; ++i)
+      list += std::string(i ? ", " : "") + setName(missing[i].set) + " " +
+              std::to_string(missing[i].index);
+    throw std::runtime_error(dir.string() + ": " + std::to_string(missing.size()) + " of " +
+                             std::to_string(plan.size()) + " items are not complete (" + list +
+                             (missing.size() > 5 ? ", ..." : "") +
+                             "); run the missing shards first");
+  }
+
+  MergeSummary sum;
+  const int wantPos = planJson.at("counts").at("positives").get<int>();
+  const int wantNeg = planJson.at("counts").at("negatives").get<int>();
+  const cv::Size sample(planJson.at("sample_size").at(0).get<int>(),
+                        planJson.at("sample_size").at(1).get<int>());
+  const cv::Size vecSize(planJson.at("vec_size").at(0).get<int>(),
+                         planJson.at("vec_size").at(1).get<int>());
+  const std::string category = planJson.at("category").get<std::string>();
+  const std::string name = planJson.at("name").get<std::string>();
+  const std::uint64_t seed = planJson.at("seed").get<std::uint64_t>();
+
+  // Positives and negatives in item order, the first `count` of each.
+  std::vector<nlohmann::json> pos, neg;
+  std::vector<nlohmann::json> val, test;
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const auto& r = records[i];
+    switch (plan[i].set) {
+      case SetKind::Positives:
+        for (const auto& p : r.at("positives"))
+          if (static_cast<int>(pos.size()) < wantPos) pos.push_back(p);
+        break;
+      case SetKind::Negatives:
+        for (const auto& n : r.at("negatives"))
+          if (static_cast<int>(neg.size()) < wantNeg) neg.push_back(n);
+        break;
+      case SetKind::Validation:
+        val.push_back(r);
+        break;
+      case SetKind::Test:
+        test.push_back(r);
+        break;
+    }
+  }
+  sum.positives = static_cast<int>(pos.size());
+  sum.negatives = static_cast<int>(neg.size());
+  sum.positivesShort = wantPos - sum.positives;
+  sum.negativesShort = wantNeg - sum.negatives;
+  sum.validationFrames = static_cast<int>(val.size());
+  sum.testFrames = static_cast<int>(test.size());
+
+  std::vector<cv::Mat> posImages, negImages;
+  if (!pos.empty()) {
+    std::vector<InfoEntry> info;
+    VecWriter vec(dir / "train" / "positives.vec", vecSize.width, vecSize.height);
+    nlohmann::json images = nlohmann::json::array(), anns = nlohmann::json::array();
+    int id = 0;
+    for (const auto& p : pos) {
+      fs::path file = dir / p.at("file").get<std::string>();
+      cv::Mat img = readGrey8(file);
+      posImages.push_back(img);
+      // The object is the whole crop: the marker with its background at the
+      // primitive-to-background ratio (paper Sect. 3.3), as the .vec holds it.
+      info.push_back({file, {cv::Rect(0, 0, img.cols, img.rows)}});
+      vec.add(vecSample(img, vecSize));
+      ++id;
+      fs::path rel = fs::path(p.at("file").get<std::string>()).lexically_relative("train");
+      images.push_back({{"id", id},
+                        {"file_name", rel.generic_string()},
+                        {"width", img.cols},
+                        {"height", img.rows},
+                        {"attributes", p.at("attributes")}});
+      const auto& b = p.at("bbox");
+      anns.push_back({{"id", id},
+                      {"image_id", id},
+                      {"category_id", 1},
+                      {"bbox", b},
+                      {"area", b.at(2).get<double>() * b.at(3).get<double>()},
+                      {"iscrowd", 0},
+                      {"attributes", {{"exposure", p.at("exposure")}}}});
+    }
+    writeInfoFile(dir / "train" / "info.dat", info);
+    vec.commit();
+    nlohmann::json coco = {
+        {"info", {{"description", name + " positive crops"}, {"version", PROJMARK_VERSION}}},
+        {"categories", {{{"id", 1}, {"name", category}}}},
+        {"images", images},
+        {"annotations", anns}};
+    writeFileAtomic(dir / "train" / "positives.json", dumpJson(coco));
+  }
+  if (!neg.empty()) {
+    std::vector<fs::path> bg;
+    for (const auto& n : neg) {
+      fs::path file = dir / n.at("file").get<std::string>();
+      bg.push_back(file);
+      negImages.push_back(readGrey8(file));
+    }
+    writeBackgroundList(dir / "train" / "bg.txt", bg);
+  }
+  for (auto [records2, folder, label, markers] :
+       {std::tuple{&val, "val", "validation", &sum.validationMarkers},
+        std::tuple{&test, "test", "test", &sum.testMarkers}}) {
+    if (records2->empty()) continue;
+    nlohmann::json coco = cocoFromRecords(*records2, category, name, label);
+    *markers = static_cast<int>(coco.at("annotations").size());
+    writeFileAtomic(dir / folder / "annotations.json", dumpJson(coco));
+    std::vector<InfoEntry> info;
+    for (const auto& r : *records2) {
+      InfoEntry e;
+      e.image = dir / folder / r.at("frame").at("file_name").get<std::string>();
+      for (const auto& a : r.at("frame").at("annotations")) {
+        const auto& b = a.at("bbox");
+        e.boxes.emplace_back(b.at(0).get<int>(), b.at(1).get<int>(), b.at(2).get<int>(),
+                             b.at(3).get<int>());
+      }
+      // info.dat cannot express an image without objects.
+      if (!e.boxes.empty()) info.push_back(std::move(e));
+    }
+    if (!info.empty()) writeInfoFile(dir / folder / "info.dat", info);
+  }
+
+  // Contact sheet: up to 24 random positives, then up to 24 random negatives.
+  {
+    Rng rng{seed, 0xC0117AC7ull};
+    auto pick = [&](const std::vector<cv::Mat>& from, std::vector<cv::Mat>& to) {
+      std::vector<std::size_t> idx(from.size());
+      for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+      for (std::size_t i = 0; i + 1 < idx.size(); ++i)
+        std::swap(idx[i], idx[i + rng.below(idx.size() - i)]);
+      for (std::size_t i = 0; i < idx.size() && i < 24; ++i) to.push_back(from[idx[i]]);
+    };
+    std::vector<cv::Mat> tiles;
+    pick(posImages, tiles);
+    // Start the negatives on a fresh row.
+    while (tiles.size() % 8) tiles.push_back(cv::Mat(sample, CV_8UC1, cv::Scalar(128)));
+    pick(negImages, tiles);
+    if (!tiles.empty()) writePngAtomic(dir / "contact_sheet.png", contactSheet(tiles, sample, 8));
+  }
+
+  nlohmann::json files = nlohmann::json::object();
+  for (const std::string& rel : listFiles(dir)) files[rel] = sha256File(dir / rel);
+  nlohmann::json manifest = {
+      {"format", "projmark-dataset-manifest/1"},
+      {"projmark_version", planJson.at("projmark_version")},
+      {"name", name},
+      {"seed", seed},
+      {"spec", planJson.at("spec")},
+      {"counts",
+       {{"positives", sum.positives},
+        {"negatives", sum.negatives},
+        {"validation_frames", sum.validationFrames},
+        {"validation_markers", sum.validationMarkers},
+        {"test_frames", sum.testFrames},
+        {"test_markers", sum.testMarkers}}},
+      {"shortfall", {{"positives", sum.positivesShort}, {"negatives", sum.negativesShort}}},
+      {"items", plan.size()},
+      {"files", files}};
+  writeFileAtomic(dir / "manifest.json", dumpJson(manifest));
+  return sum;
+}
+
+}  // namespace projmark

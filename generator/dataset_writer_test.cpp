@@ -1,0 +1,167 @@
+#include "generator/dataset_writer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/sha256.h"
+#include "core/vec_file.h"
+
+namespace projmark {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A dataset directory with hand-made item records (no rendering): 2
+// positive frames of 2 crops, 1 negative frame of 3 tiles, 2 test frames.
+struct FakeDataset {
+  fs::path dir;
+  std::vector<WorkItem> plan;
+  explicit FakeDataset(const std::string& name) {
+    dir = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "dataset_writer_test" / name;
+    fs::remove_all(dir);
+    DatasetSpec spec;
+    spec.name = "fake";
+    spec.positives.count = 3;  // one crop more than asked is produced
+    spec.positives.markersPerFrame = 2;
+    spec.positives.spareFrames = 0;
+    spec.negatives.count = 3;
+    spec.negatives.spareFrames = 0;
+    spec.source = {{"marker", "square"}};
+    FrameSession s;
+    s.poses = 2;
+    spec.test.push_back(s);
+    plan.push_back({SetKind::Positives, 0, 0});
+    plan.push_back({SetKind::Positives, 1, 1});
+    plan.push_back({SetKind::Negatives, 0, 2});
+    WorkItem t0{SetKind::Test, 0, 3}, t1{SetKind::Test, 1, 4};
+    t0.session = t1.session = 0;
+    t0.pose = 0;
+    t1.pose = 1;
+    plan.push_back(t0);
+    plan.push_back(t1);
+    writeOrCheckPlan(dir, makePlanJson(spec, 5, plan));
+  }
+  void writeItem(const WorkItem& w) {
+    nlohmann::json rec = {
+        {"set", setName(w.set)}, {"index", w.index}, {"files", nlohmann::json::object()}};
+    auto img = [&](const std::string& rel, int value, cv::Size size) {
+      cv::Mat m(size, CV_8UC1, cv::Scalar(value));
+      cv::circle(m, {size.width / 2, size.height / 2}, size.width / 4, cv::Scalar(255), -1);
+      rec["files"][rel] = writePngAtomic(dir / rel, m);
+    };
+    if (w.set == SetKind::Positives) {
+      rec["positives"] = nlohmann::json::array();
+      for (int k = 0; k < 2; ++k) {
+        std::string rel =
+            "train/pos/p00000" + std::to_string(w.index) + "_0" + std::to_string(k) + ".png";
+        img(rel, 10 * k + w.index, {100, 100});
+        rec["positives"].push_back({{"file", rel},
+                                    {"bbox", {25, 25, 50, 50}},
+                                    {"exposure", "normal"},
+                                    {"attributes", {{"tilt_deg", 3}}}});
+      }
+    } else if (w.set == SetKind::Negatives) {
+      rec["negatives"] = nlohmann::json::array();
+      for (int k = 0; k < 3; ++k) {
+        std::string rel = "train/neg/n000000_00" + std::to_string(k) + ".png";
+        img(rel, 40 + k, {100, 100});
+        rec["negatives"].push_back({{"file", rel}});
+      }
+    } else {
+      std::string rel = "images/00000" + std::to_string(w.index) + ".png";
+      img("test/" + rel, 30, {160, 120});
+      nlohmann::json anns = nlohmann::json::array();
+      for (int k = 0; k <= w.index; ++k)
+        anns.push_back({{"bbox", {10 + 40 * k, 20, 12, 14}},
+                        {"exposure", k ? "overexposed" : "normal"},
+                        {"marker_id", k}});
+      rec["frame"] = {{"file_name", rel},
+                      {"width", 160},
+                      {"height", 120},
+                      {"attributes", {{"part", "plate"}, {"exposure_ms", 250}, {"pose", w.pose}}},
+                      {"annotations", anns}};
+    }
+    writeFileAtomic(dir / recordPath(w), dumpJson(rec));
+  }
+};
+
+TEST(DatasetWriter, RefusesToMergeAnIncompletePlan) {
+  FakeDataset d("incomplete");
+  for (std::size_t i = 0; i + 1 < d.plan.size(); ++i) d.writeItem(d.plan[i]);
+  EXPECT_EQ(incompleteItems(d.dir, d.plan).size(), 1u);
+  EXPECT_THROW(mergeDataset(d.dir), std::runtime_error);
+  EXPECT_FALSE(fs::exists(d.dir / "manifest.json"));
+}
+
+TEST(DatasetWriter, MergeWritesListsVecCocoAndManifest) {
+  FakeDataset d("complete");
+  for (const auto& w : d.plan) d.writeItem(w);
+  MergeSummary s = mergeDataset(d.dir);
+  EXPECT_EQ(s.positives, 3);
+  EXPECT_EQ(s.negatives, 3);
+  EXPECT_EQ(s.testFrames, 2);
+  EXPECT_EQ(s.testMarkers, 3);
+
+  // info.dat: the first three crops in item order, each box the whole crop.
+  auto info = readInfoFile(d.dir / "train/info.dat");
+  ASSERT_EQ(info.size(), 3u);
+  EXPECT_EQ(info[2].image.filename(), "p000001_00.png");
+  EXPECT_EQ(info[0].boxes.at(0), cv::Rect(0, 0, 100, 100));
+  // .vec: 24 x 24 samples equal to the crops resized as createsamples does.
+  auto vec = readVecFile(d.dir / "train/positives.vec", 24, 24);
+  ASSERT_EQ(vec.size(), 3u);
+  cv::Mat crop = cv::imread((d.dir / "train/pos/p000001_00.png").string(), cv::IMREAD_GRAYSCALE);
+  EXPECT_EQ(cv::norm(vec[2], vecSample(crop, {24, 24}), cv::NORM_INF), 0.0);
+  auto bg = readBackgroundList(d.dir / "train/bg.txt");
+  EXPECT_EQ(bg.size(), 3u);
+
+  // COCO boxes equal the test info.dat boxes, image by image.
+  auto coco = nlohmann::json::parse(readFile(d.dir / "test/annotations.json"));
+  auto testInfo = readInfoFile(d.dir / "test/info.dat");
+  ASSERT_EQ(coco["images"].size(), 2u);
+  ASSERT_EQ(testInfo.size(), 2u);
+  EXPECT_EQ(coco["images"][0]["file_name"], "images/000000.png");
+  EXPECT_EQ(coco["categories"][0]["name"], "square");
+  std::size_t a = 0;
+  for (std::size_t i = 0; i < testInfo.size(); ++i)
+    for (const cv::Rect& r : testInfo[i].boxes) {
+      const auto& ann = coco["annotations"][a++];
+      EXPECT_EQ(ann["image_id"], static_cast<int>(i + 1));
+      EXPECT_EQ(ann["bbox"], nlohmann::json({r.x, r.y, r.width, r.height}));
+      EXPECT_EQ(ann["area"], r.width * r.height);
+    }
+  EXPECT_EQ(a, coco["annotations"].size());
+  EXPECT_EQ(coco["annotations"][2]["attributes"]["exposure"], "overexposed");
+
+  // Manifest: a checksum of every file.
+  auto manifest = nlohmann::json::parse(readFile(d.dir / "manifest.json"));
+  EXPECT_EQ(manifest["seed"], 5);
+  EXPECT_EQ(manifest["counts"]["positives"], 3);
+  for (const char* f :
+       {"train/info.dat", "train/positives.vec", "train/bg.txt", "test/annotations.json",
+        "contact_sheet.png", "plan.json", "items/test/000001.json"}) {
+    ASSERT_TRUE(manifest["files"].contains(f)) << f;
+    EXPECT_EQ(manifest["files"][f], sha256File(d.dir / f)) << f;
+  }
+  // Merging again gives the same bytes.
+  std::string before = readFile(d.dir / "manifest.json");
+  mergeDataset(d.dir);
+  EXPECT_EQ(readFile(d.dir / "manifest.json"), before);
+}
+
+TEST(DatasetWriter, PlanOfAnotherDatasetIsRefused) {
+  FakeDataset d("other");
+  DatasetSpec other;
+  other.positives.count = 1;
+  EXPECT_THROW(writeOrCheckPlan(d.dir, makePlanJson(other, 5, buildPlan(other))), InputError);
+}
+
+}  // namespace
+}  // namespace projmark

@@ -1,0 +1,695 @@
+#include "generator/frame_builder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "generator/dataset_writer.h"
+#include "renderer/effects.h"
+#include "renderer/projection.h"
+
+namespace projmark {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// Stream tags: different random streams of one item never share a key.
+constexpr std::uint64_t kTagFrame = 0x4652414D45ull;  // "FRAME"
+constexpr std::uint64_t kTagPose = 0x504F5345ull;     // "POSE"
+constexpr std::uint64_t kTagRender = 0x52454E44ull;   // "REND"
+constexpr std::uint64_t kTagSensor = 0x53454E53ull;   // "SENS"
+constexpr std::uint64_t kTagProbe = 0x50524F42ull;    // "PROB"
+
+double round4(double v) {
+  return std::round(v * 1e4) / 1e4;
+}
+
+// Camera-style frame: columns x right, y down, z forward.
+Eigen::Matrix3d frameFromForward(const Eigen::Vector3d& forward, const Eigen::Vector3d& rightHint) {
+  Eigen::Vector3d z = forward.normalized();
+  Eigen::Vector3d x = rightHint - rightHint.dot(z) * z;
+  if (x.norm() < 1e-9) x = z.unitOrthogonal();
+  x.normalize();
+  Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d m;
+  m.col(0) = x;
+  m.col(1) = y;
+  m.col(2) = z;
+  return m;
+}
+
+struct PartAxes {
+  int thin = 2, major = 0, minor = 1;  // indices of the bounding box axes
+};
+
+PartAxes partAxes(const Eigen::AlignedBox3d& b) {
+  Eigen::Vector3d e = b.sizes();
+  PartAxes a;
+  std::array<int, 3> idx = {0, 1, 2};
+  std::sort(idx.begin(), idx.end(), [&](int i, int j) { return e[i] < e[j]; });
+  a.thin = idx[0];
+  a.minor = idx[1];
+  a.major = idx[2];
+  return a;
+}
+
+struct Target {
+  Eigen::Vector3d point, normal;
+  bool found = false;
+};
+
+// A point on the part seen from its +thin side (or -thin side if `back`).
+Target findTarget(const LoadedPart& part, Rng& rng, bool back) {
+  const auto& b = part.bounds;
+  PartAxes ax = partAxes(b);
+  Eigen::Vector3d lo = b.min(), hi = b.max(), size = b.sizes();
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    // Later attempts widen the search from the central 70% to the whole part.
+    double spread = attempt < 32 ? 0.7 : 0.95;
+    Eigen::Vector3d o = b.center();
+    o[ax.major] += (rng.uniform() - 0.5) * spread * size[ax.major];
+    o[ax.minor] += (rng.uniform() - 0.5) * spread * size[ax.minor];
+    Eigen::Vector3d dir = Eigen::Vector3d::Zero();
+    if (!back) {
+      o[ax.thin] = hi[ax.thin] + 0.1;
+      dir[ax.thin] = -1;
+    } else {
+      o[ax.thin] = lo[ax.thin] - 0.1;
+      dir[ax.thin] = 1;
+    }
+    Ray r;
+    r.origin = o;
+    r.direction = dir;
+    auto hit = part.geometry->intersect(r);
+    if (!hit) continue;
+    // Facing the viewing side within 45 degrees: a usable view.
+    if (-hit->geometricNormal.dot(dir) < std::cos(45 * kDeg)) continue;
+    return {hit->position, hit->geometricNormal, true};
+  }
+  return {};
+}
+
+// The marker site check of region-specific projection: the marker's centre
+// and corners land on one flat, camera-visible piece of the part.
+bool markerSiteOk(const ProjectorModel& proj, const CameraModel& cam, const SceneGeometry& geo,
+                  const Eigen::Vector2d& q, double radiusPx, int marginPx,
+                  Eigen::Vector3d* centre = nullptr) {
+  if (!insidePanel(proj, q + Eigen::Vector2d(radiusPx, radiusPx)) ||
+      !insidePanel(proj, q - Eigen::Vector2d(radiusPx, radiusPx)))
+    return false;
+  auto h0 = geo.intersect(panelRay(proj, q));
+  if (!h0) return false;
+  const Eigen::Vector3d n0 = h0->geometricNormal;
+  for (auto [dx, dy] : {std::pair{1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
+    auto h = geo.intersect(panelRay(proj, q + Eigen::Vector2d(dx * radiusPx, dy * radiusPx)));
+    if (!h || h->part != h0->part) return false;
+    if (h->geometricNormal.dot(n0) < std::cos(10 * kDeg)) return false;
+    Eigen::Vector3d d = h->position - h0->position;
+    if (std::abs(d.dot(n0)) > 0.02 * d.norm() + 2e-4) return false;
+  }
+  auto px = projectToImage(cam, h0->position);
+  if (!px) return false;
+  if (px->x() < marginPx || px->y() < marginPx || px->x() > cam.width - 1 - marginPx ||
+      px->y() > cam.height - 1 - marginPx)
+    return false;
+  Eigen::Vector3d camPos = cam.worldFromCamera.translation();
+  if (geo.occluded(camPos, h0->position)) return false;
+  if (n0.dot(camPos - h0->position) <= 0) return false;
+  if (centre) *centre = h0->position;
+  return true;
+}
+
+// Camera pixels per panel pixel near a world point (for crop and window sizes).
+double cameraPxPerPanelPx(const ProjectorModel& proj, const CameraModel& cam,
+                          const SceneGeometry& geo, const Eigen::Vector2d& q) {
+  auto a = geo.intersect(panelRay(proj, q - Eigen::Vector2d(5, 0)));
+  auto b = geo.intersect(panelRay(proj, q + Eigen::Vector2d(5, 0)));
+  auto c = geo.intersect(panelRay(proj, q - Eigen::Vector2d(0, 5)));
+  auto d = geo.intersect(panelRay(proj, q + Eigen::Vector2d(0, 5)));
+  if (!a || !b || !c || !d) return 1.0;
+  auto pa = projectToImage(cam, a->position), pb = projectToImage(cam, b->position);
+  auto pc = projectToImage(cam, c->position), pd = projectToImage(cam, d->position);
+  if (!pa || !pb || !pc || !pd) return 1.0;
+  return std::max((*pb - *pa).norm(), (*pd - *pc).norm()) / 10.0;
+}
+
+// Restricts a camera to the pixel window `w` of its image (same field of
+// view per pixel): fewer pixels to render, identical rays.
+CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w) {
+  CameraModel c = full;
+  c.width = w.width;
+  c.height = w.height;
+  c.sensorWidthMm = full.sensorWidthMm * w.width / full.width;
+  c.sensorHeightMm = full.sensorHeightMm * w.height / full.height;
+  c.principalOffsetPx = Eigen::Vector2d(full.cxPx() - w.x - 0.5 * (w.width - 1),
+                                        full.cyPx() - w.y - 0.5 * (w.height - 1));
+  return c;
+}
+
+struct FrameSetup {
+  Scene scene;
+  SensorParams sensor;
+  SensorNoiseSwitches noise;
+  nlohmann::json parameters;
+  double nominalExposureS = 0.25;
+  double fillFactor = 1.0;
+  double exposureMs = 250, tiltDeg = 0;
+  std::string partName, sensorName;
+};
+
+double signedSample(const ValueRange& r, Rng& rng) {
+  double v = r.sample(rng);
+  return rng.uniform() < 0.5 ? -v : v;
+}
+
+}  // namespace
+
+const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) {
+  std::string key = gltf.string();
+  auto it = parts_.find(key);
+  if (it != parts_.end()) return *it->second;
+  auto p = std::make_unique<LoadedPart>();
+  p->name = name;
+  Part part;
+  part.name = name;
+  part.gltf = gltf;
+  p->scene.parts.push_back(part);
+  p->geometry = std::make_unique<SceneGeometry>(p->scene);
+  p->bounds = p->geometry->bounds();
+  return *parts_.emplace(key, std::move(p)).first->second;
+}
+
+namespace {
+
+// The effects a set uses: positives follow the spec's preset (the paper's
+// synthetic training sets); negatives, validation and test stand in for
+// real photographs and so have every effect on, with the spec's ranges.
+EffectSwitches effectsFor(const DatasetSpec& spec, SetKind set) {
+  if (set == SetKind::Positives) return spec.effects;
+  EffectSwitches e = effectPreset("full");
+  e.ranges = spec.effects.ranges;
+  e.preset = spec.effects.preset;
+  return e;
+}
+
+FrameSetup setupFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                      const LoadedPart& part, const std::string& partName,
+                      const std::string& sensorName, double resolutionScale, Rng& rng, Rng& poseRng,
+                      const EffectSwitches& fx) {
+  FrameSetup f;
+  f.partName = partName;
+  f.sensorName = sensorName;
+  const Variation& v = spec.variation;
+  const EffectRanges& R = fx.ranges;
+
+  // Sensor and camera: the preset's optics at resolution_scale of its pixels,
+  // same field of view; the per-pixel radiometry stays the full sensor's, so
+  // exposure classes mean the same at every scale.
+  SensorParams sp = sensorPreset(sensorName);
+  f.nominalExposureS = sp.exposureTimeS;
+  CameraModel cam;
+  cam.width = std::max(8, static_cast<int>(std::lround(sp.width * resolutionScale)));
+  cam.height = std::max(8, static_cast<int>(std::lround(sp.height * resolutionScale)));
+  cam.sensorWidthMm = sp.sensorWidthMm();
+  cam.sensorHeightMm = sp.sensorHeightMm();
+  cam.focalLengthMm = sp.focalLengthMm;
+  cam.fNumber = sp.fNumber;
+
+  // Exposure and tilt.
+  double exposureMs = sp.exposureTimeS * 1e3, tilt = 0, tiltSign = 1;
+  if (item.set == SetKind::Validation || item.set == SetKind::Test) {
+    exposureMs = item.exposureMs;
+    tilt = item.tiltDeg;
+  } else if (item.set == SetKind::Positives) {
+    if (spec.positives.exposureMs)
+      exposureMs = spec.positives.exposureMs->sample(rng);
+    else if (fx.intensity)
+      exposureMs = R.exposureMs.sample(rng);
+    if (spec.positives.tiltDeg)
+      tilt = spec.positives.tiltDeg->sample(rng);
+    else if (fx.perspective)
+      tilt = R.tiltDeg.sample(rng);
+    if (!fx.perspective) tilt = 0;
+    tiltSign = rng.uniform() < 0.5 ? -1 : 1;
+    if (fx.overexposure && rng.uniform() < 0.5) exposureMs *= R.overexposureFactor.sample(rng);
+  } else {
+    exposureMs = spec.negatives.exposureMs.sample(rng);
+    tilt = spec.negatives.tiltDeg.sample(rng);
+    tiltSign = rng.uniform() < 0.5 ? -1 : 1;
+  }
+  f.exposureMs = exposureMs;
+  f.tiltDeg = tilt;
+
+  // The view: from the pose stream (validation/test share it across exposure
+  // and tilt), else from the item stream.
+  Target t = findTarget(part, poseRng, partSeenFromBack(partName));
+  if (!t.found)
+    throw std::runtime_error("part " + partName + ": no surface found to look at (is it empty?)");
+  PartAxes ax = partAxes(part.bounds);
+  Eigen::Vector3d major = Eigen::Vector3d::Zero();
+  major[ax.major] = 1;
+  double distance = v.distanceMm.sample(poseRng) * 1e-3;
+  double roll = v.rollDeg.sample(poseRng) * kDeg;
+  double baseline = v.projectorBaselineMm.sample(poseRng) * 1e-3;
+  Eigen::Matrix3d camR = frameFromForward(-t.normal, major);
+  camR = Eigen::AngleAxisd(roll, camR.col(2)).toRotationMatrix() * camR;
+  // Tilt about the camera's y axis (the short side of the field of view),
+  // pivoting on the target so it stays in the image centre.
+  camR = Eigen::AngleAxisd(tiltSign * tilt * kDeg, camR.col(1)).toRotationMatrix() * camR;
+  Eigen::Vector3d camPos = t.point - distance * camR.col(2);
+  cam.worldFromCamera = Transform::Identity();
+  cam.worldFromCamera.linear() = camR;
+  cam.worldFromCamera.translation() = camPos;
+  double camFocusErr = fx.blur ? signedSample(R.cameraFocusErrorMm, rng) * 1e-3 : 0.0;
+  cam.focusDistanceM = std::max(0.05, distance + camFocusErr);
+
+  // Projector beside the camera, aimed at the target.
+  ProjectorModel proj;
+  proj.panelWidth = spec.projector.panelWidth;
+  proj.panelHeight = spec.projector.panelHeight;
+  proj.horizontalFovDeg = spec.projector.horizontalFovDeg;
+  proj.contrastRatio = spec.projector.contrastRatio;
+  proj.apertureRadiusM = spec.projector.apertureRadiusMm * 1e-3;
+  Eigen::Vector3d projPos = camPos + baseline * camR.col(0);
+  Eigen::Matrix3d projR = frameFromForward(t.point - projPos, camR.col(0));
+  proj.worldFromProjector = Transform::Identity();
+  proj.worldFromProjector.linear() = projR;
+  proj.worldFromProjector.translation() = projPos;
+  double projDist = (t.point - projPos).dot(projR.col(2));
+  double projFocusErr = fx.blur ? signedSample(R.projectorFocusErrorMm, rng) * 1e-3 : 0.0;
+  proj.focusDistanceM = std::max(0.05, projDist + projFocusErr);
+  proj.fillFactor = fx.pixelation ? R.projectorFillFactor.sample(rng) : 1.0;
+  proj.color = sensorName == "zeiss" ? ProjectorColor::Blue : ProjectorColor::White;
+  proj.clearPanel();
+
+  // Material: untreated sheet metal, a diffuse base under a GGX layer.
+  DiffuseSpecularMaterial mat;
+  mat.roughness = v.roughness ? v.roughness->sample(poseRng) : R.roughness.sample(poseRng);
+  mat.f0 = v.f0.sample(poseRng);
+  mat.diffuseAlbedo = 0.35;
+  mat.specularWeight = fx.unevenIllumination ? R.specularWeight.sample(poseRng) : 0.0;
+
+  Scene& s = f.scene;
+  s.camera = cam;
+  s.parts = part.scene.parts;
+  s.parts[0].material = mat;
+  s.projectors.push_back(proj);
+
+  // Light levels in units of the saturation radiance at the nominal exposure,
+  // so "bright lamp" means the same for every sensor.
+  SensorParams nominal = sp;
+  SensorModel nominalModel(nominal);
+  const double lSat = nominalModel.saturationRadiance();
+  s.dome.radiance = v.ambientRadiance.sample(poseRng) * lSat;
+  s.dome.gradient = fx.unevenIllumination ? R.ambientGradient.sample(poseRng) : 0.0;
+  int lamps = fx.unevenIllumination ? static_cast<int>(std::lround(v.lamps.sample(poseRng))) : 0;
+  Eigen::Vector3d minor = Eigen::Vector3d::Zero();
+  minor[ax.minor] = 1;
+  for (int i = 0; i < lamps; ++i) {
+    AreaLamp l;
+    Eigen::Vector3d pos = t.point + t.normal * poseRng.uniform(0.8, 1.5) +
+                          major * poseRng.uniform(-0.6, 0.6) + minor * poseRng.uniform(-0.6, 0.6);
+    l.worldFromLamp = Transform::Identity();
+    l.worldFromLamp.linear() = frameFromForward(t.point - pos, major);
+    l.worldFromLamp.translation() = pos;
+    l.widthM = poseRng.uniform(0.3, 0.8);
+    l.heightM = poseRng.uniform(0.08, 0.25);
+    l.radiance = v.lampRadiance.sample(poseRng) * R.lampPowerScale.sample(poseRng) * lSat;
+    s.lamps.push_back(l);
+  }
+
+  sp.exposureTimeS = exposureMs * 1e-3;
+  sp.width = cam.width;
+  sp.height = cam.height;
+  applyEffects(fx, s, sp);
+  f.sensor = sp;
+  f.noise = sensorNoiseSwitches(fx);
+  f.fillFactor = s.projectors[0].fillFactor;
+  f.parameters = {{"part", partName},
+                  {"sensor", sensorName},
+                  {"exposure_ms", round4(exposureMs)},
+                  {"tilt_deg", round4(tiltSign * tilt)},
+                  {"distance_mm", round4(distance * 1e3)},
+                  {"roll_deg", round4(roll / kDeg)},
+                  {"baseline_mm", round4(baseline * 1e3)},
+                  {"camera_focus_error_mm", round4(camFocusErr * 1e3)},
+                  {"projector_focus_error_mm", round4(projFocusErr * 1e3)},
+                  {"fill_factor", round4(f.fillFactor)},
+                  {"roughness", round4(mat.roughness)},
+                  {"specular_weight", round4(mat.specularWeight)},
+                  {"lamps", static_cast<int>(s.lamps.size())},
+                  {"target", {round4(t.point.x()), round4(t.point.y()), round4(t.point.z())}}};
+  (void)seed;
+  return f;
+}
+
+// Projector power that puts a white panel pixel at the target to
+// marker_level x saturation radiance at the nominal exposure, measured with
+// an 8 x 8 probe at the image centre (the target), direct light only.
+double calibrateProjectorPower(const DatasetSpec& spec, const FrameSetup& f,
+                               const SceneGeometry& geo, std::uint64_t seed, int threads,
+                               double powerScale) {
+  Scene probe = f.scene;
+  probe.lamps.clear();
+  probe.dome = DomeLight{};
+  const CameraModel& full = f.scene.camera;
+  // The target sits on the optical axis: the principal point.
+  int cx = static_cast<int>(std::lround(full.cxPx())),
+      cy = static_cast<int>(std::lround(full.cyPx()));
+  probe.camera = cameraWindow(full, cv::Rect(cx - 4, cy - 4, 8, 8));
+  ProjectorModel& p = probe.projectors[0];
+  p.powerW = 1.0;
+  p.panel.setTo(1.0);
+  p.markerIds.setTo(-1);
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.maxDepth = 1;
+  rs.seed = seed;
+  rs.threads = threads;
+  RenderResult r = render(probe, geo, rs);
+  double k = cv::mean(r.projectorLight)[0];  // radiance per watt
+  SensorParams nominal = f.sensor;
+  nominal.exposureTimeS = f.nominalExposureS;
+  double lSat = SensorModel(nominal).saturationRadiance();
+  if (!(k > 0)) return 1.0;
+  return spec.projector.markerLevel * lSat / k * powerScale;
+}
+
+}  // namespace
+
+RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                              PartCache& parts, const FrameOptions& options) {
+  const std::uint64_t setKey = static_cast<std::uint64_t>(item.set);
+  Rng rng{seed, setKey, static_cast<std::uint64_t>(item.index), kTagFrame};
+  EffectSwitches fx = effectsFor(spec, item.set);
+
+  std::string partName, sensorName;
+  fs::path partPath;
+  double scale = 0.25;
+  int markers = 0;
+  std::uint64_t poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.index), kTagPose});
+  switch (item.set) {
+    case SetKind::Positives:
+      partName = spec.positives.part;
+      partPath = spec.positives.partPath;
+      sensorName = spec.positives.sensor;
+      scale = spec.positives.resolutionScale;
+      markers = spec.positives.markersPerFrame;
+      break;
+    case SetKind::Negatives: {
+      std::size_t k = rng.below(spec.negatives.parts.size());
+      partName = spec.negatives.parts[k];
+      partPath = spec.negatives.partPaths[k];
+      sensorName = spec.negatives.sensor;
+      scale = spec.negatives.resolutionScale;
+      break;
+    }
+    case SetKind::Validation:
+    case SetKind::Test: {
+      const auto& sessions = item.set == SetKind::Validation ? spec.validation : spec.test;
+      const FrameSession& s = sessions.at(item.session);
+      partName = s.part;
+      partPath = s.partPath;
+      sensorName = s.sensor;
+      scale = s.resolutionScale;
+      markers = s.markersPerFrame;
+      poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.session),
+                         static_cast<std::uint64_t>(item.pose), kTagPose});
+      break;
+    }
+  }
+  Rng poseRng(poseKey);
+  const LoadedPart& part = parts.get(partName, partPath);
+  FrameSetup f = setupFrame(spec, item, seed, part, partName, sensorName, scale, rng, poseRng, fx);
+  const SceneGeometry& geo = *part.geometry;
+
+  double powerScale = fx.intensity ? fx.ranges.projectorPowerScale.sample(rng) : 1.0;
+  ProjectorModel& proj = f.scene.projectors[0];
+  proj.powerW = calibrateProjectorPower(
+      spec, f, geo, hashKey({seed, setKey, std::uint64_t(item.index), kTagProbe}), options.threads,
+      powerScale);
+
+  // Markers.
+  const double radius = markerBoundingRadius(spec.marker);
+  CameraModel& cam = f.scene.camera;
+  std::vector<Eigen::Vector2d> sites;
+  if (markers > 0) {
+    auto q0 = projectToPanel(
+        proj, cam.worldFromCamera.translation() + cam.worldFromCamera.linear().col(2) * 1.0);
+    const double spacing = 3.0 * spec.marker.sizePx;
+    if (item.set == SetKind::Positives) {
+      // A compact grid around the target, cropped afterwards.
+      auto target = f.parameters["target"];
+      Eigen::Vector3d tp(target[0].get<double>(), target[1].get<double>(), target[2].get<double>());
+      auto qt = projectToPanel(proj, tp);
+      Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
+      int cols = static_cast<int>(std::ceil(std::sqrt(markers * 1.5)));
+      int rows = (markers + cols - 1) / cols;
+      for (int r = 0; r < rows; ++r)
+        for (int k = 0; k < cols && static_cast<int>(sites.size()) < markers; ++k) {
+          Eigen::Vector2d q = c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * spacing,
+                                                  (r - 0.5 * (rows - 1)) * spacing);
+          q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, 2)) sites.push_back(q);
+        }
+    } else {
+      // Region-specific projection: candidate sites on a panel grid, kept
+      // where the marker lands flat and visible, then a random subset.
+      std::vector<Eigen::Vector2d> cand;
+      int margin = static_cast<int>(
+          std::ceil(2 * radius *
+                    cameraPxPerPanelPx(proj, cam, geo,
+                                       q0 ? *q0 : Eigen::Vector2d(proj.cxPx(), proj.cyPx()))));
+      double ox = std::fmod(proj.panelWidth * 0.5, spacing),
+             oy = std::fmod(proj.panelHeight * 0.5, spacing);
+      for (double y = oy; y < proj.panelHeight; y += spacing)
+        for (double x = ox; x < proj.panelWidth; x += spacing) {
+          Eigen::Vector2d q(x + 0.5, y + 0.5);
+          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, margin)) cand.push_back(q);
+        }
+      for (std::size_t i = 0; i + 1 < cand.size(); ++i)
+        std::swap(cand[i], cand[i + poseRng.below(cand.size() - i)]);
+      for (std::size_t i = 0; i < cand.size() && static_cast<int>(sites.size()) < markers; ++i)
+        sites.push_back(cand[i]);
+    }
+    for (std::size_t i = 0; i < sites.size(); ++i)
+      drawMarker(spec.marker, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i),
+                 proj.panel, proj.markerIds);
+  }
+
+  // Positives render only the window around their grid.
+  if (item.set == SetKind::Positives && !sites.empty()) {
+    cv::Rect win;
+    bool first = true;
+    for (const auto& q : sites) {
+      auto h = geo.intersect(panelRay(proj, q));
+      if (!h) continue;
+      auto px = projectToImage(cam, h->position);
+      if (!px) continue;
+      double extent = 2 * radius * cameraPxPerPanelPx(proj, cam, geo, q);
+      double half = 0.5 * spec.primitiveToBackground * extent *
+                        std::max(spec.sampleSize.width, spec.sampleSize.height) /
+                        std::min(spec.sampleSize.width, spec.sampleSize.height) +
+                    4;
+      cv::Rect r(static_cast<int>(std::floor(px->x() - half)),
+                 static_cast<int>(std::floor(px->y() - half)),
+                 static_cast<int>(std::ceil(2 * half)) + 1,
+                 static_cast<int>(std::ceil(2 * half)) + 1);
+      win = first ? r : (win | r);
+      first = false;
+    }
+    win &= cv::Rect(0, 0, cam.width, cam.height);
+    if (win.area() > 0) {
+      cam = cameraWindow(cam, win);
+      f.sensor.width = cam.width;
+      f.sensor.height = cam.height;
+      f.parameters["window"] = {win.x, win.y, win.width, win.height};
+    }
+  }
+
+  RenderSettings rs;
+  rs.spp = spec.spp;
+  rs.maxDepth = spec.maxDepth;
+  rs.seed = hashKey({seed, setKey, std::uint64_t(item.index), kTagRender});
+  rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
+  rs.threads = options.threads;
+  RenderedFrame out;
+  out.aov = render(f.scene, geo, rs);
+  out.cameraRays = double(cam.width) * cam.height * rs.spp;
+  SensorModel sensor(f.sensor);
+  out.dn = sensor.expose(out.aov.radiance,
+                         hashKey({seed, setKey, std::uint64_t(item.index), kTagSensor}), f.noise);
+  out.output = sensor.toOutput(out.dn);
+
+  LabelInputs in;
+  in.dn = out.dn;
+  in.radiance = out.aov.radiance;
+  in.projectorLight = out.aov.projectorLight;
+  in.markerId = out.aov.markerId;
+  in.projectorPx = out.aov.projectorPx;
+  in.blackDn = f.sensor.blackOffsetDn;
+  double satDn = std::min<double>(
+      f.sensor.adcMax(), f.sensor.blackOffsetDn + f.sensor.fullWellE / f.sensor.gainEPerDn);
+  in.saturationDn = satDn - 3 * f.sensor.readNoiseE / f.sensor.gainEPerDn - 1;
+  in.fillFactor = f.fillFactor;
+  if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
+
+  out.parameters = f.parameters;
+  out.parameters["markers_placed"] = static_cast<int>(sites.size());
+  out.parameters["projector_power_w"] = proj.powerW;
+  out.attributes = {{"part", partName},
+                    {"sensor", sensorName},
+                    {"exposure_ms", round4(f.exposureMs)},
+                    {"tilt_deg", round4(f.tiltDeg)},
+                    {"preset", spec.effects.preset}};
+  if (item.pose >= 0) {
+    out.attributes["pose"] = item.pose;
+    out.attributes["session"] = item.session;
+  }
+  return out;
+}
+
+namespace {
+
+nlohmann::json evidenceJson(const ExposureEvidence& e) {
+  return {{"pixels", e.pixels},
+          {"touches_border", e.touchesBorder},
+          {"reflection_ratio", round4(e.reflectionRatio)},
+          {"ring_projector_ratio", round4(e.ringProjectorRatio)},
+          {"saturated_marker", round4(e.saturatedMarker)},
+          {"saturated_ring", round4(e.saturatedRing)},
+          {"grid_contrast", round4(e.gridContrast)},
+          {"grid_z", round4(std::min(e.gridZ, 1e6))},
+          {"signal_fraction", round4(e.signalFraction)}};
+}
+
+cv::Mat resizeTo(const cv::Mat& crop, cv::Size size) {
+  if (crop.size() == size) return crop.clone();
+  cv::Mat out;
+  bool shrink = crop.cols >= size.width && crop.rows >= size.height;
+  cv::resize(crop, out, size, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return out;
+}
+
+// 95th percentile of an 8- or 16-bit tile as a fraction of full scale.
+double percentile95(const cv::Mat& tile) {
+  std::vector<double> v;
+  v.reserve(tile.total());
+  double full = tile.depth() == CV_16U ? 65535.0 : 255.0;
+  for (int y = 0; y < tile.rows; ++y)
+    for (int x = 0; x < tile.cols; ++x)
+      v.push_back(tile.depth() == CV_16U ? tile.at<std::uint16_t>(y, x)
+                                         : tile.at<std::uint8_t>(y, x));
+  std::size_t k = static_cast<std::size_t>(0.95 * (v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k] / full;
+}
+
+}  // namespace
+
+nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                       PartCache& parts, const FrameOptions& options, const fs::path& dir,
+                       double* cameraRays) {
+  RenderedFrame fr = renderItemFrame(spec, item, seed, parts, options);
+  if (cameraRays) *cameraRays = fr.cameraRays;
+  nlohmann::json rec = {{"set", setName(item.set)},
+                        {"index", item.index},
+                        {"parameters", fr.parameters},
+                        {"files", nlohmann::json::object()}};
+  const std::string stem = frameStem(item);
+  auto write = [&](const std::string& rel, const cv::Mat& img) {
+    rec["files"][rel] = writePngAtomic(dir / rel, img);
+  };
+  switch (item.set) {
+    case SetKind::Positives: {
+      nlohmann::json list = nlohmann::json::array();
+      const cv::Rect frame(0, 0, fr.output.cols, fr.output.rows);
+      for (const MarkerLabel& l : fr.labels) {
+        if (l.exposure == ExposureClass::Excluded) continue;
+        cv::Rect crop = positiveCropRect(l.region.box, spec.primitiveToBackground, spec.sampleSize);
+        if ((crop & frame) != crop) continue;
+        // A positive shows exactly one marker.
+        cv::Mat ids = fr.aov.markerId(crop);
+        bool alone = true;
+        for (int y = 0; y < ids.rows && alone; ++y)
+          for (int x = 0; x < ids.cols; ++x) {
+            int id = ids.at<int>(y, x);
+            if (id >= 0 && id != l.region.id) {
+              alone = false;
+              break;
+            }
+          }
+        if (!alone) continue;
+        char name[48];
+        std::snprintf(name, sizeof name, "train/pos/p%s_%02d.png", stem.c_str(), l.region.id);
+        cv::Mat sample = resizeTo(fr.output(crop), spec.sampleSize);
+        write(name, sample);
+        double sx = double(spec.sampleSize.width) / crop.width;
+        double sy = double(spec.sampleSize.height) / crop.height;
+        const cv::Rect& b = l.region.box;
+        nlohmann::json attrs = fr.attributes;
+        list.push_back({{"file", name},
+                        {"bbox",
+                         {round4((b.x - crop.x) * sx), round4((b.y - crop.y) * sy),
+                          round4(b.width * sx), round4(b.height * sy)}},
+                        {"frame_bbox", {b.x, b.y, b.width, b.height}},
+                        {"crop", {crop.x, crop.y, crop.width, crop.height}},
+                        {"exposure", exposureClassName(l.exposure)},
+                        {"marker_id", l.region.id},
+                        {"attributes", attrs},
+                        {"evidence", evidenceJson(l.evidence)}});
+      }
+      rec["positives"] = list;
+      break;
+    }
+    case SetKind::Negatives: {
+      nlohmann::json list = nlohmann::json::array();
+      const int tw = spec.sampleSize.width, th = spec.sampleSize.height;
+      int tile = 0;
+      for (int y = 0; y + th <= fr.output.rows; y += th)
+        for (int x = 0; x + tw <= fr.output.cols; x += tw, ++tile) {
+          cv::Mat t = fr.output(cv::Rect(x, y, tw, th));
+          // Black crops (nothing lit) teach the cascade nothing: omitted.
+          if (percentile95(t) <= spec.negatives.blackLevel) continue;
+          char name[48];
+          std::snprintf(name, sizeof name, "train/neg/n%s_%03d.png", stem.c_str(), tile);
+          write(name, t);
+          list.push_back({{"file", name}, {"tile", {x, y, tw, th}}});
+        }
+      rec["negatives"] = list;
+      break;
+    }
+    case SetKind::Validation:
+    case SetKind::Test: {
+      std::string folder = item.set == SetKind::Validation ? "val" : "test";
+      std::string rel = "images/" + stem + ".png";
+      write(folder + "/" + rel, fr.output);
+      nlohmann::json anns = nlohmann::json::array();
+      for (const MarkerLabel& l : fr.labels) {
+        const cv::Rect& b = l.region.box;
+        anns.push_back({{"bbox", {b.x, b.y, b.width, b.height}},
+                        {"exposure", exposureClassName(l.exposure)},
+                        {"marker_id", l.region.id},
+                        {"evidence", evidenceJson(l.evidence)}});
+      }
+      rec["frame"] = {{"file_name", rel},
+                      {"width", fr.output.cols},
+                      {"height", fr.output.rows},
+                      {"attributes", fr.attributes},
+                      {"annotations", anns}};
+      break;
+    }
+  }
+  return rec;
+}
+
+}  // namespace projmark

@@ -1,0 +1,85 @@
+// Builds the scene of one dataset frame from the spec and the item's random
+// stream, renders it, exposes the sensor and labels the markers.
+//
+// Geometry of a frame (all derived from Rng{seed, set, index}, or for
+// validation/test from Rng{seed, set, session, pose} so every exposure and
+// tilt of a pose sees the same view):
+//   - a target point on the part: a ray cast along the part's thinnest
+//     bounding-box axis at a random spot of the central 70% of the other two;
+//   - the camera at working distance d from the target, looking at it along
+//     the surface normal, then tilted by tilt_deg about its own y axis (the
+//     short side of the field of view, paper Sect. 3.1.2) and rolled;
+//   - the projector beside the camera (baseline along camera x), aimed at the
+//     target, focused on it (plus a focus error when blur is on);
+//   - lamps above the target (uneven illumination), a dome (ambient).
+// The projector power is calibrated per frame with a small probe render so
+// that a marker at the target reaches marker_level x the saturation radiance
+// at the sensor preset's nominal exposure; exposure time and the intensity
+// effect's power scale then move it from there (paper: 100/250/400 ms).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "generator/dataset_spec.h"
+#include "generator/labels.h"
+#include "generator/work_plan.h"
+#include "renderer/render.h"
+#include "renderer/scene_geometry.h"
+#include "renderer/sensor.h"
+#include "scenes/scene.h"
+
+namespace projmark {
+
+// One loaded part with its acceleration structure, shared by every frame of
+// that part.
+struct LoadedPart {
+  std::string name;
+  Scene scene;  // the part alone, at the world origin
+  std::unique_ptr<SceneGeometry> geometry;
+  Eigen::AlignedBox3d bounds;
+};
+
+class PartCache {
+ public:
+  const LoadedPart& get(const std::string& name, const std::filesystem::path& gltf);
+
+ private:
+  std::map<std::string, std::unique_ptr<LoadedPart>> parts_;
+};
+
+// Everything a rendered frame gives the item writers.
+struct RenderedFrame {
+  RenderResult aov;
+  cv::Mat dn;      // CV_16UC1 raw DN
+  cv::Mat output;  // CV_8UC1 / CV_16UC1 as written to PNG
+  std::vector<MarkerLabel> labels;
+  nlohmann::json parameters;  // the sampled frame parameters (for the record)
+  nlohmann::json attributes;  // COCO image attributes
+  double cameraRays = 0;      // primary samples traced (width x height x spp)
+};
+
+struct FrameOptions {
+  int threads = 0;
+  LabelThresholds thresholds;
+};
+
+// Renders the frame of a work item (positives, negatives, validation, test).
+RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                              PartCache& parts, const FrameOptions& options);
+
+// Runs an item: renders it, writes its images and returns its record (the
+// caller writes the record last). `dir` is the dataset directory.
+nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                       PartCache& parts, const FrameOptions& options,
+                       const std::filesystem::path& dir, double* cameraRays = nullptr);
+
+}  // namespace projmark

@@ -1,0 +1,163 @@
+#include "generator/labels.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/rng.h"
+
+namespace projmark {
+namespace {
+
+// A synthetic frame: one square marker (id 0) of side 12 at (20, 20) in a
+// 64 x 64 image, background DN 100, marker DN 2000, 12-bit sensor.
+struct Synthetic {
+  LabelInputs in;
+  cv::Rect box{20, 20, 12, 12};
+  Synthetic() {
+    in.dn = cv::Mat(64, 64, CV_16UC1, cv::Scalar(100));
+    in.radiance = cv::Mat(64, 64, CV_32FC1, cv::Scalar(0.01));
+    in.projectorLight = cv::Mat(64, 64, CV_32FC1, cv::Scalar(0.0));
+    in.markerId = cv::Mat(64, 64, CV_32SC1, cv::Scalar(-1));
+    in.blackDn = 64;
+    in.saturationDn = 3900;
+    in.fillFactor = 1.0;
+    in.markerId(box).setTo(0);
+    in.dn(box).setTo(2000);
+    in.projectorLight(box).setTo(1.0);
+    in.radiance(box).setTo(1.01);
+  }
+  ExposureClass classify() const {
+    auto labels = labelMarkers(in);
+    EXPECT_EQ(labels.size(), 1u);
+    return labels.empty() ? ExposureClass::Normal : labels[0].exposure;
+  }
+};
+
+TEST(Labels, MarkerRegionsGiveTightBoxesPerId) {
+  cv::Mat ids(40, 50, CV_32SC1, cv::Scalar(-1));
+  ids(cv::Rect(3, 4, 5, 6)).setTo(7);
+  ids(cv::Rect(30, 10, 2, 9)).setTo(2);
+  ids.at<int>(20, 35) = 2;  // a stray pixel of marker 2 grows its box
+  auto r = markerRegions(ids);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0].id, 2);
+  EXPECT_EQ(r[0].box, cv::Rect(30, 10, 6, 11));
+  EXPECT_EQ(r[0].pixels, 19);
+  EXPECT_EQ(r[1].id, 7);
+  EXPECT_EQ(r[1].box, cv::Rect(3, 4, 5, 6));
+  EXPECT_EQ(r[1].pixels, 30);
+}
+
+TEST(Labels, CleanMarkerIsNormal) {
+  Synthetic s;
+  auto labels = labelMarkers(s.in);
+  ASSERT_EQ(labels.size(), 1u);
+  EXPECT_EQ(labels[0].region.box, s.box);
+  EXPECT_EQ(labels[0].exposure, ExposureClass::Normal);
+  EXPECT_NEAR(labels[0].evidence.ringProjectorRatio, 0.0, 1e-9);
+  EXPECT_GT(labels[0].evidence.signalFraction, 0.4);
+}
+
+TEST(Labels, ProjectorLightInTheRingIsOverexposed) {
+  Synthetic s;
+  // Stray/defocused projector light around the marker: a halo at 30% of the
+  // marker's projector radiance, out to 6 px.
+  cv::Rect halo(14, 14, 24, 24);
+  cv::Mat ring = s.in.projectorLight(halo);
+  ring.setTo(0.3);
+  s.in.projectorLight(s.box).setTo(1.0);
+  EXPECT_EQ(s.classify(), ExposureClass::Overexposed);
+  // Just below the threshold: normal.
+  Synthetic t;
+  t.in.projectorLight(halo).setTo(0.1);
+  t.in.projectorLight(t.box).setTo(1.0);
+  EXPECT_EQ(t.classify(), ExposureClass::Normal);
+}
+
+TEST(Labels, SaturatedOrBloomedMarkerIsOverexposed) {
+  Synthetic s;
+  s.in.dn(s.box).setTo(4000);
+  EXPECT_EQ(s.classify(), ExposureClass::Overexposed);
+  Synthetic t;  // bloom: saturated pixels in the ring only
+  t.in.dn(cv::Rect(14, 20, 3, 12)).setTo(4000);
+  EXPECT_EQ(t.classify(), ExposureClass::Overexposed);
+}
+
+// The projector grid resolved by the camera: 4 camera pixels per panel pixel,
+// fill factor 0.5 (lit square side 0.707), gap pixels darker than the core.
+void paintGrid(Synthetic& s, double coreDn, double gapDn, double noiseDn) {
+  s.in.fillFactor = 0.5;
+  s.in.projectorPx = cv::Mat(64, 64, CV_32FC2, cv::Scalar(0, 0));
+  Rng rng{42};
+  const double side = std::sqrt(0.5);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      float u = 100.0f + 0.25f * x + 0.125f, v = 50.0f + 0.25f * y + 0.125f;
+      s.in.projectorPx.at<cv::Vec2f>(y, x) = {u, v};
+      if (!s.box.contains({x, y})) continue;
+      double du = std::abs(u - std::floor(u) - 0.5), dv = std::abs(v - std::floor(v) - 0.5);
+      bool lit = std::max(du, dv) < 0.5 * side;
+      s.in.dn.at<std::uint16_t>(y, x) =
+          static_cast<std::uint16_t>(std::lround((lit ? coreDn : gapDn) + noiseDn * rng.normal()));
+    }
+}
+
+TEST(Labels, VisiblePixelGridIsUnderexposed) {
+  Synthetic s;
+  paintGrid(s, 600, 420, 10);
+  auto labels = labelMarkers(s.in);
+  ASSERT_EQ(labels.size(), 1u);
+  EXPECT_EQ(labels[0].exposure, ExposureClass::Underexposed);
+  EXPECT_GT(labels[0].evidence.gridZ, 4);
+  EXPECT_NEAR(labels[0].evidence.gridContrast, (600.0 - 420.0) / (600.0 - 64.0), 0.08);
+}
+
+TEST(Labels, GridBuriedInNoiseOrAbsentIsNotUnderexposed) {
+  Synthetic s;
+  paintGrid(s, 1500, 1495, 30);  // 5 DN of grid under 30 DN of noise
+  EXPECT_EQ(s.classify(), ExposureClass::Normal);
+  Synthetic t;
+  paintGrid(t, 1500, 1500, 10);
+  t.in.fillFactor = 1.0;  // no grid at all
+  EXPECT_EQ(t.classify(), ExposureClass::Normal);
+}
+
+TEST(Labels, DimMarkerIsUnderexposed) {
+  Synthetic s;
+  s.in.dn(s.box).setTo(200);  // (200 - 100) / (3900 - 64) < 5%
+  EXPECT_EQ(s.classify(), ExposureClass::Underexposed);
+}
+
+TEST(Labels, BorderAndReflectionAreExcluded) {
+  Synthetic s;
+  s.in.markerId(cv::Rect(0, 40, 5, 5)).setTo(3);  // touches the left border
+  s.in.dn(cv::Rect(0, 40, 5, 5)).setTo(2000);
+  s.in.projectorLight(cv::Rect(0, 40, 5, 5)).setTo(1.0);
+  auto labels = labelMarkers(s.in);
+  ASSERT_EQ(labels.size(), 2u);
+  EXPECT_EQ(labels[0].exposure, ExposureClass::Normal);
+  EXPECT_EQ(labels[1].region.id, 3);
+  EXPECT_TRUE(labels[1].evidence.touchesBorder);
+  EXPECT_EQ(labels[1].exposure, ExposureClass::Excluded);
+
+  Synthetic r;  // a lamp's highlight twice as bright as the projection on it
+  r.in.radiance(r.box).setTo(3.0);
+  EXPECT_EQ(r.classify(), ExposureClass::Excluded);
+}
+
+TEST(Labels, ClassNamesRoundTrip) {
+  for (auto c : {ExposureClass::Underexposed, ExposureClass::Normal, ExposureClass::Overexposed,
+                 ExposureClass::Excluded})
+    EXPECT_EQ(exposureClassFromName(exposureClassName(c)), c);
+  EXPECT_THROW(exposureClassFromName("bright"), std::exception);
+}
+
+TEST(Labels, PositiveCropIsCentredAtTheRatio) {
+  EXPECT_EQ(positiveCropRect({20, 20, 10, 10}, 2.0, {100, 100}), cv::Rect(15, 15, 20, 20));
+  EXPECT_EQ(positiveCropRect({20, 20, 10, 6}, 2.0, {100, 100}), cv::Rect(15, 13, 20, 20));
+  EXPECT_EQ(positiveCropRect({0, 0, 10, 10}, 3.0, {100, 50}), cv::Rect(-25, -10, 60, 30));
+}
+
+}  // namespace
+}  // namespace projmark

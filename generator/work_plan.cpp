@@ -1,0 +1,119 @@
+#include "generator/work_plan.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/sha256.h"
+#include "renderer/sensor.h"
+
+namespace projmark {
+
+const char* setName(SetKind s) {
+  switch (s) {
+    case SetKind::Positives:
+      return "positives";
+    case SetKind::Negatives:
+      return "negatives";
+    case SetKind::Validation:
+      return "validation";
+    case SetKind::Test:
+      return "test";
+  }
+  return "?";
+}
+
+int positiveFrameCount(const DatasetSpec& spec) {
+  const PositiveSet& p = spec.positives;
+  if (p.count <= 0) return 0;
+  int frames = (p.count + p.markersPerFrame - 1) / p.markersPerFrame;
+  return frames + static_cast<int>(std::ceil(p.spareFrames * frames));
+}
+
+int negativeTilesPerFrame(const DatasetSpec& spec) {
+  SensorParams sp = sensorPreset(spec.negatives.sensor);
+  int w = static_cast<int>(std::lround(sp.width * spec.negatives.resolutionScale));
+  int h = static_cast<int>(std::lround(sp.height * spec.negatives.resolutionScale));
+  return std::max(1, (w / spec.sampleSize.width) * (h / spec.sampleSize.height));
+}
+
+int negativeFrameCount(const DatasetSpec& spec) {
+  const NegativeSet& n = spec.negatives;
+  if (n.count <= 0) return 0;
+  int tiles = negativeTilesPerFrame(spec);
+  int frames = (n.count + tiles - 1) / tiles;
+  return frames + static_cast<int>(std::ceil(n.spareFrames * frames));
+}
+
+std::vector<WorkItem> buildPlan(const DatasetSpec& spec) {
+  std::vector<WorkItem> plan;
+  auto add = [&](WorkItem w) {
+    w.ordinal = static_cast<int>(plan.size());
+    plan.push_back(w);
+  };
+  for (int i = 0, n = positiveFrameCount(spec); i < n; ++i) add({SetKind::Positives, i});
+  for (int i = 0, n = negativeFrameCount(spec); i < n; ++i) add({SetKind::Negatives, i});
+  for (SetKind kind : {SetKind::Validation, SetKind::Test}) {
+    const auto& sessions = kind == SetKind::Validation ? spec.validation : spec.test;
+    int index = 0;
+    for (std::size_t s = 0; s < sessions.size(); ++s)
+      for (int pose = 0; pose < sessions[s].poses; ++pose)
+        for (double e : sessions[s].exposureMs)
+          for (double t : sessions[s].tiltDeg) {
+            WorkItem w{kind, index++};
+            w.session = static_cast<int>(s);
+            w.pose = pose;
+            w.exposureMs = e;
+            w.tiltDeg = t;
+            add(w);
+          }
+  }
+  return plan;
+}
+
+Shard parseShard(const std::string& s) {
+  int i = -1, n = -1;
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%d/%d%c", &i, &n, &extra) != 2 || n < 1 || i < 0 || i >= n)
+    throw InputError("--shard: expected i/N with 0 <= i < N (e.g. 0/3), got \"" + s + "\"");
+  return {i, n};
+}
+
+std::string frameStem(const WorkItem& item) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%06d", item.index);
+  return buf;
+}
+
+std::filesystem::path recordPath(const WorkItem& item) {
+  return std::filesystem::path("items") / setName(item.set) / (frameStem(item) + ".json");
+}
+
+std::optional<nlohmann::json> readCompleteRecord(const std::filesystem::path& dir,
+                                                 const WorkItem& item) {
+  std::filesystem::path p = dir / recordPath(item);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) return std::nullopt;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(readFile(p));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (!j.is_object() || j.value("set", "") != setName(item.set) ||
+      j.value("index", -1) != item.index || !j.contains("files") || !j["files"].is_object())
+    return std::nullopt;
+  for (auto it = j["files"].begin(); it != j["files"].end(); ++it) {
+    std::filesystem::path f = dir / it.key();
+    if (!it.value().is_string() || !std::filesystem::is_regular_file(f, ec)) return std::nullopt;
+    if (sha256File(f) != it.value().get<std::string>()) return std::nullopt;
+  }
+  return j;
+}
+
+std::string dumpJson(const nlohmann::json& j) {
+  return j.dump(2) + "\n";
+}
+
+}  // namespace projmark

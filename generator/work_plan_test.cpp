@@ -1,0 +1,75 @@
+#include "generator/work_plan.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/sha256.h"
+
+namespace projmark {
+namespace {
+
+DatasetSpec smallSpec() {
+  DatasetSpec d;
+  d.positives.count = 25;
+  d.positives.markersPerFrame = 10;  // 3 frames + ceil(0.1 * 3) = 1 spare
+  d.negatives.count = 0;
+  FrameSession s;
+  s.poses = 2;
+  s.exposureMs = {100, 250, 400};
+  s.tiltDeg = {0, 10};
+  d.test.push_back(s);
+  return d;
+}
+
+TEST(WorkPlan, FixedOrderAndCounts) {
+  auto plan = buildPlan(smallSpec());
+  ASSERT_EQ(plan.size(), 4u + 12u);
+  EXPECT_EQ(plan[0].set, SetKind::Positives);
+  EXPECT_EQ(plan[3].index, 3);
+  EXPECT_EQ(plan[4].set, SetKind::Test);
+  EXPECT_EQ(plan[4].pose, 0);
+  EXPECT_DOUBLE_EQ(plan[4].exposureMs, 100);
+  EXPECT_DOUBLE_EQ(plan[5].tiltDeg, 10);
+  EXPECT_EQ(plan[15].pose, 1);
+  for (std::size_t i = 0; i < plan.size(); ++i) EXPECT_EQ(plan[i].ordinal, static_cast<int>(i));
+}
+
+TEST(WorkPlan, ShardsPartitionThePlan) {
+  auto plan = buildPlan(smallSpec());
+  std::multiset<int> seen;
+  for (int i = 0; i < 3; ++i) {
+    Shard s = parseShard(std::to_string(i) + "/3");
+    for (const auto& w : plan)
+      if (s.contains(w)) seen.insert(w.ordinal);
+  }
+  EXPECT_EQ(seen.size(), plan.size());
+  for (const auto& w : plan) EXPECT_EQ(seen.count(w.ordinal), 1u);
+  EXPECT_THROW(parseShard("3/3"), InputError);
+  EXPECT_THROW(parseShard("-1/2"), InputError);
+  EXPECT_THROW(parseShard("1"), InputError);
+  EXPECT_THROW(parseShard("1/2x"), InputError);
+}
+
+TEST(WorkPlan, RecordIsCompleteOnlyWhileItsFilesMatch) {
+  auto dir = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "work_plan_test";
+  std::filesystem::remove_all(dir);
+  WorkItem w{SetKind::Negatives, 7};
+  EXPECT_FALSE(readCompleteRecord(dir, w));
+  writeFileAtomic(dir / "train/neg/a.png", "pixels");
+  nlohmann::json rec = {
+      {"set", "negatives"}, {"index", 7}, {"files", {{"train/neg/a.png", sha256Hex("pixels")}}}};
+  writeFileAtomic(dir / recordPath(w), dumpJson(rec));
+  EXPECT_TRUE(readCompleteRecord(dir, w));
+  EXPECT_FALSE(readCompleteRecord(dir, WorkItem{SetKind::Negatives, 8}));
+  writeFileAtomic(dir / "train/neg/a.png", "pixelz");  // corrupted
+  EXPECT_FALSE(readCompleteRecord(dir, w));
+  writeFileAtomic(dir / "train/neg/a.png", "pixels");
+  writeFileAtomic(dir / recordPath(w), "{\"set\": \"negatives\", \"ind");  // torn record
+  EXPECT_FALSE(readCompleteRecord(dir, w));
+}
+
+}  // namespace
+}  // namespace projmark
