@@ -16,3 +16,14 @@ gtest_discover_tests(eval_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
 # with unit/e2e): a private single-node Slurm renders a dataset as 4 shards.
 add_test(NAME slurm_farm COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run.sh $<TARGET_FILE:projmark>)
 set_tests_properties(slurm_farm PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE)
+
+# trainer: `projmark createsamples` and `projmark train` (resume after SIGKILL,
+# out-of-negatives, flag errors) on drawn markers.
+add_executable(train_e2e_tests train_cli_test.cpp)
+target_link_libraries(train_e2e_tests PRIVATE projmark_trainer GTest::gtest GTest::gtest_main)
+target_compile_definitions(train_e2e_tests PRIVATE
+  PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
+add_dependencies(train_e2e_tests projmark)
+gtest_discover_tests(train_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

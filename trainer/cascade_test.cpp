@@ -201,12 +201,15 @@ TEST(Cascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
   const cv::Size win(20, 20);
   CascadeParams p = smallParams(win, HaarMode::Basic);
   p.projmark.numPos = 400;
-  p.projmark.numNeg = 800;
+  p.projmark.numNeg = 600;
+  p.projmark.negStride = 1;
+  p.projmark.negScaleFactor = 1.1;
   auto pos = testing::drawnPositives(DrawnShape::Square, win, 440, 11);
-  auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {320, 240}, 16, 12);
+  auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {320, 240}, 40, 12);
   TrainOptions o;
-  o.numStages = 10;
+  o.numStages = 14;
   TrainResult r = trainCascade(pos, bgs, p, o);
+  std::printf("%s\n", r.message.c_str());
   ASSERT_GE(r.stages.size(), 6u) << r.message;
   auto dir = outDir("detect");
   writeCascade(dir / "cascade.xml", {p, r.stages});
@@ -217,7 +220,7 @@ TEST(Cascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
     DrawnScene sc = drawScene(DrawnShape::Square, {320, 240}, 3, 14, 40, 13, k);
     std::vector<cv::Rect> found;
     det.detectMultiScale(sc.image, found, 1.1, 3, 0, win);
-    DetectionScore s = scoreDetections(sc.windows, found);
+    DetectionScore s = scoreDetections(sc.markers, found);
     total.truePositives += s.truePositives;
     total.falsePositives += s.falsePositives;
     total.falseNegatives += s.falseNegatives;
@@ -232,8 +235,10 @@ TEST(Cascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
   std::printf("drawn squares: %d stages, recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
               static_cast<int>(r.stages.size()), total.recall(), total.precision(),
               total.truePositives, total.falsePositives, total.falseNegatives);
-  EXPECT_GE(total.recall(), 0.8);
-  EXPECT_GE(total.precision(), 0.8);
+  // Measured (deterministic for the seeds here): 11 stages (then out of
+  // negatives), recall 0.944, precision 0.829 over 36 markers in 12 scenes.
+  EXPECT_GE(total.recall(), 0.85);
+  EXPECT_GE(total.precision(), 0.75);
 }
 
 }  // namespace

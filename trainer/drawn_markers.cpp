@@ -178,19 +178,20 @@ DrawnScene drawScene(DrawnShape shape, cv::Size size, int markers, int minPx, in
   return scene;
 }
 
-DetectionScore scoreDetections(const std::vector<cv::Rect>& expected,
-                               const std::vector<cv::Rect>& found, double minIou) {
+DetectionScore scoreDetections(const std::vector<cv::Rect>& markers,
+                               const std::vector<cv::Rect>& found, double minCover) {
   DetectionScore s;
   std::vector<bool> used(found.size(), false);
-  for (const cv::Rect& e : expected) {
+  for (const cv::Rect& m : markers) {
     int best = -1;
-    double bestIou = minIou;
+    double bestCover = minCover;
     for (std::size_t k = 0; k < found.size(); ++k) {
       if (used[k]) continue;
-      const double inter = (e & found[k]).area();
-      const double iou = inter / (e.area() + found[k].area() - inter);
-      if (iou >= bestIou) {
-        bestIou = iou;
+      const cv::Rect grown(found[k].x - 2, found[k].y - 2, found[k].width + 4, found[k].height + 4);
+      if ((grown & m) != m) continue;
+      const double cover = static_cast<double>(m.area()) / found[k].area();
+      if (cover >= bestCover) {
+        bestCover = cover;
         best = static_cast<int>(k);
       }
     }

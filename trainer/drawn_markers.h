@@ -39,7 +39,10 @@ struct DrawnScene {
 DrawnScene drawScene(DrawnShape shape, cv::Size size, int markers, int minMarkerPx, int maxMarkerPx,
                      std::uint64_t seed, std::uint64_t index);
 
-// Matches detections to expected windows one-to-one by IoU >= minIou.
+// Matches detections to markers one-to-one, in the spirit of the paper's
+// Sect. 3.4: a detection is a true positive if it contains the whole marker
+// (2 px tolerance) and the marker covers at least `minCover` of its area (a
+// detection around several markers or mostly background is false).
 struct DetectionScore {
   int truePositives = 0, falsePositives = 0, falseNegatives = 0;
   double recall() const {

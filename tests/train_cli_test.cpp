@@ -1,0 +1,225 @@
+// End-to-end: `projmark createsamples` and `projmark train` run as programs on
+// drawn markers: the .vec layout, a cascade OpenCV loads, resume after a real
+// kill between stages (SIGKILL), the out-of-negatives stop, and flag errors.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "core/vec_file.h"
+#include "trainer/drawn_markers.h"
+
+namespace fs = std::filesystem;
+using namespace projmark;
+
+namespace {
+
+const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "train_e2e";
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Run projmark(const std::string& args) {
+  fs::create_directories(kOut);
+  fs::path o = kOut / "stdout.txt", e = kOut / "stderr.txt";
+  std::string cmd =
+      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
+  int status = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+// Drawn scenes with markers listed in info.dat, and marker-free backgrounds in
+// bg.txt: the inputs opencv_createsamples and opencv_traincascade take.
+struct Inputs {
+  fs::path dir = kOut / "inputs";
+  Inputs() {
+    if (fs::exists(dir / "bg.txt")) return;
+    fs::create_directories(dir / "pos");
+    fs::create_directories(dir / "neg");
+    std::vector<InfoEntry> info;
+    for (int k = 0; k < 70; ++k) {
+      trainer::DrawnScene s =
+          trainer::drawScene(trainer::DrawnShape::Square, {200, 150}, 4, 14, 30, 21, k);
+      fs::path img = dir / "pos" / ("scene" + std::to_string(k) + ".png");
+      cv::imwrite(img.string(), s.image);
+      info.push_back({img, s.windows});
+    }
+    writeInfoFile(dir / "info.dat", info);
+    std::vector<fs::path> bgs;
+    for (int k = 0; k < 10; ++k) {
+      fs::path img = dir / "neg" / ("bg" + std::to_string(k) + ".png");
+      cv::imwrite(img.string(),
+                  trainer::drawBackground(trainer::DrawnShape::Square, {240, 180}, 22, k));
+      bgs.push_back(img);
+    }
+    writeBackgroundList(dir / "bg.txt", bgs);
+  }
+};
+
+const Inputs& inputs() {
+  static Inputs in;
+  return in;
+}
+
+std::string trainArgs(const fs::path& data, int stages) {
+  const Inputs& in = inputs();
+  return "train -data " + data.string() + " -vec " + (in.dir / "pos.vec").string() + " -bg " +
+         (in.dir / "bg.txt").string() +
+         " -numPos 200 -numNeg 300 -w 18 -h 18 -mode ALL -numStages " + std::to_string(stages) +
+         " --neg-stride 2 --seed 5";
+}
+
+void makeVec() {
+  if (fs::exists(inputs().dir / "pos.vec")) return;
+  Run r = projmark("createsamples -info " + (inputs().dir / "info.dat").string() + " -vec " +
+                   (inputs().dir / "pos.vec").string() + " -num 240 -w 18 -h 18");
+  ASSERT_EQ(r.code, 0) << r.err;
+}
+
+TEST(TrainCli, CreatesamplesWritesTheVecLayout) {
+  makeVec();
+  const std::string bytes = slurp(inputs().dir / "pos.vec");
+  auto i32 = [&](int o) {
+    return int(static_cast<unsigned char>(bytes[o]) |
+               static_cast<unsigned char>(bytes[o + 1]) << 8 |
+               static_cast<unsigned char>(bytes[o + 2]) << 16 |
+               static_cast<unsigned char>(bytes[o + 3]) << 24);
+  };
+  ASSERT_GE(bytes.size(), 12u);
+  EXPECT_EQ(i32(0), 240);                                       // count
+  EXPECT_EQ(i32(4), 18 * 18);                                   // vecSize
+  EXPECT_EQ(i32(8), 0);                                         // int16 min, max
+  EXPECT_EQ(bytes.size(), 12u + 240u * (1u + 2u * 18u * 18u));  // a zero byte + int16 per pixel
+  // The first sample is the first box of the first image, resized bilinearly.
+  auto info = readInfoFile(inputs().dir / "info.dat");
+  cv::Mat img = cv::imread(info[0].image.string(), cv::IMREAD_GRAYSCALE), expect;
+  cv::resize(img(info[0].boxes[0]), expect, {18, 18}, 0, 0, cv::INTER_LINEAR);
+  EXPECT_EQ(bytes[12], '\0');
+  for (int k = 0; k < 18 * 18; ++k) {
+    ASSERT_EQ(static_cast<unsigned char>(bytes[13 + 2 * k]), expect.data[k]) << k;
+    ASSERT_EQ(bytes[14 + 2 * k], '\0');
+  }
+}
+
+TEST(TrainCli, TrainsACascadeOpenCvLoads) {
+  makeVec();
+  const fs::path data = kOut / "cascade";
+  fs::remove_all(data);
+  Run r = projmark(trainArgs(data, 3));
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("===== TRAINING 2-stage ====="), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("|  N |    HR   |    FA   |"), std::string::npos);
+  for (const char* f : {"params.xml", "stage0.xml", "stage1.xml", "stage2.xml", "cascade.xml"})
+    EXPECT_TRUE(fs::exists(data / f)) << f;
+  cv::CascadeClassifier c((data / "cascade.xml").string());
+  ASSERT_FALSE(c.empty());
+  EXPECT_EQ(c.getOriginalWindowSize(), cv::Size(18, 18));
+  const std::string params = slurp(data / "params.xml");
+  for (const char* key : {"<stageType>BOOST</stageType>", "<featureType>HAAR</featureType>",
+                          "<boostType>GAB</boostType>", "<mode>ALL</mode>",
+                          "<maxWeakCount>100</maxWeakCount>", "<width>18</width>"})
+    EXPECT_NE(params.find(key), std::string::npos) << key;
+  // Running again finds all stages done and rewrites the same cascade.
+  const std::string before = slurp(data / "cascade.xml");
+  r = projmark(trainArgs(data, 3));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("resuming after 3 finished stages"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(data / "cascade.xml"), before);
+  // Different parameters in the same directory are refused.
+  r = projmark(trainArgs(data, 3) + " -minHitRate 0.99");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("minHitRate"), std::string::npos) << r.err;
+}
+
+TEST(TrainCli, ResumesAfterAKillBetweenStages) {
+  makeVec();
+  const fs::path whole = kOut / "whole", killed = kOut / "killed";
+  fs::remove_all(whole);
+  fs::remove_all(killed);
+  Run r = projmark(trainArgs(whole, 4));
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  // Start the same training, SIGKILL it once stage1.xml exists, start again.
+  const std::string cmd = std::string(PROJMARK_BINARY) + " " + trainArgs(killed, 4) + " --quiet";
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(killed / "stage1.xml") &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const bool lastStagePending = !fs::exists(killed / "stage3.xml");
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(fs::exists(killed / "stage1.xml"));
+  EXPECT_TRUE(lastStagePending) << "training finished before it could be killed";
+  EXPECT_TRUE(WIFSIGNALED(status));
+  r = projmark(trainArgs(killed, 4));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("resuming after"), std::string::npos) << r.out;
+  // Same seed, same bytes: the resumed cascade is the uninterrupted one.
+  EXPECT_EQ(slurp(killed / "cascade.xml"), slurp(whole / "cascade.xml"));
+}
+
+TEST(TrainCli, OutOfNegativesIsAClearStop) {
+  makeVec();
+  const fs::path data = kOut / "noneg";
+  fs::remove_all(data);
+  Run r = projmark(trainArgs(data, 3) + " -numNeg 10000000");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("out of negatives at stage 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("acceptance ratio"), std::string::npos) << r.err;
+}
+
+TEST(TrainCli, FlagErrorsExitWithTwo) {
+  Run r = projmark("train -data x -vec y -bg z -numPoss 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown flag '-numPoss'"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z -numPos many");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("-numPos: expected an integer"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z -minHitRate 1.5");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("-minHitRate: expected a value in [0, 1]"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z -mode SOME");
+  EXPECT_EQ(r.code, 2);
+  r = projmark("train -data " + (kOut / "nothing").string() + " -vec " +
+               (kOut / "missing.vec").string() + " -bg z");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("missing.vec"), std::string::npos) << r.err;
+  r = projmark("train --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("-maxFalseAlarmRate R"), std::string::npos);
+  EXPECT_NE(r.out.find("[default 0.5]"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,219 @@
+// `projmark train`: opencv_traincascade's command line over the trainer
+// library. Writes DIR/params.xml first, DIR/stageN.xml after each stage (and
+// DIR/cascade.xml with the stages so far), so a killed run started again with
+// the same flags resumes after the last finished stage.
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/vec_file.h"
+#include "trainer/flags.h"
+#include "trainer/train.h"
+
+namespace projmark {
+
+namespace {
+
+using trainer::FlagSpec;
+using trainer::FlagType;
+
+std::vector<FlagSpec> trainFlags() {
+  const double big = 1e9;
+  return {
+      {"-data", FlagType::String, "",
+       "directory for params.xml, stageN.xml and cascade.xml (required)"},
+      {"-vec", FlagType::String, "",
+       "positive samples (.vec from createsamples or projmark generate)"},
+      {"-bg", FlagType::String, "", "background image list (bg.txt), paths relative to it"},
+      {"-numPos", FlagType::Int, "2000", "positives per stage", 1, big},
+      {"-numNeg", FlagType::Int, "1000", "negatives per stage", 1, big},
+      {"-numStages", FlagType::Int, "20", "stages to train", 1, 1000},
+      {"-precalcValBufSize", FlagType::Double, "1024", "MB for precalculated feature values", 1,
+       1e7},
+      {"-precalcIdxBufSize", FlagType::Double, "1024",
+       "MB, added to the value buffer (we store one byte per value)", 0, 1e7},
+      {"-baseFormatSave", FlagType::Switch, "",
+       "accepted for compatibility; the current format is always written"},
+      {"-numThreads", FlagType::Int, "0", "worker threads (0 = all cores)", 0, 4096},
+      {"-acceptanceRatioBreakValue", FlagType::Double, "-1",
+       "stop when the negative acceptance ratio falls below this (-1 = never)", -1, 1},
+      {"-stageType", FlagType::String, "BOOST", "stage classifier type", 0, 0, {"BOOST"}},
+      {"-featureType",
+       FlagType::String,
+       "HAAR",
+       "feature type (LBP and HOG are not implemented)",
+       0,
+       0,
+       {"HAAR"}},
+      {"-w", FlagType::Int, "24", "window width in pixels", 3, 256},
+      {"-h", FlagType::Int, "24", "window height in pixels", 3, 256},
+      {"-bt",
+       FlagType::String,
+       "GAB",
+       "boosting: Discrete, Real, Logit or Gentle AdaBoost",
+       0,
+       0,
+       {"DAB", "RAB", "LB", "GAB"}},
+      {"-minHitRate", FlagType::Double, "0.995", "hit rate each stage keeps on its positives", 0,
+       1},
+      {"-maxFalseAlarmRate", FlagType::Double, "0.5", "false alarm rate each stage must reach", 0,
+       1},
+      {"-weightTrimRate", FlagType::Double, "0.95", "weight trimming (1 = none)", 0, 1},
+      {"-maxDepth", FlagType::Int, "1", "depth of each weak tree", 1, 16},
+      {"-maxWeakCount", FlagType::Int, "100", "weak classifiers per stage at most", 1, 100000},
+      {"-mode", FlagType::String, "BASIC", "Haar feature set", 0, 0, {"BASIC", "CORE", "ALL"}},
+      {"--dataset", FlagType::String, "",
+       "a `projmark generate` directory: uses DIR/positives.vec or DIR/train/positives.vec and "
+       "DIR/bg.txt or "
+       "DIR/train/bg.txt unless -vec/-bg are given"},
+      {"--seed", FlagType::Int, "0", "seed of negative sampling and rotation augmentation", 0,
+       9.0e15},
+      {"--rotate-deg", FlagType::Double, "0",
+       "augment positives with in-plane rotations up to +-this angle", 0, 180},
+      {"--rotate-copies", FlagType::Int, "1", "rotated copies per positive with --rotate-deg", 1,
+       64},
+      {"--neg-stride", FlagType::Int, "1", "sliding-window step (pixels) when mining negatives", 1,
+       256},
+      {"--neg-scale-factor", FlagType::Double, "1.1", "pyramid scale step when mining negatives",
+       1.01, 4},
+      {"--quiet", FlagType::Switch, "", "print only the final message"},
+  };
+}
+
+std::filesystem::path firstExisting(const std::filesystem::path& dir,
+                                    std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    if (std::filesystem::exists(dir / n)) return dir / n;
+  std::string list;
+  for (const char* n : names) list += (list.empty() ? "" : " or ") + (dir / n).string();
+  throw InputError("--dataset " + dir.string() + ": expected " + list);
+}
+
+}  // namespace
+
+int trainCommand(int argc, char** argv) {
+  trainer::Flags flags(
+      argv[0], "Trains a Viola-Jones Haar cascade, with opencv_traincascade's flags and defaults.",
+      trainFlags());
+  if (auto code = flags.parse(argc, argv)) return *code;
+  const bool quiet = flags.on("--quiet");
+  if (flags.on("-baseFormatSave") && !quiet)
+    std::cerr << "note: -baseFormatSave ignored: cascade.xml is written in the current format\n";
+
+  std::filesystem::path vecPath = flags.text("-vec"), bgPath = flags.text("-bg");
+  if (flags.given("--dataset")) {
+    const std::filesystem::path ds = flags.text("--dataset");
+    if (vecPath.empty()) vecPath = firstExisting(ds, {"positives.vec", "train/positives.vec"});
+    if (bgPath.empty()) bgPath = firstExisting(ds, {"bg.txt", "train/bg.txt"});
+  }
+  if (flags.text("-data").empty()) throw InputError("-data: the output directory is required");
+  if (vecPath.empty())
+    throw InputError("-vec: the positive samples are required (or --dataset DIR)");
+  if (bgPath.empty()) throw InputError("-bg: the background list is required (or --dataset DIR)");
+  const std::filesystem::path dir = flags.text("-data");
+
+  trainer::CascadeParams p;
+  p.window = cv::Size(static_cast<int>(flags.integer("-w")), static_cast<int>(flags.integer("-h")));
+  p.mode = trainer::parseHaarMode(flags.text("-mode"));
+  p.stage.boost = trainer::parseBoostType(flags.text("-bt"));
+  p.stage.minHitRate = flags.real("-minHitRate");
+  p.stage.maxFalseAlarm = flags.real("-maxFalseAlarmRate");
+  p.stage.weightTrimRate = flags.real("-weightTrimRate");
+  p.stage.maxDepth = static_cast<int>(flags.integer("-maxDepth"));
+  p.stage.maxWeakCount = static_cast<int>(flags.integer("-maxWeakCount"));
+  p.stage.bufferBytes = static_cast<std::size_t>(
+      (flags.real("-precalcValBufSize") + flags.real("-precalcIdxBufSize")) * 1048576.0);
+  p.projmark.seed = static_cast<std::uint64_t>(flags.integer("--seed"));
+  p.projmark.rotateDeg = flags.real("--rotate-deg");
+  p.projmark.rotateCopies =
+      flags.given("--rotate-deg") ? static_cast<int>(flags.integer("--rotate-copies")) : 1;
+  p.projmark.negStride = static_cast<int>(flags.integer("--neg-stride"));
+  p.projmark.negScaleFactor = flags.real("--neg-scale-factor");
+  p.projmark.numPos = static_cast<int>(flags.integer("-numPos"));
+  p.projmark.numNeg = static_cast<int>(flags.integer("-numNeg"));
+  trainer::TrainOptions options;
+  options.numStages = static_cast<int>(flags.integer("-numStages"));
+  options.acceptanceRatioBreakValue = flags.real("-acceptanceRatioBreakValue");
+
+  std::optional<tbb::global_control> threads;
+  if (flags.integer("-numThreads") > 0)
+    threads.emplace(tbb::global_control::max_allowed_parallelism,
+                    static_cast<std::size_t>(flags.integer("-numThreads")));
+
+  auto log = [&](const std::string& s) {
+    if (!quiet) std::cout << s << std::endl;
+  };
+  std::vector<cv::Mat> positives = readVecFile(vecPath, p.window.width, p.window.height);
+  std::vector<cv::Mat> backgrounds;
+  for (const auto& path : readBackgroundList(bgPath)) {
+    cv::Mat img = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    if (img.empty())
+      throwInputError(bgPath.string(), "", "cannot read background image '" + path.string() + "'");
+    backgrounds.push_back(img);
+  }
+  log("positives: " + std::to_string(positives.size()) + " from " + vecPath.string() +
+      "; backgrounds: " + std::to_string(backgrounds.size()) + " from " + bgPath.string());
+
+  // Resume: the same parameters, then every consecutive stageN.xml.
+  const int numFeatures = static_cast<int>(trainer::enumerateHaarFeatures(p.window, p.mode).size());
+  std::vector<trainer::Stage> done;
+  if (std::filesystem::exists(dir / "params.xml")) {
+    auto diff = trainer::paramDifferences(trainer::readParams(dir / "params.xml"), p);
+    if (!diff.empty()) {
+      std::string list;
+      for (const auto& d : diff) list += (list.empty() ? "" : ", ") + d;
+      throwInputError((dir / "params.xml").string(), "",
+                      "this directory holds a training with different parameters (" + list +
+                          "): use the same flags to resume, or a new -data directory");
+    }
+    while (static_cast<int>(done.size()) < options.numStages) {
+      const int k = static_cast<int>(done.size());
+      const auto f = dir / ("stage" + std::to_string(k) + ".xml");
+      if (!std::filesystem::exists(f)) break;
+      done.push_back(trainer::readStage(f, k, numFeatures));
+    }
+    if (!done.empty())
+      log("resuming after " + std::to_string(done.size()) + " finished stages in " + dir.string());
+  } else {
+    trainer::writeParams(dir / "params.xml", p);
+  }
+
+  trainer::TrainCallbacks cb;
+  cb.log = log;
+  cb.weak = [&](int, const trainer::StageProgress& pr) {
+    if (quiet) return;
+    char line[96];
+    std::snprintf(line, sizeof line, "|%4d|%9.6g|%9.6g|", pr.weakCount, pr.hitRate, pr.falseAlarm);
+    if (pr.weakCount == 1)
+      std::cout
+          << "+----+---------+---------+\n|  N |    HR   |    FA   |\n+----+---------+---------+\n";
+    std::cout << line << std::endl;
+  };
+  cb.stageDone = [&](const trainer::StageReport& rep, const std::vector<trainer::Stage>& stages) {
+    trainer::writeStage(dir / ("stage" + std::to_string(rep.index) + ".xml"), stages.back(),
+                        rep.index);
+    trainer::writeCascade(dir / "cascade.xml", {p, stages});
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  trainer::TrainResult r =
+      trainer::trainCascade(positives, backgrounds, p, options, std::move(done), cb);
+  if (r.stages.empty()) {
+    std::cerr << "error: no stage trained: " << r.message << "\n";
+    return kExitFailure;
+  }
+  trainer::writeCascade(dir / "cascade.xml", {p, r.stages});
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cerr << (r.reason == trainer::StopReason::Completed ? "" : "stopped early: ") << r.message
+            << "\n";
+  std::cout << "wrote " << (dir / "cascade.xml").string() << " (" << r.stages.size() << " stages, "
+            << trainer::stopReasonName(r.reason) << ", " << secs << " s)" << std::endl;
+  return kExitOk;
+}
+
+}  // namespace projmark
