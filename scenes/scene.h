@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/json_reader.h"
+#include "scenes/marker_placement.h"
 
 namespace projmark {
 
@@ -91,6 +92,10 @@ struct ProjectorModel {
   ProjectorColor color = ProjectorColor::White;
   cv::Mat panel;      // CV_32FC1 panelHeight x panelWidth in [0, 1]
   cv::Mat markerIds;  // CV_32SC1 panelHeight x panelWidth, -1 = no marker
+  // Region-specific projection request (the pattern's "placement" block):
+  // renderer/placement.h applyPlacements() draws its markers once the parts
+  // are loaded (it needs the geometry); empty when the pattern has none.
+  std::optional<MarkerPlacementSpec> placement;
 
   // Panel intrinsics (panel pixel convention: centre of pixel i at i + 0.5).
   double focalPx() const;  // from the horizontal field of view
