@@ -24,6 +24,12 @@ struct TriangleMesh {
 // Throws InputError naming the file for unreadable or unsupported files.
 TriangleMesh loadGltfMesh(const std::filesystem::path& file);
 
+// Simple shapes built in code (tests, calibration scenes), part coordinates:
+// a w x h rectangle in the XY plane centred at the origin, normal +z; a UV
+// sphere centred at the origin with outward normals.
+TriangleMesh makeRectangleMesh(double width, double height);
+TriangleMesh makeSphereMesh(double radius, int rings = 64, int segments = 128);
+
 // Applies scale then pose to positions and normals.
 void transformMesh(TriangleMesh& mesh, const Eigen::Isometry3d& transform, double scale = 1.0);
 

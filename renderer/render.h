@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -10,13 +11,33 @@
 
 namespace projmark {
 
+// Benchmark hook: the rays the integrator casts for every `pixelStride`-th
+// pixel, in the order it casts them (Embree-ready floats), one list per tile.
+struct RecordedRay {
+  float org[3];
+  float dir[3];  // unit
+  float tnear, tfar;
+  bool shadow;  // rtcOccluded1 (true) or rtcIntersect1 (false)
+};
+struct RayLog {
+  int pixelStride = 64;
+  std::vector<std::vector<RecordedRay>> perTile;  // filled by render()
+};
+
+struct RenderStats {
+  std::uint64_t intersectRays = 0;  // camera + bounce rays (rtcIntersect1)
+  std::uint64_t shadowRays = 0;     // next-event rays (rtcOccluded1)
+  double seconds = 0;               // wall time of the tracing (not the BVH build)
+};
+
 struct RenderSettings {
   int spp = 16;                  // samples per pixel (camera paths)
   std::uint64_t seed = 0;        // with imageIndex keys every random stream
   std::uint64_t imageIndex = 0;  // a second key so dataset frames differ with one seed
   int threads = 0;               // 0 = all hardware threads
   int maxDepth = 4;              // path vertices after the camera (1 = direct light only)
-  ProgressCallback progress;     // called with done/total rows ("render")
+  ProgressCallback progress;     // called with done/total tiles ("render")
+  RayLog* rayLog = nullptr;      // benchmark only
 };
 
 struct RenderResult {
@@ -39,6 +60,7 @@ struct RenderResult {
   cv::Mat depth;
   // CV_32FC3, world-space shading normal (x, y, z) of the primary hit, 0 if none.
   cv::Mat normal;
+  RenderStats stats;
 };
 
 // Loads the parts and renders. Throws InputError for unloadable parts.

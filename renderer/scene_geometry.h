@@ -12,6 +12,8 @@
 
 #include "scenes/scene.h"
 
+struct RTCSceneTy;  // Embree's scene handle (RTCScene), for the benchmark
+
 namespace projmark {
 
 struct Ray {
@@ -51,8 +53,10 @@ class SceneGeometry {
   std::size_t triangleCount() const;
   Eigen::AlignedBox3d bounds() const;  // world bounds of all parts
 
+  // For the integrator and the benchmark (renderer/scene_geometry_impl.h).
   struct Impl;
   const Impl& impl() const { return *impl_; }
+  RTCSceneTy* embreeScene() const;
 
  private:
   std::unique_ptr<Impl> impl_;

@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -35,6 +36,8 @@
 #include "scenes/marker_placement.h"
 
 namespace projmark {
+
+struct TriangleMesh;  // renderer/mesh.h
 
 // Rigid transform (rotation + translation) named destination-from-source.
 using Transform = Eigen::Isometry3d;
@@ -130,6 +133,10 @@ struct Part {
   Transform worldFromPart = Transform::Identity();
   double scale = 1.0;  // uniform scale applied to the glTF before the pose
   Material material = ConductorMaterial{};
+  // Optional in-memory geometry (part coordinates, metres) used instead of
+  // loading `gltf`: tests and generators that build meshes in code. The type
+  // is defined in renderer/mesh.h.
+  std::shared_ptr<const TriangleMesh> mesh;
 };
 
 // Ambient light from every direction: L(d) = radiance * max(0, 1 + gradient * d.y)

@@ -27,3 +27,14 @@ target_compile_definitions(train_e2e_tests PRIVATE
 add_dependencies(train_e2e_tests projmark)
 gtest_discover_tests(train_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# renderer: `projmark render` on scene files (bad input -> exit 2 naming the
+# field; EXR + PNG + sidecar; same bytes on 1 and 2 threads).
+add_executable(render_e2e_tests render_cli_test.cpp)
+target_link_libraries(render_e2e_tests PRIVATE projmark_opencv GTest::gtest GTest::gtest_main)
+target_compile_definitions(render_e2e_tests PRIVATE
+  PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
+add_dependencies(render_e2e_tests projmark)
+gtest_discover_tests(render_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,48 @@
+// A diffuse base with a GGX specular layer (painted or oiled sheet metal):
+//   f = (1 - w) albedo / pi + w f_ggx(roughness, f0)
+// Sampling picks the specular lobe with probability w and evaluates the
+// mixture pdf, so MIS sees one consistent density.
+//
+// | name            | type   | unit | default | meaning                          |
+// |-----------------|--------|------|---------|----------------------------------|
+// | diffuse_albedo  | number | -    | 0.4     | reflectance of the diffuse base, [0, 1] |
+// | specular_weight | number | -    | 0.3     | w, share of the specular lobe, [0, 1]   |
+// | roughness       | number | -    | 0.2     | GGX alpha of the specular lobe, [0.001, 1] |
+// | f0              | number | -    | 0.9     | specular reflectance at normal incidence |
+#pragma once
+
+#include "renderer/microfacet.h"
+#include "scenes/scene.h"
+
+namespace projmark {
+
+class DiffuseSpecularBsdf {
+ public:
+  explicit DiffuseSpecularBsdf(const DiffuseSpecularMaterial& m)
+      : albedo_(m.diffuseAlbedo), w_(m.specularWeight), lobe_(m.roughness, m.f0) {}
+  double eval(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
+    if (wi.z() <= 0) return 0;
+    return (1.0 - w_) * albedo_ * kInvPi + w_ * lobe_.eval(wo, wi);
+  }
+  double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
+    if (wi.z() <= 0) return 0;
+    return (1.0 - w_) * wi.z() * kInvPi + w_ * lobe_.pdf(wo, wi);
+  }
+  bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
+    if (u3 < w_) {
+      if (!lobe_.sample(wo, u1, u2, out)) return false;
+    } else {
+      out.wi = sampleCosineHemisphere(u1, u2);
+    }
+    if (out.wi.z() <= 0) return false;
+    out.pdf = pdf(wo, out.wi);
+    out.weight = out.pdf > 0 ? eval(wo, out.wi) * out.wi.z() / out.pdf : 0.0;
+    return out.pdf > 0;
+  }
+
+ private:
+  double albedo_, w_;
+  GgxLobe lobe_;
+};
+
+}  // namespace projmark

@@ -1,0 +1,243 @@
+#include "renderer/mesh.h"
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+
+#include "core/error.h"
+
+// tinygltf's implementation is compiled once for the whole program, in
+// assets/tools/tinygltf_impl.cpp (projmark_assets, which also sets the
+// TINYGLTF_NO_STB_IMAGE* definitions: geometry needs no textures).
+#include <tiny_gltf.h>
+
+namespace projmark {
+
+namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+
+bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                 const unsigned char*, int, void*) {
+  return true;
+}
+
+Eigen::Matrix4d nodeMatrix(const tinygltf::Node& node) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  if (node.matrix.size() == 16) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m(r, c) = node.matrix[c * 4 + r];  // column-major
+    return m;
+  }
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  if (node.translation.size() == 3)
+    t.translate(Eigen::Vector3d(node.translation[0], node.translation[1], node.translation[2]));
+  if (node.rotation.size() == 4)  // glTF quaternions are (x, y, z, w)
+    t.rotate(
+        Eigen::Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]));
+  if (node.scale.size() == 3) t.scale(Eigen::Vector3d(node.scale[0], node.scale[1], node.scale[2]));
+  return t.matrix();
+}
+
+// Reads element `i` of a float VEC3 accessor.
+class Vec3Reader {
+ public:
+  Vec3Reader(const tinygltf::Model& model, int accessorIndex, const std::string& file,
+             const char* what) {
+    if (accessorIndex < 0 || accessorIndex >= int(model.accessors.size()))
+      throwInputError(file, "", std::string("bad accessor for ") + what);
+    const auto& acc = model.accessors[accessorIndex];
+    if (acc.type != TINYGLTF_TYPE_VEC3 || acc.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      throwInputError(file, "", std::string(what) + ": expected a float VEC3 accessor");
+    const auto& view = model.bufferViews.at(acc.bufferView);
+    const auto& buffer = model.buffers.at(view.buffer);
+    count_ = acc.count;
+    stride_ = view.byteStride ? view.byteStride : 12;
+    data_ = buffer.data.data() + view.byteOffset + acc.byteOffset;
+    if (view.byteOffset + acc.byteOffset + (count_ ? (count_ - 1) * stride_ + 12 : 0) >
+        buffer.data.size())
+      throwInputError(file, "", std::string(what) + ": accessor runs past its buffer");
+  }
+  std::size_t size() const { return count_; }
+  Eigen::Vector3f operator[](std::size_t i) const {
+    float v[3];
+    std::memcpy(v, data_ + i * stride_, sizeof v);
+    return {v[0], v[1], v[2]};
+  }
+
+ private:
+  const unsigned char* data_ = nullptr;
+  std::size_t count_ = 0, stride_ = 12;
+};
+
+std::vector<std::uint32_t> readIndices(const tinygltf::Model& model, int accessorIndex,
+                                       const std::string& file) {
+  const auto& acc = model.accessors.at(accessorIndex);
+  const auto& view = model.bufferViews.at(acc.bufferView);
+  const auto& buffer = model.buffers.at(view.buffer);
+  std::size_t size = tinygltf::GetComponentSizeInBytes(acc.componentType);
+  if (acc.type != TINYGLTF_TYPE_SCALAR || (size != 1 && size != 2 && size != 4))
+    throwInputError(file, "", "indices: expected an unsigned scalar accessor");
+  std::size_t stride = view.byteStride ? view.byteStride : size;
+  const unsigned char* p = buffer.data.data() + view.byteOffset + acc.byteOffset;
+  if (view.byteOffset + acc.byteOffset + (acc.count ? (acc.count - 1) * stride + size : 0) >
+      buffer.data.size())
+    throwInputError(file, "", "indices: accessor runs past its buffer");
+  std::vector<std::uint32_t> out(acc.count);
+  for (std::size_t i = 0; i < acc.count; ++i) {
+    const unsigned char* e = p + i * stride;
+    if (size == 1) {
+      out[i] = *e;
+    } else if (size == 2) {
+      std::uint16_t v;
+      std::memcpy(&v, e, 2);
+      out[i] = v;
+    } else {
+      std::memcpy(&out[i], e, 4);
+    }
+  }
+  return out;
+}
+
+void computeNormals(TriangleMesh& m, std::size_t firstVertex, std::size_t firstIndex) {
+  for (std::size_t v = firstVertex; v < m.positions.size(); ++v)
+    m.normals[v] = Eigen::Vector3f::Zero();
+  for (std::size_t i = firstIndex; i + 2 < m.indices.size(); i += 3) {
+    const auto& a = m.positions[m.indices[i]];
+    const auto& b = m.positions[m.indices[i + 1]];
+    const auto& c = m.positions[m.indices[i + 2]];
+    Eigen::Vector3f n = (b - a).cross(c - a);  // length = 2 * area: area weighting
+    for (int k = 0; k < 3; ++k) m.normals[m.indices[i + k]] += n;
+  }
+  for (std::size_t v = firstVertex; v < m.positions.size(); ++v) {
+    float len = m.normals[v].norm();
+    m.normals[v] = len > 0 ? Eigen::Vector3f(m.normals[v] / len) : Eigen::Vector3f::UnitZ();
+  }
+}
+
+}  // namespace
+
+Eigen::AlignedBox3f TriangleMesh::bounds() const {
+  Eigen::AlignedBox3f b;
+  for (const auto& p : positions) b.extend(p);
+  return b;
+}
+
+TriangleMesh loadGltfMesh(const std::filesystem::path& file) {
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(&ignoreImage, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  const std::string name = file.string();
+  if (!std::filesystem::exists(file)) throwInputError(name, "", "glTF file does not exist");
+  bool ok = file.extension() == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, name)
+                                       : loader.LoadASCIIFromFile(&model, &err, &warn, name);
+  if (!ok) throwInputError(name, "", "cannot load glTF: " + err);
+
+  TriangleMesh mesh;
+  std::function<void(int, const Eigen::Matrix4d&)> visit = [&](int nodeIndex,
+                                                               const Eigen::Matrix4d& parent) {
+    if (nodeIndex < 0 || nodeIndex >= int(model.nodes.size()))
+      throwInputError(name, "", "bad node index " + std::to_string(nodeIndex));
+    const auto& node = model.nodes[nodeIndex];
+    Eigen::Matrix4d world = parent * nodeMatrix(node);
+    if (node.mesh >= 0) {
+      Eigen::Matrix3d normalMatrix = world.topLeftCorner<3, 3>().inverse().transpose();
+      bool flip = world.topLeftCorner<3, 3>().determinant() < 0;
+      for (const auto& prim : model.meshes.at(node.mesh).primitives) {
+        int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+        if (mode != TINYGLTF_MODE_TRIANGLES) continue;  // points and lines have no area
+        auto pos = prim.attributes.find("POSITION");
+        if (pos == prim.attributes.end()) throwInputError(name, "", "primitive without POSITION");
+        Vec3Reader positions(model, pos->second, name, "POSITION");
+        std::size_t base = mesh.positions.size(), firstIndex = mesh.indices.size();
+        for (std::size_t i = 0; i < positions.size(); ++i) {
+          Eigen::Vector4d p(positions[i].x(), positions[i].y(), positions[i].z(), 1.0);
+          mesh.positions.push_back((world * p).head<3>().cast<float>());
+        }
+        mesh.normals.resize(mesh.positions.size(), Eigen::Vector3f::UnitZ());
+        std::vector<std::uint32_t> idx;
+        if (prim.indices >= 0) {
+          idx = readIndices(model, prim.indices, name);
+        } else {
+          idx.resize(positions.size());
+          for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<std::uint32_t>(i);
+        }
+        if (idx.size() % 3) throwInputError(name, "", "triangle index count not a multiple of 3");
+        for (std::size_t i = 0; i < idx.size(); i += 3) {
+          for (int k = 0; k < 3; ++k) {
+            std::uint32_t v = idx[i + (flip ? 2 - k : k)];
+            if (v >= positions.size()) throwInputError(name, "", "vertex index out of range");
+            mesh.indices.push_back(static_cast<std::uint32_t>(base + v));
+          }
+        }
+        auto nrm = prim.attributes.find("NORMAL");
+        if (nrm != prim.attributes.end()) {
+          Vec3Reader normals(model, nrm->second, name, "NORMAL");
+          if (normals.size() != positions.size())
+            throwInputError(name, "", "NORMAL and POSITION counts differ");
+          for (std::size_t i = 0; i < normals.size(); ++i) {
+            Eigen::Vector3d n = normalMatrix * normals[i].cast<double>();
+            double len = n.norm();
+            mesh.normals[base + i] =
+                len > 0 ? Eigen::Vector3f((n / len).cast<float>()) : Eigen::Vector3f::UnitZ();
+          }
+        } else {
+          computeNormals(mesh, base, firstIndex);
+        }
+      }
+    }
+    for (int child : node.children) visit(child, world);
+  };
+
+  int sceneIndex = model.defaultScene >= 0 ? model.defaultScene : 0;
+  if (!model.scenes.empty()) {
+    for (int n : model.scenes.at(sceneIndex).nodes) visit(n, Eigen::Matrix4d::Identity());
+  } else {
+    for (int n = 0; n < int(model.nodes.size()); ++n) visit(n, Eigen::Matrix4d::Identity());
+  }
+  if (mesh.indices.empty()) throwInputError(name, "", "glTF file contains no triangles");
+  return mesh;
+}
+
+TriangleMesh makeRectangleMesh(double width, double height) {
+  TriangleMesh m;
+  float hw = float(0.5 * width), hh = float(0.5 * height);
+  m.positions = {{-hw, -hh, 0}, {hw, -hh, 0}, {hw, hh, 0}, {-hw, hh, 0}};
+  m.normals.assign(4, Eigen::Vector3f::UnitZ());
+  m.indices = {0, 1, 2, 0, 2, 3};
+  return m;
+}
+
+TriangleMesh makeSphereMesh(double radius, int rings, int segments) {
+  TriangleMesh m;
+  for (int i = 0; i <= rings; ++i) {
+    double theta = kPiD * i / rings;
+    for (int j = 0; j <= segments; ++j) {
+      double phi = 2.0 * kPiD * j / segments;
+      Eigen::Vector3f n(float(std::sin(theta) * std::cos(phi)), float(std::cos(theta)),
+                        float(std::sin(theta) * std::sin(phi)));
+      m.positions.push_back(n * float(radius));
+      m.normals.push_back(n);
+    }
+  }
+  auto at = [&](int i, int j) { return std::uint32_t(i * (segments + 1) + j); };
+  for (int i = 0; i < rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      // Counter-clockwise seen from outside.
+      if (i > 0) m.indices.insert(m.indices.end(), {at(i, j), at(i, j + 1), at(i + 1, j)});
+      if (i < rings - 1)
+        m.indices.insert(m.indices.end(), {at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)});
+    }
+  }
+  return m;
+}
+
+void transformMesh(TriangleMesh& mesh, const Eigen::Isometry3d& transform, double scale) {
+  Eigen::Matrix3f r = transform.linear().cast<float>();
+  Eigen::Vector3f t = transform.translation().cast<float>();
+  for (auto& p : mesh.positions) p = r * (p * static_cast<float>(scale)) + t;
+  for (auto& n : mesh.normals) n = (r * n).normalized();
+}
+
+}  // namespace projmark

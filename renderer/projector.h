@@ -1,0 +1,93 @@
+// The projector as a pixelated area light: an LCD panel behind a thin lens.
+//
+// | name (scene JSON)  | type       | unit | default     | meaning |
+// |--------------------|------------|------|-------------|-------------------------------------------|
+// | pose               | pose       | m    | identity    | worldFromProjector; looks along +z,
+// panel | |                    |            |      |             | x right, y down | | panel_px |
+// [int, int] | px   | [1920,1200] | panel resolution W x H                    | | fill_factor |
+// number     | -    | 0.85        | lit area fraction of a pixel, (0, 1]; the | | |            | |
+// | lit part is a centred square of side      | |                    |            |      | |
+// sqrt(fill_factor) pixels, the rest (the   | |                    |            |      | | grid
+// between pixels) emits nothing        | | contrast_ratio     | number     | -    | 2000        |
+// >= 1; black level b = 1 / contrast_ratio  | | aperture_radius_m  | number     | m    | 0.005 |
+// lens aperture radius; 0 = pinhole         | | focus_distance_m   | number     | m    | 1.0 |
+// distance (along +z) of the sharp plane    | | fov_deg            | number     | deg  | 40 | full
+// horizontal field of view of the panel| | lens_shift         | [num, num] | -    | [0, 0]      |
+// principal point offset as a fraction of   | |                    |            |      | | W and H:
+// cx = W (0.5 + sx), cy = H (0.5 + | |                    |            |      |             | sy);
+// sy = 0.5 throws the image above the  | |                    |            |      |             |
+// optical axis                              | | power_w            | number     | W    | 1.0 |
+// in-band radiant flux leaving the lens for | |                    |            |      | | a
+// full-white panel                        | | color              | string     | -    | "white" |
+// white or blue (metadata for the camera    | |                    |            |      | | band;
+// power_w is already in-band)         | | pattern            | object     | -    | full white  |
+// panel image, markers or grid (see         | |                    |            |      | |
+// docs/scene-format.md)                     |
+//
+// Radiometry. Panel pixel (i, j) with value v in [0, 1] transmits
+// t = b + (1 - b) v of its share of the flux, P / (W H). Its chief ray
+// direction d = ((u - cx) / f, (v - cy) / f, 1) (f = focal length in panel
+// px from the field of view) subtends the solid angle dw = cos^3(theta) / f^2
+// (theta the angle to +z), of which the lit square is the fraction
+// fill_factor. The radiant intensity of the projector through a lit part is
+//   I(d) = P t f^2 / (W H fill_factor cos^3(theta))     [W/sr]
+// and 0 through the grid between pixels and outside the panel, so that a
+// full-white panel emits exactly P. A surface point x at distance r whose
+// normal makes the angle theta_x with the direction to the lens receives
+// (inverse-square and cosine law) E = I cos(theta_x) / r^2.
+//
+// With an aperture of radius R > 0, light leaves every lens point a: the
+// ray a -> x crosses the focus plane z = focus_distance at p, and p's
+// pinhole projection selects the panel pixel (a thin lens focuses every
+// panel pixel onto the focus plane). The lens radiance toward x is
+//   L(a -> x) = I(d(p)) / (pi R^2 cos(theta_a))
+// with theta_a the angle of a -> x to +z, so the aperture-integrated
+// irradiance equals the pinhole value for points on the focus plane and
+// blurs the panel by a disc of diameter 2 R |z - z_f| / z_f elsewhere.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "scenes/scene.h"
+
+namespace projmark {
+
+class ProjectorLight {
+ public:
+  explicit ProjectorLight(const ProjectorModel& model);
+
+  const ProjectorModel& model() const { return *model_; }
+  double apertureRadius() const { return model_->apertureRadiusM; }
+  Eigen::Vector3d position() const { return worldFromProjector_.translation(); }
+  Eigen::Vector3d axis() const { return worldFromProjector_.linear().col(2); }
+
+  // World position of the lens point with disc coordinates (dx, dy) in the
+  // unit disc.
+  Eigen::Vector3d lensPoint(double dx, double dy) const;
+
+  // Radiant intensity per unit projected lens area toward world point `x`
+  // from lens point `a` (world): I(d(p)) / cos^3-free form as above; returns
+  // the pair (I, cos(theta_a)). I = 0 when x is behind the projector, the ray
+  // crosses the grid between pixels or misses the panel.
+  struct Emission {
+    double intensity = 0;  // W/sr, I(d(p))
+    double cosTheta = 0;   // cos of the angle of a -> x to the optical axis
+    Eigen::Vector2d panelPx{0, 0};
+  };
+  Emission emission(const Eigen::Vector3d& a, const Eigen::Vector3d& x) const;
+
+  // The panel transmission t / fill_factor at continuous panel coordinates
+  // (0 in the grid between pixels and outside the panel).
+  double panelTransmission(const Eigen::Vector2d& panelPx) const;
+
+  // Ray-aperture intersection for paths that hit the lens from the front:
+  // true with the distance t along (o, d) (d unit) if the ray meets the disc.
+  bool intersectAperture(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& t) const;
+
+ private:
+  const ProjectorModel* model_;
+  Transform worldFromProjector_, projectorFromWorld_;
+  double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_;
+};
+
+}  // namespace projmark

@@ -1,0 +1,404 @@
+// The integrator: unidirectional path tracing from a thin-lens camera with
+// next-event estimation to every projector aperture and area lamp, combined
+// with BSDF sampling by the power heuristic (the dome is reached by BSDF
+// sampling only). Fixed samples per pixel; every random number comes from
+// Rng{seed, imageIndex, pixel, sample}, and each pixel is written by exactly
+// one task, so the bytes do not depend on the thread count.
+#include "renderer/render.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <variant>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/cli.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "renderer/area_lamp.h"
+#include "renderer/distortion.h"
+#include "renderer/dome_light.h"
+#include "renderer/material_conductor.h"
+#include "renderer/material_diffuse_specular.h"
+#include "renderer/material_lambertian.h"
+#include "renderer/projector.h"
+#include "renderer/scene_geometry_impl.h"
+
+namespace projmark {
+
+namespace {
+
+constexpr int kTileSize = 16;
+
+using Bsdf = std::variant<LambertianBsdf, ConductorBsdf, DiffuseSpecularBsdf>;
+
+Bsdf makeBsdf(const Material& m) {
+  return std::visit(
+      [](const auto& mat) -> Bsdf {
+        using T = std::decay_t<decltype(mat)>;
+        if constexpr (std::is_same_v<T, LambertianMaterial>) return LambertianBsdf(mat);
+        if constexpr (std::is_same_v<T, ConductorMaterial>) return ConductorBsdf(mat);
+        if constexpr (std::is_same_v<T, DiffuseSpecularMaterial>) return DiffuseSpecularBsdf(mat);
+      },
+      m);
+}
+
+double powerHeuristic(double a, double b) {
+  double a2 = a * a, b2 = b * b;
+  return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0;
+}
+
+struct PixelResult {
+  double radiance = 0, projector = 0;
+};
+
+class Integrator {
+ public:
+  Integrator(const Scene& scene, const SceneGeometry& geometry, const RenderSettings& settings)
+      : scene_(scene), geo_(geometry.impl()), settings_(settings), dome_(scene.dome) {
+    for (const auto& p : scene.projectors) projectors_.emplace_back(p);
+    for (const auto& l : scene.lamps)
+      if (l.radiance > 0) lamps_.emplace_back(l);
+    for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
+    const CameraModel& c = scene.camera;
+    fx_ = c.fxPx();
+    fy_ = c.fyPx();
+    cx_ = c.cxPx();
+    cy_ = c.cyPx();
+    lensRadius_ = c.apertureRadiusM();
+    focus_ = c.focusDistanceM;
+    camR_ = c.worldFromCamera.linear();
+    camT_ = c.worldFromCamera.translation();
+    if (!c.distortion.isIdentity()) buildUndistortionTable();
+  }
+
+  // Normalized (undistorted) camera coordinates of image point (u, v).
+  Eigen::Vector2d normalized(double u, double v) const {
+    double x = (u - cx_) / fx_, y = (v - cy_) / fy_;
+    if (table_.empty()) return {x, y};
+    // Bilinear in a table sampled at pixel corners (i - 0.5, j - 0.5).
+    double gx = std::clamp(u + 0.5, 0.0, double(tw_ - 1) - 1e-9);
+    double gy = std::clamp(v + 0.5, 0.0, double(th_ - 1) - 1e-9);
+    int i = int(gx), j = int(gy);
+    double a = gx - i, b = gy - j;
+    const Eigen::Vector2d* r0 = &table_[std::size_t(j) * tw_ + i];
+    const Eigen::Vector2d* r1 = r0 + tw_;
+    return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
+  }
+
+  PixelResult sample(int px, int py, std::uint64_t pixelIndex, int s, std::vector<RecordedRay>* log,
+                     RenderStats& stats) const {
+    Rng rng{settings_.seed, settings_.imageIndex, pixelIndex, std::uint64_t(s)};
+    double ju = rng.uniform(), jv = rng.uniform();
+    Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
+    Eigen::Vector3d dirCam(xy.x(), xy.y(), 1.0), orgCam(0, 0, 0);
+    double l1 = rng.uniform(), l2 = rng.uniform();
+    if (lensRadius_ > 0) {
+      Eigen::Vector2d d = sampleUnitDisc(l1, l2) * lensRadius_;
+      orgCam = {d.x(), d.y(), 0.0};
+      dirCam = dirCam * focus_ - orgCam;
+    }
+    Eigen::Vector3d o = camT_ + camR_ * orgCam;
+    Eigen::Vector3d d = (camR_ * dirCam).normalized();
+    return trace(o, d, rng, log, stats);
+  }
+
+  PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, Rng& rng, std::vector<RecordedRay>* log,
+                    RenderStats& stats) const {
+    PixelResult out;
+    double beta = 1.0;
+    double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
+    for (int depth = 0;; ++depth) {
+      SurfaceHit hit;
+      Eigen::Vector3f of = o.cast<float>(), df = d.cast<float>();
+      float tnear = depth == 0 ? 0.0f : 0.0f;
+      bool found = geo_.intersect(of, df, tnear, kInfinity, hit);
+      ++stats.intersectRays;
+      if (log) log->push_back(record(of, df, tnear, kInfinity, false));
+      double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
+
+      // Emitters the ray meets before the surface: lamps and projector lenses.
+      bool absorbed = false;
+      for (const auto& lamp : lamps_) {
+        double t;
+        if (lamp.intersect(o, d, t) && t < tHit) {
+          double w = 1.0;
+          if (depth > 0) {
+            double cosL = -d.dot(lamp.normal());
+            w = powerHeuristic(prevPdf, t * t / (lamp.area() * cosL));
+          }
+          out.radiance += beta * lamp.radiance() * w;
+          absorbed = true;
+          tHit = t;
+        }
+      }
+      for (const auto& proj : projectors_) {
+        double t;
+        if (proj.intersectAperture(o, d, t) && t < tHit) {
+          Eigen::Vector3d a = o + t * d;
+          ProjectorLight::Emission e = proj.emission(a, o);
+          if (e.intensity > 0) {
+            double r2 = proj.apertureRadius() * proj.apertureRadius();
+            double le = e.intensity / (kPi * r2 * e.cosTheta);
+            double w = depth > 0 ? powerHeuristic(prevPdf, t * t / (kPi * r2 * e.cosTheta)) : 1.0;
+            out.radiance += beta * le * w;
+            out.projector += beta * le * w;
+          }
+          absorbed = true;
+          tHit = t;
+        }
+      }
+      if (absorbed) break;
+      if (!found) {
+        out.radiance += beta * dome_.radiance(d);
+        break;
+      }
+      if (depth >= settings_.maxDepth) break;
+
+      Eigen::Vector3d x = o + double(hit.t) * d;
+      Eigen::Vector3d ng = hit.ng.cast<double>(), ns = hit.ns.cast<double>();
+      ShadingFrame frame(ns);
+      Eigen::Vector3d woL = frame.toLocal(-d);
+      if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
+      const Bsdf& bsdf = bsdfs_[hit.part];
+      double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
+      Eigen::Vector3d xo = x + eps * ng;
+
+      // Next-event estimation: projectors.
+      for (const auto& proj : projectors_) {
+        double u1 = rng.uniform(), u2 = rng.uniform();
+        double r = proj.apertureRadius();
+        Eigen::Vector3d a =
+            r > 0 ? proj.lensPoint(sampleUnitDisc(u1, u2).x(), sampleUnitDisc(u1, u2).y())
+                  : proj.position();
+        Eigen::Vector3d wi = a - xo;
+        double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
+        wi /= dist;
+        if (wi.dot(ng) <= 0) continue;
+        ProjectorLight::Emission e = proj.emission(a, x);
+        if (e.intensity <= 0) continue;
+        Eigen::Vector3d wiL = frame.toLocal(wi);
+        if (wiL.z() <= 0) continue;
+        double f = std::visit([&](const auto& b) { return b.eval(woL, wiL); }, bsdf);
+        if (f <= 0) continue;
+        double w = 1.0;
+        if (r > 0) {
+          double pl = dist2 / (kPi * r * r * e.cosTheta);
+          double pb = std::visit([&](const auto& b) { return b.pdf(woL, wiL); }, bsdf);
+          w = powerHeuristic(pl, pb);
+        }
+        Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+        float tfar = float(dist) * (1.0f - 1e-5f);
+        ++stats.shadowRays;
+        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+        if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
+        double c = beta * e.intensity * wiL.z() / dist2 * f * w;
+        out.radiance += c;
+        out.projector += c;
+      }
+      // Next-event estimation: lamps.
+      for (const auto& lamp : lamps_) {
+        double u1 = rng.uniform(), u2 = rng.uniform();
+        Eigen::Vector3d q = lamp.point(u1, u2);
+        Eigen::Vector3d wi = q - xo;
+        double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
+        wi /= dist;
+        double cosL = -wi.dot(lamp.normal());
+        if (cosL <= 0 || wi.dot(ng) <= 0) continue;
+        Eigen::Vector3d wiL = frame.toLocal(wi);
+        if (wiL.z() <= 0) continue;
+        double f = std::visit([&](const auto& b) { return b.eval(woL, wiL); }, bsdf);
+        if (f <= 0) continue;
+        double pl = dist2 / (lamp.area() * cosL);
+        double pb = std::visit([&](const auto& b) { return b.pdf(woL, wiL); }, bsdf);
+        Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+        float tfar = float(dist) * (1.0f - 1e-5f);
+        ++stats.shadowRays;
+        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+        if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
+        out.radiance += beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb);
+      }
+
+      // Continue the path by sampling the BSDF.
+      double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+      BsdfSample bs;
+      bool ok = std::visit([&](const auto& b) { return b.sample(woL, u1, u2, u3, bs); }, bsdf);
+      if (!ok || !(bs.weight > 0)) break;
+      Eigen::Vector3d wi = frame.toWorld(bs.wi);
+      if (wi.dot(ng) <= 0) break;  // below the geometric surface
+      beta *= bs.weight;
+      prevPdf = bs.pdf;
+      o = xo;
+      d = wi.normalized();
+    }
+    return out;
+  }
+
+  // The chief ray through the pixel centre and the lens centre: AOVs.
+  void aovs(int px, int py, RenderResult& r) const {
+    Eigen::Vector2d xy = normalized(px, py);
+    Eigen::Vector3d dirCam = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+    Eigen::Vector3d d = camR_ * dirCam;
+    SurfaceHit hit;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    r.projectorPx.at<cv::Vec2f>(py, px) = {nan, nan};
+    if (!geo_.intersect(camT_.cast<float>(), d.cast<float>(), 0.0f, kInfinity, hit)) return;
+    r.depth.at<float>(py, px) = float(hit.t * dirCam.z());
+    r.normal.at<cv::Vec3f>(py, px) = {hit.ns.x(), hit.ns.y(), hit.ns.z()};
+    Eigen::Vector3d x = camT_ + double(hit.t) * d;
+    Eigen::Vector3d ng = hit.ng.cast<double>();
+    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
+    Eigen::Vector3d xo = x + eps * ng;
+    int id = -1;
+    for (std::size_t k = 0; k < projectors_.size(); ++k) {
+      const ProjectorLight& proj = projectors_[k];
+      Eigen::Vector3d a = proj.position();
+      Eigen::Vector3d wi = a - xo;
+      double dist = wi.norm();
+      wi /= dist;
+      ProjectorLight::Emission e = proj.emission(a, x);
+      const ProjectorModel& m = proj.model();
+      bool inPanel = e.cosTheta > 0 && e.panelPx.x() >= 0 && e.panelPx.y() >= 0 &&
+                     e.panelPx.x() < m.panelWidth && e.panelPx.y() < m.panelHeight;
+      if (!inPanel || wi.dot(ng) <= 0) continue;
+      if (geo_.occluded(xo.cast<float>(), wi.cast<float>(), 0.0f, float(dist) * (1.0f - 1e-5f)))
+        continue;
+      if (k == 0)
+        r.projectorPx.at<cv::Vec2f>(py, px) = {float(e.panelPx.x()), float(e.panelPx.y())};
+      if (id < 0 && !m.markerIds.empty())
+        id = m.markerIds.at<int>(int(e.panelPx.y()), int(e.panelPx.x()));
+    }
+    r.markerId.at<int>(py, px) = id;
+  }
+
+ private:
+  static RecordedRay record(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
+                            float tfar, bool shadow) {
+    return {{o.x(), o.y(), o.z()}, {d.x(), d.y(), d.z()}, tnear, tfar, shadow};
+  }
+
+  void buildUndistortionTable() {
+    const CameraModel& c = scene_.camera;
+    BrownConrady k{c.distortion.k1, c.distortion.k2, c.distortion.k3, c.distortion.p1,
+                   c.distortion.p2};
+    tw_ = c.width + 1;
+    th_ = c.height + 1;
+    table_.resize(std::size_t(tw_) * th_);
+    tbb::parallel_for(0, th_, [&](int j) {
+      for (int i = 0; i < tw_; ++i) {
+        Eigen::Vector2d xd((i - 0.5 - cx_) / fx_, (j - 0.5 - cy_) / fy_);
+        table_[std::size_t(j) * tw_ + i] = undistortNormalized(xd, k);
+      }
+    });
+  }
+
+  const Scene& scene_;
+  const SceneGeometry::Impl& geo_;
+  const RenderSettings& settings_;
+  DomeEmitter dome_;
+  std::vector<ProjectorLight> projectors_;
+  std::vector<AreaLampEmitter> lamps_;
+  std::vector<Bsdf> bsdfs_;
+  double fx_, fy_, cx_, cy_, lensRadius_, focus_;
+  Eigen::Matrix3d camR_;
+  Eigen::Vector3d camT_;
+  std::vector<Eigen::Vector2d> table_;
+  int tw_ = 0, th_ = 0;
+};
+
+void validate(const Scene& scene, const RenderSettings& s) {
+  const CameraModel& c = scene.camera;
+  if (c.width <= 0 || c.height <= 0) throw InputError("camera resolution must be positive");
+  if (s.spp < 1) throw InputError("samples per pixel must be >= 1");
+  if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
+  for (std::size_t i = 0; i < scene.projectors.size(); ++i) {
+    const ProjectorModel& p = scene.projectors[i];
+    if (!p.panel.empty() && (p.panel.type() != CV_32FC1 || p.panel.cols != p.panelWidth ||
+                             p.panel.rows != p.panelHeight))
+      throw InputError("projector " + std::to_string(i) + ": panel image must be CV_32FC1 of " +
+                       std::to_string(p.panelWidth) + "x" + std::to_string(p.panelHeight));
+    if (!p.markerIds.empty() &&
+        (p.markerIds.type() != CV_32SC1 || p.markerIds.size() != p.panel.size()))
+      throw InputError("projector " + std::to_string(i) +
+                       ": marker id map must be CV_32SC1 of the panel size");
+    if (!(p.fillFactor > 0 && p.fillFactor <= 1))
+      throw InputError("projector " + std::to_string(i) + ": fill factor must be in (0, 1]");
+  }
+}
+
+}  // namespace
+
+RenderResult render(const Scene& scene, const RenderSettings& settings) {
+  SceneGeometry geometry(scene);
+  return render(scene, geometry, settings);
+}
+
+RenderResult render(const Scene& scene, const SceneGeometry& geometry,
+                    const RenderSettings& settings) {
+  validate(scene, settings);
+  const int w = scene.camera.width, h = scene.camera.height;
+  RenderResult r;
+  r.radiance = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
+  r.projectorLight = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
+  r.markerId = cv::Mat(h, w, CV_32SC1, cv::Scalar(-1));
+  r.projectorPx = cv::Mat(h, w, CV_32FC2, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  r.depth = cv::Mat(h, w, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  r.normal = cv::Mat(h, w, CV_32FC3, cv::Scalar::all(0));
+
+  int threads = resolveThreads(settings.threads);
+  tbb::task_arena arena(threads);
+  Integrator integrator(scene, geometry, settings);  // may build a table in parallel
+  const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
+  const int tiles = tilesX * tilesY;
+  if (settings.rayLog) {
+    settings.rayLog->perTile.assign(tiles, {});
+    settings.rayLog->pixelStride = std::max(1, settings.rayLog->pixelStride);
+  }
+  std::atomic<std::uint64_t> done{0}, intersectRays{0}, shadowRays{0};
+  const double invSpp = 1.0 / settings.spp;
+  auto start = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),
+                      [&](const tbb::blocked_range<int>& range) {
+                        for (int tile = range.begin(); tile != range.end(); ++tile) {
+                          RenderStats stats;
+                          std::vector<RecordedRay>* log =
+                              settings.rayLog ? &settings.rayLog->perTile[tile] : nullptr;
+                          int x0 = (tile % tilesX) * kTileSize, y0 = (tile / tilesX) * kTileSize;
+                          int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
+                          for (int y = y0; y < y1; ++y) {
+                            for (int x = x0; x < x1; ++x) {
+                              std::uint64_t pixel = std::uint64_t(y) * w + x;
+                              std::vector<RecordedRay>* pixelLog =
+                                  log && pixel % settings.rayLog->pixelStride == 0 ? log : nullptr;
+                              double sum = 0, sumProj = 0;
+                              for (int s = 0; s < settings.spp; ++s) {
+                                PixelResult p = integrator.sample(x, y, pixel, s, pixelLog, stats);
+                                sum += p.radiance;
+                                sumProj += p.projector;
+                              }
+                              r.radiance.at<float>(y, x) = float(sum * invSpp);
+                              r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
+                              integrator.aovs(x, y, r);
+                            }
+                          }
+                          intersectRays += stats.intersectRays;
+                          shadowRays += stats.shadowRays;
+                          std::uint64_t n = ++done;
+                          if (settings.progress)
+                            settings.progress({"render", n, std::uint64_t(tiles), "tiles"});
+                        }
+                      });
+  });
+  r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.stats.intersectRays = intersectRays;
+  r.stats.shadowRays = shadowRays;
+  return r;
+}
+
+}  // namespace projmark

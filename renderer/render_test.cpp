@@ -1,0 +1,300 @@
+// Physics of the integrator as physics: white furnace, fill-factor dark
+// fraction, defocus against thin-lens geometry, determinism across thread
+// counts. Failing images are written to PROJMARK_TEST_OUTPUT_DIR.
+#include "renderer/render.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "renderer/image_output.h"
+#include "renderer/microfacet.h"
+#include "renderer/test_scenes.h"
+
+namespace projmark {
+namespace {
+
+using testing::lookAtTransform;
+using testing::meshPart;
+using testing::pinholeCamera;
+using testing::uniformProjector;
+
+void writeFailure(const std::string& name, const cv::Mat& radiance) {
+  std::filesystem::path dir = PROJMARK_TEST_OUTPUT_DIR;
+  writePng(dir / (name + ".png"), previewImage(radiance));
+  RenderResult r;
+  r.radiance = radiance;
+  r.projectorLight = radiance;
+  r.markerId = cv::Mat(radiance.size(), CV_32SC1, cv::Scalar(-1));
+  r.projectorPx = cv::Mat(radiance.size(), CV_32FC2, cv::Scalar::all(0));
+  r.depth = cv::Mat(radiance.size(), CV_32FC1, cv::Scalar(0));
+  r.normal = cv::Mat(radiance.size(), CV_32FC3, cv::Scalar::all(0));
+  writeRenderExr(dir / (name + ".exr"), r);
+}
+
+TEST(WhiteFurnace, LambertianSphereInUniformDomeReturnsDomeRadiance) {
+  for (double albedo : {1.0, 0.5}) {
+    Scene s;
+    s.dome.radiance = 2.5;
+    s.parts.push_back(
+        meshPart(makeSphereMesh(0.5, 96, 192), Transform::Identity(), LambertianMaterial{albedo}));
+    s.camera = pinholeCamera({0.3, 0.4, 2.0}, {0, 0, 0}, 48, 48, 25);
+    RenderSettings rs;
+    rs.spp = 16;
+    rs.maxDepth = 4;
+    RenderResult r = render(s, rs);
+    double sum = 0, worst = 0;
+    int n = 0;
+    for (int y = 0; y < r.radiance.rows; ++y) {
+      for (int x = 0; x < r.radiance.cols; ++x) {
+        // Pixels whose 3x3 neighbourhood is all sphere: silhouette pixels mix
+        // sphere and dome.
+        bool interior = y > 0 && x > 0 && y + 1 < r.radiance.rows && x + 1 < r.radiance.cols;
+        for (int dy = -1; interior && dy <= 1; ++dy)
+          for (int dx = -1; interior && dx <= 1; ++dx)
+            interior = std::isfinite(r.depth.at<float>(y + dy, x + dx));
+        if (!interior) continue;
+        double v = r.radiance.at<float>(y, x) / s.dome.radiance;
+        sum += v;
+        worst = std::max(worst, std::abs(v - albedo));
+        ++n;
+      }
+    }
+    ASSERT_GT(n, 500);
+    double mean = sum / n;
+    EXPECT_NEAR(mean, albedo, 0.01 * albedo) << "albedo " << albedo;
+    // A convex sphere: every path escapes after one bounce, so each pixel
+    // (not only the mean) carries albedo x dome radiance.
+    EXPECT_LT(worst, 0.02 * albedo + 1e-6) << "albedo " << albedo;
+    if (HasFailure()) writeFailure("white_furnace", r.radiance);
+  }
+}
+
+TEST(WhiteFurnace, RoughConductorReturnsItsDirectionalAlbedo) {
+  // A GGX conductor with F0 = 1 in a uniform dome returns its single-
+  // scattering directional albedo (energy lost to multiple scattering between
+  // microfacets is not modelled): compare the render at normal incidence with
+  // a direct quadrature of f cos over the hemisphere.
+  for (double alpha : {0.05, 0.3}) {
+    GgxLobe lobe(alpha, 1.0);
+    const Eigen::Vector3d wo(0, 0, 1);
+    const int nt = 2000, np = 64;
+    double albedo = 0;
+    for (int i = 0; i < nt; ++i) {
+      double th = (i + 0.5) / nt * 0.5 * kPi;
+      for (int j = 0; j < np; ++j) {
+        double ph = (j + 0.5) / np * 2 * kPi;
+        Eigen::Vector3d wi(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        albedo +=
+            lobe.eval(wo, wi) * std::cos(th) * std::sin(th) * (0.5 * kPi / nt) * (2 * kPi / np);
+      }
+    }
+    Scene s;
+    s.dome.radiance = 1.0;
+    s.parts.push_back(meshPart(makeSphereMesh(0.5, 96, 192), Transform::Identity(),
+                               ConductorMaterial{alpha, 1.0}));
+    s.camera = pinholeCamera({0, 0, 2.0}, {0, 0, 0}, 33, 33, 1);  // the sphere's centre only
+    RenderSettings rs;
+    rs.spp = 64;
+    RenderResult r = render(s, rs);
+    double v = cv::mean(r.radiance)[0];
+    EXPECT_NEAR(v / albedo, 1.0, 0.01) << "alpha " << alpha << ": quadrature albedo " << albedo;
+    if (alpha == 0.05) EXPECT_GT(albedo, 0.98);
+  }
+}
+
+// Zoomed camera on a plane lit by a white panel with fill factor 0.8: the
+// fraction of dark (grid) pixels is 1 - 0.8.
+TEST(FillFactor, DarkFractionOfThePixelGridIsOneMinusFillFactor) {
+  const double ff = 0.8;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.7}));
+  Eigen::Vector3d pos(0, 0, 1.0);
+  s.projectors.push_back(uniformProjector(lookAtTransform(pos, {0, 0, 0}), 1.0, ff, 0.0));
+  const ProjectorModel& p = s.projectors[0];
+  // One panel pixel at 1 m is 1 / focalPx metres; show exactly 9 of them
+  // across 128 camera pixels (14.2 camera px per panel pixel, not a whole
+  // number, so the grid lines fall at every sub-pixel phase).
+  double panelPixelM = 1.0 / p.focalPx();
+  double widthM = 9 * panelPixelM;
+  double hfov = 2.0 * std::atan(0.5 * widthM / 1.0) * 180.0 / 3.14159265358979323846;
+  s.camera =
+      pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 128, 128, hfov);
+  RenderSettings rs;
+  rs.spp = 16;
+  rs.maxDepth = 1;
+  RenderResult r = render(s, rs);
+  // The lit level: the median of the pixels above half the maximum (most of
+  // them lie wholly inside a lit square).
+  double maxV = 0;
+  cv::minMaxLoc(r.radiance, nullptr, &maxV);
+  std::vector<float> lit;
+  int dark = 0;
+  for (auto it = r.radiance.begin<float>(); it != r.radiance.end<float>(); ++it) {
+    if (*it >= 0.5 * maxV)
+      lit.push_back(*it);
+    else
+      ++dark;
+  }
+  std::nth_element(lit.begin(), lit.begin() + lit.size() / 2, lit.end());
+  double litLevel = lit[lit.size() / 2];
+  // (1) Energy: the window holds exactly 9 x 9 panel periods, so its mean over
+  // the lit level is the lit area fraction. Pixel anti-aliasing (16 jittered
+  // samples) keeps the mean unbiased; the residual is the Monte Carlo noise
+  // of the edge pixels (~0.2% here) and the tilt-free perspective (< 1e-4).
+  double byMean = 1.0 - cv::mean(r.radiance)[0] / litLevel;
+  EXPECT_NEAR(byMean, 1.0 - ff, 0.005);
+  // (2) Counting dark pixels (< half the maximum): the grid lines are
+  // (1 - sqrt(0.8)) x 14.2 = 1.5 camera px wide, so a pixel is counted dark
+  // when the line covers more than half of it; per line that miscounts by at
+  // most ~0.5 px of its 1.5 px (both edges), i.e. up to ~0.03 in area.
+  double byCount = double(dark) / r.radiance.total();
+  EXPECT_NEAR(byCount, 1.0 - ff, 0.03);
+  if (HasFailure()) writeFailure("fill_factor", r.radiance);
+}
+
+// Line-spread variance of a projected vertical edge on a plane at distance D
+// with the projector focused at z_f: a disc of radius R |D - z_f| / z_f,
+// whose line spread has variance rho^2 / 4, added to the in-focus spread.
+double edgeSpreadVariance(double apertureRadius, std::string* failName, cv::Mat* image) {
+  const double D = 1.0, zf = 0.8;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.8}));
+  Eigen::Vector3d pos(0, 0, D);
+  ProjectorModel p = uniformProjector(lookAtTransform(pos, {0, 0, 0}), 0.0, 1.0, apertureRadius);
+  p.focusDistanceM = zf;
+  p.contrastRatio = 1e9;
+  // Left half white: the edge is the vertical line through the optical axis.
+  p.panel(cv::Rect(0, 0, p.panelWidth / 2, p.panelHeight)).setTo(1.0);
+  s.projectors.push_back(p);
+  const double widthM = 0.012;  // 12 mm across 120 px: 0.1 mm per camera pixel
+  double hfov = 2.0 * std::atan(0.5 * widthM / D) * 180.0 / 3.14159265358979323846;
+  s.camera = pinholeCamera(pos, {0, 0, 0}, 120, 24, hfov);
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 1;
+  RenderResult r = render(s, rs);
+  *image = r.radiance;
+  // Edge spread function: column means; line spread: its derivative.
+  std::vector<double> esf(r.radiance.cols, 0);
+  for (int x = 0; x < r.radiance.cols; ++x) {
+    for (int y = 0; y < r.radiance.rows; ++y) esf[x] += r.radiance.at<float>(y, x);
+    esf[x] /= r.radiance.rows;
+  }
+  double m0 = 0, m1 = 0, m2 = 0, px = widthM / r.radiance.cols;
+  for (int x = 0; x + 1 < r.radiance.cols; ++x) {
+    double lsf = esf[x] - esf[x + 1];  // bright on the left (camera x right = world -x? sign-free)
+    double pos = (x + 1) * px;
+    m0 += lsf;
+    m1 += lsf * pos;
+    m2 += lsf * pos * pos;
+  }
+  if (std::abs(m0) < 1e-12) return -1;
+  double mean = m1 / m0;
+  return m2 / m0 - mean * mean;
+}
+
+TEST(Defocus, EdgeWidthGrowsWithApertureAsThinLensGeometryPredicts) {
+  const double D = 1.0, zf = 0.8;
+  std::string name;
+  cv::Mat img;
+  double base = edgeSpreadVariance(0.0, &name, &img);
+  ASSERT_GE(base, 0);
+  for (double R : {0.004, 0.008, 0.012}) {
+    double v = edgeSpreadVariance(R, &name, &img);
+    double rho = R * std::abs(D - zf) / zf;
+    double expected = rho * rho / 4.0;
+    EXPECT_NEAR((v - base) / expected, 1.0, 0.08)
+        << "aperture " << R << ": spread variance " << v << " (in focus " << base
+        << "), expected increase " << expected;
+    if (HasFailure()) writeFailure("defocus_R" + std::to_string(int(R * 1000)), img);
+  }
+}
+
+Scene determinismScene() {
+  Scene s;
+  s.dome.radiance = 0.05;
+  s.dome.gradient = 0.5;
+  Transform tilt = Transform::Identity();
+  tilt.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(1, 1), tilt, DiffuseSpecularMaterial{0.4, 0.4, 0.2, 0.8}));
+  Transform ball = Transform::Identity();
+  ball.translation() = Eigen::Vector3d(0.1, 0.05, 0.08);
+  s.parts.push_back(meshPart(makeSphereMesh(0.06, 24, 48), ball, ConductorMaterial{0.2, 0.6}));
+  ProjectorModel p = uniformProjector(lookAtTransform({0, 0.2, 1.0}, {0, 0, 0}), 0.2, 0.8, 0.01);
+  for (int i = 0; i < 20; ++i) p.panel(cv::Rect(100 + 80 * i, 500, 30, 30)).setTo(1.0);
+  s.projectors.push_back(p);
+  AreaLamp lamp;
+  lamp.worldFromLamp = lookAtTransform({0, 1.0, 0.3}, {0, 0, 0});
+  lamp.radiance = 5;
+  s.lamps.push_back(lamp);
+  s.camera = pinholeCamera({0.3, 0.1, 0.6}, {0, 0, 0}, 64, 40, 50);
+  s.camera.fNumber = 4;
+  s.camera.focusDistanceM = 0.65;
+  s.camera.focalLengthMm = 30;
+  return s;
+}
+
+bool sameBytes(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() &&
+         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
+TEST(Determinism, SameSeedSameBytesOnOneAndTwoThreads) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.seed = 42;
+  rs.threads = 1;
+  RenderResult a = render(s, rs);
+  rs.threads = 2;
+  RenderResult b = render(s, rs);
+  EXPECT_TRUE(sameBytes(a.radiance, b.radiance));
+  EXPECT_TRUE(sameBytes(a.projectorLight, b.projectorLight));
+  EXPECT_TRUE(sameBytes(a.markerId, b.markerId));
+  EXPECT_TRUE(sameBytes(a.depth, b.depth));
+  EXPECT_TRUE(sameBytes(a.normal, b.normal));
+  // projectorPx holds NaNs: compare bytes, not values.
+  EXPECT_TRUE(sameBytes(a.projectorPx, b.projectorPx));
+  EXPECT_GT(cv::sum(a.radiance)[0], 0);
+  rs.seed = 43;
+  RenderResult c = render(s, rs);
+  EXPECT_FALSE(sameBytes(a.radiance, c.radiance));
+  rs.seed = 42;
+  rs.imageIndex = 1;
+  RenderResult d = render(s, rs);
+  EXPECT_FALSE(sameBytes(a.radiance, d.radiance));
+}
+
+TEST(Aovs, MarkerIdDepthAndProjectorPixelOfThePrimaryHit) {
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.5}));
+  Eigen::Vector3d pos(0, 0, 1.0);
+  ProjectorModel p = uniformProjector(lookAtTransform(pos, {0, 0, 0}), 0.0, 1.0, 0.0);
+  // Marker 7 covers the panel's centre region.
+  p.panel(cv::Rect(900, 550, 120, 100)).setTo(1.0);
+  p.markerIds(cv::Rect(900, 550, 120, 100)).setTo(7);
+  s.projectors.push_back(p);
+  s.camera = pinholeCamera(pos, {0, 0, 0}, 41, 41, 10);  // pixel (20, 20) on the axis
+  RenderSettings rs;
+  rs.spp = 2;
+  RenderResult r = render(s, rs);
+  EXPECT_EQ(r.markerId.at<int>(20, 20), 7);
+  EXPECT_EQ(r.markerId.at<int>(0, 0), -1);
+  EXPECT_NEAR(r.depth.at<float>(20, 20), 1.0, 1e-4);
+  cv::Vec2f uv = r.projectorPx.at<cv::Vec2f>(20, 20);
+  EXPECT_NEAR(uv[0], 960, 2.0);
+  EXPECT_NEAR(uv[1], 600, 2.0);
+  cv::Vec3f n = r.normal.at<cv::Vec3f>(20, 20);
+  EXPECT_NEAR(n[2], 1.0, 1e-5);
+  EXPECT_GT(r.radiance.at<float>(20, 20), 100 * r.radiance.at<float>(0, 0));
+}
+
+}  // namespace
+}  // namespace projmark

@@ -1,0 +1,144 @@
+// The one owning wrapper around Embree: device, error callback, one triangle
+// geometry per part, commit, queries. Lifecycle (Embree tutorials/minimal):
+// rtcNewDevice -> rtcNewScene -> rtcNewGeometry + buffers -> rtcCommitGeometry
+// -> rtcAttachGeometry -> rtcReleaseGeometry -> rtcCommitScene; released in
+// reverse order by the destructor.
+#include "renderer/scene_geometry_impl.h"
+
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "core/error.h"
+
+namespace projmark {
+
+namespace {
+
+struct ErrorSink {
+  std::mutex mutex;
+  std::string message;
+};
+
+void embreeError(void* user, RTCError code, const char* str) {
+  auto* sink = static_cast<ErrorSink*>(user);
+  std::lock_guard lock(sink->mutex);
+  if (sink->message.empty())
+    sink->message = "Embree error " + std::to_string(int(code)) + ": " + (str ? str : "");
+}
+
+ErrorSink& errorSink() {
+  static ErrorSink sink;
+  return sink;
+}
+
+void throwIfEmbreeFailed() {
+  ErrorSink& sink = errorSink();
+  std::lock_guard lock(sink.mutex);
+  if (!sink.message.empty()) {
+    std::string m = std::move(sink.message);
+    sink.message.clear();
+    throw std::runtime_error(m);
+  }
+}
+
+}  // namespace
+
+SceneGeometry::Impl::Impl(const Scene& scene) {
+  // Single rays trace ~15% faster on the AVX2 path than on AVX-512 on this
+  // kind of machine (DESIGN.md); fall back to the default if unavailable.
+  device = rtcNewDevice("isa=avx2");
+  if (!device) device = rtcNewDevice(nullptr);
+  if (!device) throw std::runtime_error("cannot create the Embree device");
+  rtcSetDeviceErrorFunction(device, embreeError, &errorSink());
+  rtc = rtcNewScene(device);
+  rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
+  meshes.reserve(scene.parts.size());
+  for (std::size_t i = 0; i < scene.parts.size(); ++i) {
+    const Part& part = scene.parts[i];
+    TriangleMesh mesh;
+    if (part.mesh) {
+      mesh = *part.mesh;
+    } else {
+      try {
+        mesh = loadGltfMesh(part.gltf);
+      } catch (const InputError& e) {
+        throw InputError("part \"" + part.name + "\": " + e.what());
+      }
+    }
+    transformMesh(mesh, part.worldFromPart, part.scale);
+    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          mesh.positions.size()));
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangleCount()));
+    throwIfEmbreeFailed();
+    for (std::size_t k = 0; k < mesh.positions.size(); ++k)
+      for (int c = 0; c < 3; ++c) v[3 * k + c] = mesh.positions[k][c];
+    for (std::size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
+    rtcCommitGeometry(geom);
+    unsigned id = rtcAttachGeometry(rtc, geom);
+    rtcReleaseGeometry(geom);
+    if (id != i) throw std::logic_error("Embree geometry ids are not sequential");
+    bounds.extend(mesh.bounds().cast<double>());
+    triangles += mesh.triangleCount();
+    meshes.push_back(std::move(mesh));
+  }
+  rtcCommitScene(rtc);
+  throwIfEmbreeFailed();
+}
+
+SceneGeometry::Impl::~Impl() {
+  if (rtc) rtcReleaseScene(rtc);
+  if (device) rtcReleaseDevice(device);
+}
+
+SceneGeometry::SceneGeometry(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
+SceneGeometry::~SceneGeometry() = default;
+SceneGeometry::SceneGeometry(SceneGeometry&&) noexcept = default;
+SceneGeometry& SceneGeometry::operator=(SceneGeometry&&) noexcept = default;
+
+std::size_t SceneGeometry::triangleCount() const {
+  return impl_->triangles;
+}
+Eigen::AlignedBox3d SceneGeometry::bounds() const {
+  return impl_->bounds;
+}
+RTCSceneTy* SceneGeometry::embreeScene() const {
+  return impl_->rtc;
+}
+
+std::optional<Hit> SceneGeometry::intersect(const Ray& ray) const {
+  Eigen::Vector3f o = ray.origin.cast<float>(), d = ray.direction.cast<float>();
+  SurfaceHit h;
+  if (!impl_->intersect(o, d, float(ray.tMin), std::isinf(ray.tMax) ? kInfinity : float(ray.tMax),
+                        h))
+    return std::nullopt;
+  Hit out;
+  out.t = h.t;
+  out.position = ray.origin + h.t * ray.direction;
+  out.geometricNormal = h.ng.cast<double>();
+  out.shadingNormal = h.ns.cast<double>();
+  out.part = int(h.part);
+  out.primitive = h.primitive;
+  return out;
+}
+
+bool SceneGeometry::occluded(const Ray& ray) const {
+  Eigen::Vector3f o = ray.origin.cast<float>(), d = ray.direction.cast<float>();
+  return impl_->occluded(o, d, float(ray.tMin), std::isinf(ray.tMax) ? kInfinity : float(ray.tMax));
+}
+
+bool SceneGeometry::occluded(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  Eigen::Vector3d d = b - a;
+  double len = d.norm();
+  if (len <= 0) return false;
+  Eigen::Vector3f o = a.cast<float>(), df = (d / len).cast<float>();
+  float eps = kRayEpsilon * float(1.0 + a.cwiseAbs().maxCoeff());
+  return impl_->occluded(o, df, eps, float(len) - eps);
+}
+
+}  // namespace projmark

@@ -1,0 +1,100 @@
+// Inside of SceneGeometry: the Embree device and scene and the world-space
+// meshes. Included by the integrator (for the hot single-ray queries in float)
+// and the benchmark; everything else uses renderer/scene_geometry.h.
+#pragma once
+
+#include <limits>
+#include <vector>
+
+#include <embree3/rtcore.h>
+
+#include "renderer/mesh.h"
+#include "renderer/scene_geometry.h"
+
+namespace projmark {
+
+inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
+// Offset for rays leaving a surface, relative to the coordinate magnitude (m):
+// float positions near 1 m are exact to ~6e-8 m.
+inline constexpr float kRayEpsilon = 2e-5f;
+
+struct SurfaceHit {
+  float t;
+  Eigen::Vector3f ng;  // unit, facing the ray origin
+  Eigen::Vector3f ns;  // unit, interpolated, flipped to ng's side
+  unsigned part;
+  unsigned primitive;
+};
+
+struct SceneGeometry::Impl {
+  explicit Impl(const Scene& scene);
+  ~Impl();
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+
+  RTCDevice device = nullptr;
+  RTCScene rtc = nullptr;
+  std::vector<TriangleMesh> meshes;  // world space, indexed by part (= geomID)
+  Eigen::AlignedBox3d bounds;
+  std::size_t triangles = 0;
+
+  static void initRay(RTCRay& r, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
+                      float tfar) {
+    r.org_x = o.x();
+    r.org_y = o.y();
+    r.org_z = o.z();
+    r.tnear = tnear;
+    r.dir_x = d.x();
+    r.dir_y = d.y();
+    r.dir_z = d.z();
+    r.time = 0.0f;
+    r.tfar = tfar;
+    r.mask = 0xFFFFFFFFu;
+    r.id = 0;
+    r.flags = 0;
+  }
+
+  bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear, float tfar,
+                 SurfaceHit& hit) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh;
+    initRay(rh.ray, o, d, tnear, tfar);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.u = rh.hit.v = 0.0f;
+    rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0.0f;
+    rtcIntersect1(rtc, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    hit.t = rh.ray.tfar;
+    hit.part = rh.hit.geomID;
+    hit.primitive = rh.hit.primID;
+    Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    ng.normalize();
+    if (ng.dot(d) > 0) ng = -ng;
+    const TriangleMesh& m = meshes[rh.hit.geomID];
+    const std::uint32_t* tri = &m.indices[3 * std::size_t(rh.hit.primID)];
+    float u = rh.hit.u, v = rh.hit.v;
+    Eigen::Vector3f ns =
+        (1.0f - u - v) * m.normals[tri[0]] + u * m.normals[tri[1]] + v * m.normals[tri[2]];
+    float len = ns.norm();
+    ns = len > 0 ? Eigen::Vector3f(ns / len) : ng;
+    if (ns.dot(ng) < 0) ns = -ns;
+    hit.ng = ng;
+    hit.ns = ns;
+    return true;
+  }
+
+  bool occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear, float tfar) const {
+    if (!(tfar > tnear)) return false;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay r;
+    initRay(r, o, d, tnear, tfar);
+    rtcOccluded1(rtc, &ctx, &r);
+    return r.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
+  }
+};
+
+}  // namespace projmark

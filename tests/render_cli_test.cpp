@@ -1,0 +1,108 @@
+// End-to-end: the real `projmark render` program on scene files.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int exitCode;
+  std::string output;  // stdout + stderr
+};
+
+Run run(const std::string& args) {
+  std::string cmd = std::string(PROJMARK_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string out;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path workDir(const std::string& name) {
+  fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / ("render_cli_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void writeText(const fs::path& p, const std::string& s) {
+  std::ofstream(p) << s;
+}
+
+// A small valid scene using the committed plate asset.
+std::string smallScene(const std::string& projectorExtra) {
+  std::string plate = std::string(PROJMARK_SOURCE_DIR) + "/assets/parts/plate.gltf";
+  return R"({
+  "camera": {"pose": {"position": [0.1, 0.0, 0.55], "look_at": [0, 0, 0]}, "resolution": [64, 48],
+             "sensor_mm": [16.9, 12.675], "focal_length_mm": 16, "f_number": 8, "focus_distance_m": 0.56},
+  "projectors": [{"pose": {"position": [0, 0, 1.0], "look_at": [0, 0, 0]}, )" +
+         projectorExtra + R"("pattern": {"grid": {"rows": 2, "cols": 3, "pitch_px": [300, 300],
+             "marker": {"shape": "square", "size_px": 60}}}}],
+  "dome": {"radiance": 0.01},
+  "parts": [{"name": "plate", "gltf": ")" +
+         plate + R"(", "material": {"type": "lambertian", "albedo": 0.5}}]
+})";
+}
+
+TEST(RenderCli, MalformedSceneExitsTwoNamingTheField) {
+  fs::path dir = workDir("malformed");
+  writeText(dir / "bad.json", smallScene(R"("fill_factor": 1.5, )"));
+  Run r = run("render " + (dir / "bad.json").string() + " -o " + (dir / "out.exr").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("/projectors/0/fill_factor"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out.exr"));
+
+  writeText(dir / "unknown.json", smallScene(R"("fill_factr": 0.8, )"));
+  r = run("render " + (dir / "unknown.json").string() + " -o " + (dir / "out.exr").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("fill_factr"), std::string::npos) << r.output;
+
+  writeText(dir / "syntax.json", "{\"camera\": {\n  \"resolution\": [64, 48],\n}");
+  r = run("render " + (dir / "syntax.json").string() + " -o " + (dir / "out.exr").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("syntax.json"), std::string::npos) << r.output;
+
+  r = run("render " + (dir / "missing.json").string() + " -o " + (dir / "out.exr").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+
+  r = run("render --no-such-flag x.json -o y.exr");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+}
+
+TEST(RenderCli, RendersExrPngAndSidecar) {
+  fs::path dir = workDir("ok");
+  writeText(dir / "scene.json", smallScene(R"("fill_factor": 0.8, )"));
+  Run r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "out.exr").string() +
+              " --spp 2 --seed 3 --threads 2 -q");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "out.exr"));
+  EXPECT_TRUE(fs::exists(dir / "out.json"));
+  cv::Mat png = cv::imread((dir / "out.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, 64);
+  EXPECT_EQ(png.rows, 48);
+  // Same seed on one thread: the same EXR bytes.
+  r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "again.exr").string() +
+          " --spp 2 --seed 3 --threads 1 -q");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::ifstream a(dir / "out.exr", std::ios::binary), b(dir / "again.exr", std::ios::binary);
+  std::string sa((std::istreambuf_iterator<char>(a)), {}),
+      sb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(sa, sb);
+}
+
+}  // namespace
