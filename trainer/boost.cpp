@@ -97,23 +97,42 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
   }
   if (!(W > 0)) return {};
   const double base = S * S / W;
+  // The node's targets gathered contiguously, so the inner loop streams them.
+  std::vector<double> wzc(idx.size()), wc(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    wzc[k] = wz[idx[k]];
+    wc[k] = w[idx[k]];
+  }
+  const bool all = static_cast<int>(idx.size()) == m.samples();
   return tbb::parallel_reduce(
       tbb::blocked_range<int>(0, m.features(), 256), Split{},
       [&](const tbb::blocked_range<int>& r, Split best) {
-        std::array<double, kBins> hs, hw;
+        struct Bin {
+          double s, w;
+        };
+        std::array<Bin, kBins> h;
+        const std::size_t n = idx.size();
         for (int f = r.begin(); f != r.end(); ++f) {
-          hs.fill(0);
-          hw.fill(0);
+          h.fill({0, 0});
           const std::uint8_t* row = m.row(f);
-          for (int i : idx) {
-            hs[row[i]] += wz[i];
-            hw[row[i]] += w[i];
+          if (all) {
+            for (std::size_t k = 0; k < n; ++k) {
+              Bin& b = h[row[k]];
+              b.s += wzc[k];
+              b.w += wc[k];
+            }
+          } else {
+            for (std::size_t k = 0; k < n; ++k) {
+              Bin& b = h[row[idx[k]]];
+              b.s += wzc[k];
+              b.w += wc[k];
+            }
           }
           double sl = 0, wl = 0;
           for (int b = 0; b < kBins - 1; ++b) {
-            if (hw[b] == 0) continue;
-            sl += hs[b];
-            wl += hw[b];
+            if (h[b].w == 0) continue;
+            sl += h[b].s;
+            wl += h[b].w;
             const double wr = W - wl;
             if (wr <= W * 1e-12) break;
             const double sr = S - sl;

@@ -197,7 +197,12 @@ cv::FileStorage openForReading(const std::filesystem::path& file) {
 
 double number(const std::filesystem::path& file, const cv::FileNode& n, const std::string& where) {
   if (!n.isReal() && !n.isInt()) bad(file, where, "expected a number");
-  return static_cast<double>(n);
+  const double v = static_cast<double>(n);
+  // Callers cast to int/float: a huge or non-finite value would be undefined
+  // behaviour there (found by fuzz/fuzz_cascade_xml).
+  if (!std::isfinite(v) || std::abs(v) > 1e9)
+    bad(file, where, "expected a finite number of magnitude <= 1e9");
+  return v;
 }
 
 std::string text(const std::filesystem::path& file, const cv::FileNode& n,
@@ -208,7 +213,7 @@ std::string text(const std::filesystem::path& file, const cv::FileNode& n,
 
 }  // namespace
 
-CascadeParams readParams(const std::filesystem::path& file) {
+CascadeParams readParams(const std::filesystem::path& file) try {
   cv::FileStorage fs = openForReading(file);
   cv::FileNode p = fs["params"];
   if (!p.isMap()) bad(file, "/params", "expected the params node traincascade writes");
@@ -256,9 +261,13 @@ CascadeParams readParams(const std::filesystem::path& file) {
         static_cast<int>(number(file, pm["minSplitSamples"], "/params/projmark/minSplitSamples"));
   }
   return out;
+} catch (const cv::Exception& e) {
+  // cv::FileNode asserts on nodes of the wrong kind (a sequence where a map
+  // belongs): a malformed file, not a program error.
+  bad(file, "", std::string("unexpected node structure: ") + e.what());
 }
 
-Stage readStage(const std::filesystem::path& file, int index, int numFeatures) {
+Stage readStage(const std::filesystem::path& file, int index, int numFeatures) try {
   cv::FileStorage fs = openForReading(file);
   const std::string root = "stage" + std::to_string(index);
   cv::FileNode s = fs[root];
@@ -293,6 +302,8 @@ Stage readStage(const std::filesystem::path& file, int index, int numFeatures) {
   }
   if (out.weak.empty()) bad(file, "/" + root, "expected at least one weak classifier");
   return out;
+} catch (const cv::Exception& e) {
+  bad(file, "", std::string("unexpected node structure: ") + e.what());
 }
 
 std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeParams& b) {

@@ -189,9 +189,10 @@ TEST(Cascade, RotationAugmentationAddsRotatedCopies) {
   EXPECT_GT(cv::norm(aug[1], pos[0], cv::NORM_L1), 0.0);
   EXPECT_EQ(cv::norm(augmentWithRotations(pos, 30, 2, 5)[1], aug[1], cv::NORM_INF),
             0.0);  // same seed, same pixels
-  // A cross rotated by 90 degrees is itself: rotation maps the marker onto a rotated marker.
-  cv::Mat r;
-  cv::rotate(pos[0], r, cv::ROTATE_90_CLOCKWISE);
+  // Angles stay within the bound: tiny rotations change a sample far less than large ones.
+  const double small = cv::norm(augmentWithRotations(pos, 1, 1, 5)[1], pos[0], cv::NORM_L1);
+  const double large = cv::norm(augmentWithRotations(pos, 45, 1, 5)[1], pos[0], cv::NORM_L1);
+  EXPECT_LT(small, 0.5 * large);
   EXPECT_EQ(augmentWithRotations(pos, 0, 2, 5).size(), 4u);
 }
 

@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/vec_file.h"
 #include "trainer/flags.h"
 #include "trainer/train.h"
@@ -137,6 +138,12 @@ int trainCommand(int argc, char** argv) {
   p.projmark.negScaleFactor = flags.real("--neg-scale-factor");
   p.projmark.numPos = static_cast<int>(flags.integer("-numPos"));
   p.projmark.numNeg = static_cast<int>(flags.integer("-numNeg"));
+  // Refused before the .vec is read or features are enumerated (core/limits.h):
+  // features grow as side^4, samples as numPos + numNeg.
+  checkLimit(Limit::WindowSide, p.window.width, "", "-w", "detection window width");
+  checkLimit(Limit::WindowSide, p.window.height, "", "-h", "detection window height");
+  checkLimit(Limit::VecSamples, flags.integer("-numPos"), "", "-numPos", "positives per stage");
+  checkLimit(Limit::VecSamples, flags.integer("-numNeg"), "", "-numNeg", "negatives per stage");
   trainer::TrainOptions options;
   options.numStages = static_cast<int>(flags.integer("-numStages"));
   options.acceptanceRatioBreakValue = flags.real("-acceptanceRatioBreakValue");
