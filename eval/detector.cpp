@@ -81,11 +81,12 @@ std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDatase
                                      std::int64_t categoryId, const ProgressCallback& progress) {
   std::vector<Detection> all;
   std::uint64_t done = 0;
-  for (const CocoImage& image : dataset.images) {
+  for (std::size_t i = 0; i < dataset.images.size(); ++i) {
+    const CocoImage& image = dataset.images[i];
     cv::Mat grey = loadGrey8(dataset.imagePath(image));
     if ((image.width && grey.cols != image.width) || (image.height && grey.rows != image.height))
-      throwInputError(dataset.file.string(), "images id " + std::to_string(image.id),
-                      "width/height " + std::to_string(image.width) + "x" +
+      throwInputError(dataset.file.string(), "/images/" + std::to_string(i),
+                      "width x height " + std::to_string(image.width) + "x" +
                           std::to_string(image.height) + " differ from the image file " +
                           dataset.imagePath(image).string() + " (" + std::to_string(grey.cols) +
                           "x" + std::to_string(grey.rows) + ")");

@@ -105,6 +105,9 @@ std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::pat
   stems.push_back(dir / "recall_by_exposure");
   writeRecallPlot(stems.back(), "Recall per exposure class", "exposure", recallByExposure(m));
   for (const AttributeBreakdown& b : m.byAttribute) {
+    // An identifier-like attribute (pose, session) has a value per image: a
+    // bar per value would not be a readable chart; its rows stay in the tables.
+    if (b.rows.size() > kMaxPlotBars) continue;
     std::string safe;
     for (char c : b.key) safe += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
     stems.push_back(dir / ("recall_by_" + safe));

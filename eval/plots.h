@@ -35,8 +35,11 @@ std::string barsToCsv(const std::string& labelName, const std::vector<BarDatum>&
 void writeRecallPlot(const std::filesystem::path& stem, const std::string& title,
                      const std::string& xLabel, const std::vector<BarDatum>& data);
 
+inline constexpr std::size_t kMaxPlotBars = 40;
+
 // DIR/recall_by_exposure.{png,csv} (Fig. 9) and DIR/recall_by_KEY.{png,csv}
-// for every image attribute KEY (tilt_deg: Fig. 15, sensor: Fig. 10, ...).
+// for every image attribute KEY (tilt_deg: Fig. 15, sensor: Fig. 10, ...)
+// with at most kMaxPlotBars values.
 // Returns the stems written.
 std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::path& dir,
                                                       const Metrics& m);

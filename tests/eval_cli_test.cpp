@@ -1,0 +1,233 @@
+// End-to-end: `projmark detect` and `projmark eval` run as programs on a drawn
+// COCO set whose answers are known, with a real (hand-written) OpenCV cascade.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kCascade = fs::path(PROJMARK_SOURCE_DIR) / "eval/testdata/center_surround_24.xml";
+const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "eval_e2e";
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Run projmark(const std::string& args) {
+  fs::create_directories(kOut);
+  fs::path o = kOut / "stdout.txt", e = kOut / "stderr.txt";
+  std::string cmd =
+      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
+  int status = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+nlohmann::json loadJson(const fs::path& p) {
+  return nlohmann::json::parse(slurp(p));
+}
+
+cv::Mat frame() {
+  cv::Mat img(240, 360, CV_8U, cv::Scalar(30));
+  return img;
+}
+
+void square(cv::Mat& img, cv::Rect r, int v) {
+  cv::rectangle(img, r, cv::Scalar(v), cv::FILLED);
+}
+
+// Image 1 (tilt 0, zeiss): two labeled squares (normal)               -> TP 2
+// Image 2 (tilt 10, dslr): a labeled square (overexposed)            -> TP 1
+//          a label where nothing was drawn (underexposed)            -> FN 1
+//          a drawn square labeled excluded                           -> ignored
+// Image 3 (tilt 10, zeiss): a drawn square nobody labeled            -> FP 1
+fs::path writeDataset() {
+  fs::path dir = kOut / "set";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "test");
+  cv::Mat a = frame(), b = frame(), c = frame();
+  square(a, {60, 80, 40, 40}, 220);
+  square(a, {230, 60, 30, 30}, 200);
+  square(b, {50, 50, 36, 36}, 250);
+  square(b, {250, 150, 32, 32}, 210);
+  square(c, {150, 100, 40, 40}, 220);
+  cv::imwrite((dir / "test/000001.png").string(), a);
+  cv::imwrite((dir / "test/000002.png").string(), b);
+  cv::imwrite((dir / "test/000003.png").string(), c);
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "info": {"description": "eval e2e"},
+    "categories": [{"id": 1, "name": "square"}],
+    "images": [
+      {"id": 1, "file_name": "test/000001.png", "width": 360, "height": 240,
+       "attributes": {"tilt_deg": 0, "sensor": "zeiss", "part": "plate"}},
+      {"id": 2, "file_name": "test/000002.png", "width": 360, "height": 240,
+       "attributes": {"tilt_deg": 10, "sensor": "dslr", "part": "plate"}},
+      {"id": 3, "file_name": "test/000003.png", "width": 360, "height": 240,
+       "attributes": {"tilt_deg": 10, "sensor": "zeiss", "part": "plate"}}],
+    "annotations": [
+      {"id": 1, "image_id": 1, "category_id": 1, "bbox": [60, 80, 40, 40], "area": 1600, "iscrowd": 0,
+       "attributes": {"exposure": "normal"}},
+      {"id": 2, "image_id": 1, "category_id": 1, "bbox": [230, 60, 30, 30], "area": 900, "iscrowd": 0,
+       "attributes": {"exposure": "normal"}},
+      {"id": 3, "image_id": 2, "category_id": 1, "bbox": [50, 50, 36, 36], "area": 1296, "iscrowd": 0,
+       "attributes": {"exposure": "overexposed"}},
+      {"id": 4, "image_id": 2, "category_id": 1, "bbox": [150, 60, 30, 30], "area": 900, "iscrowd": 0,
+       "attributes": {"exposure": "underexposed"}},
+      {"id": 5, "image_id": 2, "category_id": 1, "bbox": [250, 150, 32, 32], "area": 1024, "iscrowd": 0,
+       "attributes": {"exposure": "excluded"}}]
+  })");
+  std::ofstream(dir / "annotations.json") << j.dump(2);
+  return dir / "annotations.json";
+}
+
+void expectKnownAnswers(const nlohmann::json& m) {
+  EXPECT_EQ(m["images"], 3);
+  EXPECT_EQ(m["overall"]["tp"], 3);
+  EXPECT_EQ(m["overall"]["fp"], 1);
+  EXPECT_EQ(m["overall"]["fn"], 1);
+  EXPECT_EQ(m["overall"]["ignored"], 1);
+  EXPECT_DOUBLE_EQ(m["overall"]["recall"].get<double>(), 0.75);
+  EXPECT_DOUBLE_EQ(m["overall"]["precision"].get<double>(), 0.75);
+  EXPECT_DOUBLE_EQ(m["overall"]["f1"].get<double>(), 0.75);
+  EXPECT_EQ(m["false_positives"]["background"], 1);
+  EXPECT_EQ(m["excluded_markers"], 1);
+  EXPECT_EQ(m["by_exposure"][0]["exposure"], "underexposed");
+  EXPECT_EQ(m["by_exposure"][0]["fn"], 1);
+  EXPECT_EQ(m["by_exposure"][1]["tp"], 2);
+  EXPECT_EQ(m["by_exposure"][2]["tp"], 1);
+  EXPECT_EQ(m["by_attribute"]["sensor"][0]["value"], "dslr");
+  EXPECT_DOUBLE_EQ(m["by_attribute"]["sensor"][0]["recall"].get<double>(), 0.5);
+  EXPECT_EQ(m["by_attribute"]["tilt_deg"][1]["value"], 10);
+  EXPECT_EQ(m["by_attribute"]["tilt_deg"][1]["fp"], 1);
+}
+
+TEST(EvalE2E, DetectThenEvalGivesTheKnownAnswers) {
+  fs::path ann = writeDataset();
+  fs::path det = kOut / "detect";
+  fs::remove_all(det);
+  Run r = projmark("detect --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
+                   det.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  nlohmann::json d = loadJson(det / "detections.json");
+  ASSERT_TRUE(d.is_array());
+  EXPECT_GE(d.size(), 4u);
+  EXPECT_TRUE(fs::exists(det / "overlays/test_000001.png"));
+
+  fs::path ev = kOut / "eval";
+  fs::remove_all(ev);
+  r = projmark("eval --detections " + (det / "detections.json").string() + " --coco " +
+               ann.string() + " -o " + ev.string() + " --overlays all --feature-extraction");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("recall 75.0 %"), std::string::npos) << r.out;
+  nlohmann::json m = loadJson(ev / "metrics.json");
+  expectKnownAnswers(m);
+  for (const char* f :
+       {"metrics.csv", "metrics.md", "recall_by_exposure.png", "recall_by_exposure.csv",
+        "recall_by_tilt_deg.png", "recall_by_sensor.png", "recall_by_part.png",
+        "feature_extraction.csv", "feature_extraction.md", "overlays/test_000002.png"})
+    EXPECT_TRUE(fs::exists(ev / f)) << f;
+  // The plot's numbers are metrics.json's.
+  std::istringstream csv(slurp(ev / "recall_by_sensor.csv"));
+  std::string header, dslr;
+  std::getline(csv, header);
+  std::getline(csv, dslr);
+  EXPECT_EQ(header, "sensor,tp,fn,recall");
+  EXPECT_EQ(dslr, "dslr,1,1,0.5");
+  // Overlays mark the miss in red: the unlabeled-drawn FN box of image 2.
+  cv::Mat ov = cv::imread((ev / "overlays/test_000002.png").string());
+  ASSERT_FALSE(ov.empty());
+  EXPECT_EQ(ov.at<cv::Vec3b>(60, 160), cv::Vec3b(0, 0, 255));
+  // Feature extraction: the drawn squares are clean steps, local Otsu is exact.
+  nlohmann::json fe = loadJson(ev / "feature_extraction.json");
+  EXPECT_EQ(fe["overall"]["regions"], 3);
+  EXPECT_GT(fe["overall"]["iou_otsu_local"].get<double>(), 0.95);
+
+  // Running the cascade inside eval gives the same metrics.
+  fs::path ev2 = kOut / "eval_cascade";
+  fs::remove_all(ev2);
+  r = projmark("eval --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
+               ev2.string() + " --overlays none");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectKnownAnswers(loadJson(ev2 / "metrics.json"));
+  EXPECT_EQ(slurp(ev2 / "detections.json"), slurp(det / "detections.json"));
+
+  // IoU matching rejects the loose 2:1 windows the paper's rule accepts.
+  fs::path ev3 = kOut / "eval_iou";
+  r = projmark("eval --detections " + (det / "detections.json").string() + " --coco " +
+               ann.string() + " -o " + ev3.string() + " --overlays none --match iou --iou 0.5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(loadJson(ev3 / "metrics.json")["overall"]["tp"], 0);
+}
+
+TEST(EvalE2E, DetectOnPlainImageFiles) {
+  fs::path ann = writeDataset();
+  fs::path det = kOut / "detect_files";
+  fs::remove_all(det);
+  Run r = projmark("detect --cascade " + kCascade.string() + " " +
+                   (ann.parent_path() / "test/000001.png").string() + " " +
+                   (ann.parent_path() / "test/000003.png").string() + " -o " + det.string() +
+                   " --min-neighbors 3 --min-size 24");
+  ASSERT_EQ(r.code, 0) << r.err;
+  nlohmann::json images = loadJson(det / "images.json");
+  ASSERT_EQ(images["images"].size(), 2u);
+  nlohmann::json d = loadJson(det / "detections.json");
+  int perImage[3] = {0, 0, 0};
+  for (const auto& x : d) ++perImage[x["image_id"].get<int>()];
+  EXPECT_GE(perImage[1], 2);
+  EXPECT_GE(perImage[2], 1);
+}
+
+TEST(EvalE2E, BadInputExitsTwoNamingFileAndJsonPath) {
+  fs::path ann = writeDataset();
+  std::string text = slurp(ann);
+  std::string bad = text;
+  bad.replace(bad.find("\"normal\""), 8, "\"bright\"");
+  fs::path badFile = ann.parent_path() / "bad.json";
+  std::ofstream(badFile) << bad;
+  Run r = projmark("eval --detections " + (kOut / "detect/detections.json").string() + " --coco " +
+                   badFile.string() + " -o " + (kOut / "bad").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad.json: /annotations/0/attributes/exposure"), std::string::npos) << r.err;
+
+  std::ofstream(kOut / "bad_results.json") << R"([{"image_id": 1, "bbox": [1, 2, 3]}])";
+  r = projmark("eval --detections " + (kOut / "bad_results.json").string() + " --coco " +
+               ann.string() + " -o " + (kOut / "bad").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad_results.json: /0/bbox"), std::string::npos) << r.err;
+
+  r = projmark("eval --coco " + ann.string() + " -o " + (kOut / "bad").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cascade"), std::string::npos) << r.err;
+
+  r = projmark("eval --coco " + ann.string() + " -o x --no-such-flag");
+  EXPECT_EQ(r.code, 2);
+
+  r = projmark("detect --cascade " + (kOut / "missing.xml").string() + " --coco " + ann.string() +
+               " -o " + (kOut / "bad").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("missing.xml"), std::string::npos) << r.err;
+}
+
+}  // namespace
