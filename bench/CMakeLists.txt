@@ -3,3 +3,9 @@
 # trainer: the paper's training configuration (ALL, 17 stages, 1000/1000, 24x24).
 add_executable(bench_train train_bench.cpp)
 target_link_libraries(bench_train PRIVATE projmark_trainer)
+
+# renderer: integrator rays/s vs raw Embree rtcIntersect1/rtcOccluded1 of the
+# same rays on scenes/plate.json at 1632x1088, 16 spp.
+add_executable(bench_render render_bench.cpp)
+target_link_libraries(bench_render PRIVATE projmark_renderer embree TBB::tbb)
+target_compile_definitions(bench_render PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

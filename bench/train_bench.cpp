@@ -43,6 +43,15 @@ fs::path pick(const fs::path& dir, const char* a, const char* b) {
   return fs::exists(dir / a) ? dir / a : dir / b;
 }
 
+// CPU seconds of the process so far (user + system): on a shared machine a
+// fairer figure than wall time.
+double cpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_utime.tv_usec * 1e-6 + u.ru_stime.tv_sec +
+         u.ru_stime.tv_usec * 1e-6;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,9 +116,9 @@ int main(int argc, char** argv) {
     std::printf(
         "stage %2d: %3d weak, HR %.4f FA %.4f, acceptance %.3g, %.2f s (mining %.2f, boosting "
         "%.2f), "
-        "peak RSS %.0f MiB\n",
+        "peak RSS %.0f MiB, process CPU %.1f s\n",
         r.index, r.weakCount, r.hitRate, r.falseAlarm, r.acceptanceRatio, r.seconds,
-        r.miningSeconds, r.boostSeconds, peakRssMiB());
+        r.miningSeconds, r.boostSeconds, peakRssMiB(), cpuSeconds());
     std::fflush(stdout);
   };
   const auto t1 = std::chrono::steady_clock::now();
@@ -120,8 +129,9 @@ int main(int argc, char** argv) {
   for (const Stage& s : r.stages) weak += static_cast<int>(s.weak.size());
   std::printf("result: %zu stages, %d weak classifiers, %s: %s\n", r.stages.size(), weak,
               std::string(stopReasonName(r.reason)).c_str(), r.message.c_str());
-  std::printf("wall %.2f s training, %.2f s per weak classifier overall, peak RSS %.0f MiB\n",
-              trainSeconds, weak ? trainSeconds / weak : 0.0, peakRssMiB());
+  std::printf(
+      "wall %.2f s training, %.2f s per weak classifier overall, peak RSS %.0f MiB, CPU %.1f s\n",
+      trainSeconds, weak ? trainSeconds / weak : 0.0, peakRssMiB(), cpuSeconds());
 
   if (dataset.empty() && !r.stages.empty()) {
     // Recall / precision on unseen drawn scenes through cv::CascadeClassifier.

@@ -285,24 +285,54 @@ FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<Compile
         " samples, one byte each) but the buffers allow " + std::to_string(bufferBytes >> 20) +
         " MB: raise -precalcValBufSize/-precalcIdxBufSize or lower -numPos/-numNeg");
   bins_.resize(need);
-  constexpr int kChunk = 64, kSampleBlock = 64;
-  tbb::parallel_for(tbb::blocked_range<int>(0, numFeatures_, kChunk),
-                    [&](const tbb::blocked_range<int>& r) {
-                      const int nf = r.end() - r.begin();
-                      std::vector<float> vals(static_cast<std::size_t>(nf) * numSamples_);
-                      // Samples in blocks so their integral tables stay in cache across features.
-                      for (int s0 = 0; s0 < numSamples_; s0 += kSampleBlock) {
-                        const int s1 = std::min(numSamples_, s0 + kSampleBlock);
-                        for (int k = 0; k < nf; ++k) {
-                          const CompiledFeature& f = features[r.begin() + k];
-                          float* out = &vals[static_cast<std::size_t>(k) * numSamples_];
-                          for (int i = s0; i < s1; ++i) out[i] = samples.value(f, i);
-                        }
-                      }
-                      for (int k = 0; k < nf; ++k)
-                        quantise(&vals[static_cast<std::size_t>(k) * numSamples_], numSamples_,
-                                 &bins_[static_cast<std::size_t>(r.begin() + k) * numSamples_]);
-                    });
+  // Integral tables transposed to cell-major (cell c of every sample
+  // contiguous), so one feature's values over all samples are a few streaming,
+  // vectorisable passes instead of scattered reads per sample. The arithmetic
+  // is the one of CompiledFeature::eval, operation for operation, so the values
+  // are bit-identical to what the detector computes.
+  const int N = numSamples_;
+  const cv::Size win = samples.window();
+  const int cells = (win.width + 1) * (win.height + 1);
+  std::vector<int> sumT(static_cast<std::size_t>(cells) * N), tiltT(sumT.size());
+  std::vector<float> norm(N);
+  for (int i = 0; i < N; ++i) {
+    const int* s = samples.sum(i);
+    const int* t = samples.tilted(i);
+    for (int c = 0; c < cells; ++c) {
+      sumT[static_cast<std::size_t>(c) * N + i] = s[c];
+      tiltT[static_cast<std::size_t>(c) * N + i] = t[c];
+    }
+    norm[i] = samples.norm(i);
+  }
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, numFeatures_, 32), [&](const tbb::blocked_range<int>& r) {
+        std::vector<float> vals(N);
+        for (int f = r.begin(); f != r.end(); ++f) {
+          const CompiledFeature& cf = features[f];
+          const int* base = cf.tilted ? tiltT.data() : sumT.data();
+          auto row = [&](int k) { return base + static_cast<std::size_t>(cf.ofs[k]) * N; };
+          const int *a0 = row(0), *a1 = row(1), *a2 = row(2), *a3 = row(3);
+          const int *b0 = row(4), *b1 = row(5), *b2 = row(6), *b3 = row(7);
+          const float w0 = cf.weight[0], w1 = cf.weight[1], w2 = cf.weight[2];
+          float* v = vals.data();
+          if (cf.count > 2) {
+            const int *c0 = row(8), *c1 = row(9), *c2 = row(10), *c3 = row(11);
+            for (int i = 0; i < N; ++i) {
+              float x = w0 * static_cast<float>(a0[i] - a1[i] - a2[i] + a3[i]) +
+                        w1 * static_cast<float>(b0[i] - b1[i] - b2[i] + b3[i]);
+              x += w2 * static_cast<float>(c0[i] - c1[i] - c2[i] + c3[i]);
+              v[i] = x * norm[i];
+            }
+          } else {
+            for (int i = 0; i < N; ++i) {
+              const float x = w0 * static_cast<float>(a0[i] - a1[i] - a2[i] + a3[i]) +
+                              w1 * static_cast<float>(b0[i] - b1[i] - b2[i] + b3[i]);
+              v[i] = x * norm[i];
+            }
+          }
+          quantise(v, N, &bins_[static_cast<std::size_t>(f) * N]);
+        }
+      });
 }
 
 double stageScore(const Stage& stage, const std::vector<CompiledFeature>& features,

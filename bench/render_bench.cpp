@@ -1,0 +1,132 @@
+// bench_render: the integrator's ray throughput against raw Embree casting of
+// the same rays, in one run (issue 2's benchmark).
+//
+//   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8]
+//
+// 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
+//    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
+//    issues: integrator rays/s = rays / tracing wall time (shading, sampling,
+//    AOVs and all).
+// 2. Records the rays of every `stride`-th pixel and re-casts exactly those
+//    with bare rtcIntersect1 / rtcOccluded1 (no shading) on the same threads:
+//    raw Embree rays/s.
+// Goal: integrator >= 50% of raw.
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/cli.h"
+#include "renderer/render.h"
+#include "renderer/scene_geometry.h"
+#include "scenes/scene.h"
+
+#ifndef PROJMARK_SOURCE_DIR
+#define PROJMARK_SOURCE_DIR "."
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app("Integrator vs raw Embree ray throughput on one scene.");
+  std::string scenePath = std::string(PROJMARK_SOURCE_DIR) + "/scenes/plate.json";
+  int spp = 16, threads = 0, stride = 8, repeats = 3;
+  app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
+  app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
+  app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
+  app.add_option("--stride", stride, "record the rays of every N-th pixel")->capture_default_str();
+  app.add_option("--repeats", repeats, "raw replays (best is reported)")->capture_default_str();
+  if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
+
+  projmark::Scene scene = projmark::loadScene(scenePath);
+  auto t0 = std::chrono::steady_clock::now();
+  projmark::SceneGeometry geometry(scene);
+  double buildS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  projmark::RenderSettings rs;
+  rs.spp = spp;
+  rs.threads = threads;
+  projmark::RayLog log;
+  log.pixelStride = stride;
+  rs.rayLog = &log;
+  // Warm-up (page faults, TBB start) on a throw-away render without logging.
+  {
+    projmark::Scene small = scene;
+    small.camera.width = 64;
+    small.camera.height = 64;
+    projmark::RenderSettings w = rs;
+    w.rayLog = nullptr;
+    w.spp = 1;
+    projmark::render(small, geometry, w);
+  }
+  projmark::RenderResult r = projmark::render(scene, geometry, rs);
+  // Logging costs a little: measure the integrator once more without it.
+  rs.rayLog = nullptr;
+  projmark::RenderResult r2 = projmark::render(scene, geometry, rs);
+  double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
+  double integratorRate = integratorRays / r2.stats.seconds;
+
+  std::size_t recorded = 0, recordedShadow = 0;
+  for (const auto& t : log.perTile) {
+    recorded += t.size();
+    for (const auto& ray : t) recordedShadow += ray.shadow;
+  }
+  RTCScene rtc = geometry.embreeScene();
+  tbb::task_arena arena(projmark::resolveThreads(threads));
+  double best = 1e30;
+  std::atomic<std::uint64_t> hits{0};
+  for (int rep = 0; rep < repeats; ++rep) {
+    auto s = std::chrono::steady_clock::now();
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        std::uint64_t h = 0;
+        for (const projmark::RecordedRay& q : log.perTile[tile]) {
+          RTCRayHit rh;
+          rh.ray.org_x = q.org[0];
+          rh.ray.org_y = q.org[1];
+          rh.ray.org_z = q.org[2];
+          rh.ray.dir_x = q.dir[0];
+          rh.ray.dir_y = q.dir[1];
+          rh.ray.dir_z = q.dir[2];
+          rh.ray.tnear = q.tnear;
+          rh.ray.tfar = q.tfar;
+          rh.ray.time = 0;
+          rh.ray.mask = 0xFFFFFFFFu;
+          rh.ray.id = 0;
+          rh.ray.flags = 0;
+          if (q.shadow) {
+            rtcOccluded1(rtc, &ctx, &rh.ray);
+            h += rh.ray.tfar < 0;
+          } else {
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(rtc, &ctx, &rh);
+            h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+          }
+        }
+        hits += h;
+      });
+    });
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
+  }
+  double rawRate = double(recorded) / best;
+
+  std::printf("scene            %s\n", scenePath.c_str());
+  std::printf("resolution       %d x %d, %d spp, %d threads, %zu triangles, BVH build %.3f s\n",
+              scene.camera.width, scene.camera.height, spp, projmark::resolveThreads(threads),
+              geometry.triangleCount(), buildS);
+  std::printf("integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
+              r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
+              r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
+  std::printf("raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
+              "%.3f s: %.2f Mrays/s\n",
+              recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
+  std::printf("ratio            integrator / raw = %.1f%% (goal >= 50%%)\n",
+              100.0 * integratorRate / rawRate);
+  (void)r;
+  return 0;
+}
