@@ -13,3 +13,11 @@ target_compile_definitions(make_assets PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SO
 # No images in the parts: compile tinygltf without stb (same in every TU).
 target_compile_definitions(projmark_assets PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
   TINYGLTF_NO_EXTERNAL_IMAGE)
+
+# Renders the example scenes into docs/scenes/ with placement error figures.
+# Links the renderer (which has its own tinygltf), not projmark_assets.
+if(TARGET projmark_renderer)
+  add_executable(scene_docs tools/scene_docs.cpp)
+  target_link_libraries(scene_docs PRIVATE projmark_renderer CLI11::CLI11)
+  target_compile_definitions(scene_docs PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
