@@ -144,7 +144,11 @@ std::string batchScript(const BatchJob& job) {
   // Without --requeue Slurm still requeues after a node failure on some
   // clusters (JobRequeue=1); say it either way so the script means one thing.
   s << (job.requeue ? "#SBATCH --requeue\n" : "#SBATCH --no-requeue\n");
-  if (!job.output.empty()) s << "#SBATCH --output=" << job.output.string() << "\n";
+  if (!job.output.empty()) {
+    s << "#SBATCH --output=" << job.output.string() << "\n";
+    // A requeued task reruns with the same output file: keep the first log.
+    s << "#SBATCH --open-mode=append\n";
+  }
   if (!job.workdir.empty()) s << "#SBATCH --chdir=" << job.workdir.string() << "\n";
   s << "set -eu\n";
   for (const std::string& c : job.commands) s << c << "\n";

@@ -53,6 +53,7 @@ TEST(BatchScript, RendersDirectivesAndCommands) {
             "#SBATCH --nodes=1\n#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=2\n"
             "#SBATCH --requeue\n"
             "#SBATCH --output=/data/ds/farm/logs/shard-%A_%a.out\n"
+            "#SBATCH --open-mode=append\n"
             "#SBATCH --chdir=/data/ds\n"
             "set -eu\necho one\necho two\n");
   job.requeue = false;
