@@ -111,7 +111,8 @@ int main(int argc, char** argv) {
         hits += h;
       });
     });
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
+    best =
+        std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
   }
   double rawRate = double(recorded) / best;
 
@@ -119,12 +120,14 @@ int main(int argc, char** argv) {
   std::printf("resolution       %d x %d, %d spp, %d threads, %zu triangles, BVH build %.3f s\n",
               scene.camera.width, scene.camera.height, spp, projmark::resolveThreads(threads),
               geometry.triangleCount(), buildS);
-  std::printf("integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
-              r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
-              r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
-  std::printf("raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
-              "%.3f s: %.2f Mrays/s\n",
-              recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
+  std::printf(
+      "integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
+      r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
+      r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
+  std::printf(
+      "raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
+      "%.3f s: %.2f Mrays/s\n",
+      recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
   std::printf("ratio            integrator / raw = %.1f%% (goal >= 50%%)\n",
               100.0 * integratorRate / rawRate);
   (void)r;
