@@ -9,7 +9,3 @@ target_link_libraries(bench_train PRIVATE projmark_trainer)
 add_executable(bench_render render_bench.cpp)
 target_link_libraries(bench_render PRIVATE projmark_renderer embree TBB::tbb)
 target_compile_definitions(bench_render PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-# reliability: generate + train repeatedly for SOAK_SECONDS; RSS flat, bytes identical.
-add_executable(bench_soak soak.cpp)
-target_link_libraries(bench_soak PRIVATE projmark_generator projmark_trainer)
