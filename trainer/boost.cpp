@@ -97,48 +97,60 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
   }
   if (!(W > 0)) return {};
   const double base = S * S / W;
-  // The node's targets gathered contiguously, so the inner loop streams them.
-  std::vector<double> wzc(idx.size()), wc(idx.size());
-  for (std::size_t k = 0; k < idx.size(); ++k) {
-    wzc[k] = wz[idx[k]];
-    wc[k] = w[idx[k]];
+  // With targets +-1 (every boost type but LogitBoost) a bin needs only the
+  // positive and the negative weight: one float add per sample, into bin
+  // b + 256 * (label < 0). Otherwise sum w*z and w. Bins accumulate in float
+  // (a node's weights sum to at most 1; 2,000 samples lose < 1e-6 relative).
+  const std::size_t n = idx.size();
+  bool plusMinusOne = true;
+  std::vector<float> wc(n), wzc(n);
+  std::vector<std::uint16_t> side(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    wc[k] = static_cast<float>(w[idx[k]]);
+    wzc[k] = static_cast<float>(wz[idx[k]]);
+    plusMinusOne &= std::abs(wz[idx[k]]) == w[idx[k]];
+    side[k] = wz[idx[k]] < 0 ? kBins : 0;
   }
-  const bool all = static_cast<int>(idx.size()) == m.samples();
+  const bool all = static_cast<int>(n) == m.samples();
   return tbb::parallel_reduce(
       tbb::blocked_range<int>(0, m.features(), 256), Split{},
       [&](const tbb::blocked_range<int>& r, Split best) {
-        struct Bin {
-          double s, w;
-        };
-        std::array<Bin, kBins> h;
-        const std::size_t n = idx.size();
+        std::array<float, 2 * kBins> ha, hb;
         for (int f = r.begin(); f != r.end(); ++f) {
-          h.fill({0, 0});
           const std::uint8_t* row = m.row(f);
-          if (all) {
-            for (std::size_t k = 0; k < n; ++k) {
-              Bin& b = h[row[k]];
-              b.s += wzc[k];
-              b.w += wc[k];
-            }
+          ha.fill(0.f);
+          if (plusMinusOne) {
+            if (all)
+              for (std::size_t k = 0; k < n; ++k) ha[row[k] + side[k]] += wc[k];
+            else
+              for (std::size_t k = 0; k < n; ++k) ha[row[idx[k]] + side[k]] += wc[k];
           } else {
+            hb.fill(0.f);
             for (std::size_t k = 0; k < n; ++k) {
-              Bin& b = h[row[idx[k]]];
-              b.s += wzc[k];
-              b.w += wc[k];
+              const int b = row[idx[k]];
+              ha[b] += wc[k];
+              hb[b] += wzc[k];
             }
           }
           double sl = 0, wl = 0;
           for (int b = 0; b < kBins - 1; ++b) {
-            if (h[b].w == 0) continue;
-            sl += h[b].s;
-            wl += h[b].w;
+            double bs, bw;
+            if (plusMinusOne) {
+              bs = static_cast<double>(ha[b]) - ha[b + kBins];
+              bw = static_cast<double>(ha[b]) + ha[b + kBins];
+            } else {
+              bs = hb[b];
+              bw = ha[b];
+            }
+            if (bw == 0) continue;
+            sl += bs;
+            wl += bw;
             const double wr = W - wl;
-            if (wr <= W * 1e-12) break;
+            if (wr <= W * 1e-6) break;
             const double sr = S - sl;
             const double gain = sl * sl / wl + sr * sr / wr - base;
             if (gain > best.gain || best.feature < 0) {
-              if (gain > 1e-12 * (std::abs(base) + W)) best = {gain, f, b};
+              if (gain > 1e-9 * (std::abs(base) + W)) best = {gain, f, b};
             }
           }
         }
