@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "core/error.h"
+#include "core/limits.h"
 #include "renderer/sensor.h"
 
 #ifndef PROJMARK_SOURCE_ASSET_DIR
@@ -239,7 +240,9 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
 
   if (auto p = root.optionalObject("positives")) {
     PositiveSet& s = d.positives;
-    s.count = static_cast<int>(p->integer("count", 0, {.min = 0, .max = 10000000}));
+    const std::int64_t count = p->integer("count", 0, {.min = 0});
+    checkLimit(Limit::DatasetItems, static_cast<double>(count), p->file(), p->path() + "/count");
+    s.count = static_cast<int>(count);
     s.part = p->string("part", "plate");
     if (s.count > 0) s.partPath = resolvePartPath(*p, "part", s.part);
     s.sensor = parseSensorName(*p, "sensor");
@@ -257,7 +260,9 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
 
   if (auto n = root.optionalObject("negatives")) {
     NegativeSet& s = d.negatives;
-    s.count = static_cast<int>(n->integer("count", 0, {.min = 0, .max = 10000000}));
+    const std::int64_t count = n->integer("count", 0, {.min = 0});
+    checkLimit(Limit::DatasetItems, static_cast<double>(count), n->file(), n->path() + "/count");
+    s.count = static_cast<int>(count);
     if (auto parts = n->optionalArray("parts")) {
       s.parts.clear();
       if (parts->size() == 0) parts->fail("expected a non-empty array of part names");

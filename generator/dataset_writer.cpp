@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/rng.h"
 #include "core/sha256.h"
 #include "core/vec_file.h"
@@ -263,7 +264,8 @@ MergeSummary mergeDataset(const fs::path& dir) {
     nlohmann::json images = nlohmann::json::array(), anns = nlohmann::json::array();
     int id = 0;
     for (const auto& p : pos) {
-      fs::path file = dir / p.at("file").get<std::string>();
+      // Records are files on disk: a damaged one must not make us read outside DIR.
+      fs::path file = resolveInside(dir, p.at("file").get<std::string>(), "item record", "/file");
       cv::Mat img = readGrey8(file);
       posImages.push_back(img);
       // The object is the whole crop: the marker with its background at the
@@ -298,7 +300,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
   if (!neg.empty()) {
     std::vector<fs::path> bg;
     for (const auto& n : neg) {
-      fs::path file = dir / n.at("file").get<std::string>();
+      fs::path file = resolveInside(dir, n.at("file").get<std::string>(), "item record", "/file");
       bg.push_back(file);
       negImages.push_back(readGrey8(file));
     }

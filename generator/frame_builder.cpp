@@ -155,22 +155,6 @@ CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w) {
   return c;
 }
 
-struct FrameSetup {
-  Scene scene;
-  SensorParams sensor;
-  SensorNoiseSwitches noise;
-  nlohmann::json parameters;
-  double nominalExposureS = 0.25;
-  double fillFactor = 1.0;
-  double exposureMs = 250, tiltDeg = 0;
-  std::string partName, sensorName;
-};
-
-double signedSample(const ValueRange& r, Rng& rng) {
-  double v = r.sample(rng);
-  return rng.uniform() < 0.5 ? -v : v;
-}
-
 }  // namespace
 
 const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) {
@@ -201,21 +185,28 @@ EffectSwitches effectsFor(const DatasetSpec& spec, SetKind set) {
   return e;
 }
 
-FrameSetup setupFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
-                      const LoadedPart& part, const std::string& partName,
-                      const std::string& sensorName, double resolutionScale, Rng& rng, Rng& poseRng,
-                      const EffectSwitches& fx) {
-  FrameSetup f;
-  f.partName = partName;
-  f.sensorName = sensorName;
-  const Variation& v = spec.variation;
-  const EffectRanges& R = fx.ranges;
+// The scene before effects: camera looking straight at the target along the
+// surface normal, projector beside it aimed at and focused on the target,
+// lamps and dome at their nominal levels. Effects (renderer/effects.h) then
+// tilt and roll the camera, move focus, scale powers and so on.
+struct BaseFrame {
+  Scene scene;
+  SensorParams sensor;
+  double nominalExposureS = 0.25;
+  Eigen::Vector3d target;
+  nlohmann::json parameters;
+};
 
+BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
+                         const std::string& partName, const std::string& sensorName,
+                         double resolutionScale, Rng& poseRng) {
+  BaseFrame b;
+  const Variation& v = spec.variation;
   // Sensor and camera: the preset's optics at resolution_scale of its pixels,
   // same field of view; the per-pixel radiometry stays the full sensor's, so
   // exposure classes mean the same at every scale.
   SensorParams sp = sensorPreset(sensorName);
-  f.nominalExposureS = sp.exposureTimeS;
+  b.nominalExposureS = sp.exposureTimeS;
   CameraModel cam;
   cam.width = std::max(8, static_cast<int>(std::lround(sp.width * resolutionScale)));
   cam.height = std::max(8, static_cast<int>(std::lround(sp.height * resolutionScale)));
@@ -223,56 +214,26 @@ FrameSetup setupFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   cam.sensorHeightMm = sp.sensorHeightMm();
   cam.focalLengthMm = sp.focalLengthMm;
   cam.fNumber = sp.fNumber;
+  sp.width = cam.width;
+  sp.height = cam.height;
 
-  // Exposure and tilt.
-  double exposureMs = sp.exposureTimeS * 1e3, tilt = 0, tiltSign = 1;
-  if (item.set == SetKind::Validation || item.set == SetKind::Test) {
-    exposureMs = item.exposureMs;
-    tilt = item.tiltDeg;
-  } else if (item.set == SetKind::Positives) {
-    if (spec.positives.exposureMs)
-      exposureMs = spec.positives.exposureMs->sample(rng);
-    else if (fx.intensity)
-      exposureMs = R.exposureMs.sample(rng);
-    if (spec.positives.tiltDeg)
-      tilt = spec.positives.tiltDeg->sample(rng);
-    else if (fx.perspective)
-      tilt = R.tiltDeg.sample(rng);
-    if (!fx.perspective) tilt = 0;
-    tiltSign = rng.uniform() < 0.5 ? -1 : 1;
-    if (fx.overexposure && rng.uniform() < 0.5) exposureMs *= R.overexposureFactor.sample(rng);
-  } else {
-    exposureMs = spec.negatives.exposureMs.sample(rng);
-    tilt = spec.negatives.tiltDeg.sample(rng);
-    tiltSign = rng.uniform() < 0.5 ? -1 : 1;
-  }
-  f.exposureMs = exposureMs;
-  f.tiltDeg = tilt;
-
-  // The view: from the pose stream (validation/test share it across exposure
-  // and tilt), else from the item stream.
   Target t = findTarget(part, poseRng, partSeenFromBack(partName));
   if (!t.found)
     throw std::runtime_error("part " + partName + ": no surface found to look at (is it empty?)");
+  b.target = t.point;
   PartAxes ax = partAxes(part.bounds);
-  Eigen::Vector3d major = Eigen::Vector3d::Zero();
+  Eigen::Vector3d major = Eigen::Vector3d::Zero(), minor = Eigen::Vector3d::Zero();
   major[ax.major] = 1;
-  double distance = v.distanceMm.sample(poseRng) * 1e-3;
-  double roll = v.rollDeg.sample(poseRng) * kDeg;
-  double baseline = v.projectorBaselineMm.sample(poseRng) * 1e-3;
+  minor[ax.minor] = 1;
+  const double distance = v.distanceMm.sample(poseRng) * 1e-3;
+  const double baseline = v.projectorBaselineMm.sample(poseRng) * 1e-3;
   Eigen::Matrix3d camR = frameFromForward(-t.normal, major);
-  camR = Eigen::AngleAxisd(roll, camR.col(2)).toRotationMatrix() * camR;
-  // Tilt about the camera's y axis (the short side of the field of view),
-  // pivoting on the target so it stays in the image centre.
-  camR = Eigen::AngleAxisd(tiltSign * tilt * kDeg, camR.col(1)).toRotationMatrix() * camR;
   Eigen::Vector3d camPos = t.point - distance * camR.col(2);
   cam.worldFromCamera = Transform::Identity();
   cam.worldFromCamera.linear() = camR;
   cam.worldFromCamera.translation() = camPos;
-  double camFocusErr = fx.blur ? signedSample(R.cameraFocusErrorMm, rng) * 1e-3 : 0.0;
-  cam.focusDistanceM = std::max(0.05, distance + camFocusErr);
+  cam.focusDistanceM = distance;
 
-  // Projector beside the camera, aimed at the target.
   ProjectorModel proj;
   proj.panelWidth = spec.projector.panelWidth;
   proj.panelHeight = spec.projector.panelHeight;
@@ -284,36 +245,28 @@ FrameSetup setupFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   proj.worldFromProjector = Transform::Identity();
   proj.worldFromProjector.linear() = projR;
   proj.worldFromProjector.translation() = projPos;
-  double projDist = (t.point - projPos).dot(projR.col(2));
-  double projFocusErr = fx.blur ? signedSample(R.projectorFocusErrorMm, rng) * 1e-3 : 0.0;
-  proj.focusDistanceM = std::max(0.05, projDist + projFocusErr);
-  proj.fillFactor = fx.pixelation ? R.projectorFillFactor.sample(rng) : 1.0;
+  proj.focusDistanceM = (t.point - projPos).dot(projR.col(2));
   proj.color = sensorName == "zeiss" ? ProjectorColor::Blue : ProjectorColor::White;
+  proj.powerW = 1.0;
   proj.clearPanel();
 
-  // Material: untreated sheet metal, a diffuse base under a GGX layer.
+  // Untreated sheet metal: a diffuse base under a GGX layer (the effects set
+  // the layer's weight and the roughness).
   DiffuseSpecularMaterial mat;
-  mat.roughness = v.roughness ? v.roughness->sample(poseRng) : R.roughness.sample(poseRng);
+  mat.roughness = v.roughness ? v.roughness->sample(poseRng) : 0.2;
   mat.f0 = v.f0.sample(poseRng);
   mat.diffuseAlbedo = 0.35;
-  mat.specularWeight = fx.unevenIllumination ? R.specularWeight.sample(poseRng) : 0.0;
 
-  Scene& s = f.scene;
+  Scene& s = b.scene;
   s.camera = cam;
   s.parts = part.scene.parts;
   s.parts[0].material = mat;
   s.projectors.push_back(proj);
-
-  // Light levels in units of the saturation radiance at the nominal exposure,
-  // so "bright lamp" means the same for every sensor.
-  SensorParams nominal = sp;
-  SensorModel nominalModel(nominal);
-  const double lSat = nominalModel.saturationRadiance();
+  // Light levels in units of the saturation radiance at the nominal
+  // exposure, so "bright lamp" means the same for every sensor.
+  const double lSat = SensorModel(sp).saturationRadiance();
   s.dome.radiance = v.ambientRadiance.sample(poseRng) * lSat;
-  s.dome.gradient = fx.unevenIllumination ? R.ambientGradient.sample(poseRng) : 0.0;
-  int lamps = fx.unevenIllumination ? static_cast<int>(std::lround(v.lamps.sample(poseRng))) : 0;
-  Eigen::Vector3d minor = Eigen::Vector3d::Zero();
-  minor[ax.minor] = 1;
+  const int lamps = static_cast<int>(std::lround(v.lamps.sample(poseRng)));
   for (int i = 0; i < lamps; ++i) {
     AreaLamp l;
     Eigen::Vector3d pos = t.point + t.normal * poseRng.uniform(0.8, 1.5) +
@@ -323,49 +276,34 @@ FrameSetup setupFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
     l.worldFromLamp.translation() = pos;
     l.widthM = poseRng.uniform(0.3, 0.8);
     l.heightM = poseRng.uniform(0.08, 0.25);
-    l.radiance = v.lampRadiance.sample(poseRng) * R.lampPowerScale.sample(poseRng) * lSat;
+    l.radiance = v.lampRadiance.sample(poseRng) * lSat;
     s.lamps.push_back(l);
   }
-
-  sp.exposureTimeS = exposureMs * 1e-3;
-  sp.width = cam.width;
-  sp.height = cam.height;
-  applyEffects(fx, s, sp);
-  f.sensor = sp;
-  f.noise = sensorNoiseSwitches(fx);
-  f.fillFactor = s.projectors[0].fillFactor;
-  f.parameters = {{"part", partName},
+  b.sensor = sp;
+  b.parameters = {{"part", partName},
                   {"sensor", sensorName},
-                  {"exposure_ms", round4(exposureMs)},
-                  {"tilt_deg", round4(tiltSign * tilt)},
                   {"distance_mm", round4(distance * 1e3)},
-                  {"roll_deg", round4(roll / kDeg)},
                   {"baseline_mm", round4(baseline * 1e3)},
-                  {"camera_focus_error_mm", round4(camFocusErr * 1e3)},
-                  {"projector_focus_error_mm", round4(projFocusErr * 1e3)},
-                  {"fill_factor", round4(f.fillFactor)},
-                  {"roughness", round4(mat.roughness)},
-                  {"specular_weight", round4(mat.specularWeight)},
-                  {"lamps", static_cast<int>(s.lamps.size())},
+                  {"lamps", lamps},
                   {"target", {round4(t.point.x()), round4(t.point.y()), round4(t.point.z())}}};
-  (void)seed;
-  return f;
+  return b;
 }
 
 // Projector power that puts a white panel pixel at the target to
 // marker_level x saturation radiance at the nominal exposure, measured with
-// an 8 x 8 probe at the image centre (the target), direct light only.
-double calibrateProjectorPower(const DatasetSpec& spec, const FrameSetup& f,
-                               const SceneGeometry& geo, std::uint64_t seed, int threads,
-                               double powerScale) {
-  Scene probe = f.scene;
+// an 8 x 8 probe at the image point of the target, direct light only.
+double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
+                               const SensorParams& sensor, double nominalExposureS,
+                               const Eigen::Vector3d& target, const SceneGeometry& geo,
+                               std::uint64_t seed, int threads) {
+  Scene probe = scene;
   probe.lamps.clear();
   probe.dome = DomeLight{};
-  const CameraModel& full = f.scene.camera;
-  // The target sits on the optical axis: the principal point.
-  int cx = static_cast<int>(std::lround(full.cxPx())),
-      cy = static_cast<int>(std::lround(full.cyPx()));
-  probe.camera = cameraWindow(full, cv::Rect(cx - 4, cy - 4, 8, 8));
+  const CameraModel& full = scene.camera;
+  auto px = projectToImage(full, target);
+  Eigen::Vector2d c = px ? *px : Eigen::Vector2d(full.cxPx(), full.cyPx());
+  probe.camera = cameraWindow(full, cv::Rect(static_cast<int>(std::lround(c.x())) - 4,
+                                             static_cast<int>(std::lround(c.y())) - 4, 8, 8));
   ProjectorModel& p = probe.projectors[0];
   p.powerW = 1.0;
   p.panel.setTo(1.0);
@@ -377,11 +315,11 @@ double calibrateProjectorPower(const DatasetSpec& spec, const FrameSetup& f,
   rs.threads = threads;
   RenderResult r = render(probe, geo, rs);
   double k = cv::mean(r.projectorLight)[0];  // radiance per watt
-  SensorParams nominal = f.sensor;
-  nominal.exposureTimeS = f.nominalExposureS;
+  SensorParams nominal = sensor;
+  nominal.exposureTimeS = nominalExposureS;
   double lSat = SensorModel(nominal).saturationRadiance();
   if (!(k > 0)) return 1.0;
-  return spec.projector.markerLevel * lSat / k * powerScale;
+  return spec.projector.markerLevel * lSat / k;
 }
 
 }  // namespace
@@ -389,14 +327,15 @@ double calibrateProjectorPower(const DatasetSpec& spec, const FrameSetup& f,
 RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                               PartCache& parts, const FrameOptions& options) {
   const std::uint64_t setKey = static_cast<std::uint64_t>(item.set);
-  Rng rng{seed, setKey, static_cast<std::uint64_t>(item.index), kTagFrame};
-  EffectSwitches fx = effectsFor(spec, item.set);
+  const std::uint64_t idx = static_cast<std::uint64_t>(item.index);
+  Rng rng{seed, setKey, idx, kTagFrame};
+  const EffectSwitches fx = effectsFor(spec, item.set);
 
   std::string partName, sensorName;
   fs::path partPath;
   double scale = 0.25;
   int markers = 0;
-  std::uint64_t poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.index), kTagPose});
+  std::uint64_t poseKey = hashKey({seed, setKey, idx, kTagPose});
   switch (item.set) {
     case SetKind::Positives:
       partName = spec.positives.part;
@@ -429,52 +368,73 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   }
   Rng poseRng(poseKey);
   const LoadedPart& part = parts.get(partName, partPath);
-  FrameSetup f = setupFrame(spec, item, seed, part, partName, sensorName, scale, rng, poseRng, fx);
   const SceneGeometry& geo = *part.geometry;
+  BaseFrame base = buildBaseFrame(spec, part, partName, sensorName, scale, poseRng);
 
-  double powerScale = fx.intensity ? fx.ranges.projectorPowerScale.sample(rng) : 1.0;
-  ProjectorModel& proj = f.scene.projectors[0];
-  proj.powerW = calibrateProjectorPower(
-      spec, f, geo, hashKey({seed, setKey, std::uint64_t(item.index), kTagProbe}), options.threads,
-      powerScale);
+  // One draw of the effect parameters, then the set's own factors.
+  EffectValues values = sampleEffectValues(fx, rng);
+  // Markers are projected upright and the cascade is not rotation invariant
+  // (paper Sect. 5.2): roll comes from variation.roll_deg, not 0-360 deg.
+  values.rollDeg = fx.perspective ? spec.variation.rollDeg.sample(rng) : 0.0;
+  if (item.set == SetKind::Validation || item.set == SetKind::Test) {
+    values.exposureMs = item.exposureMs;
+    values.overexposureFactor = 1;
+    values.tiltDeg = item.tiltDeg;
+    values.rollDeg = spec.variation.rollDeg.sample(poseRng);
+  } else if (item.set == SetKind::Negatives) {
+    values.exposureMs = spec.negatives.exposureMs.sample(rng);
+    values.overexposureFactor = 1;
+    values.tiltDeg = spec.negatives.tiltDeg.sample(rng);
+  } else {
+    if (spec.positives.exposureMs) values.exposureMs = spec.positives.exposureMs->sample(rng);
+    if (spec.positives.tiltDeg && fx.perspective) values.tiltDeg = spec.positives.tiltDeg->sample(rng);
+    // Half the frames at the nominal exposure length, half overexposed.
+    if (fx.overexposure && rng.uniform() < 0.5) values.overexposureFactor = 1;
+  }
+  if (values.tiltDeg != 0 && rng.uniform() < 0.5 && item.set != SetKind::Validation &&
+      item.set != SetKind::Test)
+    values.tiltDeg = -values.tiltDeg;
 
-  // Markers.
+  // The view after the effects (tilt, roll), for placing the markers.
+  Scene view = base.scene;
+  {
+    SensorParams tmp = base.sensor;
+    applyEffectValues(values, view, tmp, &geo);
+    applyEffects(fx, view, tmp, &geo);
+  }
+  const CameraModel& viewCam = view.camera;
+  ProjectorModel& baseProj = base.scene.projectors[0];
+
+  // Markers, drawn into the panel before the effects blur it.
   const double radius = markerBoundingRadius(spec.marker);
-  CameraModel& cam = f.scene.camera;
   std::vector<Eigen::Vector2d> sites;
   if (markers > 0) {
-    auto q0 = projectToPanel(
-        proj, cam.worldFromCamera.translation() + cam.worldFromCamera.linear().col(2) * 1.0);
     const double spacing = 3.0 * spec.marker.sizePx;
+    auto qt = projectToPanel(baseProj, base.target);
+    Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(baseProj.cxPx(), baseProj.cyPx());
     if (item.set == SetKind::Positives) {
       // A compact grid around the target, cropped afterwards.
-      auto target = f.parameters["target"];
-      Eigen::Vector3d tp(target[0].get<double>(), target[1].get<double>(), target[2].get<double>());
-      auto qt = projectToPanel(proj, tp);
-      Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
       int cols = static_cast<int>(std::ceil(std::sqrt(markers * 1.5)));
       int rows = (markers + cols - 1) / cols;
       for (int r = 0; r < rows; ++r)
-        for (int k = 0; k < cols && static_cast<int>(sites.size()) < markers; ++k) {
+        for (int k = 0; k < cols && r * cols + k < markers; ++k) {
           Eigen::Vector2d q = c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * spacing,
                                                   (r - 0.5 * (rows - 1)) * spacing);
+          // Sub-pixel jitter: every phase of the panel grid occurs.
           q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
-          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, 2)) sites.push_back(q);
+          if (markerSiteOk(baseProj, viewCam, geo, q, radius * 1.2, 2)) sites.push_back(q);
         }
     } else {
       // Region-specific projection: candidate sites on a panel grid, kept
       // where the marker lands flat and visible, then a random subset.
       std::vector<Eigen::Vector2d> cand;
       int margin = static_cast<int>(
-          std::ceil(2 * radius *
-                    cameraPxPerPanelPx(proj, cam, geo,
-                                       q0 ? *q0 : Eigen::Vector2d(proj.cxPx(), proj.cyPx()))));
-      double ox = std::fmod(proj.panelWidth * 0.5, spacing),
-             oy = std::fmod(proj.panelHeight * 0.5, spacing);
-      for (double y = oy; y < proj.panelHeight; y += spacing)
-        for (double x = ox; x < proj.panelWidth; x += spacing) {
-          Eigen::Vector2d q(x + 0.5, y + 0.5);
-          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, margin)) cand.push_back(q);
+          std::ceil(2 * radius * cameraPxPerPanelPx(baseProj, viewCam, geo, c)));
+      double ox = std::fmod(c.x(), spacing), oy = std::fmod(c.y(), spacing);
+      for (double y = oy; y < baseProj.panelHeight; y += spacing)
+        for (double x = ox; x < baseProj.panelWidth; x += spacing) {
+          Eigen::Vector2d q(std::floor(x) + 0.5, std::floor(y) + 0.5);
+          if (markerSiteOk(baseProj, viewCam, geo, q, radius * 1.2, margin)) cand.push_back(q);
         }
       for (std::size_t i = 0; i + 1 < cand.size(); ++i)
         std::swap(cand[i], cand[i + poseRng.below(cand.size() - i)]);
@@ -483,9 +443,21 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     }
     for (std::size_t i = 0; i < sites.size(); ++i)
       drawMarker(spec.marker, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i),
-                 proj.panel, proj.markerIds);
+                 baseProj.panel, baseProj.markerIds);
   }
 
+  // The frame: base + effect values + switched-off effects removed.
+  Scene scene = base.scene;
+  SensorParams sensor = base.sensor;
+  applyEffectValues(values, scene, sensor, &geo);
+  applyEffects(fx, scene, sensor, &geo);
+  CameraModel& cam = scene.camera;
+  ProjectorModel& proj = scene.projectors[0];
+  proj.powerW = values.projectorPowerScale *
+                calibrateProjectorPower(spec, scene, sensor, base.nominalExposureS, base.target, geo,
+                                        hashKey({seed, setKey, idx, kTagProbe}), options.threads);
+
+  nlohmann::json parameters = base.parameters;
   // Positives render only the window around their grid.
   if (item.set == SetKind::Positives && !sites.empty()) {
     cv::Rect win;
@@ -502,33 +474,33 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                     4;
       cv::Rect r(static_cast<int>(std::floor(px->x() - half)),
                  static_cast<int>(std::floor(px->y() - half)),
-                 static_cast<int>(std::ceil(2 * half)) + 1,
-                 static_cast<int>(std::ceil(2 * half)) + 1);
+                 static_cast<int>(std::ceil(2 * half)) + 1, static_cast<int>(std::ceil(2 * half)) + 1);
       win = first ? r : (win | r);
       first = false;
     }
     win &= cv::Rect(0, 0, cam.width, cam.height);
     if (win.area() > 0) {
       cam = cameraWindow(cam, win);
-      f.sensor.width = cam.width;
-      f.sensor.height = cam.height;
-      f.parameters["window"] = {win.x, win.y, win.width, win.height};
+      parameters["window"] = {win.x, win.y, win.width, win.height};
     }
   }
+  sensor.width = cam.width;
+  sensor.height = cam.height;
 
   RenderSettings rs;
   rs.spp = spec.spp;
-  rs.maxDepth = spec.maxDepth;
-  rs.seed = hashKey({seed, setKey, std::uint64_t(item.index), kTagRender});
+  rs.maxDepth = effectMaxDepth(fx, spec.maxDepth);
+  rs.seed = hashKey({seed, setKey, idx, kTagRender});
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   rs.threads = options.threads;
   RenderedFrame out;
-  out.aov = render(f.scene, geo, rs);
+  out.aov = render(scene, geo, rs);
   out.cameraRays = double(cam.width) * cam.height * rs.spp;
-  SensorModel sensor(f.sensor);
-  out.dn = sensor.expose(out.aov.radiance,
-                         hashKey({seed, setKey, std::uint64_t(item.index), kTagSensor}), f.noise);
-  out.output = sensor.toOutput(out.dn);
+  out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
+  SensorModel model(sensor);
+  out.dn = model.expose(out.aov.radiance, hashKey({seed, setKey, idx, kTagSensor}),
+                        sensorNoiseSwitches(fx));
+  out.output = model.toOutput(out.dn);
 
   LabelInputs in;
   in.dn = out.dn;
@@ -536,20 +508,24 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   in.projectorLight = out.aov.projectorLight;
   in.markerId = out.aov.markerId;
   in.projectorPx = out.aov.projectorPx;
-  in.blackDn = f.sensor.blackOffsetDn;
-  double satDn = std::min<double>(
-      f.sensor.adcMax(), f.sensor.blackOffsetDn + f.sensor.fullWellE / f.sensor.gainEPerDn);
-  in.saturationDn = satDn - 3 * f.sensor.readNoiseE / f.sensor.gainEPerDn - 1;
-  in.fillFactor = f.fillFactor;
+  in.blackDn = sensor.blackOffsetDn;
+  double satDn =
+      std::min<double>(sensor.adcMax(), sensor.blackOffsetDn + sensor.fullWellE / sensor.gainEPerDn);
+  in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
+  in.fillFactor = proj.fillFactor;
   if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
 
-  out.parameters = f.parameters;
+  const double exposureMs = sensor.exposureTimeS * 1e3;
+  out.parameters = parameters;
+  out.parameters["effects"] = nlohmann::json::parse(values.toJson());
+  out.parameters["exposure_ms"] = round4(exposureMs);
   out.parameters["markers_placed"] = static_cast<int>(sites.size());
   out.parameters["projector_power_w"] = proj.powerW;
+  out.parameters["fill_factor"] = round4(proj.fillFactor);
   out.attributes = {{"part", partName},
                     {"sensor", sensorName},
-                    {"exposure_ms", round4(f.exposureMs)},
-                    {"tilt_deg", round4(f.tiltDeg)},
+                    {"exposure_ms", round4(exposureMs)},
+                    {"tilt_deg", round4(values.tiltDeg)},
                     {"preset", spec.effects.preset}};
   if (item.pose >= 0) {
     out.attributes["pose"] = item.pose;
