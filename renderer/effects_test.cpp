@@ -555,5 +555,35 @@ TEST(EffectsRender, MinimalHasNoTiltSaturationOrGridAndFullCanHaveAll) {
   if (ratio <= 5.0) writeFailureImage("full_under", under);
 }
 
+// One marker under each preset, from the same draw of effect values: the
+// picture in docs/presets.png (copied from test-output/presets.png). Each
+// preset must change the image of the one before it.
+TEST(EffectsRender, PresetsPicture) {
+  Scene scene = closeUpScene(12);
+  scene.camera.sensorWidthMm *= 2.5;  // ~30 mm field: the marker and its surroundings
+  scene.camera.sensorHeightMm *= 2.5;
+  std::vector<cv::Mat> tiles;
+  cv::Mat previous;
+  for (const std::string& name : effectPresetNames()) {
+    const EffectSwitches e = effectPreset(name);
+    Rng rng{2024, 1};
+    EffectValues v = sampleEffectValues(e, rng);
+    const Frame f = renderWithEffects(e, v, scene, 3, 16);
+    cv::Mat tile = SensorModel(f.sensor).toOutput(f.dn);
+    if (!previous.empty()) EXPECT_GT(cv::norm(tile, previous, cv::NORM_L1), 0) << name;
+    previous = tile;
+    cv::resize(tile, tile, cv::Size(), 2, 2, cv::INTER_NEAREST);
+    cv::Mat labelled(tile.rows + 28, tile.cols, CV_8UC1, cv::Scalar(255));
+    tile.copyTo(labelled(cv::Rect(0, 28, tile.cols, tile.rows)));
+    cv::putText(labelled, name, cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0), 1,
+                cv::LINE_AA);
+    tiles.push_back(labelled);
+  }
+  cv::Mat montage;
+  cv::hconcat(tiles, montage);
+  std::filesystem::create_directories(kOutputDir);
+  writeSensorPng(kOutputDir / "presets.png", montage);
+}
+
 }  // namespace
 }  // namespace projmark
