@@ -260,5 +260,58 @@ TEST(Placement, NoMarkerOnRegionsHiddenFromTheCamera) {
   EXPECT_GT(hidden, 10);
 }
 
+TEST(Placement, ExampleScenesPlaceAllTheirMarkers) {
+  // Every example scene of scenes/ with a placement block: all requested
+  // markers fit, each on a flat, visible region within the limits.
+  const char* files[] = {"plate_tilt0",  "plate_tilt10",      "plate_tilt20",      "plate_tilt30",
+                         "door_inside",  "door_outside",      "door_outside_dslr", "bpillar",
+                         "bpillar_dslr", "bpillar_smartphone"};
+  for (const char* f : files) {
+    std::filesystem::path file =
+        std::filesystem::path(PROJMARK_SOURCE_DIR) / "scenes" / (std::string(f) + ".json");
+    Scene scene = loadScene(file);
+    ASSERT_TRUE(scene.projectors.at(0).placement.has_value()) << f;
+    const MarkerPlacementSpec spec = *scene.projectors[0].placement;
+    SceneGeometry geometry(scene);
+    auto placed = applyPlacements(scene, geometry);
+    EXPECT_EQ(static_cast<int>(placed[0].size()), spec.count) << f;
+    for (const auto& m : placed[0]) {
+      EXPECT_LE(m.planarityM, spec.planarityToleranceM) << f;
+      EXPECT_LE(m.incidenceDeg, spec.maxIncidenceDeg) << f;
+      EXPECT_LE(m.viewDeg, spec.maxViewDeg) << f;
+      EXPECT_EQ(scene.projectors[0].markerIds.at<int>(static_cast<int>(m.panelPx.y()),
+                                                      static_cast<int>(m.panelPx.x())),
+                m.id)
+          << f;
+    }
+  }
+}
+
+TEST(Placement, BadPlacementBlocksNameFileAndPath) {
+  auto errorOf = [](const std::string& placement, const std::string& gltf) {
+    std::string json = rig("[0.2, 0.05, 0.55]", "[0, 0, 0]", "[0, 0, 1.0]", "[0, 0, 0]",
+                           R"([{"name": "plate", "gltf": ")" + gltf + R"("}])", placement);
+    try {
+      Scene scene = sceneFromJson(json);
+      SceneGeometry geometry(scene);
+      applyPlacements(scene, geometry);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string e = errorOf(R"({"count": 3, "spacing_m": 0.1})", "../assets/parts/plate.gltf");
+  EXPECT_NE(e.find("/projectors/0/pattern/placement"), std::string::npos) << e;
+  EXPECT_NE(e.find("spacing_m"), std::string::npos) << e;
+  e = errorOf(R"({"count": 3, "min_spacing_m": -1})", "../assets/parts/plate.gltf");
+  EXPECT_NE(e.find("/projectors/0/pattern/placement/min_spacing_m"), std::string::npos) << e;
+  e = errorOf(R"({"count": 3, "parts": ["door"]})", "../assets/parts/plate.gltf");
+  EXPECT_NE(e.find("no part named \"door\""), std::string::npos) << e;
+  e = errorOf(R"({"count": 500, "min_spacing_m": 0.2})", "../assets/parts/plate.gltf");
+  EXPECT_NE(e.find("only"), std::string::npos) << e;
+  e = errorOf(R"({"count": 3})", "../assets/parts/no_such_part.gltf");
+  EXPECT_NE(e.find("no_such_part.gltf"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace projmark
