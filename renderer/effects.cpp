@@ -264,7 +264,8 @@ const std::vector<EffectInfo>& effectCatalog() {
        "lamp_power_scale 0.5-2, ambient_gradient 0-0.8, specular_weight 0.1-0.6",
        "no area lamps, uniform dome, diffuse-only materials",
        "ceiling lamps, a graded ambient and specular highlights light the part unevenly",
-       "Effects.UnevenOffIsUniformAndDiffuse"},
+       "Effects.UnevenOffIsUniformAndDiffuse, "
+       "EffectsRender.UnevenOffMakesNonProjectorLightUniform"},
       {Effect::Pixelation, "pixelation", "projector_fill_factor 0.55-0.9",
        "projector fill factor 1 (no dark grid between panel pixels)",
        "the projector's pixel grid shows inside markers at low exposure",
@@ -274,7 +275,7 @@ const std::vector<EffectInfo>& effectCatalog() {
        "no projector lens PSF, binary panel (no anti-aliased edges), scene roughness",
        "the projector's lens PSF, anti-aliased panel edges and surface roughness fray marker "
        "edges",
-       "Effects.EdgeDistortionOffBinarisesThePanel"},
+       "Effects.EdgeDistortionOffBinarisesThePanel, EffectsRender.EdgeDistortionWidensMarkerEdges"},
   };
   return catalog;
 }

@@ -188,7 +188,8 @@ void applyEffectValues(const EffectValues& v, Scene& scene, SensorParams& sensor
 //   noise off        -> nothing here; sensorNoiseSwitches() -> none()
 //   perspective off  -> camera turned about the point it looks at until its
 //                       axis is the surface normal there (tilt 0); needs the
-//                       geometry (built here from the scene when null)
+//                       geometry (built here from the scene when null);
+//                       unchanged if the axis hits no part
 //   overexposure off -> no blooming; exposure capped by applyRadianceEffects;
 //                       no interreflections (effectMaxDepth); projector
 //                       black level 0 (no stray projector light)

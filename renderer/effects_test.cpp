@@ -585,5 +585,62 @@ TEST(EffectsRender, PresetsPicture) {
   writeSensorPng(kOutputDir / "presets.png", montage);
 }
 
+TEST(EffectsRender, UnevenOffMakesNonProjectorLightUniform) {
+  // The whole plate at 1/10 of plate.json's resolution: lamp, dome gradient
+  // and highlights vary across it.
+  Scene scene = plateScene();
+  scene.camera.width = 163;
+  scene.camera.height = 109;
+  EffectSwitches e = effectPreset("full");
+  e.perspective = false;
+  Rng rng{11, 2};
+  const EffectValues v = sampleEffectValues(e, rng);
+  auto ambientVariation = [](const Frame& f) {
+    cv::Mat ambient = f.render.radiance - f.render.projectorLight;
+    cv::Mat smooth;
+    cv::GaussianBlur(ambient, smooth, cv::Size(), 4);
+    cv::Mat inner = smooth(cv::Rect(20, 20, smooth.cols - 40, smooth.rows - 40));
+    cv::Scalar mean, sd;
+    cv::meanStdDev(inner, mean, sd);
+    return sd[0] / mean[0];
+  };
+  const Frame on = renderWithEffects(e, v, scene, 1, 8);
+  e.unevenIllumination = false;
+  const Frame off = renderWithEffects(e, v, scene, 1, 8);
+  const double cvOn = ambientVariation(on), cvOff = ambientVariation(off);
+  if (!(cvOff < 0.01 && cvOn > 0.05)) {
+    writeFailureImage("uneven_on", on);
+    writeFailureImage("uneven_off", off);
+  }
+  EXPECT_LT(cvOff, 0.01);  // a uniform dome on a Lambertian plate
+  EXPECT_GT(cvOn, 0.05);
+}
+
+TEST(EffectsRender, EdgeDistortionWidensMarkerEdges) {
+  Scene scene = closeUpScene();
+  scene.camera.sensorWidthMm *= 2.5;
+  scene.camera.sensorHeightMm *= 2.5;
+  EffectSwitches e = effectPreset("minimal");
+  e.blur = e.noise = false;  // only the edge effect shapes the edges
+  EffectValues v;
+  v.exposureMs = 100;
+  const Frame off = renderWithEffects(e, v, scene, 1, 16);
+  e.edgeDistortion = true;
+  v.projectorLensBlurPx = 1.5;
+  const Frame on = renderWithEffects(e, v, scene, 1, 16);
+  auto edgePixels = [](const Frame& f) {
+    cv::Mat r = f.radiance;
+    double lo, hi;
+    cv::minMaxLoc(r, &lo, &hi);
+    return cv::countNonZero((r > lo + 0.2 * (hi - lo)) & (r < lo + 0.8 * (hi - lo)));
+  };
+  const int wOff = edgePixels(off), wOn = edgePixels(on);
+  if (!(wOn > 1.5 * wOff)) {
+    writeFailureImage("edge_on", on);
+    writeFailureImage("edge_off", off);
+  }
+  EXPECT_GT(wOn, 1.5 * wOff);
+}
+
 }  // namespace
 }  // namespace projmark
