@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <numeric>
 #include <vector>
 
@@ -99,6 +100,8 @@ void checkPhotonTransfer(const std::string& preset) {
   const double a = (sy - b * sx) / sw;
   const double slope = 1.0 / p.gainEPerDn;
   const double readVariance = std::pow(p.readNoiseE / p.gainEPerDn, 2);
+  std::cout << preset << ": photon transfer slope " << b << " (1/gain " << slope << "), intercept "
+            << a << " ((read/gain)^2 " << std::pow(p.readNoiseE / p.gainEPerDn, 2) << ")\n";
   EXPECT_NEAR(b, slope, 0.05 * slope) << preset;
   EXPECT_NEAR(a, readVariance, 0.05 * readVariance) << preset;
   const double intercept = readVariance + 1.0 / 12.0;
