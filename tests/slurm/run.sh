@@ -176,10 +176,10 @@ wait_running() {
         *) say "task $task is running with $done_items items"; return 0 ;;
       esac
     fi
-    sleep 0.2
+    sleep 0.5
     t=$((t + 1))
   done
-  die "task $task did not get going within $((limit / 5)) s"
+  die "task $task did not get going within $((limit / 2)) s"
 }
 
 # 4. --requeue: Slurm requeues a running shard; its rerun ends in the same bytes.
@@ -187,7 +187,7 @@ say "farm submit --requeue, then scontrol requeue of a running shard"
 "$PROJMARK" farm submit "$SPEC" -o "$WORK/requeue" --shards 4 --cpus 1 --requeue || die "submit failed"
 shard_job=$(job_id_of "$WORK/requeue" shards)
 merge_job=$(job_id_of "$WORK/requeue" merge)
-wait_running "${shard_job}_0" "$WORK/requeue" 1500
+wait_running "${shard_job}_0" "$WORK/requeue" 600
 scontrol requeue "${shard_job}_0" || die "scontrol requeue ${shard_job}_0 failed"
 say "requeued ${shard_job}_0"
 wait_jobs "$shard_job,$merge_job" 400
@@ -202,7 +202,7 @@ say "farm submit, then scancel of a running shard, then farm resume"
 "$PROJMARK" farm submit "$SPEC" -o "$WORK/killed" --shards 4 --cpus 1 || die "submit failed"
 shard_job=$(job_id_of "$WORK/killed" shards)
 merge_job=$(job_id_of "$WORK/killed" merge)
-wait_running "${shard_job}_1" "$WORK/killed" 1500
+wait_running "${shard_job}_1" "$WORK/killed" 600
 # SIGKILL of the generator process, as a crash or an OOM kill would do it,
 # leaving whatever it had half-written; scancel if it cannot be found.
 gen_pid=$(pgrep -f -- "generate .* -o $WORK/killed --shard 1/4" | head -n 1 || true)
