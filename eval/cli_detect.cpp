@@ -69,8 +69,8 @@ int runDetect(int argc, char** argv) {
     cv::Mat grey = loadGrey8(dataset.imagePath(image));
     std::vector<Detection> d = detector.detect(grey, image.id, category);
     if (!noOverlays)
-      writePngAtomic(dir / "overlays" / overlayFileName(image.fileName),
-                     drawDetectionsOverlay(grey, d));
+      writePngImage(dir / "overlays" / overlayFileName(image.fileName),
+                    drawDetectionsOverlay(grey, d));
     all.insert(all.end(), d.begin(), d.end());
     imagesJson.push_back({{"id", image.id},
                           {"file_name", image.fileName},

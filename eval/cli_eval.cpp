@@ -106,8 +106,8 @@ int runEval(int argc, char** argv) {
       if (wanted || featureExtraction) {
         cv::Mat grey = loadGrey8(dataset.imagePath(*ev.image));
         if (wanted)
-          writePngAtomic(dir / "overlays" / overlayFileName(ev.image->fileName),
-                         drawEvaluationOverlay(grey, ev));
+          writePngImage(dir / "overlays" / overlayFileName(ev.image->fileName),
+                        drawEvaluationOverlay(grey, ev));
         if (featureExtraction) addFeatureExtraction(features, grey, ev);
       }
       bar.update({"overlays", ++done, evals.size(), "images"});
@@ -122,9 +122,9 @@ int runEval(int argc, char** argv) {
               static_cast<long long>(o.fp), static_cast<long long>(o.fn),
               percentCell(o.recall()).c_str(), percentCell(o.precision()).c_str(),
               percentCell(o.f1()).c_str());
-  for (ExposureClass c : kScoredExposureClasses) {
+  for (MarkerExposure c : kScoredExposureClasses) {
     const Counts& k = metrics.byExposure.at(c);
-    std::printf("  %-13s recall %s (%lld/%lld)\n", std::string(exposureClassName(c)).c_str(),
+    std::printf("  %-13s recall %s (%lld/%lld)\n", std::string(markerExposureName(c)).c_str(),
                 percentCell(k.recall()).c_str(), static_cast<long long>(k.tp),
                 static_cast<long long>(k.tp + k.fn));
   }

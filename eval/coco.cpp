@@ -67,24 +67,24 @@ std::string formatNumber(double v) {
   return std::string(buf, res.ptr);
 }
 
-std::string_view exposureClassName(ExposureClass c) {
+std::string_view markerExposureName(MarkerExposure c) {
   switch (c) {
-    case ExposureClass::Underexposed:
+    case MarkerExposure::Underexposed:
       return "underexposed";
-    case ExposureClass::Normal:
+    case MarkerExposure::Normal:
       return "normal";
-    case ExposureClass::Overexposed:
+    case MarkerExposure::Overexposed:
       return "overexposed";
-    case ExposureClass::Excluded:
+    case MarkerExposure::Excluded:
       return "excluded";
   }
   return "normal";
 }
 
-std::optional<ExposureClass> parseExposureClass(std::string_view name) {
-  for (ExposureClass c : {ExposureClass::Underexposed, ExposureClass::Normal,
-                          ExposureClass::Overexposed, ExposureClass::Excluded})
-    if (exposureClassName(c) == name) return c;
+std::optional<MarkerExposure> parseMarkerExposure(std::string_view name) {
+  for (MarkerExposure c : {MarkerExposure::Underexposed, MarkerExposure::Normal,
+                           MarkerExposure::Overexposed, MarkerExposure::Excluded})
+    if (markerExposureName(c) == name) return c;
   return std::nullopt;
 }
 
@@ -194,12 +194,12 @@ CocoDataset parseCoco(const JsonDocument& doc, const std::filesystem::path& imag
     a.number("area", 0.0,
              {.min = 0, .max = std::nullopt});  // informational; the box is authoritative
     bool crowd = a.integer("iscrowd", 0, {.min = 0, .max = 1}) == 1;
-    if (crowd) ann.exposure = ExposureClass::Excluded;
+    if (crowd) ann.exposure = MarkerExposure::Excluded;
     if (auto attrs = a.optionalObject("attributes")) {
       if (attrs->has("exposure")) {
         std::string e =
             attrs->choice("exposure", {"underexposed", "normal", "overexposed", "excluded"});
-        ann.exposure = crowd ? ExposureClass::Excluded : *parseExposureClass(e);
+        ann.exposure = crowd ? MarkerExposure::Excluded : *parseMarkerExposure(e);
       }
       // Other per-marker attributes are free-form metadata.
       for (const auto& item : attrs->json().items()) attrs->markUsed(item.key());

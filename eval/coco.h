@@ -32,14 +32,14 @@ namespace projmark {
 
 class JsonDocument;
 
-enum class ExposureClass { Underexposed, Normal, Overexposed, Excluded };
+enum class MarkerExposure { Underexposed, Normal, Overexposed, Excluded };
 
 // "underexposed", "normal", "overexposed", "excluded".
-std::string_view exposureClassName(ExposureClass c);
-std::optional<ExposureClass> parseExposureClass(std::string_view name);
+std::string_view markerExposureName(MarkerExposure c);
+std::optional<MarkerExposure> parseMarkerExposure(std::string_view name);
 // The three classes that count in the metrics, in the paper's order (Fig. 9).
-inline constexpr ExposureClass kScoredExposureClasses[] = {
-    ExposureClass::Underexposed, ExposureClass::Normal, ExposureClass::Overexposed};
+inline constexpr MarkerExposure kScoredExposureClasses[] = {
+    MarkerExposure::Underexposed, MarkerExposure::Normal, MarkerExposure::Overexposed};
 
 // An image attribute: its text as written (numbers in shortest round-trip
 // form) and, for numbers, the value (for numeric ordering in tables/plots).
@@ -69,7 +69,7 @@ struct CocoAnnotation {
   std::int64_t imageId = 0;
   std::int64_t categoryId = 0;
   Box bbox;
-  ExposureClass exposure = ExposureClass::Normal;
+  MarkerExposure exposure = MarkerExposure::Normal;
   // Polygon segmentation [[x0, y0, x1, y1, ...], ...] if the file has one: the
   // true marker outline for feature extraction. Empty -> use the box.
   std::vector<std::vector<double>> polygons;

@@ -47,12 +47,12 @@ TEST(Coco, ReadsTheContract) {
   EXPECT_EQ(d.imagePath(d.images[0]), std::filesystem::path("/data/test/a.png"));
   auto anns = d.annotationsOf(7);
   ASSERT_EQ(anns.size(), 3u);
-  EXPECT_EQ(anns[0]->exposure, ExposureClass::Underexposed);
+  EXPECT_EQ(anns[0]->exposure, MarkerExposure::Underexposed);
   EXPECT_EQ(anns[0]->bbox, (Box{1, 2, 3, 4}));
-  EXPECT_EQ(anns[1]->exposure, ExposureClass::Normal);  // missing -> normal
+  EXPECT_EQ(anns[1]->exposure, MarkerExposure::Normal);  // missing -> normal
   ASSERT_EQ(anns[1]->polygons.size(), 1u);
   EXPECT_EQ(anns[1]->polygons[0].size(), 8u);
-  EXPECT_EQ(anns[2]->exposure, ExposureClass::Excluded);  // iscrowd
+  EXPECT_EQ(anns[2]->exposure, MarkerExposure::Excluded);  // iscrowd
 }
 
 TEST(Coco, ErrorsNameTheFileAndTheJsonPath) {

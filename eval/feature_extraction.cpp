@@ -134,7 +134,7 @@ double FeatureRow::meanIou(FeatureMethod m) const {
 }
 
 void addFeatureExtraction(FeatureTable& table, const cv::Mat& grey, const ImageEvaluation& ev) {
-  for (ExposureClass c : kScoredExposureClasses) table.byExposure[c];
+  for (MarkerExposure c : kScoredExposureClasses) table.byExposure[c];
   GlobalFeatureMaps global;
   bool haveGlobal = false;
   cv::Rect imageRect(0, 0, grey.cols, grey.rows);
@@ -167,7 +167,7 @@ std::string featureTableToCsv(const FeatureTable& t) {
       s << ',' << (r.regions ? formatNumber(r.meanIou(m)) : std::string());
     s << "\n";
   };
-  for (const auto& [c, r] : t.byExposure) row(exposureClassName(c), r);
+  for (const auto& [c, r] : t.byExposure) row(markerExposureName(c), r);
   row("all", t.overall);
   return s.str();
 }
@@ -192,7 +192,7 @@ std::string featureTableToMarkdown(const FeatureTable& t) {
     }
     s << " |\n";
   };
-  for (const auto& [c, r] : t.byExposure) row(exposureClassName(c), r);
+  for (const auto& [c, r] : t.byExposure) row(markerExposureName(c), r);
   row("**all**", t.overall);
   return s.str();
 }
@@ -208,7 +208,7 @@ void writeFeatureTables(const std::filesystem::path& dir, const FeatureTable& t)
     return o;
   };
   for (const auto& [c, r] : t.byExposure)
-    j["by_exposure"][std::string(exposureClassName(c))] = rowJson(r);
+    j["by_exposure"][std::string(markerExposureName(c))] = rowJson(r);
   j["overall"] = rowJson(t.overall);
   writeFileAtomic(dir / "feature_extraction.json", j.dump(2) + "\n");
   writeFileAtomic(dir / "feature_extraction.csv", featureTableToCsv(t));

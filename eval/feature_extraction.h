@@ -67,7 +67,7 @@ struct FeatureRow {
 };
 
 struct FeatureTable {
-  std::map<ExposureClass, FeatureRow> byExposure;  // the scored classes
+  std::map<MarkerExposure, FeatureRow> byExposure;  // the scored classes
   FeatureRow overall;
 };
 

@@ -80,7 +80,7 @@ TEST(FeatureExtraction, TableAveragesPerExposureClass) {
   CocoImage image;
   CocoAnnotation a;
   a.bbox = {40, 40, 20, 20};
-  a.exposure = ExposureClass::Overexposed;
+  a.exposure = MarkerExposure::Overexposed;
   ImageEvaluation ev;
   ev.image = &image;
   ev.annotations = {&a};
@@ -90,8 +90,8 @@ TEST(FeatureExtraction, TableAveragesPerExposureClass) {
   ev.match.markerMatchedBy = {0};
   addFeatureExtraction(t, grey, ev);
   EXPECT_EQ(t.overall.regions, 1);
-  EXPECT_EQ(t.byExposure.at(ExposureClass::Overexposed).regions, 1);
-  EXPECT_EQ(t.byExposure.at(ExposureClass::Normal).regions, 0);
+  EXPECT_EQ(t.byExposure.at(MarkerExposure::Overexposed).regions, 1);
+  EXPECT_EQ(t.byExposure.at(MarkerExposure::Normal).regions, 0);
   EXPECT_DOUBLE_EQ(t.overall.meanIou(FeatureMethod::OtsuLocal), 1.0);
   std::string csv = featureTableToCsv(t);
   EXPECT_NE(csv.find("overexposed,1,1,"), std::string::npos) << csv;

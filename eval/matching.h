@@ -47,8 +47,8 @@ namespace projmark {
 
 struct TruthMarker {
   Box box;
-  ExposureClass exposure = ExposureClass::Normal;
-  bool excluded() const { return exposure == ExposureClass::Excluded; }
+  MarkerExposure exposure = MarkerExposure::Normal;
+  bool excluded() const { return exposure == MarkerExposure::Excluded; }
 };
 
 struct ContainmentRule {

@@ -80,7 +80,7 @@ std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
 
 Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   Metrics m;
-  for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
+  for (MarkerExposure c : kScoredExposureClasses) m.byExposure[c] = {};
   std::set<std::string> keys;
   for (const ImageEvaluation& ev : images)
     for (const auto& [k, v] : ev.image->attributes) keys.insert(k);
@@ -109,8 +109,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
       }
     }
     for (std::size_t k = 0; k < ev.truth.size(); ++k) {
-      ExposureClass e = ev.truth[k].exposure;
-      if (e == ExposureClass::Excluded) {
+      MarkerExposure e = ev.truth[k].exposure;
+      if (e == MarkerExposure::Excluded) {
         ++m.excludedMarkers;
         continue;
       }

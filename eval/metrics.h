@@ -58,7 +58,7 @@ struct Metrics {
   Counts overall;
   FalsePositiveKinds falsePositives;
   // Underexposed, normal, overexposed: tp and fn only (see above).
-  std::map<ExposureClass, Counts> byExposure;
+  std::map<MarkerExposure, Counts> byExposure;
   std::vector<AttributeBreakdown> byAttribute;  // sorted by key
 };
 

@@ -69,14 +69,14 @@ TEST(Metrics, HandMadeSetGivesTheKnownAnswers) {
   EXPECT_EQ(m.falsePositives.partial, 1);
   EXPECT_EQ(m.falsePositives.background, 1);
 
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Normal).tp, 2);
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Normal).fn, 1);
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Underexposed).tp, 0);
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Underexposed).fn, 2);
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Overexposed).tp, 1);
-  EXPECT_EQ(m.byExposure.at(ExposureClass::Overexposed).fn, 0);
-  EXPECT_DOUBLE_EQ(*m.byExposure.at(ExposureClass::Normal).recall(), 2.0 / 3.0);
-  EXPECT_DOUBLE_EQ(*m.byExposure.at(ExposureClass::Underexposed).recall(), 0.0);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Normal).tp, 2);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Normal).fn, 1);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Underexposed).tp, 0);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Underexposed).fn, 2);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Overexposed).tp, 1);
+  EXPECT_EQ(m.byExposure.at(MarkerExposure::Overexposed).fn, 0);
+  EXPECT_DOUBLE_EQ(*m.byExposure.at(MarkerExposure::Normal).recall(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(*m.byExposure.at(MarkerExposure::Underexposed).recall(), 0.0);
 
   ASSERT_EQ(m.byAttribute.size(), 2u);
   EXPECT_EQ(m.byAttribute[0].key, "sensor");

@@ -14,9 +14,9 @@ namespace projmark {
 
 std::vector<BarDatum> recallByExposure(const Metrics& m) {
   std::vector<BarDatum> out;
-  for (ExposureClass c : kScoredExposureClasses) {
+  for (MarkerExposure c : kScoredExposureClasses) {
     const Counts& k = m.byExposure.at(c);
-    out.push_back({std::string(exposureClassName(c)), k.tp, k.fn, k.recall()});
+    out.push_back({std::string(markerExposureName(c)), k.tp, k.fn, k.recall()});
   }
   return out;
 }
@@ -85,7 +85,7 @@ std::string barsToCsv(const std::string& labelName, const std::vector<BarDatum>&
   return s.str();
 }
 
-void writePngAtomic(const std::filesystem::path& path, const cv::Mat& image) {
+void writePngImage(const std::filesystem::path& path, const cv::Mat& image) {
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", image, bytes))
     throw std::runtime_error(path.string() + ": PNG encoding failed");
@@ -95,7 +95,7 @@ void writePngAtomic(const std::filesystem::path& path, const cv::Mat& image) {
 
 void writeRecallPlot(const std::filesystem::path& stem, const std::string& title,
                      const std::string& xLabel, const std::vector<BarDatum>& data) {
-  writePngAtomic(stem.string() + ".png", drawRecallBars(title, xLabel, data));
+  writePngImage(stem.string() + ".png", drawRecallBars(title, xLabel, data));
   writeFileAtomic(stem.string() + ".csv", barsToCsv(xLabel, data));
 }
 

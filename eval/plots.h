@@ -45,6 +45,6 @@ std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::pat
                                                       const Metrics& m);
 
 // Encodes `image` as PNG and writes it atomically.
-void writePngAtomic(const std::filesystem::path& path, const cv::Mat& image);
+void writePngImage(const std::filesystem::path& path, const cv::Mat& image);
 
 }  // namespace projmark

@@ -85,9 +85,9 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
                           {"background", m.falsePositives.background}};
   j["excluded_markers"] = m.excludedMarkers;
   nlohmann::ordered_json ex = nlohmann::ordered_json::array();
-  for (ExposureClass c : kScoredExposureClasses) {
+  for (MarkerExposure c : kScoredExposureClasses) {
     nlohmann::ordered_json row;
-    row["exposure"] = std::string(exposureClassName(c));
+    row["exposure"] = std::string(markerExposureName(c));
     const Counts& k = m.byExposure.at(c);
     row["markers"] = k.tp + k.fn;
     nlohmann::ordered_json counts = countsToJson(k, false);
@@ -127,8 +127,8 @@ std::string metricsToCsv(const Metrics& m) {
       << (withPrecision ? csvNumber(c.f1()) : "") << '\n';
   };
   row("overall", "all", std::to_string(m.images), m.overall, true);
-  for (ExposureClass c : kScoredExposureClasses)
-    row("exposure", std::string(exposureClassName(c)), "", m.byExposure.at(c), false);
+  for (MarkerExposure c : kScoredExposureClasses)
+    row("exposure", std::string(markerExposureName(c)), "", m.byExposure.at(c), false);
   for (const AttributeBreakdown& b : m.byAttribute)
     for (const GroupRow& r : b.rows)
       row(b.key, r.value.text, std::to_string(r.images), r.counts, true);
@@ -152,9 +152,9 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
        "Precision is not defined per class: a false positive on the background belongs to no "
        "marker and so to no class.\n\n"
        "| Exposure | Markers | TP | FN | Recall |\n|---|---:|---:|---:|---:|\n";
-  for (ExposureClass c : kScoredExposureClasses) {
+  for (MarkerExposure c : kScoredExposureClasses) {
     const Counts& k = m.byExposure.at(c);
-    s << "| " << exposureClassName(c) << " | " << k.tp + k.fn << " | " << k.tp << " | " << k.fn
+    s << "| " << markerExposureName(c) << " | " << k.tp + k.fn << " | " << k.tp << " | " << k.fn
       << " | " << percentCell(k.recall()) << " |\n";
   }
   for (const AttributeBreakdown& b : m.byAttribute) {

@@ -20,7 +20,7 @@ namespace {
 const fs::path kCascade = fs::path(PROJMARK_SOURCE_DIR) / "eval/testdata/center_surround_24.xml";
 const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "eval_e2e";
 
-struct Run {
+struct CmdResult {
   int code = -1;
   std::string out, err;
 };
@@ -32,13 +32,13 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-Run projmark(const std::string& args) {
+CmdResult projmark(const std::string& args) {
   fs::create_directories(kOut);
   fs::path o = kOut / "stdout.txt", e = kOut / "stderr.txt";
   std::string cmd =
       std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
   int status = std::system(cmd.c_str());
-  Run r;
+  CmdResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(o);
   r.err = slurp(e);
@@ -127,7 +127,7 @@ TEST(EvalE2E, DetectThenEvalGivesTheKnownAnswers) {
   fs::path ann = writeDataset();
   fs::path det = kOut / "detect";
   fs::remove_all(det);
-  Run r = projmark("detect --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
+  CmdResult r = projmark("detect --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
                    det.string());
   ASSERT_EQ(r.code, 0) << r.err;
   nlohmann::json d = loadJson(det / "detections.json");
@@ -185,7 +185,7 @@ TEST(EvalE2E, DetectOnPlainImageFiles) {
   fs::path ann = writeDataset();
   fs::path det = kOut / "detect_files";
   fs::remove_all(det);
-  Run r = projmark("detect --cascade " + kCascade.string() + " " +
+  CmdResult r = projmark("detect --cascade " + kCascade.string() + " " +
                    (ann.parent_path() / "test/000001.png").string() + " " +
                    (ann.parent_path() / "test/000003.png").string() + " -o " + det.string() +
                    " --min-neighbors 3 --min-size 24");
@@ -206,7 +206,7 @@ TEST(EvalE2E, BadInputExitsTwoNamingFileAndJsonPath) {
   bad.replace(bad.find("\"normal\""), 8, "\"bright\"");
   fs::path badFile = ann.parent_path() / "bad.json";
   std::ofstream(badFile) << bad;
-  Run r = projmark("eval --detections " + (kOut / "detect/detections.json").string() + " --coco " +
+  CmdResult r = projmark("eval --detections " + (kOut / "detect/detections.json").string() + " --coco " +
                    badFile.string() + " -o " + (kOut / "bad").string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.json: /annotations/0/attributes/exposure"), std::string::npos) << r.err;

@@ -1,0 +1,283 @@
+// Planning and running the experiment grid. Each step is a `projmark`
+// subcommand run as a subprocess of this same binary (/proc/self/exe): the
+// experiment then depends on no generator/trainer library (eval stays
+// renderer-free), a crash or a limit in one step cannot take the driver down,
+// every step has a plain command line a farm could send as a job, and the
+// tools' own resume (generator item records, trainer stage files) carries over
+// unchanged when a run is killed in the middle of a step.
+//
+// Completion: DIR/steps/ID/STEP.json holds the step's signature (command +
+// SHA-256 of its inputs) when it starts; DIR/steps/ID/DONE.json holds the same
+// signature plus the duration, written atomically last. A step is skipped when
+// DONE.json's signature equals the current one; a step whose STEP.json differs
+// (spec, parameters or inputs changed) starts over from an empty folder; an
+// incomplete step with the same signature is rerun in place and resumes.
+#include "eval/experiment.h"
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/sha256.h"
+
+namespace projmark {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+fs::path outOf(const std::string& id) { return fs::path("steps") / id / "out"; }
+
+std::string generateId(const std::string& what) { return "generate_" + what; }
+
+int runSubprocess(const fs::path& exe, const std::vector<std::string>& args,
+                  const fs::path& log) {
+  std::vector<std::string> full = {"projmark"};
+  full.insert(full.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : full) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+      close(fd);
+    }
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error("waitpid failed");
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+std::string tailOf(const fs::path& file, std::size_t lines) {
+  std::ifstream in(file);
+  std::vector<std::string> all;
+  std::string line;
+  while (std::getline(in, line)) all.push_back(line);
+  std::string out;
+  for (std::size_t i = all.size() > lines ? all.size() - lines : 0; i < all.size(); ++i)
+    out += "  " + all[i] + "\n";
+  return out;
+}
+
+std::optional<nlohmann::json> readJsonIfAny(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return std::nullopt;
+  try {
+    return nlohmann::json::parse(readFile(file));
+  } catch (const std::exception&) {
+    return std::nullopt;  // a torn or foreign file: the step is not complete
+  }
+}
+
+std::string utcNow() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+}  // namespace
+
+fs::path ExperimentStep::stepDir() const { return fs::path("steps") / id; }
+
+std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
+                                           const ExperimentRunOptions& options) {
+  const fs::path& dir = options.outDir;
+  const std::string seed = std::to_string(options.seed);
+  const std::string threads = std::to_string(options.threads);
+  std::vector<ExperimentStep> steps;
+  auto generate = [&](const std::string& what, const nlohmann::json& d) {
+    ExperimentStep s;
+    s.id = generateId(what);
+    s.kind = StepKind::Generate;
+    s.specToWrite = d;
+    const fs::path specFile = dir / "specs" / (s.id + ".json");
+    s.args = {"generate", specFile.string(), "-o", (dir / outOf(s.id)).string(), "--seed", seed,
+              "--threads", threads, "--quiet"};
+    s.inputs = {specFile};
+    return s;
+  };
+  if (spec.negatives) steps.push_back(generate("negatives", *spec.negatives));
+  for (const auto& m : spec.models) {
+    ExperimentStep s = generate("train_" + m.name, m.dataset);
+    s.model = m.name;
+    s.marker = m.marker;
+    steps.push_back(s);
+  }
+  for (const auto& m : spec.models) {
+    ExperimentStep s;
+    s.id = "train_" + m.name;
+    s.kind = StepKind::Train;
+    s.model = m.name;
+    s.marker = m.marker;
+    const fs::path data = dir / outOf(generateId("train_" + m.name));
+    const fs::path neg = spec.negatives ? dir / outOf(generateId("negatives")) : data;
+    const TrainingParams& t = m.training;
+    s.args = {"train", "-data", (dir / outOf(s.id)).string(), "-vec",
+              (data / "train" / "positives.vec").string(), "-bg",
+              (neg / "train" / "bg.txt").string(), "-numPos", std::to_string(t.numPos), "-numNeg",
+              std::to_string(t.numNeg), "-numStages", std::to_string(t.numStages), "-w",
+              std::to_string(t.w), "-h", std::to_string(t.h), "-mode", t.mode,
+              "-maxFalseAlarmRate", num(t.maxFalseAlarmRate), "-minHitRate", num(t.minHitRate),
+              "-maxWeakCount", std::to_string(t.maxWeakCount), "-numThreads", threads, "--seed",
+              seed, "--quiet"};
+    // The manifests list the SHA-256 of every dataset file, so they stand
+    // for the whole dataset.
+    s.inputs = {data / "manifest.json"};
+    if (spec.negatives) s.inputs.push_back(neg / "manifest.json");
+    steps.push_back(s);
+  }
+  for (const auto& t : spec.testSets) {
+    for (std::size_t i = 0; i < t.markers.size(); ++i) {
+      ExperimentStep s = generate("test_" + t.name + "_" + t.markers[i], t.datasets[i]);
+      s.testSet = t.name;
+      s.marker = t.markers[i];
+      steps.push_back(s);
+    }
+  }
+  const ExperimentEvaluation& e = spec.evaluation;
+  for (const auto& t : spec.testSets) {
+    for (const auto& m : spec.models) {
+      if (std::find(t.markers.begin(), t.markers.end(), m.marker) == t.markers.end()) continue;
+      ExperimentStep s;
+      s.id = "eval_" + m.name + "_on_" + t.name;
+      s.kind = StepKind::Evaluate;
+      s.model = m.name;
+      s.marker = m.marker;
+      s.testSet = t.name;
+      const fs::path test = dir / outOf(generateId("test_" + t.name + "_" + m.marker));
+      const fs::path cascade = dir / outOf("train_" + m.name) / "cascade.xml";
+      s.args = {"eval", "--cascade", cascade.string(), "--coco",
+                (test / "test" / "annotations.json").string(), "-o",
+                (dir / outOf(s.id)).string(), "--scale-factor", num(e.scaleFactor),
+                "--min-neighbors", std::to_string(e.minNeighbors), "--match", e.match,
+                "--overlays", "errors"};
+      if (e.match == "iou") s.args.insert(s.args.end(), {"--iou", num(e.iou)});
+      if (e.minSizePx > 0) s.args.insert(s.args.end(), {"--min-size", std::to_string(e.minSizePx)});
+      s.inputs = {cascade, test / "manifest.json"};
+      steps.push_back(s);
+    }
+  }
+  return steps;
+}
+
+nlohmann::json stepSignature(const ExperimentStep& step, const ExperimentRunOptions& options) {
+  nlohmann::json j;
+  j["command"] = step.args;
+  nlohmann::json inputs = nlohmann::json::object();
+  for (const auto& in : step.inputs) {
+    std::error_code ec;
+    inputs[fs::relative(in, options.outDir, ec).generic_string()] =
+        fs::exists(in) ? sha256File(in) : std::string("missing");
+  }
+  j["inputs"] = inputs;
+  return j;
+}
+
+bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& options) {
+  auto done = readJsonIfAny(options.outDir / step.stepDir() / "DONE.json");
+  if (!done || !done->contains("signature")) return false;
+  if (step.specToWrite) {
+    // The spec file is an input: compare what we would write, not the file.
+    const fs::path specFile = options.outDir / "specs" / (step.id + ".json");
+    if (!fs::exists(specFile) || readFile(specFile) != step.specToWrite->dump(2) + "\n")
+      return false;
+  }
+  for (const auto& in : step.inputs)
+    if (!fs::exists(in)) return false;
+  return (*done)["signature"] == stepSignature(step, options);
+}
+
+std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
+                                       const ExperimentRunOptions& options,
+                                       const StepObserver& observer) {
+  const fs::path exe = options.executable.empty() ? fs::read_symlink("/proc/self/exe")
+                                                  : options.executable;
+  const std::vector<ExperimentStep> steps = planExperiment(spec, options);
+  fs::create_directories(options.outDir / "specs");
+  std::vector<StepOutcome> outcomes;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const ExperimentStep& s = steps[i];
+    const fs::path stepDir = options.outDir / s.stepDir();
+    StepOutcome o;
+    o.id = s.id;
+    if (stepComplete(s, options)) {
+      auto done = readJsonIfAny(stepDir / "DONE.json");
+      o.skipped = true;
+      o.seconds = done->value("seconds", 0.0);
+      if (observer) observer(i, steps.size(), s, "skipped (complete)");
+      outcomes.push_back(o);
+      continue;
+    }
+    if (s.specToWrite) {
+      const fs::path specFile = options.outDir / "specs" / (s.id + ".json");
+      const std::string text = s.specToWrite->dump(2) + "\n";
+      if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
+    }
+    for (const auto& in : s.inputs)
+      if (!fs::exists(in))
+        throw std::runtime_error("step " + s.id + ": input " + in.string() +
+                                 " is missing (did an earlier step fail to write it?)");
+    const nlohmann::json signature = stepSignature(s, options);
+    auto started = readJsonIfAny(stepDir / "STEP.json");
+    if (started && (*started)["signature"] != signature) {
+      // Spec, parameters or inputs changed: the tools refuse to mix runs in
+      // one folder, so this step starts again from nothing.
+      fs::remove_all(stepDir);
+    }
+    fs::create_directories(stepDir);
+    fs::remove(stepDir / "DONE.json");
+    writeFileAtomic(stepDir / "STEP.json", nlohmann::json{{"signature", signature}}.dump(2) + "\n");
+    if (observer) observer(i, steps.size(), s, "running");
+    const auto t0 = std::chrono::steady_clock::now();
+    const fs::path log = stepDir / "log.txt";
+    {
+      std::ofstream l(log, std::ios::app);
+      l << "$ projmark";
+      for (const auto& a : s.args) l << ' ' << a;
+      l << "\n";
+    }
+    const int rc = runSubprocess(exe, s.args, log);
+    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (rc != 0) {
+      std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) +
+                        "; log " + log.string() + ":\n" + tailOf(log, 8);
+      if (rc == kExitBadInput) throw InputError(msg);
+      throw std::runtime_error(msg);
+    }
+    nlohmann::json done = {{"signature", signature},
+                           {"seconds", o.seconds},
+                           {"finished_utc", utcNow()},
+                           {"log", "log.txt"}};
+    writeFileAtomic(stepDir / "DONE.json", done.dump(2) + "\n");
+    if (observer) observer(i, steps.size(), s, "done in " + num(std::round(o.seconds * 10) / 10) + " s");
+    outcomes.push_back(o);
+  }
+  return outcomes;
+}
+
+}  // namespace projmark

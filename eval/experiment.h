@@ -1,0 +1,154 @@
+// `projmark experiment`: the paper's experiment grid (Sect. 3.3, 5, Tables
+// 2-5) as one spec. Marker kinds x effect presets give the models; each model
+// gets a training set (generator), a cascade (trainer) and is scored (eval) on
+// every test set of its marker kind. Tables 3 and 5 are written in the paper's
+// layout with the paper's published figures beside ours.
+//
+// Spec fields (scenes/experiments/*.json, docs/experiment.md):
+//
+// | name              | type            | default        | meaning |
+// |-------------------|-----------------|----------------|---------|
+// | `name`            | string          | file stem      | experiment name (report title) |
+// | `markers`         | [string]        | required       | marker shapes: square, circle, cross, coded |
+// | `presets`         | [string]        | required       | effect presets: minimal, reduced, extended, full |
+// | `training_set`    | path / object   | required       | base dataset spec (generator): its marker and effects are set per model, its validation and test sessions dropped |
+// | `shared_negatives`| bool            | true           | generate the negatives once and train every model on them |
+// | `training`        | object          | Table 2 "Full" | training parameters for every model (below) |
+// | `models`          | {MARKER_PRESET: {training, dataset}} | {} | per model: training parameters and a JSON merge patch (RFC 7386) on its dataset spec |
+// | `test_sets`       | [object]        | required       | `name`, `table` (e.g. table3), `title`, `markers` (default all), `sessions` (generator test sessions), `dataset` (merge patch on the test spec) |
+// | `evaluation`      | object          | below          | `scale_factor` 1.1, `min_neighbors` 3, `min_size_px` 0 (none), `match` contain, `iou` 0.5 |
+//
+// Training parameters (traincascade flags): `mode` ALL (BASIC = the paper's
+// "Basic", ALL = "Large"), `maxFalseAlarmRate` 0.5, `minHitRate` 0.995,
+// `numPos` 1000, `numNeg` 1000, `numStages` 17, `w` 24, `h` 24,
+// `maxWeakCount` 100. The training set's positives.count defaults to numPos +
+// 10 % (+2) unless the model's dataset patch sets it; with shared negatives
+// the negatives step generates max(training set's negatives.count, largest
+// numNeg) crops.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/json_reader.h"
+
+namespace projmark {
+
+struct TrainingParams {
+  std::string mode = "ALL";
+  double maxFalseAlarmRate = 0.5;
+  double minHitRate = 0.995;
+  int numPos = 1000;
+  int numNeg = 1000;
+  int numStages = 17;
+  int w = 24;
+  int h = 24;
+  int maxWeakCount = 100;
+};
+
+struct ExperimentModel {
+  std::string name;  // MARKER_PRESET
+  std::string marker, preset;
+  TrainingParams training;
+  nlohmann::json dataset;  // full dataset spec of its training set
+};
+
+struct ExperimentTestSet {
+  std::string name;   // door, bpillar, ...
+  std::string table;  // output table stem: table3, table5, ...
+  std::string title;
+  std::vector<std::string> markers;
+  std::vector<nlohmann::json> datasets;  // full test dataset spec, parallel to markers
+};
+
+struct ExperimentEvaluation {
+  double scaleFactor = 1.1;
+  int minNeighbors = 3;
+  int minSizePx = 0;
+  std::string match = "contain";
+  double iou = 0.5;
+};
+
+struct ExperimentSpec {
+  std::string name;
+  std::vector<std::string> markers, presets;
+  std::vector<ExperimentModel> models;  // markers x presets, marker-major
+  std::optional<nlohmann::json> negatives;  // shared negatives dataset spec
+  std::vector<ExperimentTestSet> testSets;
+  ExperimentEvaluation evaluation;
+};
+
+// The only code reading experiment JSON keys. Errors name file and JSON path.
+ExperimentSpec parseExperimentSpec(const JsonDocument& doc);
+ExperimentSpec loadExperimentSpec(const std::filesystem::path& file);
+
+enum class StepKind { Generate, Train, Evaluate };
+
+// One unit of work: a `projmark` subcommand writing into DIR/steps/ID/out.
+struct ExperimentStep {
+  std::string id;  // folder name under DIR/steps
+  StepKind kind = StepKind::Generate;
+  std::string model, testSet, marker;  // what the step belongs to (may be empty)
+  std::vector<std::string> args;       // after "projmark"
+  std::optional<nlohmann::json> specToWrite;      // generate: DIR/specs/ID.json
+  std::vector<std::filesystem::path> inputs;      // checksummed into DONE.json
+  std::filesystem::path stepDir() const;          // relative to DIR
+};
+
+struct ExperimentRunOptions {
+  std::filesystem::path outDir;
+  std::uint64_t seed = 1;
+  int threads = 0;  // 0 = all cores
+  std::filesystem::path executable;  // default /proc/self/exe
+};
+
+// Steps in dependency order: negatives, training sets, cascades, test sets,
+// evaluations. Pure: writes nothing.
+std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
+                                           const ExperimentRunOptions& options);
+
+// The step's signature: its command and the SHA-256 of its inputs (which
+// must exist). A step whose DONE.json carries the same signature is complete.
+nlohmann::json stepSignature(const ExperimentStep& step, const ExperimentRunOptions& options);
+bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& options);
+
+struct StepOutcome {
+  std::string id;
+  bool skipped = false;
+  double seconds = 0;  // of the run that completed it
+};
+
+using StepObserver = std::function<void(std::size_t index, std::size_t total,
+                                        const ExperimentStep& step, const std::string& state)>;
+
+// Runs (or skips) every step as a subprocess, in plan order. Throws InputError if a step rejected its input (exit 2),
+// std::runtime_error if a step failed otherwise; the step's log is named.
+std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
+                                       const ExperimentRunOptions& options,
+                                       const StepObserver& observer);
+
+// The paper's published detection results (Tables 3 and 5): reference data,
+// not our results.
+struct PaperResult {
+  const char* table;  // "table3" (side door) or "table5" (B-pillar)
+  const char* marker;
+  const char* preset;
+  double recall, precision, f1;
+};
+const std::vector<PaperResult>& paperResults();
+std::optional<PaperResult> findPaperResult(const std::string& table, const std::string& marker,
+                                           const std::string& preset);
+
+// Writes DIR/tables/*, DIR/plots/* and DIR/report.md from the completed
+// evaluation steps. Returns the Markdown of the tables (for the terminal).
+std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRunOptions& options,
+                                  const std::vector<ExperimentStep>& steps,
+                                  const std::vector<StepOutcome>& outcomes, double wallSeconds);
+
+}  // namespace projmark

@@ -1,0 +1,240 @@
+// Parsing of experiment specs (field table in eval/experiment.h) and the
+// paper's published figures (Tables 3 and 5) used as reference columns.
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "core/error.h"
+#include "eval/experiment.h"
+
+namespace projmark {
+namespace {
+
+const std::vector<std::string> kMarkers = {"square", "circle", "cross", "coded"};
+const std::vector<std::string> kPresets = {"minimal", "reduced", "extended", "full"};
+
+std::vector<std::string> stringList(const JsonReader& r, const std::string& key,
+                                    const std::vector<std::string>& allowed) {
+  JsonReader a = r.array(key);
+  if (a.size() == 0) throwInputError(a.file(), a.path(), "expected a non-empty array");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    JsonReader e = a[i];
+    std::string s = e.asString();
+    if (std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
+      std::string list;
+      for (const auto& x : allowed) list += (list.empty() ? "" : ", ") + x;
+      throwInputError(e.file(), e.path(), "expected one of " + list);
+    }
+    if (std::find(out.begin(), out.end(), s) != out.end())
+      throwInputError(e.file(), e.path(), "'" + s + "' is listed twice");
+    out.push_back(s);
+  }
+  return out;
+}
+
+TrainingParams parseTraining(const JsonReader& r, TrainingParams p) {
+  p.mode = r.choice("mode", {"BASIC", "CORE", "ALL"}, p.mode);
+  p.maxFalseAlarmRate = r.number("maxFalseAlarmRate", p.maxFalseAlarmRate, {0.0, 1.0, true});
+  p.minHitRate = r.number("minHitRate", p.minHitRate, {0.0, 1.0, true});
+  p.numPos = static_cast<int>(r.integer("numPos", p.numPos, {1.0, 1e7}));
+  p.numNeg = static_cast<int>(r.integer("numNeg", p.numNeg, {1.0, 1e7}));
+  p.numStages = static_cast<int>(r.integer("numStages", p.numStages, {1.0, 100.0}));
+  p.w = static_cast<int>(r.integer("w", p.w, {1.0, 1024.0}));
+  p.h = static_cast<int>(r.integer("h", p.h, {1.0, 1024.0}));
+  p.maxWeakCount = static_cast<int>(r.integer("maxWeakCount", p.maxWeakCount, {1.0, 10000.0}));
+  r.finish();
+  return p;
+}
+
+nlohmann::json withMarker(const nlohmann::json& base, const std::string& marker) {
+  nlohmann::json m = base.contains("marker") ? base["marker"] : nlohmann::json(marker);
+  if (m.is_object())
+    m["shape"] = marker;
+  else
+    m = marker;
+  return m;
+}
+
+nlohmann::json patchObject(const JsonReader& r, const std::string& key) {
+  auto m = r.optionalObject(key);
+  if (!m) return nlohmann::json::object();
+  // The generator validates the patched spec (and names its fields); here we
+  // only take the object.
+  for (auto it = m->json().begin(); it != m->json().end(); ++it) m->markUsed(it.key());
+  return m->json();
+}
+
+}  // namespace
+
+ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
+  JsonReader r = doc.root();
+  if (!r.isObject()) throwInputError(r.file(), "", "expected a JSON object");
+  ExperimentSpec s;
+  s.name = r.string("name", std::filesystem::path(doc.name()).stem().string());
+  s.markers = stringList(r, "markers", kMarkers);
+  s.presets = stringList(r, "presets", kPresets);
+
+  nlohmann::json base;
+  JsonReader ts = r.member("training_set");
+  if (ts.isString()) {
+    std::filesystem::path p = r.filePath("training_set");
+    if (!std::filesystem::exists(p))
+      throwInputError(ts.file(), ts.path(), "dataset spec '" + p.string() + "' does not exist");
+    base = JsonDocument::load(p).json();
+    if (!base.is_object()) throwInputError(p.string(), "", "expected a dataset spec object");
+  } else if (ts.isObject()) {
+    for (auto it = ts.json().begin(); it != ts.json().end(); ++it) ts.markUsed(it.key());
+    base = ts.json();
+  } else {
+    throwInputError(ts.file(), ts.path(), "expected a dataset spec path or object");
+  }
+  base.erase("validation");
+  base.erase("test");
+  const bool shared = r.boolean("shared_negatives", true);
+
+  TrainingParams defaults;
+  if (auto t = r.optionalObject("training")) defaults = parseTraining(*t, defaults);
+
+  std::optional<JsonReader> modelsReader = r.optionalObject("models");
+  std::set<std::string> known;
+  int maxNeg = 0;
+  for (const auto& marker : s.markers) {
+    for (const auto& preset : s.presets) {
+      ExperimentModel m;
+      m.marker = marker;
+      m.preset = preset;
+      m.name = marker + "_" + preset;
+      known.insert(m.name);
+      m.training = defaults;
+      nlohmann::json patch = nlohmann::json::object();
+      if (modelsReader && modelsReader->has(m.name)) {
+        JsonReader mr = modelsReader->object(m.name);
+        if (auto t = mr.optionalObject("training")) m.training = parseTraining(*t, defaults);
+        patch = patchObject(mr, "dataset");
+        mr.finish();
+      }
+      nlohmann::json d = base;
+      d["name"] = s.name + "_" + m.name;
+      d["marker"] = withMarker(base, marker);
+      d["effects"] = preset;
+      if (!d.contains("positives") || !d["positives"].is_object())
+        d["positives"] = nlohmann::json::object();
+      d["positives"]["count"] = m.training.numPos + m.training.numPos / 10 + 2;
+      if (shared) d.erase("negatives");
+      d.merge_patch(patch);
+      m.dataset = d;
+      maxNeg = std::max(maxNeg, m.training.numNeg);
+      s.models.push_back(std::move(m));
+    }
+  }
+  if (modelsReader) {
+    for (auto it = modelsReader->json().begin(); it != modelsReader->json().end(); ++it)
+      if (!known.count(it.key()))
+        throwInputError(modelsReader->file(), modelsReader->path() + "/" + it.key(),
+                        "not a model of this grid (expected MARKER_PRESET of markers x presets)");
+  }
+  if (shared) {
+    nlohmann::json n = base;
+    n["name"] = s.name + "_negatives";
+    n["marker"] = withMarker(base, s.markers.front());
+    n.erase("positives");
+    if (!n.contains("negatives") || !n["negatives"].is_object())
+      n["negatives"] = nlohmann::json::object();
+    // Every model mines its numNeg windows per stage from these crops; at least
+    // the largest numNeg crops keep the first stages from running dry.
+    const std::int64_t have = n["negatives"].value("count", std::int64_t{0});
+    n["negatives"]["count"] = std::max<std::int64_t>(have, maxNeg);
+    s.negatives = n;
+  }
+
+  JsonReader tsets = r.array("test_sets");
+  if (tsets.size() == 0) throwInputError(tsets.file(), tsets.path(), "expected a test set");
+  std::set<std::string> testNames;
+  for (std::size_t i = 0; i < tsets.size(); ++i) {
+    JsonReader t = tsets[i];
+    ExperimentTestSet set;
+    set.name = t.string("name");
+    if (set.name.empty() || set.name.find_first_of("/\\ .") != std::string::npos)
+      throwInputError(t.file(), t.path() + "/name", "expected a name without '/', '.' or spaces");
+    if (!testNames.insert(set.name).second)
+      throwInputError(t.file(), t.path() + "/name", "test set '" + set.name + "' is listed twice");
+    set.table = t.string("table", set.name);
+    set.title = t.string("title", set.name);
+    set.markers = t.has("markers") ? stringList(t, "markers", s.markers) : s.markers;
+    JsonReader sessions = t.array("sessions");
+    if (sessions.size() == 0)
+      throwInputError(sessions.file(), sessions.path(), "expected at least one test session");
+    nlohmann::json patch = patchObject(t, "dataset");
+    t.finish();
+    for (const auto& marker : set.markers) {
+      nlohmann::json d = base;
+      d.erase("positives");
+      d.erase("negatives");
+      d["name"] = s.name + "_test_" + set.name + "_" + marker;
+      d["marker"] = withMarker(base, marker);
+      d["test"] = sessions.json();
+      d.merge_patch(patch);
+      set.datasets.push_back(d);
+    }
+    s.testSets.push_back(std::move(set));
+  }
+
+  if (auto e = r.optionalObject("evaluation")) {
+    s.evaluation.scaleFactor = e->number("scale_factor", 1.1, {1.0, 10.0, true});
+    s.evaluation.minNeighbors = static_cast<int>(e->integer("min_neighbors", 3, {0.0, 1000.0}));
+    s.evaluation.minSizePx = static_cast<int>(e->integer("min_size_px", 0, {0.0, 100000.0}));
+    s.evaluation.match = e->choice("match", {"contain", "iou"}, "contain");
+    s.evaluation.iou = e->number("iou", 0.5, {0.0, 1.0});
+    e->finish();
+  }
+  r.finish();
+  return s;
+}
+
+ExperimentSpec loadExperimentSpec(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file))
+    throw InputError(file.string() + ": experiment spec does not exist");
+  return parseExperimentSpec(JsonDocument::load(file));
+}
+
+const std::vector<PaperResult>& paperResults() {
+  // Transcribed from the paper's Table 3 (side door) and Table 5 (B-pillar).
+  // The "Real samples" rows are left out: projmark has no real photographs.
+  static const std::vector<PaperResult> kTable = {
+      {"table3", "square", "minimal", 0.9500, 0.8338, 0.8881},
+      {"table3", "square", "reduced", 0.9496, 0.9586, 0.9541},
+      {"table3", "square", "extended", 0.9748, 0.9698, 0.9723},
+      {"table3", "square", "full", 0.9949, 0.9058, 0.9483},
+      {"table3", "circle", "minimal", 0.9697, 0.8905, 0.9284},
+      {"table3", "circle", "reduced", 0.9692, 0.9570, 0.9631},
+      {"table3", "circle", "extended", 0.9923, 0.9595, 0.9756},
+      {"table3", "circle", "full", 0.9842, 0.9685, 0.9763},
+      {"table3", "cross", "minimal", 0.9333, 0.5796, 0.7151},
+      {"table3", "cross", "reduced", 0.9932, 0.9839, 0.9885},
+      {"table3", "cross", "extended", 0.9885, 0.9889, 0.9887},
+      {"table3", "cross", "full", 0.9962, 0.9881, 0.9921},
+      {"table5", "square", "minimal", 0.9243, 0.8959, 0.9099},
+      {"table5", "square", "reduced", 0.9806, 0.9786, 0.9796},
+      {"table5", "square", "extended", 0.9949, 0.9868, 0.9908},
+      {"table5", "square", "full", 0.9969, 0.9503, 0.9730},
+      {"table5", "circle", "minimal", 0.9918, 0.9390, 0.9647},
+      {"table5", "circle", "reduced", 0.9888, 0.9827, 0.9857},
+      {"table5", "circle", "extended", 0.9918, 0.9908, 0.9913},
+      {"table5", "circle", "full", 0.9918, 0.9939, 0.9928},
+      {"table5", "cross", "minimal", 0.9601, 0.7039, 0.8123},
+      {"table5", "cross", "reduced", 0.9918, 0.9969, 0.9943},
+      {"table5", "cross", "extended", 0.9898, 0.9979, 0.9938},
+      {"table5", "cross", "full", 0.9928, 0.9959, 0.9943},
+  };
+  return kTable;
+}
+
+std::optional<PaperResult> findPaperResult(const std::string& table, const std::string& marker,
+                                           const std::string& preset) {
+  for (const PaperResult& p : paperResults())
+    if (table == p.table && marker == p.marker && preset == p.preset) return p;
+  return std::nullopt;
+}
+
+}  // namespace projmark
