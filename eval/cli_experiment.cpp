@@ -48,15 +48,13 @@ int runExperimentCommand(int argc, char** argv) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const auto steps = planExperiment(spec, opt);
-  auto outcomes = runExperiment(spec, opt,
-                                [](std::size_t i, std::size_t n, const ExperimentStep& s,
-                                   const std::string& state) {
-                                  std::printf("[%zu/%zu] %s: %s\n", i + 1, n, s.id.c_str(),
-                                              state.c_str());
-                                  std::fflush(stdout);
-                                });
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto outcomes = runExperiment(
+      spec, opt,
+      [](std::size_t i, std::size_t n, const ExperimentStep& s, const std::string& state) {
+        std::printf("[%zu/%zu] %s: %s\n", i + 1, n, s.id.c_str(), state.c_str());
+        std::fflush(stdout);
+      });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string tables = writeExperimentReport(spec, opt, steps, outcomes, wall);
   std::size_t skipped = 0;
   for (const auto& o : outcomes) skipped += o.skipped;

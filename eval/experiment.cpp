@@ -41,12 +41,15 @@ std::string num(double v) {
   return s.str();
 }
 
-fs::path outOf(const std::string& id) { return fs::path("steps") / id / "out"; }
+fs::path outOf(const std::string& id) {
+  return fs::path("steps") / id / "out";
+}
 
-std::string generateId(const std::string& what) { return "generate_" + what; }
+std::string generateId(const std::string& what) {
+  return "generate_" + what;
+}
 
-int runSubprocess(const fs::path& exe, const std::vector<std::string>& args,
-                  const fs::path& log) {
+int runSubprocess(const fs::path& exe, const std::vector<std::string>& args, const fs::path& log) {
   std::vector<std::string> full = {"projmark"};
   full.insert(full.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -102,7 +105,9 @@ std::string utcNow() {
 
 }  // namespace
 
-fs::path ExperimentStep::stepDir() const { return fs::path("steps") / id; }
+fs::path ExperimentStep::stepDir() const {
+  return fs::path("steps") / id;
+}
 
 std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
                                            const ExperimentRunOptions& options) {
@@ -116,8 +121,9 @@ std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
     s.kind = StepKind::Generate;
     s.specToWrite = d;
     const fs::path specFile = dir / "specs" / (s.id + ".json");
-    s.args = {"generate", specFile.string(), "-o", (dir / outOf(s.id)).string(), "--seed", seed,
-              "--threads", threads, "--quiet"};
+    s.args = {
+        "generate",  specFile.string(), "-o",     (dir / outOf(s.id)).string(), "--seed", seed,
+        "--threads", threads,           "--quiet"};
     s.inputs = {specFile};
     return s;
   };
@@ -137,14 +143,36 @@ std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
     const fs::path data = dir / outOf(generateId("train_" + m.name));
     const fs::path neg = spec.negatives ? dir / outOf(generateId("negatives")) : data;
     const TrainingParams& t = m.training;
-    s.args = {"train", "-data", (dir / outOf(s.id)).string(), "-vec",
-              (data / "train" / "positives.vec").string(), "-bg",
-              (neg / "train" / "bg.txt").string(), "-numPos", std::to_string(t.numPos), "-numNeg",
-              std::to_string(t.numNeg), "-numStages", std::to_string(t.numStages), "-w",
-              std::to_string(t.w), "-h", std::to_string(t.h), "-mode", t.mode,
-              "-maxFalseAlarmRate", num(t.maxFalseAlarmRate), "-minHitRate", num(t.minHitRate),
-              "-maxWeakCount", std::to_string(t.maxWeakCount), "-numThreads", threads, "--seed",
-              seed, "--quiet"};
+    s.args = {"train",
+              "-data",
+              (dir / outOf(s.id)).string(),
+              "-vec",
+              (data / "train" / "positives.vec").string(),
+              "-bg",
+              (neg / "train" / "bg.txt").string(),
+              "-numPos",
+              std::to_string(t.numPos),
+              "-numNeg",
+              std::to_string(t.numNeg),
+              "-numStages",
+              std::to_string(t.numStages),
+              "-w",
+              std::to_string(t.w),
+              "-h",
+              std::to_string(t.h),
+              "-mode",
+              t.mode,
+              "-maxFalseAlarmRate",
+              num(t.maxFalseAlarmRate),
+              "-minHitRate",
+              num(t.minHitRate),
+              "-maxWeakCount",
+              std::to_string(t.maxWeakCount),
+              "-numThreads",
+              threads,
+              "--seed",
+              seed,
+              "--quiet"};
     // The manifests list the SHA-256 of every dataset file, so they stand
     // for the whole dataset.
     s.inputs = {data / "manifest.json"};
@@ -171,11 +199,21 @@ std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
       s.testSet = t.name;
       const fs::path test = dir / outOf(generateId("test_" + t.name + "_" + m.marker));
       const fs::path cascade = dir / outOf("train_" + m.name) / "cascade.xml";
-      s.args = {"eval", "--cascade", cascade.string(), "--coco",
-                (test / "test" / "annotations.json").string(), "-o",
-                (dir / outOf(s.id)).string(), "--scale-factor", num(e.scaleFactor),
-                "--min-neighbors", std::to_string(e.minNeighbors), "--match", e.match,
-                "--overlays", "errors"};
+      s.args = {"eval",
+                "--cascade",
+                cascade.string(),
+                "--coco",
+                (test / "test" / "annotations.json").string(),
+                "-o",
+                (dir / outOf(s.id)).string(),
+                "--scale-factor",
+                num(e.scaleFactor),
+                "--min-neighbors",
+                std::to_string(e.minNeighbors),
+                "--match",
+                e.match,
+                "--overlays",
+                "errors"};
       if (e.match == "iou") s.args.insert(s.args.end(), {"--iou", num(e.iou)});
       if (e.minSizePx > 0) s.args.insert(s.args.end(), {"--min-size", std::to_string(e.minSizePx)});
       s.inputs = {cascade, test / "manifest.json"};
@@ -215,8 +253,8 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
 std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                                        const ExperimentRunOptions& options,
                                        const StepObserver& observer) {
-  const fs::path exe = options.executable.empty() ? fs::read_symlink("/proc/self/exe")
-                                                  : options.executable;
+  const fs::path exe =
+      options.executable.empty() ? fs::read_symlink("/proc/self/exe") : options.executable;
   const std::vector<ExperimentStep> steps = planExperiment(spec, options);
   fs::create_directories(options.outDir / "specs");
   std::vector<StepOutcome> outcomes;
@@ -264,8 +302,8 @@ std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
     const int rc = runSubprocess(exe, s.args, log);
     o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (rc != 0) {
-      std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) +
-                        "; log " + log.string() + ":\n" + tailOf(log, 8);
+      std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) + "; log " +
+                        log.string() + ":\n" + tailOf(log, 8);
       if (rc == kExitBadInput) throw InputError(msg);
       throw std::runtime_error(msg);
     }
@@ -274,7 +312,8 @@ std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                            {"finished_utc", utcNow()},
                            {"log", "log.txt"}};
     writeFileAtomic(stepDir / "DONE.json", done.dump(2) + "\n");
-    if (observer) observer(i, steps.size(), s, "done in " + num(std::round(o.seconds * 10) / 10) + " s");
+    if (observer)
+      observer(i, steps.size(), s, "done in " + num(std::round(o.seconds * 10) / 10) + " s");
     outcomes.push_back(o);
   }
   return outcomes;

@@ -9,14 +9,18 @@
 // | name              | type            | default        | meaning |
 // |-------------------|-----------------|----------------|---------|
 // | `name`            | string          | file stem      | experiment name (report title) |
-// | `markers`         | [string]        | required       | marker shapes: square, circle, cross, coded |
-// | `presets`         | [string]        | required       | effect presets: minimal, reduced, extended, full |
-// | `training_set`    | path / object   | required       | base dataset spec (generator): its marker and effects are set per model, its validation and test sessions dropped |
-// | `shared_negatives`| bool            | true           | generate the negatives once and train every model on them |
-// | `training`        | object          | Table 2 "Full" | training parameters for every model (below) |
-// | `models`          | {MARKER_PRESET: {training, dataset}} | {} | per model: training parameters and a JSON merge patch (RFC 7386) on its dataset spec |
-// | `test_sets`       | [object]        | required       | `name`, `table` (e.g. table3), `title`, `markers` (default all), `sessions` (generator test sessions), `dataset` (merge patch on the test spec) |
-// | `evaluation`      | object          | below          | `scale_factor` 1.1, `min_neighbors` 3, `min_size_px` 0 (none), `match` contain, `iou` 0.5 |
+// | `markers`         | [string]        | required       | marker shapes: square, circle, cross,
+// coded | | `presets`         | [string]        | required       | effect presets: minimal,
+// reduced, extended, full | | `training_set`    | path / object   | required       | base dataset
+// spec (generator): its marker and effects are set per model, its validation and test sessions
+// dropped | | `shared_negatives`| bool            | true           | generate the negatives once
+// and train every model on them | | `training`        | object          | Table 2 "Full" | training
+// parameters for every model (below) | | `models`          | {MARKER_PRESET: {training, dataset}} |
+// {} | per model: training parameters and a JSON merge patch (RFC 7386) on its dataset spec | |
+// `test_sets`       | [object]        | required       | `name`, `table` (e.g. table3), `title`,
+// `markers` (default all), `sessions` (generator test sessions), `dataset` (merge patch on the test
+// spec) | | `evaluation`      | object          | below          | `scale_factor` 1.1,
+// `min_neighbors` 3, `min_size_px` 0 (none), `match` contain, `iou` 0.5 |
 //
 // Training parameters (traincascade flags): `mode` ALL (BASIC = the paper's
 // "Basic", ALL = "Large"), `maxFalseAlarmRate` 0.5, `minHitRate` 0.995,
@@ -78,7 +82,7 @@ struct ExperimentEvaluation {
 struct ExperimentSpec {
   std::string name;
   std::vector<std::string> markers, presets;
-  std::vector<ExperimentModel> models;  // markers x presets, marker-major
+  std::vector<ExperimentModel> models;      // markers x presets, marker-major
   std::optional<nlohmann::json> negatives;  // shared negatives dataset spec
   std::vector<ExperimentTestSet> testSets;
   ExperimentEvaluation evaluation;
@@ -94,17 +98,17 @@ enum class StepKind { Generate, Train, Evaluate };
 struct ExperimentStep {
   std::string id;  // folder name under DIR/steps
   StepKind kind = StepKind::Generate;
-  std::string model, testSet, marker;  // what the step belongs to (may be empty)
-  std::vector<std::string> args;       // after "projmark"
-  std::optional<nlohmann::json> specToWrite;      // generate: DIR/specs/ID.json
-  std::vector<std::filesystem::path> inputs;      // checksummed into DONE.json
-  std::filesystem::path stepDir() const;          // relative to DIR
+  std::string model, testSet, marker;         // what the step belongs to (may be empty)
+  std::vector<std::string> args;              // after "projmark"
+  std::optional<nlohmann::json> specToWrite;  // generate: DIR/specs/ID.json
+  std::vector<std::filesystem::path> inputs;  // checksummed into DONE.json
+  std::filesystem::path stepDir() const;      // relative to DIR
 };
 
 struct ExperimentRunOptions {
   std::filesystem::path outDir;
   std::uint64_t seed = 1;
-  int threads = 0;  // 0 = all cores
+  int threads = 0;                   // 0 = all cores
   std::filesystem::path executable;  // default /proc/self/exe
 };
 
@@ -127,8 +131,8 @@ struct StepOutcome {
 using StepObserver = std::function<void(std::size_t index, std::size_t total,
                                         const ExperimentStep& step, const std::string& state)>;
 
-// Runs (or skips) every step as a subprocess, in plan order. Throws InputError if a step rejected its input (exit 2),
-// std::runtime_error if a step failed otherwise; the step's log is named.
+// Runs (or skips) every step as a subprocess, in plan order. Throws InputError if a step rejected
+// its input (exit 2), std::runtime_error if a step failed otherwise; the step's log is named.
 std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                                        const ExperimentRunOptions& options,
                                        const StepObserver& observer);

@@ -118,16 +118,14 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         tp = o.value("tp", std::int64_t{0}), fp = o.value("fp", std::int64_t{0});
         fn = o.value("fn", std::int64_t{0});
       }
-      md << "| \"" << presetLabel(m.preset) << "\" | " << cell(rec) << " | " << cell(prec)
-         << " | " << cell(f1) << " | " << cell(pr) << " | " << cell(pp) << " | " << cell(pf)
-         << " | " << (have ? std::to_string(tp) : "–") << " | "
-         << (have ? std::to_string(fp) : "–") << " | " << (have ? std::to_string(fn) : "–")
-         << " |\n";
+      md << "| \"" << presetLabel(m.preset) << "\" | " << cell(rec) << " | " << cell(prec) << " | "
+         << cell(f1) << " | " << cell(pr) << " | " << cell(pp) << " | " << cell(pf) << " | "
+         << (have ? std::to_string(tp) : "–") << " | " << (have ? std::to_string(fp) : "–") << " | "
+         << (have ? std::to_string(fn) : "–") << " |\n";
       csv << t.name << ',' << m.marker << ',' << m.preset << ',' << m.name << ','
           << (have ? std::to_string(tp) : "") << ',' << (have ? std::to_string(fp) : "") << ','
-          << (have ? std::to_string(fn) : "") << ',' << csvCell(rec) << ',' << csvCell(prec)
-          << ',' << csvCell(f1) << ',' << csvCell(pr) << ',' << csvCell(pp) << ','
-          << csvCell(pf) << '\n';
+          << (have ? std::to_string(fn) : "") << ',' << csvCell(rec) << ',' << csvCell(prec) << ','
+          << csvCell(f1) << ',' << csvCell(pr) << ',' << csvCell(pp) << ',' << csvCell(pf) << '\n';
       auto opt = [](const std::optional<double>& v) {
         return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
       };
@@ -193,10 +191,9 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
   char wall[32];
   std::snprintf(wall, sizeof wall, "%.1f", wallSeconds);
   rep << "# Experiment " << spec.name << "\n\n"
-      << "Seed " << options.seed << "; " << spec.models.size() << " models ("
-      << spec.markers.size() << " marker kinds x " << spec.presets.size() << " presets), "
-      << spec.testSets.size() << " test sets, " << steps.size() << " steps. Wall time of this run: "
-      << wall << " s.\n\n";
+      << "Seed " << options.seed << "; " << spec.models.size() << " models (" << spec.markers.size()
+      << " marker kinds x " << spec.presets.size() << " presets), " << spec.testSets.size()
+      << " test sets, " << steps.size() << " steps. Wall time of this run: " << wall << " s.\n\n";
   rep << "Tables: ";
   for (std::size_t i = 0; i < tableFiles.size(); ++i)
     rep << (i ? ", " : "") << "[" << tableFiles[i] << "](tables/" << tableFiles[i]
@@ -219,17 +216,15 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
     std::snprintf(secs, sizeof secs, "%.1f", o ? o->seconds : 0.0);
     if (o) total += o->seconds;
     std::string details = "[log](steps/" + s.id + "/log.txt)";
-    if (s.kind == StepKind::Evaluate)
-      details += ", [metrics](steps/" + s.id + "/out/metrics.md)";
-    if (s.kind == StepKind::Generate)
-    {
+    if (s.kind == StepKind::Evaluate) details += ", [metrics](steps/" + s.id + "/out/metrics.md)";
+    if (s.kind == StepKind::Generate) {
       details += ", [spec](specs/" + s.id + ".json)";
       if (fs::exists(dir / s.stepDir() / "out" / "contact_sheet.png"))
         details += ", [contact sheet](steps/" + s.id + "/out/contact_sheet.png)";
     }
     rep << "| " << i + 1 << " | " << s.id << " | "
-        << (o ? (o->skipped ? "skipped (complete)" : "ran") : "not run") << " | " << secs
-        << " | " << details << " |\n";
+        << (o ? (o->skipped ? "skipped (complete)" : "ran") : "not run") << " | " << secs << " | "
+        << details << " |\n";
   }
   char tot[32];
   std::snprintf(tot, sizeof tot, "%.1f", total);

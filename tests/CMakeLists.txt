@@ -50,3 +50,15 @@ target_compile_definitions(reliability_e2e_tests PRIVATE
 add_dependencies(reliability_e2e_tests projmark)
 gtest_discover_tests(reliability_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# experiment: `projmark experiment scenes/experiments/tiny.json` end to end
+# (tables, plots, report; a second run skips every step), bad specs -> exit 2.
+add_executable(experiment_e2e_tests experiment_tiny_test.cpp)
+target_link_libraries(experiment_e2e_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest
+                      GTest::gtest_main)
+target_compile_definitions(experiment_e2e_tests PRIVATE
+  PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
+add_dependencies(experiment_e2e_tests projmark)
+gtest_discover_tests(experiment_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,165 @@
+// End-to-end: `projmark experiment scenes/experiments/tiny.json` runs the whole
+// grid (shared negatives, two training sets, two cascades, two test sets, four
+// evaluations) as a program, writes every table and plot and the report, and
+// a second run skips every step (resume). Bad specs exit 2 naming the field.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSpec = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/tiny.json";
+const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "experiment_e2e";
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Run projmark(const std::string& args, const std::string& tag) {
+  fs::create_directories(kOut);
+  fs::path o = kOut / (tag + ".stdout.txt"), e = kOut / (tag + ".stderr.txt");
+  std::string cmd =
+      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
+  int status = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+std::map<std::string, std::string> doneFiles(const fs::path& dir) {
+  std::map<std::string, std::string> m;
+  for (const auto& e : fs::directory_iterator(dir / "steps"))
+    if (fs::exists(e.path() / "DONE.json"))
+      m[e.path().filename().string()] = slurp(e.path() / "DONE.json");
+  return m;
+}
+
+TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
+  const fs::path dir = kOut / "tiny";
+  fs::remove_all(dir);
+  Run first =
+      projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --seed 1", "first");
+  ASSERT_EQ(first.code, 0) << first.out << first.err;
+
+  // 1 negatives + 2 training sets + 2 cascades + 2 test sets + 4 evaluations.
+  const auto done = doneFiles(dir);
+  EXPECT_EQ(done.size(), 11u);
+  for (const char* id :
+       {"generate_negatives", "generate_train_square_minimal", "generate_train_square_full",
+        "train_square_minimal", "train_square_full", "generate_test_door_square",
+        "generate_test_bpillar_square", "eval_square_minimal_on_door", "eval_square_full_on_door",
+        "eval_square_minimal_on_bpillar", "eval_square_full_on_bpillar"})
+    EXPECT_TRUE(done.count(id)) << id;
+  EXPECT_TRUE(fs::exists(dir / "steps/train_square_full/out/cascade.xml"));
+
+  for (const char* t : {"table3", "table5"}) {
+    for (const char* ext : {".md", ".csv", ".json"})
+      EXPECT_TRUE(fs::exists(dir / "tables" / (std::string(t) + ext))) << t << ext;
+    const auto js = nlohmann::json::parse(slurp(dir / "tables" / (std::string(t) + ".json")));
+    ASSERT_EQ(js["rows"].size(), 2u);
+    for (const auto& row : js["rows"]) {
+      EXPECT_TRUE(row["evaluated"].get<bool>());
+      EXPECT_FALSE(row["paper"].is_null());
+      // Our counts are the evaluation's, recomputed here from TP/FP/FN.
+      const double tp = row["tp"], fn = row["fn"];
+      ASSERT_GT(tp + fn, 0);
+      EXPECT_DOUBLE_EQ(row["recall"].get<double>(), tp / (tp + fn));
+      const auto metrics = nlohmann::json::parse(slurp(
+          dir / "steps" /
+          ("eval_" + row["model"].get<std::string>() + "_on_" + js["test_set"].get<std::string>()) /
+          "out/metrics.json"));
+      EXPECT_EQ(metrics["overall"]["tp"], row["tp"]);
+      EXPECT_EQ(metrics["overall"]["fp"], row["fp"]);
+    }
+  }
+  // The paper's own figures stand beside ours (Table 3 square Minimal/Full,
+  // Table 5 square Minimal).
+  const std::string t3 = slurp(dir / "tables/table3.md");
+  EXPECT_NE(t3.find("| \"Minimal\" |"), std::string::npos) << t3;
+  EXPECT_NE(t3.find("0.9500 | 0.8338 | 0.8881"), std::string::npos) << t3;
+  EXPECT_NE(t3.find("0.9949 | 0.9058 | 0.9483"), std::string::npos) << t3;
+  EXPECT_NE(slurp(dir / "tables/table5.md").find("0.9243 | 0.8959 | 0.9099"), std::string::npos);
+
+  // Plots: per exposure class (Fig. 9) and per tilt (Fig. 15) for the door,
+  // per exposure class and camera for the B-pillar; PNG + CSV each.
+  for (const char* stem :
+       {"door_square_recall_by_exposure", "door_square_recall_by_tilt_deg",
+        "door_square_recall_by_exposure_ms", "door_square_recall_by_sensor",
+        "bpillar_square_recall_by_exposure", "bpillar_square_recall_by_sensor"}) {
+    EXPECT_GT(fs::file_size(dir / "plots" / (std::string(stem) + ".png")), 1000u) << stem;
+    const std::string csv = slurp(dir / "plots" / (std::string(stem) + ".csv"));
+    EXPECT_NE(csv.find("Minimal: "), std::string::npos) << stem << "\n" << csv;
+    EXPECT_NE(csv.find("Full: "), std::string::npos) << stem << "\n" << csv;
+  }
+  const std::string report = slurp(dir / "report.md");
+  EXPECT_NE(report.find("(tables/table3.md)"), std::string::npos);
+  EXPECT_NE(report.find("plots/door_square_recall_by_exposure.png"), std::string::npos);
+  EXPECT_NE(report.find("| train_square_full | ran |"), std::string::npos) << report;
+
+  // Second run: every step is complete and skipped; DONE.json untouched.
+  Run second =
+      projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --seed 1", "second");
+  ASSERT_EQ(second.code, 0) << second.out << second.err;
+  EXPECT_NE(second.out.find("11 steps (11 skipped as complete)"), std::string::npos) << second.out;
+  EXPECT_EQ(second.out.find(": running"), std::string::npos) << second.out;
+  EXPECT_EQ(doneFiles(dir), done);
+  EXPECT_NE(slurp(dir / "report.md").find("| train_square_full | skipped (complete) |"),
+            std::string::npos);
+  EXPECT_EQ(slurp(dir / "tables/table3.md"), t3);
+
+  Run dry = projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --dry-run", "dry");
+  ASSERT_EQ(dry.code, 0) << dry.err;
+  EXPECT_NE(dry.out.find("11 steps, 11 complete, 0 to run"), std::string::npos) << dry.out;
+}
+
+TEST(ExperimentE2E, BadSpecExitsTwoNamingFileAndField) {
+  fs::create_directories(kOut);
+  const fs::path spec = kOut / "bad.json";
+  auto base = nlohmann::json::parse(slurp(kSpec));
+  base["training_set"] = (fs::path(PROJMARK_SOURCE_DIR) / "scenes/datasets/tiny.json").string();
+
+  auto unknown = base;
+  unknown["training"]["numStagez"] = 3;
+  std::ofstream(spec) << unknown.dump(2);
+  Run r = projmark("experiment " + spec.string() + " -o " + (kOut / "bad_out").string(), "bad1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("numStagez"), std::string::npos) << r.err;
+
+  auto preset = base;
+  preset["presets"] = {"minimal", "huge"};
+  std::ofstream(spec) << preset.dump(2);
+  r = projmark("experiment " + spec.string() + " -o " + (kOut / "bad_out").string(), "bad2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/presets/1"), std::string::npos) << r.err;
+
+  auto model = base;
+  model["models"] = {{"circle_full", {{"training", {{"numPos", 10}}}}}};
+  std::ofstream(spec) << model.dump(2);
+  r = projmark("experiment " + spec.string() + " -o " + (kOut / "bad_out").string(), "bad3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/models/circle_full"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(kOut / "bad_out"));
+}
+
+}  // namespace
