@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "renderer/projection.h"
+#include "scenes/coded_marker.h"
 
 namespace projmark {
 namespace {
@@ -159,6 +160,11 @@ std::vector<PlacedMarker> placeMarkers(const Scene& scene, const SceneGeometry& 
   }
 
   std::vector<PlacedMarker> placed;
+  auto assignCodes = [&](std::vector<PlacedMarker>& list) {
+    if (spec.marker.shape != MarkerShape::Coded) return;
+    for (std::size_t k = 0; k < list.size(); ++k)
+      list[k].codeId = static_cast<int>((spec.marker.codeId + k) % codedMarkerIdCount());
+  };
   auto spacedOut = [&](const PlacedMarker& m) {
     for (const auto& q : placed) {
       if ((q.panelPx - m.panelPx).norm() < 2 * footprintR) return false;
@@ -194,6 +200,7 @@ std::vector<PlacedMarker> placeMarkers(const Scene& scene, const SceneGeometry& 
       c.marker.id = firstId + static_cast<int>(i);
       placed.push_back(c.marker);
     }
+    assignCodes(placed);
     return placed;
   }
 
@@ -234,6 +241,7 @@ std::vector<PlacedMarker> placeMarkers(const Scene& scene, const SceneGeometry& 
     pr.done = candidates.size();
     progress(pr);
   }
+  assignCodes(placed);
   if (static_cast<int>(placed.size()) < spec.count && !spec.allowFewer) {
     std::ostringstream msg;
     msg << "placement: only " << placed.size() << " of " << spec.count
@@ -248,8 +256,11 @@ std::vector<PlacedMarker> placeMarkers(const Scene& scene, const SceneGeometry& 
 void drawPlacedMarkers(ProjectorModel& projector, const MarkerSpec& marker,
                        const std::vector<PlacedMarker>& placed) {
   if (projector.panel.empty()) projector.clearPanel();
-  for (const auto& m : placed)
-    drawMarker(marker, {m.panelPx.x(), m.panelPx.y()}, m.id, projector.panel, projector.markerIds);
+  for (const auto& m : placed) {
+    MarkerSpec spec = marker;
+    if (spec.shape == MarkerShape::Coded && m.codeId >= 0) spec.codeId = m.codeId;
+    drawMarker(spec, {m.panelPx.x(), m.panelPx.y()}, m.id, projector.panel, projector.markerIds);
+  }
 }
 
 std::vector<std::vector<PlacedMarker>> applyPlacements(Scene& scene,

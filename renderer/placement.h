@@ -37,7 +37,10 @@ namespace projmark {
 
 struct PlacedMarker {
   int id = -1;
-  int part = -1;                                      // index into Scene::parts
+  int part = -1;  // index into Scene::parts
+  // Coded markers: the ring ID drawn for this marker (the spec's code_id + the
+  // marker's index, modulo codedMarkerIdCount(), so placed markers differ).
+  int codeId = -1;
   Eigen::Vector3d world = Eigen::Vector3d::Zero();    // target point on the part, m
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // fitted plane normal, towards the projector
   Eigen::Vector2d panelPx = Eigen::Vector2d::Zero();  // marker centre, continuous panel coords

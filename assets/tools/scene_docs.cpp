@@ -20,9 +20,11 @@
 #include "core/error.h"
 #include "renderer/image_output.h"
 #include "renderer/placement.h"
+#include "renderer/projection.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
 #include "renderer/sensor.h"
+#include "scenes/coded_marker.h"
 #include "scenes/scene.h"
 
 namespace {
@@ -69,9 +71,12 @@ int main(int argc, char** argv) {
      << "Written by `scene_docs` (assets/tools/scene_docs.cpp) at " << settings.spp << " spp, seed "
      << settings.seed << ". Error = distance between the projector-light "
      << "weighted centroid of each rendered marker and the camera projection of its 3-D target "
-     << "(camera pixels).\n\n"
-     << "| scene | markers placed | visible | mean error (px) | max error (px) |\n"
-     << "|---|---|---|---|---|\n";
+     << "(for asymmetric coded markers: of the point the panel-space light centroid lands on), "
+     << "in camera pixels. Coded markers are decoded from the sensor image with "
+     << "decodeCodedMarker (scenes/coded_marker.h).\n\n"
+     << "| scene | markers placed | visible | mean error (px) | max error (px) | coded IDs decoded "
+        "|\n"
+     << "|---|---|---|---|---|---|\n";
   try {
     for (const auto& file : scenes) {
       projmark::Scene scene = projmark::loadScene(file);
@@ -92,12 +97,38 @@ int main(int argc, char** argv) {
       else
         bgr = grey;
       double sum = 0, worst = 0;
-      int n = 0, total = 0;
-      for (const auto& list : placed)
-        for (const auto& m : list) {
+      int n = 0, total = 0, coded = 0, decoded = 0;
+      for (std::size_t pi = 0; pi < placed.size(); ++pi)
+        for (const auto& m : placed[pi]) {
           ++total;
+          const projmark::ProjectorModel& proj = scene.projectors[pi];
+          projmark::MarkerSpec spec = proj.placement->marker;
+          if (m.codeId >= 0) spec.codeId = m.codeId;
+          // The light centroid of an asymmetric pattern (a coded ring) is not
+          // its centre: predict it by sending the panel-space coverage
+          // centroid through the projector-part-camera geometry.
+          cv::Mat cov = projmark::rasterizeMarker(spec);
+          cv::Moments mo = cv::moments(cov);
+          Eigen::Vector2d offset(mo.m10 / mo.m00 + 0.5 - 0.5 * cov.cols,
+                                 mo.m01 / mo.m00 + 0.5 - 0.5 * cov.rows);
+          Eigen::Vector2d predicted = m.imagePx;
+          if (auto hit = geometry.intersect(projmark::panelRay(proj, m.panelPx + offset)))
+            if (auto px = projmark::projectToImage(scene.camera, hit->position)) predicted = *px;
+          if (spec.shape == projmark::MarkerShape::Coded) {
+            ++coded;
+            // Radius guess: the image distance to the panel point one marker
+            // radius to the right of the centre.
+            double radius = 0.5 * spec.sizePx;
+            Eigen::Vector2d edge = m.panelPx + Eigen::Vector2d(radius, 0);
+            double rImg = 10;
+            if (auto hit = geometry.intersect(projmark::panelRay(proj, edge)))
+              if (auto px = projmark::projectToImage(scene.camera, hit->position))
+                rImg = (*px - m.imagePx).norm();
+            auto id = projmark::decodeCodedMarker(grey, {m.imagePx.x(), m.imagePx.y()}, rImg);
+            if (id && *id == m.codeId) ++decoded;
+          }
           auto c = markerCentroid(r, m.id);
-          cv::Point2d p(m.imagePx.x(), m.imagePx.y());
+          cv::Point2d p(predicted.x(), predicted.y());
           cv::circle(bgr, p, std::max(10, bgr.cols / 60), cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
           if (!c) continue;
           double e = cv::norm(*c - p);
@@ -112,7 +143,8 @@ int main(int argc, char** argv) {
           out / (name + ".png"),
           std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
       md << "| " << name << " | " << total << " | " << n << " | " << (n ? sum / n : 0.0) << " | "
-         << worst << " |\n";
+         << worst << " | "
+         << (coded ? std::to_string(decoded) + " / " + std::to_string(coded) : "-") << " |\n";
       std::cout << name << ": " << total << " placed, " << n << " visible, mean "
                 << (n ? sum / n : 0.0) << " px, max " << worst << " px\n";
     }
