@@ -9,7 +9,10 @@
 #include "core/atomic_file.h"
 #include "core/cli.h"
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/progress.h"
+#include "core/rng.h"
+#include "renderer/effects.h"
 #include "renderer/image_output.h"
 #include "renderer/placement.h"
 #include "renderer/render.h"
@@ -41,13 +44,19 @@ int renderCommand(int argc, char** argv) {
       ->check(CLI::Range(0, 64));
   app.add_flag("-q,--quiet", quiet, "no progress output");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
+  checkLimit(Limit::SamplesPerPixel, settings.spp, "", "--spp");  // before loading anything
 
   std::filesystem::path out(outPath);
   if (out.extension() != ".exr")
     throw InputError("--output: expected a file name ending in .exr, got " + outPath);
   Scene scene = loadScene(scenePath);
-  std::optional<SensorModel> sensor;
-  if (scene.sensor) sensor = SensorModel::fromJson(*scene.sensor);
+  // Sensor and effects are validated before any work (errors name their JSON
+  // paths). Without a "sensor" the PNG is a preview and the sensor parameters
+  // only serve the effects' exposure rules.
+  SensorParams sensorParams;
+  if (scene.sensor) sensorParams = SensorModel::paramsFromJson(*scene.sensor);
+  std::optional<EffectSwitches> effects;
+  if (scene.effects) effects = parseEffects(*scene.effects);
 
   ProgressBar bar(quiet);
   settings.progress = bar.callback();
@@ -55,13 +64,28 @@ int renderCommand(int argc, char** argv) {
   // Region-specific projection (a pattern's "placement") needs the loaded
   // parts, so it is resolved here, before rendering (renderer/placement.h).
   auto placed = applyPlacements(scene, geometry);
+  // Effects (renderer/effects.h steps 1-4): one draw of their parameters,
+  // keyed like the render's random streams; they change camera, lights,
+  // materials and sensor, not the parts' geometry.
+  std::optional<EffectValues> values;
+  if (effects) {
+    Rng rng{settings.seed, settings.imageIndex, 0x656666656374ull};
+    values = sampleEffectValues(*effects, rng);
+    applyEffectValues(*values, scene, sensorParams, &geometry);
+    applyEffects(*effects, scene, sensorParams, &geometry);
+    settings.maxDepth = effectMaxDepth(*effects, settings.maxDepth);
+  }
   RenderResult r = render(scene, geometry, settings);
   bar.finish();
+  if (effects) r.radiance = applyRadianceEffects(*effects, *values, r.radiance, sensorParams);
+  std::optional<SensorModel> sensor;
+  if (scene.sensor) sensor.emplace(sensorParams);
 
   writeRenderExr(out, r);
   std::filesystem::path png = std::filesystem::path(out).replace_extension(".png");
   if (sensor) {
-    writeSensorPng(png, sensor->exposeToOutput(r.radiance, settings.seed));
+    SensorNoiseSwitches noise = effects ? sensorNoiseSwitches(*effects) : SensorNoiseSwitches{};
+    writeSensorPng(png, sensor->exposeToOutput(r.radiance, settings.seed, noise));
   } else {
     writePng(png, previewImage(r.radiance));
   }
@@ -79,7 +103,10 @@ int renderCommand(int argc, char** argv) {
                       {"gain_e_per_dn", p.gainEPerDn}, {"adc_bits", p.adcBits},
                       {"output_bits", p.outputBits},   {"full_well_e", p.fullWellE}};
   }
-  if (scene.effects) side["effects"] = scene.effects->json();
+  if (effects) {
+    side["effects"] = nlohmann::json::parse(effects->toJson());
+    side["effect_values"] = nlohmann::json::parse(values->toJson());
+  }
   for (std::size_t i = 0; i < placed.size(); ++i)
     for (const PlacedMarker& m : placed[i])
       side["placed_markers"].push_back({{"projector", i},
