@@ -5,7 +5,8 @@
 //
 //   scene_docs [--out DIR] [--spp N] [--seed S] SCENE.json...
 // writes DIR/NAME.png (the sensor image, or a tone-mapped preview without a
-// "sensor", with the predicted marker centres ringed) and DIR/placement.md.
+// "sensor", with the predicted marker centres ringed, downscaled to --width)
+// and DIR/placement.md.
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -65,6 +66,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output directory");
   app.add_option("--spp", settings.spp, "samples per pixel")->check(CLI::Range(1, 4096));
   app.add_option("--seed", settings.seed, "render and sensor seed");
+  int width = 816;
+  app.add_option("--width", width, "PNG width (area-downscaled; keeps docs small), 0 = full")
+      ->check(CLI::Range(0, 16384));
   CLI11_PARSE(app, argc, argv);
   std::ostringstream md;
   md << "# Example scenes: placement errors\n\n"
@@ -137,6 +141,8 @@ int main(int argc, char** argv) {
           ++n;
         }
       std::string name = file.stem().string();
+      if (width > 0 && width < bgr.cols)
+        cv::resize(bgr, bgr, cv::Size(width, bgr.rows * width / bgr.cols), 0, 0, cv::INTER_AREA);
       std::vector<unsigned char> png;
       cv::imencode(".png", bgr, png);
       projmark::writeFileAtomic(
