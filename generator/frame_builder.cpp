@@ -306,8 +306,9 @@ double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
                                              static_cast<int>(std::lround(c.y())) - 4, 8, 8));
   ProjectorModel& p = probe.projectors[0];
   p.powerW = 1.0;
-  p.panel.setTo(1.0);
-  p.markerIds.setTo(-1);
+  // New images: cv::Mat copies share pixels, and the frame keeps its panel.
+  p.panel = cv::Mat(p.panel.size(), CV_32FC1, cv::Scalar(1.0));
+  p.markerIds = cv::Mat(p.markerIds.size(), CV_32SC1, cv::Scalar(-1));
   RenderSettings rs;
   rs.spp = 4;
   rs.maxDepth = 1;
@@ -387,7 +388,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     values.tiltDeg = spec.negatives.tiltDeg.sample(rng);
   } else {
     if (spec.positives.exposureMs) values.exposureMs = spec.positives.exposureMs->sample(rng);
-    if (spec.positives.tiltDeg && fx.perspective) values.tiltDeg = spec.positives.tiltDeg->sample(rng);
+    if (spec.positives.tiltDeg && fx.perspective)
+      values.tiltDeg = spec.positives.tiltDeg->sample(rng);
     // Half the frames at the nominal exposure length, half overexposed.
     if (fx.overexposure && rng.uniform() < 0.5) values.overexposureFactor = 1;
   }
@@ -396,7 +398,16 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     values.tiltDeg = -values.tiltDeg;
 
   // The view after the effects (tilt, roll), for placing the markers.
+  // (cv::Mat copies share pixels: the effects blur the panel in place, so
+  // every scene copy gets its own panel.)
+  auto ownPanels = [](Scene& sc) {
+    for (ProjectorModel& p : sc.projectors) {
+      p.panel = p.panel.clone();
+      p.markerIds = p.markerIds.clone();
+    }
+  };
   Scene view = base.scene;
+  ownPanels(view);
   {
     SensorParams tmp = base.sensor;
     applyEffectValues(values, view, tmp, &geo);
@@ -428,8 +439,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       // Region-specific projection: candidate sites on a panel grid, kept
       // where the marker lands flat and visible, then a random subset.
       std::vector<Eigen::Vector2d> cand;
-      int margin = static_cast<int>(
-          std::ceil(2 * radius * cameraPxPerPanelPx(baseProj, viewCam, geo, c)));
+      int margin =
+          static_cast<int>(std::ceil(2 * radius * cameraPxPerPanelPx(baseProj, viewCam, geo, c)));
       double ox = std::fmod(c.x(), spacing), oy = std::fmod(c.y(), spacing);
       for (double y = oy; y < baseProj.panelHeight; y += spacing)
         for (double x = ox; x < baseProj.panelWidth; x += spacing) {
@@ -448,14 +459,16 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
 
   // The frame: base + effect values + switched-off effects removed.
   Scene scene = base.scene;
+  ownPanels(scene);
   SensorParams sensor = base.sensor;
   applyEffectValues(values, scene, sensor, &geo);
   applyEffects(fx, scene, sensor, &geo);
   CameraModel& cam = scene.camera;
   ProjectorModel& proj = scene.projectors[0];
-  proj.powerW = values.projectorPowerScale *
-                calibrateProjectorPower(spec, scene, sensor, base.nominalExposureS, base.target, geo,
-                                        hashKey({seed, setKey, idx, kTagProbe}), options.threads);
+  proj.powerW =
+      values.projectorPowerScale *
+      calibrateProjectorPower(spec, scene, sensor, base.nominalExposureS, base.target, geo,
+                              hashKey({seed, setKey, idx, kTagProbe}), options.threads);
 
   nlohmann::json parameters = base.parameters;
   // Positives render only the window around their grid.
@@ -474,7 +487,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                     4;
       cv::Rect r(static_cast<int>(std::floor(px->x() - half)),
                  static_cast<int>(std::floor(px->y() - half)),
-                 static_cast<int>(std::ceil(2 * half)) + 1, static_cast<int>(std::ceil(2 * half)) + 1);
+                 static_cast<int>(std::ceil(2 * half)) + 1,
+                 static_cast<int>(std::ceil(2 * half)) + 1);
       win = first ? r : (win | r);
       first = false;
     }
@@ -509,8 +523,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   in.markerId = out.aov.markerId;
   in.projectorPx = out.aov.projectorPx;
   in.blackDn = sensor.blackOffsetDn;
-  double satDn =
-      std::min<double>(sensor.adcMax(), sensor.blackOffsetDn + sensor.fullWellE / sensor.gainEPerDn);
+  double satDn = std::min<double>(sensor.adcMax(),
+                                  sensor.blackOffsetDn + sensor.fullWellE / sensor.gainEPerDn);
   in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
   in.fillFactor = proj.fillFactor;
   if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
