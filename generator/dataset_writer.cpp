@@ -177,6 +177,9 @@ std::vector<std::string> listFiles(const fs::path& dir) {
     if (!e.is_regular_file()) continue;
     std::string rel = e.path().lexically_relative(dir).generic_string();
     if (rel == "manifest.json" || e.path().filename().string().rfind(".", 0) == 0) continue;
+    // DIR/farm/ holds `projmark farm`'s scripts, logs and job record, which
+    // differ between a farm run and a single run: not part of the dataset.
+    if (rel.rfind("farm/", 0) == 0) continue;
     out.push_back(rel);
   }
   std::sort(out.begin(), out.end());
