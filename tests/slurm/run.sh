@@ -61,13 +61,13 @@ sinfo
 wait_jobs() {
   ids=$1
   limit=$2
-  t=0
-  while [ "$t" -lt "$limit" ]; do
+  w=0
+  while [ "$w" -lt "$limit" ]; do
     live=$(squeue --noheader --array --jobs="$ids" --states=PENDING,RUNNING,CONFIGURING,COMPLETING,REQUEUED,SUSPENDED \
       --format='%i %T %r' 2>/dev/null || true)
     [ -n "$live" ] || return 0
     sleep 1
-    t=$((t + 1))
+    w=$((w + 1))
   done
   squeue --array --jobs="$ids" --states=all >&2 || true
   die "jobs $ids still active after ${limit}s"
@@ -140,7 +140,9 @@ compare_datasets "$WORK/ref" "$WORK/farm4"
 
 # 3. Merge refuses a corrupted shard file and a missing one (on copies).
 say "merge must refuse a corrupted and a missing shard file"
-victim=$(cd "$WORK/farm4" && find . -name '*.png' ! -path './farm/*' | LC_ALL=C sort | head -n 1)
+# A shard's own file (a positive crop listed in an item record), not an
+# aggregate that the merge rewrites.
+victim=$(cd "$WORK/farm4" && find ./train/pos -name '*.png' | LC_ALL=C sort | head -n 1)
 [ -n "$victim" ] || die "no PNG in the dataset to corrupt"
 for mode in corrupt missing; do
   cp -a "$WORK/farm4" "$WORK/broken-$mode"
