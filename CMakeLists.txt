@@ -12,6 +12,7 @@ endif()
 option(PROJMARK_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(PROJMARK_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(PROJMARK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(PROJMARK_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments every library)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ProjmarkDependencies)
@@ -22,6 +23,11 @@ if(PROJMARK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# Fuzzing flags (cmake/ProjmarkFuzz.cmake) must precede every library.
+include(ProjmarkFuzz)
+if(PROJMARK_FUZZ)
+  enable_testing()
+endif()
 
 if(PROJMARK_BUILD_TESTS)
   enable_testing()
@@ -30,7 +36,7 @@ endif()
 
 # Dependencies point one way: core <- scenes <- renderer <- generator <- eval;
 # trainer depends on core only. app/ holds the thin `projmark` main.
-foreach(module core scenes renderer assets trainer generator farm eval tests bench app)
+foreach(module core scenes renderer assets trainer generator farm eval tests bench app fuzz)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "bench" AND NOT PROJMARK_BUILD_BENCH)
       continue()

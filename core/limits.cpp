@@ -33,7 +33,7 @@ constexpr std::array<LimitInfo, 9> kLimits{{
      "vertices of one mesh file"},
     {Limit::VecSamples, "vec_samples", "PROJMARK_MAX_VEC_SAMPLES", 10'000'000, "samples",
      "samples of one .vec file or training run"},
-    {Limit::WindowSide, "window_side", "PROJMARK_MAX_WINDOW_SIDE", 256, "px",
+    {Limit::WindowSide, "window_side", "PROJMARK_MAX_WINDOW_SIDE", 64, "px",
      "side of the detection window"},
     {Limit::FileBytes, "file_bytes", "PROJMARK_MAX_FILE_BYTES", 4'294'967'296LL, "bytes",
      "size of one input file read into memory"},

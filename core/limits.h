@@ -8,23 +8,18 @@
 // value is a positive integer; it is read once per process (the first check
 // of that limit). A malformed value is an InputError naming the variable.
 //
-// | limit                 | env variable                      | default       | unit      | what it
-// bounds                                        |
-// |-----------------------|-----------------------------------|---------------|-----------|-------------------------------------------------------|
-// | image_pixels          | PROJMARK_MAX_IMAGE_PIXELS         | 100,000,000   | px        | camera
-// width x height, projector panel, images read   | | samples_per_pixel     |
-// PROJMARK_MAX_SAMPLES_PER_PIXEL    | 65,536        | samples   | spp of one render | |
-// camera_samples        | PROJMARK_MAX_CAMERA_SAMPLES       | 100,000,000,000 | samples | width x
-// height x spp of one render (~days of CPU)     | | dataset_items         |
-// PROJMARK_MAX_DATASET_ITEMS        | 10,000,000    | items     | positives/negatives/frames one
-// dataset spec asks for  | | mesh_triangles        | PROJMARK_MAX_MESH_TRIANGLES       | 50,000,000
-// | triangles | triangles of one glTF file (from accessor counts)     | | mesh_vertices         |
-// PROJMARK_MAX_MESH_VERTICES        | 50,000,000    | vertices  | vertices of one glTF file (from
-// accessor counts)      | | vec_samples           | PROJMARK_MAX_VEC_SAMPLES          | 10,000,000
-// | samples   | samples a .vec header claims / the trainer takes      | | window_side           |
-// PROJMARK_MAX_WINDOW_SIDE          | 256           | px        | trainer -w / -h (features grow as
-// side^4)             | | file_bytes            | PROJMARK_MAX_FILE_BYTES           | 4,294,967,296
-// | bytes     | any one input file read whole into memory             |
+// Each limit's variable is PROJMARK_MAX_ + its name in capitals.
+//
+//   limit              default          unit       bounds
+//   image_pixels       100,000,000      px         camera and projector panel width x height
+//   samples_per_pixel  65,536           samples    spp of one render
+//   camera_samples     100,000,000,000  samples    width x height x spp of one render
+//   dataset_items      10,000,000       items      each count of a dataset spec
+//   mesh_triangles     50,000,000       triangles  one glTF file (from accessor counts)
+//   mesh_vertices      50,000,000       vertices   one glTF file (from accessor counts)
+//   vec_samples        10,000,000       samples    a .vec header, trainer -numPos/-numNeg
+//   window_side        64               px         trainer -w/-h (features grow as side^4)
+//   file_bytes         4,294,967,296    bytes      one input file read whole into memory
 //
 // docs/reliability.md repeats this table with the reasoning behind each value.
 #pragma once

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "core/error.h"
+#include "core/limits.h"
 
 // tinygltf's implementation is compiled once for the whole program, in
 // assets/tools/tinygltf_impl.cpp (projmark_assets, which also sets the
@@ -51,6 +52,9 @@ class Vec3Reader {
       throwInputError(file, "", std::string(what) + ": expected a float VEC3 accessor");
     const auto& view = model.bufferViews.at(acc.bufferView);
     const auto& buffer = model.buffers.at(view.buffer);
+    // Before the size check below, whose arithmetic a huge count would overflow.
+    checkLimit(Limit::MeshVertices, static_cast<double>(acc.count), file, "",
+               std::string(what) + " accessor count");
     count_ = acc.count;
     stride_ = view.byteStride ? view.byteStride : 12;
     data_ = buffer.data.data() + view.byteOffset + acc.byteOffset;
@@ -83,6 +87,10 @@ std::vector<std::uint32_t> readIndices(const tinygltf::Model& model, int accesso
   if (view.byteOffset + acc.byteOffset + (acc.count ? (acc.count - 1) * stride + size : 0) >
       buffer.data.size())
     throwInputError(file, "", "indices: accessor runs past its buffer");
+  checkLimit(Limit::MeshTriangles, static_cast<double>(acc.count) / 3, file, "",
+             "triangles of one index accessor");
+  if (view.byteOffset + acc.byteOffset > buffer.data.size())
+    throwInputError(file, "", "indices: accessor starts past its buffer");
   std::vector<std::uint32_t> out(acc.count);
   for (std::size_t i = 0; i < acc.count; ++i) {
     const unsigned char* e = p + i * stride;
@@ -123,7 +131,7 @@ Eigen::AlignedBox3f TriangleMesh::bounds() const {
   return b;
 }
 
-TriangleMesh loadGltfMesh(const std::filesystem::path& file) {
+TriangleMesh loadGltfMesh(const std::filesystem::path& file) try {
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&ignoreImage, nullptr);
   tinygltf::Model model;
@@ -135,10 +143,15 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file) {
   if (!ok) throwInputError(name, "", "cannot load glTF: " + err);
 
   TriangleMesh mesh;
+  std::vector<bool> onPath(model.nodes.size(), false);
   std::function<void(int, const Eigen::Matrix4d&)> visit = [&](int nodeIndex,
                                                                const Eigen::Matrix4d& parent) {
     if (nodeIndex < 0 || nodeIndex >= int(model.nodes.size()))
       throwInputError(name, "", "bad node index " + std::to_string(nodeIndex));
+    // A node that is its own ancestor would recurse forever (found by fuzz/fuzz_gltf).
+    if (onPath[nodeIndex])
+      throwInputError(name, "", "node " + std::to_string(nodeIndex) + " is its own ancestor");
+    onPath[nodeIndex] = true;
     const auto& node = model.nodes[nodeIndex];
     Eigen::Matrix4d world = parent * nodeMatrix(node);
     if (node.mesh >= 0) {
@@ -188,6 +201,10 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file) {
       }
     }
     for (int child : node.children) visit(child, world);
+    onPath[nodeIndex] = false;
+    // Shared subtrees multiply: bound the total, not only each accessor.
+    checkLimit(Limit::MeshTriangles, static_cast<double>(mesh.indices.size()) / 3, name, "",
+               "triangles of one mesh file");
   };
 
   int sceneIndex = model.defaultScene >= 0 ? model.defaultScene : 0;
@@ -198,6 +215,9 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file) {
   }
   if (mesh.indices.empty()) throwInputError(name, "", "glTF file contains no triangles");
   return mesh;
+} catch (const std::out_of_range& e) {
+  // model.*.at(i) with an index the file made up (found by fuzz/fuzz_gltf).
+  throwInputError(file.string(), "", std::string("index out of range: ") + e.what());
 }
 
 TriangleMesh makeRectangleMesh(double width, double height) {

@@ -19,6 +19,7 @@
 
 #include "core/cli.h"
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/rng.h"
 #include "renderer/area_lamp.h"
 #include "renderer/distortion.h"
@@ -315,6 +316,12 @@ void validate(const Scene& scene, const RenderSettings& s) {
   const CameraModel& c = scene.camera;
   if (c.width <= 0 || c.height <= 0) throw InputError("camera resolution must be positive");
   if (s.spp < 1) throw InputError("samples per pixel must be >= 1");
+  // Before any image is allocated (core/limits.h).
+  checkLimit(Limit::ImagePixels, double(c.width) * c.height, scene.sourceFile.string(),
+             "/camera/resolution", "camera width x height");
+  checkLimit(Limit::SamplesPerPixel, s.spp, "", "spp", "samples per pixel of one render");
+  checkLimit(Limit::CameraSamples, double(c.width) * c.height * s.spp, "", "spp",
+             "camera width x height x samples per pixel");
   if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
   for (std::size_t i = 0; i < scene.projectors.size(); ++i) {
     const ProjectorModel& p = scene.projectors[i];

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/limits.h"
 #include "scenes/marker.h"
 
 namespace projmark {
@@ -54,6 +55,8 @@ CameraModel parseCamera(const JsonReader& r) {
   auto res = r.numbers("resolution", 2, std::vector<double>{1632, 1088}, {.min = 1, .max = 65536});
   if (res[0] != std::floor(res[0]) || res[1] != std::floor(res[1]))
     r.failAt("resolution", "expected two integers (width, height in px)");
+  checkLimit(Limit::ImagePixels, res[0] * res[1], r.file(), r.path() + "/resolution",
+             "camera width x height");
   c.width = static_cast<int>(res[0]);
   c.height = static_cast<int>(res[1]);
   auto sensor = r.numbers("sensor_mm", 2, std::vector<double>{36.0, 36.0 * res[1] / res[0]},
@@ -142,6 +145,8 @@ ProjectorModel parseProjector(const JsonReader& r) {
   auto panel = r.numbers("panel_px", 2, std::vector<double>{1920, 1200}, {.min = 1, .max = 16384});
   if (panel[0] != std::floor(panel[0]) || panel[1] != std::floor(panel[1]))
     r.failAt("panel_px", "expected two integers (width, height in px)");
+  checkLimit(Limit::ImagePixels, panel[0] * panel[1], r.file(), r.path() + "/panel_px",
+             "projector panel width x height");
   p.panelWidth = static_cast<int>(panel[0]);
   p.panelHeight = static_cast<int>(panel[1]);
   p.fillFactor = r.number("fill_factor", 0.85, {.min = 0, .max = 1, .exclusiveMin = true});

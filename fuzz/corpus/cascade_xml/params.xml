@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<opencv_storage>
+<params>
+  <stageType>BOOST</stageType>
+  <featureType>HAAR</featureType>
+  <height>16</height>
+  <width>16</width>
+  <stageParams>
+    <boostType>GAB</boostType>
+    <minHitRate>9.9500000476837158e-01</minHitRate>
+    <maxFalseAlarm>5.0000000000000000e-01</maxFalseAlarm>
+    <weightTrimRate>9.4999999999999996e-01</weightTrimRate>
+    <maxDepth>1</maxDepth>
+    <maxWeakCount>100</maxWeakCount></stageParams>
+  <featureParams>
+    <maxCatCount>0</maxCatCount>
+    <featSize>1</featSize>
+    <mode>ALL</mode></featureParams>
+  <projmark>
+    <seed>"7"</seed>
+    <rotateDeg>0.</rotateDeg>
+    <rotateCopies>1</rotateCopies>
+    <negScaleFactor>1.2500000000000000e+00</negScaleFactor>
+    <negStride>2</negStride>
+    <numPos>250</numPos>
+    <numNeg>500</numNeg>
+    <minSplitSamples>10</minSplitSamples></projmark></params>
+</opencv_storage>

@@ -1,0 +1,35 @@
+// Shared pieces of the fuzz targets (fuzz/fuzz_*.cpp).
+//
+// A target feeds one input to one parser and returns. The parser may refuse
+// the input only with projmark::InputError (LimitError included): that is the
+// "clear error, exit code 2" the charter asks for. Anything else escaping the
+// parser - std::out_of_range from a JSON library, cv::Exception, bad_alloc, a
+// crash, undefined behaviour, a leak - is a finding: fuzzInput() aborts so
+// libFuzzer records the input.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+
+namespace projmark::fuzz {
+
+// Runs `parse`, swallowing InputError and aborting (with the message) on any
+// other exception.
+void fuzzInput(const char* target, const std::function<void()>& parse);
+
+// Writes `bytes` to a scratch file of this process named `name` (for readers
+// that take a path) and returns its path. The folder is private to the
+// process (under $TMPDIR, default /tmp) and removed at exit.
+std::filesystem::path scratchFile(std::string_view name, std::string_view bytes);
+
+inline std::string_view asText(const std::uint8_t* data, std::size_t size) {
+  return {reinterpret_cast<const char*>(data), size};
+}
+
+}  // namespace projmark::fuzz
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);

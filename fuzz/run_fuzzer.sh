@@ -1,0 +1,26 @@
+#!/bin/sh
+# Runs one libFuzzer target for a fixed time on a scratch copy of its seed
+# corpus (the committed corpus is never modified). Fails (non-zero) on any
+# finding; the crashing input is left in WORK/ as crash-*/leak-*/timeout-*.
+# Usage: run_fuzzer.sh BINARY CORPUS_DIR WORK_DIR DEFAULT_SECONDS
+# Env: FUZZ_SECONDS overrides the time per target.
+set -eu
+bin=$1 corpus=$2 work=$3 seconds=${FUZZ_SECONDS:-$4}
+rm -rf "$work"
+mkdir -p "$work/corpus"
+cp "$corpus"/* "$work/corpus/"
+seeds=$(ls "$work/corpus" | wc -l)
+# -timeout: one input running 10 s is a hang; -rss_limit_mb: the limits of
+# core/limits.h must keep every parser far below 2 GB.
+set +e
+"$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  -artifact_prefix="$work/" "$work/corpus" >"$work/log.txt" 2>&1
+rc=$?
+set -e
+grep -E '^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)' "$work/log.txt" || true
+echo "seeds: $seeds, corpus after: $(ls "$work/corpus" | wc -l) files, $(du -sk "$work/corpus" | cut -f1) KiB"
+if [ $rc -ne 0 ]; then
+  tail -n 60 "$work/log.txt"
+  echo "FINDING in $(basename "$bin"): see $work (exit $rc)"
+fi
+exit $rc
