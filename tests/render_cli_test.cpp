@@ -14,12 +14,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
+struct CommandRun {
   int exitCode;
   std::string output;  // stdout + stderr
 };
 
-Run run(const std::string& args) {
+CommandRun run(const std::string& args) {
   std::string cmd = std::string(PROJMARK_BINARY) + " " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return {-1, "popen failed"};
@@ -60,7 +60,7 @@ std::string smallScene(const std::string& projectorExtra) {
 TEST(RenderCli, MalformedSceneExitsTwoNamingTheField) {
   fs::path dir = workDir("malformed");
   writeText(dir / "bad.json", smallScene(R"("fill_factor": 1.5, )"));
-  Run r = run("render " + (dir / "bad.json").string() + " -o " + (dir / "out.exr").string());
+  CommandRun r = run("render " + (dir / "bad.json").string() + " -o " + (dir / "out.exr").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("/projectors/0/fill_factor"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
@@ -86,7 +86,7 @@ TEST(RenderCli, MalformedSceneExitsTwoNamingTheField) {
 TEST(RenderCli, RendersExrPngAndSidecar) {
   fs::path dir = workDir("ok");
   writeText(dir / "scene.json", smallScene(R"("fill_factor": 0.8, )"));
-  Run r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "out.exr").string() +
+  CommandRun r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "out.exr").string() +
               " --spp 2 --seed 3 --threads 2 -q");
   ASSERT_EQ(r.exitCode, 0) << r.output;
   EXPECT_TRUE(fs::exists(dir / "out.exr"));
