@@ -1,0 +1,177 @@
+// End-to-end runs of `projmark generate` on scenes/datasets/tiny.json-like
+// specs (small frames, few samples): bad spec -> exit 2 and nothing written;
+// 1 vs 2 threads and 1 vs 3 shards give the same bytes; a run killed with
+// SIGKILL part way and restarted gives the same bytes as an uninterrupted run.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int exitCode = -1;
+  std::string output;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = PROJMARK_BINARY " " + args + " 2>&1";
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  int status = ::pclose(p);
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path outDir(const std::string& name) {
+  fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "generate_e2e" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void writeText(const fs::path& p, const std::string& s) {
+  std::ofstream(p) << s;
+}
+
+// Every file below dir (relative path -> bytes), hidden temporaries left out.
+std::map<std::string, std::string> tree(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file() || e.path().filename().string().rfind(".", 0) == 0) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    out[e.path().lexically_relative(dir).generic_string()] =
+        std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  return out;
+}
+
+void expectSameTree(const fs::path& a, const fs::path& b) {
+  auto ta = tree(a), tb = tree(b);
+  ASSERT_FALSE(ta.empty());
+  EXPECT_EQ(ta.size(), tb.size());
+  for (const auto& [rel, bytes] : ta) {
+    auto it = tb.find(rel);
+    ASSERT_NE(it, tb.end()) << "missing in " << b << ": " << rel;
+    EXPECT_TRUE(it->second == bytes) << "differs: " << rel;
+  }
+}
+
+// Small: 12 positives, 12 negatives, 2 test frames at 4 spp.
+constexpr const char* kSpec = R"({
+  "name": "e2e",
+  "marker": {"shape": "square", "size_px": 26},
+  "effects": "full",
+  "spp": 4,
+  "positives": {"count": 12, "part": "plate", "markers_per_frame": 6, "resolution_scale": 0.3},
+  "negatives": {"count": 12, "parts": ["door_inside", "door_outside"], "resolution_scale": 0.08},
+  "test": [{"part": "door_inside", "poses": 1, "exposure_ms": [100, 400], "resolution_scale": 0.12}]
+})";
+
+TEST(GenerateCli, BadSpecsExitTwoAndWriteNothing) {
+  fs::path d = outDir("bad");
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"marker": "hexagon", "positives": {"count": 3}})", "hexagon"},
+      {R"({"marker": "square", "positives": {"count": -3}})", "/positives/count"},
+      {R"({"marker": "square", "positives": {"count": 3, "tilt_deg": {"range": [20, 5]}}})",
+       "/positives/tilt_deg/range: inverted range"},
+      {R"({"marker": "square", "positives": {"count": 3, "colour": 1}})",
+       "/positives/colour: unknown field"},
+  };
+  int i = 0;
+  for (const auto& [spec, expected] : cases) {
+    fs::path s = d / ("spec" + std::to_string(i) + ".json");
+    writeText(s, spec);
+    fs::path out = d / ("out" + std::to_string(i++));
+    CliRun r = run("generate " + s.string() + " -o " + out.string());
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find(s.string()), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "wrote " << out;
+  }
+  CliRun r =
+      run("generate " + (d / "spec0.json").string() + " -o " + (d / "x").string() + " --shard 3/3");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+}
+
+TEST(GenerateCli, SameBytesOnOneAndTwoThreadsAndAcrossShards) {
+  fs::path d = outDir("determinism");
+  writeText(d / "spec.json", kSpec);
+  const std::string spec = (d / "spec.json").string();
+  CliRun a = run("generate -q " + spec + " -o " + (d / "t1").string() + " --seed 9 --threads 1");
+  ASSERT_EQ(a.exitCode, 0) << a.output;
+  ASSERT_TRUE(fs::exists(d / "t1/manifest.json"));
+  ASSERT_TRUE(fs::exists(d / "t1/train/positives.vec"));
+  ASSERT_TRUE(fs::exists(d / "t1/test/annotations.json"));
+  CliRun b = run("generate -q " + spec + " -o " + (d / "t2").string() + " --seed 9 --threads 2");
+  ASSERT_EQ(b.exitCode, 0) << b.output;
+  expectSameTree(d / "t1", d / "t2");
+  // Three shards, the last one merging.
+  for (int i : {1, 0, 2}) {
+    CliRun s = run("generate -q " + spec + " -o " + (d / "s3").string() +
+                   " --seed 9 --threads 2 --shard " + std::to_string(i) + "/3");
+    ASSERT_EQ(s.exitCode, 0) << s.output;
+    EXPECT_EQ(fs::exists(d / "s3/manifest.json"), i == 2);
+  }
+  expectSameTree(d / "t1", d / "s3");
+  // Another seed gives another dataset.
+  CliRun c = run("generate -q " + spec + " -o " + (d / "t1").string() + " --seed 10");
+  EXPECT_EQ(c.exitCode, 2) << c.output;
+}
+
+TEST(GenerateCli, KilledRunResumesToTheSameBytes) {
+  fs::path d = outDir("kill");
+  writeText(d / "spec.json", kSpec);
+  const std::string spec = (d / "spec.json").string();
+  CliRun ref = run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 4 --threads 2");
+  ASSERT_EQ(ref.exitCode, 0) << ref.output;
+
+  // Start a run, SIGKILL it once it has finished a few items.
+  fs::path cut = d / "cut";
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(PROJMARK_BINARY, PROJMARK_BINARY, "generate", "-q", spec.c_str(), "-o", cut.c_str(),
+            "--seed", "4", "--threads", "2", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  auto records = [&] {
+    int n = 0;
+    std::error_code ec;
+    if (fs::exists(cut / "items"))
+      for (const auto& e : fs::recursive_directory_iterator(cut / "items", ec))
+        n += e.is_regular_file() && e.path().extension() == ".json";
+    return n;
+  };
+  auto start = std::chrono::steady_clock::now();
+  while (records() < 2 && std::chrono::steady_clock::now() - start < std::chrono::seconds(300))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed";
+  EXPECT_FALSE(fs::exists(cut / "manifest.json"));
+
+  CliRun again = run("generate -q " + spec + " -o " + cut.string() + " --seed 4 --threads 2");
+  ASSERT_EQ(again.exitCode, 0) << again.output;
+  expectSameTree(d / "ref", cut);
+}
+
+}  // namespace
