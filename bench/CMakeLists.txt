@@ -18,3 +18,8 @@ target_link_libraries(bench_soak PRIVATE projmark_generator projmark_trainer)
 add_executable(bench_generate generate_bench.cpp)
 target_link_libraries(bench_generate PRIVATE projmark_generator)
 target_compile_definitions(bench_generate PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# generator: the "Full" training set (1000 pos + 1000 neg) + 20 validation frames.
+add_executable(bench_generate generate_bench.cpp)
+target_link_libraries(bench_generate PRIVATE projmark_generator)
+target_compile_definitions(bench_generate PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
