@@ -10,15 +10,6 @@ add_executable(bench_render render_bench.cpp)
 target_link_libraries(bench_render PRIVATE projmark_renderer embree TBB::tbb)
 target_compile_definitions(bench_render PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# reliability: generate + train repeatedly for SOAK_SECONDS; RSS flat, bytes identical.
-add_executable(bench_soak soak.cpp)
-target_link_libraries(bench_soak PRIVATE projmark_generator projmark_trainer)
-
-# generator: the "Full" training set (1000 pos + 1000 neg) + 20 validation frames.
-add_executable(bench_generate generate_bench.cpp)
-target_link_libraries(bench_generate PRIVATE projmark_generator)
-target_compile_definitions(bench_generate PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
 # generator: the "Full" training set (1000 pos + 1000 neg) + 20 validation frames.
 add_executable(bench_generate generate_bench.cpp)
 target_link_libraries(bench_generate PRIVATE projmark_generator)
