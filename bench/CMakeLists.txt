@@ -14,3 +14,7 @@ target_compile_definitions(bench_render PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_S
 add_executable(bench_generate generate_bench.cpp)
 target_link_libraries(bench_generate PRIVATE projmark_generator)
 target_compile_definitions(bench_generate PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# reliability: generate + train repeatedly for SOAK_SECONDS; RSS flat, bytes identical.
+add_executable(bench_soak soak.cpp)
+target_link_libraries(bench_soak PRIVATE projmark_generator projmark_trainer)
