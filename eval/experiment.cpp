@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -253,8 +254,9 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
 std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                                        const ExperimentRunOptions& options,
                                        const StepObserver& observer) {
-  const fs::path exe =
-      options.executable.empty() ? fs::read_symlink("/proc/self/exe") : options.executable;
+  // /proc/self/exe itself, not the file it names: a rebuild that replaces the
+  // binary mid-run cannot switch the remaining steps to another version.
+  const fs::path exe = options.executable.empty() ? fs::path("/proc/self/exe") : options.executable;
   const std::vector<ExperimentStep> steps = planExperiment(spec, options);
   fs::create_directories(options.outDir / "specs");
   std::vector<StepOutcome> outcomes;
@@ -312,8 +314,9 @@ std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                            {"finished_utc", utcNow()},
                            {"log", "log.txt"}};
     writeFileAtomic(stepDir / "DONE.json", done.dump(2) + "\n");
-    if (observer)
-      observer(i, steps.size(), s, "done in " + num(std::round(o.seconds * 10) / 10) + " s");
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "done in %.1f s", o.seconds);
+    if (observer) observer(i, steps.size(), s, secs);
     outcomes.push_back(o);
   }
   return outcomes;
