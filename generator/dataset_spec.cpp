@@ -190,7 +190,11 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   // The marker: a shape name or a full scenes/marker.h object.
   JsonReader m = root.member("marker");
   if (m.isString()) {
-    d.marker.shape = parseMarkerShape(m.asString());
+    try {
+      d.marker.shape = parseMarkerShape(m.asString());
+    } catch (const InputError& e) {
+      m.fail(e.what());  // add the file and JSON path
+    }
     if (d.marker.shape == MarkerShape::Template)
       m.fail("a template marker needs an object with \"template\": PATH");
   } else if (m.isObject()) {
