@@ -41,6 +41,16 @@ std::string presetLabel(const std::string& p) {
   return s;
 }
 
+std::string shortPreset(const std::string& p) {
+  return p == "full" ? "Full" : presetLabel(p.substr(0, 3));
+}
+
+std::string shortExposure(const std::string& e) {
+  if (e == "underexposed") return "under";
+  if (e == "overexposed") return "over";
+  return e;
+}
+
 std::string valueLabel(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>();
   const double d = v.get<double>();
@@ -170,10 +180,11 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         std::vector<BarDatum> bars;
         for (const Row& r : rows) {
           if (r.model->marker != marker || r.metrics.is_null()) continue;
-          const std::string prefix = presetLabel(r.model->preset) + ": ";
+          // Short labels: the chart gives each bar about 12 characters.
+          const std::string prefix = shortPreset(r.model->preset) + " ";
           if (k.key == "exposure") {
             for (const auto& e : r.metrics["by_exposure"])
-              bars.push_back(bar(prefix + e["exposure"].get<std::string>(), e));
+              bars.push_back(bar(prefix + shortExposure(e["exposure"].get<std::string>()), e));
           } else if (r.metrics["by_attribute"].contains(k.key)) {
             for (const auto& e : r.metrics["by_attribute"][k.key])
               bars.push_back(bar(prefix + valueLabel(e["value"]), e));
@@ -181,7 +192,7 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         }
         if (bars.empty() || bars.size() > kMaxPlotBars) continue;
         const fs::path rel = fs::path("plots") / (t.name + "_" + marker + "_" + k.file);
-        writeRecallPlot(dir / rel, t.title + ", " + marker + ": " + k.title, k.axis, bars);
+        writeRecallPlot(dir / rel, t.name + " / " + marker + ": " + k.title, k.axis, bars);
         plots.push_back({t.title + ", " + marker + ": " + k.title, rel});
       }
     }

@@ -108,8 +108,8 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
         "bpillar_square_recall_by_exposure", "bpillar_square_recall_by_sensor"}) {
     EXPECT_GT(fs::file_size(dir / "plots" / (std::string(stem) + ".png")), 1000u) << stem;
     const std::string csv = slurp(dir / "plots" / (std::string(stem) + ".csv"));
-    EXPECT_NE(csv.find("Minimal: "), std::string::npos) << stem << "\n" << csv;
-    EXPECT_NE(csv.find("Full: "), std::string::npos) << stem << "\n" << csv;
+    EXPECT_NE(csv.find("Min "), std::string::npos) << stem << "\n" << csv;
+    EXPECT_NE(csv.find("Full "), std::string::npos) << stem << "\n" << csv;
   }
   const std::string report = slurp(dir / "report.md");
   EXPECT_NE(report.find("(tables/table3.md)"), std::string::npos);
