@@ -22,14 +22,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
+struct CommandResult {
   int exitCode = -1;
   std::string output;  // stdout + stderr
 };
 
-Run run(const std::string& args, const std::string& env = "") {
+CommandResult run(const std::string& args, const std::string& env = "") {
   const std::string cmd = env + " " PROJMARK_BINARY " " + args + " 2>&1";
-  Run r;
+  CommandResult r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];
@@ -73,7 +73,7 @@ bool isTemporary(const std::string& rel) {
 TEST(ReliabilityLimits, RenderRefusesAHugeImageBeforeAllocating) {
   fs::path d = outDir("huge_image");
   writeText(d / "scene.json", R"({"camera": {"resolution": [60000, 60000]}, "parts": []})");
-  Run r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string());
+  CommandResult r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: " + (d / "scene.json").string() +
                           ": /camera/resolution: 3600000000 px exceeds the image_pixels limit of "
@@ -87,7 +87,7 @@ TEST(ReliabilityLimits, RenderRefusesAHugeImageBeforeAllocating) {
 TEST(ReliabilityLimits, RenderRefusesAbsurdSamplesPerPixel) {
   fs::path d = outDir("huge_spp");
   writeText(d / "scene.json", R"({"camera": {"resolution": [8, 8]}, "parts": []})");
-  Run r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
+  CommandResult r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
               " --spp 1000000");
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: --spp: 1000000 samples exceeds the samples_per_pixel limit of "
@@ -100,7 +100,7 @@ TEST(ReliabilityLimits, RenderRefusesAbsurdSamplesPerPixel) {
 TEST(ReliabilityLimits, TheEnvironmentVariableRaisesALimit) {
   fs::path d = outDir("raised_spp");
   writeText(d / "scene.json", R"({"camera": {"resolution": [4, 4]}, "parts": []})");
-  Run r = run("render -q " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
+  CommandResult r = run("render -q " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
                   " --spp 70000",
               "PROJMARK_MAX_SAMPLES_PER_PIXEL=100000");
   EXPECT_EQ(r.output.find("samples_per_pixel limit"), std::string::npos) << r.output;
@@ -110,7 +110,7 @@ TEST(ReliabilityLimits, GenerateRefusesAnAbsurdCount) {
   fs::path d = outDir("huge_count");
   writeText(d / "spec.json",
             R"({"marker": "square", "positives": {"count": 1000000000, "part": "plate"}})");
-  Run r = run("generate " + (d / "spec.json").string() + " -o " + (d / "out").string());
+  CommandResult r = run("generate " + (d / "spec.json").string() + " -o " + (d / "out").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: " + (d / "spec.json").string() +
                           ": /positives/count: 1000000000 items exceeds the dataset_items limit "
@@ -123,7 +123,7 @@ TEST(ReliabilityLimits, GenerateRefusesAnAbsurdCount) {
 
 TEST(ReliabilityLimits, TrainRefusesAHugeWindow) {
   fs::path d = outDir("huge_window");
-  Run r = run("train -data " + (d / "cascade").string() + " -vec x.vec -bg bg.txt -w 200 -h 200");
+  CommandResult r = run("train -data " + (d / "cascade").string() + " -vec x.vec -bg bg.txt -w 200 -h 200");
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: -w: 200 px exceeds the window_side limit of 64 px (detection "
                           "window width); raise it with the environment variable "
@@ -140,7 +140,7 @@ TEST(ReliabilityLimits, AVecHeaderClaimingBillionsOfSamplesIsRefused) {
   for (int i = 0; i < 4; ++i) header[4 + i] = static_cast<char>((size >> (8 * i)) & 0xFF);
   writeText(d / "x.vec", header);
   writeText(d / "bg.txt", "none.png\n");
-  Run r = run("train -data " + (d / "cascade").string() + " -vec " + (d / "x.vec").string() +
+  CommandResult r = run("train -data " + (d / "cascade").string() + " -vec " + (d / "x.vec").string() +
               " -bg " + (d / "bg.txt").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: " + (d / "x.vec").string() +
@@ -167,7 +167,7 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
   const std::string spec = (d / "spec.json").string();
 
   // The reference: one uninterrupted run.
-  Run ref = run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 3 --threads 2");
+  CommandResult ref = run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 3 --threads 2");
   ASSERT_EQ(ref.exitCode, 0) << ref.output;
   const auto refFiles = tree(d / "ref");
   ASSERT_TRUE(refFiles.count("manifest.json")) << "no manifest in the reference run";
@@ -176,7 +176,7 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
 
   // The disk fills up after a third of the bytes the whole run writes.
   const long long budget = static_cast<long long>(total / 3);
-  Run cut = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2",
+  CommandResult cut = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2",
                 "PROJMARK_FAIL_WRITES_AFTER_BYTES=" + std::to_string(budget));
   EXPECT_NE(cut.exitCode, 0) << cut.output;
   EXPECT_NE(cut.output.find("error: "), std::string::npos) << cut.output;
@@ -194,7 +194,7 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
   }
 
   // The rerun (same command, disk space back) completes the same dataset.
-  Run again = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2");
+  CommandResult again = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2");
   ASSERT_EQ(again.exitCode, 0) << again.output;
   const auto doneFiles = tree(d / "cut");
   for (const auto& [rel, bytes] : refFiles) {
