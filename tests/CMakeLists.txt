@@ -1,5 +1,8 @@
 # End-to-end tests (CTest label "e2e"): they run the real `projmark` program.
 # Each engineer adds their own block; keep blocks independent.
+# The tests of one binary share fixtures in test-output/ (a .vec, background
+# images), so each binary holds a RESOURCE_LOCK: its tests run one at a time
+# while different binaries still run in parallel.
 
 # eval: `projmark detect` and `projmark eval` on a drawn COCO set.
 add_executable(eval_e2e_tests eval_cli_test.cpp)
@@ -9,7 +12,7 @@ target_compile_definitions(eval_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(eval_e2e_tests projmark)
-gtest_discover_tests(eval_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(eval_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK eval_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # farm: the Slurm integration test (label "slurm", run by .ci/slurm-test, not
@@ -25,7 +28,7 @@ target_compile_definitions(train_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(train_e2e_tests projmark)
-gtest_discover_tests(train_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(train_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK train_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # renderer: `projmark render` on scene files (bad input -> exit 2 naming the
@@ -36,7 +39,7 @@ target_compile_definitions(render_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(render_e2e_tests projmark)
-gtest_discover_tests(render_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(render_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK render_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # reliability: limits refused with exit 2 and the exact message; disk full
@@ -48,7 +51,7 @@ target_compile_definitions(reliability_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(reliability_e2e_tests projmark)
-gtest_discover_tests(reliability_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(reliability_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK reliability_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # generator: `projmark generate` (bad spec -> exit 2 and nothing written; same
@@ -59,7 +62,7 @@ target_compile_definitions(generate_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(generate_e2e_tests projmark)
-gtest_discover_tests(generate_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(generate_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK generate_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # experiment: `projmark experiment scenes/experiments/tiny.json` end to end
@@ -71,5 +74,5 @@ target_compile_definitions(experiment_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(experiment_e2e_tests projmark)
-gtest_discover_tests(experiment_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 120
+gtest_discover_tests(experiment_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK experiment_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
