@@ -49,7 +49,14 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 # The whole test is bounded: the watchdog interrupts the script, whose EXIT
 # trap then stops the daemons.
-(sleep "$TIMEOUT" && echo "[slurm-test] timeout after ${TIMEOUT}s" >&2 && kill -TERM $$) &
+# Its sleep must not hold the test's stdout/stderr: ctest waits for the pipe
+# to close, so a stray sleep would keep a finished test running for TIMEOUT.
+(
+  trap 'kill "$sleeper" 2>/dev/null; exit 0' TERM
+  sleep "$TIMEOUT" </dev/null >/dev/null 2>&1 &
+  sleeper=$!
+  wait "$sleeper" && echo "[slurm-test] timeout after ${TIMEOUT}s" >&2 && kill -TERM $$
+) &
 watchdog_pid=$!
 
 say "starting a private Slurm in $SLURM_TEST_DIR"
