@@ -35,7 +35,12 @@ void ProgressBar::update(const Progress& p) {
     start_ = now;
     last_ = now - std::chrono::hours(1);
   }
+  // A stage already reported complete is not drawn again when a caller
+  // repeats its last update.
+  bool repeat = !dirty_ && p.total && p.done >= p.total && lastProgress_.done == p.done &&
+                lastProgress_.stage == p.stage;
   lastProgress_ = p;
+  if (repeat) return;
   dirty_ = true;
   // Terminals redraw at 10 Hz, logs get a line every 5 s.
   auto period = tty_ ? std::chrono::milliseconds(100) : std::chrono::milliseconds(5000);
@@ -56,7 +61,9 @@ void ProgressBar::finish() {
 
 void ProgressBar::draw(const Progress& p, bool final) {
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  double rate = elapsed > 0 ? static_cast<double>(p.done) / elapsed : 0.0;
+  // Below a quarter of a second the rate is noise (the first update of a stage
+  // often carries work resumed from disk), so it is not shown.
+  double rate = elapsed > 0.25 ? static_cast<double>(p.done) / elapsed : 0.0;
   double left = (rate > 0 && p.total >= p.done) ? static_cast<double>(p.total - p.done) / rate : -1;
   char line[256];
   if (tty_) {
