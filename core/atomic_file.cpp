@@ -45,7 +45,9 @@ bool consumeBudget(std::size_t n) {
 
 }  // namespace
 
-void setWriteFailureAfterBytes(long long bytes) { failureBudget().store(bytes); }
+void setWriteFailureAfterBytes(long long bytes) {
+  failureBudget().store(bytes);
+}
 
 std::filesystem::path temporaryPathFor(const std::filesystem::path& path) {
   // The pid keeps two processes writing the same target (a shard run twice)
@@ -87,7 +89,9 @@ void AtomicFile::commit() {
   file_ = nullptr;
   std::error_code ec;
   std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp_.string() + " to " + path_.string() + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot rename " + tmp_.string() + " to " + path_.string() + ": " +
+                             ec.message());
   committed_ = true;
 }
 

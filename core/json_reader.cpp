@@ -85,7 +85,9 @@ JsonDocument JsonDocument::parse(std::string_view text, std::string name) {
   return doc;
 }
 
-JsonReader JsonDocument::root() const { return JsonReader(json_, name_, json_.get(), ""); }
+JsonReader JsonDocument::root() const {
+  return JsonReader(json_, name_, json_.get(), "");
+}
 
 JsonReader::JsonReader(std::shared_ptr<const nlohmann::json> doc,
                        std::shared_ptr<const std::string> file, const nlohmann::json* node,
@@ -96,7 +98,9 @@ JsonReader::JsonReader(std::shared_ptr<const nlohmann::json> doc,
       path_(std::move(path)),
       used_(std::make_shared<std::set<std::string>>()) {}
 
-std::string JsonReader::where() const { return *file_ + ": " + (path_.empty() ? "/" : path_); }
+std::string JsonReader::where() const {
+  return *file_ + ": " + (path_.empty() ? "/" : path_);
+}
 
 void JsonReader::fail(const std::string& what) const {
   throwInputError(*file_, path_.empty() ? "/" : path_, what);
@@ -137,7 +141,8 @@ double JsonReader::checkRange(const std::string& key, double v, NumberRange r) c
 double JsonReader::number(const std::string& key, NumberRange range) const {
   const nlohmann::json* j = get(key);
   if (!j) failAt(key, "required field is missing (expected a number)");
-  if (!j->is_number()) failAt(key, "expected a number, got " + jsonTypeName(*j) + " " + shortValue(*j));
+  if (!j->is_number())
+    failAt(key, "expected a number, got " + jsonTypeName(*j) + " " + shortValue(*j));
   return checkRange(key, j->get<double>(), range);
 }
 
@@ -152,16 +157,16 @@ std::int64_t JsonReader::integer(const std::string& key, NumberRange range) cons
   bool integral = j->is_number_integer() ||
                   (j->is_number_float() && std::floor(j->get<double>()) == j->get<double>() &&
                    std::abs(j->get<double>()) < 9.0e15);
-  if (!integral)
-    failAt(key, "expected an integer, got " + jsonTypeName(*j) + " " + shortValue(*j));
-  double v = j->is_number_unsigned() ? static_cast<double>(j->get<std::uint64_t>())
-                                     : j->get<double>();
+  if (!integral) failAt(key, "expected an integer, got " + jsonTypeName(*j) + " " + shortValue(*j));
+  double v =
+      j->is_number_unsigned() ? static_cast<double>(j->get<std::uint64_t>()) : j->get<double>();
   checkRange(key, v, range);
   if (j->is_number_unsigned()) return static_cast<std::int64_t>(j->get<std::uint64_t>());
   return j->is_number_integer() ? j->get<std::int64_t>() : static_cast<std::int64_t>(v);
 }
 
-std::int64_t JsonReader::integer(const std::string& key, std::int64_t def, NumberRange range) const {
+std::int64_t JsonReader::integer(const std::string& key, std::int64_t def,
+                                 NumberRange range) const {
   if (!get(key)) return def;
   return integer(key, range);
 }
@@ -211,18 +216,17 @@ std::vector<double> JsonReader::numbers(const std::string& key, std::size_t n,
   const nlohmann::json* j = get(key);
   if (!j) {
     if (def) return *def;
-    failAt(key, "required field is missing (expected an array of " + std::to_string(n) +
-                    " numbers)");
+    failAt(key,
+           "required field is missing (expected an array of " + std::to_string(n) + " numbers)");
   }
   if (!j->is_array() || j->size() != n)
-    failAt(key, "expected an array of " + std::to_string(n) + " numbers, got " +
-                    jsonTypeName(*j) + " " + shortValue(*j));
+    failAt(key, "expected an array of " + std::to_string(n) + " numbers, got " + jsonTypeName(*j) +
+                    " " + shortValue(*j));
   std::vector<double> out;
   JsonReader arr = child(key, j);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& e = (*j)[i];
-    if (!e.is_number())
-      arr.failAt(std::to_string(i), "expected a number, got " + jsonTypeName(e));
+    if (!e.is_number()) arr.failAt(std::to_string(i), "expected a number, got " + jsonTypeName(e));
     out.push_back(arr.checkRange(std::to_string(i), e.get<double>(), range));
   }
   return out;
@@ -290,7 +294,8 @@ JsonReader JsonReader::operator[](std::size_t i) const {
 double JsonReader::asNumber(NumberRange range) const {
   if (!node_->is_number()) fail("expected a number, got " + jsonTypeName(*node_));
   double v = node_->get<double>();
-  bool ok = std::isfinite(v) && (!range.min || (range.exclusiveMin ? v > *range.min : v >= *range.min)) &&
+  bool ok = std::isfinite(v) &&
+            (!range.min || (range.exclusiveMin ? v > *range.min : v >= *range.min)) &&
             (!range.max || v <= *range.max);
   if (!ok) fail("expected a finite number " + describeRange(range) + ", got " + formatNumber(v));
   return v;
@@ -301,7 +306,9 @@ std::string JsonReader::asString() const {
   return node_->get<std::string>();
 }
 
-void JsonReader::markUsed(const std::string& key) const { used_->insert(key); }
+void JsonReader::markUsed(const std::string& key) const {
+  used_->insert(key);
+}
 
 void JsonReader::finish() const {
   if (!node_->is_object()) return;
@@ -309,7 +316,8 @@ void JsonReader::finish() const {
     if (!used_->count(it.key())) {
       std::string known;
       for (const auto& k : *used_) known += (known.empty() ? "" : ", ") + k;
-      failAt(it.key(), "unknown field" + (known.empty() ? std::string() : " (known fields here: " + known + ")"));
+      failAt(it.key(), "unknown field" +
+                           (known.empty() ? std::string() : " (known fields here: " + known + ")"));
     }
   }
 }

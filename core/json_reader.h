@@ -88,11 +88,11 @@ class JsonReader {
   std::filesystem::path filePath(const std::string& key) const;
   std::optional<std::filesystem::path> filePath(const std::string& key, std::nullptr_t) const;
 
-  JsonReader object(const std::string& key) const;                 // required object
+  JsonReader object(const std::string& key) const;  // required object
   std::optional<JsonReader> optionalObject(const std::string& key) const;
-  JsonReader array(const std::string& key) const;                  // required array
+  JsonReader array(const std::string& key) const;  // required array
   std::optional<JsonReader> optionalArray(const std::string& key) const;
-  JsonReader member(const std::string& key) const;                 // any type, required
+  JsonReader member(const std::string& key) const;  // any type, required
   std::optional<JsonReader> optionalMember(const std::string& key) const;
 
   // Array elements.

@@ -17,7 +17,8 @@ std::string errorOf(const std::function<void()>& f) {
 }
 
 TEST(JsonReader, ReadsTypedFieldsWithDefaults) {
-  auto doc = JsonDocument::parse(R"({"a": 2.5, "n": 3, "s": "x", "b": true, "v": [1,2,3]})", "t.json");
+  auto doc =
+      JsonDocument::parse(R"({"a": 2.5, "n": 3, "s": "x", "b": true, "v": [1,2,3]})", "t.json");
   JsonReader r = doc.root();
   EXPECT_DOUBLE_EQ(r.number("a"), 2.5);
   EXPECT_EQ(r.integer("n"), 3);
@@ -41,10 +42,12 @@ TEST(JsonReader, WrongTypeAndRangeSayWhatWasExpected) {
   JsonReader r = doc.root();
   EXPECT_NE(errorOf([&] { r.number("x"); }).find("s.json: /x: expected a number, got a string"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { r.number("y", {.min = 0}); }).find("/y: expected a finite number >= 0, got -1"),
-            std::string::npos);
-  EXPECT_NE(errorOf([&] { r.choice("k", {"square", "circle"}); })
-                .find("/k: expected one of \"square\", \"circle\", got \"cube\""),
+  EXPECT_NE(
+      errorOf([&] { r.number("y", {.min = 0}); }).find("/y: expected a finite number >= 0, got -1"),
+      std::string::npos);
+  EXPECT_NE(errorOf([&] {
+              r.choice("k", {"square", "circle"});
+            }).find("/k: expected one of \"square\", \"circle\", got \"cube\""),
             std::string::npos);
   EXPECT_NE(errorOf([&] { r.integer("i"); }).find("/i: expected an integer"), std::string::npos);
   EXPECT_NE(errorOf([&] { r.number("absent"); }).find("/absent: required field is missing"),
@@ -71,7 +74,8 @@ TEST(JsonReader, MissingFileIsAnInputError) {
 }
 
 TEST(JsonReader, FilePathsAreRelativeToTheDocument) {
-  auto doc = JsonDocument::parse(R"({"mesh": "parts/plate.gltf", "abs": "/x/y"})", "/data/scenes/a.json");
+  auto doc =
+      JsonDocument::parse(R"({"mesh": "parts/plate.gltf", "abs": "/x/y"})", "/data/scenes/a.json");
   EXPECT_EQ(doc.root().filePath("mesh"), std::filesystem::path("/data/scenes/parts/plate.gltf"));
   EXPECT_EQ(doc.root().filePath("abs"), std::filesystem::path("/x/y"));
 }

@@ -23,7 +23,9 @@ std::string formatDuration(double s) {
 
 ProgressBar::ProgressBar(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
 
-ProgressBar::~ProgressBar() { finish(); }
+ProgressBar::~ProgressBar() {
+  finish();
+}
 
 void ProgressBar::update(const Progress& p) {
   if (quiet_) return;
@@ -68,7 +70,10 @@ void ProgressBar::draw(const Progress& p, bool final) {
   char line[256];
   if (tty_) {
     constexpr int kWidth = 30;
-    int filled = p.total ? static_cast<int>(kWidth * static_cast<double>(p.done) / static_cast<double>(p.total)) : 0;
+    int filled =
+        p.total
+            ? static_cast<int>(kWidth * static_cast<double>(p.done) / static_cast<double>(p.total))
+            : 0;
     if (filled > kWidth) filled = kWidth;
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.append(static_cast<std::size_t>(kWidth - filled), '.');

@@ -37,7 +37,9 @@ class Rng {
   double uniform() { return static_cast<double>(nextU64() >> 11) * 0x1.0p-53; }
   double uniform(double a, double b) { return a + (b - a) * uniform(); }
   // Uniform integer in [0, n).
-  std::uint64_t below(std::uint64_t n) { return n ? static_cast<std::uint64_t>(uniform() * static_cast<double>(n)) % n : 0; }
+  std::uint64_t below(std::uint64_t n) {
+    return n ? static_cast<std::uint64_t>(uniform() * static_cast<double>(n)) % n : 0;
+  }
   // Standard normal (Box-Muller; one value per call keeps the stream simple).
   double normal() {
     double u1 = 1.0 - uniform();  // (0, 1]

@@ -127,8 +127,8 @@ TEST(EvalE2E, DetectThenEvalGivesTheKnownAnswers) {
   fs::path ann = writeDataset();
   fs::path det = kOut / "detect";
   fs::remove_all(det);
-  CmdResult r = projmark("detect --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
-                   det.string());
+  CmdResult r = projmark("detect --cascade " + kCascade.string() + " --coco " + ann.string() +
+                         " -o " + det.string());
   ASSERT_EQ(r.code, 0) << r.err;
   nlohmann::json d = loadJson(det / "detections.json");
   ASSERT_TRUE(d.is_array());
@@ -186,9 +186,9 @@ TEST(EvalE2E, DetectOnPlainImageFiles) {
   fs::path det = kOut / "detect_files";
   fs::remove_all(det);
   CmdResult r = projmark("detect --cascade " + kCascade.string() + " " +
-                   (ann.parent_path() / "test/000001.png").string() + " " +
-                   (ann.parent_path() / "test/000003.png").string() + " -o " + det.string() +
-                   " --min-neighbors 3 --min-size 24");
+                         (ann.parent_path() / "test/000001.png").string() + " " +
+                         (ann.parent_path() / "test/000003.png").string() + " -o " + det.string() +
+                         " --min-neighbors 3 --min-size 24");
   ASSERT_EQ(r.code, 0) << r.err;
   nlohmann::json images = loadJson(det / "images.json");
   ASSERT_EQ(images["images"].size(), 2u);
@@ -206,8 +206,8 @@ TEST(EvalE2E, BadInputExitsTwoNamingFileAndJsonPath) {
   bad.replace(bad.find("\"normal\""), 8, "\"bright\"");
   fs::path badFile = ann.parent_path() / "bad.json";
   std::ofstream(badFile) << bad;
-  CmdResult r = projmark("eval --detections " + (kOut / "detect/detections.json").string() + " --coco " +
-                   badFile.string() + " -o " + (kOut / "bad").string());
+  CmdResult r = projmark("eval --detections " + (kOut / "detect/detections.json").string() +
+                         " --coco " + badFile.string() + " -o " + (kOut / "bad").string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.json: /annotations/0/attributes/exposure"), std::string::npos) << r.err;
 

@@ -73,7 +73,8 @@ bool isTemporary(const std::string& rel) {
 TEST(ReliabilityLimits, RenderRefusesAHugeImageBeforeAllocating) {
   fs::path d = outDir("huge_image");
   writeText(d / "scene.json", R"({"camera": {"resolution": [60000, 60000]}, "parts": []})");
-  CommandResult r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string());
+  CommandResult r =
+      run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: " + (d / "scene.json").string() +
                           ": /camera/resolution: 3600000000 px exceeds the image_pixels limit of "
@@ -87,8 +88,8 @@ TEST(ReliabilityLimits, RenderRefusesAHugeImageBeforeAllocating) {
 TEST(ReliabilityLimits, RenderRefusesAbsurdSamplesPerPixel) {
   fs::path d = outDir("huge_spp");
   writeText(d / "scene.json", R"({"camera": {"resolution": [8, 8]}, "parts": []})");
-  CommandResult r = run("render " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
-              " --spp 1000000");
+  CommandResult r = run("render " + (d / "scene.json").string() + " -o " +
+                        (d / "out.exr").string() + " --spp 1000000");
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: --spp: 1000000 samples exceeds the samples_per_pixel limit of "
                           "65536 samples (samples per pixel of one render); raise it with the "
@@ -100,9 +101,9 @@ TEST(ReliabilityLimits, RenderRefusesAbsurdSamplesPerPixel) {
 TEST(ReliabilityLimits, TheEnvironmentVariableRaisesALimit) {
   fs::path d = outDir("raised_spp");
   writeText(d / "scene.json", R"({"camera": {"resolution": [4, 4]}, "parts": []})");
-  CommandResult r = run("render -q " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() +
-                  " --spp 70000",
-              "PROJMARK_MAX_SAMPLES_PER_PIXEL=100000");
+  CommandResult r = run("render -q " + (d / "scene.json").string() + " -o " +
+                            (d / "out.exr").string() + " --spp 70000",
+                        "PROJMARK_MAX_SAMPLES_PER_PIXEL=100000");
   EXPECT_EQ(r.output.find("samples_per_pixel limit"), std::string::npos) << r.output;
 }
 
@@ -123,7 +124,8 @@ TEST(ReliabilityLimits, GenerateRefusesAnAbsurdCount) {
 
 TEST(ReliabilityLimits, TrainRefusesAHugeWindow) {
   fs::path d = outDir("huge_window");
-  CommandResult r = run("train -data " + (d / "cascade").string() + " -vec x.vec -bg bg.txt -w 200 -h 200");
+  CommandResult r =
+      run("train -data " + (d / "cascade").string() + " -vec x.vec -bg bg.txt -w 200 -h 200");
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: -w: 200 px exceeds the window_side limit of 64 px (detection "
                           "window width); raise it with the environment variable "
@@ -140,8 +142,8 @@ TEST(ReliabilityLimits, AVecHeaderClaimingBillionsOfSamplesIsRefused) {
   for (int i = 0; i < 4; ++i) header[4 + i] = static_cast<char>((size >> (8 * i)) & 0xFF);
   writeText(d / "x.vec", header);
   writeText(d / "bg.txt", "none.png\n");
-  CommandResult r = run("train -data " + (d / "cascade").string() + " -vec " + (d / "x.vec").string() +
-              " -bg " + (d / "bg.txt").string());
+  CommandResult r = run("train -data " + (d / "cascade").string() + " -vec " +
+                        (d / "x.vec").string() + " -bg " + (d / "bg.txt").string());
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("error: " + (d / "x.vec").string() +
                           ": header: 2000000000 samples exceeds the vec_samples limit of 10000000 "
@@ -167,7 +169,8 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
   const std::string spec = (d / "spec.json").string();
 
   // The reference: one uninterrupted run.
-  CommandResult ref = run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 3 --threads 2");
+  CommandResult ref =
+      run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 3 --threads 2");
   ASSERT_EQ(ref.exitCode, 0) << ref.output;
   const auto refFiles = tree(d / "ref");
   ASSERT_TRUE(refFiles.count("manifest.json")) << "no manifest in the reference run";
@@ -176,8 +179,9 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
 
   // The disk fills up after a third of the bytes the whole run writes.
   const long long budget = static_cast<long long>(total / 3);
-  CommandResult cut = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2",
-                "PROJMARK_FAIL_WRITES_AFTER_BYTES=" + std::to_string(budget));
+  CommandResult cut =
+      run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2",
+          "PROJMARK_FAIL_WRITES_AFTER_BYTES=" + std::to_string(budget));
   EXPECT_NE(cut.exitCode, 0) << cut.output;
   EXPECT_NE(cut.output.find("error: "), std::string::npos) << cut.output;
   EXPECT_NE(cut.output.find("No space left on device"), std::string::npos) << cut.output;
@@ -194,7 +198,8 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
   }
 
   // The rerun (same command, disk space back) completes the same dataset.
-  CommandResult again = run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2");
+  CommandResult again =
+      run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2");
   ASSERT_EQ(again.exitCode, 0) << again.output;
   const auto doneFiles = tree(d / "cut");
   for (const auto& [rel, bytes] : refFiles) {

@@ -86,8 +86,8 @@ TEST(RenderCli, MalformedSceneExitsTwoNamingTheField) {
 TEST(RenderCli, RendersExrPngAndSidecar) {
   fs::path dir = workDir("ok");
   writeText(dir / "scene.json", smallScene(R"("fill_factor": 0.8, )"));
-  CommandRun r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "out.exr").string() +
-              " --spp 2 --seed 3 --threads 2 -q");
+  CommandRun r = run("render " + (dir / "scene.json").string() + " -o " +
+                     (dir / "out.exr").string() + " --spp 2 --seed 3 --threads 2 -q");
   ASSERT_EQ(r.exitCode, 0) << r.output;
   EXPECT_TRUE(fs::exists(dir / "out.exr"));
   EXPECT_TRUE(fs::exists(dir / "out.json"));
