@@ -52,43 +52,56 @@ SceneGeometry::Impl::Impl(const Scene& scene) {
   if (!device) device = rtcNewDevice(nullptr);
   if (!device) throw std::runtime_error("cannot create the Embree device");
   rtcSetDeviceErrorFunction(device, embreeError, &errorSink());
-  rtc = rtcNewScene(device);
-  rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
-  meshes.reserve(scene.parts.size());
-  for (std::size_t i = 0; i < scene.parts.size(); ++i) {
-    const Part& part = scene.parts[i];
-    TriangleMesh mesh;
-    if (part.mesh) {
-      mesh = *part.mesh;
-    } else {
-      try {
-        mesh = loadGltfMesh(part.gltf);
-      } catch (const InputError& e) {
-        throw InputError("part \"" + part.name + "\": " + e.what());
+  // The destructor does not run when the constructor throws (a missing or bad
+  // part), so the handles made so far are released here before rethrowing.
+  RTCGeometry geom = nullptr;
+  try {
+    rtc = rtcNewScene(device);
+    rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
+    meshes.reserve(scene.parts.size());
+    for (std::size_t i = 0; i < scene.parts.size(); ++i) {
+      const Part& part = scene.parts[i];
+      TriangleMesh mesh;
+      if (part.mesh) {
+        mesh = *part.mesh;
+      } else {
+        try {
+          mesh = loadGltfMesh(part.gltf);
+        } catch (const InputError& e) {
+          throw InputError("part \"" + part.name + "\": " + e.what());
+        }
       }
+      transformMesh(mesh, part.worldFromPart, part.scale);
+      geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            mesh.positions.size()));
+      auto* idx = static_cast<unsigned*>(
+          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                  3 * sizeof(unsigned), mesh.triangleCount()));
+      throwIfEmbreeFailed();
+      for (std::size_t k = 0; k < mesh.positions.size(); ++k)
+        for (int c = 0; c < 3; ++c) v[3 * k + c] = mesh.positions[k][c];
+      for (std::size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
+      rtcCommitGeometry(geom);
+      unsigned id = rtcAttachGeometry(rtc, geom);
+      rtcReleaseGeometry(geom);
+      geom = nullptr;
+      if (id != i) throw std::logic_error("Embree geometry ids are not sequential");
+      bounds.extend(mesh.bounds().cast<double>());
+      triangles += mesh.triangleCount();
+      meshes.push_back(std::move(mesh));
     }
-    transformMesh(mesh, part.worldFromPart, part.scale);
-    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          mesh.positions.size()));
-    auto* idx = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                3 * sizeof(unsigned), mesh.triangleCount()));
+    rtcCommitScene(rtc);
     throwIfEmbreeFailed();
-    for (std::size_t k = 0; k < mesh.positions.size(); ++k)
-      for (int c = 0; c < 3; ++c) v[3 * k + c] = mesh.positions[k][c];
-    for (std::size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
-    rtcCommitGeometry(geom);
-    unsigned id = rtcAttachGeometry(rtc, geom);
-    rtcReleaseGeometry(geom);
-    if (id != i) throw std::logic_error("Embree geometry ids are not sequential");
-    bounds.extend(mesh.bounds().cast<double>());
-    triangles += mesh.triangleCount();
-    meshes.push_back(std::move(mesh));
+  } catch (...) {
+    if (geom) rtcReleaseGeometry(geom);
+    if (rtc) rtcReleaseScene(rtc);
+    rtcReleaseDevice(device);
+    rtc = nullptr;
+    device = nullptr;
+    throw;
   }
-  rtcCommitScene(rtc);
-  throwIfEmbreeFailed();
 }
 
 SceneGeometry::Impl::~Impl() {
