@@ -15,34 +15,18 @@
 
 namespace fs = std::filesystem;
 
+#include "cli_support.h"
+
 namespace {
+
+using pmtest::CmdResult;
+using pmtest::slurp;
 
 const fs::path kCascade = fs::path(PROJMARK_SOURCE_DIR) / "eval/testdata/center_surround_24.xml";
 const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "eval_e2e";
 
-struct CmdResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 CmdResult projmark(const std::string& args) {
-  fs::create_directories(kOut);
-  fs::path o = kOut / "stdout.txt", e = kOut / "stderr.txt";
-  std::string cmd =
-      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
-  int status = std::system(cmd.c_str());
-  CmdResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
+  return pmtest::runProjmark(args, kOut);
 }
 
 nlohmann::json loadJson(const fs::path& p) {

@@ -16,34 +16,18 @@
 
 namespace fs = std::filesystem;
 
+#include "cli_support.h"
+
 namespace {
+
+using pmtest::CmdResult;
+using pmtest::slurp;
 
 const fs::path kSpec = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/tiny.json";
 const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "experiment_e2e";
 
-struct ProcResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-ProcResult projmark(const std::string& args, const std::string& tag) {
-  fs::create_directories(kOut);
-  fs::path o = kOut / (tag + ".stdout.txt"), e = kOut / (tag + ".stderr.txt");
-  std::string cmd =
-      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
-  int status = std::system(cmd.c_str());
-  ProcResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
+CmdResult projmark(const std::string& args, const std::string& tag) {
+  return pmtest::runProjmark(args, kOut, tag);
 }
 
 std::map<std::string, std::string> doneFiles(const fs::path& dir) {
@@ -57,7 +41,7 @@ std::map<std::string, std::string> doneFiles(const fs::path& dir) {
 TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   const fs::path dir = kOut / "tiny";
   fs::remove_all(dir);
-  ProcResult first =
+  CmdResult first =
       projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --seed 1", "first");
   ASSERT_EQ(first.code, 0) << first.out << first.err;
 
@@ -117,7 +101,7 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(report.find("| train_square_full | ran |"), std::string::npos) << report;
 
   // Second run: every step is complete and skipped; DONE.json untouched.
-  ProcResult second =
+  CmdResult second =
       projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --seed 1", "second");
   ASSERT_EQ(second.code, 0) << second.out << second.err;
   EXPECT_NE(second.out.find("11 steps (11 skipped as complete)"), std::string::npos) << second.out;
@@ -127,7 +111,7 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
             std::string::npos);
   EXPECT_EQ(slurp(dir / "tables/table3.md"), t3);
 
-  ProcResult dry =
+  CmdResult dry =
       projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --dry-run", "dry");
   ASSERT_EQ(dry.code, 0) << dry.err;
   EXPECT_NE(dry.out.find("11 steps, 11 complete, 0 to run"), std::string::npos) << dry.out;
@@ -142,7 +126,7 @@ TEST(ExperimentE2E, BadSpecExitsTwoNamingFileAndField) {
   auto unknown = base;
   unknown["training"]["numStagez"] = 3;
   std::ofstream(spec) << unknown.dump(2);
-  ProcResult r =
+  CmdResult r =
       projmark("experiment " + spec.string() + " -o " + (kOut / "bad_out").string(), "bad1");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;

@@ -24,33 +24,17 @@
 namespace fs = std::filesystem;
 using namespace projmark;
 
+#include "cli_support.h"
+
 namespace {
+
+using pmtest::CmdResult;
+using pmtest::slurp;
 
 const fs::path kOut = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "train_e2e";
 
-struct CmdResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 CmdResult projmark(const std::string& args) {
-  fs::create_directories(kOut);
-  fs::path o = kOut / "stdout.txt", e = kOut / "stderr.txt";
-  std::string cmd =
-      std::string(PROJMARK_BINARY) + " " + args + " >" + o.string() + " 2>" + e.string();
-  int status = std::system(cmd.c_str());
-  CmdResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
+  return pmtest::runProjmark(args, kOut);
 }
 
 // Drawn scenes with markers listed in info.dat, and marker-free backgrounds in
