@@ -80,6 +80,16 @@ Distribution parseDistribution(const JsonReader& parent, const std::string& key,
   return d;
 }
 
+std::array<double, 2> parseRange(const JsonReader& parent, const std::string& key,
+                                 std::array<double, 2> def, NumberRange allowed) {
+  if (!parent.has(key)) return def;
+  auto r = parent.numbers(key, 2, std::nullopt, allowed);
+  if (r[0] > r[1])
+    parent.failAt(key, "inverted range: min " + std::to_string(r[0]) + " > max " +
+                           std::to_string(r[1]) + " (expected [min, max])");
+  return {r[0], r[1]};
+}
+
 std::filesystem::path builtinAssetDir() {
   if (const char* env = std::getenv("PROJMARK_ASSET_DIR"); env && *env) return env;
   return PROJMARK_SOURCE_ASSET_DIR;
@@ -162,6 +172,7 @@ FrameSession parseSession(const JsonReader& s) {
   f.tiltDeg = parseNumberList(s, "tilt_deg", {0}, {.min = 0, .max = 60});
   f.markersPerFrame = static_cast<int>(s.integer("markers_per_frame", 12, {.min = 1, .max = 200}));
   f.resolutionScale = s.number("resolution_scale", 0.25, {.min = 0.01, .max = 1});
+  f.rotationDeg = parseRange(s, "rotation_deg", f.rotationDeg, {.min = -360, .max = 360});
   s.finish();
   return f;
 }
@@ -259,6 +270,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
       s.exposureMs = parseDistribution(*p, "exposure_ms", Distribution::fixed(250),
                                        {.min = 0, .max = 60000, .exclusiveMin = true});
     s.spareFrames = p->number("spare_frames", 0.1, {.min = 0, .max = 10});
+    s.rotationDeg = parseRange(*p, "rotation_deg", s.rotationDeg, {.min = -360, .max = 360});
     p->finish();
   }
 

@@ -23,6 +23,7 @@
 // test        | [session]     | -    | []           | full frames with several markers         |
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -54,6 +55,10 @@ struct Distribution {
   double maxValue() const;
   nlohmann::json toJson() const;
 };
+
+// Reads key as an optional [min, max] range (min <= max) within `allowed`.
+std::array<double, 2> parseRange(const JsonReader& parent, const std::string& key,
+                                 std::array<double, 2> def, NumberRange allowed = {});
 
 // Reads key as a Distribution (absent -> def); every value must lie in `allowed`.
 Distribution parseDistribution(const JsonReader& parent, const std::string& key,
@@ -127,6 +132,10 @@ struct PositiveSet {
   std::optional<Distribution> tiltDeg;
   std::optional<Distribution> exposureMs;
   double spareFrames = 0.1;
+  // rotation_deg | [min, max] | deg | [0, 0] | in-plane marker rotation added
+  // to marker.rotation_deg, drawn per marker (uniform, counter-clockwise in
+  // the panel image).
+  std::array<double, 2> rotationDeg{0, 0};
 };
 
 // negatives: marker-free crops (the projector shows a black image).
@@ -175,6 +184,9 @@ struct FrameSession {
   std::vector<double> tiltDeg = {0};
   int markersPerFrame = 12;
   double resolutionScale = 0.25;
+  // rotation_deg | [min, max] | deg | [0, 0] | in-plane marker rotation per
+  // marker, as for positives (the same for every exposure/tilt of a pose).
+  std::array<double, 2> rotationDeg{0, 0};
   int frames() const { return poses * static_cast<int>(exposureMs.size() * tiltDeg.size()); }
 };
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 
 #include "core/atomic_file.h"
@@ -53,6 +54,27 @@ TEST(DatasetSpec, DefaultsAndFields) {
   ASSERT_EQ(d.validation.size(), 1u);
   EXPECT_EQ(d.validation[0].frames(), 10);
   EXPECT_EQ(d.validation[0].exposureMs, std::vector<double>{250});
+  EXPECT_EQ(d.positives.rotationDeg, (std::array<double, 2>{0, 0}));
+  EXPECT_EQ(d.validation[0].rotationDeg, (std::array<double, 2>{0, 0}));
+}
+
+TEST(DatasetSpec, RotationRangeForPositivesAndSessions) {
+  std::string part = partFile();
+  DatasetSpec d = parse(R"({"marker": "square", "positives": {"count": 4, "part": ")" + part +
+                        R"(", "rotation_deg": [-30, 45]}, "test": [{"part": ")" + part +
+                        R"(", "rotation_deg": [90, 90]}]})");
+  EXPECT_EQ(d.positives.rotationDeg, (std::array<double, 2>{-30, 45}));
+  EXPECT_EQ(d.test[0].rotationDeg, (std::array<double, 2>{90, 90}));
+  std::string e = errorOf(R"({"marker": "square", "positives": {"count": 1, "part": ")" + part +
+                          R"(", "rotation_deg": [45, 0]}})");
+  EXPECT_NE(e.find("spec.json: /positives/rotation_deg"), std::string::npos) << e;
+  EXPECT_NE(e.find("inverted"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "validation": [{"part": ")" + part +
+              R"(", "rotation_deg": [0, 400]}]})");
+  EXPECT_NE(e.find("/validation/0/rotation_deg"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "validation": [{"part": ")" + part +
+              R"(", "rotation_deg": 30}]})");
+  EXPECT_NE(e.find("/validation/0/rotation_deg"), std::string::npos) << e;
 }
 
 TEST(DatasetSpec, DistributionsSampleInsideTheirSupport) {

@@ -115,14 +115,16 @@ nlohmann::json cocoFromRecords(const std::vector<nlohmann::json>& records,
                       {"attributes", f.at("attributes")}});
     for (const auto& a : f.at("annotations")) {
       const auto& b = a.at("bbox");
-      annotations.push_back(
-          {{"id", ++annId},
-           {"image_id", imageId},
-           {"category_id", 1},
-           {"bbox", b},
-           {"area", b.at(2).get<int>() * b.at(3).get<int>()},
-           {"iscrowd", 0},
-           {"attributes", {{"exposure", a.at("exposure")}, {"marker_id", a.at("marker_id")}}}});
+      nlohmann::json attrs = {{"exposure", a.at("exposure")}, {"marker_id", a.at("marker_id")}};
+      // Only specs with a rotation_deg range carry it (older datasets keep their bytes).
+      if (a.contains("rotation_deg")) attrs["rotation_deg"] = a.at("rotation_deg");
+      annotations.push_back({{"id", ++annId},
+                             {"image_id", imageId},
+                             {"category_id", 1},
+                             {"bbox", b},
+                             {"area", b.at(2).get<int>() * b.at(3).get<int>()},
+                             {"iscrowd", 0},
+                             {"attributes", attrs}});
     }
   }
   return {{"info",
@@ -283,13 +285,15 @@ MergeSummary mergeDataset(const fs::path& dir) {
                         {"height", img.rows},
                         {"attributes", p.at("attributes")}});
       const auto& b = p.at("bbox");
+      nlohmann::json attrs = {{"exposure", p.at("exposure")}};
+      if (p.contains("rotation_deg")) attrs["rotation_deg"] = p.at("rotation_deg");
       anns.push_back({{"id", id},
                       {"image_id", id},
                       {"category_id", 1},
                       {"bbox", b},
                       {"area", b.at(2).get<double>() * b.at(3).get<double>()},
                       {"iscrowd", 0},
-                      {"attributes", {{"exposure", p.at("exposure")}}}});
+                      {"attributes", attrs}});
     }
     writeInfoFile(dir / "train" / "info.dat", info);
     vec.commit();

@@ -1,6 +1,7 @@
 #include "generator/frame_builder.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -28,6 +29,7 @@ constexpr std::uint64_t kTagPose = 0x504F5345ull;     // "POSE"
 constexpr std::uint64_t kTagRender = 0x52454E44ull;   // "REND"
 constexpr std::uint64_t kTagSensor = 0x53454E53ull;   // "SENS"
 constexpr std::uint64_t kTagProbe = 0x50524F42ull;    // "PROB"
+constexpr std::uint64_t kTagRotation = 0x524F54ull;   // "ROT"
 
 double round4(double v) {
   return std::round(v * 1e4) / 1e4;
@@ -336,6 +338,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   fs::path partPath;
   double scale = 0.25;
   int markers = 0;
+  std::array<double, 2> rotationRange{0, 0};
   std::uint64_t poseKey = hashKey({seed, setKey, idx, kTagPose});
   switch (item.set) {
     case SetKind::Positives:
@@ -344,6 +347,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       sensorName = spec.positives.sensor;
       scale = spec.positives.resolutionScale;
       markers = spec.positives.markersPerFrame;
+      rotationRange = spec.positives.rotationDeg;
       break;
     case SetKind::Negatives: {
       std::size_t k = rng.below(spec.negatives.parts.size());
@@ -362,6 +366,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       sensorName = s.sensor;
       scale = s.resolutionScale;
       markers = s.markersPerFrame;
+      rotationRange = s.rotationDeg;
       poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.session),
                          static_cast<std::uint64_t>(item.pose), kTagPose});
       break;
@@ -419,6 +424,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   // Markers, drawn into the panel before the effects blur it.
   const double radius = markerBoundingRadius(spec.marker);
   std::vector<Eigen::Vector2d> sites;
+  std::vector<double> markerRotation;
   if (markers > 0) {
     const double spacing = 3.0 * spec.marker.sizePx;
     auto qt = projectToPanel(baseProj, base.target);
@@ -452,9 +458,23 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       for (std::size_t i = 0; i < cand.size() && static_cast<int>(sites.size()) < markers; ++i)
         sites.push_back(cand[i]);
     }
-    for (std::size_t i = 0; i < sites.size(); ++i)
-      drawMarker(spec.marker, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i),
-                 baseProj.panel, baseProj.markerIds);
+    // In-plane rotation per marker, from its own stream keyed by the pose, so
+    // every exposure and tilt of a validation/test pose shows the same
+    // markers, and a [0, 0] range leaves every other draw untouched.
+    // markerBoundingRadius holds the marker at any rotation, so the site
+    // checks above stay valid.
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      MarkerSpec m = spec.marker;
+      double rot = rotationRange[0];
+      if (rotationRange[1] > rotationRange[0]) {
+        Rng rotRng{poseKey, kTagRotation, static_cast<std::uint64_t>(i)};
+        rot = rotRng.uniform(rotationRange[0], rotationRange[1]);
+      }
+      m.rotationDeg += rot;
+      markerRotation.push_back(rot);
+      drawMarker(m, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i), baseProj.panel,
+                 baseProj.markerIds);
+    }
   }
 
   // The frame: base + effect values + switched-off effects removed.
@@ -508,6 +528,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   rs.threads = options.threads;
   RenderedFrame out;
+  out.markerRotationDeg = markerRotation;
+  out.rotated = rotationRange[0] != 0 || rotationRange[1] != 0;
   out.aov = render(scene, geo, rs);
   out.cameraRays = double(cam.width) * cam.height * rs.spp;
   out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
@@ -637,6 +659,7 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
                         {"marker_id", l.region.id},
                         {"attributes", attrs},
                         {"evidence", evidenceJson(l.evidence)}});
+        if (fr.rotated) list.back()["rotation_deg"] = round4(fr.markerRotationDeg.at(l.region.id));
       }
       rec["positives"] = list;
       break;
@@ -670,6 +693,7 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
                         {"exposure", exposureClassName(l.exposure)},
                         {"marker_id", l.region.id},
                         {"evidence", evidenceJson(l.evidence)}});
+        if (fr.rotated) anns.back()["rotation_deg"] = round4(fr.markerRotationDeg.at(l.region.id));
       }
       rec["frame"] = {{"file_name", rel},
                       {"width", fr.output.cols},

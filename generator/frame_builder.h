@@ -62,9 +62,11 @@ struct RenderedFrame {
   cv::Mat dn;      // CV_16UC1 raw DN
   cv::Mat output;  // CV_8UC1 / CV_16UC1 as written to PNG
   std::vector<MarkerLabel> labels;
-  nlohmann::json parameters;  // the sampled frame parameters (for the record)
-  nlohmann::json attributes;  // COCO image attributes
-  double cameraRays = 0;      // primary samples traced (width x height x spp)
+  std::vector<double> markerRotationDeg;  // per marker id: in-plane rotation drawn
+  bool rotated = false;                   // the spec's rotation_deg range is not [0, 0]
+  nlohmann::json parameters;              // the sampled frame parameters (for the record)
+  nlohmann::json attributes;              // COCO image attributes
+  double cameraRays = 0;                  // primary samples traced (width x height x spp)
 };
 
 struct FrameOptions {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
@@ -83,6 +85,80 @@ TEST(FrameBuilder, ExposureClassesComeOutAsConstructed) {
   EXPECT_EQ(majority(8), ExposureClass::Underexposed);
   EXPECT_EQ(majority(250), ExposureClass::Normal);
   EXPECT_EQ(majority(4000), ExposureClass::Overexposed);
+}
+
+// A positive frame of upright 26-px squares, no tilt or roll, so a marker's
+// box follows from its in-plane rotation alone.
+DatasetSpec rotationSpec(const std::string& rotation) {
+  std::string text = R"({"name": "rot", "marker": {"shape": "square", "size_px": 26}, "spp": 4,
+    "variation": {"lamps": 0, "roll_deg": 0},
+    "positives": {"count": 6, "part": "plate", "markers_per_frame": 6, "resolution_scale": 0.5,
+                  "tilt_deg": 0)" +
+                     rotation + "}}";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/rot.json");
+  return parseDatasetSpec(doc.root());
+}
+
+// Fraction of its tight box a square rotated by t covers: 1 / (|cos t| + |sin t|)^2.
+double squareFill(double deg) {
+  double t = deg * 3.14159265358979323846 / 180.0;
+  double k = std::abs(std::cos(t)) + std::abs(std::sin(t));
+  return 1.0 / (k * k);
+}
+
+TEST(FrameBuilder, RotationDegRotatesEachMarker) {
+  PartCache parts;
+  WorkItem item{SetKind::Positives, 0, 0};
+  RenderedFrame upright = renderItemFrame(rotationSpec(""), item, 3, parts, {});
+  RenderedFrame turned =
+      renderItemFrame(rotationSpec(R"(, "rotation_deg": [45, 45])"), item, 3, parts, {});
+  RenderedFrame random =
+      renderItemFrame(rotationSpec(R"(, "rotation_deg": [0, 90])"), item, 3, parts, {});
+  writeDebug("rotation_0", upright.output);
+  writeDebug("rotation_45", turned.output);
+  writeDebug("rotation_0_90", random.output);
+  // The rotation has its own random stream: the markers land on the same sites.
+  EXPECT_EQ(upright.parameters, turned.parameters);
+  EXPECT_EQ(upright.parameters, random.parameters);
+  ASSERT_GE(upright.labels.size(), 4u);
+  ASSERT_EQ(upright.labels.size(), turned.labels.size());
+  for (std::size_t i = 0; i < upright.labels.size(); ++i) {
+    const MarkerLabel& a = upright.labels[i];
+    const MarkerLabel& b = turned.labels[i];
+    ASSERT_EQ(a.region.id, b.region.id);
+    // Same square, same area; its box grows by sqrt(2) per side at 45 deg.
+    EXPECT_NEAR(double(b.region.pixels) / a.region.pixels, 1.0, 0.12) << "marker " << a.region.id;
+    EXPECT_NEAR(double(b.region.box.width) / a.region.box.width, std::sqrt(2.0), 0.15);
+    EXPECT_NEAR(double(b.region.box.height) / a.region.box.height, std::sqrt(2.0), 0.15);
+    EXPECT_GT(double(a.region.pixels) / a.region.box.area(), 0.8);
+    EXPECT_NEAR(double(b.region.pixels) / b.region.box.area(), 0.5, 0.1);
+  }
+  // A range: each marker's recorded angle predicts how much of its box it fills.
+  ASSERT_EQ(random.markerRotationDeg.size(), upright.labels.size());
+  double lo = 90, hi = 0;
+  for (const MarkerLabel& l : random.labels) {
+    double deg = random.markerRotationDeg.at(l.region.id);
+    lo = std::min(lo, deg);
+    hi = std::max(hi, deg);
+    EXPECT_NEAR(double(l.region.pixels) / l.region.box.area(), squareFill(deg), 0.12)
+        << "marker " << l.region.id << " at " << deg << " deg";
+  }
+  EXPECT_GT(hi - lo, 10.0) << "every marker drew the same angle";
+  EXPECT_TRUE(random.rotated);
+  EXPECT_FALSE(upright.rotated);
+}
+
+TEST(FrameBuilder, ZeroRotationRangeChangesNoByte) {
+  PartCache parts;
+  WorkItem item{SetKind::Positives, 0, 0};
+  RenderedFrame none = renderItemFrame(rotationSpec(""), item, 7, parts, {});
+  RenderedFrame zero =
+      renderItemFrame(rotationSpec(R"(, "rotation_deg": [0, 0])"), item, 7, parts, {});
+  EXPECT_EQ(none.parameters, zero.parameters);
+  ASSERT_EQ(none.output.size(), zero.output.size());
+  EXPECT_EQ(cv::norm(none.output, zero.output, cv::NORM_INF), 0.0);
+  EXPECT_FALSE(zero.rotated);
 }
 
 }  // namespace
