@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -44,24 +45,27 @@ constexpr int kFineBins = 1024;
 
 // Equal-frequency quantisation of one feature's values: a fine uniform
 // histogram between min and max, then fine bins are merged into 256 bins of
-// roughly equal counts. The mapping is monotone in the value, so "bin <= b" is
-// "value < some threshold" for every sample.
-void quantise(const float* v, int n, std::uint8_t* out) {
+// roughly equal counts. The mapping is monotone in the value (float
+// subtraction and multiplication by a positive constant are monotone), so
+// "bin <= b" is "value < some threshold" for every sample. `fine` is scratch
+// of n entries.
+void quantise(const float* v, int n, std::uint8_t* out, std::uint16_t* fine) {
   float mn = v[0], mx = v[0];
   for (int i = 1; i < n; ++i) {
-    mn = std::min(mn, v[i]);
-    mx = std::max(mx, v[i]);
+    mn = v[i] < mn ? v[i] : mn;
+    mx = v[i] > mx ? v[i] : mx;
   }
   if (!(mx > mn)) {
     std::fill(out, out + n, 0);
     return;
   }
-  const double scale = kFineBins / (static_cast<double>(mx) - mn);
-  auto fine = [&](float x) {
-    return std::min(kFineBins - 1, static_cast<int>((static_cast<double>(x) - mn) * scale));
-  };
+  const float scale = static_cast<float>(kFineBins / (static_cast<double>(mx) - mn));
   std::array<int, kFineBins> count{};
-  for (int i = 0; i < n; ++i) ++count[fine(v[i])];
+  for (int i = 0; i < n; ++i) {
+    const int j = static_cast<int>((v[i] - mn) * scale);
+    fine[i] = static_cast<std::uint16_t>(j < kFineBins ? j : kFineBins - 1);
+  }
+  for (int i = 0; i < n; ++i) ++count[fine[i]];
   std::array<std::uint8_t, kFineBins> map{};
   double cum = 0;
   for (int j = 0; j < kFineBins; ++j) {
@@ -69,7 +73,7 @@ void quantise(const float* v, int n, std::uint8_t* out) {
         std::min(kBins - 1, static_cast<int>((cum + 0.5 * count[j]) * kBins / n)));
     cum += count[j];
   }
-  for (int i = 0; i < n; ++i) out[i] = map[fine(v[i])];
+  for (int i = 0; i < n; ++i) out[i] = map[fine[i]];
 }
 
 struct Split {
@@ -112,6 +116,12 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
     side[k] = wz[idx[k]] < 0 ? kBins : 0;
   }
   const bool all = static_cast<int>(n) == m.samples();
+  // Bins and gains in float: the gains of different splits differ far above
+  // float rounding of sums of at most a few thousand weights; the winner is
+  // re-scored exactly in double (exactSplit) anyway.
+  const float Sf = static_cast<float>(S), Wf = static_cast<float>(W);
+  const float minSide = static_cast<float>(W * 1e-6);
+  const double minGain = 1e-6 * (std::abs(base) + W);
   return tbb::parallel_reduce(
       tbb::blocked_range<int>(0, m.features(), 256), Split{},
       [&](const tbb::blocked_range<int>& r, Split best) {
@@ -132,26 +142,30 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
               hb[b] += wzc[k];
             }
           }
-          double sl = 0, wl = 0;
-          for (int b = 0; b < kBins - 1; ++b) {
-            double bs, bw;
-            if (plusMinusOne) {
-              bs = static_cast<double>(ha[b]) - ha[b + kBins];
-              bw = static_cast<double>(ha[b]) + ha[b + kBins];
-            } else {
-              bs = hb[b];
-              bw = ha[b];
-            }
-            if (bw == 0) continue;
+          // Prefix sums, then every bin's gain in one branch-free (vectorisable)
+          // pass, then the first maximum. An empty bin repeats the previous
+          // bin's partition and gain, so the first maximum is the same split
+          // a scan that skipped empty bins would pick.
+          alignas(32) std::array<float, kBins> cs, cw, g;
+          float sl = 0, wl = 0;
+          for (int b = 0; b < kBins; ++b) {
+            const float bs = plusMinusOne ? ha[b] - ha[b + kBins] : hb[b];
+            const float bw = plusMinusOne ? ha[b] + ha[b + kBins] : ha[b];
             sl += bs;
             wl += bw;
-            const double wr = W - wl;
-            if (wr <= W * 1e-6) break;
-            const double sr = S - sl;
-            const double gain = sl * sl / wl + sr * sr / wr - base;
-            if (gain > best.gain || best.feature < 0) {
-              if (gain > 1e-9 * (std::abs(base) + W)) best = {gain, f, b};
-            }
+            cs[b] = sl;
+            cw[b] = wl;
+          }
+          for (int b = 0; b < kBins - 1; ++b) {
+            const float l = cw[b], r = Wf - cw[b];
+            const float sr = Sf - cs[b];
+            const float gain = cs[b] * cs[b] / std::max(l, 1e-30f) + sr * sr / std::max(r, 1e-30f);
+            g[b] = (l > 0.f && r > minSide) ? gain : -1.f;
+          }
+          for (int b = 0; b < kBins - 1; ++b) {
+            const double gain = static_cast<double>(g[b]) - base;
+            if (g[b] >= 0.f && gain > minGain && (gain > best.gain || best.feature < 0))
+              best = {gain, f, b};
           }
         }
         return best;
@@ -187,16 +201,15 @@ class TreeBuilder {
   // Returns false if not even the root can be split.
   bool build(const std::vector<int>& active, WeakTree& tree, std::vector<int>& leafOf) {
     tree = {};
-    splitBin_.clear();
     if (!grow(active, 0, tree, true)) return false;
-    // Assign every sample (trimmed ones too) to its leaf through the bins;
-    // the thresholds were chosen so this equals "value < threshold".
+    // Every sample (trimmed ones too) goes to its leaf by "value < threshold"
+    // on the float values, as the detector decides.
     leafOf.assign(samples_.size(), 0);
     for (int i = 0; i < samples_.size(); ++i) {
       int node = 0;
       while (true) {
         const TreeNode& n = tree.nodes[node];
-        int next = m_.row(n.feature)[i] <= splitBin_[node] ? n.left : n.right;
+        int next = samples_.value(features_[n.feature], i) < n.threshold ? n.left : n.right;
         if (next <= 0) {
           leafOf[i] = -next;
           break;
@@ -225,11 +238,10 @@ class TreeBuilder {
       return -static_cast<int>(tree.leaves.size() - 1);
     }
     const int self = static_cast<int>(tree.nodes.size());
-    tree.nodes.push_back({0, 0, s.feature, threshold(s)});
-    splitBin_.push_back(s.bin);
+    const float t = p_.exactThresholds ? exactThreshold(s.feature, idx) : binThreshold(s);
+    tree.nodes.push_back({0, 0, s.feature, t});
     std::vector<int> left, right;
-    const std::uint8_t* row = m_.row(s.feature);
-    for (int i : idx) (row[i] <= s.bin ? left : right).push_back(i);
+    for (int i : idx) (samples_.value(features_[s.feature], i) < t ? left : right).push_back(i);
     int l = grow(left, depth + 1, tree, false);
     int r = grow(right, depth + 1, tree, false);
     tree.nodes[self].left = l;
@@ -239,7 +251,7 @@ class TreeBuilder {
 
   // A float threshold with every sample of bin <= s.bin strictly below it and
   // every other sample at or above it, midway between the two groups.
-  float threshold(const Split& s) const {
+  float binThreshold(const Split& s) const {
     const std::uint8_t* row = m_.row(s.feature);
     float maxLeft = -std::numeric_limits<float>::infinity();
     float minRight = std::numeric_limits<float>::infinity();
@@ -250,6 +262,41 @@ class TreeBuilder {
       else
         minRight = std::min(minRight, v);
     }
+    return midway(maxLeft, minRight);
+  }
+
+  // The best threshold of feature f over its exact sorted values on `idx`
+  // (the same criterion as findSplit, in double). The bins' splits are among
+  // the candidates, so this is never worse than the bin the search picked.
+  float exactThreshold(int f, const std::vector<int>& idx) const {
+    std::vector<std::pair<float, int>> v;
+    v.reserve(idx.size());
+    double S = 0, W = 0;
+    for (int i : idx) {
+      v.emplace_back(samples_.value(features_[f], i), i);
+      S += wz_[i];
+      W += w_[i];
+    }
+    std::sort(v.begin(), v.end());
+    double sl = 0, wl = 0, best = -1;
+    std::size_t bestK = 0;
+    for (std::size_t k = 0; k + 1 < v.size(); ++k) {
+      sl += wz_[v[k].second];
+      wl += w_[v[k].second];
+      if (v[k].first == v[k + 1].first) continue;
+      const double wr = W - wl;
+      if (wl <= 0 || wr <= W * 1e-12) continue;
+      const double sr = S - sl;
+      const double gain = sl * sl / wl + sr * sr / wr;
+      if (gain > best) {
+        best = gain;
+        bestK = k;
+      }
+    }
+    return midway(v[bestK].first, v[bestK + 1].first);
+  }
+
+  static float midway(float maxLeft, float minRight) {
     float t = 0.5f * (maxLeft + minRight);
     if (!(t > maxLeft) || !(t <= minRight)) t = minRight;
     return t;
@@ -261,7 +308,6 @@ class TreeBuilder {
   const StageParams& p_;
   const std::vector<double>& wz_;
   const std::vector<double>& w_;
-  std::vector<int> splitBin_;
 };
 
 std::vector<int> trimmed(const std::vector<double>& w, double rate) {
@@ -286,9 +332,10 @@ std::vector<int> trimmed(const std::vector<double>& w, double rate) {
 
 }  // namespace
 
-FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<CompiledFeature>& features,
-                             std::size_t bufferBytes)
-    : numFeatures_(static_cast<int>(features.size())), numSamples_(samples.size()) {
+void FeatureMatrix::compute(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                            std::size_t bufferBytes) {
+  numFeatures_ = static_cast<int>(features.size());
+  numSamples_ = samples.size();
   const std::size_t need = static_cast<std::size_t>(numFeatures_) * numSamples_;
   if (need > bufferBytes)
     throw LimitError(
@@ -296,7 +343,11 @@ FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<Compile
         std::to_string(numFeatures_) + " features x " + std::to_string(numSamples_) +
         " samples, one byte each) but the buffers allow " + std::to_string(bufferBytes >> 20) +
         " MB: raise -precalcValBufSize/-precalcIdxBufSize or lower -numPos/-numNeg");
-  bins_.resize(need);
+  if (need > capacity_) {
+    bins_.reset();                        // release first: never two matrices at the peak
+    bins_.reset(new std::uint8_t[need]);  // not value-initialised: every byte is written below
+    capacity_ = need;
+  }
   // Integral tables transposed to cell-major (cell c of every sample
   // contiguous), so one feature's values over all samples are a few streaming,
   // vectorisable passes instead of scattered reads per sample. The arithmetic
@@ -319,6 +370,7 @@ FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<Compile
   tbb::parallel_for(
       tbb::blocked_range<int>(0, numFeatures_, 32), [&](const tbb::blocked_range<int>& r) {
         std::vector<float> vals(N);
+        std::vector<std::uint16_t> fine(N);
         for (int f = r.begin(); f != r.end(); ++f) {
           const CompiledFeature& cf = features[f];
           const int* base = cf.tilted ? tiltT.data() : sumT.data();
@@ -342,7 +394,7 @@ FeatureMatrix::FeatureMatrix(const SampleSet& samples, const std::vector<Compile
               v[i] = x * norm[i];
             }
           }
-          quantise(v, N, &bins_[static_cast<std::size_t>(f) * N]);
+          quantise(v, N, bins_.get() + static_cast<std::size_t>(f) * N, fine.data());
         }
       });
 }
@@ -367,12 +419,19 @@ double stageScore(const Stage& stage, const std::vector<CompiledFeature>& featur
 
 Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
                  const StageParams& params, StageTrace* trace,
-                 const std::function<void(const StageProgress&)>& progress) {
+                 const std::function<void(const StageProgress&)>& progress,
+                 FeatureMatrix* workspace) {
   const int n = samples.size();
   const int numPos = samples.countLabel(1), numNeg = n - numPos;
   if (numPos == 0 || numNeg == 0)
     throw std::invalid_argument("trainStage: needs both positive and negative samples");
-  FeatureMatrix matrix(samples, features, params.bufferBytes);
+  const auto tPre = std::chrono::steady_clock::now();
+  FeatureMatrix local;
+  FeatureMatrix& matrix = workspace ? *workspace : local;
+  matrix.compute(samples, features, params.bufferBytes);
+  if (trace)
+    trace->precalcSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tPre).count();
 
   std::vector<double> y(n), w(n, 1.0 / n), wz(n), F(n, 0.0);
   for (int i = 0; i < n; ++i) y[i] = samples.label(i);
@@ -401,6 +460,14 @@ Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& f
     if (active.empty()) break;
     WeakTree tree;
     if (!builder.build(active, tree, leafOf)) break;  // nothing separates the samples any more
+    if (trace) {
+      double err = 0, tot = 0;
+      for (int i = 0; i < n; ++i) {
+        tot += w[i];
+        if ((tree.leaves[leafOf[i]] > 0) != (y[i] > 0)) err += w[i];
+      }
+      trace->weightedError.push_back(tot > 0 ? err / tot : 0);
+    }
 
     if (params.boost == BoostType::Discrete) {
       double err = 0, tot = 0;

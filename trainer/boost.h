@@ -19,17 +19,22 @@
 //                                    min_sample_count)
 //   bufferBytes     size    2 GiB    the quantised feature matrix (features x samples
 //                                    bytes) must fit (-precalcValBufSize + -precalcIdxBufSize)
+//   exactThresholds bool    true     after the 256-bin search picks a node's feature,
+//                                    search that feature's exact sorted values for the
+//                                    best threshold (false: the bin boundary as chosen)
 //
 // Speed: every feature's values on the current samples are computed once per
 // stage and quantised to 256 equal-frequency bins (one byte per value); a
 // split search is then a 256-bin weighted histogram per feature, run in
-// parallel over features with TBB. The chosen split's threshold is recovered
-// from the exact float values, so the partition of the training samples is the
-// same one the detector computes.
+// parallel over features with TBB. The chosen feature's threshold is then
+// searched exactly over its sorted float values (exactThresholds), so the
+// partition of the training samples is the one the detector computes and no
+// accuracy is lost to the bins on the feature that was picked.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -69,6 +74,7 @@ struct StageParams {
   int maxDepth = 1;
   int maxWeakCount = 100;
   int minSplitSamples = 10;
+  bool exactThresholds = true;
   std::size_t bufferBytes = std::size_t{2048} << 20;
 };
 
@@ -77,6 +83,9 @@ struct StageTrace {
   std::vector<double> hitRate, falseAlarm;  // at the stage threshold
   std::vector<double> trainingError;        // fraction misclassified by sign(F)
   std::vector<double> exponentialLoss;      // mean exp(-y F)
+  std::vector<double> weightedError;        // of each weak classifier alone: weighted
+                                            // fraction on the wrong side of its leaves
+  double precalcSeconds = 0;                // computing + quantising the feature matrix
 };
 
 struct StageProgress {
@@ -84,24 +93,37 @@ struct StageProgress {
   double hitRate = 0, falseAlarm = 0;
 };
 
-// Quantised values of every feature on every sample (feature-major).
+// Quantised values of every feature on every sample (feature-major). One
+// object can be recomputed stage after stage: its buffer is kept (not zeroed,
+// not given back to the system), so later stages pay no allocation and no page
+// faults for the ~half a gigabyte of the paper's configuration.
 class FeatureMatrix {
  public:
+  FeatureMatrix() = default;
   FeatureMatrix(const SampleSet& samples, const std::vector<CompiledFeature>& features,
-                std::size_t bufferBytes);
+                std::size_t bufferBytes) {
+    compute(samples, features, bufferBytes);
+  }
+  void compute(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+               std::size_t bufferBytes);
   int features() const { return numFeatures_; }
   int samples() const { return numSamples_; }
-  const std::uint8_t* row(int f) const { return &bins_[static_cast<std::size_t>(f) * numSamples_]; }
+  const std::uint8_t* row(int f) const {
+    return bins_.get() + static_cast<std::size_t>(f) * numSamples_;
+  }
 
  private:
-  int numFeatures_, numSamples_;
-  std::vector<std::uint8_t> bins_;
+  int numFeatures_ = 0, numSamples_ = 0;
+  std::unique_ptr<std::uint8_t[]> bins_;
+  std::size_t capacity_ = 0;
 };
 
-// Trains one stage on `samples` (labels +1/-1).
+// Trains one stage on `samples` (labels +1/-1). `workspace`, if given, holds
+// the feature matrix (reused across calls); otherwise a temporary one is made.
 Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
                  const StageParams& params, StageTrace* trace = nullptr,
-                 const std::function<void(const StageProgress&)>& progress = {});
+                 const std::function<void(const StageProgress&)>& progress = {},
+                 FeatureMatrix* workspace = nullptr);
 
 // The stage's sum of leaf values for sample i (double, as the detector sums).
 double stageScore(const Stage& stage, const std::vector<CompiledFeature>& features,

@@ -70,6 +70,7 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
 
   TrainResult result;
   result.stages = std::move(done);
+  FeatureMatrix workspace;  // one buffer for every stage's feature matrix
   const double requiredLeafFar =
       std::pow(params.stage.maxFalseAlarm, options.numStages) / params.stage.maxDepth;
   const int first = static_cast<int>(result.stages.size());
@@ -149,10 +150,14 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     for (const cv::Mat& w : neg.windows) samples.add(w, -1);
     const auto t1 = std::chrono::steady_clock::now();
     StageTrace trace;
-    Stage stage = trainStage(samples, compiled, params.stage, &trace, [&](const StageProgress& p) {
-      if (cb.weak) cb.weak(s, p);
-    });
+    Stage stage = trainStage(
+        samples, compiled, params.stage, &trace,
+        [&](const StageProgress& p) {
+          if (cb.weak) cb.weak(s, p);
+        },
+        &workspace);
     rep.boostSeconds = secondsSince(t1);
+    rep.precalcSeconds = trace.precalcSeconds;
     rep.weakCount = static_cast<int>(stage.weak.size());
     rep.hitRate = trace.hitRate.back();
     rep.falseAlarm = trace.falseAlarm.back();
@@ -161,8 +166,9 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     result.reports.push_back(rep);
     log("stage " + std::to_string(s) + ": " + std::to_string(rep.weakCount) +
         " weak classifiers, HR " + fmt(rep.hitRate) + ", FA " + fmt(rep.falseAlarm) + ", " +
-        fmt(rep.seconds) + " s (mining " + fmt(rep.miningSeconds) + " s, boosting " +
-        fmt(rep.boostSeconds) + " s)");
+        fmt(rep.seconds) + " s (mining " + fmt(rep.miningSeconds) + " s, precalc " +
+        fmt(rep.precalcSeconds) + " s, boosting " + fmt(rep.boostSeconds - rep.precalcSeconds) +
+        " s)");
     if (cb.stageDone) cb.stageDone(rep, result.stages);
   }
   result.reason = StopReason::Completed;

@@ -42,6 +42,7 @@ struct StageReport {
   int negatives = 0;
   std::uint64_t negWindowsScanned = 0, negWindowsAccepted = 0;
   double miningSeconds = 0, boostSeconds = 0, seconds = 0;
+  double precalcSeconds = 0;  // part of boostSeconds: the stage's feature matrix
 };
 
 struct TrainCallbacks {
