@@ -1,10 +1,23 @@
 // bench_train: the trainer on the paper's configuration (Table 2 "Full":
 // mode ALL, maxFalseAlarmRate 0.5, 17 stages, minHitRate 0.995, 1000
 // positives, 1000 negatives, 24x24, GAB stumps). Reports wall time, peak RSS
-// (getrusage) and the time per stage (negative mining vs boosting, which
-// includes the feature precalculation).
+// (VmHWM) and per stage the weak classifiers and the time split into negative
+// mining, feature precalculation and boosting, plus two figures comparable
+// with opencv_traincascade's (17 s to precalculate 261,600 ALL features of
+// 1,500 windows; 6 s per weak classifier; 3.1 GB peak):
+//   - precalc: the feature matrix of 1,500 windows x 261,600 features, timed
+//     against a baseline in the same run: the same values by the detector's
+//     per-window CompiledFeature::eval, one thread, on a slice of the features
+//     (extrapolated);
+//   - seconds per weak classifier: boosting time without precalc / weak count.
 //
-//   bench_train [--dataset DIR] [--stages N] [--threads N] [--backgrounds N]
+//   bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N]
+//               [--backgrounds N] [--out DIR] [--compare-thresholds]
+//
+// --out DIR writes DIR/cascade.xml (for `projmark eval`); --bg takes the
+// background list from another dataset; --compare-thresholds trains stage 0
+// twice on the same samples, with thresholds refined exactly and with the
+// 256-bin boundaries, and prints the training error per weak classifier.
 //
 // Data: drawn markers (trainer/drawn_markers.h) by default; --dataset takes a
 // `projmark generate` directory (DIR/train/positives.vec or DIR/positives.vec,
@@ -12,13 +25,17 @@
 // trains (the false alarm target still derives from 17), for a brief run.
 #include <sys/resource.h>
 #include <tbb/global_control.h>
+#include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/objdetect.hpp>
@@ -33,10 +50,71 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Peak resident set (VmHWM of /proc/self/status), MiB.
 double peakRssMiB() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
+  return u.ru_maxrss / 1024.0;  // KiB on Linux
+}
+
+double clockSeconds(clockid_t id) {
+  timespec t{};
+  clock_gettime(id, &t);
+  return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The precalc figure: 1,500 windows (1,000 positives + 500 background crops)
+// x every ALL feature of 24x24, as a stage computes it, against the per-window
+// evaluation of a slice of the features on one thread.
+void benchPrecalc(const std::vector<cv::Mat>& pos, const std::vector<cv::Mat>& bgs) {
+  const cv::Size win(24, 24);
+  SampleSet set(win);
+  for (int i = 0; i < 1000 && i < static_cast<int>(pos.size()); ++i) set.add(pos[i], 1);
+  for (int k = 0; set.size() < 1500 && !bgs.empty(); ++k) {
+    const cv::Mat& b = bgs[k % bgs.size()];
+    if (b.cols < 24 || b.rows < 24) continue;
+    const int x = (k * 7919) % (b.cols - 23), y = (k * 104729) % (b.rows - 23);
+    set.add(b(cv::Rect(x, y, 24, 24)).clone(), -1);
+  }
+  std::vector<CompiledFeature> compiled;
+  for (const HaarFeature& f : enumerateHaarFeatures(win, HaarMode::All))
+    compiled.push_back(compileFeature(f, 25));
+  FeatureMatrix m;
+  m.compute(set, compiled, std::size_t{1} << 31);  // first call allocates
+  // Wall time and CPU time (all threads): on a shared machine the CPU time
+  // divided by the cores is what a quiet machine's wall time would be.
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = clockSeconds(CLOCK_PROCESS_CPUTIME_ID);
+  m.compute(set, compiled, std::size_t{1} << 31);
+  const double ours = since(t0);
+  const double oursCpu = clockSeconds(CLOCK_PROCESS_CPUTIME_ID) - c0;
+  const int slice = 8192;
+  std::vector<float> v(set.size());
+  const double c1 = clockSeconds(CLOCK_THREAD_CPUTIME_ID);
+  double sink = 0;
+  for (int f = 0; f < slice; ++f) {
+    for (int i = 0; i < set.size(); ++i) v[i] = set.value(compiled[f], i);
+    sink += v[f % v.size()];
+  }
+  const double naive =
+      (clockSeconds(CLOCK_THREAD_CPUTIME_ID) - c1) * static_cast<double>(compiled.size()) / slice;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  std::printf(
+      "precalc: %d windows x %zu features: wall %.3f s, CPU %.3f s (%.2f CPU-ns per value, "
+      "values + quantisation); baseline in the same run, per-window eval on 1 thread, values "
+      "only: CPU %.3f s -> %.2fx less CPU; vs the reference 17 s: %.1fx by wall, %.1fx by "
+      "CPU / %u cores (checksum %g)\n",
+      set.size(), compiled.size(), ours, oursCpu,
+      oursCpu * 1e9 / (double(set.size()) * compiled.size()), naive, naive / oursCpu, 17.0 / ours,
+      17.0 / (oursCpu / cores), cores, sink);
 }
 
 fs::path pick(const fs::path& dir, const char* a, const char* b) {
@@ -56,6 +134,8 @@ double cpuSeconds() {
 
 int main(int argc, char** argv) {
   std::string dataset;
+  std::string bgList, outDir;
+  bool compareThresholds = false;
   int stages = -1, threads = 0, numBackgrounds = 40;
   for (int i = 1; i < argc; ++i) {
     auto next = [&](const char* name) {
@@ -73,10 +153,16 @@ int main(int argc, char** argv) {
       threads = std::stoi(next("--threads"));
     else if (!std::strcmp(argv[i], "--backgrounds"))
       numBackgrounds = std::stoi(next("--backgrounds"));
+    else if (!std::strcmp(argv[i], "--bg"))
+      bgList = next("--bg");
+    else if (!std::strcmp(argv[i], "--out"))
+      outDir = next("--out");
+    else if (!std::strcmp(argv[i], "--compare-thresholds"))
+      compareThresholds = true;
     else {
-      std::fprintf(
-          stderr,
-          "usage: bench_train [--dataset DIR] [--stages N] [--threads N] [--backgrounds N]\n");
+      std::fprintf(stderr,
+                   "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
+                   "[--backgrounds N] [--out DIR] [--compare-thresholds]\n");
       return 2;
     }
   }
@@ -98,7 +184,9 @@ int main(int argc, char** argv) {
   std::vector<cv::Mat> pos, bgs;
   if (!dataset.empty()) {
     pos = readVecFile(pick(dataset, "train/positives.vec", "positives.vec"), 24, 24);
-    for (const auto& f : readBackgroundList(pick(dataset, "train/bg.txt", "bg.txt")))
+    const fs::path list =
+        bgList.empty() ? pick(dataset, "train/bg.txt", "bg.txt") : fs::path(bgList);
+    for (const auto& f : readBackgroundList(list))
       bgs.push_back(cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
   } else {
     for (int i = 0; i < 1100; ++i) pos.push_back(drawPositive(DrawnShape::Square, {24, 24}, 1, i));
@@ -111,14 +199,67 @@ int main(int argc, char** argv) {
               dataset.empty() ? "drawn squares" : dataset.c_str(), pos.size(), bgs.size(),
               loadSeconds);
 
-  TrainCallbacks cb;
-  cb.stageDone = [](const StageReport& r, const std::vector<Stage>&) {
+  if (compareThresholds) {
+    // Stage 0's samples: the first 1000 positives, 1000 background crops.
+    SampleSet set(p.window);
+    for (int i = 0; i < 1000 && i < static_cast<int>(pos.size()); ++i) set.add(pos[i], 1);
+    for (int k = 0; set.size() < 2000; ++k) {
+      const cv::Mat& b = bgs[k % bgs.size()];
+      const int x = (k * 7919) % (b.cols - 23), y = (k * 104729) % (b.rows - 23);
+      set.add(b(cv::Rect(x, y, 24, 24)).clone(), -1);
+    }
+    std::vector<CompiledFeature> compiled;
+    for (const HaarFeature& f : enumerateHaarFeatures(p.window, p.mode))
+      compiled.push_back(compileFeature(f, 25));
+    StageParams sp = p.stage;
+    sp.maxFalseAlarm = -1;  // a fixed number of weak classifiers for both
+    sp.maxWeakCount = 20;
+    StageTrace exact, binned;
+    FeatureMatrix m;
+    trainStage(set, compiled, sp, &exact, {}, &m);
+    sp.exactThresholds = false;
+    trainStage(set, compiled, sp, &binned, {}, &m);
     std::printf(
-        "stage %2d: %3d weak, HR %.4f FA %.4f, acceptance %.3g, %.2f s (mining %.2f, boosting "
-        "%.2f), "
-        "peak RSS %.0f MiB, process CPU %.1f s\n",
+        "thresholds (stage 0 samples, GAB stumps): weak | weighted error exact / binned | "
+        "training error of the stage exact / binned\n");
+    for (std::size_t k = 0; k < exact.weightedError.size() && k < binned.weightedError.size(); ++k)
+      std::printf("  %2zu | %.5f / %.5f | %.4f / %.4f\n", k + 1, exact.weightedError[k],
+                  binned.weightedError[k], exact.trainingError[k], binned.trainingError[k]);
+  }
+  benchPrecalc(pos, bgs);
+  std::printf("peak RSS after the precalc figure: %.0f MiB\n", peakRssMiB());
+
+  TrainCallbacks cb;
+  double boostNoPrecalc = 0, precalcTotal = 0, lastCpu = cpuSeconds();
+  int weakTotal = 0;
+  // CPU and wall time between consecutive weak classifiers of a stage: one
+  // boosting round (split search over all features + weight update) alone.
+  double weakCpu = 0, weakWall = 0, prevCpu = 0;
+  int weakRounds = 0;
+  auto prevWall = std::chrono::steady_clock::now();
+  cb.weak = [&](int, const StageProgress& pr) {
+    const double c = cpuSeconds();
+    const auto w = std::chrono::steady_clock::now();
+    if (pr.weakCount > 1) {
+      weakCpu += c - prevCpu;
+      weakWall += std::chrono::duration<double>(w - prevWall).count();
+      ++weakRounds;
+    }
+    prevCpu = c;
+    prevWall = w;
+  };
+  cb.stageDone = [&](const StageReport& r, const std::vector<Stage>&) {
+    const double boost = r.boostSeconds - r.precalcSeconds;
+    boostNoPrecalc += boost;
+    precalcTotal += r.precalcSeconds;
+    weakTotal += r.weakCount;
+    std::printf(
+        "stage %2d: %3d weak, HR %.4f FA %.4f, acceptance %.3g, %.2f s (mining %.2f, precalc "
+        "%.2f, boosting %.2f = %.3f s/weak), CPU %.1f s, peak RSS %.0f MiB\n",
         r.index, r.weakCount, r.hitRate, r.falseAlarm, r.acceptanceRatio, r.seconds,
-        r.miningSeconds, r.boostSeconds, peakRssMiB(), cpuSeconds());
+        r.miningSeconds, r.precalcSeconds, boost, r.weakCount ? boost / r.weakCount : 0.0,
+        cpuSeconds() - lastCpu, peakRssMiB());
+    lastCpu = cpuSeconds();
     std::fflush(stdout);
   };
   const auto t1 = std::chrono::steady_clock::now();
@@ -132,6 +273,27 @@ int main(int argc, char** argv) {
   std::printf(
       "wall %.2f s training, %.2f s per weak classifier overall, peak RSS %.0f MiB, CPU %.1f s\n",
       trainSeconds, weak ? trainSeconds / weak : 0.0, peakRssMiB(), cpuSeconds());
+  if (weakTotal > 0)
+    std::printf(
+        "vs opencv_traincascade's reference (6 s per weak classifier, 3.1 GB): %.3f s per weak "
+        "classifier in boosting = %.1fx faster; precalc %.2f s per stage of %d+%d windows; peak "
+        "%.0f MiB = %.2f of 3.1 GB\n",
+        boostNoPrecalc / weakTotal, 6.0 / (boostNoPrecalc / weakTotal),
+        precalcTotal / r.reports.size(), p.projmark.numPos, p.projmark.numNeg, peakRssMiB(),
+        peakRssMiB() / (3.1 * 1024));
+  if (weakRounds > 0) {
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    std::printf(
+        "one boosting round (2nd and later weak classifiers of a stage, %d rounds): wall %.3f s, "
+        "CPU %.3f s; vs the reference 6 s: %.1fx by wall, %.1fx by CPU / %u cores\n",
+        weakRounds, weakWall / weakRounds, weakCpu / weakRounds, 6.0 / (weakWall / weakRounds),
+        6.0 / (weakCpu / weakRounds / cores), cores);
+  }
+  if (!outDir.empty() && !r.stages.empty()) {
+    fs::create_directories(outDir);
+    writeCascade(fs::path(outDir) / "cascade.xml", {p, r.stages});
+    std::printf("wrote %s\n", (fs::path(outDir) / "cascade.xml").c_str());
+  }
 
   if (dataset.empty() && !r.stages.empty()) {
     // Recall / precision on unseen drawn scenes through cv::CascadeClassifier.

@@ -3,7 +3,10 @@
 #include <opencv2/core/persistence.hpp>
 
 #include <cmath>
+#include <iomanip>
+#include <locale>
 #include <set>
+#include <sstream>
 #include <unordered_map>
 
 #include "core/atomic_file.h"
@@ -140,6 +143,68 @@ std::string cascadeXml(const Cascade& c) {
   return fs.releaseAndGetString();
 }
 
+namespace {
+
+// Shortest decimal that reads back as the same float.
+std::string exactFloat(float v) {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
+  o << std::setprecision(9) << v;
+  return o.str();
+}
+
+// One node of the old format's tree: a child is either another node of the
+// same tree (left_node/right_node, its index in the list) or a leaf value.
+void writeHaarChild(std::ostringstream& o, const char* side, int child, const WeakTree& t,
+                    const std::string& pad) {
+  if (child > 0)
+    o << pad << "<" << side << "_node>" << child << "</" << side << "_node>\n";
+  else
+    o << pad << "<" << side << "_val>" << exactFloat(t.leaves.at(-child)) << "</" << side
+      << "_val>\n";
+}
+
+}  // namespace
+
+std::string haarCascadeXml(const Cascade& c) {
+  const auto all = enumerateHaarFeatures(c.params.window, c.params.mode);
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
+    << "<!-- projmark train -baseFormatSave: the opencv_haartraining format -->\n"
+    << "<cascade type_id=\"opencv-haar-classifier\">\n"
+    << "  <size>" << c.params.window.width << " " << c.params.window.height << "</size>\n"
+    << "  <stages>\n";
+  for (std::size_t s = 0; s < c.stages.size(); ++s) {
+    const Stage& st = c.stages[s];
+    o << "    <_>\n      <!-- stage " << s << " -->\n      <trees>\n";
+    for (std::size_t k = 0; k < st.weak.size(); ++k) {
+      const WeakTree& t = st.weak[k];
+      o << "        <_>\n          <!-- tree " << k << " -->\n";
+      for (const TreeNode& n : t.nodes) {
+        const HaarFeature& h = all.at(n.feature);
+        o << "          <_>\n            <feature>\n              <rects>\n";
+        for (int r = 0; r < h.count; ++r) {
+          const HaarRect& hr = h.rects[r];
+          o << "                <_>" << hr.x << " " << hr.y << " " << hr.w << " " << hr.h << " "
+            << exactFloat(hr.weight) << "</_>\n";
+        }
+        o << "              </rects>\n              <tilted>" << (h.tilted ? 1 : 0)
+          << "</tilted>\n            </feature>\n"
+          << "            <threshold>" << exactFloat(n.threshold) << "</threshold>\n";
+        writeHaarChild(o, "left", n.left, t, "            ");
+        writeHaarChild(o, "right", n.right, t, "            ");
+        o << "          </_>\n";
+      }
+      o << "        </_>\n";
+    }
+    o << "      </trees>\n      <stage_threshold>" << exactFloat(st.threshold)
+      << "</stage_threshold>\n      <parent>" << static_cast<int>(s) - 1
+      << "</parent>\n      <next>-1</next>\n    </_>\n";
+  }
+  o << "  </stages>\n</cascade>\n</opencv_storage>\n";
+  return o.str();
+}
+
 std::string paramsXml(const CascadeParams& p) {
   cv::FileStorage fs = openForWriting();
   fs << "params"
@@ -167,8 +232,8 @@ std::string stageXml(const Stage& s, int index) {
   return fs.releaseAndGetString();
 }
 
-void writeCascade(const std::filesystem::path& file, const Cascade& c) {
-  writeFileAtomic(file, cascadeXml(c));
+void writeCascade(const std::filesystem::path& file, const Cascade& c, CascadeFormat format) {
+  writeFileAtomic(file, format == CascadeFormat::Haar ? haarCascadeXml(c) : cascadeXml(c));
 }
 void writeParams(const std::filesystem::path& file, const CascadeParams& p) {
   writeFileAtomic(file, paramsXml(p));

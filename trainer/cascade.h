@@ -9,6 +9,13 @@
 //                leafValues), features (rects "x y w h weight", tilted). Only
 //                the features the stages use are written, renumbered.
 //                Loadable by cv::CascadeClassifier(file) and ::read(FileNode).
+//   cascade.xml with -baseFormatSave: the old opencv_haartraining format,
+//                <NAME type_id="opencv-haar-classifier"> with size, stages
+//                (trees of nodes: feature rects/tilted, threshold,
+//                left_val|left_node, right_val|right_node; stage_threshold,
+//                parent, next). cv::CascadeClassifier(file) loads it (it
+//                converts it on load); CascadeClassifier::read(FileNode)
+//                does not.
 //   params.xml   opencv_storage/params as traincascade writes it, plus a
 //                "projmark" node with our own options (OpenCV ignores it).
 //   stageN.xml   opencv_storage/stageN: one finished stage, feature indices
@@ -73,11 +80,15 @@ class CascadeEvaluator {
   std::vector<float> stageThreshold_;
 };
 
+enum class CascadeFormat { Current, Haar };
+
 std::string cascadeXml(const Cascade& cascade);
+std::string haarCascadeXml(const Cascade& cascade);  // the old format
 std::string paramsXml(const CascadeParams& params);
 std::string stageXml(const Stage& stage, int index);
 
-void writeCascade(const std::filesystem::path& file, const Cascade& cascade);
+void writeCascade(const std::filesystem::path& file, const Cascade& cascade,
+                  CascadeFormat format = CascadeFormat::Current);
 void writeParams(const std::filesystem::path& file, const CascadeParams& params);
 void writeStage(const std::filesystem::path& file, const Stage& stage, int index);
 

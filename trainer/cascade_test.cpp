@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <tuple>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -93,6 +95,64 @@ TEST(Cascade, XmlLoadsInOpenCvAndDecidesLikeOurEvaluator) {
   EXPECT_EQ(agree, static_cast<int>(probe.size()));
   EXPECT_GT(accepted, 100);                             // most positives pass
   EXPECT_LT(accepted, static_cast<int>(probe.size()));  // not everything does
+}
+
+// -baseFormatSave: the old opencv_haartraining format. Both files load in
+// cv::CascadeClassifier and give the same detections on a scene neither saw;
+// the second cascade has depth-2 trees (left_node/right_node in the old
+// format) and tilted features.
+TEST(Cascade, OldHaarFormatLoadsAndDetectsLikeTheCurrentFormat) {
+  const TrainResult& r = smallCascade();
+  ASSERT_EQ(r.stages.size(), 3u) << r.message;
+  std::vector<Cascade> cascades{{smallParams({16, 16}, HaarMode::All), r.stages}};
+  {
+    // A depth-2 stage on the same data, added after the stump stages.
+    CascadeParams p = smallParams({16, 16}, HaarMode::All);
+    p.stage.maxDepth = 2;
+    p.stage.maxWeakCount = 4;
+    SampleSet set({16, 16});
+    for (const cv::Mat& m : testing::drawnPositives(DrawnShape::Square, {16, 16}, 150, 5))
+      set.add(m, 1);
+    for (const cv::Mat& n : testing::randomCrops(smallSet().backgrounds, {16, 16}, 300, 6))
+      set.add(n, -1);
+    std::vector<CompiledFeature> compiled;
+    for (const HaarFeature& f : enumerateHaarFeatures({16, 16}, HaarMode::All))
+      compiled.push_back(compileFeature(f, 17));
+    Cascade deep{p, r.stages};
+    deep.stages.push_back(trainStage(set, compiled, p.stage));
+    bool internalChild = false;
+    for (const WeakTree& t : deep.stages.back().weak)
+      for (const TreeNode& n : t.nodes) internalChild |= n.left > 0 || n.right > 0;
+    ASSERT_TRUE(internalChild) << "expected depth-2 trees";
+    cascades.push_back(deep);
+  }
+  auto dir = outDir("haar_format");
+  DrawnScene scene = drawScene(DrawnShape::Square, {320, 240}, 6, 12, 40, 3, 77);
+  for (std::size_t k = 0; k < cascades.size(); ++k) {
+    const auto cur = dir / ("current" + std::to_string(k) + ".xml");
+    const auto old = dir / ("haar" + std::to_string(k) + ".xml");
+    writeCascade(cur, cascades[k]);
+    writeCascade(old, cascades[k], CascadeFormat::Haar);
+    ASSERT_NE(haarCascadeXml(cascades[k]).find("type_id=\"opencv-haar-classifier\""),
+              std::string::npos);
+    cv::CascadeClassifier a(cur.string()), b(old.string());
+    ASSERT_FALSE(a.empty());
+    ASSERT_FALSE(b.empty()) << old;
+    EXPECT_EQ(b.getOriginalWindowSize(), cv::Size(16, 16));
+    for (int neighbours : {0, 3}) {
+      std::vector<cv::Rect> fa, fb;
+      a.detectMultiScale(scene.image, fa, 1.1, neighbours, 0, {16, 16});
+      b.detectMultiScale(scene.image, fb, 1.1, neighbours, 0, {16, 16});
+      // detectMultiScale runs in parallel: its order is not defined.
+      auto key = [](const cv::Rect& q) { return std::tuple(q.y, q.x, q.width, q.height); };
+      auto byKey = [&](const cv::Rect& l, const cv::Rect& r) { return key(l) < key(r); };
+      std::sort(fa.begin(), fa.end(), byKey);
+      std::sort(fb.begin(), fb.end(), byKey);
+      EXPECT_FALSE(fa.empty());
+      EXPECT_TRUE(fa == fb) << "cascade " << k << ", minNeighbors " << neighbours << ": "
+                            << fa.size() << " vs " << fb.size() << " detections";
+    }
+  }
 }
 
 TEST(Cascade, StagesMeetTheirHitRateAndFalseAlarmsFall) {

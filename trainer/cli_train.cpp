@@ -40,7 +40,7 @@ std::vector<FlagSpec> trainFlags() {
       {"-precalcIdxBufSize", FlagType::Double, "1024",
        "MB, added to the value buffer (we store one byte per value)", 0, 1e7},
       {"-baseFormatSave", FlagType::Switch, "",
-       "accepted for compatibility; the current format is always written"},
+       "write cascade.xml in the old opencv_haartraining format (type_id opencv-haar-classifier)"},
       {"-numThreads", FlagType::Int, "0", "worker threads (0 = all cores)", 0, 4096},
       {"-acceptanceRatioBreakValue", FlagType::Double, "-1",
        "stop when the negative acceptance ratio falls below this (-1 = never)", -1, 1},
@@ -104,8 +104,8 @@ int trainCommand(int argc, char** argv) {
       trainFlags());
   if (auto code = flags.parse(argc, argv)) return *code;
   const bool quiet = flags.on("--quiet");
-  if (flags.on("-baseFormatSave") && !quiet)
-    std::cerr << "note: -baseFormatSave ignored: cascade.xml is written in the current format\n";
+  const trainer::CascadeFormat format =
+      flags.on("-baseFormatSave") ? trainer::CascadeFormat::Haar : trainer::CascadeFormat::Current;
 
   std::filesystem::path vecPath = flags.text("-vec"), bgPath = flags.text("-bg");
   if (flags.given("--dataset")) {
@@ -205,7 +205,7 @@ int trainCommand(int argc, char** argv) {
   cb.stageDone = [&](const trainer::StageReport& rep, const std::vector<trainer::Stage>& stages) {
     trainer::writeStage(dir / ("stage" + std::to_string(rep.index) + ".xml"), stages.back(),
                         rep.index);
-    trainer::writeCascade(dir / "cascade.xml", {p, stages});
+    trainer::writeCascade(dir / "cascade.xml", {p, stages}, format);
   };
   const auto t0 = std::chrono::steady_clock::now();
   trainer::TrainResult r =
@@ -214,7 +214,7 @@ int trainCommand(int argc, char** argv) {
     std::cerr << "error: no stage trained: " << r.message << "\n";
     return kExitFailure;
   }
-  trainer::writeCascade(dir / "cascade.xml", {p, r.stages});
+  trainer::writeCascade(dir / "cascade.xml", {p, r.stages}, format);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cerr << (r.reason == trainer::StopReason::Completed ? "" : "stopped early: ") << r.message
             << "\n";
