@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "core/limits.h"
 
 namespace projmark::fuzz {
 
@@ -62,3 +63,17 @@ std::filesystem::path scratchFile(std::string_view name, std::string_view bytes)
 }
 
 }  // namespace projmark::fuzz
+
+// libFuzzer calls this once before the first input (the replay tests never
+// do, so they parse at the production limits). Under ASan a 1920 x 1200
+// projector panel (the default panel_px) takes over a second to allocate and
+// draw, which would leave the scene target below 1 exec/s; at 65,536 px the
+// parser's own limit check refuses larger requests before allocating, so the
+// fuzzer spends its time on the parsing code and still reaches the panel
+// drawing with the small seeds (fuzz/corpus/scene/plate_small.json). An
+// explicit PROJMARK_MAX_IMAGE_PIXELS in the environment wins.
+extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
+  if (!std::getenv("PROJMARK_MAX_IMAGE_PIXELS"))
+    projmark::setLimitOverride(projmark::Limit::ImagePixels, projmark::fuzz::kFuzzImagePixels);
+  return 0;
+}

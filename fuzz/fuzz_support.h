@@ -26,6 +26,11 @@ void fuzzInput(const char* target, const std::function<void()>& parse);
 // process (under $TMPDIR, default /tmp) and removed at exit.
 std::filesystem::path scratchFile(std::string_view name, std::string_view bytes);
 
+// The image_pixels limit while fuzzing (LLVMFuzzerInitialize in
+// fuzz_support.cpp): 256 x 256 px, so one input never spends more than a few
+// milliseconds allocating and drawing a projector panel under ASan.
+inline constexpr std::int64_t kFuzzImagePixels = 65536;
+
 inline std::string_view asText(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
 }
@@ -33,3 +38,4 @@ inline std::string_view asText(const std::uint8_t* data, std::size_t size) {
 }  // namespace projmark::fuzz
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv);
