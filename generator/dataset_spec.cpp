@@ -297,7 +297,12 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.tiltDeg = parseDistribution(*n, "tilt_deg", s.tiltDeg, {.min = 0, .max = 60});
     s.blackLevel = n->number("black_level", 0.02, {.min = 0, .max = 1});
     s.spareFrames = n->number("spare_frames", 0.25, {.min = 0, .max = 10});
+    s.fullFrames = static_cast<int>(n->integer("full_frames", 0, {.min = 0, .max = 100000}));
+    s.litFraction = n->number("lit_fraction", 0, {.min = 0, .max = 1});
+    s.litLevel = parseDistribution(*n, "lit_level", s.litLevel, {.min = 0, .max = 1});
     n->finish();
+    if (s.fullFrames > 0 && s.count == 0)
+      n->failAt("full_frames", "needs negatives.count > 0 (full frames come with the crops)");
   }
 
   d.validation = parseSessions(root, "validation");

@@ -161,6 +161,14 @@ struct NegativeSet {
   Distribution tiltDeg = Distribution::uniform(0, 30);
   double blackLevel = 0.02;
   double spareFrames = 0.25;
+  // full_frames  | int    | -  | 0         | the first N negative frames are also
+  //              |        |    |           | written whole and listed in bg.txt
+  // lit_fraction | number | -  | 0         | fraction of negative frames whose
+  //              |        |    |           | projector shows a flat image
+  // lit_level    | dist   | -  | range 0.2-1 | panel value of that flat image
+  int fullFrames = 0;
+  double litFraction = 0;
+  Distribution litLevel = Distribution::uniform(0.2, 1.0);
 };
 
 // One acquisition session of a validation or test set (paper Table 4): every

@@ -234,7 +234,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
   const std::uint64_t seed = planJson.at("seed").get<std::uint64_t>();
 
   // Positives and negatives in item order, the first `count` of each.
-  std::vector<nlohmann::json> pos, neg;
+  std::vector<nlohmann::json> pos, neg, backgrounds;
   std::vector<nlohmann::json> val, test;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const auto& r = records[i];
@@ -246,6 +246,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       case SetKind::Negatives:
         for (const auto& n : r.at("negatives"))
           if (static_cast<int>(neg.size()) < wantNeg) neg.push_back(n);
+        if (r.contains("background")) backgrounds.push_back(r.at("background"));
         break;
       case SetKind::Validation:
         val.push_back(r);
@@ -311,6 +312,10 @@ MergeSummary mergeDataset(const fs::path& dir) {
       bg.push_back(file);
       negImages.push_back(readGrey8(file));
     }
+    // Full negative frames after the crops.
+    for (const auto& b : backgrounds)
+      bg.push_back(resolveInside(dir, b.at("file").get<std::string>(), "item record", "/file"));
+    sum.backgroundFrames = static_cast<int>(backgrounds.size());
     writeBackgroundList(dir / "train" / "bg.txt", bg);
   }
   for (auto [records2, folder, label, markers] :
@@ -371,6 +376,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       {"shortfall", {{"positives", sum.positivesShort}, {"negatives", sum.negativesShort}}},
       {"items", plan.size()},
       {"files", files}};
+  if (sum.backgroundFrames > 0) manifest["counts"]["background_frames"] = sum.backgroundFrames;
   writeFileAtomic(dir / "manifest.json", dumpJson(manifest));
   return sum;
 }

@@ -43,6 +43,7 @@ struct MergeSummary {
   int positives = 0, negatives = 0, validationFrames = 0, testFrames = 0;
   int validationMarkers = 0, testMarkers = 0;
   int positivesShort = 0, negativesShort = 0;  // asked for but not produced
+  int backgroundFrames = 0;                    // full negative frames in bg.txt
 };
 
 // Items of the plan whose record is missing or fails its checksums.

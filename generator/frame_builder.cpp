@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -12,6 +13,7 @@
 #include "core/rng.h"
 #include "generator/dataset_writer.h"
 #include "renderer/effects.h"
+#include "renderer/placement.h"
 #include "renderer/projection.h"
 
 namespace projmark {
@@ -30,6 +32,11 @@ constexpr std::uint64_t kTagRender = 0x52454E44ull;   // "REND"
 constexpr std::uint64_t kTagSensor = 0x53454E53ull;   // "SENS"
 constexpr std::uint64_t kTagProbe = 0x50524F42ull;    // "PROB"
 constexpr std::uint64_t kTagRotation = 0x524F54ull;   // "ROT"
+constexpr std::uint64_t kTagLit = 0x4C4954ull;        // "LIT"
+
+double secondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
 
 double round4(double v) {
   return std::round(v * 1e4) / 1e4;
@@ -329,6 +336,7 @@ double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
 
 RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                               PartCache& parts, const FrameOptions& options) {
+  const auto tStart = std::chrono::steady_clock::now();
   const std::uint64_t setKey = static_cast<std::uint64_t>(item.set);
   const std::uint64_t idx = static_cast<std::uint64_t>(item.index);
   Rng rng{seed, setKey, idx, kTagFrame};
@@ -442,21 +450,26 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
           if (markerSiteOk(baseProj, viewCam, geo, q, radius * 1.2, 2)) sites.push_back(q);
         }
     } else {
-      // Region-specific projection: candidate sites on a panel grid, kept
-      // where the marker lands flat and visible, then a random subset.
-      std::vector<Eigen::Vector2d> cand;
-      int margin =
-          static_cast<int>(std::ceil(2 * radius * cameraPxPerPanelPx(baseProj, viewCam, geo, c)));
-      double ox = std::fmod(c.x(), spacing), oy = std::fmod(c.y(), spacing);
-      for (double y = oy; y < baseProj.panelHeight; y += spacing)
-        for (double x = ox; x < baseProj.panelWidth; x += spacing) {
-          Eigen::Vector2d q(std::floor(x) + 0.5, std::floor(y) + 0.5);
-          if (markerSiteOk(baseProj, viewCam, geo, q, radius * 1.2, margin)) cand.push_back(q);
-        }
-      for (std::size_t i = 0; i + 1 < cand.size(); ++i)
-        std::swap(cand[i], cand[i + poseRng.below(cand.size() - i)]);
-      for (std::size_t i = 0; i < cand.size() && static_cast<int>(sites.size()) < markers; ++i)
-        sites.push_back(cand[i]);
+      // Region-specific projection (renderer/placement.h, issue 4): places on
+      // the part where the marker's footprint is flat, lit and visible from
+      // the camera after the effects (tilt, roll), in the pose's seeded order,
+      // at least 3 marker sizes apart.
+      MarkerPlacementSpec ps;
+      ps.marker = spec.marker;
+      ps.count = markers;
+      ps.allowFewer = true;
+      ps.seed = poseKey;
+      ps.footprintScale = 1.2;
+      ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(baseProj, viewCam, geo, c));
+      ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
+      const double metresPerPanelPx =
+          (base.target - baseProj.worldFromProjector.translation()).norm() * 2 *
+          std::tan(0.5 * baseProj.horizontalFovDeg * kDeg) / baseProj.panelWidth;
+      ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
+      Scene placing = view;
+      placing.projectors[0].panel = baseProj.panel.clone();
+      placing.projectors[0].markerIds = baseProj.markerIds.clone();
+      for (const PlacedMarker& pm : placeMarkers(placing, geo, 0, ps)) sites.push_back(pm.panelPx);
     }
     // In-plane rotation per marker, from its own stream keyed by the pose, so
     // every exposure and tilt of a validation/test pose shows the same
@@ -474,6 +487,18 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       markerRotation.push_back(rot);
       drawMarker(m, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i), baseProj.panel,
                  baseProj.markerIds);
+    }
+  }
+
+  // Hard negatives: the projector's blank light. A flat panel lights the part
+  // as a marker would (edges, holes, highlights) with no marker in it. Its
+  // own stream: lit_fraction 0 draws nothing.
+  double litLevel = -1;
+  if (item.set == SetKind::Negatives && spec.negatives.litFraction > 0) {
+    Rng litRng{seed, setKey, idx, kTagLit};
+    if (litRng.uniform() < spec.negatives.litFraction) {
+      litLevel = spec.negatives.litLevel.sample(litRng);
+      baseProj.panel.setTo(cv::Scalar(litLevel));
     }
   }
 
@@ -530,9 +555,14 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   RenderedFrame out;
   out.markerRotationDeg = markerRotation;
   out.rotated = rotationRange[0] != 0 || rotationRange[1] != 0;
+  out.setupSeconds = secondsSince(tStart);
+  const auto tRender = std::chrono::steady_clock::now();
   out.aov = render(scene, geo, rs);
   out.cameraRays = double(cam.width) * cam.height * rs.spp;
   out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
+  out.renderSeconds = secondsSince(tRender);
+  out.embreeRays = double(out.aov.stats.intersectRays + out.aov.stats.shadowRays);
+  const auto tSensor = std::chrono::steady_clock::now();
   SensorModel model(sensor);
   out.dn = model.expose(out.aov.radiance, hashKey({seed, setKey, idx, kTagSensor}),
                         sensorNoiseSwitches(fx));
@@ -550,6 +580,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
   in.fillFactor = proj.fillFactor;
   if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
+  out.sensorSeconds = secondsSince(tSensor);
 
   const double exposureMs = sensor.exposureTimeS * 1e3;
   out.parameters = parameters;
@@ -558,6 +589,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   out.parameters["markers_placed"] = static_cast<int>(sites.size());
   out.parameters["projector_power_w"] = proj.powerW;
   out.parameters["fill_factor"] = round4(proj.fillFactor);
+  if (item.set == SetKind::Negatives && spec.negatives.litFraction > 0)
+    out.parameters["panel_level"] = litLevel < 0 ? 0.0 : round4(litLevel);
   out.attributes = {{"part", partName},
                     {"sensor", sensorName},
                     {"exposure_ms", round4(exposureMs)},
@@ -610,8 +643,9 @@ double percentile95(const cv::Mat& tile) {
 
 nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                        PartCache& parts, const FrameOptions& options, const fs::path& dir,
-                       double* cameraRays) {
+                       double* cameraRays, ItemTiming* timing) {
   RenderedFrame fr = renderItemFrame(spec, item, seed, parts, options);
+  const auto tWrite = std::chrono::steady_clock::now();
   if (cameraRays) *cameraRays = fr.cameraRays;
   nlohmann::json rec = {{"set", setName(item.set)},
                         {"index", item.index},
@@ -679,6 +713,13 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
           list.push_back({{"file", name}, {"tile", {x, y, tw, th}}});
         }
       rec["negatives"] = list;
+      // The whole frame as a background for the trainer's sliding-window
+      // mining (all positions and scales, not just the tiles).
+      if (item.index < spec.negatives.fullFrames) {
+        const std::string name = "train/neg/f" + stem + ".png";
+        write(name, fr.output);
+        rec["background"] = {{"file", name}, {"width", fr.output.cols}, {"height", fr.output.rows}};
+      }
       break;
     }
     case SetKind::Validation:
@@ -702,6 +743,13 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
                       {"annotations", anns}};
       break;
     }
+  }
+  if (timing) {
+    timing->setup += fr.setupSeconds;
+    timing->render += fr.renderSeconds;
+    timing->sensor += fr.sensorSeconds;
+    timing->write += secondsSince(tWrite);
+    timing->embreeRays += fr.embreeRays;
   }
   return rec;
 }

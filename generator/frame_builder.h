@@ -67,6 +67,17 @@ struct RenderedFrame {
   nlohmann::json parameters;              // the sampled frame parameters (for the record)
   nlohmann::json attributes;              // COCO image attributes
   double cameraRays = 0;                  // primary samples traced (width x height x spp)
+  // Where the time went (wall seconds, for the benchmark; not in any output).
+  double embreeRays = 0;     // every ray the integrator traced (intersect + shadow)
+  double setupSeconds = 0;   // scene, effects, marker placement, power probe
+  double renderSeconds = 0;  // the path tracer and the radiance effects
+  double sensorSeconds = 0;  // sensor exposure and labels
+};
+
+// Wall seconds of one item, by stage.
+struct ItemTiming {
+  double setup = 0, render = 0, sensor = 0, write = 0;  // write: crop, resize, encode, write
+  double embreeRays = 0;                                // rays the integrator traced
 };
 
 struct FrameOptions {
@@ -82,6 +93,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
 // caller writes the record last). `dir` is the dataset directory.
 nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                        PartCache& parts, const FrameOptions& options,
-                       const std::filesystem::path& dir, double* cameraRays = nullptr);
+                       const std::filesystem::path& dir, double* cameraRays = nullptr,
+                       ItemTiming* timing = nullptr);
 
 }  // namespace projmark

@@ -161,5 +161,41 @@ TEST(FrameBuilder, ZeroRotationRangeChangesNoByte) {
   EXPECT_FALSE(zero.rotated);
 }
 
+DatasetSpec negativeSpec(const std::string& lit) {
+  std::string text = R"({"name": "neg", "marker": "square", "spp": 4,
+    "negatives": {"count": 4, "parts": ["plate"], "resolution_scale": 0.1, "tilt_deg": 0,
+                  "exposure_ms": 250)" +
+                     lit + "}}";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/neg.json");
+  return parseDatasetSpec(doc.root());
+}
+
+TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
+  PartCache parts;
+  WorkItem item{SetKind::Negatives, 0, 0};
+  RenderedFrame dark = renderItemFrame(negativeSpec(""), item, 11, parts, {});
+  RenderedFrame lit =
+      renderItemFrame(negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})"),
+                      item, 11, parts, {});
+  writeDebug("negative_dark", dark.output);
+  writeDebug("negative_lit", lit.output);
+  for (const RenderedFrame* f : {&dark, &lit}) {
+    EXPECT_TRUE(f->labels.empty());
+    double lo, hi;
+    cv::minMaxLoc(f->aov.markerId, &lo, &hi);
+    EXPECT_LT(hi, 0) << "a marker id in a negative frame";
+  }
+  ASSERT_TRUE(lit.parameters.contains("panel_level"));
+  const double level = lit.parameters["panel_level"].get<double>();
+  EXPECT_GE(level, 0.5);
+  EXPECT_LE(level, 0.6);
+  EXPECT_FALSE(dark.parameters.contains("panel_level"));
+  // Same view; the flat panel emits level / (1 / contrast) = ~1000x the black panel's light.
+  const double pd = cv::mean(dark.aov.projectorLight)[0], pl = cv::mean(lit.aov.projectorLight)[0];
+  EXPECT_GT(pl, 100 * pd) << "lit " << pl << " dark " << pd;
+  EXPECT_GT(cv::mean(lit.output)[0], 2 * cv::mean(dark.output)[0]);
+}
+
 }  // namespace
 }  // namespace projmark

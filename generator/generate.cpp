@@ -56,7 +56,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
         ++done;
     } else {
       double rays = 0;
-      nlohmann::json r = runItem(spec, w, options.seed, parts, fo, dir, &rays);
+      nlohmann::json r = runItem(spec, w, options.seed, parts, fo, dir, &rays, &report.timing);
       // The record goes last: it is what marks the item complete.
       writeFileAtomic(dir / recordPath(w), dumpJson(r));
       ++report.itemsRun;
@@ -76,7 +76,10 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
 
   if (options.merge && incompleteItems(dir, plan).empty()) {
     if (options.progress) options.progress({"merge", 0, 1, "steps"});
+    const auto tMerge = std::chrono::steady_clock::now();
     report.summary = mergeDataset(dir);
+    report.mergeSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tMerge).count();
     report.merged = true;
     if (options.progress) options.progress({"merge", 1, 1, "steps"});
   }

@@ -9,6 +9,7 @@
 #include "core/progress.h"
 #include "generator/dataset_spec.h"
 #include "generator/dataset_writer.h"
+#include "generator/frame_builder.h"
 #include "generator/work_plan.h"
 
 namespace projmark {
@@ -30,6 +31,8 @@ struct GenerateReport {
   MergeSummary summary;
   double seconds = 0;
   double cameraRays = 0;  // camera samples traced by this run
+  ItemTiming timing;      // wall seconds by stage, summed over the items run
+  double mergeSeconds = 0;
 };
 
 // Writes into `dir`: plan.json first, then items, then (if complete) the

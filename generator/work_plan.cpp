@@ -43,7 +43,8 @@ int negativeFrameCount(const DatasetSpec& spec) {
   if (n.count <= 0) return 0;
   int tiles = negativeTilesPerFrame(spec);
   int frames = (n.count + tiles - 1) / tiles;
-  return frames + static_cast<int>(std::ceil(n.spareFrames * frames));
+  frames += static_cast<int>(std::ceil(n.spareFrames * frames));
+  return std::max(frames, n.fullFrames);
 }
 
 std::vector<WorkItem> buildPlan(const DatasetSpec& spec) {
