@@ -139,6 +139,12 @@ void drawPattern(const JsonReader& r, ProjectorModel& p) {
   r.finish();
 }
 
+// Luminous efficacy of radiation, lm per in-band W: white = a phosphor-
+// converted white LED projector spectrum (typically 280-330 lm/W); blue = a
+// narrow 455 nm LED, 683 lm/W x V(455 nm) = 683 x 0.049.
+constexpr double kWhiteLumensPerWatt = 300.0;
+constexpr double kBlueLumensPerWatt = 33.5;
+
 ProjectorModel parseProjector(const JsonReader& r) {
   ProjectorModel p;
   if (auto pose = r.optionalObject("pose")) p.worldFromProjector = parseTransform(*pose);
@@ -156,9 +162,19 @@ ProjectorModel parseProjector(const JsonReader& r) {
   p.horizontalFovDeg = r.number("fov_deg", 40.0, {.min = 0, .max = 170, .exclusiveMin = true});
   auto shift = r.numbers("lens_shift", 2, std::vector<double>{0, 0}, {.min = -2, .max = 2});
   p.lensShift = {shift[0], shift[1]};
-  p.powerW = r.number("power_w", 1.0, {.min = 0});
   p.color = r.choice("color", {"white", "blue"}, "white") == "blue" ? ProjectorColor::Blue
                                                                     : ProjectorColor::White;
+  // Power as radiant flux (power_w) or luminous flux (power_lm, as projector
+  // data sheets give it), converted with the luminous efficacy of the
+  // colour's spectrum (docs/scene-format.md): the renderer works in watts.
+  if (r.has("power_w") && r.has("power_lm"))
+    r.fail("expected either \"power_w\" or \"power_lm\", not both");
+  if (r.has("power_lm")) {
+    double efficacy = p.color == ProjectorColor::Blue ? kBlueLumensPerWatt : kWhiteLumensPerWatt;
+    p.powerW = r.number("power_lm", {.min = 0}) / efficacy;
+  } else {
+    p.powerW = r.number("power_w", 1.0, {.min = 0});
+  }
   if (auto pattern = r.optionalObject("pattern")) {
     drawPattern(*pattern, p);
   } else {

@@ -101,5 +101,29 @@ TEST(SceneParser, MarkerListAndLampPower) {
   EXPECT_FLOAT_EQ(p.panel.at<float>(50, 50), 1.0f);
 }
 
+// docs/scene-format.md: power_lm / efficacy, 300 lm/W for white and 33.5 lm/W
+// for blue; equal lumens give the documented watts (a blue projector needs ~9x
+// the radiant flux of a white one for the same lumens).
+TEST(SceneParser, ProjectorLumensBecomeDocumentedWatts) {
+  auto projector = [](const std::string& fields) {
+    return parseScene(
+               JsonDocument::parse(
+                   R"({"camera": {}, "parts": [], "projectors": [{)" + fields + R"(}]})", "lm.json")
+                   .root())
+        .projectors.at(0);
+  };
+  EXPECT_NEAR(projector(R"("power_lm": 600)").powerW, 2.0, 1e-12);
+  EXPECT_NEAR(projector(R"("power_lm": 600, "color": "white")").powerW, 600.0 / 300.0, 1e-12);
+  EXPECT_NEAR(projector(R"("power_lm": 600, "color": "blue")").powerW, 600.0 / 33.5, 1e-12);
+  EXPECT_NEAR(projector(R"("color": "blue", "power_lm": 33.5)").powerW, 1.0, 1e-12);
+  EXPECT_EQ(projector(R"("power_w": 0.25)").powerW, 0.25);
+  std::string e =
+      errorOf(R"({"camera": {}, "parts": [], "projectors": [{"power_w": 1, "power_lm": 300}]})");
+  EXPECT_NE(e.find("/projectors/0"), std::string::npos) << e;
+  EXPECT_NE(e.find("power_lm"), std::string::npos) << e;
+  e = errorOf(R"({"camera": {}, "parts": [], "projectors": [{"power_lm": -1}]})");
+  EXPECT_NE(e.find("/projectors/0/power_lm"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace projmark
