@@ -117,9 +117,9 @@ int renderCommand(int argc, char** argv) {
                                         {"image_px", {m.imagePx.x(), m.imagePx.y()}},
                                         {"incidence_deg", m.incidenceDeg},
                                         {"view_deg", m.viewDeg}});
-  side["stats"] = {{"intersect_rays", r.stats.intersectRays},
-                   {"shadow_rays", r.stats.shadowRays},
-                   {"seconds", r.stats.seconds}};
+  // No wall time here: the sidecar, like the EXR and PNG, is the same bytes
+  // for the same scene, settings and seed (the rate goes to stderr).
+  side["stats"] = {{"intersect_rays", r.stats.intersectRays}, {"shadow_rays", r.stats.shadowRays}};
   writeFileAtomic(std::filesystem::path(out).replace_extension(".json"), side.dump(2) + "\n");
   if (!quiet)
     std::cerr << "wrote " << out.string() << ", " << png.string() << " ("

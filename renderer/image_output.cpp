@@ -60,6 +60,10 @@ void writeRenderExr(const std::filesystem::path& path, const RenderResult& r) {
   spec.channelnames = names;
   spec.attribute("compression", "zip");
   spec.attribute("projmark:units", "radiance W/(m^2 sr); depth m");
+  // OpenImageIO's EXR writer stamps the wall-clock time into "capDate" unless
+  // the spec carries a DateTime; an empty one keeps the file a pure function
+  // of the render (same scene and seed, same bytes).
+  spec.attribute("DateTime", "");
   writeImage(path, "openexr", spec, px.data());
 }
 

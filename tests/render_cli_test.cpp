@@ -1,14 +1,13 @@
 // End-to-end: the real `projmark render` program on scene files.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "cli_support.h"
 
 namespace {
 
@@ -19,16 +18,13 @@ struct CommandRun {
   std::string output;  // stdout + stderr
 };
 
+// tests/cli_support.h runs the program; the render tests look for messages
+// in either stream.
 CommandRun run(const std::string& args) {
-  std::string cmd = std::string(PROJMARK_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  std::string out;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  static int calls = 0;
+  pmtest::CmdResult r = pmtest::runProjmark(
+      args, fs::path(PROJMARK_TEST_OUTPUT_DIR) / "render_cli_streams", std::to_string(calls++));
+  return {r.code, r.out + r.err};
 }
 
 fs::path workDir(const std::string& name) {
@@ -95,16 +91,26 @@ TEST(RenderCli, RendersExrPngAndSidecar) {
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, 64);
   EXPECT_EQ(png.rows, 48);
-  // Same seed on one thread: the same EXR bytes.
-  r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "again.exr").string() +
-          " --spp 2 --seed 3 --threads 1 -q");
+  // Same seed: the same EXR, PNG and sidecar bytes on one thread and again on
+  // two (the EXR carries no wall-clock time, the sidecar no timing).
+  for (const char* again : {"again1 --threads 1", "again2 --threads 2"}) {
+    std::string name = std::string(again).substr(0, 6);
+    r = run("render " + (dir / "scene.json").string() + " -o " + (dir / (name + ".exr")).string() +
+            " --spp 2 --seed 3 -q" + std::string(again).substr(6));
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    for (const char* ext : {".exr", ".png", ".json"}) {
+      std::string a = pmtest::slurp(dir / (std::string("out") + ext));
+      std::string b = pmtest::slurp(dir / (name + ext));
+      EXPECT_FALSE(a.empty()) << ext;
+      EXPECT_TRUE(a == b) << "out" << ext << " and " << name << ext << " differ (" << a.size()
+                          << " vs " << b.size() << " bytes)";
+    }
+  }
+  // Another seed: other EXR bytes (the comparison above can fail).
+  r = run("render " + (dir / "scene.json").string() + " -o " + (dir / "seed4.exr").string() +
+          " --spp 2 --seed 4 --threads 2 -q");
   ASSERT_EQ(r.exitCode, 0) << r.output;
-  // (The EXR files carry writer metadata; compare the images derived from the
-  // radiance instead: the PNG previews.)
-  std::ifstream a(dir / "out.png", std::ios::binary), b(dir / "again.png", std::ios::binary);
-  std::string sa((std::istreambuf_iterator<char>(a)), {}),
-      sb((std::istreambuf_iterator<char>(b)), {});
-  EXPECT_EQ(sa, sb);
+  EXPECT_FALSE(pmtest::slurp(dir / "out.exr") == pmtest::slurp(dir / "seed4.exr"));
 }
 
 }  // namespace
