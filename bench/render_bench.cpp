@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <string>
 
 #include <embree3/rtcore.h>
@@ -28,6 +29,14 @@
 #ifndef PROJMARK_SOURCE_DIR
 #define PROJMARK_SOURCE_DIR "."
 #endif
+
+namespace {
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("Integrator vs raw Embree ray throughput on one scene.");
@@ -64,7 +73,9 @@ int main(int argc, char** argv) {
   projmark::RenderResult r = projmark::render(scene, geometry, rs);
   // Logging costs a little: measure the integrator once more without it.
   rs.rayLog = nullptr;
+  double cpu0 = cpuSeconds();
   projmark::RenderResult r2 = projmark::render(scene, geometry, rs);
+  double integratorCpu = cpuSeconds() - cpu0;
   double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
   double integratorRate = integratorRays / r2.stats.seconds;
 
@@ -75,10 +86,11 @@ int main(int argc, char** argv) {
   }
   RTCScene rtc = geometry.embreeScene();
   tbb::task_arena arena(projmark::resolveThreads(threads));
-  double best = 1e30;
+  double best = 1e30, bestCpu = 1e30;
   std::atomic<std::uint64_t> hits{0};
   for (int rep = 0; rep < repeats; ++rep) {
     auto s = std::chrono::steady_clock::now();
+    double c0 = cpuSeconds();
     arena.execute([&] {
       tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
         RTCIntersectContext ctx;
@@ -111,6 +123,7 @@ int main(int argc, char** argv) {
         hits += h;
       });
     });
+    bestCpu = std::min(bestCpu, cpuSeconds() - c0);
     best =
         std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
   }
@@ -130,6 +143,11 @@ int main(int argc, char** argv) {
       recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
   std::printf("ratio            integrator / raw = %.1f%% (goal >= 50%%)\n",
               100.0 * integratorRate / rawRate);
+  // CPU time of the process (all threads): on a loaded machine wall time
+  // measures the other processes too, CPU time mostly this one's work.
+  double cpuRatio = (integratorRays / integratorCpu) / (double(recorded) / bestCpu);
+  std::printf("cpu time         integrator %.3f s, raw %.3f s: ratio %.1f%% (per CPU second)\n",
+              integratorCpu, bestCpu, 100.0 * cpuRatio);
   (void)r;
   return 0;
 }

@@ -4,6 +4,7 @@
 // caller. Reflection only (sheet metal and paint are opaque).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -37,11 +38,20 @@ struct ShadingFrame {
   }
 };
 
-// Cosine-weighted hemisphere direction from two uniforms (concentric map).
-inline Eigen::Vector3d sampleCosineHemisphere(double u1, double u2) {
+// Cosine and sine of an angle in single precision: the sample directions only
+// need float accuracy (the rays are cast in float), and sincosf costs about a
+// third of the double-precision call in the integrator's hot loop.
+inline void sinCos(double phi, double& s, double& c) {
+  float fs = std::sin(float(phi)), fc = std::cos(float(phi));
+  s = fs;
+  c = fc;
+}
+
+// Uniform point in the unit disc (concentric map): returns (x, y).
+inline Eigen::Vector2d sampleUnitDisc(double u1, double u2) {
   double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0;
   double r, phi;
-  if (a == 0 && b == 0) return {0, 0, 1};
+  if (a == 0 && b == 0) return {0, 0};
   if (a * a > b * b) {
     r = a;
     phi = (kPi / 4) * (b / a);
@@ -49,14 +59,16 @@ inline Eigen::Vector3d sampleCosineHemisphere(double u1, double u2) {
     r = b;
     phi = kPi / 2 - (kPi / 4) * (a / b);
   }
-  double x = r * std::cos(phi), y = r * std::sin(phi);
-  return {x, y, std::sqrt(std::max(0.0, 1.0 - x * x - y * y))};
+  double s, c;
+  sinCos(phi, s, c);
+  return {r * c, r * s};
 }
 
-// Uniform point in the unit disc (concentric map): returns (x, y).
-inline Eigen::Vector2d sampleUnitDisc(double u1, double u2) {
-  Eigen::Vector3d d = sampleCosineHemisphere(u1, u2);
-  return {d.x(), d.y()};
+// Cosine-weighted hemisphere direction from two uniforms (Malley: the
+// concentric disc point lifted onto the hemisphere).
+inline Eigen::Vector3d sampleCosineHemisphere(double u1, double u2) {
+  Eigen::Vector2d p = sampleUnitDisc(u1, u2);
+  return {p.x(), p.y(), std::sqrt(std::max(0.0, 1.0 - p.squaredNorm()))};
 }
 
 }  // namespace projmark

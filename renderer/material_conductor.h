@@ -22,6 +22,9 @@ class ConductorBsdf {
   double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
     return lobe_.pdf(wo, wi);
   }
+  double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
+    return lobe_.evalPdf(wo, wi, pdf);
+  }
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
     return lobe_.sample(wo, u1, u2, out);
   }

@@ -28,6 +28,16 @@ class DiffuseSpecularBsdf {
     if (wi.z() <= 0) return 0;
     return (1.0 - w_) * wi.z() * kInvPi + w_ * lobe_.pdf(wo, wi);
   }
+  double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
+    if (wi.z() <= 0) {
+      pdf = 0;
+      return 0;
+    }
+    double specPdf;
+    double spec = lobe_.evalPdf(wo, wi, specPdf);
+    pdf = (1.0 - w_) * wi.z() * kInvPi + w_ * specPdf;
+    return (1.0 - w_) * albedo_ * kInvPi + w_ * spec;
+  }
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
     if (u3 < w_) {
       if (!lobe_.sample(wo, u1, u2, out)) return false;
@@ -35,8 +45,8 @@ class DiffuseSpecularBsdf {
       out.wi = sampleCosineHemisphere(u1, u2);
     }
     if (out.wi.z() <= 0) return false;
-    out.pdf = pdf(wo, out.wi);
-    out.weight = out.pdf > 0 ? eval(wo, out.wi) * out.wi.z() / out.pdf : 0.0;
+    double f = evalPdf(wo, out.wi, out.pdf);
+    out.weight = out.pdf > 0 ? f * out.wi.z() / out.pdf : 0.0;
     return out.pdf > 0;
   }
 

@@ -19,6 +19,10 @@ class LambertianBsdf {
   double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
     return wi.z() > 0 ? wi.z() * kInvPi : 0.0;
   }
+  double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
+    pdf = wi.z() > 0 ? wi.z() * kInvPi : 0.0;
+    return eval(wo, wi);
+  }
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
     out.wi = sampleCosineHemisphere(u1, u2);
     out.pdf = out.wi.z() * kInvPi;

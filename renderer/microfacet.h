@@ -47,6 +47,19 @@ class GgxLobe {
     Eigen::Vector3d h = (wo + wi).normalized();
     return G1(wo) * D(h) / (4.0 * wo.z());
   }
+  // f(wo, wi) and pdf(wo, wi) at once: they share the half vector, D and
+  // Lambda(wo) (next-event estimation needs both for every light sample).
+  double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
+    if (wo.z() <= 0 || wi.z() <= 0) {
+      pdf = 0;
+      return 0;
+    }
+    Eigen::Vector3d h = (wo + wi).normalized();
+    double d = D(h), lo = lambda(wo), li = lambda(wi);
+    double inv4o = 1.0 / (4.0 * wo.z());
+    pdf = d * inv4o / (1.0 + lo);
+    return d * F(wi.dot(h)) * inv4o / ((1.0 + lo + li) * wi.z());
+  }
   // Samples a visible normal and reflects wo about it.
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, BsdfSample& out) const {
     Eigen::Vector3d vh = Eigen::Vector3d(a_ * wo.x(), a_ * wo.y(), wo.z()).normalized();
@@ -54,8 +67,9 @@ class GgxLobe {
     Eigen::Vector3d t1 =
         len2 > 0 ? Eigen::Vector3d(-vh.y(), vh.x(), 0) / std::sqrt(len2) : Eigen::Vector3d(1, 0, 0);
     Eigen::Vector3d t2 = vh.cross(t1);
-    double r = std::sqrt(u1), phi = 2.0 * kPi * u2;
-    double p1 = r * std::cos(phi), p2 = r * std::sin(phi);
+    double r = std::sqrt(u1), sinPhi, cosPhi;
+    sinCos(2.0 * kPi * u2, sinPhi, cosPhi);
+    double p1 = r * cosPhi, p2 = r * sinPhi;
     double s = 0.5 * (1.0 + vh.z());
     p2 = (1.0 - s) * std::sqrt(std::max(0.0, 1.0 - p1 * p1)) + s * p2;
     Eigen::Vector3d nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
@@ -64,8 +78,9 @@ class GgxLobe {
     Eigen::Vector3d wi = 2.0 * wo.dot(h) * h - wo;
     if (wi.z() <= 0) return false;
     out.wi = wi;
-    out.pdf = G1(wo) * D(h) / (4.0 * wo.z());
-    out.weight = F(wi.dot(h)) * G2(wo, wi) / G1(wo);
+    double lo = lambda(wo);
+    out.pdf = D(h) / ((1.0 + lo) * 4.0 * wo.z());
+    out.weight = F(wi.dot(h)) * (1.0 + lo) / (1.0 + lo + lambda(wi));
     return true;
   }
 

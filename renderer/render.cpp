@@ -174,9 +174,11 @@ class Integrator {
       for (const auto& proj : projectors_) {
         double u1 = rng.uniform(), u2 = rng.uniform();
         double r = proj.apertureRadius();
-        Eigen::Vector3d a =
-            r > 0 ? proj.lensPoint(sampleUnitDisc(u1, u2).x(), sampleUnitDisc(u1, u2).y())
-                  : proj.position();
+        Eigen::Vector3d a = proj.position();
+        if (r > 0) {
+          Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
+          a = proj.lensPoint(disc.x(), disc.y());
+        }
         Eigen::Vector3d wi = a - xo;
         double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
         wi /= dist;
@@ -185,14 +187,11 @@ class Integrator {
         if (e.intensity <= 0) continue;
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) continue;
-        double f = std::visit([&](const auto& b) { return b.eval(woL, wiL); }, bsdf);
+        double pb;
+        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
         if (f <= 0) continue;
         double w = 1.0;
-        if (r > 0) {
-          double pl = dist2 / (kPi * r * r * e.cosTheta);
-          double pb = std::visit([&](const auto& b) { return b.pdf(woL, wiL); }, bsdf);
-          w = powerHeuristic(pl, pb);
-        }
+        if (r > 0) w = powerHeuristic(dist2 / (kPi * r * r * e.cosTheta), pb);
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
@@ -213,10 +212,10 @@ class Integrator {
         if (cosL <= 0 || wi.dot(ng) <= 0) continue;
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) continue;
-        double f = std::visit([&](const auto& b) { return b.eval(woL, wiL); }, bsdf);
+        double pb;
+        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
         if (f <= 0) continue;
         double pl = dist2 / (lamp.area() * cosL);
-        double pb = std::visit([&](const auto& b) { return b.pdf(woL, wiL); }, bsdf);
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
@@ -241,14 +240,20 @@ class Integrator {
   }
 
   // The chief ray through the pixel centre and the lens centre: AOVs.
-  void aovs(int px, int py, RenderResult& r) const {
+  // Its rays count (and are logged) like the paths' rays: the benchmark's
+  // integrator rate includes them.
+  void aovs(int px, int py, RenderResult& r, std::vector<RecordedRay>* log,
+            RenderStats& stats) const {
     Eigen::Vector2d xy = normalized(px, py);
     Eigen::Vector3d dirCam = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
     Eigen::Vector3d d = camR_ * dirCam;
     SurfaceHit hit;
     const float nan = std::numeric_limits<float>::quiet_NaN();
     r.projectorPx.at<cv::Vec2f>(py, px) = {nan, nan};
-    if (!geo_.intersect(camT_.cast<float>(), d.cast<float>(), 0.0f, kInfinity, hit)) return;
+    const Eigen::Vector3f of = camT_.cast<float>(), df = d.cast<float>();
+    ++stats.intersectRays;
+    if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
+    if (!geo_.intersect(of, df, 0.0f, kInfinity, hit)) return;
     r.depth.at<float>(py, px) = float(hit.t * dirCam.z());
     r.normal.at<cv::Vec3f>(py, px) = {hit.ns.x(), hit.ns.y(), hit.ns.z()};
     Eigen::Vector3d x = camT_ + double(hit.t) * d;
@@ -267,8 +272,11 @@ class Integrator {
       bool inPanel = e.cosTheta > 0 && e.panelPx.x() >= 0 && e.panelPx.y() >= 0 &&
                      e.panelPx.x() < m.panelWidth && e.panelPx.y() < m.panelHeight;
       if (!inPanel || wi.dot(ng) <= 0) continue;
-      if (geo_.occluded(xo.cast<float>(), wi.cast<float>(), 0.0f, float(dist) * (1.0f - 1e-5f)))
-        continue;
+      const Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+      const float tfar = float(dist) * (1.0f - 1e-5f);
+      ++stats.shadowRays;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+      if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
       if (k == 0)
         r.projectorPx.at<cv::Vec2f>(py, px) = {float(e.panelPx.x()), float(e.panelPx.y())};
       if (id < 0 && !m.markerIds.empty())
@@ -391,7 +399,7 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
                               }
                               r.radiance.at<float>(y, x) = float(sum * invSpp);
                               r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
-                              integrator.aovs(x, y, r);
+                              integrator.aovs(x, y, r, pixelLog, stats);
                             }
                           }
                           intersectRays += stats.intersectRays;
