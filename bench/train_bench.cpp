@@ -12,7 +12,7 @@
 //   - seconds per weak classifier: boosting time without precalc / weak count.
 //
 //   bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N]
-//               [--backgrounds N] [--out DIR] [--compare-thresholds]
+//               [--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]
 //
 // --out DIR writes DIR/cascade.xml (for `projmark eval`); --bg takes the
 // background list from another dataset; --compare-thresholds trains stage 0
@@ -135,7 +135,7 @@ double cpuSeconds() {
 int main(int argc, char** argv) {
   std::string dataset;
   std::string bgList, outDir;
-  bool compareThresholds = false;
+  bool compareThresholds = false, precalcOnly = false;
   int stages = -1, threads = 0, numBackgrounds = 40;
   for (int i = 1; i < argc; ++i) {
     auto next = [&](const char* name) {
@@ -159,10 +159,12 @@ int main(int argc, char** argv) {
       outDir = next("--out");
     else if (!std::strcmp(argv[i], "--compare-thresholds"))
       compareThresholds = true;
+    else if (!std::strcmp(argv[i], "--precalc-only"))
+      precalcOnly = true;
     else {
       std::fprintf(stderr,
                    "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
-                   "[--backgrounds N] [--out DIR] [--compare-thresholds]\n");
+                   "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]\n");
       return 2;
     }
   }
@@ -228,6 +230,7 @@ int main(int argc, char** argv) {
   }
   benchPrecalc(pos, bgs);
   std::printf("peak RSS after the precalc figure: %.0f MiB\n", peakRssMiB());
+  if (precalcOnly) return 0;
 
   TrainCallbacks cb;
   double boostNoPrecalc = 0, precalcTotal = 0, lastCpu = cpuSeconds();

@@ -60,18 +60,31 @@ void quantise(const float* v, int n, std::uint8_t* out, std::uint16_t* fine) {
     return;
   }
   const float scale = static_cast<float>(kFineBins / (static_cast<double>(mx) - mn));
-  std::array<int, kFineBins> count{};
   for (int i = 0; i < n; ++i) {
     const int j = static_cast<int>((v[i] - mn) * scale);
     fine[i] = static_cast<std::uint16_t>(j < kFineBins ? j : kFineBins - 1);
   }
-  for (int i = 0; i < n; ++i) ++count[fine[i]];
+  // Four interleaved counters: nearly constant features put long runs of
+  // samples into one fine bin, and a single counter would then serialise on
+  // its own store-to-load latency.
+  std::array<std::array<int, kFineBins>, 4> part{};
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    ++part[0][fine[i]];
+    ++part[1][fine[i + 1]];
+    ++part[2][fine[i + 2]];
+    ++part[3][fine[i + 3]];
+  }
+  for (; i < n; ++i) ++part[0][fine[i]];
+  // Fine bin j goes to bin floor((cum_j + count_j / 2) * 256 / n): the bin of
+  // its middle sample's rank.
   std::array<std::uint8_t, kFineBins> map{};
-  double cum = 0;
+  const double toBin = 0.5 * kBins / n;
+  int cum2 = 0;  // twice the samples below fine bin j
   for (int j = 0; j < kFineBins; ++j) {
-    map[j] = static_cast<std::uint8_t>(
-        std::min(kBins - 1, static_cast<int>((cum + 0.5 * count[j]) * kBins / n)));
-    cum += count[j];
+    const int c = part[0][j] + part[1][j] + part[2][j] + part[3][j];
+    map[j] = static_cast<std::uint8_t>(std::min(kBins - 1, static_cast<int>((cum2 + c) * toBin)));
+    cum2 += 2 * c;
   }
   for (int i = 0; i < n; ++i) out[i] = map[fine[i]];
 }
@@ -116,9 +129,16 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
     side[k] = wz[idx[k]] < 0 ? kBins : 0;
   }
   const bool all = static_cast<int>(n) == m.samples();
+  // The trainer adds positives before negatives, so the labels of idx
+  // (ascending) are usually one run of each: then two loops, one per class
+  // histogram, need no per-sample side load.
+  std::size_t firstNeg = 0;
+  while (firstNeg < n && side[firstNeg] == 0) ++firstNeg;
+  bool twoRuns = plusMinusOne;
+  for (std::size_t k = firstNeg; k < n && twoRuns; ++k) twoRuns = side[k] != 0;
   // Bins and gains in float: the gains of different splits differ far above
   // float rounding of sums of at most a few thousand weights; the winner is
-  // re-scored exactly in double (exactSplit) anyway.
+  // re-scored exactly in double (exactThreshold) anyway.
   const float Sf = static_cast<float>(S), Wf = static_cast<float>(W);
   const float minSide = static_cast<float>(W * 1e-6);
   const double minGain = 1e-6 * (std::abs(base) + W);
@@ -129,7 +149,16 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
         for (int f = r.begin(); f != r.end(); ++f) {
           const std::uint8_t* row = m.row(f);
           ha.fill(0.f);
-          if (plusMinusOne) {
+          if (twoRuns) {
+            float* hn = ha.data() + kBins;
+            if (all) {
+              for (std::size_t k = 0; k < firstNeg; ++k) ha[row[k]] += wc[k];
+              for (std::size_t k = firstNeg; k < n; ++k) hn[row[k]] += wc[k];
+            } else {
+              for (std::size_t k = 0; k < firstNeg; ++k) ha[row[idx[k]]] += wc[k];
+              for (std::size_t k = firstNeg; k < n; ++k) hn[row[idx[k]]] += wc[k];
+            }
+          } else if (plusMinusOne) {
             if (all)
               for (std::size_t k = 0; k < n; ++k) ha[row[k] + side[k]] += wc[k];
             else
