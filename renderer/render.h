@@ -25,8 +25,8 @@ struct RayLog {
 };
 
 struct RenderStats {
-  std::uint64_t intersectRays = 0;  // camera + bounce rays (rtcIntersect1)
-  std::uint64_t shadowRays = 0;     // next-event rays (rtcOccluded1)
+  std::uint64_t intersectRays = 0;  // camera, bounce and AOV chief rays (rtcIntersect1)
+  std::uint64_t shadowRays = 0;     // next-event and AOV visibility rays (rtcOccluded1)
   double seconds = 0;               // wall time of the tracing (not the BVH build)
 };
 
