@@ -17,26 +17,21 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_support.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
 struct CliRun {
   int exitCode = -1;
-  std::string output;
+  std::string output;  // stdout then stderr
 };
 
 CliRun run(const std::string& args) {
-  const std::string cmd = PROJMARK_BINARY " " + args + " 2>&1";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  int status = ::pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  pmtest::CmdResult r =
+      pmtest::runProjmark(args, fs::path(PROJMARK_TEST_OUTPUT_DIR) / "generate_e2e" / "cli");
+  return {r.code, r.out + r.err};
 }
 
 fs::path outDir(const std::string& name) {
@@ -74,15 +69,18 @@ void expectSameTree(const fs::path& a, const fs::path& b) {
   }
 }
 
-// Small: 12 positives, 12 negatives, 2 test frames at 4 spp.
+// Small: 12 positives, 12 negatives + 2 whole negative frames (some with the
+// projector's flat light), 2 test frames with rotated markers, at 4 spp.
 constexpr const char* kSpec = R"({
   "name": "e2e",
   "marker": {"shape": "square", "size_px": 26},
   "effects": "full",
   "spp": 4,
   "positives": {"count": 12, "part": "plate", "markers_per_frame": 6, "resolution_scale": 0.3},
-  "negatives": {"count": 12, "parts": ["door_inside", "door_outside"], "resolution_scale": 0.08},
-  "test": [{"part": "door_inside", "poses": 1, "exposure_ms": [100, 400], "resolution_scale": 0.12}]
+  "negatives": {"count": 12, "parts": ["door_inside", "door_outside"], "resolution_scale": 0.08,
+                "full_frames": 2, "lit_fraction": 0.5},
+  "test": [{"part": "door_inside", "poses": 1, "exposure_ms": [100, 400], "resolution_scale": 0.12,
+            "rotation_deg": [0, 45]}]
 })";
 
 TEST(GenerateCli, BadSpecsExitTwoAndWriteNothing) {
@@ -120,6 +118,13 @@ TEST(GenerateCli, SameBytesOnOneAndTwoThreadsAndAcrossShards) {
   ASSERT_TRUE(fs::exists(d / "t1/manifest.json"));
   ASSERT_TRUE(fs::exists(d / "t1/train/positives.vec"));
   ASSERT_TRUE(fs::exists(d / "t1/test/annotations.json"));
+  // The whole negative frames follow the crops in bg.txt.
+  const std::string bg = pmtest::slurp(d / "t1/train/bg.txt");
+  EXPECT_NE(bg.find("neg/f000000.png\n"), std::string::npos) << bg;
+  EXPECT_NE(bg.find("neg/f000001.png\n"), std::string::npos) << bg;
+  EXPECT_GT(bg.find("neg/f000000.png"), bg.find("neg/n")) << bg;
+  EXPECT_NE(pmtest::slurp(d / "t1/test/annotations.json").find("\"rotation_deg\""),
+            std::string::npos);
   CliRun b = run("generate -q " + spec + " -o " + (d / "t2").string() + " --seed 9 --threads 2");
   ASSERT_EQ(b.exitCode, 0) << b.output;
   expectSameTree(d / "t1", d / "t2");
