@@ -246,6 +246,18 @@ namespace {
 
 cv::FileStorage openForReading(const std::filesystem::path& file) {
   std::string text = readFile(file);  // InputError if missing
+  // OpenCV 4.6's XML parser dereferences a null pointer when the text ends
+  // right after an attribute's '=' (fuzz/regressions/cascade_xml/
+  // truncated_attribute*.xml); a NUL byte ends its text early the same way
+  // (nul_after_attribute.xml). A complete XML text file ends with a tag's '>'
+  // and holds no NUL, so anything else is refused before OpenCV sees it.
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    throwInputError(file.string(), "",
+                    "not an OpenCV XML file (a NUL byte at offset " + std::to_string(nul) + ")");
+  const auto last = text.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos || text[last] != '>')
+    throwInputError(file.string(), "",
+                    "not an OpenCV XML file (truncated: it does not end with '>')");
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) throwInputError(file.string(), "", "not an OpenCV XML file");

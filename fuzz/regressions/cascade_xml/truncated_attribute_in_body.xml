@@ -1,0 +1,3 @@
+<?xml a="1" ?>
+<opencv_storage>
+<params b=
