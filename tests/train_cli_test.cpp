@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -135,6 +137,29 @@ TEST(TrainCli, TrainsACascadeOpenCvLoads) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("resuming after"), std::string::npos) << r.out;
   EXPECT_EQ(slurp(data / "cascade.xml"), before);
+  // -baseFormatSave (not a training parameter: the same directory resumes)
+  // rewrites cascade.xml in the old format; OpenCV loads it and detects what
+  // the current format detects on an unseen scene.
+  const fs::path current = kOut / "cascade_current.xml";
+  std::ofstream(current, std::ios::binary) << before;
+  r = projmark(trainArgs(data, 3) + " -baseFormatSave");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(slurp(data / "cascade.xml").find("type_id=\"opencv-haar-classifier\""),
+            std::string::npos);
+  cv::CascadeClassifier a(current.string()), b((data / "cascade.xml").string());
+  ASSERT_FALSE(b.empty());
+  trainer::DrawnScene scene =
+      trainer::drawScene(trainer::DrawnShape::Square, {200, 150}, 4, 14, 30, 21, 999);
+  std::vector<cv::Rect> fa, fb;
+  a.detectMultiScale(scene.image, fa, 1.1, 0, 0, {18, 18});
+  b.detectMultiScale(scene.image, fb, 1.1, 0, 0, {18, 18});
+  auto byPos = [](const cv::Rect& l, const cv::Rect& q) {
+    return std::tie(l.y, l.x, l.width) < std::tie(q.y, q.x, q.width);
+  };
+  std::sort(fa.begin(), fa.end(), byPos);
+  std::sort(fb.begin(), fb.end(), byPos);
+  EXPECT_FALSE(fa.empty());
+  EXPECT_TRUE(fa == fb) << fa.size() << " vs " << fb.size() << " detections";
   // Different parameters in the same directory are refused.
   r = projmark(trainArgs(data, 3) + " -minHitRate 0.99");
   EXPECT_EQ(r.code, 2);
