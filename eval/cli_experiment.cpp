@@ -8,8 +8,42 @@
 #include "core/cli.h"
 #include "core/error.h"
 #include "eval/experiment.h"
+#include "eval/refinement.h"
 
 namespace projmark {
+
+namespace {
+
+// The refinement mode's steps depend on earlier results (a kept candidate
+// changes the next one), so a dry run can only list the fixed steps.
+int runRefinementCommand(const RefinementSpec& spec, const ExperimentRunOptions& opt, bool dryRun) {
+  if (dryRun) {
+    std::size_t variants = 0;
+    for (const auto& f : spec.factors) variants += f.values.size();
+    std::printf(
+        "refinement '%s' (%s, %s): base + up to %zu candidates over %zu factors, each a train "
+        "and an eval step on the validation set; the candidates depend on earlier results\n",
+        spec.name.c_str(), spec.marker.c_str(), spec.preset.c_str(), variants, spec.factors.size());
+    return kExitOk;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const RefinementResult result =
+      runRefinement(spec, opt, [](const std::string& step, const std::string& state) {
+        std::printf("%s: %s\n", step.c_str(), state.c_str());
+        std::fflush(stdout);
+      });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string table = writeRefinementReport(spec, opt, result, wall);
+  std::size_t skipped = 0;
+  for (const auto& o : result.steps) skipped += o.skipped;
+  std::cout << "\n" << table;
+  std::printf("%zu steps (%zu skipped as complete) in %.1f s; final row %zu; report: %s\n",
+              result.steps.size(), skipped, wall, result.finalRow,
+              (opt.outDir / "report.md").c_str());
+  return kExitOk;
+}
+
+}  // namespace
 
 int runExperimentCommand(int argc, char** argv) {
   CLI::App app(
@@ -30,8 +64,12 @@ int runExperimentCommand(int argc, char** argv) {
   app.add_flag("--dry-run", dryRun, "print the steps, their commands and state; write nothing");
   if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
 
-  const ExperimentSpec spec = loadExperimentSpec(specFile);
+  if (!std::filesystem::exists(specFile))
+    throw InputError(specFile + ": experiment spec does not exist");
+  const JsonDocument doc = JsonDocument::load(specFile);
   opt.outDir = std::filesystem::absolute(outDir);
+  if (isRefinementSpec(doc)) return runRefinementCommand(parseRefinementSpec(doc), opt, dryRun);
+  const ExperimentSpec spec = parseExperimentSpec(doc);
   if (dryRun) {
     const auto steps = planExperiment(spec, opt);
     std::size_t done = 0;

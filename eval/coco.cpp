@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/error.h"
 #include "core/json_reader.h"
@@ -37,12 +38,44 @@ Box readBox(const JsonReader& r, const std::string& key) {
   return {b[0], b[1], b[2], b[3]};
 }
 
+// A run-length mask {"counts": [..] | "...", "size": [h, w]}: the counts must
+// cover exactly h * w pixels, and h, w must be the image's when it has them.
+void readRle(const JsonReader& seg, const CocoImage* image, CocoAnnotation& ann) {
+  std::vector<double> size = seg.numbers("size", 2, std::nullopt, {.min = 0, .max = 1e6});
+  const int h = static_cast<int>(size[0]), w = static_cast<int>(size[1]);
+  if (h != size[0] || w != size[1]) seg.failAt("size", "expected integers [height, width]");
+  if (image && image->width > 0 && image->height > 0 && (w != image->width || h != image->height))
+    seg.failAt("size", "expected the image's [height, width] = [" + std::to_string(image->height) +
+                           ", " + std::to_string(image->width) + "], got [" + std::to_string(h) +
+                           ", " + std::to_string(w) + "]");
+  JsonReader c = seg.member("counts");
+  std::vector<std::uint32_t> counts;
+  if (c.isString()) {
+    try {
+      counts = decodeCocoRleString(c.asString());
+    } catch (const std::invalid_argument& e) {
+      c.fail(std::string("expected a compressed COCO RLE string: ") + e.what());
+    }
+  } else if (c.isArray()) {
+    for (std::size_t i = 0; i < c.size(); ++i)
+      counts.push_back(static_cast<std::uint32_t>(c[i].asNumber({.min = 0, .max = 4e9})));
+  } else {
+    c.fail("expected a list of run lengths or a compressed RLE string");
+  }
+  std::uint64_t total = 0;
+  for (auto n : counts) total += n;
+  if (total != static_cast<std::uint64_t>(h) * static_cast<std::uint64_t>(w))
+    c.fail("expected run lengths summing to height * width = " +
+           std::to_string(static_cast<std::uint64_t>(h) * w) + ", got " + std::to_string(total));
+  seg.finish();
+  ann.rleCounts = std::move(counts);
+  ann.rleSize = {h, w};
+}
+
 std::vector<std::vector<double>> readPolygons(const JsonReader& a) {
   std::vector<std::vector<double>> polys;
   std::optional<JsonReader> seg = a.optionalMember("segmentation");
-  // Run-length encoded masks ({"counts": ..., "size": ...}) are not decoded:
-  // feature extraction then falls back to the box (docs/eval.md).
-  if (!seg || !seg->isArray()) return polys;
+  if (!seg || !seg->isArray()) return polys;  // RLE objects: readRle
   for (std::size_t i = 0; i < seg->size(); ++i) {
     JsonReader p = (*seg)[i];
     if (!p.isArray()) p.fail("expected a polygon [x0, y0, x1, y1, ...]");
@@ -57,6 +90,35 @@ std::vector<std::vector<double>> readPolygons(const JsonReader& a) {
 }
 
 }  // namespace
+
+std::vector<std::uint32_t> decodeCocoRleString(std::string_view s) {
+  std::vector<std::int64_t> counts;
+  std::size_t p = 0;
+  while (p < s.size()) {
+    std::int64_t x = 0;
+    int k = 0;
+    bool more = true;
+    while (more) {
+      if (p >= s.size()) throw std::invalid_argument("the last count is cut off");
+      const int ch = static_cast<unsigned char>(s[p]);
+      if (ch < 48 || ch > 48 + 63)
+        throw std::invalid_argument("character " + std::to_string(p) + " is out of range");
+      const int c = ch - 48;
+      if (k >= 12) throw std::invalid_argument("a count is longer than 60 bits");
+      x |= static_cast<std::int64_t>(c & 0x1f) << (5 * k);
+      more = (c & 0x20) != 0;
+      ++p;
+      ++k;
+      if (!more && (c & 0x10)) x |= static_cast<std::int64_t>(-1) * (std::int64_t{1} << (5 * k));
+    }
+    if (counts.size() > 2) x += counts[counts.size() - 2];
+    if (x < 0 || x > 0xffffffffll)
+      throw std::invalid_argument("count " + std::to_string(counts.size()) +
+                                  " is negative or too large");
+    counts.push_back(x);
+  }
+  return std::vector<std::uint32_t>(counts.begin(), counts.end());
+}
 
 std::string formatNumber(double v) {
   if (std::isfinite(v) && std::floor(v) == v && std::abs(v) < 1e15) {
@@ -206,6 +268,13 @@ CocoDataset parseCoco(const JsonDocument& doc, const std::filesystem::path& imag
       attrs->finish();
     }
     ann.polygons = readPolygons(a);
+    if (auto seg = a.optionalMember("segmentation"); seg && seg->isObject()) {
+      const CocoImage* image = nullptr;
+      for (const CocoImage& im : d.images)
+        if (im.id == ann.imageId) image = &im;
+      readRle(*seg, image, ann);
+    } else if (seg && !seg->isArray())
+      seg->fail("expected polygons [[x0, y0, ...], ...] or an RLE {counts, size}");
     markStandardUnused(a, {"keypoints", "num_keypoints", "score"});
     a.finish();
     if (!annIds.insert(ann.id).second)

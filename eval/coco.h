@@ -7,7 +7,9 @@
 //                  image root), width, height, attributes {key: number|string}
 //   annotations[]: id, image_id, category_id, bbox [x, y, w, h] (pixels, (0,0)
 //                  the top-left corner of the top-left pixel), area, iscrowd,
-//                  segmentation (polygons; optional), attributes {exposure:
+//                  segmentation (optional: polygons, or a run-length mask
+//                  {counts, size: [h, w]} with counts a list (uncompressed) or
+//                  pycocotools' compressed string), attributes {exposure:
 //                  underexposed|normal|overexposed|excluded, ...}
 //   categories[]:  id, name
 // Missing attributes.exposure means "normal". iscrowd = 1 is read as
@@ -18,6 +20,7 @@
 // Results: [{image_id, category_id, bbox, score}, ...].
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -73,7 +76,18 @@ struct CocoAnnotation {
   // Polygon segmentation [[x0, y0, x1, y1, ...], ...] if the file has one: the
   // true marker outline for feature extraction. Empty -> use the box.
   std::vector<std::vector<double>> polygons;
+  // Run-length mask (COCO RLE, decoded to uncompressed counts): runs of 0 and
+  // 1 alternating, starting with 0, over the pixels in column-major order;
+  // rleSize = {height, width}. Empty counts -> no RLE.
+  std::vector<std::uint32_t> rleCounts;
+  std::array<int, 2> rleSize{0, 0};
 };
+
+// Decodes pycocotools' compressed RLE string (rleFrString: 6-bit characters
+// offset by 48, 5 data bits + continuation, sign-extended, counts after the
+// second delta-coded against the count two before). Throws
+// std::invalid_argument on a malformed string.
+std::vector<std::uint32_t> decodeCocoRleString(std::string_view s);
 
 struct CocoDataset {
   std::filesystem::path file;       // the annotations JSON

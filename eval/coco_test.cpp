@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "eval/feature_extraction.h"
 
 namespace projmark {
 namespace {
@@ -117,6 +118,74 @@ TEST(Coco, AttributeValuesSortNumbersNumerically) {
   EXPECT_TRUE(a < b);
   EXPECT_FALSE(b < a);
   EXPECT_TRUE(b < s);
+}
+
+}  // namespace
+}  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// Hand-encoded with pycocotools' rleToString rule: counts [30, 2, 39, 1] ->
+// '30' = 0b11110 has the sign bit set, so it takes a continuation char
+// ("n0"); '2'; 39 = 7 + 32 * 1 ("W1"); the fourth is delta-coded against the
+// second, 1 - 2 = -1 ("O").
+TEST(CocoRle, DecodesCompressedStrings) {
+  EXPECT_EQ(decodeCocoRleString("n02W1O"), (std::vector<std::uint32_t>{30, 2, 39, 1}));
+  EXPECT_EQ(decodeCocoRleString("23111"), (std::vector<std::uint32_t>{2, 3, 1, 4, 2}));
+  EXPECT_TRUE(decodeCocoRleString("").empty());
+  EXPECT_THROW(decodeCocoRleString("n"), std::invalid_argument);    // continuation, then nothing
+  EXPECT_THROW(decodeCocoRleString("2 3"), std::invalid_argument);  // ' ' < '0'
+}
+
+std::string rleSet(const std::string& segmentation) {
+  return R"({"images": [{"id": 1, "file_name": "a.png", "width": 9, "height": 8}],
+             "annotations": [{"id": 1, "image_id": 1, "bbox": [3, 6, 6, 2],
+                              "segmentation": )" +
+         segmentation + "}]}";
+}
+
+TEST(CocoRle, CompressedAndUncompressedGiveTheSameColumnMajorMask) {
+  for (const char* seg : {R"({"counts": "n02W1O", "size": [8, 9]})",
+                          R"({"counts": [30, 2, 39, 1], "size": [8, 9]})"}) {
+    CocoDataset d = parseCoco(JsonDocument::parse(rleSet(seg), "rle.json"), ".");
+    const CocoAnnotation& a = d.annotations.at(0);
+    EXPECT_EQ(a.rleCounts, (std::vector<std::uint32_t>{30, 2, 39, 1})) << seg;
+    EXPECT_EQ(a.rleSize, (std::array<int, 2>{8, 9}));
+    // Pixels 30, 31 (column 3, rows 6 and 7) and 71 (column 8, row 7).
+    const cv::Mat m = markerMask(a, cv::Size(9, 8));
+    EXPECT_EQ(cv::countNonZero(m), 3) << seg;
+    EXPECT_EQ(m.at<std::uint8_t>(6, 3), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(7, 3), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(7, 8), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(5, 3), 0);
+  }
+}
+
+TEST(CocoRle, BadRleNamesTheField) {
+  auto err = [](const std::string& seg) {
+    try {
+      parseCoco(JsonDocument::parse(rleSet(seg), "rle.json"), ".");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(err(R"({"counts": [30, 2, 39], "size": [8, 9]})")
+                .find("rle.json: /annotations/0/segmentation/counts: expected run lengths summing "
+                      "to height * width = 72, got 71"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"counts": [30, 2, 39, 1], "size": [9, 8]})")
+                .find("/annotations/0/segmentation/size: expected the image's [height, width] = "
+                      "[8, 9]"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"counts": "n", "size": [8, 9]})")
+                .find("/annotations/0/segmentation/counts: expected a compressed COCO RLE string"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"counts": [72], "size": [8, 9], "extra": 1})")
+                .find("/annotations/0/segmentation/extra"),
+            std::string::npos);
+  EXPECT_NE(err(R"("x")").find("/annotations/0/segmentation"), std::string::npos);
 }
 
 }  // namespace

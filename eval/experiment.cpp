@@ -24,6 +24,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -110,114 +111,148 @@ fs::path ExperimentStep::stepDir() const {
   return fs::path("steps") / id;
 }
 
+fs::path stepOutDir(const fs::path& dir, const std::string& id) {
+  return dir / outOf(id);
+}
+
+ExperimentStep makeGenerateStep(const fs::path& dir, const std::string& id,
+                                const nlohmann::json& dataset,
+                                const ExperimentRunOptions& options) {
+  ExperimentStep s;
+  s.id = id;
+  s.kind = StepKind::Generate;
+  s.specToWrite = dataset;
+  const fs::path specFile = dir / "specs" / (s.id + ".json");
+  s.args = {"generate",  specFile.string(),
+            "-o",        (dir / outOf(s.id)).string(),
+            "--seed",    std::to_string(options.seed),
+            "--threads", std::to_string(options.threads),
+            "--quiet"};
+  s.inputs = {specFile};
+  return s;
+}
+
+ExperimentStep makeTrainStep(const fs::path& dir, const std::string& id, const fs::path& data,
+                             const std::optional<fs::path>& negatives, const TrainingParams& t,
+                             const ExperimentRunOptions& options) {
+  ExperimentStep s;
+  s.id = id;
+  s.kind = StepKind::Train;
+  const fs::path neg = negatives ? *negatives : data;
+  const std::string threads = std::to_string(options.threads);
+  s.args = {"train",
+            "-data",
+            (dir / outOf(s.id)).string(),
+            "-vec",
+            (data / "train" / "positives.vec").string(),
+            "-bg",
+            (neg / "train" / "bg.txt").string(),
+            "-numPos",
+            std::to_string(t.numPos),
+            "-numNeg",
+            std::to_string(t.numNeg),
+            "-numStages",
+            std::to_string(t.numStages),
+            "-w",
+            std::to_string(t.w),
+            "-h",
+            std::to_string(t.h),
+            "-mode",
+            t.mode,
+            "-maxFalseAlarmRate",
+            num(t.maxFalseAlarmRate),
+            "-minHitRate",
+            num(t.minHitRate),
+            "-maxWeakCount",
+            std::to_string(t.maxWeakCount),
+            "-numThreads",
+            threads,
+            "--seed",
+            std::to_string(options.seed),
+            "--quiet"};
+  // Only with augmentation on, so that the signatures (and completed steps)
+  // of specs without it stay what they were.
+  if (t.rotateDeg > 0)
+    s.args.insert(s.args.end(), {"--rotate-deg", num(t.rotateDeg), "--rotate-copies",
+                                 std::to_string(t.rotateCopies)});
+  // The manifests list the SHA-256 of every dataset file, so they stand
+  // for the whole dataset.
+  s.inputs = {data / "manifest.json"};
+  if (negatives) s.inputs.push_back(neg / "manifest.json");
+  return s;
+}
+
+ExperimentStep makeEvalStep(const fs::path& dir, const std::string& id, const fs::path& cascade,
+                            const fs::path& annotations, const fs::path& datasetManifest,
+                            const ExperimentEvaluation& e) {
+  ExperimentStep s;
+  s.id = id;
+  s.kind = StepKind::Evaluate;
+  s.args = {"eval",
+            "--cascade",
+            cascade.string(),
+            "--coco",
+            annotations.string(),
+            "-o",
+            (dir / outOf(s.id)).string(),
+            "--scale-factor",
+            num(e.scaleFactor),
+            "--min-neighbors",
+            std::to_string(e.minNeighbors),
+            "--match",
+            e.match,
+            "--overlays",
+            "errors"};
+  if (e.match == "iou") s.args.insert(s.args.end(), {"--iou", num(e.iou)});
+  if (e.minSizePx > 0) s.args.insert(s.args.end(), {"--min-size", std::to_string(e.minSizePx)});
+  if (e.featureExtraction) s.args.push_back("--feature-extraction");
+  s.inputs = {cascade, datasetManifest};
+  return s;
+}
+
 std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
                                            const ExperimentRunOptions& options) {
   const fs::path& dir = options.outDir;
-  const std::string seed = std::to_string(options.seed);
-  const std::string threads = std::to_string(options.threads);
   std::vector<ExperimentStep> steps;
-  auto generate = [&](const std::string& what, const nlohmann::json& d) {
-    ExperimentStep s;
-    s.id = generateId(what);
-    s.kind = StepKind::Generate;
-    s.specToWrite = d;
-    const fs::path specFile = dir / "specs" / (s.id + ".json");
-    s.args = {
-        "generate",  specFile.string(), "-o",     (dir / outOf(s.id)).string(), "--seed", seed,
-        "--threads", threads,           "--quiet"};
-    s.inputs = {specFile};
-    return s;
-  };
-  if (spec.negatives) steps.push_back(generate("negatives", *spec.negatives));
+  if (spec.negatives)
+    steps.push_back(makeGenerateStep(dir, generateId("negatives"), *spec.negatives, options));
+  std::set<std::string> sets;
   for (const auto& m : spec.models) {
-    ExperimentStep s = generate("train_" + m.name, m.dataset);
+    if (!sets.insert(m.trainingSet).second) continue;  // shared by variants
+    ExperimentStep s = makeGenerateStep(dir, generateId(m.trainingSet), m.dataset, options);
     s.model = m.name;
     s.marker = m.marker;
     steps.push_back(s);
   }
   for (const auto& m : spec.models) {
-    ExperimentStep s;
-    s.id = "train_" + m.name;
-    s.kind = StepKind::Train;
+    const fs::path data = dir / outOf(generateId(m.trainingSet));
+    std::optional<fs::path> neg;
+    if (spec.negatives) neg = dir / outOf(generateId("negatives"));
+    ExperimentStep s = makeTrainStep(dir, "train_" + m.name, data, neg, m.training, options);
     s.model = m.name;
     s.marker = m.marker;
-    const fs::path data = dir / outOf(generateId("train_" + m.name));
-    const fs::path neg = spec.negatives ? dir / outOf(generateId("negatives")) : data;
-    const TrainingParams& t = m.training;
-    s.args = {"train",
-              "-data",
-              (dir / outOf(s.id)).string(),
-              "-vec",
-              (data / "train" / "positives.vec").string(),
-              "-bg",
-              (neg / "train" / "bg.txt").string(),
-              "-numPos",
-              std::to_string(t.numPos),
-              "-numNeg",
-              std::to_string(t.numNeg),
-              "-numStages",
-              std::to_string(t.numStages),
-              "-w",
-              std::to_string(t.w),
-              "-h",
-              std::to_string(t.h),
-              "-mode",
-              t.mode,
-              "-maxFalseAlarmRate",
-              num(t.maxFalseAlarmRate),
-              "-minHitRate",
-              num(t.minHitRate),
-              "-maxWeakCount",
-              std::to_string(t.maxWeakCount),
-              "-numThreads",
-              threads,
-              "--seed",
-              seed,
-              "--quiet"};
-    // The manifests list the SHA-256 of every dataset file, so they stand
-    // for the whole dataset.
-    s.inputs = {data / "manifest.json"};
-    if (spec.negatives) s.inputs.push_back(neg / "manifest.json");
     steps.push_back(s);
   }
   for (const auto& t : spec.testSets) {
     for (std::size_t i = 0; i < t.markers.size(); ++i) {
-      ExperimentStep s = generate("test_" + t.name + "_" + t.markers[i], t.datasets[i]);
+      ExperimentStep s = makeGenerateStep(dir, generateId("test_" + t.name + "_" + t.markers[i]),
+                                          t.datasets[i], options);
       s.testSet = t.name;
       s.marker = t.markers[i];
       steps.push_back(s);
     }
   }
-  const ExperimentEvaluation& e = spec.evaluation;
   for (const auto& t : spec.testSets) {
     for (const auto& m : spec.models) {
       if (std::find(t.markers.begin(), t.markers.end(), m.marker) == t.markers.end()) continue;
-      ExperimentStep s;
-      s.id = "eval_" + m.name + "_on_" + t.name;
-      s.kind = StepKind::Evaluate;
+      const fs::path test = dir / outOf(generateId("test_" + t.name + "_" + m.marker));
+      const fs::path cascade = dir / outOf("train_" + m.name) / "cascade.xml";
+      ExperimentStep s =
+          makeEvalStep(dir, "eval_" + m.name + "_on_" + t.name, cascade,
+                       test / "test" / "annotations.json", test / "manifest.json", spec.evaluation);
       s.model = m.name;
       s.marker = m.marker;
       s.testSet = t.name;
-      const fs::path test = dir / outOf(generateId("test_" + t.name + "_" + m.marker));
-      const fs::path cascade = dir / outOf("train_" + m.name) / "cascade.xml";
-      s.args = {"eval",
-                "--cascade",
-                cascade.string(),
-                "--coco",
-                (test / "test" / "annotations.json").string(),
-                "-o",
-                (dir / outOf(s.id)).string(),
-                "--scale-factor",
-                num(e.scaleFactor),
-                "--min-neighbors",
-                std::to_string(e.minNeighbors),
-                "--match",
-                e.match,
-                "--overlays",
-                "errors"};
-      if (e.match == "iou") s.args.insert(s.args.end(), {"--iou", num(e.iou)});
-      if (e.minSizePx > 0) s.args.insert(s.args.end(), {"--min-size", std::to_string(e.minSizePx)});
-      s.inputs = {cascade, test / "manifest.json"};
       steps.push_back(s);
     }
   }
@@ -251,72 +286,78 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
   return (*done)["signature"] == stepSignature(step, options);
 }
 
-std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
-                                       const ExperimentRunOptions& options,
-                                       const StepObserver& observer) {
+StepOutcome runExperimentStep(const ExperimentStep& s, const ExperimentRunOptions& options) {
   // /proc/self/exe itself, not the file it names: a rebuild that replaces the
   // binary mid-run cannot switch the remaining steps to another version.
   const fs::path exe = options.executable.empty() ? fs::path("/proc/self/exe") : options.executable;
-  const std::vector<ExperimentStep> steps = planExperiment(spec, options);
   fs::create_directories(options.outDir / "specs");
+  const fs::path stepDir = options.outDir / s.stepDir();
+  StepOutcome o;
+  o.id = s.id;
+  if (stepComplete(s, options)) {
+    auto done = readJsonIfAny(stepDir / "DONE.json");
+    o.skipped = true;
+    o.seconds = done->value("seconds", 0.0);
+    return o;
+  }
+  if (s.specToWrite) {
+    const fs::path specFile = options.outDir / "specs" / (s.id + ".json");
+    const std::string text = s.specToWrite->dump(2) + "\n";
+    if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
+  }
+  for (const auto& in : s.inputs)
+    if (!fs::exists(in))
+      throw std::runtime_error("step " + s.id + ": input " + in.string() +
+                               " is missing (did an earlier step fail to write it?)");
+  const nlohmann::json signature = stepSignature(s, options);
+  auto started = readJsonIfAny(stepDir / "STEP.json");
+  if (started && (*started)["signature"] != signature) {
+    // Spec, parameters or inputs changed: the tools refuse to mix runs in
+    // one folder, so this step starts again from nothing.
+    fs::remove_all(stepDir);
+  }
+  fs::create_directories(stepDir);
+  fs::remove(stepDir / "DONE.json");
+  writeFileAtomic(stepDir / "STEP.json", nlohmann::json{{"signature", signature}}.dump(2) + "\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path log = stepDir / "log.txt";
+  {
+    std::ofstream l(log, std::ios::app);
+    l << "$ projmark";
+    for (const auto& a : s.args) l << ' ' << a;
+    l << "\n";
+  }
+  const int rc = runSubprocess(exe, s.args, log);
+  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (rc != 0) {
+    std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) + "; log " +
+                      log.string() + ":\n" + tailOf(log, 8);
+    if (rc == kExitBadInput) throw InputError(msg);
+    throw std::runtime_error(msg);
+  }
+  nlohmann::json done = {{"signature", signature},
+                         {"seconds", o.seconds},
+                         {"finished_utc", utcNow()},
+                         {"log", "log.txt"}};
+  writeFileAtomic(stepDir / "DONE.json", done.dump(2) + "\n");
+  return o;
+}
+
+std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
+                                       const ExperimentRunOptions& options,
+                                       const StepObserver& observer) {
+  const std::vector<ExperimentStep> steps = planExperiment(spec, options);
   std::vector<StepOutcome> outcomes;
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const ExperimentStep& s = steps[i];
-    const fs::path stepDir = options.outDir / s.stepDir();
-    StepOutcome o;
-    o.id = s.id;
-    if (stepComplete(s, options)) {
-      auto done = readJsonIfAny(stepDir / "DONE.json");
-      o.skipped = true;
-      o.seconds = done->value("seconds", 0.0);
-      if (observer) observer(i, steps.size(), s, "skipped (complete)");
-      outcomes.push_back(o);
-      continue;
+    const bool complete = stepComplete(s, options);
+    if (observer && !complete) observer(i, steps.size(), s, "running");
+    StepOutcome o = runExperimentStep(s, options);
+    if (observer) {
+      char secs[32];
+      std::snprintf(secs, sizeof secs, "done in %.1f s", o.seconds);
+      observer(i, steps.size(), s, o.skipped ? std::string("skipped (complete)") : secs);
     }
-    if (s.specToWrite) {
-      const fs::path specFile = options.outDir / "specs" / (s.id + ".json");
-      const std::string text = s.specToWrite->dump(2) + "\n";
-      if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
-    }
-    for (const auto& in : s.inputs)
-      if (!fs::exists(in))
-        throw std::runtime_error("step " + s.id + ": input " + in.string() +
-                                 " is missing (did an earlier step fail to write it?)");
-    const nlohmann::json signature = stepSignature(s, options);
-    auto started = readJsonIfAny(stepDir / "STEP.json");
-    if (started && (*started)["signature"] != signature) {
-      // Spec, parameters or inputs changed: the tools refuse to mix runs in
-      // one folder, so this step starts again from nothing.
-      fs::remove_all(stepDir);
-    }
-    fs::create_directories(stepDir);
-    fs::remove(stepDir / "DONE.json");
-    writeFileAtomic(stepDir / "STEP.json", nlohmann::json{{"signature", signature}}.dump(2) + "\n");
-    if (observer) observer(i, steps.size(), s, "running");
-    const auto t0 = std::chrono::steady_clock::now();
-    const fs::path log = stepDir / "log.txt";
-    {
-      std::ofstream l(log, std::ios::app);
-      l << "$ projmark";
-      for (const auto& a : s.args) l << ' ' << a;
-      l << "\n";
-    }
-    const int rc = runSubprocess(exe, s.args, log);
-    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (rc != 0) {
-      std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) + "; log " +
-                        log.string() + ":\n" + tailOf(log, 8);
-      if (rc == kExitBadInput) throw InputError(msg);
-      throw std::runtime_error(msg);
-    }
-    nlohmann::json done = {{"signature", signature},
-                           {"seconds", o.seconds},
-                           {"finished_utc", utcNow()},
-                           {"log", "log.txt"}};
-    writeFileAtomic(stepDir / "DONE.json", done.dump(2) + "\n");
-    char secs[32];
-    std::snprintf(secs, sizeof secs, "done in %.1f s", o.seconds);
-    if (observer) observer(i, steps.size(), s, secs);
     outcomes.push_back(o);
   }
   return outcomes;

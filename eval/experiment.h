@@ -54,11 +54,21 @@ struct TrainingParams {
   int w = 24;
   int h = 24;
   int maxWeakCount = 100;
+  // projmark train's augmentation (--rotate-deg / --rotate-copies); 0 = off,
+  // and then the flags are not passed at all (earlier signatures unchanged).
+  double rotateDeg = 0;
+  int rotateCopies = 1;
 };
 
+// Reads the training parameter fields present in `r` over `defaults`
+// (names as traincascade's flags, plus rotateDeg / rotateCopies); finish()es r.
+TrainingParams parseTrainingParams(const JsonReader& r, TrainingParams defaults);
+
 struct ExperimentModel {
-  std::string name;  // MARKER_PRESET
+  std::string name;  // MARKER_PRESET, or MARKER_PRESET_VARIANT with `variants`
   std::string marker, preset;
+  std::string variant;      // "" without `variants`
+  std::string trainingSet;  // generate step suffix: train_MARKER_PRESET[_VARIANT]
   TrainingParams training;
   nlohmann::json dataset;  // full dataset spec of its training set
 };
@@ -77,6 +87,8 @@ struct ExperimentEvaluation {
   int minSizePx = 0;
   std::string match = "contain";
   double iou = 0.5;
+  // Otsu / Canny local vs global in each TP proposal (paper Fig. 11), per eval step.
+  bool featureExtraction = false;
 };
 
 struct ExperimentSpec {
@@ -90,6 +102,22 @@ struct ExperimentSpec {
 
 // The only code reading experiment JSON keys. Errors name file and JSON path.
 ExperimentSpec parseExperimentSpec(const JsonDocument& doc);
+
+// The `evaluation` object (finish()es e).
+ExperimentEvaluation parseEvaluation(const JsonReader& e);
+
+// A dataset spec given as a path (relative to the spec file) or inline object.
+nlohmann::json readDatasetSpecMember(const JsonReader& r, const std::string& key);
+
+// A model's training-set spec from the base dataset spec: its marker shape
+// (other marker fields kept), effect preset, numPos + 10 % + 2 positives, no
+// validation/test sessions, no negatives when they are shared.
+nlohmann::json trainingSetSpec(const nlohmann::json& base, const std::string& name,
+                               const std::string& marker, const std::string& preset, int numPos,
+                               bool sharedNegatives);
+// The shared negatives' spec: the base without positives, at least numNeg crops.
+nlohmann::json negativesSpec(const nlohmann::json& base, const std::string& name,
+                             const std::string& marker, int numNeg);
 ExperimentSpec loadExperimentSpec(const std::filesystem::path& file);
 
 enum class StepKind { Generate, Train, Evaluate };
@@ -128,6 +156,23 @@ struct StepOutcome {
   double seconds = 0;  // of the run that completed it
 };
 
+// The steps the grid and the refinement mode share. `dir` is the experiment's
+// output folder; ids name DIR/steps/ID.
+ExperimentStep makeGenerateStep(const std::filesystem::path& dir, const std::string& id,
+                                const nlohmann::json& dataset, const ExperimentRunOptions& options);
+ExperimentStep makeTrainStep(const std::filesystem::path& dir, const std::string& id,
+                             const std::filesystem::path& trainingSet,
+                             const std::optional<std::filesystem::path>& negatives,
+                             const TrainingParams& t, const ExperimentRunOptions& options);
+// `annotations` is the COCO file to score, `datasetManifest` its dataset's manifest.
+ExperimentStep makeEvalStep(const std::filesystem::path& dir, const std::string& id,
+                            const std::filesystem::path& cascade,
+                            const std::filesystem::path& annotations,
+                            const std::filesystem::path& datasetManifest,
+                            const ExperimentEvaluation& e);
+// The folder a step writes its tool's output into: DIR/steps/ID/out.
+std::filesystem::path stepOutDir(const std::filesystem::path& dir, const std::string& id);
+
 using StepObserver = std::function<void(std::size_t index, std::size_t total,
                                         const ExperimentStep& step, const std::string& state)>;
 
@@ -136,6 +181,10 @@ using StepObserver = std::function<void(std::size_t index, std::size_t total,
 std::vector<StepOutcome> runExperiment(const ExperimentSpec& spec,
                                        const ExperimentRunOptions& options,
                                        const StepObserver& observer);
+
+// Runs (or skips, when complete) one step; the same rules as runExperiment.
+// `exe` empty = /proc/self/exe.
+StepOutcome runExperimentStep(const ExperimentStep& step, const ExperimentRunOptions& options);
 
 // The paper's published detection results (Tables 3 and 5): reference data,
 // not our results.

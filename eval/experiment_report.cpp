@@ -128,10 +128,11 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         tp = o.value("tp", std::int64_t{0}), fp = o.value("fp", std::int64_t{0});
         fn = o.value("fn", std::int64_t{0});
       }
-      md << "| \"" << presetLabel(m.preset) << "\" | " << cell(rec) << " | " << cell(prec) << " | "
-         << cell(f1) << " | " << cell(pr) << " | " << cell(pp) << " | " << cell(pf) << " | "
-         << (have ? std::to_string(tp) : "–") << " | " << (have ? std::to_string(fp) : "–") << " | "
-         << (have ? std::to_string(fn) : "–") << " |\n";
+      md << "| \"" << presetLabel(m.preset) << "\"" << (m.variant.empty() ? "" : " " + m.variant)
+         << " | " << cell(rec) << " | " << cell(prec) << " | " << cell(f1) << " | " << cell(pr)
+         << " | " << cell(pp) << " | " << cell(pf) << " | " << (have ? std::to_string(tp) : "–")
+         << " | " << (have ? std::to_string(fp) : "–") << " | " << (have ? std::to_string(fn) : "–")
+         << " |\n";
       csv << t.name << ',' << m.marker << ',' << m.preset << ',' << m.name << ','
           << (have ? std::to_string(tp) : "") << ',' << (have ? std::to_string(fp) : "") << ','
           << (have ? std::to_string(fn) : "") << ',' << csvCell(rec) << ',' << csvCell(prec) << ','
@@ -143,6 +144,7 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
       row["marker"] = m.marker;
       row["preset"] = m.preset;
       row["model"] = m.name;
+      row["variant"] = m.variant;
       row["evaluated"] = have;
       row["tp"] = tp;
       row["fp"] = fp;
@@ -181,7 +183,9 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         for (const Row& r : rows) {
           if (r.model->marker != marker || r.metrics.is_null()) continue;
           // Short labels: the chart gives each bar about 12 characters.
-          const std::string prefix = shortPreset(r.model->preset) + " ";
+          const std::string prefix =
+              shortPreset(r.model->preset) +
+              (r.model->variant.empty() ? "" : "/" + r.model->variant.substr(0, 4)) + " ";
           if (k.key == "exposure") {
             for (const auto& e : r.metrics["by_exposure"])
               bars.push_back(bar(prefix + shortExposure(e["exposure"].get<std::string>()), e));
@@ -196,6 +200,136 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
         plots.push_back({t.title + ", " + marker + ": " + k.title, rel});
       }
     }
+  }
+
+  // Feature extraction after predetection (Fig. 11), when the eval steps ran
+  // it: mean IoU per exposure class, local vs global Otsu and Canny.
+  if (spec.evaluation.featureExtraction) {
+    const std::vector<std::string> methods = {"otsu_local", "otsu_global", "canny_local",
+                                              "canny_global"};
+    const std::vector<std::string> classes = {"underexposed", "normal", "overexposed"};
+    std::ostringstream md, csv;
+    md << "## Feature extraction after predetection (Fig. 11)\n\n"
+          "Mean IoU of the region extracted inside each true-positive proposal with the true "
+          "marker (COCO mask if the set has one, else its box), per exposure class. Local = "
+          "Otsu level / Canny thresholds from the proposed region; global = from the whole "
+          "image.\n\n| Test set | Model | Exposure | Regions | Otsu local | Otsu global | Canny "
+          "local | Canny global |\n|---|---|---|---:|---:|---:|---:|---:|\n";
+    csv << "test_set,model,exposure,regions,iou_otsu_local,iou_otsu_global,iou_canny_local,"
+           "iou_canny_global\n";
+    bool any = false;
+    nlohmann::ordered_json fj = nlohmann::ordered_json::array();
+    for (const ExperimentTestSet& t : spec.testSets) {
+      for (const ExperimentModel& m : spec.models) {
+        if (std::find(t.markers.begin(), t.markers.end(), m.marker) == t.markers.end()) continue;
+        const fs::path fe = dir / "steps" / ("eval_" + m.name + "_on_" + t.name) / "out" /
+                            "feature_extraction.json";
+        if (!fs::exists(fe)) continue;
+        any = true;
+        const nlohmann::json j = nlohmann::json::parse(readFile(fe));
+        std::vector<std::string> groups;
+        std::vector<std::vector<std::optional<double>>> values;
+        auto row = [&](const std::string& label, const nlohmann::json& r) {
+          md << "| " << t.name << " | " << m.name << " | " << label << " | "
+             << r.value("regions", std::int64_t{0});
+          csv << t.name << ',' << m.name << ',' << label << ','
+              << r.value("regions", std::int64_t{0});
+          std::vector<std::optional<double>> v;
+          nlohmann::ordered_json jr = {{"test_set", t.name},
+                                       {"model", m.name},
+                                       {"exposure", label},
+                                       {"regions", r.value("regions", std::int64_t{0})}};
+          for (const auto& k : methods)
+            jr["iou_" + k] = r.contains("iou_" + k) ? r["iou_" + k] : nullptr;
+          fj.push_back(jr);
+          for (const auto& k : methods) {
+            const auto x = optNumber(r, ("iou_" + k).c_str());
+            md << " | " << (x ? cell(x).substr(0, 5) : std::string("–"));
+            csv << ',' << csvCell(x);
+            v.push_back(x);
+          }
+          md << " |\n";
+          csv << '\n';
+          groups.push_back(label);
+          values.push_back(v);
+        };
+        for (const auto& c : classes)
+          if (j.contains("by_exposure") && j["by_exposure"].contains(c))
+            row(c, j["by_exposure"][c]);
+        if (j.contains("overall")) row("all", j["overall"]);
+        const fs::path rel = fs::path("plots") / (t.name + "_" + m.name + "_feature_extraction");
+        writeGroupedBarPlot(dir / rel, t.name + " / " + m.name + ": feature extraction IoU",
+                            "mean IoU", "exposure", groups,
+                            {"Otsu local", "Otsu global", "Canny local", "Canny global"}, values);
+        plots.push_back({t.title + ", " + m.name + ": feature extraction (mean IoU)", rel});
+      }
+    }
+    if (any) {
+      md << "\n";
+      writeFileAtomic(dir / "tables" / "feature_extraction.md", md.str());
+      writeFileAtomic(dir / "tables" / "feature_extraction.csv", csv.str());
+      writeFileAtomic(dir / "tables" / "feature_extraction.json", fj.dump(2) + "\n");
+      tableFiles.push_back("feature_extraction");
+      allTables += md.str();
+    }
+  }
+
+  // With variants (e.g. with / without rotation augmentation): one row per
+  // model, recall / precision / F1 on every test set side by side, so that
+  // test sets that are bins of one factor (rotation 0, 15, 30 deg ...) read
+  // as a curve per model.
+  bool hasVariants = false;
+  for (const auto& m : spec.models) hasVariants |= !m.variant.empty();
+  if (hasVariants) {
+    std::ostringstream md, csv;
+    nlohmann::ordered_json cj = nlohmann::ordered_json::array();
+    md << "## Models side by side (recall / precision / F1 per test set)\n\n| Model |";
+    csv << "model,marker,preset,variant,test_set,tp,fp,fn,recall,precision,f1\n";
+    std::string sep = "|---|";
+    for (const auto& t : spec.testSets) {
+      md << " " << t.name << " |";
+      sep += "---|";
+    }
+    md << "\n" << sep << "\n";
+    for (const auto& m : spec.models) {
+      md << "| " << m.name << " |";
+      for (const auto& t : spec.testSets) {
+        const fs::path metrics =
+            dir / "steps" / ("eval_" + m.name + "_on_" + t.name) / "out" / "metrics.json";
+        if (std::find(t.markers.begin(), t.markers.end(), m.marker) == t.markers.end() ||
+            !fs::exists(metrics)) {
+          md << " – |";
+          continue;
+        }
+        const nlohmann::json o = nlohmann::json::parse(readFile(metrics))["overall"];
+        const auto rec = optNumber(o, "recall"), prec = optNumber(o, "precision"),
+                   f1 = optNumber(o, "f1");
+        md << " " << cell(rec) << " / " << cell(prec) << " / " << cell(f1) << " |";
+        csv << m.name << ',' << m.marker << ',' << m.preset << ',' << m.variant << ',' << t.name
+            << ',' << o.value("tp", std::int64_t{0}) << ',' << o.value("fp", std::int64_t{0}) << ','
+            << o.value("fn", std::int64_t{0}) << ',' << csvCell(rec) << ',' << csvCell(prec) << ','
+            << csvCell(f1) << '\n';
+        auto opt = [](const std::optional<double>& v) {
+          return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
+        };
+        cj.push_back({{"model", m.name},
+                      {"variant", m.variant},
+                      {"test_set", t.name},
+                      {"tp", o.value("tp", std::int64_t{0})},
+                      {"fp", o.value("fp", std::int64_t{0})},
+                      {"fn", o.value("fn", std::int64_t{0})},
+                      {"recall", opt(rec)},
+                      {"precision", opt(prec)},
+                      {"f1", opt(f1)}});
+      }
+      md << "\n";
+    }
+    md << "\n";
+    writeFileAtomic(dir / "tables" / "comparison.md", md.str());
+    writeFileAtomic(dir / "tables" / "comparison.csv", csv.str());
+    writeFileAtomic(dir / "tables" / "comparison.json", cj.dump(2) + "\n");
+    tableFiles.push_back("comparison");
+    allTables += md.str();
   }
 
   std::ostringstream rep;

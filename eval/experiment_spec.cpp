@@ -33,20 +33,6 @@ std::vector<std::string> stringList(const JsonReader& r, const std::string& key,
   return out;
 }
 
-TrainingParams parseTraining(const JsonReader& r, TrainingParams p) {
-  p.mode = r.choice("mode", {"BASIC", "CORE", "ALL"}, p.mode);
-  p.maxFalseAlarmRate = r.number("maxFalseAlarmRate", p.maxFalseAlarmRate, {0.0, 1.0, true});
-  p.minHitRate = r.number("minHitRate", p.minHitRate, {0.0, 1.0, true});
-  p.numPos = static_cast<int>(r.integer("numPos", p.numPos, {1.0, 1e7}));
-  p.numNeg = static_cast<int>(r.integer("numNeg", p.numNeg, {1.0, 1e7}));
-  p.numStages = static_cast<int>(r.integer("numStages", p.numStages, {1.0, 100.0}));
-  p.w = static_cast<int>(r.integer("w", p.w, {1.0, 1024.0}));
-  p.h = static_cast<int>(r.integer("h", p.h, {1.0, 1024.0}));
-  p.maxWeakCount = static_cast<int>(r.integer("maxWeakCount", p.maxWeakCount, {1.0, 10000.0}));
-  r.finish();
-  return p;
-}
-
 nlohmann::json withMarker(const nlohmann::json& base, const std::string& marker) {
   nlohmann::json m = base.contains("marker") ? base["marker"] : nlohmann::json(marker);
   if (m.is_object())
@@ -67,6 +53,85 @@ nlohmann::json patchObject(const JsonReader& r, const std::string& key) {
 
 }  // namespace
 
+nlohmann::json trainingSetSpec(const nlohmann::json& base, const std::string& name,
+                               const std::string& marker, const std::string& preset, int numPos,
+                               bool sharedNegatives) {
+  nlohmann::json d = base;
+  d.erase("validation");
+  d.erase("test");
+  d["name"] = name;
+  d["marker"] = withMarker(base, marker);
+  d["effects"] = preset;
+  if (!d.contains("positives") || !d["positives"].is_object())
+    d["positives"] = nlohmann::json::object();
+  d["positives"]["count"] = numPos + numPos / 10 + 2;
+  if (sharedNegatives) d.erase("negatives");
+  return d;
+}
+
+nlohmann::json negativesSpec(const nlohmann::json& base, const std::string& name,
+                             const std::string& marker, int numNeg) {
+  nlohmann::json n = base;
+  n.erase("validation");
+  n.erase("test");
+  n["name"] = name;
+  n["marker"] = withMarker(base, marker);
+  n.erase("positives");
+  if (!n.contains("negatives") || !n["negatives"].is_object())
+    n["negatives"] = nlohmann::json::object();
+  // Every model mines its numNeg windows per stage from these crops; at least
+  // the largest numNeg crops keep the first stages from running dry.
+  const std::int64_t have = n["negatives"].value("count", std::int64_t{0});
+  n["negatives"]["count"] = std::max<std::int64_t>(have, numNeg);
+  return n;
+}
+
+nlohmann::json readDatasetSpecMember(const JsonReader& r, const std::string& key) {
+  JsonReader ts = r.member(key);
+  if (ts.isString()) {
+    std::filesystem::path p = r.filePath(key);
+    if (!std::filesystem::exists(p))
+      throwInputError(ts.file(), ts.path(), "dataset spec '" + p.string() + "' does not exist");
+    nlohmann::json base = JsonDocument::load(p).json();
+    if (!base.is_object()) throwInputError(p.string(), "", "expected a dataset spec object");
+    return base;
+  }
+  if (ts.isObject()) {
+    // The generator validates the dataset spec (and names its fields).
+    for (auto it = ts.json().begin(); it != ts.json().end(); ++it) ts.markUsed(it.key());
+    return ts.json();
+  }
+  throwInputError(ts.file(), ts.path(), "expected a dataset spec path or object");
+}
+
+ExperimentEvaluation parseEvaluation(const JsonReader& e) {
+  ExperimentEvaluation v;
+  v.scaleFactor = e.number("scale_factor", 1.1, {1.0, 10.0, true});
+  v.minNeighbors = static_cast<int>(e.integer("min_neighbors", 3, {0.0, 1000.0}));
+  v.minSizePx = static_cast<int>(e.integer("min_size_px", 0, {0.0, 100000.0}));
+  v.match = e.choice("match", {"contain", "iou"}, "contain");
+  v.iou = e.number("iou", 0.5, {0.0, 1.0});
+  v.featureExtraction = e.boolean("feature_extraction", false);
+  e.finish();
+  return v;
+}
+
+TrainingParams parseTrainingParams(const JsonReader& r, TrainingParams p) {
+  p.mode = r.choice("mode", {"BASIC", "CORE", "ALL"}, p.mode);
+  p.maxFalseAlarmRate = r.number("maxFalseAlarmRate", p.maxFalseAlarmRate, {0.0, 1.0, true});
+  p.minHitRate = r.number("minHitRate", p.minHitRate, {0.0, 1.0, true});
+  p.numPos = static_cast<int>(r.integer("numPos", p.numPos, {1.0, 1e7}));
+  p.numNeg = static_cast<int>(r.integer("numNeg", p.numNeg, {1.0, 1e7}));
+  p.numStages = static_cast<int>(r.integer("numStages", p.numStages, {1.0, 100.0}));
+  p.w = static_cast<int>(r.integer("w", p.w, {1.0, 1024.0}));
+  p.h = static_cast<int>(r.integer("h", p.h, {1.0, 1024.0}));
+  p.maxWeakCount = static_cast<int>(r.integer("maxWeakCount", p.maxWeakCount, {1.0, 10000.0}));
+  p.rotateDeg = r.number("rotateDeg", p.rotateDeg, {0.0, 180.0});
+  p.rotateCopies = static_cast<int>(r.integer("rotateCopies", p.rotateCopies, {1.0, 100.0}));
+  r.finish();
+  return p;
+}
+
 ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
   JsonReader r = doc.root();
   if (!r.isObject()) throwInputError(r.file(), "", "expected a JSON object");
@@ -75,78 +140,93 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
   s.markers = stringList(r, "markers", kMarkers);
   s.presets = stringList(r, "presets", kPresets);
 
-  nlohmann::json base;
-  JsonReader ts = r.member("training_set");
-  if (ts.isString()) {
-    std::filesystem::path p = r.filePath("training_set");
-    if (!std::filesystem::exists(p))
-      throwInputError(ts.file(), ts.path(), "dataset spec '" + p.string() + "' does not exist");
-    base = JsonDocument::load(p).json();
-    if (!base.is_object()) throwInputError(p.string(), "", "expected a dataset spec object");
-  } else if (ts.isObject()) {
-    for (auto it = ts.json().begin(); it != ts.json().end(); ++it) ts.markUsed(it.key());
-    base = ts.json();
-  } else {
-    throwInputError(ts.file(), ts.path(), "expected a dataset spec path or object");
-  }
+  nlohmann::json base = readDatasetSpecMember(r, "training_set");
   base.erase("validation");
   base.erase("test");
   const bool shared = r.boolean("shared_negatives", true);
 
   TrainingParams defaults;
-  if (auto t = r.optionalObject("training")) defaults = parseTraining(*t, defaults);
+  if (auto t = r.optionalObject("training")) defaults = parseTrainingParams(*t, defaults);
+
+  // Variants multiply the grid: every marker x preset is trained once per
+  // variant (e.g. with and without rotation augmentation).
+  struct Variant {
+    std::string name;
+    std::optional<JsonReader> training;
+    nlohmann::json dataset = nlohmann::json::object();
+  };
+  std::vector<Variant> variants;
+  if (auto va = r.optionalArray("variants")) {
+    if (va->size() == 0) throwInputError(va->file(), va->path(), "expected at least one variant");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < va->size(); ++i) {
+      JsonReader v = (*va)[i];
+      Variant x;
+      x.name = v.string("name");
+      if (x.name.empty() ||
+          x.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789") != std::string::npos)
+        throwInputError(v.file(), v.path() + "/name", "expected lower-case letters and digits");
+      if (!names.insert(x.name).second)
+        throwInputError(v.file(), v.path() + "/name", "variant '" + x.name + "' is listed twice");
+      x.training = v.optionalObject("training");
+      if (x.training) parseTrainingParams(*x.training, defaults);  // checks fields now
+      x.dataset = patchObject(v, "dataset");
+      v.finish();
+      variants.push_back(std::move(x));
+    }
+  } else {
+    variants.push_back({});
+  }
 
   std::optional<JsonReader> modelsReader = r.optionalObject("models");
   std::set<std::string> known;
   int maxNeg = 0;
   for (const auto& marker : s.markers) {
     for (const auto& preset : s.presets) {
-      ExperimentModel m;
-      m.marker = marker;
-      m.preset = preset;
-      m.name = marker + "_" + preset;
-      known.insert(m.name);
-      m.training = defaults;
+      const std::string gridName = marker + "_" + preset;
+      known.insert(gridName);
+      TrainingParams gridTraining = defaults;
       nlohmann::json patch = nlohmann::json::object();
-      if (modelsReader && modelsReader->has(m.name)) {
-        JsonReader mr = modelsReader->object(m.name);
-        if (auto t = mr.optionalObject("training")) m.training = parseTraining(*t, defaults);
+      if (modelsReader && modelsReader->has(gridName)) {
+        JsonReader mr = modelsReader->object(gridName);
+        if (auto t = mr.optionalObject("training"))
+          gridTraining = parseTrainingParams(*t, defaults);
         patch = patchObject(mr, "dataset");
         mr.finish();
       }
-      nlohmann::json d = base;
-      d["name"] = s.name + "_" + m.name;
-      d["marker"] = withMarker(base, marker);
-      d["effects"] = preset;
-      if (!d.contains("positives") || !d["positives"].is_object())
-        d["positives"] = nlohmann::json::object();
-      d["positives"]["count"] = m.training.numPos + m.training.numPos / 10 + 2;
-      if (shared) d.erase("negatives");
-      d.merge_patch(patch);
-      m.dataset = d;
-      maxNeg = std::max(maxNeg, m.training.numNeg);
-      s.models.push_back(std::move(m));
+      for (const Variant& v : variants) {
+        ExperimentModel m;
+        m.marker = marker;
+        m.preset = preset;
+        m.variant = v.name;
+        m.name = v.name.empty() ? gridName : gridName + "_" + v.name;
+        m.training = v.training ? parseTrainingParams(*v.training, gridTraining) : gridTraining;
+        // Variants that change only training flags share one training set.
+        const bool ownSet = !v.dataset.empty();
+        m.trainingSet = "train_" + (ownSet ? m.name : gridName);
+        nlohmann::json d = trainingSetSpec(base, s.name + "_" + (ownSet ? m.name : gridName),
+                                           marker, preset, m.training.numPos, shared);
+        d.merge_patch(patch);
+        d.merge_patch(v.dataset);
+        m.dataset = d;
+        maxNeg = std::max(maxNeg, m.training.numNeg);
+        s.models.push_back(std::move(m));
+      }
     }
   }
+  // Variants sharing a training set need it large enough for each of them.
+  for (auto& m : s.models)
+    for (const auto& o : s.models)
+      if (o.trainingSet == m.trainingSet &&
+          o.dataset["positives"]["count"] > m.dataset["positives"]["count"])
+        m.dataset["positives"]["count"] = o.dataset["positives"]["count"];
   if (modelsReader) {
     for (auto it = modelsReader->json().begin(); it != modelsReader->json().end(); ++it)
       if (!known.count(it.key()))
         throwInputError(modelsReader->file(), modelsReader->path() + "/" + it.key(),
                         "not a model of this grid (expected MARKER_PRESET of markers x presets)");
   }
-  if (shared) {
-    nlohmann::json n = base;
-    n["name"] = s.name + "_negatives";
-    n["marker"] = withMarker(base, s.markers.front());
-    n.erase("positives");
-    if (!n.contains("negatives") || !n["negatives"].is_object())
-      n["negatives"] = nlohmann::json::object();
-    // Every model mines its numNeg windows per stage from these crops; at least
-    // the largest numNeg crops keep the first stages from running dry.
-    const std::int64_t have = n["negatives"].value("count", std::int64_t{0});
-    n["negatives"]["count"] = std::max<std::int64_t>(have, maxNeg);
-    s.negatives = n;
-  }
+  if (shared) s.negatives = negativesSpec(base, s.name + "_negatives", s.markers.front(), maxNeg);
 
   JsonReader tsets = r.array("test_sets");
   if (tsets.size() == 0) throwInputError(tsets.file(), tsets.path(), "expected a test set");
@@ -180,14 +260,7 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
     s.testSets.push_back(std::move(set));
   }
 
-  if (auto e = r.optionalObject("evaluation")) {
-    s.evaluation.scaleFactor = e->number("scale_factor", 1.1, {1.0, 10.0, true});
-    s.evaluation.minNeighbors = static_cast<int>(e->integer("min_neighbors", 3, {0.0, 1000.0}));
-    s.evaluation.minSizePx = static_cast<int>(e->integer("min_size_px", 0, {0.0, 100000.0}));
-    s.evaluation.match = e->choice("match", {"contain", "iou"}, "contain");
-    s.evaluation.iou = e->number("iou", 0.5, {0.0, 1.0});
-    e->finish();
-  }
+  if (auto e = r.optionalObject("evaluation")) s.evaluation = parseEvaluation(*e);
   r.finish();
   return s;
 }

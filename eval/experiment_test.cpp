@@ -147,5 +147,83 @@ TEST(ExperimentSpec, BadSpecsNameTheField) {
       "/test_sets");
 }
 
+TEST(ExperimentSpec, RotationVariantsShareOrOwnTheirTrainingSets) {
+  const ExperimentSpec s = loadExperimentSpec(kSource / "scenes/experiments/rotation.json");
+  ASSERT_EQ(s.models.size(), 6u);  // square, cross x full x 3 variants
+  const ExperimentModel& up = model(s, "square_full_upright");
+  const ExperimentModel& aug = model(s, "square_full_augtrain");
+  const ExperimentModel& ren = model(s, "square_full_augrender");
+  EXPECT_EQ(up.variant, "upright");
+  EXPECT_EQ(up.training.rotateDeg, 0);
+  EXPECT_EQ(aug.training.rotateDeg, 45);
+  EXPECT_EQ(aug.training.rotateCopies, 2);
+  // Trainer augmentation reuses the upright training set; rendered rotation
+  // needs its own, with the positives' rotation range patched in.
+  EXPECT_EQ(up.trainingSet, "train_square_full");
+  EXPECT_EQ(aug.trainingSet, "train_square_full");
+  EXPECT_EQ(ren.trainingSet, "train_square_full_augrender");
+  EXPECT_EQ(ren.dataset["positives"]["rotation_deg"], nlohmann::json::array({-45, 45}));
+  EXPECT_FALSE(up.dataset["positives"].contains("rotation_deg"));
+  EXPECT_EQ(s.testSets[2].datasets[0]["test"][0]["rotation_deg"], nlohmann::json::array({25, 35}));
+
+  ExperimentRunOptions opt;
+  opt.outDir = "/nonexistent/out";
+  const auto steps = planExperiment(s, opt);
+  // 1 negatives + 4 training sets + 6 cascades + 8 test sets + 24 evaluations.
+  EXPECT_EQ(steps.size(), 1u + 4u + 6u + 8u + 24u);
+  auto find = [&](const std::string& id) {
+    auto it = std::find_if(steps.begin(), steps.end(),
+                           [&](const ExperimentStep& x) { return x.id == id; });
+    if (it == steps.end()) throw std::runtime_error("no step " + id);
+    return *it;
+  };
+  const ExperimentStep train = find("train_square_full_augtrain");
+  EXPECT_EQ(argAfter(train, "--rotate-deg"), "45");
+  EXPECT_EQ(argAfter(train, "--rotate-copies"), "2");
+  EXPECT_NE(argAfter(train, "-vec").find("generate_train_square_full/out"), std::string::npos);
+  // Without augmentation the flags are absent (older signatures unchanged).
+  const ExperimentStep plain = find("train_square_full_upright");
+  EXPECT_EQ(std::find(plain.args.begin(), plain.args.end(), "--rotate-deg"), plain.args.end());
+  EXPECT_NE(argAfter(find("train_square_full_augrender"), "-vec")
+                .find("generate_train_square_full_augrender/out"),
+            std::string::npos);
+  find("eval_cross_full_augrender_on_rot45");
+}
+
+TEST(ExperimentSpec, BadVariantsNameThePath) {
+  auto err = [](const std::string& variants) {
+    const std::string text =
+        R"({"markers": ["square"], "presets": ["full"], "training_set": {"marker": "square"},
+            "test_sets": [{"name": "t", "sessions": [{"part": "plate"}]}], "variants": )" +
+        variants + "}";
+    try {
+      parseExperimentSpec(JsonDocument::parse(text, "v.json"));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(err(R"([{"name": "a"}, {"name": "a"}])").find("v.json: /variants/1/name"),
+            std::string::npos);
+  EXPECT_NE(err(R"([{"name": "A_b"}])").find("/variants/0/name"), std::string::npos);
+  EXPECT_NE(err(R"([{"name": "a", "training": {"rotateDeg": 500}}])")
+                .find("/variants/0/training/rotateDeg"),
+            std::string::npos);
+  EXPECT_NE(err(R"([{"name": "a", "trainng": {}}])").find("/variants/0/trainng"),
+            std::string::npos);
+  EXPECT_NE(err("[]").find("/variants"), std::string::npos);
+}
+
+TEST(ExperimentSpec, FeatureExtractionFlagReachesTheEvalSteps) {
+  const ExperimentSpec s = loadExperimentSpec(kSource / "scenes/experiments/tiny.json");
+  EXPECT_TRUE(s.evaluation.featureExtraction);
+  ExperimentRunOptions opt;
+  opt.outDir = "/nonexistent/out";
+  for (const auto& step : planExperiment(s, opt))
+    EXPECT_EQ(std::count(step.args.begin(), step.args.end(), "--feature-extraction"),
+              step.kind == StepKind::Evaluate ? 1 : 0)
+        << step.id;
+}
+
 }  // namespace
 }  // namespace projmark

@@ -107,6 +107,22 @@ std::array<double, 4> extractFeatures(const cv::Mat& grey, const GlobalFeatureMa
 
 cv::Mat markerMask(const CocoAnnotation& a, cv::Size imageSize) {
   cv::Mat mask = cv::Mat::zeros(imageSize, CV_8U);
+  if (!a.rleCounts.empty()) {
+    // Column-major runs of 0 and 1 (COCO RLE), over an rleSize image; pixels
+    // outside `imageSize` (a mismatched size) are dropped.
+    const int h = a.rleSize[0];
+    std::uint64_t i = 0;
+    for (std::size_t r = 0; r < a.rleCounts.size(); ++r) {
+      const std::uint64_t end = i + a.rleCounts[r];
+      if (r % 2 == 1)
+        for (std::uint64_t k = i; k < end; ++k) {
+          const int y = static_cast<int>(k % h), x = static_cast<int>(k / h);
+          if (x < imageSize.width && y < imageSize.height) mask.at<std::uint8_t>(y, x) = 255;
+        }
+      i = end;
+    }
+    return mask;
+  }
   if (!a.polygons.empty()) {
     std::vector<std::vector<cv::Point>> polys;
     for (const auto& p : a.polygons) {

@@ -15,7 +15,7 @@
 // the edge map after a 3x3 closing (Canny), filled. IoU is taken against the
 // true marker mask over the whole image.
 //
-// The true mask comes from the COCO polygon segmentation if present, else
+// The true mask comes from the COCO RLE mask or polygon segmentation if present, else
 // from the box (a filled square marker is its box; for circles or crosses
 // the box overstates the marker, which lowers every method's IoU alike).
 // The generator can hand exact masks to extractFeatures() directly.
@@ -57,7 +57,7 @@ cv::Mat extractRegion(const cv::Mat& grey, const GlobalFeatureMaps& global, cons
 std::array<double, 4> extractFeatures(const cv::Mat& grey, const GlobalFeatureMaps& global,
                                       const cv::Rect& roi, const cv::Mat& trueMask);
 
-// The true marker mask of an annotation (polygons, else box), image-sized.
+// The true marker mask of an annotation (RLE, else polygons, else box), image-sized.
 cv::Mat markerMask(const CocoAnnotation& a, cv::Size imageSize);
 
 struct FeatureRow {

@@ -1,5 +1,7 @@
 #include "eval/plots.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -114,6 +116,83 @@ std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::pat
     writeRecallPlot(stems.back(), "Recall per " + b.key, b.key, recallByAttribute(b));
   }
   return stems;
+}
+
+cv::Mat drawGroupedBars(const std::string& title, const std::string& yLabel,
+                        const std::vector<std::string>& groups,
+                        const std::vector<std::string>& series,
+                        const std::vector<std::vector<std::optional<double>>>& values) {
+  const int left = 70, right = 20, top = 50, bottom = 90, plotH = 300;
+  const int barW = 28, gap = 30;
+  const int ng = static_cast<int>(groups.size()), ns = static_cast<int>(series.size());
+  const int groupW = ns * barW;
+  const int plotW = std::max(300, ng * (groupW + gap) + gap);
+  cv::Mat img(top + plotH + bottom, left + plotW + right, CV_8UC3, cv::Scalar(255, 255, 255));
+  const cv::Scalar black(0, 0, 0), grid(220, 220, 220);
+  // Distinct hues, light/dark pairs so local/global of one method read together.
+  const std::vector<cv::Scalar> colours = {{180, 119, 31},  {232, 199, 174}, {14, 127, 255},
+                                           {120, 187, 255}, {44, 160, 44},   {138, 223, 152}};
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  auto yOf = [&](double r) { return top + plotH - static_cast<int>(std::lround(r * plotH)); };
+  for (int p = 0; p <= 100; p += 20) {
+    const int y = yOf(p / 100.0);
+    cv::line(img, {left, y}, {left + plotW, y}, grid, 1);
+    char t[16];
+    std::snprintf(t, sizeof t, "%.1f", p / 100.0);
+    cv::putText(img, t, {left - 40, y + 5}, font, 0.45, black, 1, cv::LINE_AA);
+  }
+  cv::line(img, {left, top}, {left, top + plotH}, black, 1);
+  cv::line(img, {left, top + plotH}, {left + plotW, top + plotH}, black, 1);
+  cv::putText(img, title, {left, 30}, font, 0.6, black, 1, cv::LINE_AA);
+  cv::putText(img, yLabel, {5, top - 10}, font, 0.45, black, 1, cv::LINE_AA);
+  for (int g = 0; g < ng; ++g) {
+    const int x0 = left + gap + g * (groupW + gap);
+    for (int k = 0; k < ns; ++k) {
+      const int x = x0 + k * barW;
+      const std::optional<double> v =
+          g < static_cast<int>(values.size()) && k < static_cast<int>(values[g].size())
+              ? values[g][k]
+              : std::nullopt;
+      if (v) {
+        const int y = yOf(std::clamp(*v, 0.0, 1.0));
+        cv::rectangle(img, cv::Rect(x, y, barW - 2, top + plotH - y),
+                      colours[static_cast<std::size_t>(k) % colours.size()], cv::FILLED);
+        char t[16];
+        std::snprintf(t, sizeof t, "%.2f", *v);
+        cv::putText(img, t, {x - 2, y - 4}, font, 0.32, black, 1, cv::LINE_AA);
+      } else {
+        cv::putText(img, "n/a", {x, top + plotH - 5}, font, 0.3, black, 1, cv::LINE_AA);
+      }
+    }
+    std::string label = groups[g].size() > 16 ? groups[g].substr(0, 15) + "." : groups[g];
+    cv::putText(img, label, {x0, top + plotH + 18}, font, 0.4, black, 1, cv::LINE_AA);
+  }
+  for (int k = 0; k < ns; ++k) {
+    const int x = left + k * 140, y = top + plotH + 50;
+    cv::rectangle(img, cv::Rect(x, y - 10, 12, 12),
+                  colours[static_cast<std::size_t>(k) % colours.size()], cv::FILLED);
+    cv::putText(img, series[k], {x + 16, y}, font, 0.4, black, 1, cv::LINE_AA);
+  }
+  return img;
+}
+
+void writeGroupedBarPlot(const std::filesystem::path& stem, const std::string& title,
+                         const std::string& yLabel, const std::string& groupName,
+                         const std::vector<std::string>& groups,
+                         const std::vector<std::string>& series,
+                         const std::vector<std::vector<std::optional<double>>>& values) {
+  std::ostringstream csv;
+  csv << groupName;
+  for (const auto& s : series) csv << ',' << s;
+  csv << '\n';
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    csv << groups[g];
+    for (std::size_t k = 0; k < series.size(); ++k)
+      csv << ',' << (g < values.size() && k < values[g].size() ? csvNumber(values[g][k]) : "");
+    csv << '\n';
+  }
+  writePngImage(stem.string() + ".png", drawGroupedBars(title, yLabel, groups, series, values));
+  writeFileAtomic(stem.string() + ".csv", csv.str());
 }
 
 }  // namespace projmark

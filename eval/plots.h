@@ -37,6 +37,19 @@ void writeRecallPlot(const std::filesystem::path& stem, const std::string& title
 
 inline constexpr std::size_t kMaxPlotBars = 40;
 
+// Grouped bars of values in [0, 1] (e.g. mean IoU per exposure class, one bar
+// per method): values[g][k] for group g and series k, nullopt drawn as "n/a".
+// The CSV: GROUP_NAME,series...,  one row per group, the numbers drawn.
+cv::Mat drawGroupedBars(const std::string& title, const std::string& yLabel,
+                        const std::vector<std::string>& groups,
+                        const std::vector<std::string>& series,
+                        const std::vector<std::vector<std::optional<double>>>& values);
+void writeGroupedBarPlot(const std::filesystem::path& stem, const std::string& title,
+                         const std::string& yLabel, const std::string& groupName,
+                         const std::vector<std::string>& groups,
+                         const std::vector<std::string>& series,
+                         const std::vector<std::vector<std::optional<double>>>& values);
+
 // DIR/recall_by_exposure.{png,csv} (Fig. 9) and DIR/recall_by_KEY.{png,csv}
 // for every image attribute KEY (tilt_deg: Fig. 15, sensor: Fig. 10, ...)
 // with at most kMaxPlotBars values.

@@ -95,8 +95,41 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
     EXPECT_NE(csv.find("Min "), std::string::npos) << stem << "\n" << csv;
     EXPECT_NE(csv.find("Full "), std::string::npos) << stem << "\n" << csv;
   }
+  // Feature extraction after predetection on the rendered test sets (Fig. 11):
+  // one row per model, test set and exposure class, an "all" row whose region
+  // count is the evaluation's TP count (every TP proposal is measured), IoUs
+  // in [0, 1], and a grouped bar plot per model and test set.
+  const auto fe = nlohmann::json::parse(slurp(dir / "tables/feature_extraction.json"));
+  int allRows = 0;
+  for (const auto& row : fe) {
+    for (const char* k :
+         {"iou_otsu_local", "iou_otsu_global", "iou_canny_local", "iou_canny_global"})
+      if (!row[k].is_null()) {
+        EXPECT_GE(row[k].get<double>(), 0.0);
+        EXPECT_LE(row[k].get<double>(), 1.0);
+      }
+    if (row["exposure"] != "all") continue;
+    ++allRows;
+    const auto metrics = nlohmann::json::parse(slurp(
+        dir / "steps" /
+        ("eval_" + row["model"].get<std::string>() + "_on_" + row["test_set"].get<std::string>()) /
+        "out/metrics.json"));
+    EXPECT_EQ(row["regions"], metrics["overall"]["tp"]) << row.dump();
+  }
+  EXPECT_EQ(allRows, 4);
+  EXPECT_NE(slurp(dir / "tables/feature_extraction.md").find("| door | square_full | normal |"),
+            std::string::npos);
+  for (const char* stem :
+       {"door_square_full_feature_extraction", "bpillar_square_minimal_feature_extraction"}) {
+    EXPECT_GT(fs::file_size(dir / "plots" / (std::string(stem) + ".png")), 1000u) << stem;
+    EXPECT_NE(slurp(dir / "plots" / (std::string(stem) + ".csv"))
+                  .find("exposure,Otsu local,Otsu global,Canny local,Canny global\n"),
+              std::string::npos);
+  }
+
   const std::string report = slurp(dir / "report.md");
   EXPECT_NE(report.find("(tables/table3.md)"), std::string::npos);
+  EXPECT_NE(report.find("(tables/feature_extraction.md)"), std::string::npos);
   EXPECT_NE(report.find("plots/door_square_recall_by_exposure.png"), std::string::npos);
   EXPECT_NE(report.find("| train_square_full | ran |"), std::string::npos) << report;
 
@@ -115,6 +148,62 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
       projmark("experiment " + kSpec.string() + " -o " + dir.string() + " --dry-run", "dry");
   ASSERT_EQ(dry.code, 0) << dry.err;
   EXPECT_NE(dry.out.find("11 steps, 11 complete, 0 to run"), std::string::npos) << dry.out;
+}
+
+// The refinement mode (paper Sect. 3.3): base + one candidate per factor
+// value, each trained and scored on the validation set; every decision in the
+// table follows the rule (recomputed here from the table's own numbers), the
+// plot and report are written, and a rerun takes the same path skipping all.
+TEST(ExperimentE2E, TinyRefinementFollowsTheRuleAndResumes) {
+  const fs::path spec = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/refine_tiny.json";
+  const fs::path dir = kOut / "refine_tiny";
+  fs::remove_all(dir);
+  CmdResult first =
+      projmark("experiment " + spec.string() + " -o " + dir.string() + " --seed 1", "refine1");
+  ASSERT_EQ(first.code, 0) << first.out << first.err;
+  const auto table = nlohmann::json::parse(slurp(dir / "tables/refinement.json"));
+  const auto& rows = table["rows"];
+  ASSERT_EQ(rows.size(), 6u);  // base + BASIC, ALL, OFAR 0.4, 1:1, fewer samples
+  EXPECT_EQ(rows[0]["decision"], "base");
+  nlohmann::json current = rows[0];
+  std::size_t finalRow = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const double dr = r["recall"].get<double>() - current["recall"].get<double>();
+    const double dp = r["precision"].get<double>() - current["precision"].get<double>();
+    std::string expect = "rejected";
+    if (r["decision"] == "same as current") {
+      EXPECT_EQ(r["training"], current["training"]) << i;
+      continue;
+    }
+    if (dr > 1e-9 && dp >= -0.02 - 1e-9)
+      expect = "kept";
+    else if (dr <= 1e-9 && dr >= -0.01 - 1e-9 && dp > 0.02 + 1e-9)
+      expect = "kept (precision)";
+    EXPECT_EQ(r["decision"], expect) << "row " << i << ": " << r.dump();
+    if (expect != "rejected") current = r, finalRow = i;
+    // Each candidate differs from the configuration in force in its factor only.
+    const auto metrics = nlohmann::json::parse(
+        slurp(dir / "steps" / r["eval_step"].get<std::string>() / "out/metrics.json"));
+    EXPECT_EQ(metrics["overall"]["tp"], r["tp"]);
+    EXPECT_TRUE(fs::exists(dir / "steps" / r["train_step"].get<std::string>() / "out/cascade.xml"));
+  }
+  EXPECT_EQ(table["final_row"], finalRow);
+  EXPECT_EQ(rows[1]["training"]["mode"], "BASIC");
+  EXPECT_EQ(rows[4]["training"]["numNeg"], 30);
+  EXPECT_TRUE(fs::exists(dir / "tables/refinement.md"));
+  EXPECT_NE(slurp(dir / "tables/refinement.csv").find("row,factor,value,mode"), std::string::npos);
+  EXPECT_GT(fs::file_size(dir / "plots/refinement.png"), 1000u);
+  EXPECT_NE(slurp(dir / "report.md").find("Final configuration (row " + std::to_string(finalRow)),
+            std::string::npos);
+
+  const auto done = doneFiles(dir);
+  CmdResult second =
+      projmark("experiment " + spec.string() + " -o " + dir.string() + " --seed 1", "refine2");
+  ASSERT_EQ(second.code, 0) << second.out << second.err;
+  EXPECT_EQ(second.out.find(": running"), std::string::npos) << second.out;
+  EXPECT_EQ(doneFiles(dir), done);
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "tables/refinement.json")), table);
 }
 
 TEST(ExperimentE2E, BadSpecExitsTwoNamingFileAndField) {
