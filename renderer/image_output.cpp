@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "core/atomic_file.h"
@@ -14,14 +16,27 @@ namespace projmark {
 
 namespace {
 
-// OIIO writes to the temporary name (format chosen explicitly, since the
-// temporary name has no image extension); the rename makes it visible.
+// OIIO encodes into memory and writeFileAtomic (temp name + fsync + rename)
+// puts the bytes in place, so images share the one write path of every other
+// output: a full disk is the same clear error, and the injected write failure
+// of core/atomic_file.h covers images too. Writers without IOProxy support
+// (none of the two used here in OIIO 2.4) fall back to a temporary file.
 void writeImage(const std::filesystem::path& path, const char* format, const OIIO::ImageSpec& spec,
                 const void* pixels) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  std::filesystem::path tmp = temporaryPathFor(path);
   auto out = OIIO::ImageOutput::create(format);
   if (!out) throw std::runtime_error(path.string() + ": no OpenImageIO writer for " + format);
+  if (out->supports("ioproxy")) {
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput proxy(bytes);
+    if (!out->set_ioproxy(&proxy) || !out->open(path.filename().string(), spec) ||
+        !out->write_image(spec.format, pixels) || !out->close())
+      throw std::runtime_error(path.string() + ": cannot encode image: " + out->geterror());
+    writeFileAtomic(path,
+                    std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    return;
+  }
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::filesystem::path tmp = temporaryPathFor(path);
   if (!out->open(tmp.string(), spec) || !out->write_image(spec.format, pixels) || !out->close()) {
     std::string err = out->geterror();
     std::error_code ec;
