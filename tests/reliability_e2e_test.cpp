@@ -5,18 +5,26 @@
 //   PROJMARK_FAIL_WRITES_AFTER_BYTES, core/atomic_file.h) ends the run with a
 //   clear error and a non-zero exit, leaves no temporary files, every file it
 //   did finish is byte-identical to an uninterrupted run's, and a rerun
-//   completes the dataset byte-identical to the uninterrupted run.
-#include <sys/wait.h>
+//   completes the dataset byte-identical to the uninterrupted run;
+// - the same with a real full disk: a 2 MB-class tmpfs mounted for the test
+//   (skipped, with the reason, where mount(2) is not permitted), then
+//   remounted larger for the rerun.
+#include <sys/mount.h>
 
-#include <cstdio>
+#include <algorithm>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "cli_support.h"
 
 namespace fs = std::filesystem;
 
@@ -27,17 +35,43 @@ struct CommandResult {
   std::string output;  // stdout + stderr
 };
 
+// Sets one environment variable for the life of the object (the child
+// process of runProjmark inherits it); the tests of this binary run one at a
+// time, so the process environment is theirs.
+class ScopedEnv {
+ public:
+  explicit ScopedEnv(const std::string& assignment) {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos) return;
+    name_ = assignment.substr(0, eq);
+    if (const char* old = std::getenv(name_.c_str())) old_ = old;
+    ::setenv(name_.c_str(), assignment.substr(eq + 1).c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (name_.empty()) return;
+    if (old_)
+      ::setenv(name_.c_str(), old_->c_str(), 1);
+    else
+      ::unsetenv(name_.c_str());
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  std::string name_;
+  std::optional<std::string> old_;
+};
+
+// Runs `projmark ARGS` with the optional environment assignment NAME=VALUE;
+// the captured streams go to the test output folder's reliability/logs/.
 CommandResult run(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " " PROJMARK_BINARY " " + args + " 2>&1";
-  CommandResult r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  int status = ::pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+  ScopedEnv e(env);
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  static int counter = 0;
+  const auto r = pmtest::runProjmark(
+      args, fs::path(PROJMARK_TEST_OUTPUT_DIR) / "reliability" / "logs",
+      std::string(info ? info->name() : "run") + "." + std::to_string(counter++));
+  return {r.code, r.out + r.err};
 }
 
 fs::path outDir(const std::string& name) {
@@ -153,6 +187,35 @@ TEST(ReliabilityLimits, AVecHeaderClaimingBillionsOfSamplesIsRefused) {
       << r.output;
 }
 
+// Images take the same write path as every other output (renderer/
+// image_output.cpp encodes in memory, then core/atomic_file.h): a disk that
+// is full when the EXR is written ends `projmark render` with the file's name
+// and the reason, and leaves neither the EXR nor a temporary file; with room,
+// the EXR and PNG are complete files of their formats.
+TEST(ReliabilityDiskFull, RenderImagesGoThroughTheAtomicWritePath) {
+  fs::path d = outDir("render_write");
+  writeText(d / "scene.json",
+            R"({"camera": {"resolution": [16, 12]}, "dome": {"radiance": 1}, "parts": []})");
+  const std::string args =
+      "render -q " + (d / "scene.json").string() + " -o " + (d / "out.exr").string() + " --spp 1";
+  CommandResult full = run(args, "PROJMARK_FAIL_WRITES_AFTER_BYTES=0");
+  EXPECT_EQ(full.exitCode, 1) << full.output;
+  EXPECT_EQ(full.output,
+            "error: cannot write " + (d / "out.exr").string() + ": No space left on device\n");
+  const auto cutFiles = tree(d);
+  EXPECT_FALSE(cutFiles.count("out.exr"));
+  for (const auto& [rel, bytes] : cutFiles) EXPECT_FALSE(isTemporary(rel)) << rel;
+
+  CommandResult ok = run(args);
+  ASSERT_EQ(ok.exitCode, 0) << ok.output;
+  const std::string exr = readBytes(d / "out.exr"), png = readBytes(d / "out.png");
+  EXPECT_EQ(exr.substr(0, 4), std::string("\x76\x2f\x31\x01", 4)) << "not an OpenEXR file";
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << "not a PNG file";
+  // The PNG ends with its IEND chunk: the encoder's whole output was written.
+  EXPECT_EQ(png.substr(png.size() - 8, 4), "IEND");
+  for (const auto& [rel, bytes] : tree(d)) EXPECT_FALSE(isTemporary(rel)) << rel;
+}
+
 // A small spec: 6 positive crops and 6 negative crops, a few seconds to render.
 constexpr const char* kSmallSpec = R"({
   "name": "reliability",
@@ -202,6 +265,94 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
       run("generate -q " + spec + " -o " + (d / "cut").string() + " --seed 3 --threads 2");
   ASSERT_EQ(again.exitCode, 0) << again.output;
   const auto doneFiles = tree(d / "cut");
+  for (const auto& [rel, bytes] : refFiles) {
+    auto it = doneFiles.find(rel);
+    ASSERT_NE(it, doneFiles.end()) << "missing after the rerun: " << rel;
+    EXPECT_TRUE(it->second == bytes) << "differs from the uninterrupted run: " << rel;
+  }
+  for (const auto& [rel, bytes] : doneFiles)
+    EXPECT_TRUE(refFiles.count(rel)) << "extra file after the rerun: " << rel;
+}
+
+// A tmpfs mounted for one test and unmounted (lazily, so an open file cannot
+// keep it) when the test ends, pass or fail.
+class ScopedTmpfs {
+ public:
+  // Returns the strerror of a failed mount(2) in `error` (EPERM where the
+  // test does not run as root or the container forbids mounts).
+  bool mount(const fs::path& dir, std::size_t bytes, std::string* error) {
+    fs::create_directories(dir);
+    const std::string opts = "size=" + std::to_string(bytes) + ",mode=0755";
+    if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, opts.c_str()) != 0) {
+      *error = std::strerror(errno);
+      return false;
+    }
+    dir_ = dir;
+    return true;
+  }
+  // Gives the file system more room; its files stay.
+  bool grow(std::size_t bytes) {
+    const std::string opts = "size=" + std::to_string(bytes) + ",mode=0755";
+    return ::mount("tmpfs", dir_.c_str(), "tmpfs", MS_REMOUNT, opts.c_str()) == 0;
+  }
+  ~ScopedTmpfs() {
+    if (!dir_.empty()) ::umount2(dir_.c_str(), MNT_DETACH);
+  }
+
+ private:
+  fs::path dir_;
+};
+
+TEST(ReliabilityDiskFull, RealFullTmpfsLosesNothingAndRerunWithMoreSpaceCompletesIdentically) {
+  const fs::path base = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "reliability" / "tmpfs_full";
+  ::umount2((base / "small").c_str(), MNT_DETACH);  // left mounted by a killed earlier run
+  fs::path d = outDir("tmpfs_full");
+  writeText(d / "spec.json", kSmallSpec);
+  const std::string spec = (d / "spec.json").string();
+
+  CommandResult ref =
+      run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 3 --threads 2");
+  ASSERT_EQ(ref.exitCode, 0) << ref.output;
+  const auto refFiles = tree(d / "ref");
+  ASSERT_TRUE(refFiles.count("manifest.json")) << "no manifest in the reference run";
+  std::size_t total = 0;
+  for (const auto& [rel, bytes] : refFiles) total += bytes.size();
+
+  // Room for about a third of the dataset (tmpfs counts whole 4 KiB pages).
+  ScopedTmpfs small;
+  std::string why;
+  if (!small.mount(d / "small", std::max<std::size_t>(total / 3, 64 * 1024), &why))
+    GTEST_SKIP() << "cannot mount a tmpfs for the full-disk case (" << why
+                 << "); the injected-failure test above covers the same path";
+  const fs::path out = d / "small" / "out";
+  CommandResult cut = run("generate -q " + spec + " -o " + out.string() + " --seed 3 --threads 2");
+  // A full disk is not bad input: exit code 1, one line naming the file that
+  // could not be written and the system's reason.
+  EXPECT_EQ(cut.exitCode, 1) << cut.output;
+  const std::string prefix = "error: cannot write " + out.string() + "/";
+  const std::string suffix = ": No space left on device\n";
+  EXPECT_EQ(cut.output.rfind(prefix, 0), 0u) << cut.output;
+  EXPECT_TRUE(cut.output.size() > suffix.size() &&
+              cut.output.compare(cut.output.size() - suffix.size(), suffix.size(), suffix) == 0)
+      << cut.output;
+  EXPECT_EQ(std::count(cut.output.begin(), cut.output.end(), '\n'), 1) << cut.output;
+
+  const auto cutFiles = tree(out);
+  EXPECT_LT(cutFiles.size(), refFiles.size()) << "the small tmpfs did not cut the run short";
+  EXPECT_FALSE(cutFiles.count("manifest.json")) << "a manifest for an incomplete dataset";
+  for (const auto& [rel, bytes] : cutFiles) {
+    EXPECT_FALSE(isTemporary(rel)) << "temporary file left behind: " << rel;
+    if (rel == "plan.json" || isTemporary(rel)) continue;
+    auto it = refFiles.find(rel);
+    ASSERT_NE(it, refFiles.end()) << "file the uninterrupted run does not write: " << rel;
+    EXPECT_TRUE(it->second == bytes) << "finished file differs from the uninterrupted run: " << rel;
+  }
+
+  ASSERT_TRUE(small.grow(4 * total + 1024 * 1024)) << std::strerror(errno);
+  CommandResult again =
+      run("generate -q " + spec + " -o " + out.string() + " --seed 3 --threads 2");
+  ASSERT_EQ(again.exitCode, 0) << again.output;
+  const auto doneFiles = tree(out);
   for (const auto& [rel, bytes] : refFiles) {
     auto it = doneFiles.find(rel);
     ASSERT_NE(it, doneFiles.end()) << "missing after the rerun: " << rel;
