@@ -6,9 +6,9 @@
 //   clear error and a non-zero exit, leaves no temporary files, every file it
 //   did finish is byte-identical to an uninterrupted run's, and a rerun
 //   completes the dataset byte-identical to the uninterrupted run;
-// - the same with a real full disk: a 2 MB-class tmpfs mounted for the test
-//   (skipped, with the reason, where mount(2) is not permitted), then
-//   remounted larger for the rerun.
+// - the same with a real full disk: a tmpfs a third of the dataset's size
+//   (~90 KB) mounted for the test (skipped, with the reason, where mount(2)
+//   is not permitted), then remounted larger for the rerun.
 #include <sys/mount.h>
 
 #include <algorithm>
