@@ -3,7 +3,10 @@
 # corpus (the committed corpus is never modified). Fails (non-zero) on any
 # finding; the crashing input is left in WORK/ as crash-*/leak-*/timeout-*.
 # Usage: run_fuzzer.sh BINARY CORPUS_DIR WORK_DIR DEFAULT_SECONDS
-# Env: FUZZ_SECONDS overrides the time per target.
+# Env: FUZZ_SECONDS overrides the time per target; FUZZ_SEED (default 1) seeds
+# libFuzzer's mutations so that CI explores the same inputs run after run (a
+# CI failure is then reproducible); FUZZ_SEED=0 lets libFuzzer pick a random
+# seed, for longer exploratory runs by hand.
 set -eu
 bin=$1 corpus=$2 work=$3 seconds=${FUZZ_SECONDS:-$4}
 rm -rf "$work"
@@ -13,7 +16,7 @@ seeds=$(ls "$work/corpus" | wc -l)
 # -timeout: one input running 10 s is a hang; -rss_limit_mb: the limits of
 # core/limits.h must keep every parser far below 2 GB.
 set +e
-"$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+"$bin" -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
   -artifact_prefix="$work/" "$work/corpus" >"$work/log.txt" 2>&1
 rc=$?
 set -e
