@@ -68,6 +68,14 @@ TEST(JsonReader, ParseErrorGivesLineAndColumn) {
   EXPECT_NE(msg.find("bad.json: invalid JSON at line 3"), std::string::npos) << msg;
 }
 
+TEST(JsonReader, NumberOverflowIsAnInputError) {
+  // nlohmann's parser throws out_of_range, not parse_error, for 1e6666; it
+  // escaped as an internal error until the scene fuzzer found it.
+  std::string msg = errorOf([] { JsonDocument::parse("{\"a\": 1e6666}", "big.json"); });
+  EXPECT_NE(msg.find("big.json: invalid JSON ("), std::string::npos) << msg;
+  EXPECT_NE(msg.find("number overflow"), std::string::npos) << msg;
+}
+
 TEST(JsonReader, MissingFileIsAnInputError) {
   std::string msg = errorOf([] { JsonDocument::load("/nonexistent/x.json"); });
   EXPECT_NE(msg.find("/nonexistent/x.json: cannot open file"), std::string::npos) << msg;
