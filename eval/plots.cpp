@@ -76,13 +76,7 @@ std::string barsToCsv(const std::string& labelName, const std::vector<BarDatum>&
   std::ostringstream s;
   s << labelName << ",tp,fn,recall\n";
   for (const BarDatum& d : data) {
-    std::string label = d.label;
-    if (label.find_first_of(",\"\n") != std::string::npos) {
-      std::string q = "\"";
-      for (char c : label) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-      label = q + "\"";
-    }
-    s << label << ',' << d.tp << ',' << d.fn << ',' << csvNumber(d.recall) << '\n';
+    s << csvField(d.label) << ',' << d.tp << ',' << d.fn << ',' << csvNumber(d.recall) << '\n';
   }
   return s.str();
 }

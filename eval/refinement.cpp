@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/sha256.h"
 #include "eval/plots.h"
+#include "eval/tables.h"
 
 namespace projmark {
 namespace {
@@ -40,13 +41,6 @@ std::string signedPoints(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%+.1f", 100.0 * v);
   return buf;
-}
-
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 bool sameConfig(const TrainingParams& a, const TrainingParams& b) {

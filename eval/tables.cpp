@@ -25,13 +25,6 @@ nlohmann::ordered_json countsToJson(const Counts& c, bool withPrecision) {
   return j;
 }
 
-std::string csvEscape(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 std::string mdEscape(const std::string& s) {
   std::string out;
   for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
@@ -39,6 +32,13 @@ std::string mdEscape(const std::string& s) {
 }
 
 }  // namespace
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
 
 std::string csvNumber(const std::optional<double>& v) {
   return v ? formatNumber(*v) : "";
@@ -120,7 +120,7 @@ std::string metricsToCsv(const Metrics& m) {
   s << "group,value,images,tp,fp,fn,ignored,recall,precision,f1\n";
   auto row = [&](const std::string& group, const std::string& value, const std::string& images,
                  const Counts& c, bool withPrecision) {
-    s << csvEscape(group) << ',' << csvEscape(value) << ',' << images << ',' << c.tp << ','
+    s << csvField(group) << ',' << csvField(value) << ',' << images << ',' << c.tp << ','
       << (withPrecision ? std::to_string(c.fp) : "") << ',' << c.fn << ','
       << (withPrecision ? std::to_string(c.ignored) : "") << ',' << csvNumber(c.recall()) << ','
       << (withPrecision ? csvNumber(c.precision()) : "") << ','

@@ -30,6 +30,9 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
 void writeMetricsTables(const std::filesystem::path& dir, const Metrics& m, const MatchRule& rule,
                         const nlohmann::ordered_json& context = {});
 
+// A text CSV cell: quoted (with "" for ") when it holds a comma, quote or
+// newline, as RFC 4180 asks; unchanged otherwise.
+std::string csvField(const std::string& s);
 // "0.9375" style (shortest round trip) or "" when undefined: the CSV cell.
 std::string csvNumber(const std::optional<double>& v);
 // "93.8 %" or "–": the Markdown cell.
