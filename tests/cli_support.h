@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -23,6 +24,32 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// Removes `dir` if it exists and creates it empty: each test starts clean.
+inline std::filesystem::path freshDir(const std::filesystem::path& dir) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+inline void writeText(const std::filesystem::path& p, const std::string& s) {
+  std::ofstream(p, std::ios::binary) << s;
+}
+
+// Every regular file below `dir` (relative path -> bytes). With skipHidden,
+// files whose name starts with '.' (the generator's temporaries) are left out;
+// without it they are kept, for tests that check none is left behind.
+inline std::map<std::string, std::string> fileTree(const std::filesystem::path& dir,
+                                                   bool skipHidden = false) {
+  std::map<std::string, std::string> files;
+  if (!std::filesystem::exists(dir)) return files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    if (skipHidden && e.path().filename().string().rfind(".", 0) == 0) continue;
+    files[e.path().lexically_relative(dir).generic_string()] = slurp(e.path());
+  }
+  return files;
 }
 
 // Runs `PROJMARK_BINARY args`; the captured streams go to scratch/stdout.txt

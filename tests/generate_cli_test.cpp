@@ -35,27 +35,14 @@ CliRun run(const std::string& args) {
 }
 
 fs::path outDir(const std::string& name) {
-  fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "generate_e2e" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return pmtest::freshDir(fs::path(PROJMARK_TEST_OUTPUT_DIR) / "generate_e2e" / name);
 }
 
-void writeText(const fs::path& p, const std::string& s) {
-  std::ofstream(p) << s;
-}
+using pmtest::writeText;
 
 // Every file below dir (relative path -> bytes), hidden temporaries left out.
 std::map<std::string, std::string> tree(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  if (!fs::exists(dir)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (!e.is_regular_file() || e.path().filename().string().rfind(".", 0) == 0) continue;
-    std::ifstream in(e.path(), std::ios::binary);
-    out[e.path().lexically_relative(dir).generic_string()] =
-        std::string(std::istreambuf_iterator<char>(in), {});
-  }
-  return out;
+  return pmtest::fileTree(dir, /*skipHidden=*/true);
 }
 
 void expectSameTree(const fs::path& a, const fs::path& b) {

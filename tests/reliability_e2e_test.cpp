@@ -75,29 +75,14 @@ CommandResult run(const std::string& args, const std::string& env = "") {
 }
 
 fs::path outDir(const std::string& name) {
-  fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "reliability" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return pmtest::freshDir(fs::path(PROJMARK_TEST_OUTPUT_DIR) / "reliability" / name);
 }
 
-void writeText(const fs::path& p, const std::string& s) {
-  std::ofstream(p, std::ios::binary) << s;
-}
+using pmtest::writeText;
 
-std::string readBytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// Every regular file below `dir`, by path relative to it.
+// Every regular file below `dir`, by path relative to it (temporaries included).
 std::map<std::string, std::string> tree(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  if (!fs::exists(dir)) return files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      files[fs::relative(e.path(), dir).generic_string()] = readBytes(e.path());
-  return files;
+  return pmtest::fileTree(dir);
 }
 
 bool isTemporary(const std::string& rel) {
@@ -208,7 +193,7 @@ TEST(ReliabilityDiskFull, RenderImagesGoThroughTheAtomicWritePath) {
 
   CommandResult ok = run(args);
   ASSERT_EQ(ok.exitCode, 0) << ok.output;
-  const std::string exr = readBytes(d / "out.exr"), png = readBytes(d / "out.png");
+  const std::string exr = pmtest::slurp(d / "out.exr"), png = pmtest::slurp(d / "out.png");
   EXPECT_EQ(exr.substr(0, 4), std::string("\x76\x2f\x31\x01", 4)) << "not an OpenEXR file";
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << "not a PNG file";
   // The PNG ends with its IEND chunk: the encoder's whole output was written.

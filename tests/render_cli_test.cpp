@@ -28,15 +28,10 @@ CommandRun run(const std::string& args) {
 }
 
 fs::path workDir(const std::string& name) {
-  fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / ("render_cli_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return pmtest::freshDir(fs::path(PROJMARK_TEST_OUTPUT_DIR) / ("render_cli_" + name));
 }
 
-void writeText(const fs::path& p, const std::string& s) {
-  std::ofstream(p) << s;
-}
+using pmtest::writeText;
 
 // A small valid scene using the committed plate asset.
 std::string smallScene(const std::string& projectorExtra) {
