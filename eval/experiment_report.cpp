@@ -83,6 +83,16 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
   std::string allTables;
   std::vector<std::pair<std::string, fs::path>> plots;  // caption, path relative to DIR
   std::vector<std::string> tableFiles;
+  // tables/NAME.{md,csv,json}, listed in the report and appended to its text.
+  auto writeTable = [&](const std::string& name, const std::string& md, const std::string& csv,
+                        const nlohmann::ordered_json& json) {
+    const fs::path stem = dir / "tables" / name;
+    writeFileAtomic(stem.string() + ".md", md);
+    writeFileAtomic(stem.string() + ".csv", csv);
+    writeFileAtomic(stem.string() + ".json", json.dump(2) + "\n");
+    tableFiles.push_back(name);
+    allTables += md;
+  };
 
   for (const ExperimentTestSet& t : spec.testSets) {
     std::vector<Row> rows;
@@ -159,12 +169,7 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
       js["rows"].push_back(row);
     }
     md << "\n";
-    const fs::path stem = dir / "tables" / t.table;
-    writeFileAtomic(stem.string() + ".md", md.str());
-    writeFileAtomic(stem.string() + ".csv", csv.str());
-    writeFileAtomic(stem.string() + ".json", js.dump(2) + "\n");
-    tableFiles.push_back(t.table);
-    allTables += md.str();
+    writeTable(t.table, md.str(), csv.str(), js);
 
     // One chart per test set and marker kind with every preset's bars, as the
     // paper's Figs. 9, 13, 14 (exposure), 15 (tilt) and 10 (camera).
@@ -266,11 +271,7 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
     }
     if (any) {
       md << "\n";
-      writeFileAtomic(dir / "tables" / "feature_extraction.md", md.str());
-      writeFileAtomic(dir / "tables" / "feature_extraction.csv", csv.str());
-      writeFileAtomic(dir / "tables" / "feature_extraction.json", fj.dump(2) + "\n");
-      tableFiles.push_back("feature_extraction");
-      allTables += md.str();
+      writeTable("feature_extraction", md.str(), csv.str(), fj);
     }
   }
 
@@ -325,11 +326,7 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
       md << "\n";
     }
     md << "\n";
-    writeFileAtomic(dir / "tables" / "comparison.md", md.str());
-    writeFileAtomic(dir / "tables" / "comparison.csv", csv.str());
-    writeFileAtomic(dir / "tables" / "comparison.json", cj.dump(2) + "\n");
-    tableFiles.push_back("comparison");
-    allTables += md.str();
+    writeTable("comparison", md.str(), csv.str(), cj);
   }
 
   std::ostringstream rep;
