@@ -1,8 +1,16 @@
 #include "eval/feature_extraction.h"
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "core/atomic_file.h"
+#include "eval/detector.h"
+#include "eval/matching.h"
 
 namespace projmark {
 namespace {
@@ -96,6 +104,92 @@ TEST(FeatureExtraction, TableAveragesPerExposureClass) {
   std::string csv = featureTableToCsv(t);
   EXPECT_NE(csv.find("overexposed,1,1,"), std::string::npos) << csv;
   EXPECT_NE(csv.find("normal,0,,,,"), std::string::npos) << csv;
+}
+
+// COCO RLE (uncompressed) of a CV_8U mask: column-major runs of 0 and 1,
+// starting with 0, written the way pycocotools' uncompressed form is.
+std::string rleCountsJson(const cv::Mat& mask) {
+  std::vector<long> runs;
+  bool value = false;
+  long run = 0;
+  for (int x = 0; x < mask.cols; ++x)
+    for (int y = 0; y < mask.rows; ++y) {
+      bool v = mask.at<std::uint8_t>(y, x) != 0;
+      if (v != value) {
+        runs.push_back(run);
+        run = 0;
+        value = v;
+      }
+      ++run;
+    }
+  runs.push_back(run);
+  std::string s = "[";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (i) s += ',';
+    s += std::to_string(runs[i]);
+  }
+  return s + "]";
+}
+
+// A hand-made COCO set on disk: one frame with a bright filled circle (r = 20)
+// on a dark part, its box, and (optionally) its true mask as RLE. A 2:1
+// proposal around it is a true positive; feature extraction must score the
+// extracted region against the mask, not the box: Otsu recovers the circle
+// (IoU ~ 1 against the mask) while the box fallback caps it at the circle's
+// fill of its box, pi/4.
+TEST(FeatureExtraction, CocoCircleIsScoredAgainstItsRleMaskWithTheBoxAsFallback) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "eval_feature_circle_coco";
+  fs::create_directories(dir);
+  cv::Mat grey(160, 200, CV_8U, cv::Scalar(30));
+  cv::Mat mask = cv::Mat::zeros(grey.size(), CV_8U);
+  cv::circle(mask, {100, 80}, 20, cv::Scalar(255), cv::FILLED, cv::LINE_8);
+  grey.setTo(cv::Scalar(210), mask);
+  cv::Rect box = cv::boundingRect(mask);
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", grey, png);
+  writeFileAtomic(dir / "frame.png", std::string(png.begin(), png.end()));
+
+  auto cocoJson = [&](bool withMask) {
+    std::string seg = withMask ? R"(, "segmentation": {"counts": )" + rleCountsJson(mask) +
+                                     R"(, "size": [160, 200]})"
+                               : std::string();
+    return R"({"images": [{"id": 1, "file_name": "frame.png", "width": 200, "height": 160}],
+               "annotations": [{"id": 1, "image_id": 1, "category_id": 1, "bbox": [)" +
+           std::to_string(box.x) + "," + std::to_string(box.y) + "," + std::to_string(box.width) +
+           "," + std::to_string(box.height) + "]" + seg +
+           R"(}], "categories": [{"id": 1, "name": "circle"}]})";
+  };
+  writeFileAtomic(dir / "with_mask.json", cocoJson(true));
+  writeFileAtomic(dir / "box_only.json", cocoJson(false));
+
+  std::vector<Detection> proposals = {{1, 1, {60, 40, 80, 80}, 1.0}};
+  auto table = [&](const fs::path& file) {
+    CocoDataset d = readCoco(file);
+    std::vector<ImageEvaluation> evals = matchDataset(d, proposals, ContainmentRule{});
+    EXPECT_EQ(evals.size(), 1u);
+    FeatureTable t;
+    for (const ImageEvaluation& ev : evals)
+      addFeatureExtraction(t, loadGrey8(d.imagePath(*ev.image)), ev);
+    return std::pair(t, d);
+  };
+
+  auto [withMask, maskSet] = table(dir / "with_mask.json");
+  // The mask read back from the file is the drawn circle, pixel for pixel.
+  cv::Mat diff;
+  cv::bitwise_xor(markerMask(maskSet.annotations.at(0), grey.size()), mask, diff);
+  EXPECT_EQ(cv::countNonZero(diff), 0);
+  ASSERT_EQ(withMask.overall.regions, 1);
+  EXPECT_GT(withMask.overall.meanIou(FeatureMethod::OtsuLocal), 0.98);
+  EXPECT_GT(withMask.overall.meanIou(FeatureMethod::OtsuGlobal), 0.98);
+  EXPECT_GT(withMask.overall.meanIou(FeatureMethod::CannyLocal), 0.9);
+
+  auto [boxOnly, boxSet] = table(dir / "box_only.json");
+  ASSERT_EQ(boxOnly.overall.regions, 1);
+  const double circleFill = cv::countNonZero(mask) / double(box.area());  // ~ pi/4
+  EXPECT_NEAR(circleFill, 3.14159265 / 4, 0.05);  // 41x41 pixel box of a r = 20 disc
+  EXPECT_NEAR(boxOnly.overall.meanIou(FeatureMethod::OtsuLocal), circleFill, 0.02);
+  EXPECT_NEAR(boxOnly.overall.meanIou(FeatureMethod::OtsuGlobal), circleFill, 0.02);
 }
 
 }  // namespace
