@@ -8,8 +8,11 @@
 //    issues: integrator rays/s = rays / tracing wall time (shading, sampling,
 //    AOVs and all).
 // 2. Records the rays of every `stride`-th pixel and re-casts exactly those
-//    with bare rtcIntersect1 / rtcOccluded1 (no shading) on the same threads:
-//    raw Embree rays/s.
+//    with bare rtcIntersect1 / rtcOccluded1 (no shading) on the same threads,
+//    in the Embree scene the integrator traced (with the lamps' top level if
+//    the scene has lamps): raw Embree rays/s. Single-ray calls are the
+//    fastest way Embree traces these rays one by one; the integrator traces
+//    them the same way.
 // Goal: integrator >= 50% of raw.
 #include <atomic>
 #include <chrono>
@@ -24,6 +27,7 @@
 #include "core/cli.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
+#include "renderer/trace_scene.h"
 #include "scenes/scene.h"
 
 #ifndef PROJMARK_SOURCE_DIR
@@ -84,7 +88,9 @@ int main(int argc, char** argv) {
     recorded += t.size();
     for (const auto& ray : t) recordedShadow += ray.shadow;
   }
-  RTCScene rtc = geometry.embreeScene();
+  // The scene the integrator traced: the parts, and the lamps if any (an
+  // instance of the parts beside the lamp quads, renderer/trace_scene.h).
+  RTCScene rtc = log.scene->embree();
   tbb::task_arena arena(projmark::resolveThreads(threads));
   double best = 1e30, bestCpu = 1e30;
   std::atomic<std::uint64_t> hits{0};
@@ -137,6 +143,9 @@ int main(int argc, char** argv) {
       "integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
       r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
       r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
+  std::printf("traced scene     %s\n", log.scene->hasLamps()
+                                           ? "top level: instance of the parts + lamp quads"
+                                           : "the parts' scene");
   std::printf(
       "raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
       "%.3f s: %.2f Mrays/s\n",

@@ -37,35 +37,51 @@ class GgxLobe {
     return f0_ + (1.0 - f0_) * m2 * m2 * m;
   }
 
+  // The products below are the textbook forms rewritten with few divisions
+  // (each costs as much as ~10 multiplies in the integrator's hot loop):
+  // with A(w) = sqrt(a^2 + (1 - a^2) cos^2) one has 1 + Lambda(w) =
+  // (cos + A) / (2 cos), so G1(wo) = 2 co / (co + Ao) and the
+  // height-correlated G2 / (4 co ci) = 1 / (2 (ci Ao + co Ai)).
+  double A(double c) const { return std::sqrt(a2_ + (1.0 - a2_) * c * c); }
+  // a^2 / (pi ((a^2 - 1) cos_h^2 + 1)^2) / 2: half of D, with the squared
+  // length |wo + wi|^2 = m2 of the unnormalised half vector folded in.
+  double halfD(double hz, double m2) const {
+    double d = hz * hz * (a2_ - 1.0) + m2;
+    return a2_ * m2 * m2 / (2.0 * kPi * d * d);
+  }
+
   double eval(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
-    if (wo.z() <= 0 || wi.z() <= 0) return 0;
-    Eigen::Vector3d h = (wo + wi).normalized();
-    return D(h) * G2(wo, wi) * F(wi.dot(h)) / (4.0 * wo.z() * wi.z());
+    double pdf;
+    return evalPdf(wo, wi, pdf);
   }
   double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
-    if (wo.z() <= 0 || wi.z() <= 0) return 0;
-    Eigen::Vector3d h = (wo + wi).normalized();
-    return G1(wo) * D(h) / (4.0 * wo.z());
+    double pdf;
+    evalPdf(wo, wi, pdf);
+    return pdf;
   }
   // f(wo, wi) and pdf(wo, wi) at once: they share the half vector, D and
-  // Lambda(wo) (next-event estimation needs both for every light sample).
+  // A(wo) (next-event estimation needs both for every light sample).
   double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
-    if (wo.z() <= 0 || wi.z() <= 0) {
+    const double co = wo.z(), ci = wi.z();
+    if (co <= 0 || ci <= 0) {
       pdf = 0;
       return 0;
     }
-    Eigen::Vector3d h = (wo + wi).normalized();
-    double d = D(h), lo = lambda(wo), li = lambda(wi);
-    double inv4o = 1.0 / (4.0 * wo.z());
-    pdf = d * inv4o / (1.0 + lo);
-    return d * F(wi.dot(h)) * inv4o / ((1.0 + lo + li) * wi.z());
+    const Eigen::Vector3d m = wo + wi;  // unnormalised half vector
+    const double m2 = m.squaredNorm();
+    const double k = halfD(m.z(), m2);  // D / 2, with h = m / |m|
+    const double ao = A(co), ai = A(ci);
+    pdf = k / (co + ao);
+    // cos(wi, h) = wi.m / |m| = |m| / 2 for a reflection half vector.
+    return k * F(0.5 * std::sqrt(m2)) / (ci * ao + co * ai);
   }
   // Samples a visible normal and reflects wo about it.
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, BsdfSample& out) const {
-    Eigen::Vector3d vh = Eigen::Vector3d(a_ * wo.x(), a_ * wo.y(), wo.z()).normalized();
+    Eigen::Vector3d vh(a_ * wo.x(), a_ * wo.y(), wo.z());
+    vh *= 1.0 / std::sqrt(vh.squaredNorm());
     double len2 = vh.x() * vh.x() + vh.y() * vh.y();
-    Eigen::Vector3d t1 =
-        len2 > 0 ? Eigen::Vector3d(-vh.y(), vh.x(), 0) / std::sqrt(len2) : Eigen::Vector3d(1, 0, 0);
+    Eigen::Vector3d t1(1, 0, 0);
+    if (len2 > 0) t1 = Eigen::Vector3d(-vh.y(), vh.x(), 0) * (1.0 / std::sqrt(len2));
     Eigen::Vector3d t2 = vh.cross(t1);
     double r = std::sqrt(u1), sinPhi, cosPhi;
     sinCos(2.0 * kPi * u2, sinPhi, cosPhi);
@@ -73,14 +89,16 @@ class GgxLobe {
     double s = 0.5 * (1.0 + vh.z());
     p2 = (1.0 - s) * std::sqrt(std::max(0.0, 1.0 - p1 * p1)) + s * p2;
     Eigen::Vector3d nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    Eigen::Vector3d h =
-        Eigen::Vector3d(a_ * nh.x(), a_ * nh.y(), std::max(1e-9, nh.z())).normalized();
-    Eigen::Vector3d wi = 2.0 * wo.dot(h) * h - wo;
+    Eigen::Vector3d h(a_ * nh.x(), a_ * nh.y(), std::max(1e-9, nh.z()));
+    h *= 1.0 / std::sqrt(h.squaredNorm());
+    const double woh = wo.dot(h);
+    Eigen::Vector3d wi = 2.0 * woh * h - wo;
     if (wi.z() <= 0) return false;
     out.wi = wi;
-    double lo = lambda(wo);
-    out.pdf = D(h) / ((1.0 + lo) * 4.0 * wo.z());
-    out.weight = F(wi.dot(h)) * (1.0 + lo) / (1.0 + lo + lambda(wi));
+    const double co = wo.z(), ci = wi.z(), ao = A(co), ai = A(ci);
+    out.pdf = halfD(h.z(), 1.0) / (co + ao);
+    // F G2 / G1(wo) = F ci (co + ao) / (ci ao + co ai).
+    out.weight = F(woh) * ci * (co + ao) / (ci * ao + co * ai);
     return true;
   }
 

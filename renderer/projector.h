@@ -46,6 +46,8 @@
 // blurs the panel by a disc of diameter 2 R |z - z_f| / z_f elsewhere.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 #include "scenes/scene.h"
@@ -87,7 +89,58 @@ class ProjectorLight {
  private:
   const ProjectorModel* model_;
   Transform worldFromProjector_, projectorFromWorld_;
-  double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_;
+  double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_, invFocus_;
 };
+
+// Inline: the integrator calls these per path vertex and per ray.
+inline double ProjectorLight::panelTransmission(const Eigen::Vector2d& px) const {
+  const ProjectorModel& m = *model_;
+  if (!(px.x() >= 0 && px.y() >= 0 && px.x() < m.panelWidth && px.y() < m.panelHeight)) return 0;
+  int i = static_cast<int>(px.x()), j = static_cast<int>(px.y());
+  // The lit square is centred in the pixel.
+  if (std::abs(px.x() - i - 0.5) > halfSide_ || std::abs(px.y() - j - 0.5) > halfSide_) return 0;
+  double v = m.panel.empty() ? 1.0 : m.panel.at<float>(j, i);
+  return (black_ + (1.0 - black_) * v) * invFill_;
+}
+
+inline ProjectorLight::Emission ProjectorLight::emission(const Eigen::Vector3d& aWorld,
+                                                         const Eigen::Vector3d& xWorld) const {
+  Emission e;
+  Eigen::Vector3d a = projectorFromWorld_ * aWorld;
+  Eigen::Vector3d x = projectorFromWorld_ * xWorld;
+  Eigen::Vector3d ax = x - a;
+  if (ax.z() <= 0) return e;
+  const double invZ = 1.0 / ax.z();
+  e.cosTheta = ax.z() / ax.norm();
+  // Where the ray a -> x crosses the focus plane, and that point's chief ray
+  // (the pinhole projection p / zf).
+  const double toFocus = (1.0 - a.z() * invFocus_) * invZ;
+  double dx = a.x() * invFocus_ + ax.x() * toFocus;
+  double dy = a.y() * invFocus_ + ax.y() * toFocus;
+  e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
+  double t = panelTransmission(e.panelPx);
+  if (t <= 0) return e;
+  // 1 / cos^3 of the chief ray = q^(3/2), q = 1 + dx^2 + dy^2.
+  const double q = 1.0 + dx * dx + dy * dy;
+  e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
+  return e;
+}
+
+inline Eigen::Vector3d ProjectorLight::lensPoint(double dx, double dy) const {
+  double r = model_->apertureRadiusM;
+  return worldFromProjector_ * Eigen::Vector3d(r * dx, r * dy, 0.0);
+}
+
+inline bool ProjectorLight::intersectAperture(const Eigen::Vector3d& oWorld,
+                                              const Eigen::Vector3d& dWorld, double& t) const {
+  double r = model_->apertureRadiusM;
+  if (r <= 0) return false;
+  Eigen::Vector3d o = projectorFromWorld_ * oWorld;
+  Eigen::Vector3d d = projectorFromWorld_.linear() * dWorld;
+  if (d.z() >= 0 || o.z() <= 0) return false;  // only light leaving the front of the lens
+  t = -o.z() / d.z();
+  Eigen::Vector3d h = o + t * d;
+  return h.x() * h.x() + h.y() * h.y() <= r * r;
+}
 
 }  // namespace projmark

@@ -1,9 +1,13 @@
 // The integrator: unidirectional path tracing from a thin-lens camera with
 // next-event estimation to every projector aperture and area lamp, combined
 // with BSDF sampling by the power heuristic (the dome is reached by BSDF
-// sampling only). Fixed samples per pixel; every random number comes from
-// Rng{seed, imageIndex, pixel, sample}, and each pixel is written by exactly
-// one task, so the bytes do not depend on the thread count.
+// sampling only). Lamps are quads in the traced Embree scene
+// (renderer/trace_scene.h): they occlude, and camera and BSDF-sampled rays
+// that meet one collect its radiance with the MIS weight against its NEE pdf.
+// Fixed samples per pixel; every random number comes from a stream keyed by
+// (seed, imageIndex, pixel, sample), and each pixel is written by exactly one
+// task, so the bytes do not depend on the thread count.
+
 #include "renderer/render.h"
 
 #include <algorithm>
@@ -29,6 +33,7 @@
 #include "renderer/material_lambertian.h"
 #include "renderer/projector.h"
 #include "renderer/scene_geometry_impl.h"
+#include "renderer/trace_scene.h"
 
 namespace projmark {
 
@@ -54,17 +59,37 @@ double powerHeuristic(double a, double b) {
   return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0;
 }
 
+// A path's random numbers: SplitMix64 (one mix per draw) from a key hashed
+// once per pixel and mixed with the sample index. Core's Rng mixes twice per
+// draw and hashes its four-word key per construction; per camera sample that
+// cost as much as a ray cast.
+class PathRng {
+ public:
+  explicit PathRng(std::uint64_t key) : state_(key) {}
+  double uniform() {
+    state_ += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return double(z >> 11) * 0x1.0p-53;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
 struct PixelResult {
   double radiance = 0, projector = 0;
 };
 
 class Integrator {
  public:
-  Integrator(const Scene& scene, const SceneGeometry& geometry, const RenderSettings& settings)
-      : scene_(scene), geo_(geometry.impl()), settings_(settings), dome_(scene.dome) {
+  Integrator(const Scene& scene, const TraceScene& traced, const RenderSettings& settings)
+      : scene_(scene), geo_(traced), settings_(settings), dome_(scene.dome) {
     for (const auto& p : scene.projectors) projectors_.emplace_back(p);
-    for (const auto& l : scene.lamps)
-      if (l.radiance > 0) lamps_.emplace_back(l);
+    // Every lamp is geometry (it occludes); only bright ones are sampled.
+    for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
     const CameraModel& c = scene.camera;
     fx_ = c.fxPx();
@@ -92,9 +117,9 @@ class Integrator {
     return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
   }
 
-  PixelResult sample(int px, int py, std::uint64_t pixelIndex, int s, std::vector<RecordedRay>* log,
+  PixelResult sample(int px, int py, std::uint64_t pixelKey, int s, std::vector<RecordedRay>* log,
                      RenderStats& stats) const {
-    Rng rng{settings_.seed, settings_.imageIndex, pixelIndex, std::uint64_t(s)};
+    PathRng rng(mix64(pixelKey + std::uint64_t(s)));
     double ju = rng.uniform(), jv = rng.uniform();
     Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
     Eigen::Vector3d dirCam(xy.x(), xy.y(), 1.0), orgCam(0, 0, 0);
@@ -105,12 +130,13 @@ class Integrator {
       dirCam = dirCam * focus_ - orgCam;
     }
     Eigen::Vector3d o = camT_ + camR_ * orgCam;
-    Eigen::Vector3d d = (camR_ * dirCam).normalized();
+    Eigen::Vector3d d = camR_ * dirCam;
+    d *= 1.0 / std::sqrt(d.squaredNorm());
     return trace(o, d, rng, log, stats);
   }
 
-  PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, Rng& rng, std::vector<RecordedRay>* log,
-                    RenderStats& stats) const {
+  PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, PathRng& rng,
+                    std::vector<RecordedRay>* log, RenderStats& stats) const {
     PixelResult out;
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
@@ -123,21 +149,8 @@ class Integrator {
       if (log) log->push_back(record(of, df, tnear, kInfinity, false));
       double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
 
-      // Emitters the ray meets before the surface: lamps and projector lenses.
+      // The projector lenses the ray meets before the surface.
       bool absorbed = false;
-      for (const auto& lamp : lamps_) {
-        double t;
-        if (lamp.intersect(o, d, t) && t < tHit) {
-          double w = 1.0;
-          if (depth > 0) {
-            double cosL = -d.dot(lamp.normal());
-            w = powerHeuristic(prevPdf, t * t / (lamp.area() * cosL));
-          }
-          out.radiance += beta * lamp.radiance() * w;
-          absorbed = true;
-          tHit = t;
-        }
-      }
       for (const auto& proj : projectors_) {
         double t;
         if (proj.intersectAperture(o, d, t) && t < tHit) {
@@ -155,6 +168,20 @@ class Integrator {
         }
       }
       if (absorbed) break;
+      // A lamp: its radiance from the front (NEE covers it too, hence MIS
+      // after a BSDF sample), nothing from the housing behind; either way
+      // the path ends.
+      if (found && hit.lamp >= 0) {
+        const AreaLampEmitter& lamp = lamps_[hit.lamp];
+        const double cosL = -d.dot(lamp.normal());
+        if (cosL > 0 && lamp.radiance() > 0) {
+          double w = 1.0;
+          if (depth > 0 && settings_.lampNextEvent)
+            w = powerHeuristic(prevPdf, tHit * tHit / (lamp.area() * cosL));
+          out.radiance += beta * lamp.radiance() * w;
+        }
+        break;
+      }
       if (!found) {
         out.radiance += beta * dome_.radiance(d);
         break;
@@ -181,7 +208,7 @@ class Integrator {
         }
         Eigen::Vector3d wi = a - xo;
         double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-        wi /= dist;
+        wi *= 1.0 / dist;
         if (wi.dot(ng) <= 0) continue;
         ProjectorLight::Emission e = proj.emission(a, x);
         if (e.intensity <= 0) continue;
@@ -197,17 +224,18 @@ class Integrator {
         ++stats.shadowRays;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
         if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
-        double c = beta * e.intensity * wiL.z() / dist2 * f * w;
+        double c = beta * e.intensity * wiL.z() * f * w / dist2;
         out.radiance += c;
         out.projector += c;
       }
       // Next-event estimation: lamps.
       for (const auto& lamp : lamps_) {
+        if (!(lamp.radiance() > 0) || !settings_.lampNextEvent) continue;
         double u1 = rng.uniform(), u2 = rng.uniform();
         Eigen::Vector3d q = lamp.point(u1, u2);
         Eigen::Vector3d wi = q - xo;
         double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-        wi /= dist;
+        wi *= 1.0 / dist;
         double cosL = -wi.dot(lamp.normal());
         if (cosL <= 0 || wi.dot(ng) <= 0) continue;
         Eigen::Vector3d wiL = frame.toLocal(wi);
@@ -234,7 +262,7 @@ class Integrator {
       beta *= bs.weight;
       prevPdf = bs.pdf;
       o = xo;
-      d = wi.normalized();
+      d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
     }
     return out;
   }
@@ -253,7 +281,7 @@ class Integrator {
     const Eigen::Vector3f of = camT_.cast<float>(), df = d.cast<float>();
     ++stats.intersectRays;
     if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
-    if (!geo_.intersect(of, df, 0.0f, kInfinity, hit)) return;
+    if (!geo_.intersect(of, df, 0.0f, kInfinity, hit) || hit.lamp >= 0) return;
     r.depth.at<float>(py, px) = float(hit.t * dirCam.z());
     r.normal.at<cv::Vec3f>(py, px) = {hit.ns.x(), hit.ns.y(), hit.ns.z()};
     Eigen::Vector3d x = camT_ + double(hit.t) * d;
@@ -307,7 +335,7 @@ class Integrator {
   }
 
   const Scene& scene_;
-  const SceneGeometry::Impl& geo_;
+  const TraceScene& geo_;
   const RenderSettings& settings_;
   DomeEmitter dome_;
   std::vector<ProjectorLight> projectors_;
@@ -346,6 +374,42 @@ void validate(const Scene& scene, const RenderSettings& s) {
   }
 }
 
+// One tile's pixels: every sample, then the AOVs.
+struct TileJob {
+  const Integrator* integrator;
+  RenderResult* r;
+  RayLog* rayLog;
+  int w, h, tilesX, spp;
+  std::uint64_t imageKey;  // hash of (seed, imageIndex)
+};
+
+void renderTile(const TileJob& job, int tile, RenderStats& stats) {
+  std::vector<RecordedRay>* log = job.rayLog ? &job.rayLog->perTile[tile] : nullptr;
+  const int x0 = (tile % job.tilesX) * kTileSize, y0 = (tile / job.tilesX) * kTileSize;
+  const int x1 = std::min(job.w, x0 + kTileSize), y1 = std::min(job.h, y0 + kTileSize);
+  const double invSpp = 1.0 / job.spp;
+  RenderResult& r = *job.r;
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
+      std::vector<RecordedRay>* pixelLog =
+          log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
+      const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
+      double sum = 0, sumProj = 0;
+      for (int s = 0; s < job.spp; ++s) {
+        PixelResult p = job.integrator->sample(x, y, pixelKey, s, pixelLog, stats);
+        sum += p.radiance;
+        sumProj += p.projector;
+      }
+      r.radiance.at<float>(y, x) = float(sum * invSpp);
+      r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
+      job.integrator->aovs(x, y, r, pixelLog, stats);
+    }
+  }
+}
+
+std::atomic<RayRecorder*> g_recorder{nullptr};
+
 }  // namespace
 
 RenderResult render(const Scene& scene, const RenderSettings& settings) {
@@ -367,41 +431,34 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
 
   int threads = resolveThreads(settings.threads);
   tbb::task_arena arena(threads);
-  Integrator integrator(scene, geometry, settings);  // may build a table in parallel
+  auto traced = std::make_shared<const TraceScene>(geometry.impl(), scene.lamps);
+  Integrator integrator(scene, *traced, settings);  // may build a table in parallel
   const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
   const int tiles = tilesX * tilesY;
-  if (settings.rayLog) {
-    settings.rayLog->perTile.assign(tiles, {});
-    settings.rayLog->pixelStride = std::max(1, settings.rayLog->pixelStride);
+
+  // The benchmark's own log, or one for an installed recorder.
+  RayRecorder* recorder = settings.rayLog ? nullptr : g_recorder.load();
+  RayLog recorderLog;
+  RayLog* rayLog = settings.rayLog;
+  if (recorder) {
+    recorderLog.pixelStride = recorder->pixelStride;
+    rayLog = &recorderLog;
   }
+  if (rayLog) {
+    rayLog->perTile.assign(tiles, {});
+    rayLog->pixelStride = std::max(1, rayLog->pixelStride);
+    rayLog->scene = traced;
+  }
+  TileJob job{&integrator, &r,     rayLog,       w,
+              h,           tilesX, settings.spp, hashKey({settings.seed, settings.imageIndex})};
   std::atomic<std::uint64_t> done{0}, intersectRays{0}, shadowRays{0};
-  const double invSpp = 1.0 / settings.spp;
   auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),
                       [&](const tbb::blocked_range<int>& range) {
                         for (int tile = range.begin(); tile != range.end(); ++tile) {
                           RenderStats stats;
-                          std::vector<RecordedRay>* log =
-                              settings.rayLog ? &settings.rayLog->perTile[tile] : nullptr;
-                          int x0 = (tile % tilesX) * kTileSize, y0 = (tile / tilesX) * kTileSize;
-                          int x1 = std::min(w, x0 + kTileSize), y1 = std::min(h, y0 + kTileSize);
-                          for (int y = y0; y < y1; ++y) {
-                            for (int x = x0; x < x1; ++x) {
-                              std::uint64_t pixel = std::uint64_t(y) * w + x;
-                              std::vector<RecordedRay>* pixelLog =
-                                  log && pixel % settings.rayLog->pixelStride == 0 ? log : nullptr;
-                              double sum = 0, sumProj = 0;
-                              for (int s = 0; s < settings.spp; ++s) {
-                                PixelResult p = integrator.sample(x, y, pixel, s, pixelLog, stats);
-                                sum += p.radiance;
-                                sumProj += p.projector;
-                              }
-                              r.radiance.at<float>(y, x) = float(sum * invSpp);
-                              r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
-                              integrator.aovs(x, y, r, pixelLog, stats);
-                            }
-                          }
+                          renderTile(job, tile, stats);
                           intersectRays += stats.intersectRays;
                           shadowRays += stats.shadowRays;
                           std::uint64_t n = ++done;
@@ -413,7 +470,15 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.stats.intersectRays = intersectRays;
   r.stats.shadowRays = shadowRays;
+  if (recorder) {
+    std::lock_guard lock(recorder->mutex);
+    recorder->logs.push_back(std::move(recorderLog));
+  }
   return r;
+}
+
+void installRayRecorder(RayRecorder* recorder) {
+  g_recorder.store(recorder);
 }
 
 }  // namespace projmark

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -19,10 +21,26 @@ struct RecordedRay {
   float tnear, tfar;
   bool shadow;  // rtcOccluded1 (true) or rtcIntersect1 (false)
 };
+class TraceScene;  // renderer/trace_scene.h
 struct RayLog {
   int pixelStride = 64;
   std::vector<std::vector<RecordedRay>> perTile;  // filled by render()
+  // The Embree scene the rays were traced in (parts, and lamps if any), kept
+  // alive for the replay; set by render().
+  std::shared_ptr<const TraceScene> scene;
 };
+
+// Benchmark hook for renders whose settings the caller does not control (the
+// generator's): while installed, every render() without settings.rayLog
+// records every pixelStride-th pixel's rays and appends its RayLog here.
+struct RayRecorder {
+  int pixelStride = 64;
+  std::mutex mutex;
+  std::vector<RayLog> logs;
+};
+// nullptr uninstalls. Not thread-safe against concurrent renders: install
+// before and uninstall after them.
+void installRayRecorder(RayRecorder* recorder);
 
 struct RenderStats {
   std::uint64_t intersectRays = 0;  // camera, bounce and AOV chief rays (rtcIntersect1)
@@ -38,6 +56,9 @@ struct RenderSettings {
   int maxDepth = 4;              // path vertices after the camera (1 = direct light only)
   ProgressCallback progress;     // called with done/total tiles ("render")
   RayLog* rayLog = nullptr;      // benchmark only
+  // false: lamps are reached by BSDF-sampled rays only (no next-event
+  // estimation, no MIS), the unbiased reference the MIS test compares with.
+  bool lampNextEvent = true;
 };
 
 struct RenderResult {
@@ -49,7 +70,8 @@ struct RenderResult {
   cv::Mat projectorLight;
   // CV_32SC1, panel id-map value of the marker whose light reaches the pixel's
   // primary hit (through the pixel centre, lens centre) directly and
-  // unoccluded from the projector's aperture centre; -1 if none.
+  // unoccluded from the projector's aperture centre; -1 if none. A primary
+  // ray that meets an area lamp first has no hit for all AOVs.
   cv::Mat markerId;
   // CV_32FC2, continuous panel coordinates (x right, y down; pixel i covers
   // [i, i+1)) of the primary hit seen from projector 0; NaN if outside its

@@ -3,6 +3,7 @@
 // and the benchmark; everything else uses renderer/scene_geometry.h.
 #pragma once
 
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -19,11 +20,12 @@ inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
 inline constexpr float kRayEpsilon = 2e-5f;
 
 struct SurfaceHit {
-  float t;
-  Eigen::Vector3f ng;  // unit, facing the ray origin
-  Eigen::Vector3f ns;  // unit, interpolated, flipped to ng's side
-  unsigned part;
-  unsigned primitive;
+  float t = 0;
+  Eigen::Vector3f ng = Eigen::Vector3f::Zero();  // unit, facing the ray origin
+  Eigen::Vector3f ns = Eigen::Vector3f::Zero();  // unit, interpolated, flipped to ng's side
+  unsigned part = 0;
+  unsigned primitive = 0;
+  int lamp = -1;  // a TraceScene lamp hit: only t is set then (renderer/trace_scene.h)
 };
 
 struct SceneGeometry::Impl {
@@ -67,23 +69,29 @@ struct SceneGeometry::Impl {
     rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0.0f;
     rtcIntersect1(rtc, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    resolveHit(rh, d, hit);
+    return true;
+  }
+
+  // Fills `hit` from Embree's record of a hit on part rh.hit.geomID.
+  void resolveHit(const RTCRayHit& rh, const Eigen::Vector3f& d, SurfaceHit& hit) const {
     hit.t = rh.ray.tfar;
     hit.part = rh.hit.geomID;
     hit.primitive = rh.hit.primID;
+    hit.lamp = -1;
     Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-    ng.normalize();
-    if (ng.dot(d) > 0) ng = -ng;
+    // One division per normal, not three (Eigen's normalize divides each).
+    ng *= (ng.dot(d) > 0 ? -1.0f : 1.0f) / std::sqrt(ng.squaredNorm());
     const TriangleMesh& m = meshes[rh.hit.geomID];
     const std::uint32_t* tri = &m.indices[3 * std::size_t(rh.hit.primID)];
     float u = rh.hit.u, v = rh.hit.v;
     Eigen::Vector3f ns =
         (1.0f - u - v) * m.normals[tri[0]] + u * m.normals[tri[1]] + v * m.normals[tri[2]];
-    float len = ns.norm();
-    ns = len > 0 ? Eigen::Vector3f(ns / len) : ng;
+    float len2 = ns.squaredNorm();
+    ns = len2 > 0 ? Eigen::Vector3f(ns * (1.0f / std::sqrt(len2))) : ng;
     if (ns.dot(ng) < 0) ns = -ns;
     hit.ng = ng;
     hit.ns = ns;
-    return true;
   }
 
   bool occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear, float tfar) const {

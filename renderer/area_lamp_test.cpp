@@ -1,0 +1,156 @@
+// Rectangular lamps as geometry in the traced scene: seen directly by the
+// camera, reflected by a specular plane with NEE + MIS as by BSDF sampling
+// alone, their irradiance against the closed form, and shadows cast onto a
+// floor by a part and by another lamp (lamps occlude).
+#include "renderer/area_lamp.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "renderer/render.h"
+#include "renderer/test_scenes.h"
+
+namespace projmark {
+namespace {
+
+using testing::lookAtTransform;
+using testing::meshPart;
+using testing::pinholeCamera;
+
+constexpr double kPiT = 3.14159265358979323846;
+
+AreaLamp lamp(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double w, double h,
+              double radiance) {
+  AreaLamp l;
+  l.worldFromLamp = lookAtTransform(from, to);  // +z (emitting side) toward `to`
+  l.widthM = w;
+  l.heightM = h;
+  l.radiance = radiance;
+  return l;
+}
+
+double meanOf(const cv::Mat& m, const cv::Rect& r) {
+  return cv::mean(m(r))[0];
+}
+
+TEST(AreaLampGeometry, CameraSeesTheLampsRadianceAndNotItsBack) {
+  Scene s;
+  s.dome.radiance = 0.1;
+  Transform behind = Transform::Identity();
+  behind.translation() = Eigen::Vector3d(0, 0, -0.5);
+  s.parts.push_back(meshPart(makeRectangleMesh(2, 2), behind, LambertianMaterial{0.5}));
+  s.lamps.push_back(lamp({0, 0, 0}, {0, 0, 1}, 0.4, 0.4, 3.0));
+  // 10 deg across at 1 m: every pixel sees the lamp's front.
+  s.camera = pinholeCamera({0, 0, 1}, {0, 0, 0}, 32, 32, 10);
+  RenderSettings rs;
+  rs.spp = 4;
+  RenderResult r = render(s, rs);
+  double lo, hi;
+  cv::minMaxLoc(r.radiance, &lo, &hi);
+  EXPECT_NEAR(lo, 3.0, 0.01 * 3.0);
+  EXPECT_NEAR(hi, 3.0, 0.01 * 3.0);
+  // The lamp hides the part: no part AOVs.
+  EXPECT_TRUE(std::isinf(r.depth.at<float>(16, 16)));
+  EXPECT_EQ(r.markerId.at<int>(16, 16), -1);
+
+  // From between the lamp and the part, looking at the lamp's back (the
+  // housing): black, and the dome behind it is hidden.
+  s.camera = pinholeCamera({0, 0, -0.2}, {0, 0, 1}, 32, 32, 10);
+  r = render(s, rs);
+  cv::minMaxLoc(r.radiance, &lo, &hi);
+  EXPECT_EQ(hi, 0.0);
+}
+
+// Per-pixel variance of a render from two seeds: E[(a - b)^2] = 2 var.
+double varianceOfMean(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d = a - b;
+  double sum2 = cv::sum(d.mul(d))[0];
+  double n = double(a.total());
+  return sum2 / 2.0 / (n * n);  // variance of the image mean of one render
+}
+
+TEST(AreaLampGeometry, SpecularReflectionWithMisMatchesBsdfSamplingAlone) {
+  // A GGX conductor reflects a small lamp into the camera; direct light only.
+  // NEE + MIS (power heuristic) and BSDF sampling alone are both unbiased, so
+  // their image means must agree within the Monte Carlo error: 4 standard
+  // errors (estimated from two seeds of each), and at most 2%.
+  for (double alpha : {0.05, 0.3}) {
+    SCOPED_TRACE("roughness " + std::to_string(alpha));
+    Scene s;
+    s.parts.push_back(
+        meshPart(makeRectangleMesh(2, 2), Transform::Identity(), ConductorMaterial{alpha, 0.9}));
+    s.lamps.push_back(lamp({0, 0.3, 0.5}, {0, 0, 0}, 0.1, 0.1, 10.0));
+    s.camera = pinholeCamera({0, -0.3, 0.5}, {0, 0, 0}, 48, 48, 20);  // the mirror image
+    RenderSettings rs;
+    rs.spp = 128;
+    rs.maxDepth = 1;
+    cv::Mat mis[2], ref[2];
+    for (int k = 0; k < 2; ++k) {
+      rs.seed = 10 + k;
+      rs.lampNextEvent = true;
+      mis[k] = render(s, rs).radiance;
+      rs.lampNextEvent = false;
+      ref[k] = render(s, rs).radiance;
+    }
+    const double mMis = 0.5 * (cv::mean(mis[0])[0] + cv::mean(mis[1])[0]);
+    const double mRef = 0.5 * (cv::mean(ref[0])[0] + cv::mean(ref[1])[0]);
+    const double se =
+        std::sqrt(0.5 * varianceOfMean(mis[0], mis[1]) + 0.5 * varianceOfMean(ref[0], ref[1]));
+    ASSERT_GT(mRef, 0.01);  // the highlight is in view
+    EXPECT_LT(std::abs(mMis - mRef), 4 * se) << "mis " << mMis << " bsdf-only " << mRef;
+    EXPECT_LT(std::abs(mMis - mRef), 0.02 * mRef) << "se " << se;
+    // The highlight's peak is the lamp's radiance times about f0.
+    double hi;
+    cv::minMaxLoc(mis[0], nullptr, &hi);
+    if (alpha < 0.1) EXPECT_GT(hi, 0.5 * 0.9 * 10.0);
+  }
+}
+
+// Irradiance at a point on the axis of a parallel rectangle of half-sides
+// (a, b) at height c with radiance L: four corner view factors (Howell's
+// catalogue, C-11), E = pi L F.
+double rectangleIrradiance(double a, double b, double c, double L) {
+  const double A = a / c, B = b / c;
+  const double sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
+  const double F = (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * kPiT);
+  return kPiT * L * 4 * F;
+}
+
+TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
+  const double albedo = 0.5, L = 20.0;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(3, 3), Transform::Identity(), LambertianMaterial{albedo}));
+  s.lamps.push_back(lamp({0, 0, 1.0}, {0, 0, 0}, 0.2, 0.3, L));
+  s.camera = pinholeCamera({0, -0.6, 0.6}, {0, 0, 0}, 64, 64, 60);
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 1;                      // direct light: the umbra must be black
+  const cv::Rect centre(30, 30, 4, 4);  // ~6 cm of floor around the origin
+
+  RenderResult lit = render(s, rs);
+  const double expected = albedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, L);
+  EXPECT_NEAR(meanOf(lit.radiance, centre), expected, 0.01 * expected);
+
+  // A part between the lamp and the floor (off the camera's line of sight).
+  Scene withPart = s;
+  Transform mid = Transform::Identity();
+  mid.translation() = Eigen::Vector3d(0, 0, 0.5);
+  withPart.parts.push_back(meshPart(makeRectangleMesh(0.4, 0.4), mid, LambertianMaterial{0.5}));
+  RenderResult shadow = render(withPart, rs);
+  EXPECT_LT(meanOf(shadow.radiance, centre), 1e-6 * expected);
+
+  // A second lamp there, emitting upward: its back (the housing) shadows.
+  Scene withLamp = s;
+  withLamp.lamps.push_back(lamp({0, 0, 0.5}, {0, 0, 1}, 0.2, 0.2, 5.0));
+  RenderResult lampShadow = render(withLamp, rs);
+  EXPECT_LT(meanOf(lampShadow.radiance, centre), 1e-6 * expected);
+  // Outside the penumbra (|x| > 0.3 m) the floor is lit as without it.
+  const cv::Rect side(1, 30, 3, 4);  // x ~ -0.47 m
+  EXPECT_NEAR(meanOf(lampShadow.radiance, side), meanOf(lit.radiance, side),
+              0.02 * meanOf(lit.radiance, side));
+}
+
+}  // namespace
+}  // namespace projmark
