@@ -8,9 +8,10 @@
 // | power_w  | number     | W          | -          | alternative to radiance: L = P/(pi A)|
 //
 // Sampled by next-event estimation (uniform in area, pdf_w = r^2/(A cos)) and
-// hit by BSDF-sampled rays (analytic ray-rectangle test), combined with the
-// power heuristic. Lamps do not cast shadows onto parts (they are thin and
-// usually far above them) and do not reflect.
+// hit by camera and BSDF-sampled rays, combined with the power heuristic. The
+// lamp is a quad in the traced Embree scene (renderer/trace_scene.h), so it
+// occludes from both sides; its back (the housing) is black and it does not
+// reflect.
 #pragma once
 
 #include <cmath>
@@ -37,16 +38,6 @@ class AreaLampEmitter {
   // Point for uniforms (s, t) in [0,1)^2.
   Eigen::Vector3d point(double s, double t) const {
     return centre_ + (s - 0.5) * u_ + (t - 0.5) * v_;
-  }
-  // Ray (o, d unit) against the emitting side; t along the ray if hit.
-  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& t) const {
-    double dn = d.dot(n_);
-    if (dn >= 0) return false;  // back side or parallel
-    t = (centre_ - o).dot(n_) / dn;
-    if (!(t > 0)) return false;
-    Eigen::Vector3d q = o + t * d - centre_;
-    double a = q.dot(u_) / u_.squaredNorm(), b = q.dot(v_) / v_.squaredNorm();
-    return std::abs(a) <= 0.5 && std::abs(b) <= 0.5;
   }
 
  private:

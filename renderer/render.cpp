@@ -438,6 +438,13 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
 
   // The benchmark's own log, or one for an installed recorder.
   RayRecorder* recorder = settings.rayLog ? nullptr : g_recorder.load();
+  if (recorder) {
+    std::lock_guard lock(recorder->mutex);
+    if (recorder->rays >= recorder->maxRays) {
+      ++recorder->skipped;
+      recorder = nullptr;
+    }
+  }
   RayLog recorderLog;
   RayLog* rayLog = settings.rayLog;
   if (recorder) {
@@ -472,6 +479,7 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
   r.stats.shadowRays = shadowRays;
   if (recorder) {
     std::lock_guard lock(recorder->mutex);
+    for (const auto& t : recorderLog.perTile) recorder->rays += t.size();
     recorder->logs.push_back(std::move(recorderLog));
   }
   return r;

@@ -35,8 +35,11 @@ struct RayLog {
 // records every pixelStride-th pixel's rays and appends its RayLog here.
 struct RayRecorder {
   int pixelStride = 64;
+  std::size_t maxRays = std::size_t(1) << 24;  // renders after this many are not recorded
   std::mutex mutex;
   std::vector<RayLog> logs;
+  std::size_t rays = 0;     // recorded so far
+  std::size_t skipped = 0;  // renders not recorded (cap reached)
 };
 // nullptr uninstalls. Not thread-safe against concurrent renders: install
 // before and uninstall after them.
