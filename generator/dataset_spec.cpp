@@ -246,6 +246,12 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     x.lamps = parseDistribution(*v, "lamps", x.lamps, {.min = 0, .max = 8});
     x.lampRadiance = parseDistribution(*v, "lamp_radiance", x.lampRadiance, kNonNegative);
     x.ambientRadiance = parseDistribution(*v, "ambient_radiance", x.ambientRadiance, kNonNegative);
+    x.lampLengthMm =
+        parseDistribution(*v, "lamp_length_mm", x.lampLengthMm, {.min = 1, .max = 10000});
+    x.lampWidthMm = parseDistribution(*v, "lamp_width_mm", x.lampWidthMm, {.min = 1, .max = 10000});
+    x.lampDistanceMm =
+        parseDistribution(*v, "lamp_distance_mm", x.lampDistanceMm, {.min = 100, .max = 20000});
+    x.lampViewSpread = v->number("lamp_view_spread", x.lampViewSpread, {.min = 0, .max = 100});
     if (v->has("roughness"))
       x.roughness =
           parseDistribution(*v, "roughness", Distribution::fixed(0.3), {.min = 0.001, .max = 1});
@@ -269,7 +275,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     if (p->has("exposure_ms"))
       s.exposureMs = parseDistribution(*p, "exposure_ms", Distribution::fixed(250),
                                        {.min = 0, .max = 60000, .exclusiveMin = true});
-    s.spareFrames = p->number("spare_frames", 0.1, {.min = 0, .max = 10});
+    s.spareFrames = p->number("spare_frames", 0.25, {.min = 0, .max = 10});
     s.rotationDeg = parseRange(*p, "rotation_deg", s.rotationDeg, {.min = -360, .max = 360});
     p->finish();
   }

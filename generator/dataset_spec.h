@@ -64,26 +64,38 @@ std::array<double, 2> parseRange(const JsonReader& parent, const std::string& ke
 Distribution parseDistribution(const JsonReader& parent, const std::string& key,
                                const Distribution& def, NumberRange allowed = {});
 
-// Scene randomisation shared by all sets.
+// Scene randomisation shared by all sets (units: L_sat = the sensor's
+// saturation radiance at its preset's nominal exposure; docs/dataset-spec.md,
+// "Lighting", says why these values).
 //
-// | name                   | type  | unit | default        | meaning |
-// |------------------------|-------|------|----------------|----------------------------------------------|
-// | distance_mm            | dist  | mm   | range 540-600  | camera working distance to the target
-// point  | | roll_deg               | dist  | deg  | range -5..5    | camera roll about its optical
-// axis           | | projector_baseline_mm  | dist  | mm   | range 200-300  | projector offset
-// beside the camera           | | lamps                  | dist  | -    | values 0,1,2   | number
-// of ceiling area lamps                 | | lamp_radiance          | dist  | W/(m2 sr) | range 0-4
-// | radiance of each lamp (x effect's scale)     | | ambient_radiance       | dist  | W/(m2 sr) |
-// range 0.005-0.03 | dome radiance                         | | roughness              | dist  | -
-// | effect range   | GGX alpha of the part (absent: effect range) | | f0                     | dist
-// | -    | range 0.5-0.7  | metal reflectance at normal incidence        |
+// clang-format off
+// | name                  | type   | unit    | default         | meaning                                   |
+// |-----------------------|--------|---------|-----------------|-------------------------------------------|
+// | distance_mm           | dist   | mm      | range 540-600   | camera working distance to the target     |
+// | roll_deg              | dist   | deg     | range -5..5     | camera roll about its optical axis        |
+// | projector_baseline_mm | dist   | mm      | range 200-300   | projector offset beside the camera        |
+// | lamps                 | dist   | -       | values 0, 1, 2  | ceiling tube lamps (uneven illumination)  |
+// | lamp_radiance         | dist   | x L_sat | range 5-50      | radiance of each lamp (x lamp_power_scale)|
+// | lamp_length_mm        | dist   | mm      | range 300-1200  | lamp length                               |
+// | lamp_width_mm         | dist   | mm      | range 50-250    | lamp width                                |
+// | lamp_distance_mm      | dist   | mm      | range 800-2000  | lamp distance from its mirror point       |
+// | lamp_view_spread      | number | -       | 1.6             | mirror points drawn in this many fields   |
+// |                       |        |         |                 | of view around the target                 |
+// | ambient_radiance      | dist   | x L_sat | range 0.03-0.3  | dome (room light) radiance                |
+// | roughness             | dist   | -       | effect range    | GGX alpha of the part                     |
+// | f0                    | dist   | -       | range 0.5-0.7   | metal reflectance at normal incidence     |
+// clang-format on
 struct Variation {
   Distribution distanceMm = Distribution::uniform(540, 600);
   Distribution rollDeg = Distribution::uniform(-5, 5);
   Distribution projectorBaselineMm = Distribution::uniform(200, 300);
   Distribution lamps = Distribution::choice({0, 1, 2});
-  Distribution lampRadiance = Distribution::uniform(0, 4);
-  Distribution ambientRadiance = Distribution::uniform(0.005, 0.03);
+  Distribution lampRadiance = Distribution::uniform(5, 50);
+  Distribution ambientRadiance = Distribution::uniform(0.03, 0.3);
+  Distribution lampLengthMm = Distribution::uniform(300, 1200);
+  Distribution lampWidthMm = Distribution::uniform(50, 250);
+  Distribution lampDistanceMm = Distribution::uniform(800, 2000);
+  double lampViewSpread = 1.6;
   std::optional<Distribution> roughness;  // default: effects.ranges.roughness
   Distribution f0 = Distribution::uniform(0.5, 0.7);
 };
@@ -120,7 +132,7 @@ struct ProjectorSpec {
 // | resolution_scale  | number | -    | 0.5              | camera pixels / sensor pixels, same FOV
 // | | tilt_deg          | dist   | deg  | effect range     | camera tilt (perspective effect) | |
 // exposure_ms       | dist   | ms   | effect range     | exposure time (intensity effect) | |
-// spare_frames      | number | -    | 0.1              | extra frames planned, as a fraction, for |
+// spare_frames      | number | -    | 0.25             | extra frames planned, as a fraction, for |
 // |                   |        |      |                  | markers that fall off the part |
 struct PositiveSet {
   int count = 0;
@@ -131,7 +143,7 @@ struct PositiveSet {
   double resolutionScale = 0.5;
   std::optional<Distribution> tiltDeg;
   std::optional<Distribution> exposureMs;
-  double spareFrames = 0.1;
+  double spareFrames = 0.25;
   // rotation_deg | [min, max] | deg | [0, 0] | in-plane marker rotation added
   // to marker.rotation_deg, drawn per marker (uniform, counter-clockwise in
   // the panel image).

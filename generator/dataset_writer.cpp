@@ -118,13 +118,19 @@ nlohmann::json cocoFromRecords(const std::vector<nlohmann::json>& records,
       nlohmann::json attrs = {{"exposure", a.at("exposure")}, {"marker_id", a.at("marker_id")}};
       // Only specs with a rotation_deg range carry it (older datasets keep their bytes).
       if (a.contains("rotation_deg")) attrs["rotation_deg"] = a.at("rotation_deg");
-      annotations.push_back({{"id", ++annId},
-                             {"image_id", imageId},
-                             {"category_id", 1},
-                             {"bbox", b},
-                             {"area", b.at(2).get<int>() * b.at(3).get<int>()},
-                             {"iscrowd", 0},
-                             {"attributes", attrs}});
+      nlohmann::json ann = {{"id", ++annId},
+                            {"image_id", imageId},
+                            {"category_id", 1},
+                            {"bbox", b},
+                            {"area", b.at(2).get<int>() * b.at(3).get<int>()},
+                            {"iscrowd", 0},
+                            {"attributes", attrs}};
+      // Records with the true mask: COCO RLE segmentation, area = mask pixels.
+      if (a.contains("segmentation")) {
+        ann["segmentation"] = a.at("segmentation");
+        ann["area"] = a.at("pixels");
+      }
+      annotations.push_back(ann);
     }
   }
   return {{"info",

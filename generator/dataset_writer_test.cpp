@@ -163,5 +163,31 @@ TEST(DatasetWriter, PlanOfAnotherDatasetIsRefused) {
   EXPECT_THROW(writeOrCheckPlan(d.dir, makePlanJson(other, 5, buildPlan(other))), InputError);
 }
 
+TEST(DatasetWriter, CocoCarriesTheRecordsMaskAsRleWithItsPixelCountAsArea) {
+  // A 4 x 3 frame: a marker of 3 pixels in column 1 (rows 0-1) and column 2 (row 0).
+  nlohmann::json seg = {{"counts", {3, 2, 1, 1, 5}}, {"size", {3, 4}}};
+  nlohmann::json rec = {{"frame",
+                         {{"file_name", "images/000000.png"},
+                          {"width", 4},
+                          {"height", 3},
+                          {"attributes", {{"part", "plate"}}},
+                          {"annotations",
+                           {{{"bbox", {1, 0, 2, 2}},
+                             {"exposure", "normal"},
+                             {"marker_id", 0},
+                             {"pixels", 3},
+                             {"segmentation", seg}},
+                            {{"bbox", {0, 0, 1, 1}}, {"exposure", "normal"}, {"marker_id", 1}}}}}}};
+  nlohmann::json coco = cocoFromRecords({rec}, "circle", "t", "test");
+  ASSERT_EQ(coco["annotations"].size(), 2u);
+  const auto& a = coco["annotations"][0];
+  EXPECT_EQ(a["segmentation"], seg);
+  EXPECT_EQ(a["area"], 3);
+  EXPECT_EQ(a["iscrowd"], 0);
+  // A record without a mask (older datasets) keeps the box area and no segmentation.
+  EXPECT_FALSE(coco["annotations"][1].contains("segmentation"));
+  EXPECT_EQ(coco["annotations"][1]["area"], 1);
+}
+
 }  // namespace
 }  // namespace projmark

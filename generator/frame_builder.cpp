@@ -275,25 +275,50 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   // exposure, so "bright lamp" means the same for every sensor.
   const double lSat = SensorModel(sp).saturationRadiance();
   s.dome.radiance = v.ambientRadiance.sample(poseRng) * lSat;
+  // Ceiling tube lamps placed by their mirror image: a lamp is put on the
+  // mirror ray of a random point near the view, so on a flat part its
+  // specular highlight falls at that point. Points are drawn in
+  // lamp_view_spread fields of view around the target, so some lamps are
+  // seen in reflection (the paper's bright reflections) and the others light
+  // the part from off to the side.
   const int lamps = static_cast<int>(std::lround(v.lamps.sample(poseRng)));
+  const double fovW = distance * cam.sensorWidthMm / cam.focalLengthMm;
+  const double fovH = distance * cam.sensorHeightMm / cam.focalLengthMm;
+  nlohmann::json lampJson = nlohmann::json::array();
   for (int i = 0; i < lamps; ++i) {
+    const double u = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovW;
+    const double w = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovH;
+    const Eigen::Vector3d mirror = t.point + u * camR.col(0) + w * camR.col(1);
+    const Eigen::Vector3d view = (mirror - camPos).normalized();
+    const Eigen::Vector3d reflected = view - 2 * view.dot(t.normal) * t.normal;
+    const double lampDistance = v.lampDistanceMm.sample(poseRng) * 1e-3;
+    const Eigen::Vector3d pos = mirror + lampDistance * reflected;
     AreaLamp l;
-    Eigen::Vector3d pos = t.point + t.normal * poseRng.uniform(0.8, 1.5) +
-                          major * poseRng.uniform(-0.6, 0.6) + minor * poseRng.uniform(-0.6, 0.6);
     l.worldFromLamp = Transform::Identity();
-    l.worldFromLamp.linear() = frameFromForward(t.point - pos, major);
+    // The tube's long side along a random direction in the ceiling plane.
+    const double phi = poseRng.uniform(0, kPi);
+    const Eigen::Vector3d along = std::cos(phi) * major + std::sin(phi) * minor;
+    l.worldFromLamp.linear() = frameFromForward(mirror - pos, along);
     l.worldFromLamp.translation() = pos;
-    l.widthM = poseRng.uniform(0.3, 0.8);
-    l.heightM = poseRng.uniform(0.08, 0.25);
-    l.radiance = v.lampRadiance.sample(poseRng) * lSat;
+    l.widthM = v.lampLengthMm.sample(poseRng) * 1e-3;
+    l.heightM = v.lampWidthMm.sample(poseRng) * 1e-3;
+    const double radiance = v.lampRadiance.sample(poseRng);
+    l.radiance = radiance * lSat;
     s.lamps.push_back(l);
+    lampJson.push_back({{"mirror_offset_mm", {round4(u * 1e3), round4(w * 1e3)}},
+                        {"distance_mm", round4(lampDistance * 1e3)},
+                        {"size_mm", {round4(l.widthM * 1e3), round4(l.heightM * 1e3)}},
+                        {"radiance_lsat", round4(radiance)}});
   }
+  const double ambient = s.dome.radiance / lSat;
   b.sensor = sp;
   b.parameters = {{"part", partName},
                   {"sensor", sensorName},
                   {"distance_mm", round4(distance * 1e3)},
                   {"baseline_mm", round4(baseline * 1e3)},
                   {"lamps", lamps},
+                  {"lamp", lampJson},
+                  {"ambient_lsat", round4(ambient)},
                   {"target", {round4(t.point.x()), round4(t.point.y()), round4(t.point.z())}}};
   return b;
 }
@@ -661,6 +686,9 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
       const cv::Rect frame(0, 0, fr.output.cols, fr.output.rows);
       for (const MarkerLabel& l : fr.labels) {
         if (l.exposure == ExposureClass::Excluded) continue;
+        // A positive must show its marker: one drowned in saturation (or too
+        // dark) stands less than minSignalFraction out of its ring.
+        if (l.evidence.signalFraction < options.thresholds.minSignalFraction) continue;
         cv::Rect crop = positiveCropRect(l.region.box, spec.primitiveToBackground, spec.sampleSize);
         if ((crop & frame) != crop) continue;
         // A positive shows exactly one marker.
@@ -701,18 +729,28 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
     case SetKind::Negatives: {
       nlohmann::json list = nlohmann::json::array();
       const int tw = spec.sampleSize.width, th = spec.sampleSize.height;
-      int tile = 0;
+      int tile = 0, black = 0;
       for (int y = 0; y + th <= fr.output.rows; y += th)
         for (int x = 0; x + tw <= fr.output.cols; x += tw, ++tile) {
           cv::Mat t = fr.output(cv::Rect(x, y, tw, th));
           // Black crops (nothing lit) teach the cascade nothing: omitted.
-          if (percentile95(t) <= spec.negatives.blackLevel) continue;
+          const double p95 = percentile95(t);
+          if (p95 <= spec.negatives.blackLevel) {
+            ++black;
+            continue;
+          }
           char name[48];
           std::snprintf(name, sizeof name, "train/neg/n%s_%03d.png", stem.c_str(), tile);
           write(name, t);
-          list.push_back({{"file", name}, {"tile", {x, y, tw, th}}});
+          const double full = t.depth() == CV_16U ? 65535.0 : 255.0;
+          list.push_back({{"file", name},
+                          {"tile", {x, y, tw, th}},
+                          {"mean", round4(cv::mean(t)[0] / full)},
+                          {"p95", round4(p95)}});
         }
       rec["negatives"] = list;
+      // Grey-level evidence of the set (docs/dataset-spec.md, Lighting).
+      rec["black_tiles_omitted"] = black;
       // The whole frame as a background for the trainer's sliding-window
       // mining (all positions and scales, not just the tiles).
       if (item.index < spec.negatives.fullFrames) {
@@ -730,9 +768,15 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
       nlohmann::json anns = nlohmann::json::array();
       for (const MarkerLabel& l : fr.labels) {
         const cv::Rect& b = l.region.box;
+        // The true mask (the pixels the marker lights directly), so feature
+        // extraction is scored against the marker's shape, not its box.
         anns.push_back({{"bbox", {b.x, b.y, b.width, b.height}},
                         {"exposure", exposureClassName(l.exposure)},
                         {"marker_id", l.region.id},
+                        {"pixels", l.region.pixels},
+                        {"segmentation",
+                         {{"counts", markerRleCounts(fr.aov.markerId, l.region.id)},
+                          {"size", {fr.output.rows, fr.output.cols}}}},
                         {"evidence", evidenceJson(l.evidence)}});
         if (fr.rotated) anns.back()["rotation_deg"] = round4(fr.markerRotationDeg.at(l.region.id));
       }

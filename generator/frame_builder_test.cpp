@@ -7,9 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/json_reader.h"
 
@@ -27,7 +29,13 @@ DatasetSpec tinySpec(const std::string& extra) {
 }
 
 void writeDebug(const std::string& name, const cv::Mat& img) {
-  cv::imwrite(std::string(PROJMARK_TEST_OUTPUT_DIR) + "/frame_builder_" + name + ".png", img);
+  // A look for humans; failing to write it must not fail the test.
+  try {
+    cv::imwrite(std::string(PROJMARK_TEST_OUTPUT_DIR) + "/frame_builder_" + name + ".png", img);
+  } catch (const cv::Exception& e) {
+    ADD_FAILURE() << "cannot write debug image " << name << " (" << img.cols << "x" << img.rows
+                  << " type " << img.type() << "): " << e.what();
+  }
 }
 
 TEST(FrameBuilder, EveryBoxHoldsItsMarkerAndNothingElse) {
@@ -163,6 +171,7 @@ TEST(FrameBuilder, ZeroRotationRangeChangesNoByte) {
 
 DatasetSpec negativeSpec(const std::string& lit) {
   std::string text = R"({"name": "neg", "marker": "square", "spp": 4,
+    "variation": {"ambient_radiance": 0.05},
     "negatives": {"count": 4, "parts": ["plate"], "resolution_scale": 0.1, "tilt_deg": 0,
                   "exposure_ms": 250)" +
                      lit + "}}";
@@ -195,6 +204,137 @@ TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
   const double pd = cv::mean(dark.aov.projectorLight)[0], pl = cv::mean(lit.aov.projectorLight)[0];
   EXPECT_GT(pl, 100 * pd) << "lit " << pl << " dark " << pd;
   EXPECT_GT(cv::mean(lit.output)[0], 2 * cv::mean(dark.output)[0]);
+}
+
+// One negative frame of the plate, straight on, lit by one lamp (or none)
+// placed by its mirror image at the target (lamp_view_spread 0), with a
+// nearly mirror-like specular layer: w = 0.8, alpha = 0.05, f0 = 0.6.
+DatasetSpec lampSpec(int lamps, double lengthMm, double widthMm) {
+  std::string text = R"({"name": "lamp", "marker": "square", "spp": 8,
+    "effects": {"preset": "full", "ranges": {"specular_weight": [0.8, 0.8], "roughness": [0.05, 0.05],
+                "lamp_power_scale": [1, 1], "ambient_gradient": [0, 0], "stray_light_fraction": [0, 0]}},
+    "variation": {"lamps": )" +
+                     std::to_string(lamps) +
+                     R"(, "lamp_radiance": 1, "ambient_radiance": 0, "roll_deg": 0, "f0": 0.6,
+                  "lamp_view_spread": 0, "lamp_distance_mm": 1000, "lamp_length_mm": )" +
+                     std::to_string(lengthMm) + R"(, "lamp_width_mm": )" + std::to_string(widthMm) +
+                     R"(},
+    "negatives": {"count": 4, "parts": ["plate"], "resolution_scale": 0.1, "tilt_deg": 0,
+                  "exposure_ms": 250}})";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/lamp.json");
+  return parseDatasetSpec(doc.root());
+}
+
+// Irradiance / radiance under a uniform rectangle of half sides a, b,
+// parallel to the surface at height c and centred above the point: pi x the
+// sum of four corner view factors (the standard parallel-rectangle formula).
+double rectangleIrradianceFactor(double a, double b, double c) {
+  const double kPi = 3.14159265358979323846;
+  const double x = a / c, y = b / c;
+  const double sx = std::sqrt(1 + x * x), sy = std::sqrt(1 + y * y);
+  const double corner = (x / sx * std::atan(y / sx) + y / sy * std::atan(x / sy)) / (2 * kPi);
+  return kPi * 4 * corner;
+}
+
+TEST(FrameBuilder, LampAtTheSpecularAngleReflectsItsRadiance) {
+  // A 1.6 m square lamp 1 m away on the mirror ray of the target covers the
+  // whole alpha = 0.05 lobe at the image centre, so there the part reflects
+  // w F L (Schlick F ~ f0 at normal incidence) plus the diffuse base's share
+  // (1 - w) albedo / pi x E, E from the rectangle's view factor.
+  PartCache parts;
+  WorkItem item{SetKind::Negatives, 0, 0};
+  RenderedFrame lit = renderItemFrame(lampSpec(1, 1600, 1600), item, 13, parts, {});
+  RenderedFrame dark = renderItemFrame(lampSpec(0, 1600, 1600), item, 13, parts, {});
+  writeDebug("lamp_mirror", lit.output);
+  ASSERT_EQ(lit.parameters["lamps"].get<int>(), 1);
+  const cv::Rect centre(lit.aov.radiance.cols / 2 - 5, lit.aov.radiance.rows / 2 - 5, 11, 11);
+  const double gain =
+      cv::mean(lit.aov.radiance(centre))[0] - cv::mean(dark.aov.radiance(centre))[0];
+  ASSERT_EQ(lit.parameters["lamp"][0]["radiance_lsat"].get<double>(), 1.0);
+  // lamp_radiance is in units of the zeiss preset's saturation radiance.
+  const double lamp = SensorModel(sensorPreset("zeiss")).saturationRadiance();
+  const double w = 0.8, f0 = 0.6, albedo = 0.35;
+  const double diffuse =
+      (1 - w) * albedo / 3.14159265358979323846 * rectangleIrradianceFactor(0.8, 0.8, 1.0) * lamp;
+  const double expected = w * f0 * lamp + diffuse;
+  EXPECT_NEAR(gain / expected, 1.0, 0.12) << "gain " << gain << " expected " << expected;
+}
+
+TEST(FrameBuilder, LampHighlightFallsAtItsMirrorPoint) {
+  // A small lamp (0.25 x 0.25 m at 1 m): its reflection is a compact spot
+  // centred on the mirror point, here the target at the image centre.
+  PartCache parts;
+  WorkItem item{SetKind::Negatives, 0, 0};
+  RenderedFrame f = renderItemFrame(lampSpec(1, 250, 250), item, 17, parts, {});
+  writeDebug("lamp_spot", f.output);
+  const cv::Mat& r = f.aov.radiance;
+  double lo, hi;
+  cv::minMaxLoc(r, &lo, &hi);
+  double sx = 0, sy = 0, sw = 0;
+  for (int y = 0; y < r.rows; ++y)
+    for (int x = 0; x < r.cols; ++x) {
+      const double v = r.at<float>(y, x);
+      if (v < 0.5 * hi) continue;
+      sx += v * (x + 0.5);
+      sy += v * (y + 0.5);
+      sw += v;
+    }
+  ASSERT_GT(sw, 0);
+  EXPECT_NEAR(sx / sw, 0.5 * r.cols, 0.05 * r.cols);
+  EXPECT_NEAR(sy / sw, 0.5 * r.rows, 0.05 * r.rows);
+  // The spot is bright against a corner of the (ambient 0) plate.
+  EXPECT_GT(hi, 5 * cv::mean(r(cv::Rect(0, 0, r.cols / 6, r.rows / 6)))[0]);
+}
+
+TEST(FrameBuilder, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
+  // Circles on the plate, straight on: each record's COCO RLE decodes to
+  // exactly the marker's AOV pixels, its box is the label's box, and a circle
+  // (an axis-aligned ellipse after the projector's sideways obliquity) fills
+  // pi/4 of its box.
+  std::string text = R"({"name": "mask", "marker": {"shape": "circle", "size_px": 26}, "spp": 2,
+    "variation": {"lamps": 0, "roll_deg": 0},
+    "validation": [{"part": "plate", "poses": 1, "exposure_ms": [250], "tilt_deg": [0],
+                    "markers_per_frame": 6, "resolution_scale": 0.35}]})";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/mask.json");
+  DatasetSpec spec = parseDatasetSpec(doc.root());
+  PartCache parts;
+  WorkItem item;
+  for (const WorkItem& w : buildPlan(spec))
+    if (w.set == SetKind::Validation) item = w;
+  RenderedFrame f = renderItemFrame(spec, item, 19, parts, {});
+  const std::filesystem::path dir = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "fb_mask";
+  std::filesystem::remove_all(dir);
+  nlohmann::json rec = runItem(spec, item, 19, parts, {}, dir);
+  const auto& anns = rec.at("frame").at("annotations");
+  ASSERT_GE(anns.size(), 3u);
+  ASSERT_EQ(anns.size(), f.labels.size());
+  for (std::size_t i = 0; i < anns.size(); ++i) {
+    const auto& a = anns[i];
+    const MarkerLabel& l = f.labels[i];
+    const auto& seg = a.at("segmentation");
+    ASSERT_EQ(seg.at("size"), nlohmann::json({f.aov.markerId.rows, f.aov.markerId.cols}));
+    cv::Mat mask = cv::Mat::zeros(f.aov.markerId.size(), CV_8U);
+    std::uint64_t k = 0, total = 0;
+    const auto& counts = seg.at("counts");
+    for (std::size_t r = 0; r < counts.size(); ++r) {
+      const std::uint64_t n = counts[r].get<std::uint64_t>();
+      for (std::uint64_t j = 0; j < n; ++j, ++k)
+        if (r % 2 == 1)
+          mask.at<std::uint8_t>(static_cast<int>(k % mask.rows), static_cast<int>(k / mask.rows)) =
+              255;
+      total += n;
+    }
+    EXPECT_EQ(total, f.aov.markerId.total());
+    cv::Mat truth = f.aov.markerId == l.region.id;
+    EXPECT_EQ(cv::countNonZero(mask != truth), 0) << "marker " << l.region.id;
+    EXPECT_EQ(a.at("pixels").get<int>(), cv::countNonZero(mask));
+    const cv::Rect box = cv::boundingRect(mask);
+    EXPECT_EQ(a.at("bbox"), nlohmann::json({box.x, box.y, box.width, box.height}));
+    EXPECT_NEAR(double(l.region.pixels) / box.area(), 3.14159265358979 / 4, 0.06)
+        << "marker " << l.region.id << " box " << box;
+  }
 }
 
 }  // namespace

@@ -199,6 +199,27 @@ std::vector<MarkerLabel> labelMarkers(const LabelInputs& in, const LabelThreshol
   return out;
 }
 
+std::vector<std::uint32_t> markerRleCounts(const cv::Mat& markerId, int id) {
+  CV_Assert(markerId.type() == CV_32SC1);
+  const std::uint64_t h = static_cast<std::uint64_t>(markerId.rows);
+  const std::uint64_t total = h * static_cast<std::uint64_t>(markerId.cols);
+  std::vector<std::uint32_t> counts;
+  std::uint64_t runStart = 0;  // linear (column-major) index where the current run began
+  bool inside = false;         // the current run is of mask pixels
+  // Column-major scan; each run boundary closes the run before it.
+  for (int x = 0; x < markerId.cols; ++x)
+    for (int y = 0; y < markerId.rows; ++y) {
+      const bool m = markerId.at<int>(y, x) == id;
+      if (m == inside) continue;
+      const std::uint64_t k = static_cast<std::uint64_t>(x) * h + static_cast<std::uint64_t>(y);
+      counts.push_back(static_cast<std::uint32_t>(k - runStart));
+      runStart = k;
+      inside = m;
+    }
+  counts.push_back(static_cast<std::uint32_t>(total - runStart));
+  return counts;
+}
+
 cv::Rect positiveCropRect(const cv::Rect& box, double primitiveToBackground, cv::Size sampleSize) {
   double side = primitiveToBackground * std::max(box.width, box.height);
   double unit = side / std::min(sampleSize.width, sampleSize.height);

@@ -21,6 +21,7 @@
 // |                             |         | exposed (too dark to show its shape)                 |
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,12 @@ struct MarkerLabel {
 
 // Boxes and classes of every marker in the frame, sorted by id.
 std::vector<MarkerLabel> labelMarkers(const LabelInputs& in, const LabelThresholds& t = {});
+
+// The marker's true mask as COCO run-length counts (uncompressed): column-
+// major runs of 0 and 1 over the whole markerId image, starting with a run of
+// 0 (possibly empty), summing to rows x cols. A pixel belongs to the mask when
+// the markerId AOV holds `id` there (the marker lights it directly).
+std::vector<std::uint32_t> markerRleCounts(const cv::Mat& markerId, int id);
 
 // The positive crop around a marker box: centred on the box, side
 // primitiveToBackground x the longer box side, shaped like `sampleSize`.

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/rng.h"
 
 namespace projmark {
@@ -157,6 +159,43 @@ TEST(Labels, PositiveCropIsCentredAtTheRatio) {
   EXPECT_EQ(positiveCropRect({20, 20, 10, 10}, 2.0, {100, 100}), cv::Rect(15, 15, 20, 20));
   EXPECT_EQ(positiveCropRect({20, 20, 10, 6}, 2.0, {100, 100}), cv::Rect(15, 13, 20, 20));
   EXPECT_EQ(positiveCropRect({0, 0, 10, 10}, 3.0, {100, 50}), cv::Rect(-25, -10, 60, 30));
+}
+
+// Decodes COCO's column-major 0/1 runs back into a mask (as eval/ does).
+cv::Mat decodeRle(const std::vector<std::uint32_t>& counts, cv::Size size) {
+  cv::Mat m = cv::Mat::zeros(size, CV_8U);
+  std::uint64_t k = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    for (std::uint64_t i = 0; i < counts[r]; ++i, ++k)
+      if (r % 2 == 1)
+        m.at<std::uint8_t>(static_cast<int>(k % size.height), static_cast<int>(k / size.height)) =
+            255;
+  }
+  return m;
+}
+
+TEST(Labels, MarkerRleIsTheAovMaskAndACircleFillsPiOverFourOfItsBox) {
+  cv::Mat ids(90, 120, CV_32SC1, cv::Scalar(-1));
+  cv::circle(ids, {40, 45}, 20, cv::Scalar(3), cv::FILLED);
+  cv::rectangle(ids, cv::Rect(90, 10, 12, 30), cv::Scalar(5), cv::FILLED);
+  ids.at<int>(0, 0) = 5;  // a run starting at pixel 0: the leading 0-run is empty
+  for (const MarkerRegion& r : markerRegions(ids)) {
+    std::vector<std::uint32_t> counts = markerRleCounts(ids, r.id);
+    std::uint64_t total = 0;
+    for (auto c : counts) total += c;
+    EXPECT_EQ(total, static_cast<std::uint64_t>(ids.total()));
+    cv::Mat mask = decodeRle(counts, ids.size());
+    cv::Mat truth = ids == r.id;
+    EXPECT_EQ(cv::countNonZero(mask != truth), 0) << "marker " << r.id;
+    EXPECT_EQ(cv::countNonZero(mask), r.pixels);
+    EXPECT_EQ(cv::boundingRect(mask), r.box);
+    if (r.id == 5) EXPECT_EQ(counts[0], 0u);
+    // A digital disc of radius 20 px: pi r^2 pixels in a (2r + 1)^2 box, ~pi/4.
+    if (r.id == 3)
+      EXPECT_NEAR(double(r.pixels) / r.box.area(), 3.14159265358979 * 400 / (41.0 * 41.0), 0.01);
+  }
+  // An absent id: one run of zeros over the whole image.
+  EXPECT_EQ(markerRleCounts(ids, 9), std::vector<std::uint32_t>{90u * 120u});
 }
 
 }  // namespace

@@ -14,7 +14,7 @@ namespace {
 DatasetSpec smallSpec() {
   DatasetSpec d;
   d.positives.count = 25;
-  d.positives.markersPerFrame = 10;  // 3 frames + ceil(0.1 * 3) = 1 spare
+  d.positives.markersPerFrame = 10;  // 3 frames + ceil(0.25 * 3) = 1 spare
   d.negatives.count = 0;
   FrameSession s;
   s.poses = 2;
