@@ -169,8 +169,9 @@ TEST(ExperimentSpec, RotationVariantsShareOrOwnTheirTrainingSets) {
   ExperimentRunOptions opt;
   opt.outDir = "/nonexistent/out";
   const auto steps = planExperiment(s, opt);
-  // 1 negatives + 4 training sets + 6 cascades + 8 test sets + 24 evaluations.
-  EXPECT_EQ(steps.size(), 1u + 4u + 6u + 8u + 24u);
+  // 1 negatives + 4 training sets + 6 cascades + 6 test sets (square: 4 bins,
+  // cross: rot0 and rot15 only) + 18 evaluations.
+  EXPECT_EQ(steps.size(), 1u + 4u + 6u + 6u + 18u);
   auto find = [&](const std::string& id) {
     auto it = std::find_if(steps.begin(), steps.end(),
                            [&](const ExperimentStep& x) { return x.id == id; });
@@ -187,7 +188,9 @@ TEST(ExperimentSpec, RotationVariantsShareOrOwnTheirTrainingSets) {
   EXPECT_NE(argAfter(find("train_square_full_augrender"), "-vec")
                 .find("generate_train_square_full_augrender/out"),
             std::string::npos);
-  find("eval_cross_full_augrender_on_rot45");
+  find("eval_cross_full_augrender_on_rot15");
+  find("eval_square_full_augrender_on_rot45");
+  EXPECT_THROW(find("eval_cross_full_augrender_on_rot45"), std::runtime_error);
 }
 
 TEST(ExperimentSpec, BadVariantsNameThePath) {
