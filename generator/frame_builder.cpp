@@ -33,6 +33,7 @@ constexpr std::uint64_t kTagSensor = 0x53454E53ull;   // "SENS"
 constexpr std::uint64_t kTagProbe = 0x50524F42ull;    // "PROB"
 constexpr std::uint64_t kTagRotation = 0x524F54ull;   // "ROT"
 constexpr std::uint64_t kTagLit = 0x4C4954ull;        // "LIT"
+constexpr std::uint64_t kTagGrid = 0x47524944ull;     // "GRID"
 
 double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -605,6 +606,59 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
   in.fillFactor = proj.fillFactor;
   if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
+
+  // The grid rule at the sensor's own pixel pitch. At resolution_scale 0.25 a
+  // frame pixel spans about two projector pixels, so no grid can show in it,
+  // but the paper labelled what the real (full-resolution) camera saw: each
+  // validation/test marker's box is rendered again at full sensor resolution
+  // (same scene, optics and per-pixel radiometry; a few pixels of margin) and
+  // its grid contrast measured there. Every other rule keeps the frame's
+  // evidence.
+  const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
+  if (valTest && scale < 0.999 && !out.labels.empty()) {
+    const double k = 1.0 / scale;
+    CameraModel sensorCam = cam;
+    sensorCam.width = static_cast<int>(std::lround(cam.width * k));
+    sensorCam.height = static_cast<int>(std::lround(cam.height * k));
+    sensorCam.principalOffsetPx = cam.principalOffsetPx * k;
+    for (MarkerLabel& l : out.labels) {
+      const cv::Rect& b = l.region.box;
+      constexpr int kMargin = 4;  // full-resolution px around the box
+      cv::Rect w(static_cast<int>(std::floor(b.x * k)) - kMargin,
+                 static_cast<int>(std::floor(b.y * k)) - kMargin,
+                 static_cast<int>(std::ceil(b.width * k)) + 2 * kMargin,
+                 static_cast<int>(std::ceil(b.height * k)) + 2 * kMargin);
+      w &= cv::Rect(0, 0, sensorCam.width, sensorCam.height);
+      if (w.area() <= 0) continue;
+      Scene zoom = scene;
+      zoom.camera = cameraWindow(sensorCam, w);
+      RenderSettings zs = rs;
+      zs.seed = hashKey({seed, setKey, idx, kTagGrid, static_cast<std::uint64_t>(l.region.id)});
+      RenderResult z = render(zoom, geo, zs);
+      out.embreeRays += double(z.stats.intersectRays + z.stats.shadowRays);
+      SensorParams zsp = sensor;
+      zsp.width = w.width;
+      zsp.height = w.height;
+      SensorModel zm(zsp);
+      LabelInputs zin = in;
+      zin.dn = zm.expose(z.radiance,
+                         hashKey({seed, setKey, idx, kTagGrid, kTagSensor,
+                                  static_cast<std::uint64_t>(l.region.id)}),
+                         sensorNoiseSwitches(fx));
+      zin.radiance = z.radiance;
+      zin.projectorLight = z.projectorLight;
+      zin.markerId = z.markerId;
+      zin.projectorPx = z.projectorPx;
+      for (const MarkerRegion& r : markerRegions(z.markerId)) {
+        if (r.id != l.region.id) continue;
+        const ExposureEvidence ze = measureMarker(zin, r, options.thresholds);
+        l.evidence.gridContrast = ze.gridContrast;
+        l.evidence.gridZ = ze.gridZ;
+        l.evidence.gridMeasuredAtSensorResolution = true;
+        l.exposure = classifyExposure(l.evidence, options.thresholds);
+      }
+    }
+  }
   out.sensorSeconds = secondsSince(tSensor);
 
   const double exposureMs = sensor.exposureTimeS * 1e3;
@@ -639,7 +693,8 @@ nlohmann::json evidenceJson(const ExposureEvidence& e) {
           {"saturated_ring", round4(e.saturatedRing)},
           {"grid_contrast", round4(e.gridContrast)},
           {"grid_z", round4(std::min(e.gridZ, 1e6))},
-          {"signal_fraction", round4(e.signalFraction)}};
+          {"signal_fraction", round4(e.signalFraction)},
+          {"grid_at_sensor_resolution", e.gridMeasuredAtSensorResolution}};
 }
 
 cv::Mat resizeTo(const cv::Mat& crop, cv::Size size) {

@@ -337,5 +337,132 @@ TEST(FrameBuilder, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
   }
 }
 
+// Validation frames of the plate at 100 ms (no saturation), projector in
+// focus and sharp, frames at resolution_scale 0.25 where a camera pixel spans
+// about two projector pixels.
+// Validation frames of the plate at 100 ms (no saturation), projector in
+// focus with a small aperture (0.5 mm: every marker within its depth of
+// field) and a sharp lens, frames at resolution_scale 0.25 where a camera
+// pixel spans about two projector pixels. `fill` is the projector's fill
+// factor (1: no dark grid between its pixels).
+DatasetSpec gridSpec(double fill) {
+  const std::string f = std::to_string(fill);
+  std::string text = R"({"name": "grid", "marker": {"shape": "square", "size_px": 26}, "spp": 4,
+    "projector": {"aperture_radius_mm": 0.5},
+    "effects": {"preset": "full", "ranges": {"projector_focus_error_mm": [0, 0],
+                "camera_focus_error_mm": [0, 0], "projector_lens_blur_px": [0.3, 0.3],
+                "projector_fill_factor": [)" +
+                     f + ", " + f + R"(], "projector_power_scale": [1, 1],
+                "stray_light_fraction": [0, 0]}},
+    "variation": {"lamps": 0, "ambient_radiance": 0.05},
+    "validation": [{"part": "plate", "poses": 1, "exposure_ms": [100], "tilt_deg": [0],
+                    "markers_per_frame": 6, "resolution_scale": 0.25}]})";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/grid.json");
+  return parseDatasetSpec(doc.root());
+}
+
+std::map<ExposureClass, int> classCounts(const RenderedFrame& f) {
+  std::map<ExposureClass, int> c;
+  for (const MarkerLabel& l : f.labels) ++c[l.exposure];
+  return c;
+}
+
+TEST(FrameBuilder, PixelGridSeenAtSensorResolutionIsUnderexposed) {
+  // The same frame with the projector's pixel grid (fill factor 0.55) and
+  // without it (fill factor 1). The grid rule is measured on
+  // each marker re-rendered at the full sensor resolution, where a sensor
+  // pixel is about half a projector pixel: the grid shows, so the markers are
+  // underexposed; without the grid they are normal.
+  PartCache parts;
+  RenderedFrame grid, flat;
+  for (bool px : {true, false}) {
+    DatasetSpec spec = gridSpec(px ? 0.55 : 1.0);
+    for (const WorkItem& w : buildPlan(spec))
+      if (w.set == SetKind::Validation)
+        (px ? grid : flat) = renderItemFrame(spec, w, 23, parts, {});
+  }
+  writeDebug("grid_on", grid.output);
+  ASSERT_GE(grid.labels.size(), 3u);
+  ASSERT_EQ(grid.labels.size(), flat.labels.size());
+  auto g = classCounts(grid), f = classCounts(flat);
+  EXPECT_GE(g[ExposureClass::Underexposed], static_cast<int>(grid.labels.size()) - 1);
+  EXPECT_EQ(f[ExposureClass::Underexposed], 0);
+  EXPECT_GE(f[ExposureClass::Normal], static_cast<int>(flat.labels.size()) - 1);
+  for (const MarkerLabel& l : grid.labels) {
+    EXPECT_TRUE(l.evidence.gridMeasuredAtSensorResolution);
+    if (l.exposure == ExposureClass::Underexposed) {
+      EXPECT_GE(l.evidence.gridContrast, 0.03);
+      EXPECT_GE(l.evidence.gridZ, 4.0);
+    }
+  }
+}
+
+TEST(FrameBuilder, MarkerCutByTheImageBorderIsExcluded) {
+  // A rendered frame cropped so the image border cuts one marker's box: that
+  // marker is excluded, the markers wholly inside keep their class.
+  DatasetSpec spec = gridSpec(1.0);
+  PartCache parts;
+  RenderedFrame f;
+  for (const WorkItem& w : buildPlan(spec))
+    if (w.set == SetKind::Validation) f = renderItemFrame(spec, w, 29, parts, {});
+  ASSERT_GE(f.labels.size(), 2u);
+  const MarkerLabel& cut = f.labels[0];
+  const cv::Rect& b = cut.region.box;
+  // Keep the marker's right half and everything right of it.
+  const cv::Rect keep(b.x + b.width / 2, 0, f.aov.markerId.cols - (b.x + b.width / 2),
+                      f.aov.markerId.rows);
+  LabelInputs in;
+  in.dn = f.dn(keep);
+  in.radiance = f.aov.radiance(keep);
+  in.projectorLight = f.aov.projectorLight(keep);
+  in.markerId = f.aov.markerId(keep);
+  in.projectorPx = f.aov.projectorPx(keep);
+  in.blackDn = 0;
+  in.saturationDn = 65535;
+  for (const MarkerLabel& l : labelMarkers(in)) {
+    if (l.region.id == cut.region.id) {
+      EXPECT_EQ(l.exposure, ExposureClass::Excluded);
+      EXPECT_TRUE(l.evidence.touchesBorder);
+    } else if (!l.evidence.touchesBorder) {
+      EXPECT_NE(l.exposure, ExposureClass::Excluded) << "marker " << l.region.id;
+    }
+  }
+}
+
+TEST(FrameBuilder, MarkerUnderAStrongLampReflectionIsExcluded) {
+  // Positive frames (a compact grid of markers around the target) with a
+  // bright lamp mirrored at the target: its highlight outshines the markers
+  // at the image centre, which are excluded (reflection ratio >= 1); without
+  // the lamp none is.
+  auto spec = [](int lamps) {
+    std::string text = R"({"name": "refl", "marker": {"shape": "square", "size_px": 26}, "spp": 4,
+      "effects": {"preset": "full", "ranges": {"specular_weight": [0.6, 0.6],
+                  "roughness": [0.05, 0.05], "lamp_power_scale": [1, 1], "tilt_deg": [0, 0],
+                  "overexposure_factor": [1, 1], "exposure_ms": [250, 250]}},
+      "variation": {"lamps": )" +
+                       std::to_string(lamps) +
+                       R"(, "lamp_radiance": 20, "ambient_radiance": 0.05, "roll_deg": 0,
+                    "lamp_view_spread": 0, "lamp_distance_mm": 1000, "lamp_length_mm": 300,
+                    "lamp_width_mm": 300},
+      "positives": {"count": 9, "part": "plate", "markers_per_frame": 9, "resolution_scale": 0.3}})";
+    JsonDocument doc =
+        JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/refl.json");
+    return parseDatasetSpec(doc.root());
+  };
+  PartCache parts;
+  WorkItem item{SetKind::Positives, 0, 0};
+  RenderedFrame lit = renderItemFrame(spec(1), item, 31, parts, {});
+  RenderedFrame dark = renderItemFrame(spec(0), item, 31, parts, {});
+  writeDebug("reflection", lit.output);
+  ASSERT_GE(lit.labels.size(), 4u);
+  auto l = classCounts(lit), d = classCounts(dark);
+  EXPECT_GE(l[ExposureClass::Excluded], 1);
+  EXPECT_EQ(d[ExposureClass::Excluded], 0);
+  for (const MarkerLabel& m : lit.labels)
+    if (m.exposure == ExposureClass::Excluded && !m.evidence.touchesBorder)
+      EXPECT_GE(m.evidence.reflectionRatio, 1.0);
+}
+
 }  // namespace
 }  // namespace projmark

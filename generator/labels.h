@@ -82,6 +82,9 @@ struct ExposureEvidence {
   double gridContrast = 0;        // (core - gap) / (core - black) DN inside the marker
   double gridZ = 0;               // that difference over its standard error
   double signalFraction = 0;      // (marker - ring) mean DN / (saturation - black)
+  // The grid fields come from a re-render of the marker at the full sensor
+  // resolution (validation/test frames at resolution_scale < 1).
+  bool gridMeasuredAtSensorResolution = false;
 };
 
 ExposureEvidence measureMarker(const LabelInputs& in, const MarkerRegion& region,
