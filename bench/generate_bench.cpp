@@ -3,11 +3,16 @@
 // frames (scenes/datasets/square_full.json with its test set dropped and 20
 // validation frames). Prints wall time, positives per second, where the time
 // went (setup / render / sensor+labels / crop+encode+write / merge), the
-// generator's ray rate (every ray its renders traced, per wall second of the
-// whole run) and, in the same run and on the same threads, raw Embree's rate
-// (bare rtcIntersect1 of camera rays at the plate, no shading): the ratio
-// says how much of the machine's ray budget the generator turns into data.
+// generator's ray rate (every ray its renders traced) and, in the same run
+// and on the same threads, raw Embree's rate on the generator's own rays:
+// while it runs, a ray recorder (renderer/render.h) keeps the rays of every
+// `stride`-th pixel of every render, in the Embree scene that render traced
+// (its part, and its lamps); afterwards those rays are re-cast with bare
+// rtcIntersect1 / rtcOccluded1 (no shading), best of 3, as bench_render does.
+// The ratios say how much of the machine's ray budget the generator turns
+// into data: over the whole run, and over the render stage alone.
 // Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
+//                       [--stride N] [--max-recorded M]
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -20,11 +25,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/cli.h"
 #include "core/json_reader.h"
 #include "generator/generate.h"
-#include "renderer/scene_geometry.h"
+#include "renderer/render.h"
+#include "renderer/trace_scene.h"
 
 namespace {
 
@@ -32,27 +40,18 @@ double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-// Raw Embree: a pinhole camera 0.57 m in front of the plate (along its
-// thinnest axis), 1224 x 816 pixels x 16 jittered samples, 30 deg field of
-// view, rtcIntersect1 per ray on `threads` threads. Best of 3 runs.
-double rawEmbreeRaysPerSecond(int threads, double* hitFraction) {
-  projmark::Scene scene;
-  projmark::Part part;
-  part.name = "plate";
-  part.gltf = projmark::builtinAssetDir() / "parts" / "plate.gltf";
-  scene.parts.push_back(part);
-  projmark::SceneGeometry geo(scene);
-  Eigen::AlignedBox3d b = geo.bounds();
-  Eigen::Vector3d size = b.sizes(), c = b.center();
-  int thin = 0;
-  for (int i = 1; i < 3; ++i)
-    if (size[i] < size[thin]) thin = i;
-  const int u = (thin + 1) % 3, v = (thin + 2) % 3;
-  Eigen::Vector3d org = c;
-  org[thin] = b.max()[thin] + 0.57;
-  const int w = 1224, h = 816, spp = 16;
-  const double tanHalf = std::tan(15.0 * 3.14159265358979323846 / 180.0);
-  RTCScene rtc = geo.embreeScene();
+// Raw Embree on the recorded rays: every (render, tile) list is one task,
+// rays cast in the order the integrator cast them. Best of 3.
+double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::size_t* rays,
+                           double* hitFraction) {
+  std::vector<std::pair<RTCScene, const std::vector<projmark::RecordedRay>*>> lists;
+  *rays = 0;
+  for (const auto& log : rec.logs)
+    for (const auto& t : log.perTile)
+      if (!t.empty()) {
+        lists.emplace_back(log.scene->embree(), &t);
+        *rays += t.size();
+      }
   tbb::task_arena arena(threads);
   double best = 1e30;
   std::atomic<std::uint64_t> hits{0};
@@ -60,45 +59,42 @@ double rawEmbreeRaysPerSecond(int threads, double* hitFraction) {
     hits = 0;
     auto t0 = std::chrono::steady_clock::now();
     arena.execute([&] {
-      tbb::parallel_for(0, h, [&](int y) {
+      tbb::parallel_for(std::size_t(0), lists.size(), [&](std::size_t i) {
+        RTCScene rtc = lists[i].first;
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
-        std::uint64_t hh = 0;
-        for (int x = 0; x < w; ++x)
-          for (int s = 0; s < spp; ++s) {
-            // A fixed sub-pixel pattern (4 x 4): no RNG cost in the raw loop.
-            double px = x + (s % 4 + 0.5) / 4, py = y + (s / 4 + 0.5) / 4;
-            Eigen::Vector3d d = Eigen::Vector3d::Zero();
-            d[thin] = -1;
-            d[u] = (2 * px / w - 1) * tanHalf;
-            d[v] = (2 * py / h - 1) * tanHalf * h / w;
-            d.normalize();
-            RTCRayHit rh;
-            rh.ray.org_x = float(org.x());
-            rh.ray.org_y = float(org.y());
-            rh.ray.org_z = float(org.z());
-            rh.ray.dir_x = float(d.x());
-            rh.ray.dir_y = float(d.y());
-            rh.ray.dir_z = float(d.z());
-            rh.ray.tnear = 0;
-            rh.ray.tfar = 1e30f;
-            rh.ray.time = 0;
-            rh.ray.mask = 0xFFFFFFFFu;
-            rh.ray.id = 0;
-            rh.ray.flags = 0;
+        std::uint64_t h = 0;
+        for (const projmark::RecordedRay& q : *lists[i].second) {
+          RTCRayHit rh;
+          rh.ray.org_x = q.org[0];
+          rh.ray.org_y = q.org[1];
+          rh.ray.org_z = q.org[2];
+          rh.ray.dir_x = q.dir[0];
+          rh.ray.dir_y = q.dir[1];
+          rh.ray.dir_z = q.dir[2];
+          rh.ray.tnear = q.tnear;
+          rh.ray.tfar = q.tfar;
+          rh.ray.time = 0;
+          rh.ray.mask = 0xFFFFFFFFu;
+          rh.ray.id = 0;
+          rh.ray.flags = 0;
+          if (q.shadow) {
+            rtcOccluded1(rtc, &ctx, &rh.ray);
+            h += rh.ray.tfar < 0;
+          } else {
             rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
             rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
             rtcIntersect1(rtc, &ctx, &rh);
-            hh += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+            h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
           }
-        hits += hh;
+        }
+        hits += h;
       });
     });
     best = std::min(best, since(t0));
   }
-  const double rays = double(w) * h * spp;
-  *hitFraction = double(hits.load()) / rays;
-  return rays / best;
+  *hitFraction = *rays ? double(hits.load()) / double(*rays) : 0.0;
+  return double(*rays) / best;
 }
 
 }  // namespace
@@ -106,8 +102,8 @@ double rawEmbreeRaysPerSecond(int threads, double* hitFraction) {
 int main(int argc, char** argv) {
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
-  int threads = 0;
-  double scale = 1.0;
+  int threads = 0, stride = 61;
+  double scale = 1.0, maxRecorded = 3e7;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc)
@@ -116,6 +112,10 @@ int main(int argc, char** argv) {
       out = argv[++i];
     else if (a == "--scale" && i + 1 < argc)
       scale = std::atof(argv[++i]);
+    else if (a == "--stride" && i + 1 < argc)
+      stride = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--max-recorded" && i + 1 < argc)
+      maxRecorded = std::atof(argv[++i]);
     else
       spec = a;
   }
@@ -133,12 +133,20 @@ int main(int argc, char** argv) {
   o.threads = projmark::resolveThreads(threads);
   projmark::ProgressBar bar(false);
   o.progress = bar.callback();
+  // Recording costs a little (a push_back per recorded ray, ~1/stride of
+  // them); the rates below include it.
+  projmark::RayRecorder recorder;
+  recorder.pixelStride = stride;
+  recorder.maxRays = static_cast<std::size_t>(maxRecorded);
+  projmark::installRayRecorder(&recorder);
   auto t0 = std::chrono::steady_clock::now();
   projmark::GenerateReport r = projmark::generateDataset(s, out, o);
   bar.finish();
   const double secs = since(t0);
+  projmark::installRayRecorder(nullptr);
   double hitFraction = 0;
-  const double raw = rawEmbreeRaysPerSecond(o.threads, &hitFraction);
+  std::size_t replayed = 0;
+  const double raw = replayRaysPerSecond(recorder, o.threads, &replayed, &hitFraction);
   const auto& t = r.timing;
   std::printf("spec %s x%.3g: %d positives, %d negatives, %d validation frames (%d markers)\n",
               spec.c_str(), scale, r.summary.positives, r.summary.negatives,
@@ -158,8 +166,12 @@ int main(int argc, char** argv) {
       "rendering\n",
       t.embreeRays * 1e-6, t.embreeRays / secs * 1e-6,
       t.render > 0 ? t.embreeRays / t.render * 1e-6 : 0.0);
-  std::printf("raw Embree %.2f M rays/s (camera rays at the plate, %.0f%% hit, same threads)\n",
-              raw * 1e-6, 100 * hitFraction);
+  std::printf(
+      "raw Embree %.2f M rays/s: replay of %.2f M recorded generator rays (every %d-th pixel of "
+      "%zu renders, %zu renders past the %.3g-ray cap not recorded; %.0f%% hit), same threads, "
+      "best of 3\n",
+      raw * 1e-6, replayed * 1e-6, stride, recorder.logs.size(), recorder.skipped, maxRecorded,
+      100 * hitFraction);
   std::printf("ratio generator / raw Embree = %.1f%% (whole run), %.1f%% (render stage)\n",
               100 * t.embreeRays / secs / raw,
               t.render > 0 ? 100 * t.embreeRays / t.render / raw : 0.0);
