@@ -92,47 +92,57 @@ int main(int argc, char** argv) {
   // instance of the parts beside the lamp quads, renderer/trace_scene.h).
   RTCScene rtc = log.scene->embree();
   tbb::task_arena arena(projmark::resolveThreads(threads));
-  double best = 1e30, bestCpu = 1e30;
-  std::atomic<std::uint64_t> hits{0};
-  for (int rep = 0; rep < repeats; ++rep) {
-    auto s = std::chrono::steady_clock::now();
-    double c0 = cpuSeconds();
-    arena.execute([&] {
-      tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        std::uint64_t h = 0;
-        for (const projmark::RecordedRay& q : log.perTile[tile]) {
-          RTCRayHit rh;
-          rh.ray.org_x = q.org[0];
-          rh.ray.org_y = q.org[1];
-          rh.ray.org_z = q.org[2];
-          rh.ray.dir_x = q.dir[0];
-          rh.ray.dir_y = q.dir[1];
-          rh.ray.dir_z = q.dir[2];
-          rh.ray.tnear = q.tnear;
-          rh.ray.tfar = q.tfar;
-          rh.ray.time = 0;
-          rh.ray.mask = 0xFFFFFFFFu;
-          rh.ray.id = 0;
-          rh.ray.flags = 0;
-          if (q.shadow) {
-            rtcOccluded1(rtc, &ctx, &rh.ray);
-            h += rh.ray.tfar < 0;
-          } else {
-            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            rtcIntersect1(rtc, &ctx, &rh);
-            h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+  auto replay = [&](RTCScene rtc, double& best, double& bestCpu) {
+    best = 1e30;
+    bestCpu = 1e30;
+    std::atomic<std::uint64_t> hits{0};
+    for (int rep = 0; rep < repeats; ++rep) {
+      auto s = std::chrono::steady_clock::now();
+      double c0 = cpuSeconds();
+      arena.execute([&] {
+        tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
+          RTCIntersectContext ctx;
+          rtcInitIntersectContext(&ctx);
+          std::uint64_t h = 0;
+          for (const projmark::RecordedRay& q : log.perTile[tile]) {
+            RTCRayHit rh;
+            rh.ray.org_x = q.org[0];
+            rh.ray.org_y = q.org[1];
+            rh.ray.org_z = q.org[2];
+            rh.ray.dir_x = q.dir[0];
+            rh.ray.dir_y = q.dir[1];
+            rh.ray.dir_z = q.dir[2];
+            rh.ray.tnear = q.tnear;
+            rh.ray.tfar = q.tfar;
+            rh.ray.time = 0;
+            rh.ray.mask = 0xFFFFFFFFu;
+            rh.ray.id = 0;
+            rh.ray.flags = 0;
+            if (q.shadow) {
+              rtcOccluded1(rtc, &ctx, &rh.ray);
+              h += rh.ray.tfar < 0;
+            } else {
+              rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+              rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+              rtcIntersect1(rtc, &ctx, &rh);
+              h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+            }
           }
-        }
-        hits += h;
+          hits += h;
+        });
       });
-    });
-    bestCpu = std::min(bestCpu, cpuSeconds() - c0);
-    best =
-        std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
-  }
+      bestCpu = std::min(bestCpu, cpuSeconds() - c0);
+      best = std::min(best,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
+    }
+  };
+  double best, bestCpu;
+  replay(rtc, best, bestCpu);
+  // For reference: the same rays in the parts' scene alone (no lamp quads, no
+  // instance level), what session 2's baseline traced. Not the baseline: rays
+  // that met a lamp pass through here.
+  double partsBest = 0, partsCpu = 0;
+  if (log.scene->hasLamps()) replay(geometry.embreeScene(), partsBest, partsCpu);
   double rawRate = double(recorded) / best;
 
   std::printf("scene            %s\n", scenePath.c_str());
@@ -152,6 +162,11 @@ int main(int argc, char** argv) {
       recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
   std::printf("ratio            integrator / raw = %.1f%% (goal >= 50%%)\n",
               100.0 * integratorRate / rawRate);
+  if (partsBest > 0)
+    std::printf(
+        "parts-only scene same rays without the lamps' top level: %.3f s: %.2f Mrays/s (ratio "
+        "against it %.1f%%, reference only)\n",
+        partsBest, recorded / partsBest * 1e-6, 100.0 * integratorRate / (recorded / partsBest));
   // CPU time of the process (all threads): on a loaded machine wall time
   // measures the other processes too, CPU time mostly this one's work.
   double cpuRatio = (integratorRays / integratorCpu) / (double(recorded) / bestCpu);
