@@ -72,7 +72,7 @@ TEST(WhiteFurnace, LambertianSphereInUniformDomeReturnsDomeRadiance) {
       }
     }
     ASSERT_GT(n, 500);
-    double mean = sum / n;
+    double mean = sum / (n + off);  // every interior pixel, lost samples too
     EXPECT_NEAR(mean, albedo, 0.01 * albedo) << "albedo " << albedo;
     // A convex sphere: every path escapes after one bounce, so each pixel
     // (not only the mean) carries albedo x dome radiance, but for the rare
