@@ -50,6 +50,14 @@ cv::Point2d panelHalfExtents(const MarkerSpec& m) {
   double c = std::abs(std::cos(t)), s = std::abs(std::sin(t));
   // Round away float noise so that 90-degree rotations keep the exact extent.
   auto clean = [](double v) { return std::round(v * 1e9) / 1e9; };
+  if (m.shape == MarkerShape::Cross) {
+    // The two bars' corners, not the enclosing square's: a cross rotated by
+    // 35 degrees reaches 0.5 size (cos + bar sin), not 0.5 size (cos + sin),
+    // so the placement margin (its bounding radius) keeps it on the panel.
+    double a = 0.5 * m.sizePx, b = 0.5 * m.crossBarFraction * m.sizePx;
+    double e = clean(std::max(a * c + b * s, b * c + a * s));
+    return {e, e};
+  }
   return {clean(h.x * c + h.y * s), clean(h.x * s + h.y * c)};
 }
 

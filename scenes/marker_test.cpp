@@ -119,6 +119,24 @@ TEST(Marker, RotationIsCounterClockwiseInTheImage) {
   EXPECT_LT(c.y, 0.5 * r.rows - 4);
 }
 
+// Placement keeps a marker's bounding radius (+1 px) inside the panel, so a
+// rotated cross must be drawable there at every angle and keep its whole area
+// in its raster (the bars' corners, not the enclosing square's, set its
+// extent; the 35-degree cross of the rotation experiment was refused).
+TEST(Marker, RotatedCrossFitsInsideItsBoundingRadius) {
+  MarkerSpec m = spec(MarkerShape::Cross, 26);
+  m.crossBarFraction = 0.3;
+  double w = 0.3 * 26, area = 2 * 26 * w - w * w;
+  double r = markerBoundingRadius(m);
+  for (double deg = 0; deg <= 90; deg += 5) {
+    m.rotationDeg = deg;
+    EXPECT_NEAR(cv::sum(rasterizeMarker(m))[0], area, 1e-3) << deg << " deg";
+    cv::Mat panel(100, 120, CV_32FC1, cv::Scalar(0));
+    cv::Mat ids(100, 120, CV_32SC1, cv::Scalar(-1));
+    EXPECT_NO_THROW(drawMarker(m, {r + 0.01, 100 - r - 0.01}, 1, panel, ids)) << deg << " deg";
+    EXPECT_NEAR(cv::sum(panel)[0], area, 1e-3) << deg << " deg";
+  }
+}
 TEST(Marker, CodedMarkerAreaMatchesItsCode) {
   MarkerSpec m = spec(MarkerShape::Coded, 60);
   m.codeId = 17;
