@@ -103,7 +103,9 @@ TEST(AreaLampGeometry, SpecularReflectionWithMisMatchesBsdfSamplingAlone) {
     // The highlight's peak is the lamp's radiance times about f0.
     double hi;
     cv::minMaxLoc(mis[0], nullptr, &hi);
-    if (alpha < 0.1) EXPECT_GT(hi, 0.5 * 0.9 * 10.0);
+    if (alpha < 0.1) {
+      EXPECT_GT(hi, 0.5 * 0.9 * 10.0);
+    }
   }
 }
 

@@ -570,7 +570,9 @@ TEST(EffectsRender, PresetsPicture) {
     EffectValues v = sampleEffectValues(e, rng);
     const Frame f = renderWithEffects(e, v, scene, 3, 16);
     cv::Mat tile = SensorModel(f.sensor).toOutput(f.dn);
-    if (!previous.empty()) EXPECT_GT(cv::norm(tile, previous, cv::NORM_L1), 0) << name;
+    if (!previous.empty()) {
+      EXPECT_GT(cv::norm(tile, previous, cv::NORM_L1), 0) << name;
+    }
     previous = tile;
     cv::resize(tile, tile, cv::Size(), 2, 2, cv::INTER_NEAREST);
     cv::Mat labelled(tile.rows + 28, tile.cols, CV_8UC1, cv::Scalar(255));

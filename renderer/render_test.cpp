@@ -112,7 +112,9 @@ TEST(WhiteFurnace, RoughConductorReturnsItsDirectionalAlbedo) {
     RenderResult r = render(s, rs);
     double v = cv::mean(r.radiance)[0];
     EXPECT_NEAR(v / albedo, 1.0, 0.01) << "alpha " << alpha << ": quadrature albedo " << albedo;
-    if (alpha == 0.05) EXPECT_GT(albedo, 0.98);
+    if (alpha == 0.05) {
+      EXPECT_GT(albedo, 0.98);
+    }
   }
 }
 
