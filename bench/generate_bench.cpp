@@ -28,6 +28,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench/ray_replay.h"
 #include "core/cli.h"
 #include "core/json_reader.h"
 #include "generator/generate.h"
@@ -60,35 +61,7 @@ double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::s
     auto t0 = std::chrono::steady_clock::now();
     arena.execute([&] {
       tbb::parallel_for(std::size_t(0), lists.size(), [&](std::size_t i) {
-        RTCScene rtc = lists[i].first;
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        std::uint64_t h = 0;
-        for (const projmark::RecordedRay& q : *lists[i].second) {
-          RTCRayHit rh;
-          rh.ray.org_x = q.org[0];
-          rh.ray.org_y = q.org[1];
-          rh.ray.org_z = q.org[2];
-          rh.ray.dir_x = q.dir[0];
-          rh.ray.dir_y = q.dir[1];
-          rh.ray.dir_z = q.dir[2];
-          rh.ray.tnear = q.tnear;
-          rh.ray.tfar = q.tfar;
-          rh.ray.time = 0;
-          rh.ray.mask = 0xFFFFFFFFu;
-          rh.ray.id = 0;
-          rh.ray.flags = 0;
-          if (q.shadow) {
-            rtcOccluded1(rtc, &ctx, &rh.ray);
-            h += rh.ray.tfar < 0;
-          } else {
-            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            rtcIntersect1(rtc, &ctx, &rh);
-            h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-          }
-        }
-        hits += h;
+        hits += projmark::bench::replayRecordedRays(lists[i].first, *lists[i].second);
       });
     });
     best = std::min(best, since(t0));

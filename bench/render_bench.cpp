@@ -24,6 +24,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "bench/ray_replay.h"
 #include "core/cli.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
@@ -101,34 +102,7 @@ int main(int argc, char** argv) {
       double c0 = cpuSeconds();
       arena.execute([&] {
         tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
-          RTCIntersectContext ctx;
-          rtcInitIntersectContext(&ctx);
-          std::uint64_t h = 0;
-          for (const projmark::RecordedRay& q : log.perTile[tile]) {
-            RTCRayHit rh;
-            rh.ray.org_x = q.org[0];
-            rh.ray.org_y = q.org[1];
-            rh.ray.org_z = q.org[2];
-            rh.ray.dir_x = q.dir[0];
-            rh.ray.dir_y = q.dir[1];
-            rh.ray.dir_z = q.dir[2];
-            rh.ray.tnear = q.tnear;
-            rh.ray.tfar = q.tfar;
-            rh.ray.time = 0;
-            rh.ray.mask = 0xFFFFFFFFu;
-            rh.ray.id = 0;
-            rh.ray.flags = 0;
-            if (q.shadow) {
-              rtcOccluded1(rtc, &ctx, &rh.ray);
-              h += rh.ray.tfar < 0;
-            } else {
-              rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-              rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-              rtcIntersect1(rtc, &ctx, &rh);
-              h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-            }
-          }
-          hits += h;
+          hits += projmark::bench::replayRecordedRays(rtc, log.perTile[tile]);
         });
       });
       bestCpu = std::min(bestCpu, cpuSeconds() - c0);
