@@ -706,17 +706,21 @@ cv::Mat resizeTo(const cv::Mat& crop, cv::Size size) {
 }
 
 // 95th percentile of an 8- or 16-bit tile as a fraction of full scale.
+// Full-scale grey value of an output image (8- or 16-bit PNG).
+double fullScale(const cv::Mat& tile) {
+  return tile.depth() == CV_16U ? 65535.0 : 255.0;
+}
+
 double percentile95(const cv::Mat& tile) {
   std::vector<double> v;
   v.reserve(tile.total());
-  double full = tile.depth() == CV_16U ? 65535.0 : 255.0;
   for (int y = 0; y < tile.rows; ++y)
     for (int x = 0; x < tile.cols; ++x)
       v.push_back(tile.depth() == CV_16U ? tile.at<std::uint16_t>(y, x)
                                          : tile.at<std::uint8_t>(y, x));
   std::size_t k = static_cast<std::size_t>(0.95 * (v.size() - 1));
   std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k] / full;
+  return v[k] / fullScale(tile);
 }
 
 }  // namespace
@@ -797,10 +801,9 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
           char name[48];
           std::snprintf(name, sizeof name, "train/neg/n%s_%03d.png", stem.c_str(), tile);
           write(name, t);
-          const double full = t.depth() == CV_16U ? 65535.0 : 255.0;
           list.push_back({{"file", name},
                           {"tile", {x, y, tw, th}},
-                          {"mean", round4(cv::mean(t)[0] / full)},
+                          {"mean", round4(cv::mean(t)[0] / fullScale(t))},
                           {"p95", round4(p95)}});
         }
       rec["negatives"] = list;
