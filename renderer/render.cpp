@@ -67,11 +67,8 @@ class PathRng {
  public:
   explicit PathRng(std::uint64_t key) : state_(key) {}
   double uniform() {
+    const std::uint64_t z = mix64(state_);  // core/rng.h's SplitMix64 step
     state_ += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
     return double(z >> 11) * 0x1.0p-53;
   }
 
