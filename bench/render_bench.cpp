@@ -9,10 +9,11 @@
 //    AOVs and all).
 // 2. Records the rays of every `stride`-th pixel and re-casts exactly those
 //    with bare rtcIntersect1 / rtcOccluded1 (no shading) on the same threads,
-//    in the Embree scene the integrator traced (with the lamps' top level if
-//    the scene has lamps): raw Embree rays/s. Single-ray calls are the
-//    fastest way Embree traces these rays one by one; the integrator traces
-//    them the same way.
+//    in the Embree scene the integrator traced: raw Embree rays/s. That
+//    scene is flat (renderer/trace_scene.h): one BVH over the parts'
+//    triangles and the lamps' quads, no instance level. Single-ray calls
+//    with a default context are the fastest way Embree traces these
+//    incoherent rays one by one; the integrator traces them the same way.
 // Goal: integrator >= 50% of raw.
 #include <atomic>
 #include <chrono>
@@ -89,8 +90,8 @@ int main(int argc, char** argv) {
     recorded += t.size();
     for (const auto& ray : t) recordedShadow += ray.shadow;
   }
-  // The scene the integrator traced: the parts, and the lamps if any (an
-  // instance of the parts beside the lamp quads, renderer/trace_scene.h).
+  // The scene the integrator traced: the parts, and the lamps if any, in one
+  // flat BVH (renderer/trace_scene.h).
   RTCScene rtc = log.scene->embree();
   tbb::task_arena arena(projmark::resolveThreads(threads));
   auto replay = [&](RTCScene rtc, double& best, double& bestCpu) {
@@ -112,9 +113,9 @@ int main(int argc, char** argv) {
   };
   double best, bestCpu;
   replay(rtc, best, bestCpu);
-  // For reference: the same rays in the parts' scene alone (no lamp quads, no
-  // instance level), what session 2's baseline traced. Not the baseline: rays
-  // that met a lamp pass through here.
+  // For reference: the same rays in the parts' scene alone (no lamp quads),
+  // what session 2's baseline traced. Not the baseline: rays that met a lamp
+  // pass through here.
   double partsBest = 0, partsCpu = 0;
   if (log.scene->hasLamps()) replay(geometry.embreeScene(), partsBest, partsCpu);
   double rawRate = double(recorded) / best;
@@ -127,9 +128,13 @@ int main(int argc, char** argv) {
       "integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
       r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
       r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
-  std::printf("traced scene     %s\n", log.scene->hasLamps()
-                                           ? "top level: instance of the parts + lamp quads"
-                                           : "the parts' scene");
+  if (log.scene->hasLamps())
+    std::printf(
+        "traced scene     flat: the parts' triangles + %zu lamp quads in one BVH (no instance "
+        "level), built per render in %.4f s\n",
+        scene.lamps.size(), log.scene->buildSeconds());
+  else
+    std::printf("traced scene     the parts' scene (no lamps)\n");
   std::printf(
       "raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
       "%.3f s: %.2f Mrays/s\n",
@@ -138,7 +143,7 @@ int main(int argc, char** argv) {
               100.0 * integratorRate / rawRate);
   if (partsBest > 0)
     std::printf(
-        "parts-only scene same rays without the lamps' top level: %.3f s: %.2f Mrays/s (ratio "
+        "parts-only scene same rays without the lamp quads: %.3f s: %.2f Mrays/s (ratio "
         "against it %.1f%%, reference only)\n",
         partsBest, recorded / partsBest * 1e-6, 100.0 * integratorRate / (recorded / partsBest));
   // CPU time of the process (all threads): on a loaded machine wall time

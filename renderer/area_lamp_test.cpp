@@ -9,7 +9,9 @@
 #include <cmath>
 
 #include "renderer/render.h"
+#include "renderer/scene_geometry.h"
 #include "renderer/test_scenes.h"
+#include "renderer/trace_scene.h"
 
 namespace projmark {
 namespace {
@@ -152,6 +154,48 @@ TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
   const cv::Rect side(1, 30, 3, 4);  // x ~ -0.47 m
   EXPECT_NEAR(meanOf(lampShadow.radiance, side), meanOf(lit.radiance, side),
               0.02 * meanOf(lit.radiance, side));
+}
+
+// The traced scene is flat (parts and lamps in one BVH, part i = geometry i,
+// lamp k = triangles 2k, 2k + 1) and keeps the parts alive on its own.
+TEST(AreaLampGeometry, TraceSceneIsFlatAndOutlivesItsSceneGeometry) {
+  Scene s;
+  Transform floor = Transform::Identity();
+  s.parts.push_back(meshPart(makeRectangleMesh(1, 1), floor, LambertianMaterial{0.5}));
+  Transform side = Transform::Identity();
+  side.translation() = Eigen::Vector3d(3, 0, 0);
+  s.parts.push_back(meshPart(makeRectangleMesh(1, 1), side, LambertianMaterial{0.5}));
+  s.lamps.push_back(lamp({0, 0, 1}, {0, 0, 2}, 0.2, 0.2, 1.0));
+  s.lamps.push_back(lamp({3, 0, 1}, {3, 0, 2}, 0.2, 0.2, 1.0));
+  auto geometry = std::make_unique<SceneGeometry>(s);
+  auto traced = std::make_shared<const TraceScene>(geometry->sharedImpl(), s.lamps);
+  geometry.reset();  // the generator frees its part while a benchmark still replays
+  ASSERT_TRUE(traced->hasLamps());
+  // Parts 0, 1 and the lamps are geometries 0, 1, 2 of the traced scene itself.
+  for (unsigned id = 0; id < 3; ++id) ASSERT_NE(rtcGetGeometry(traced->embree(), id), nullptr);
+
+  SurfaceHit hit;
+  const Eigen::Vector3f down(0, 0, -1), up(0, 0, 1);
+  // From between floor and lamp: down hits part 0 at 0.5, up lamp 0 at 0.5.
+  ASSERT_TRUE(traced->intersect({0.3f, 0, 0.5f}, down, 0, kInfinity, hit));
+  EXPECT_EQ(hit.lamp, -1);
+  EXPECT_EQ(hit.part, 0u);
+  EXPECT_NEAR(hit.t, 0.5f, 1e-5f);
+  EXPECT_NEAR(hit.ng.z(), 1.0f, 1e-5f);
+  ASSERT_TRUE(traced->intersect({0.05f, 0.05f, 0.5f}, up, 0, kInfinity, hit));
+  EXPECT_EQ(hit.lamp, 0);
+  EXPECT_NEAR(hit.t, 0.5f, 1e-5f);
+  // Both triangles of lamp 1 map to lamp 1; its part is part 1.
+  for (float off : {-0.08f, 0.08f}) {
+    ASSERT_TRUE(traced->intersect({3.0f + off, off, 0.2f}, up, 0, kInfinity, hit));
+    EXPECT_EQ(hit.lamp, 1);
+  }
+  ASSERT_TRUE(traced->intersect({3.0f, 0.3f, 0.2f}, down, 0, kInfinity, hit));
+  EXPECT_EQ(hit.part, 1u);
+  EXPECT_EQ(hit.lamp, -1);
+  // Lamps occlude; beside them nothing does.
+  EXPECT_TRUE(traced->occluded({0, 0, 0.5f}, up, 0, 10));
+  EXPECT_FALSE(traced->occluded({0.5f, 0.5f, 0.5f}, up, 0, 10));
 }
 
 }  // namespace

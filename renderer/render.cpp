@@ -428,7 +428,7 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
 
   int threads = resolveThreads(settings.threads);
   tbb::task_arena arena(threads);
-  auto traced = std::make_shared<const TraceScene>(geometry.impl(), scene.lamps);
+  auto traced = std::make_shared<const TraceScene>(geometry.sharedImpl(), scene.lamps);
   Integrator integrator(scene, *traced, settings);  // may build a table in parallel
   const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
   const int tiles = tilesX * tilesY;

@@ -85,7 +85,7 @@ SceneGeometry::Impl::Impl(const Scene& scene) {
       for (std::size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
       rtcCommitGeometry(geom);
       unsigned id = rtcAttachGeometry(rtc, geom);
-      rtcReleaseGeometry(geom);
+      geometries.push_back(geom);  // keeps our reference
       geom = nullptr;
       if (id != i) throw std::logic_error("Embree geometry ids are not sequential");
       bounds.extend(mesh.bounds().cast<double>());
@@ -96,6 +96,8 @@ SceneGeometry::Impl::Impl(const Scene& scene) {
     throwIfEmbreeFailed();
   } catch (...) {
     if (geom) rtcReleaseGeometry(geom);
+    for (RTCGeometry g : geometries) rtcReleaseGeometry(g);
+    geometries.clear();
     if (rtc) rtcReleaseScene(rtc);
     rtcReleaseDevice(device);
     rtc = nullptr;
@@ -105,11 +107,12 @@ SceneGeometry::Impl::Impl(const Scene& scene) {
 }
 
 SceneGeometry::Impl::~Impl() {
+  for (RTCGeometry g : geometries) rtcReleaseGeometry(g);
   if (rtc) rtcReleaseScene(rtc);
   if (device) rtcReleaseDevice(device);
 }
 
-SceneGeometry::SceneGeometry(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
+SceneGeometry::SceneGeometry(const Scene& scene) : impl_(std::make_shared<Impl>(scene)) {}
 SceneGeometry::~SceneGeometry() = default;
 SceneGeometry::SceneGeometry(SceneGeometry&&) noexcept = default;
 SceneGeometry& SceneGeometry::operator=(SceneGeometry&&) noexcept = default;

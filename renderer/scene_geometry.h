@@ -56,10 +56,13 @@ class SceneGeometry {
   // For the integrator and the benchmark (renderer/scene_geometry_impl.h).
   struct Impl;
   const Impl& impl() const { return *impl_; }
+  // Shared ownership for what must outlive this object (a TraceScene kept by
+  // a benchmark's ray log).
+  std::shared_ptr<const Impl> sharedImpl() const { return impl_; }
   RTCSceneTy* embreeScene() const;
 
  private:
-  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<Impl> impl_;
 };
 
 }  // namespace projmark

@@ -36,6 +36,9 @@ struct SceneGeometry::Impl {
 
   RTCDevice device = nullptr;
   RTCScene rtc = nullptr;
+  // One triangle geometry per part (geometry id = part index), retained so
+  // that a TraceScene can attach them to its own flat scene (no copy).
+  std::vector<RTCGeometry> geometries;
   std::vector<TriangleMesh> meshes;  // world space, indexed by part (= geomID)
   Eigen::AlignedBox3d bounds;
   std::size_t triangles = 0;

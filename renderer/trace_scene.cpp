@@ -1,34 +1,41 @@
 #include "renderer/trace_scene.h"
 
+#include <chrono>
 #include <stdexcept>
 
 namespace projmark {
 
-TraceScene::TraceScene(const SceneGeometry::Impl& parts, const std::vector<AreaLamp>& lamps)
-    : parts_(parts), device_(parts.device), partsRtc_(parts.rtc) {
-  rtcRetainDevice(device_);
-  rtcRetainScene(partsRtc_);
-  rtc_ = partsRtc_;
-  if (lamps.empty()) return;
-  RTCGeometry inst = nullptr, quads = nullptr;
+TraceScene::TraceScene(std::shared_ptr<const SceneGeometry::Impl> parts,
+                       const std::vector<AreaLamp>& lamps)
+    : parts_(std::move(parts)) {
+  if (!parts_) throw std::logic_error("TraceScene needs the parts' geometry");
+  if (lamps.empty()) {
+    rtc_ = parts_->rtc;
+    rtcRetainScene(rtc_);
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  RTCDevice device = parts_->device;
+  RTCGeometry quads = nullptr;
   try {
-    top_ = rtcNewScene(device_);
-    inst = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
-    rtcSetGeometryInstancedScene(inst, partsRtc_);
-    rtcSetGeometryTimeStepCount(inst, 1);
-    const float identity[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
-    rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, identity);
-    rtcCommitGeometry(inst);
-    rtcAttachGeometry(top_, inst);
-    rtcReleaseGeometry(inst);
-    inst = nullptr;
+    rtc_ = rtcNewScene(device);
+    // The same build quality as the parts' own scene: traversal speed is
+    // what the many rays of a render pay for (docs/scene-format.md has the
+    // build times on the door and B-pillar).
+    rtcSetSceneBuildQuality(rtc_, RTC_BUILD_QUALITY_HIGH);
+    // Part i keeps geometry id i, so hit.part indexes Scene::parts as before.
+    for (std::size_t i = 0; i < parts_->geometries.size(); ++i)
+      rtcAttachGeometryByID(rtc_, parts_->geometries[i], unsigned(i));
 
-    // One quad per lamp, primitive index = lamp index.
-    quads = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
+    // Two triangles per lamp (primitive 2 i and 2 i + 1 = lamp i): as
+    // triangles the lamps join the parts' BVH; a quad geometry would get a
+    // BVH of its own that every ray traverses too (measured: ~1.35x slower
+    // rays on plate.json).
+    quads = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
         quads, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4 * lamps.size()));
     auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        quads, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), lamps.size()));
+        quads, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2 * lamps.size()));
     if (!v || !idx) throw std::runtime_error("cannot allocate the Embree lamp buffers");
     for (std::size_t i = 0; i < lamps.size(); ++i) {
       const AreaLamp& l = lamps[i];
@@ -38,30 +45,30 @@ TraceScene::TraceScene(const SceneGeometry::Impl& parts, const std::vector<AreaL
       const Eigen::Vector3d corner[4] = {c - u - w, c + u - w, c + u + w, c - u + w};
       for (int k = 0; k < 4; ++k)
         for (int a = 0; a < 3; ++a) v[12 * i + 3 * k + a] = float(corner[k][a]);
-      for (int k = 0; k < 4; ++k) idx[4 * i + k] = unsigned(4 * i + k);
+      const unsigned b = unsigned(4 * i);
+      const unsigned tris[6] = {b, b + 1, b + 2, b, b + 2, b + 3};
+      for (int k = 0; k < 6; ++k) idx[6 * i + k] = tris[k];
     }
     rtcCommitGeometry(quads);
-    lampGeom_ = rtcAttachGeometry(top_, quads);
+    lampGeom_ = unsigned(parts_->geometries.size());
+    rtcAttachGeometryByID(rtc_, quads, lampGeom_);
     rtcReleaseGeometry(quads);
     quads = nullptr;
-    rtcCommitScene(top_);
-    if (rtcGetDeviceError(device_) != RTC_ERROR_NONE)
-      throw std::runtime_error("Embree failed to build the lamp scene");
-    rtc_ = top_;
+    rtcCommitScene(rtc_);
+    if (rtcGetDeviceError(device) != RTC_ERROR_NONE)
+      throw std::runtime_error("Embree failed to build the scene with the lamps");
   } catch (...) {
-    if (inst) rtcReleaseGeometry(inst);
     if (quads) rtcReleaseGeometry(quads);
-    if (top_) rtcReleaseScene(top_);
-    rtcReleaseScene(partsRtc_);
-    rtcReleaseDevice(device_);
+    if (rtc_) rtcReleaseScene(rtc_);
     throw;
   }
+  buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 TraceScene::~TraceScene() {
-  if (top_) rtcReleaseScene(top_);
-  rtcReleaseScene(partsRtc_);
-  rtcReleaseDevice(device_);
+  // The scene releases its references to the shared part geometries; the
+  // parts (and the device) stay alive as long as parts_ does.
+  if (rtc_) rtcReleaseScene(rtc_);
 }
 
 }  // namespace projmark

@@ -1,15 +1,23 @@
-// What the integrator traces: the parts' Embree scene and, when the scene has
-// rectangular area lamps, a small top-level Embree scene holding an instance
-// of the parts' scene beside one quad per lamp. The parts' BVH is built once
-// per SceneGeometry (the generator renders many frames of one part with other
-// lamps each time); the top level holds only the instance and the lamps, so it
-// builds in microseconds per render. Lamps are opaque from both sides (the
-// back is the housing) and emit from their +z side (renderer/area_lamp.h).
+// What the integrator traces: one flat Embree scene per render holding the
+// parts' triangle geometries and, when the scene has rectangular area lamps,
+// one quad (two triangles) per lamp. Without lamps it is the parts' own
+// scene.
 //
-// The benchmarks replay recorded rays against embree(): the same scene, with
-// the same instance level, that the integrator traced.
+// Why flat: an instance level (a top-level scene holding an instance of the
+// parts' scene beside the lamp quads) made every ray 1.5-1.9x slower in raw
+// Embree on plate.json (session 3). Here the parts' RTCGeometry objects (and
+// so their vertex and index buffers: no copy) are attached to a new scene
+// beside the lamp quads, and its BVH is rebuilt per render; the generator
+// renders ~150 frames of one part with other lamps each time, so that build
+// is measured in buildSeconds() and by bench_render (door: see
+// docs/scene-format.md). Lamps are opaque from both sides (the back is the
+// housing) and emit from their +z side (renderer/area_lamp.h).
+//
+// The benchmarks replay recorded rays against embree(): the very scene the
+// integrator traced.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <embree3/rtcore.h>
@@ -21,15 +29,19 @@ namespace projmark {
 
 class TraceScene {
  public:
-  // Retains the parts' device and scene: a TraceScene may outlive `parts`
-  // (a benchmark replays after the generator has freed its geometry).
-  TraceScene(const SceneGeometry::Impl& parts, const std::vector<AreaLamp>& lamps);
+  // Shares ownership of the parts: a TraceScene may outlive the SceneGeometry
+  // it came from (a benchmark replays after the generator has freed its
+  // geometry).
+  TraceScene(std::shared_ptr<const SceneGeometry::Impl> parts, const std::vector<AreaLamp>& lamps);
   ~TraceScene();
   TraceScene(const TraceScene&) = delete;
   TraceScene& operator=(const TraceScene&) = delete;
 
   RTCScene embree() const { return rtc_; }
   bool hasLamps() const { return lampGeom_ != RTC_INVALID_GEOMETRY_ID; }
+  // Wall time of this scene's BVH build (0 without lamps: the parts' BVH is
+  // reused as it is).
+  double buildSeconds() const { return buildSeconds_; }
 
   // Nearest hit in (tnear, tfar). A part hit fills hit (lamp = -1); a lamp
   // hit sets hit.t and hit.lamp (index into the lamps given) only.
@@ -44,13 +56,12 @@ class TraceScene {
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(rtc_, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-    if (hasLamps() && rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID) {
+    if (rh.hit.geomID == lampGeom_) {
       hit.t = rh.ray.tfar;
-      hit.lamp = int(rh.hit.primID);
+      hit.lamp = int(rh.hit.primID / 2);  // two triangles per lamp
       return true;
     }
-    // The instance transform is the identity, so Ng is already in world space.
-    parts_.resolveHit(rh, d, hit);
+    parts_->resolveHit(rh, d, hit);
     return true;
   }
 
@@ -65,12 +76,10 @@ class TraceScene {
   }
 
  private:
-  const SceneGeometry::Impl& parts_;
-  RTCDevice device_ = nullptr;
-  RTCScene partsRtc_ = nullptr;
-  RTCScene top_ = nullptr;  // null without lamps
-  RTCScene rtc_ = nullptr;  // what is traced: top_ or partsRtc_
-  unsigned lampGeom_ = RTC_INVALID_GEOMETRY_ID;
+  std::shared_ptr<const SceneGeometry::Impl> parts_;
+  RTCScene rtc_ = nullptr;  // retained: the flat scene, or the parts' scene without lamps
+  unsigned lampGeom_ = RTC_INVALID_GEOMETRY_ID;  // geometry id of the lamp quads (= part count)
+  double buildSeconds_ = 0;
 };
 
 }  // namespace projmark
