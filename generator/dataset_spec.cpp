@@ -276,6 +276,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
       s.exposureMs = parseDistribution(*p, "exposure_ms", Distribution::fixed(250),
                                        {.min = 0, .max = 60000, .exclusiveMin = true});
     s.spareFrames = p->number("spare_frames", 0.25, {.min = 0, .max = 10});
+    s.gridSpacing = p->number("grid_spacing", s.gridSpacing, {.min = 1, .max = 20});
     s.rotationDeg = parseRange(*p, "rotation_deg", s.rotationDeg, {.min = -360, .max = 360});
     p->finish();
   }
@@ -302,7 +303,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
                                      {.min = 0, .max = 60000, .exclusiveMin = true});
     s.tiltDeg = parseDistribution(*n, "tilt_deg", s.tiltDeg, {.min = 0, .max = 60});
     s.blackLevel = n->number("black_level", 0.02, {.min = 0, .max = 1});
-    s.spareFrames = n->number("spare_frames", 0.25, {.min = 0, .max = 10});
+    s.spareFrames = n->number("spare_frames", s.spareFrames, {.min = 0, .max = 10});
     s.fullFrames = static_cast<int>(n->integer("full_frames", 0, {.min = 0, .max = 100000}));
     s.litFraction = n->number("lit_fraction", 0, {.min = 0, .max = 1});
     s.litLevel = parseDistribution(*n, "lit_level", s.litLevel, {.min = 0, .max = 1});

@@ -144,6 +144,10 @@ struct PositiveSet {
   std::optional<Distribution> tiltDeg;
   std::optional<Distribution> exposureMs;
   double spareFrames = 0.25;
+  // grid_spacing | number | marker extents | 2.5 | centre distance of the grid's
+  // markers, in units of the longer side of a marker's panel extent (its
+  // axis-aligned box at its rotation; docs/dataset-spec.md, positives)
+  double gridSpacing = 2.5;
   // rotation_deg | [min, max] | deg | [0, 0] | in-plane marker rotation added
   // to marker.rotation_deg, drawn per marker (uniform, counter-clockwise in
   // the panel image).
@@ -172,7 +176,10 @@ struct NegativeSet {
   Distribution exposureMs = Distribution::choice({250, 350, 550});
   Distribution tiltDeg = Distribution::uniform(0, 30);
   double blackLevel = 0.02;
-  double spareFrames = 0.25;
+  // spare tiles, as a fraction of count, for omitted black tiles (frames =
+  // ceil(count x (1 + spare) / tiles per frame); 0 of 1344 were black in
+  // square_full, docs/dataset-spec.md)
+  double spareFrames = 0.1;
   // full_frames  | int    | -  | 0         | the first N negative frames are also
   //              |        |    |           | written whole and listed in bg.txt
   // lit_fraction | number | -  | 0         | fraction of negative frames whose

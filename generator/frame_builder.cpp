@@ -165,6 +165,21 @@ CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w) {
   return c;
 }
 
+// Largest panel half extent (x or y) of the marker over rotations added in
+// [lo, hi] degrees (sampled every degree plus the ends; the extent is smooth).
+double maxPanelHalfExtent(const MarkerSpec& marker, double lo, double hi) {
+  double e = 0;
+  for (double a = lo;; a += 1.0) {
+    const double rot = std::min(a, hi);
+    MarkerSpec m = marker;
+    m.rotationDeg += rot;
+    const cv::Point2d h = markerPanelHalfExtents(m);
+    e = std::max({e, h.x, h.y});
+    if (rot >= hi) break;
+  }
+  return e;
+}
+
 }  // namespace
 
 const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) {
@@ -459,18 +474,24 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   const double radius = markerBoundingRadius(spec.marker);
   std::vector<Eigen::Vector2d> sites;
   std::vector<double> markerRotation;
+  std::vector<double> siteHalfExtent;  // panel px, per site at its rotation
   if (markers > 0) {
     const double spacing = 3.0 * spec.marker.sizePx;
     auto qt = projectToPanel(baseProj, base.target);
     Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(baseProj.cxPx(), baseProj.cyPx());
     if (item.set == SetKind::Positives) {
-      // A compact grid around the target, cropped afterwards.
+      // A compact grid around the target, cropped afterwards. The pitch is
+      // grid_spacing x the marker's longest panel extent at the worst
+      // rotation of the range, so the crops (primitive_to_background x that
+      // extent wide) keep a gap to every neighbour (docs/dataset-spec.md).
+      const double pitch = spec.positives.gridSpacing * 2 *
+                           maxPanelHalfExtent(spec.marker, rotationRange[0], rotationRange[1]);
       int cols = static_cast<int>(std::ceil(std::sqrt(markers * 1.5)));
       int rows = (markers + cols - 1) / cols;
       for (int r = 0; r < rows; ++r)
         for (int k = 0; k < cols && r * cols + k < markers; ++k) {
-          Eigen::Vector2d q = c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * spacing,
-                                                  (r - 0.5 * (rows - 1)) * spacing);
+          Eigen::Vector2d q =
+              c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * pitch, (r - 0.5 * (rows - 1)) * pitch);
           // Sub-pixel jitter: every phase of the panel grid occurs.
           q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
           if (markerSiteOk(baseProj, viewCam, geo, q, radius * 1.2, 2)) sites.push_back(q);
@@ -511,6 +532,10 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       }
       m.rotationDeg += rot;
       markerRotation.push_back(rot);
+      siteHalfExtent.push_back(maxPanelHalfExtent(m, 0, 0));
+      // Measurement hook (FrameOptions::onlyMarker): the other markers stay
+      // off the panel, everything else (sites, window, seeds) is unchanged.
+      if (options.onlyMarker >= 0 && options.onlyMarker != static_cast<int>(i)) continue;
       drawMarker(m, cv::Point2d(sites[i].x(), sites[i].y()), static_cast<int>(i), baseProj.panel,
                  baseProj.markerIds);
     }
@@ -546,16 +571,21 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   if (item.set == SetKind::Positives && !sites.empty()) {
     cv::Rect win;
     bool first = true;
-    for (const auto& q : sites) {
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      const Eigen::Vector2d& q = sites[i];
       auto h = geo.intersect(panelRay(proj, q));
       if (!h) continue;
       auto px = projectToImage(cam, h->position);
       if (!px) continue;
-      double extent = 2 * radius * cameraPxPerPanelPx(proj, cam, geo, q);
+      // The crop is primitive_to_background x the marker box's longer side,
+      // centred on the box: the marker's own extent at its rotation, not its
+      // bounding radius (1.41x larger for a square), sizes it; 5 px of margin
+      // hold the box's rounding and the change of scale across the marker.
+      double extent = 2 * siteHalfExtent[i] * cameraPxPerPanelPx(proj, cam, geo, q);
       double half = 0.5 * spec.primitiveToBackground * extent *
                         std::max(spec.sampleSize.width, spec.sampleSize.height) /
                         std::min(spec.sampleSize.width, spec.sampleSize.height) +
-                    4;
+                    5;
       cv::Rect r(static_cast<int>(std::floor(px->x() - half)),
                  static_cast<int>(std::floor(px->y() - half)),
                  static_cast<int>(std::ceil(2 * half)) + 1,
@@ -585,6 +615,9 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   const auto tRender = std::chrono::steady_clock::now();
   out.aov = render(scene, geo, rs);
   out.cameraRays = double(cam.width) * cam.height * rs.spp;
+  const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
+  const bool glare = fx.overexposure && values.strayLightFraction > 0 && values.glareSigmaPx > 0;
+  const cv::Mat unglared = valTest && glare ? out.aov.radiance.clone() : cv::Mat();
   out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
   out.renderSeconds = secondsSince(tRender);
   out.embreeRays = double(out.aov.stats.intersectRays + out.aov.stats.shadowRays);
@@ -614,9 +647,15 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   // (same scene, optics and per-pixel radiometry; a few pixels of margin) and
   // its grid contrast measured there. Every other rule keeps the frame's
   // evidence.
-  const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
   if (valTest && scale < 0.999 && !out.labels.empty()) {
     const double k = 1.0 / scale;
+    // Veiling glare spreads light over 8-40 frame pixels, far wider than a
+    // window, so a window cannot blur itself: it gets the frame's glare
+    // term, recovered from the frame before and after the effect
+    // (after = (1 - f) before + f spread), resampled to sensor pixels.
+    cv::Mat spread;
+    const double f = values.strayLightFraction;
+    if (!unglared.empty()) spread = (out.aov.radiance - (1.0 - f) * unglared) / f;
     CameraModel sensorCam = cam;
     sensorCam.width = static_cast<int>(std::lround(cam.width * k));
     sensorCam.height = static_cast<int>(std::lround(cam.height * k));
@@ -636,6 +675,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       zs.seed = hashKey({seed, setKey, idx, kTagGrid, static_cast<std::uint64_t>(l.region.id)});
       RenderResult z = render(zoom, geo, zs);
       out.embreeRays += double(z.stats.intersectRays + z.stats.shadowRays);
+      if (!spread.empty())
+        z.radiance = (1.0 - f) * z.radiance + f * resampleToSensorWindow(spread, w, scale);
       SensorParams zsp = sensor;
       zsp.width = w.width;
       zsp.height = w.height;
@@ -725,6 +766,46 @@ double percentile95(const cv::Mat& tile) {
 
 }  // namespace
 
+cv::Mat resampleToSensorWindow(const cv::Mat& frameImage, const cv::Rect& sensorWindow,
+                               double scale) {
+  // Sensor pixel (x, y) of the window has its centre at frame pixel
+  // ((w.x + x + 0.5) scale - 0.5, ...): pixel centres, not corners, align.
+  const cv::Rect& w = sensorWindow;
+  cv::Matx23d m(scale, 0, (w.x + 0.5) * scale - 0.5, 0, scale, (w.y + 0.5) * scale - 0.5);
+  cv::Mat up;
+  cv::warpAffine(frameImage, up, m, w.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REFLECT);
+  return up;
+}
+
+std::vector<PositiveCrop> positiveCrops(const DatasetSpec& spec, const RenderedFrame& fr,
+                                        const LabelThresholds& thresholds) {
+  std::vector<PositiveCrop> out;
+  const cv::Rect frame(0, 0, fr.output.cols, fr.output.rows);
+  for (std::size_t i = 0; i < fr.labels.size(); ++i) {
+    const MarkerLabel& l = fr.labels[i];
+    if (l.exposure == ExposureClass::Excluded) continue;
+    // A positive must show its marker: one drowned in saturation (or too
+    // dark) stands less than minSignalFraction out of its ring.
+    if (l.evidence.signalFraction < thresholds.minSignalFraction) continue;
+    cv::Rect crop = positiveCropRect(l.region.box, spec.primitiveToBackground, spec.sampleSize);
+    if ((crop & frame) != crop) continue;
+    // A positive shows exactly one marker.
+    cv::Mat ids = fr.aov.markerId(crop);
+    bool alone = true;
+    for (int y = 0; y < ids.rows && alone; ++y)
+      for (int x = 0; x < ids.cols; ++x) {
+        int id = ids.at<int>(y, x);
+        if (id >= 0 && id != l.region.id) {
+          alone = false;
+          break;
+        }
+      }
+    if (alone) out.push_back({i, crop});
+  }
+  return out;
+}
+
 nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                        PartCache& parts, const FrameOptions& options, const fs::path& dir,
                        double* cameraRays, ItemTiming* timing) {
@@ -742,26 +823,9 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
   switch (item.set) {
     case SetKind::Positives: {
       nlohmann::json list = nlohmann::json::array();
-      const cv::Rect frame(0, 0, fr.output.cols, fr.output.rows);
-      for (const MarkerLabel& l : fr.labels) {
-        if (l.exposure == ExposureClass::Excluded) continue;
-        // A positive must show its marker: one drowned in saturation (or too
-        // dark) stands less than minSignalFraction out of its ring.
-        if (l.evidence.signalFraction < options.thresholds.minSignalFraction) continue;
-        cv::Rect crop = positiveCropRect(l.region.box, spec.primitiveToBackground, spec.sampleSize);
-        if ((crop & frame) != crop) continue;
-        // A positive shows exactly one marker.
-        cv::Mat ids = fr.aov.markerId(crop);
-        bool alone = true;
-        for (int y = 0; y < ids.rows && alone; ++y)
-          for (int x = 0; x < ids.cols; ++x) {
-            int id = ids.at<int>(y, x);
-            if (id >= 0 && id != l.region.id) {
-              alone = false;
-              break;
-            }
-          }
-        if (!alone) continue;
+      for (const PositiveCrop& pc : positiveCrops(spec, fr, options.thresholds)) {
+        const MarkerLabel& l = fr.labels[pc.label];
+        const cv::Rect& crop = pc.crop;
         char name[48];
         std::snprintf(name, sizeof name, "train/pos/p%s_%02d.png", stem.c_str(), l.region.id);
         cv::Mat sample = resizeTo(fr.output(crop), spec.sampleSize);

@@ -83,11 +83,33 @@ struct ItemTiming {
 struct FrameOptions {
   int threads = 0;
   LabelThresholds thresholds;
+  // Measurement only (tests, experiments): >= 0 draws just this marker of a
+  // frame into the panel; sites, window, effects and seeds stay as in the
+  // full frame, so the difference of the two renders is exactly the light of
+  // the other markers. -1 (default): every marker.
+  int onlyMarker = -1;
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).
 RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                               PartCache& parts, const FrameOptions& options);
+
+// A frame image (CV_32FC1, at resolution scale `scale` of the sensor)
+// resampled bilinearly to the pixels of `sensorWindow`, a window of the
+// full-resolution sensor image (the exposure-class window of a
+// validation/test marker gets the frame's veiling glare this way).
+cv::Mat resampleToSensorWindow(const cv::Mat& frameImage, const cv::Rect& sensorWindow,
+                               double scale);
+
+// The crops of a positive frame that make positives: the marker is not
+// excluded, stands out of its ring, its crop (positiveCropRect) lies inside
+// the frame and holds no other marker's pixel. `label` indexes fr.labels.
+struct PositiveCrop {
+  std::size_t label = 0;
+  cv::Rect crop;
+};
+std::vector<PositiveCrop> positiveCrops(const DatasetSpec& spec, const RenderedFrame& fr,
+                                        const LabelThresholds& thresholds);
 
 // Runs an item: renders it, writes its images and returns its record (the
 // caller writes the record last). `dir` is the dataset directory.

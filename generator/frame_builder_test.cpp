@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 
@@ -126,9 +128,19 @@ TEST(FrameBuilder, RotationDegRotatesEachMarker) {
   writeDebug("rotation_0", upright.output);
   writeDebug("rotation_45", turned.output);
   writeDebug("rotation_0_90", random.output);
-  // The rotation has its own random stream: the markers land on the same sites.
-  EXPECT_EQ(upright.parameters, turned.parameters);
-  EXPECT_EQ(upright.parameters, random.parameters);
+  // The rotation has its own random stream: every other draw is unchanged.
+  // Only the grid's pitch (grid_spacing x the extent at the range's widest
+  // rotation) and so the rendered window grow with the rotation.
+  auto drawn = [](nlohmann::json p) {
+    p.erase("window");
+    return p;
+  };
+  EXPECT_EQ(drawn(upright.parameters), drawn(turned.parameters));
+  EXPECT_EQ(drawn(upright.parameters), drawn(random.parameters));
+  const auto area = [](const RenderedFrame& f) {
+    return f.parameters["window"][2].get<double>() * f.parameters["window"][3].get<double>();
+  };
+  EXPECT_GT(area(turned), 1.5 * area(upright));  // sqrt(2)^2 = 2 in the limit
   ASSERT_GE(upright.labels.size(), 4u);
   ASSERT_EQ(upright.labels.size(), turned.labels.size());
   for (std::size_t i = 0; i < upright.labels.size(); ++i) {
@@ -462,6 +474,107 @@ TEST(FrameBuilder, MarkerUnderAStrongLampReflectionIsExcluded) {
   for (const MarkerLabel& m : lit.labels)
     if (m.exposure == ExposureClass::Excluded && !m.evidence.touchesBorder)
       EXPECT_GE(m.evidence.reflectionRatio, 1.0);
+}
+
+}  // namespace
+}  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// The positives' grid is tight (grid_spacing 2.5 extents): the light of the
+// other markers in a crop (projector and camera defocus, veiling glare,
+// blooming, interreflection) must stay invisible. Each frame is rendered
+// again with only one marker on the panel (FrameOptions::onlyMarker: same
+// sites, window and seeds), so the difference of the two crops is exactly
+// what the neighbours add. Full preset, the Table 2 marker and scale.
+// PROJMARK_GRID_LEAK_FRAMES=N measures more frames (docs/dataset-spec.md).
+TEST(FrameBuilder, GridNeighboursAddNoVisibleLightToACrop) {
+  const char* env = std::getenv("PROJMARK_GRID_LEAK_FRAMES");
+  const int frames = env ? std::max(1, std::atoi(env)) : 1;
+  const char* spacingEnv = std::getenv("PROJMARK_GRID_LEAK_SPACING");
+  std::string text = R"({"name": "leak", "marker": {"shape": "square", "size_px": 26}, "spp": 4,
+    "effects": "full",
+    "positives": {"count": 12, "part": "plate", "markers_per_frame": 12)";
+  if (spacingEnv) text += std::string(R"(, "grid_spacing": )") + spacingEnv;
+  text += "}}";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/leak.json");
+  const DatasetSpec spec = parseDatasetSpec(doc.root());
+  PartCache parts;
+  int crops = 0, visible = 0;
+  double sumMean = 0, worstMean = 0, worstMax = 0;
+  std::vector<double> all;
+  for (int f = 0; f < frames; ++f) {
+    WorkItem item{SetKind::Positives, f, f};
+    RenderedFrame full = renderItemFrame(spec, item, 5, parts, {});
+    const double fullScale = full.output.depth() == CV_16U ? 65535.0 : 255.0;
+    for (const PositiveCrop& pc : positiveCrops(spec, full, {})) {
+      FrameOptions only;
+      only.onlyMarker = full.labels[pc.label].region.id;
+      RenderedFrame alone = renderItemFrame(spec, item, 5, parts, only);
+      ASSERT_EQ(alone.output.size(), full.output.size());
+      cv::Mat a, b, d;
+      full.output(pc.crop).convertTo(a, CV_64F, 255.0 / fullScale);
+      alone.output(pc.crop).convertTo(b, CV_64F, 255.0 / fullScale);
+      d = cv::abs(a - b);
+      double maxD = 0;
+      cv::minMaxLoc(d, nullptr, &maxD);
+      const double meanD = cv::mean(d)[0];
+      ++crops;
+      sumMean += meanD;
+      worstMean = std::max(worstMean, meanD);
+      worstMax = std::max(worstMax, maxD);
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x) all.push_back(d.at<double>(y, x));
+      // Visible: the neighbours brighten the crop by more than 1 grey level
+      // on average.
+      if (meanD > 1.0) {
+        ++visible;
+        writeDebug("grid_leak_" + std::to_string(f) + "_full", full.output(pc.crop));
+        writeDebug("grid_leak_" + std::to_string(f) + "_alone", alone.output(pc.crop));
+      }
+    }
+  }
+  ASSERT_GE(crops, 6 * frames) << "too few positives to measure";
+  // Measured (16 frames, spp 8): grid_spacing 3 (the old grid) mean 0.09,
+  // 99th percentile 1; 2.5 mean 0.19, p99 1; 2 mean 0.40, p99 3.
+  std::sort(all.begin(), all.end());
+  const double p99 = all[static_cast<std::size_t>(0.99 * (all.size() - 1))];
+  std::printf(
+      "grid leak over %d crops of %d frames: mean |diff| %.3f grey levels (worst crop %.3f), "
+      "99th percentile pixel %.2f, max pixel %.1f, %d crops with mean > 1\n",
+      crops, frames, sumMean / crops, worstMean, p99, worstMax, visible);
+  // On frame 0 (seed 5) spacing 2.5 adds 0.44 grey levels (mostly a flat
+  // veiling-glare offset), 2 adds 0.98 with 7 crops above 1 and fails.
+  EXPECT_LT(sumMean / crops, 0.6);
+  EXPECT_LE(p99, 2.0);
+  EXPECT_EQ(visible, 0);
+}
+
+}  // namespace
+}  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// The glare term a full-resolution window takes from its frame: a linear
+// ramp in frame pixels must come out as the same ramp evaluated at each
+// sensor pixel's centre (bilinear is exact on a ramp away from the border).
+TEST(FrameBuilder, SensorWindowResamplesTheFrameAtItsPixelCentres) {
+  const double scale = 0.25;
+  cv::Mat frame(60, 80, CV_32FC1);
+  auto ramp = [](double u, double v) { return 3.0 + 0.5 * u - 0.25 * v; };
+  for (int y = 0; y < frame.rows; ++y)
+    for (int x = 0; x < frame.cols; ++x) frame.at<float>(y, x) = static_cast<float>(ramp(x, y));
+  const cv::Rect w(40, 64, 37, 21);  // sensor pixels
+  cv::Mat up = resampleToSensorWindow(frame, w, scale);
+  ASSERT_EQ(up.size(), w.size());
+  for (int y = 0; y < up.rows; ++y)
+    for (int x = 0; x < up.cols; ++x) {
+      const double u = (w.x + x + 0.5) * scale - 0.5, v = (w.y + y + 0.5) * scale - 0.5;
+      ASSERT_NEAR(up.at<float>(y, x), ramp(u, v), 2e-3) << x << ", " << y;
+    }
 }
 
 }  // namespace

@@ -41,9 +41,12 @@ int negativeTilesPerFrame(const DatasetSpec& spec) {
 int negativeFrameCount(const DatasetSpec& spec) {
   const NegativeSet& n = spec.negatives;
   if (n.count <= 0) return 0;
-  int tiles = negativeTilesPerFrame(spec);
-  int frames = (n.count + tiles - 1) / tiles;
-  frames += static_cast<int>(std::ceil(n.spareFrames * frames));
+  // Spare as a fraction of the tiles asked for, not of whole frames: with
+  // 96 tiles a frame, 1000 tiles and 10 % spare need 12 frames, where a
+  // fraction of the 11 frames rounded up to whole frames planned 14.
+  const int tiles = negativeTilesPerFrame(spec);
+  const double wanted = n.count * (1.0 + n.spareFrames);
+  const int frames = static_cast<int>(std::ceil(wanted / tiles - 1e-9));
   return std::max(frames, n.fullFrames);
 }
 

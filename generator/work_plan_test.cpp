@@ -37,6 +37,25 @@ TEST(WorkPlan, FixedOrderAndCounts) {
   for (std::size_t i = 0; i < plan.size(); ++i) EXPECT_EQ(plan[i].ordinal, static_cast<int>(i));
 }
 
+// Negative frames come from the tiles asked for plus the spare tiles:
+// square_full's 1000 tiles at 96 a frame and 10 % spare are 12 frames (the
+// whole-frame count may ask for more).
+TEST(WorkPlan, NegativeFramesCoverCountPlusSpareTiles) {
+  DatasetSpec d;
+  d.negatives.count = 1000;
+  ASSERT_EQ(negativeTilesPerFrame(d), 96);  // zeiss at 0.25: 1224 x 816
+  EXPECT_DOUBLE_EQ(d.negatives.spareFrames, 0.1);
+  EXPECT_EQ(negativeFrameCount(d), 12);  // ceil(1100 / 96)
+  d.negatives.spareFrames = 0;
+  EXPECT_EQ(negativeFrameCount(d), 11);  // ceil(1000 / 96)
+  d.negatives.count = 960;
+  EXPECT_EQ(negativeFrameCount(d), 10);  // exactly 10 frames, none spare
+  d.negatives.fullFrames = 13;
+  EXPECT_EQ(negativeFrameCount(d), 13);
+  d.negatives.count = 0;
+  EXPECT_EQ(negativeFrameCount(d), 0);
+}
+
 TEST(WorkPlan, ShardsPartitionThePlan) {
   auto plan = buildPlan(smallSpec());
   std::multiset<int> seen;

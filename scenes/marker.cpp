@@ -378,4 +378,9 @@ void drawMarker(const MarkerSpec& m, cv::Point2d centerPx, int id, cv::Mat& pane
   }
 }
 
+cv::Point2d markerPanelHalfExtents(const MarkerSpec& m) {
+  validateMarkerSpec(m);
+  return panelHalfExtents(m);
+}
+
 }  // namespace projmark

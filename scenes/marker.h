@@ -70,6 +70,11 @@ void validateMarkerSpec(const MarkerSpec& m);
 // that holds the whole marker at any rotation.
 double markerBoundingRadius(const MarkerSpec& m);
 
+// Half extents (projector pixels) of the marker at its rotation along the
+// panel's x and y axes: the marker covers centre +- these. For unrotated
+// squares and circles both are sizePx / 2; at most markerBoundingRadius.
+cv::Point2d markerPanelHalfExtents(const MarkerSpec& m);
+
 // Coverage of the marker in [0, 1] at marker-local point (x, y), in projector
 // pixels relative to the marker centre, before rotation (x right, y down).
 // Binary except for templates (bilinear grey value).

@@ -137,6 +137,41 @@ TEST(Marker, RotatedCrossFitsInsideItsBoundingRadius) {
     EXPECT_NEAR(cv::sum(panel)[0], area, 1e-3) << deg << " deg";
   }
 }
+// The window a positive frame renders is sized from these extents, so they
+// must hold every covered pixel, and be tight (no more than a pixel spare).
+TEST(Marker, PanelHalfExtentsHoldTheRasterizedMarkerTightly) {
+  for (MarkerShape shape : {MarkerShape::Square, MarkerShape::Circle, MarkerShape::Cross}) {
+    for (double deg : {0.0, 20.0, 45.0}) {
+      MarkerSpec m = spec(shape, 26);
+      m.rotationDeg = deg;
+      const cv::Point2d e = markerPanelHalfExtents(m);
+      EXPECT_LE(std::max(e.x, e.y), markerBoundingRadius(m) + 1e-9);
+      cv::Mat r = rasterizeMarker(m);
+      const double c = 0.5 * r.cols;  // continuous centre
+      double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+      for (int y = 0; y < r.rows; ++y)
+        for (int x = 0; x < r.cols; ++x)
+          if (r.at<float>(y, x) > 1e-6f) {
+            x0 = std::min<double>(x0, x), x1 = std::max<double>(x1, x + 1);
+            y0 = std::min<double>(y0, y), y1 = std::max<double>(y1, y + 1);
+          }
+      const std::string what = markerShapeName(shape) + " at " + std::to_string(deg) + " deg";
+      // Covered pixels lie within the pixels the continuous extent touches,
+      // and the extent reaches into the outermost covered pixel.
+      EXPECT_GE(x0, std::floor(c - e.x + 1e-6)) << what;
+      EXPECT_LE(x1, std::ceil(c + e.x - 1e-6)) << what;
+      EXPECT_GE(y0, std::floor(c - e.y + 1e-6)) << what;
+      EXPECT_LE(y1, std::ceil(c + e.y - 1e-6)) << what;
+      EXPECT_LT(c - e.x, x0 + 1) << what;
+      EXPECT_LT(c - e.y, y0 + 1) << what;
+    }
+  }
+  MarkerSpec square = spec(MarkerShape::Square, 26);
+  EXPECT_DOUBLE_EQ(markerPanelHalfExtents(square).x, 13);
+  square.rotationDeg = 45;
+  EXPECT_NEAR(markerPanelHalfExtents(square).x, 13 * std::sqrt(2.0), 1e-9);
+}
+
 TEST(Marker, CodedMarkerAreaMatchesItsCode) {
   MarkerSpec m = spec(MarkerShape::Coded, 60);
   m.codeId = 17;
