@@ -12,7 +12,9 @@
 // The ratios say how much of the machine's ray budget the generator turns
 // into data: over the whole run, and over the render stage alone.
 // Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
-//                       [--stride N] [--max-recorded M]
+//                       [--stride N] [--max-recorded M] [--rr]
+//   --rr renders with Russian roulette (a benchmark override through the ray
+//   recorder; the renderer's default is off) for before/after ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -77,6 +79,7 @@ int main(int argc, char** argv) {
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61;
   double scale = 1.0, maxRecorded = 3e7;
+  bool rr = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc)
@@ -87,6 +90,8 @@ int main(int argc, char** argv) {
       scale = std::atof(argv[++i]);
     else if (a == "--stride" && i + 1 < argc)
       stride = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--rr")
+      rr = true;
     else if (a == "--max-recorded" && i + 1 < argc)
       maxRecorded = std::atof(argv[++i]);
     else
@@ -111,6 +116,7 @@ int main(int argc, char** argv) {
   projmark::RayRecorder recorder;
   recorder.pixelStride = stride;
   recorder.maxRays = static_cast<std::size_t>(maxRecorded);
+  if (rr) recorder.russianRoulette = 1;
   projmark::installRayRecorder(&recorder);
   auto t0 = std::chrono::steady_clock::now();
   projmark::GenerateReport r = projmark::generateDataset(s, out, o);
@@ -148,5 +154,7 @@ int main(int argc, char** argv) {
   std::printf("ratio generator / raw Embree = %.1f%% (whole run), %.1f%% (render stage)\n",
               100 * t.embreeRays / secs / raw,
               t.render > 0 ? 100 * t.embreeRays / t.render / raw : 0.0);
+  std::printf("russian roulette %s\n", rr ? "on (--rr)" : "as the renders set it (default off)");
+  projmark::bench::printRayBudget(recorder.stats);
   return 0;
 }

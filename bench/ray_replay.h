@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <vector>
 
 #include <embree3/rtcore.h>
@@ -45,6 +46,29 @@ inline std::uint64_t replayRecordedRays(RTCScene scene, const std::vector<Record
     }
   }
   return hits;
+}
+
+// Where the rays went: per path depth, camera/bounce rays (and how many met
+// nothing or carried < 0.1 throughput), next-event rays to projectors and
+// lamps (and how many were blocked), per camera sample.
+inline void printRayBudget(const RenderStats& s) {
+  const double n = s.cameraSamples > 0 ? double(s.cameraSamples) : 1.0;
+  std::printf(
+      "ray budget       %.3f rays per camera sample (%.2f M samples): %.3f intersect + %.3f "
+      "shadow, of which AOV %.3f; Russian roulette stopped %.3f paths per sample\n",
+      double(s.intersectRays + s.shadowRays) / n, s.cameraSamples * 1e-6, s.intersectRays / n,
+      s.shadowRays / n, s.aovRays / n, s.rouletteStops / n);
+  std::printf(
+      "  depth  intersect (escaped, thr<0.1)  projector NEE (blocked)  lamp NEE (blocked)   "
+      "per camera sample\n");
+  for (int d = 0; d < kStatDepths; ++d) {
+    const DepthRays& r = s.byDepth[d];
+    if (r.intersect + r.projectorShadow + r.lampShadow == 0) continue;
+    std::printf("  %d%s     %.3f (%.3f, %.3f)           %.3f (%.3f)            %.3f (%.3f)\n", d,
+                d == kStatDepths - 1 ? "+" : " ", r.intersect / n, r.escaped / n,
+                r.lowThroughput / n, r.projectorShadow / n, r.projectorOccluded / n,
+                r.lampShadow / n, r.lampOccluded / n);
+  }
 }
 
 }  // namespace projmark::bench

@@ -1,7 +1,8 @@
 // bench_render: the integrator's ray throughput against raw Embree casting of
 // the same rays, in one run (issue 2's benchmark).
 //
-//   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8]
+//   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
+//                [--rr-efficiency]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -14,7 +15,13 @@
 //    triangles and the lamps' quads, no instance level. Single-ray calls
 //    with a default context are the fastest way Embree traces these
 //    incoherent rays one by one; the integrator traces them the same way.
+// 3. Prints the ray budget: rays per camera sample by depth and kind.
 // Goal: integrator >= 50% of raw.
+//
+// --rr-efficiency instead compares Russian roulette off and on: two renders
+// with different seeds each, variance per pixel from their difference
+// (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and the
+// relative difference of the two means (unbiasedness check).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +31,7 @@
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <opencv2/core.hpp>
 
 #include "bench/ray_replay.h"
 #include "core/cli.h"
@@ -42,17 +50,50 @@ double cpuSeconds() {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
+// Variance x time with and without Russian roulette (see the header).
+int rouletteEfficiency(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
+                       projmark::RenderSettings rs) {
+  double eff[2] = {0, 0};
+  for (int rr = 0; rr < 2; ++rr) {
+    rs.russianRoulette = rr == 1;
+    double seconds = 0, rays = 0;
+    cv::Mat img[2];
+    for (int k = 0; k < 2; ++k) {
+      rs.seed = 1000 + k;
+      projmark::RenderResult r = projmark::render(scene, geometry, rs);
+      seconds += r.stats.seconds;
+      rays += double(r.stats.intersectRays + r.stats.shadowRays);
+      img[k] = r.radiance;
+    }
+    cv::Mat diff = img[0] - img[1];
+    const double variance = cv::mean(diff.mul(diff))[0] / 2.0;  // per render of rs.spp
+    const double mean = 0.5 * (cv::mean(img[0])[0] + cv::mean(img[1])[0]);
+    eff[rr] = 1.0 / (variance * seconds / 2.0);
+    std::printf(
+        "roulette %-3s  mean radiance %.6g, pixel variance %.4g, %.3f s and %.2f M rays per "
+        "render, efficiency 1/(var x s) %.4g\n",
+        rr ? "on" : "off", mean, variance, seconds / 2.0, rays / 2.0 * 1e-6, eff[rr]);
+  }
+  std::printf("efficiency on / off = %.3f (> 1: roulette gives less variance per second)\n",
+              eff[1] / eff[0]);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("Integrator vs raw Embree ray throughput on one scene.");
   std::string scenePath = std::string(PROJMARK_SOURCE_DIR) + "/scenes/plate.json";
   int spp = 16, threads = 0, stride = 8, repeats = 3;
+  bool rr = false, rrEfficiency = false;
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
   app.add_option("--stride", stride, "record the rays of every N-th pixel")->capture_default_str();
   app.add_option("--repeats", repeats, "raw replays (best is reported)")->capture_default_str();
+  app.add_flag("--rr", rr, "render with Russian roulette (RenderSettings default: off)");
+  app.add_flag("--rr-efficiency", rrEfficiency,
+               "compare variance x time with Russian roulette off and on");
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
@@ -63,6 +104,8 @@ int main(int argc, char** argv) {
   projmark::RenderSettings rs;
   rs.spp = spp;
   rs.threads = threads;
+  rs.russianRoulette = rr;
+  if (rrEfficiency) return rouletteEfficiency(scene, geometry, rs);
   projmark::RayLog log;
   log.pixelStride = stride;
   rs.rayLog = &log;
@@ -83,6 +126,7 @@ int main(int argc, char** argv) {
   projmark::RenderResult r2 = projmark::render(scene, geometry, rs);
   double integratorCpu = cpuSeconds() - cpu0;
   double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
+  const projmark::RenderStats budget = r2.stats;
   double integratorRate = integratorRays / r2.stats.seconds;
 
   std::size_t recorded = 0, recordedShadow = 0;
@@ -151,6 +195,8 @@ int main(int argc, char** argv) {
   double cpuRatio = (integratorRays / integratorCpu) / (double(recorded) / bestCpu);
   std::printf("cpu time         integrator %.3f s, raw %.3f s: ratio %.1f%% (per CPU second)\n",
               integratorCpu, bestCpu, 100.0 * cpuRatio);
+  std::printf("russian roulette %s\n", rs.russianRoulette ? "on (--rr)" : "off");
+  projmark::bench::printRayBudget(budget);
   (void)r;
   return 0;
 }

@@ -88,6 +88,10 @@ class Integrator {
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
+    bounceCanSeeEmission_ = dome_.active();
+    for (const auto& l : lamps_) bounceCanSeeEmission_ = bounceCanSeeEmission_ || l.radiance() > 0;
+    for (const auto& p : projectors_)
+      bounceCanSeeEmission_ = bounceCanSeeEmission_ || p.apertureRadius() > 0;
     const CameraModel& c = scene.camera;
     fx_ = c.fxPx();
     fy_ = c.fyPx();
@@ -138,12 +142,15 @@ class Integrator {
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
     for (int depth = 0;; ++depth) {
+      DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
       SurfaceHit hit;
       Eigen::Vector3f of = o.cast<float>(), df = d.cast<float>();
-      float tnear = depth == 0 ? 0.0f : 0.0f;
-      bool found = geo_.intersect(of, df, tnear, kInfinity, hit);
+      bool found = geo_.intersect(of, df, 0.0f, kInfinity, hit);
       ++stats.intersectRays;
-      if (log) log->push_back(record(of, df, tnear, kInfinity, false));
+      ++ds.intersect;
+      ds.escaped += !found;
+      ds.lowThroughput += beta < 0.1;
+      if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
       double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
 
       // The projector lenses the ray meets before the surface.
@@ -219,8 +226,12 @@ class Integrator {
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
+        ++ds.projectorShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
-        if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
+        if (geo_.occluded(sof, sdf, 0.0f, tfar)) {
+          ++ds.projectorOccluded;
+          continue;
+        }
         double c = beta * e.intensity * wiL.z() * f * w / dist2;
         out.radiance += c;
         out.projector += c;
@@ -244,11 +255,19 @@ class Integrator {
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
+        ++ds.lampShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
-        if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
+        if (geo_.occluded(sof, sdf, 0.0f, tfar)) {
+          ++ds.lampOccluded;
+          continue;
+        }
         out.radiance += beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb);
       }
 
+      // The last vertex's BSDF ray only collects emission: none can reach
+      // it when the dome is black, no lamp emits and the projectors are
+      // pinholes (their apertures cannot be hit).
+      if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) break;
       // Continue the path by sampling the BSDF.
       double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
       BsdfSample bs;
@@ -257,6 +276,15 @@ class Integrator {
       Eigen::Vector3d wi = frame.toWorld(bs.wi);
       if (wi.dot(ng) <= 0) break;  // below the geometric surface
       beta *= bs.weight;
+      // Russian roulette from the second bounce on (RenderSettings): survive
+      // with probability q = min(1, beta), then carry beta / q.
+      if (depth >= 1 && settings_.russianRoulette && beta < 1.0) {
+        if (rng.uniform() >= beta) {
+          ++stats.rouletteStops;
+          break;
+        }
+        beta = 1.0;
+      }
       prevPdf = bs.pdf;
       o = xo;
       d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
@@ -277,6 +305,7 @@ class Integrator {
     r.projectorPx.at<cv::Vec2f>(py, px) = {nan, nan};
     const Eigen::Vector3f of = camT_.cast<float>(), df = d.cast<float>();
     ++stats.intersectRays;
+    ++stats.aovRays;
     if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
     if (!geo_.intersect(of, df, 0.0f, kInfinity, hit) || hit.lamp >= 0) return;
     r.depth.at<float>(py, px) = float(hit.t * dirCam.z());
@@ -300,6 +329,7 @@ class Integrator {
       const Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
       const float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
+      ++stats.aovRays;
       if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
       if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
       if (k == 0)
@@ -338,6 +368,7 @@ class Integrator {
   std::vector<ProjectorLight> projectors_;
   std::vector<AreaLampEmitter> lamps_;
   std::vector<Bsdf> bsdfs_;
+  bool bounceCanSeeEmission_ = true;
   double fx_, fy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
   Eigen::Vector3d camT_;
@@ -426,15 +457,24 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
   r.depth = cv::Mat(h, w, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
   r.normal = cv::Mat(h, w, CV_32FC3, cv::Scalar::all(0));
 
+  RayRecorder* installed = settings.rayLog ? nullptr : g_recorder.load();
+  RenderSettings overridden;
+  const RenderSettings* used = &settings;
+  if (installed && installed->russianRoulette >= 0) {
+    overridden = settings;
+    overridden.russianRoulette = installed->russianRoulette == 1;
+    used = &overridden;
+  }
   int threads = resolveThreads(settings.threads);
   tbb::task_arena arena(threads);
   auto traced = std::make_shared<const TraceScene>(geometry.sharedImpl(), scene.lamps);
-  Integrator integrator(scene, *traced, settings);  // may build a table in parallel
+  Integrator integrator(scene, *traced, *used);  // may build a table in parallel
   const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
   const int tiles = tilesX * tilesY;
 
   // The benchmark's own log, or one for an installed recorder.
-  RayRecorder* recorder = settings.rayLog ? nullptr : g_recorder.load();
+  RayRecorder* recorder = installed;
+  RayRecorder* counter = recorder;  // adds this render's stats even past the cap
   if (recorder) {
     std::lock_guard lock(recorder->mutex);
     if (recorder->rays >= recorder->maxRays) {
@@ -455,16 +495,14 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
   }
   TileJob job{&integrator, &r,     rayLog,       w,
               h,           tilesX, settings.spp, hashKey({settings.seed, settings.imageIndex})};
-  std::atomic<std::uint64_t> done{0}, intersectRays{0}, shadowRays{0};
+  std::atomic<std::uint64_t> done{0};
+  std::vector<RenderStats> tileStats(tiles);
   auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),
                       [&](const tbb::blocked_range<int>& range) {
                         for (int tile = range.begin(); tile != range.end(); ++tile) {
-                          RenderStats stats;
-                          renderTile(job, tile, stats);
-                          intersectRays += stats.intersectRays;
-                          shadowRays += stats.shadowRays;
+                          renderTile(job, tile, tileStats[tile]);
                           std::uint64_t n = ++done;
                           if (settings.progress)
                             settings.progress({"render", n, std::uint64_t(tiles), "tiles"});
@@ -472,14 +510,37 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
                       });
   });
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  r.stats.intersectRays = intersectRays;
-  r.stats.shadowRays = shadowRays;
+  for (const RenderStats& t : tileStats) r.stats.add(t);
+  r.stats.cameraSamples = std::uint64_t(w) * std::uint64_t(h) * std::uint64_t(settings.spp);
+  if (counter) {
+    std::lock_guard lock(counter->mutex);
+    counter->stats.add(r.stats);
+  }
   if (recorder) {
     std::lock_guard lock(recorder->mutex);
     for (const auto& t : recorderLog.perTile) recorder->rays += t.size();
     recorder->logs.push_back(std::move(recorderLog));
   }
   return r;
+}
+
+void RenderStats::add(const RenderStats& o) {
+  intersectRays += o.intersectRays;
+  shadowRays += o.shadowRays;
+  cameraSamples += o.cameraSamples;
+  aovRays += o.aovRays;
+  rouletteStops += o.rouletteStops;
+  for (int d = 0; d < kStatDepths; ++d) {
+    DepthRays& a = byDepth[d];
+    const DepthRays& b = o.byDepth[d];
+    a.intersect += b.intersect;
+    a.escaped += b.escaped;
+    a.lowThroughput += b.lowThroughput;
+    a.projectorShadow += b.projectorShadow;
+    a.projectorOccluded += b.projectorOccluded;
+    a.lampShadow += b.lampShadow;
+    a.lampOccluded += b.lampOccluded;
+  }
 }
 
 void installRayRecorder(RayRecorder* recorder) {

@@ -30,6 +30,30 @@ struct RayLog {
   std::shared_ptr<const TraceScene> scene;
 };
 
+// Where a render's rays went, per path vertex depth (0 = the camera ray and
+// the lights sampled at its hit); depths past the last slot are added to it.
+struct DepthRays {
+  std::uint64_t intersect = 0;          // camera (depth 0) or BSDF-sampled rays cast
+  std::uint64_t escaped = 0;            // of those, met nothing (the dome's radiance, maybe 0)
+  std::uint64_t lowThroughput = 0;      // of those, cast with path throughput < 0.1
+  std::uint64_t projectorShadow = 0;    // next-event rays to a projector aperture
+  std::uint64_t projectorOccluded = 0;  // of those, blocked (contributed nothing)
+  std::uint64_t lampShadow = 0;         // next-event rays to a lamp
+  std::uint64_t lampOccluded = 0;       // of those, blocked
+};
+inline constexpr int kStatDepths = 8;
+
+struct RenderStats {
+  std::uint64_t intersectRays = 0;  // camera, bounce and AOV chief rays (rtcIntersect1)
+  std::uint64_t shadowRays = 0;     // next-event and AOV visibility rays (rtcOccluded1)
+  double seconds = 0;               // wall time of the tracing (not the BVH build)
+  std::uint64_t cameraSamples = 0;  // camera paths (pixels x spp)
+  std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
+  std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
+  DepthRays byDepth[kStatDepths];
+  void add(const RenderStats& o);  // sums every count (not seconds)
+};
+
 // Benchmark hook for renders whose settings the caller does not control (the
 // generator's): while installed, every render() without settings.rayLog
 // records every pixelStride-th pixel's rays and appends its RayLog here.
@@ -40,16 +64,14 @@ struct RayRecorder {
   std::vector<RayLog> logs;
   std::size_t rays = 0;     // recorded so far
   std::size_t skipped = 0;  // renders not recorded (cap reached)
+  RenderStats stats;        // every render's ray counts, recorded or not
+  // Benchmark override of RenderSettings::russianRoulette for the renders
+  // it sees (before/after figures): -1 keeps the settings', 0 off, 1 on.
+  int russianRoulette = -1;
 };
 // nullptr uninstalls. Not thread-safe against concurrent renders: install
 // before and uninstall after them.
 void installRayRecorder(RayRecorder* recorder);
-
-struct RenderStats {
-  std::uint64_t intersectRays = 0;  // camera, bounce and AOV chief rays (rtcIntersect1)
-  std::uint64_t shadowRays = 0;     // next-event and AOV visibility rays (rtcOccluded1)
-  double seconds = 0;               // wall time of the tracing (not the BVH build)
-};
 
 struct RenderSettings {
   int spp = 16;                  // samples per pixel (camera paths)
@@ -62,6 +84,17 @@ struct RenderSettings {
   // false: lamps are reached by BSDF-sampled rays only (no next-event
   // estimation, no MIS), the unbiased reference the MIS test compares with.
   bool lampNextEvent = true;
+  // Russian roulette on the path throughput from the second bounce on: at a
+  // vertex of depth >= 1 the path goes on with probability min(1, beta)
+  // (beta: the product of the BSDF weights so far) and its throughput is
+  // divided by that probability, so the estimate stays unbiased. Off by
+  // default: on the project's open sheet-metal scenes few paths get past
+  // the first bounce (the generator's: 0.06 of 3.45 rays per camera sample
+  // are cast at depth >= 2), and on door_inside.json (4 spp, maxDepth 4) it
+  // cut 9% of the rays but raised the pixel variance by 9%: variance x time
+  // 0.93x as efficient (bench_render --rr-efficiency). It pays in closed,
+  // bright cavities (RussianRoulette test: 31% fewer rays).
+  bool russianRoulette = false;
 };
 
 struct RenderResult {

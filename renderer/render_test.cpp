@@ -253,6 +253,79 @@ Scene determinismScene() {
   return s;
 }
 
+// Russian roulette keeps the estimate unbiased where paths are long: the
+// inside of a Lambertian sphere (albedo rho) with a cap of area fraction f
+// cut away, under a uniform dome L. Every point inside a sphere sees any
+// region of it with the form factor (region area) / (sphere area), so the
+// dome reaches each wall point through the opening with irradiance pi L f
+// and the wall radiance is uniform: with light bounced at most N times
+// (maxDepth N), L_wall = rho L f sum_{k<N} (rho (1 - f))^k. The camera looks
+// through the opening at the wall.
+TEST(RussianRoulette, SphericalCavityMatchesTheClosedFormWithFewerRays) {
+  const double rho = 0.8, domeL = 1.5;
+  const int rings = 96, segments = 192, cutRings = 32;  // cap to 60 deg from the pole
+  TriangleMesh full = makeSphereMesh(0.5, rings, segments);
+  TriangleMesh cavity = full;
+  cavity.indices.clear();
+  double removed = 0, total = 0;
+  // Triangles are emitted ring by ring (renderer/mesh.cpp): ring i holds
+  // the triangles whose first vertex lies on latitude ring i.
+  for (std::size_t t = 0; t < full.triangleCount(); ++t) {
+    const std::uint32_t* v = &full.indices[3 * t];
+    const Eigen::Vector3f &a = full.positions[v[0]], &b = full.positions[v[1]],
+                          &c = full.positions[v[2]];
+    const double area = 0.5 * double((b - a).cross(c - a).norm());
+    total += area;
+    const int ring = int(std::min({v[0], v[1], v[2]}) / std::uint32_t(segments + 1));
+    if (ring < cutRings) {
+      removed += area;
+      continue;
+    }
+    cavity.indices.insert(cavity.indices.end(), {v[0], v[1], v[2]});
+  }
+  const double f = removed / total;  // the opening's share (~0.25)
+  ASSERT_NEAR(f, 0.25, 0.01);
+  Scene s;
+  s.dome.radiance = domeL;
+  // The sphere's pole (+y) turned to +z, toward the camera.
+  Transform pose(Eigen::AngleAxisd(0.5 * kPi, Eigen::Vector3d::UnitX()));
+  s.parts.push_back(meshPart(cavity, pose, LambertianMaterial{rho}));
+  // 18 deg across from 2 m: every pixel looks through the opening (radius
+  // 0.43 m at z = 0.25) at the far wall.
+  s.camera = pinholeCamera({0, 0, 2.0}, {0, 0, 0}, 64, 64, 18);
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 8;
+  double sum = 0, q = 1;
+  for (int k = 0; k < rs.maxDepth; ++k, q *= rho * (1 - f)) sum += q;
+  const double expected = rho * domeL * f * sum;
+  std::uint64_t rays[2] = {0, 0};
+  for (bool rr : {false, true}) {
+    rs.russianRoulette = rr;
+    RenderResult r = render(s, rs);
+    ASSERT_TRUE(std::isfinite(r.depth.at<float>(0, 0)));
+    ASSERT_TRUE(std::isfinite(r.depth.at<float>(63, 63)));
+    cv::Scalar mean, sd;
+    cv::meanStdDev(r.radiance, mean, sd);
+    const double stderrMean = sd[0] / std::sqrt(double(r.radiance.total()));
+    EXPECT_NEAR(mean[0], expected, 0.01 * expected)
+        << "roulette " << rr << ", standard error " << stderrMean;
+    EXPECT_LT(stderrMean, 0.004 * expected) << "roulette " << rr;
+    rays[rr] = r.stats.intersectRays + r.stats.shadowRays;
+    std::printf(
+        "cavity, roulette %d: mean %.5f (closed form %.5f, standard error %.5f), %llu rays\n",
+        int(rr), mean[0], expected, stderrMean, (unsigned long long)rays[rr]);
+    if (rr) {
+      EXPECT_GT(r.stats.rouletteStops, 0u);
+    } else {
+      EXPECT_EQ(r.stats.rouletteStops, 0u);
+    }
+    if (HasFailure()) writeFailure(rr ? "cavity_roulette" : "cavity", r.radiance);
+  }
+  // Long paths (rho (1 - f) = 0.6 per bounce) are where roulette saves rays.
+  EXPECT_LT(double(rays[1]), 0.8 * double(rays[0]));
+}
+
 bool sameBytes(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() &&
          std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
