@@ -2,7 +2,7 @@
 // the same rays, in one run (issue 2's benchmark).
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
-//                [--rr-efficiency]
+//                [--one-lamp] [--compare rr|lamps]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -18,10 +18,11 @@
 // 3. Prints the ray budget: rays per camera sample by depth and kind.
 // Goal: integrator >= 50% of raw.
 //
-// --rr-efficiency instead compares Russian roulette off and on: two renders
-// with different seeds each, variance per pixel from their difference
-// (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and the
-// relative difference of the two means (unbiasedness check).
+// --compare rr|lamps instead compares Russian roulette off and on, or NEE
+// to every lamp against one-sample lamp selection: two renders with
+// different seeds each, variance per pixel from their difference
+// (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and both
+// means (unbiasedness check).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -50,12 +51,18 @@ double cpuSeconds() {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
-// Variance x time with and without Russian roulette (see the header).
-int rouletteEfficiency(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
-                       projmark::RenderSettings rs) {
+// Variance x time of two variants (see the header).
+int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
+                      projmark::RenderSettings rs, bool roulette) {
   double eff[2] = {0, 0};
+  const char* names[2] = {roulette ? "roulette off" : "every lamp ",
+                          roulette ? "roulette on " : "one lamp   "};
   for (int rr = 0; rr < 2; ++rr) {
-    rs.russianRoulette = rr == 1;
+    if (roulette)
+      rs.russianRoulette = rr == 1;
+    else
+      rs.lampSampling =
+          rr == 1 ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
     double seconds = 0, rays = 0;
     cv::Mat img[2];
     for (int k = 0; k < 2; ++k) {
@@ -70,11 +77,11 @@ int rouletteEfficiency(const projmark::Scene& scene, const projmark::SceneGeomet
     const double mean = 0.5 * (cv::mean(img[0])[0] + cv::mean(img[1])[0]);
     eff[rr] = 1.0 / (variance * seconds / 2.0);
     std::printf(
-        "roulette %-3s  mean radiance %.6g, pixel variance %.4g, %.3f s and %.2f M rays per "
+        "%s  mean radiance %.6g, pixel variance %.4g, %.3f s and %.2f M rays per "
         "render, efficiency 1/(var x s) %.4g\n",
-        rr ? "on" : "off", mean, variance, seconds / 2.0, rays / 2.0 * 1e-6, eff[rr]);
+        names[rr], mean, variance, seconds / 2.0, rays / 2.0 * 1e-6, eff[rr]);
   }
-  std::printf("efficiency on / off = %.3f (> 1: roulette gives less variance per second)\n",
+  std::printf("efficiency %s / %s = %.3f (> 1: less variance per second)\n", names[1], names[0],
               eff[1] / eff[0]);
   return 0;
 }
@@ -85,15 +92,18 @@ int main(int argc, char** argv) {
   CLI::App app("Integrator vs raw Embree ray throughput on one scene.");
   std::string scenePath = std::string(PROJMARK_SOURCE_DIR) + "/scenes/plate.json";
   int spp = 16, threads = 0, stride = 8, repeats = 3;
-  bool rr = false, rrEfficiency = false;
+  bool rr = false, oneLamp = false;
+  std::string compare;
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
   app.add_option("--stride", stride, "record the rays of every N-th pixel")->capture_default_str();
   app.add_option("--repeats", repeats, "raw replays (best is reported)")->capture_default_str();
   app.add_flag("--rr", rr, "render with Russian roulette (RenderSettings default: off)");
-  app.add_flag("--rr-efficiency", rrEfficiency,
-               "compare variance x time with Russian roulette off and on");
+  app.add_flag("--one-lamp", oneLamp, "one-sample lamp selection instead of NEE to every lamp");
+  app.add_option("--compare", compare,
+                 "variance x time: rr (roulette off vs on) or lamps (every lamp vs one-sample)")
+      ->check(CLI::IsMember({"rr", "lamps"}));
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
@@ -105,7 +115,9 @@ int main(int argc, char** argv) {
   rs.spp = spp;
   rs.threads = threads;
   rs.russianRoulette = rr;
-  if (rrEfficiency) return rouletteEfficiency(scene, geometry, rs);
+  rs.lampSampling =
+      oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
+  if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare == "rr");
   projmark::RayLog log;
   log.pixelStride = stride;
   rs.rayLog = &log;
@@ -195,7 +207,8 @@ int main(int argc, char** argv) {
   double cpuRatio = (integratorRays / integratorCpu) / (double(recorded) / bestCpu);
   std::printf("cpu time         integrator %.3f s, raw %.3f s: ratio %.1f%% (per CPU second)\n",
               integratorCpu, bestCpu, 100.0 * cpuRatio);
-  std::printf("russian roulette %s\n", rs.russianRoulette ? "on (--rr)" : "off");
+  std::printf("russian roulette %s, lamps: %s\n", rs.russianRoulette ? "on (--rr)" : "off",
+              oneLamp ? "one-sample selection (--one-lamp)" : "NEE to every lamp");
   projmark::bench::printRayBudget(budget);
   (void)r;
   return 0;

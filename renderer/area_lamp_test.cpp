@@ -156,6 +156,49 @@ TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
               0.02 * meanOf(lit.radiance, side));
 }
 
+// One-sample lamp selection (one NEE ray per vertex to a lamp picked by
+// radiance x area / distance^2) is unbiased: three lamps of different
+// strength over a glossy painted floor, one reflected into the camera, one
+// facing away (never picked), with a bounce (MIS of BSDF hits on lamps
+// against the selection pdf): the image means agree with NEE to every lamp
+// within 4 standard errors and 2%, with 0.6x the lamp shadow rays at most
+// (NEE to every lamp casts ~2 per vertex here: the third lamp faces away).
+TEST(AreaLampGeometry, OneLampSelectionMatchesNeeToEveryLamp) {
+  Scene s;
+  s.dome.radiance = 0.05;
+  s.parts.push_back(meshPart(makeRectangleMesh(2, 2), Transform::Identity(),
+                             DiffuseSpecularMaterial{0.5, 0.5, 0.15, 0.9}));
+  Transform wall = lookAtTransform({0, 0.6, 0.3}, {0, -1, 0.3}, Eigen::Vector3d::UnitZ());
+  s.parts.push_back(meshPart(makeRectangleMesh(2, 0.6), wall, LambertianMaterial{0.6}));
+  s.lamps.push_back(lamp({0, 0.3, 0.5}, {0, 0, 0}, 0.1, 0.1, 10.0));         // reflected
+  s.lamps.push_back(lamp({0.6, -0.2, 0.8}, {0.6, -0.2, 0}, 0.3, 0.3, 2.0));  // broad
+  s.lamps.push_back(lamp({-0.5, 0, 0.6}, {-0.5, 0, 2}, 0.2, 0.2, 50.0));     // faces away
+  s.camera = pinholeCamera({0, -0.3, 0.5}, {0, 0.05, 0}, 48, 48, 40);
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 2;
+  cv::Mat img[2][2];
+  std::uint64_t lampRays[2] = {0, 0};
+  for (int mode = 0; mode < 2; ++mode) {
+    rs.lampSampling = mode == 0 ? LampSampling::Every : LampSampling::OneByIntensity;
+    for (int k = 0; k < 2; ++k) {
+      rs.seed = 20 + k;
+      RenderResult r = render(s, rs);
+      img[mode][k] = r.radiance;
+      for (const DepthRays& d : r.stats.byDepth) lampRays[mode] += d.lampShadow;
+    }
+  }
+  const double mEvery = 0.5 * (cv::mean(img[0][0])[0] + cv::mean(img[0][1])[0]);
+  const double mOne = 0.5 * (cv::mean(img[1][0])[0] + cv::mean(img[1][1])[0]);
+  const double se = std::sqrt(0.5 * varianceOfMean(img[0][0], img[0][1]) +
+                              0.5 * varianceOfMean(img[1][0], img[1][1]));
+  ASSERT_GT(mEvery, 0.05);
+  EXPECT_LT(std::abs(mOne - mEvery), 4 * se) << "one " << mOne << " every " << mEvery;
+  EXPECT_LT(std::abs(mOne - mEvery), 0.02 * mEvery) << "se " << se;
+  EXPECT_LT(double(lampRays[1]), 0.6 * double(lampRays[0]));  // two lamps light each point
+  EXPECT_GT(lampRays[1], 0u);
+}
+
 // The traced scene is flat (parts and lamps in one BVH, part i = geometry i,
 // lamp k = triangles 2k, 2k + 1) and keeps the parts alive on its own.
 TEST(AreaLampGeometry, TraceSceneIsFlatAndOutlivesItsSceneGeometry) {

@@ -76,6 +76,27 @@ class PathRng {
   std::uint64_t state_;
 };
 
+// Lamps one-sample NEE chooses among (more: every lamp gets a ray).
+constexpr int kMaxSelectedLamps = 16;
+
+// How likely one-sample NEE picks a lamp from surface point x (normal ng):
+// its radiance x area over the squared distance to its centre (clamped at
+// the area, so a point next to a lamp does not take all), 0 only where the
+// lamp cannot light x at all: x behind its emitting plane, or every corner
+// below x's tangent plane. Positive wherever the lamp can contribute, so
+// the selection stays unbiased.
+double lampSelectionWeight(const AreaLampEmitter& lamp, const Eigen::Vector3d& x,
+                           const Eigen::Vector3d& ng) {
+  if (!(lamp.radiance() > 0)) return 0;
+  const Eigen::Vector3d c = lamp.point(0.5, 0.5);
+  if ((x - c).dot(lamp.normal()) <= 0) return 0;
+  bool above = false;
+  for (double s : {0.0, 1.0})
+    for (double t : {0.0, 1.0}) above = above || (lamp.point(s, t) - x).dot(ng) > 0;
+  if (!above) return 0;
+  return lamp.radiance() * lamp.area() / std::max((c - x).squaredNorm(), lamp.area());
+}
+
 struct PixelResult {
   double radiance = 0, projector = 0;
 };
@@ -88,6 +109,8 @@ class Integrator {
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
+    oneLampSample_ = settings.lampSampling == LampSampling::OneByIntensity && lamps_.size() > 1 &&
+                     lamps_.size() <= std::size_t(kMaxSelectedLamps);
     bounceCanSeeEmission_ = dome_.active();
     for (const auto& l : lamps_) bounceCanSeeEmission_ = bounceCanSeeEmission_ || l.radiance() > 0;
     for (const auto& p : projectors_)
@@ -141,6 +164,9 @@ class Integrator {
     PixelResult out;
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
+    // One-sample lamp selection: each lamp's selection probability at the
+    // current (after NEE: the previous) vertex.
+    double selectP[kMaxSelectedLamps] = {};
     for (int depth = 0;; ++depth) {
       DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
       SurfaceHit hit;
@@ -180,8 +206,12 @@ class Integrator {
         const double cosL = -d.dot(lamp.normal());
         if (cosL > 0 && lamp.radiance() > 0) {
           double w = 1.0;
-          if (depth > 0 && settings_.lampNextEvent)
-            w = powerHeuristic(prevPdf, tHit * tHit / (lamp.area() * cosL));
+          // selectP: the previous vertex's chance of picking this lamp for
+          // NEE (1 when every lamp gets a ray, 0 when it could not be picked
+          // there: then BSDF sampling is the only way and w = 1).
+          const double sel = oneLampSample_ ? selectP[hit.lamp] : 1.0;
+          if (depth > 0 && settings_.lampNextEvent && sel > 0)
+            w = powerHeuristic(prevPdf, sel * tHit * tHit / (lamp.area() * cosL));
           out.radiance += beta * lamp.radiance() * w;
         }
         break;
@@ -236,22 +266,23 @@ class Integrator {
         out.radiance += c;
         out.projector += c;
       }
-      // Next-event estimation: lamps.
-      for (const auto& lamp : lamps_) {
-        if (!(lamp.radiance() > 0) || !settings_.lampNextEvent) continue;
+      // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
+      // selection) one lamp picked with probability selectP[k] gets one and
+      // its estimate is divided by selectP[k].
+      auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
         double u1 = rng.uniform(), u2 = rng.uniform();
         Eigen::Vector3d q = lamp.point(u1, u2);
         Eigen::Vector3d wi = q - xo;
         double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
         wi *= 1.0 / dist;
         double cosL = -wi.dot(lamp.normal());
-        if (cosL <= 0 || wi.dot(ng) <= 0) continue;
+        if (cosL <= 0 || wi.dot(ng) <= 0) return;
         Eigen::Vector3d wiL = frame.toLocal(wi);
-        if (wiL.z() <= 0) continue;
+        if (wiL.z() <= 0) return;
         double pb;
         double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
-        if (f <= 0) continue;
-        double pl = dist2 / (lamp.area() * cosL);
+        if (f <= 0) return;
+        double pl = selectP * dist2 / (lamp.area() * cosL);
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
@@ -259,9 +290,30 @@ class Integrator {
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
         if (geo_.occluded(sof, sdf, 0.0f, tfar)) {
           ++ds.lampOccluded;
-          continue;
+          return;
         }
         out.radiance += beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb);
+      };
+      if (settings_.lampNextEvent && !lamps_.empty()) {
+        if (oneLampSample_) {
+          double sum = 0;
+          for (std::size_t k = 0; k < lamps_.size(); ++k) {
+            selectP[k] = lampSelectionWeight(lamps_[k], xo, ng);
+            sum += selectP[k];
+          }
+          for (std::size_t k = 0; k < lamps_.size(); ++k)
+            selectP[k] = sum > 0 ? selectP[k] / sum : 0;
+          if (sum > 0) {
+            const double u = rng.uniform();
+            std::size_t k = 0;
+            for (double c = selectP[0]; k + 1 < lamps_.size() && (u >= c || selectP[k] <= 0);)
+              c += selectP[++k];
+            if (selectP[k] > 0) lampNee(lamps_[k], selectP[k]);
+          }
+        } else {
+          for (const auto& lamp : lamps_)
+            if (lamp.radiance() > 0) lampNee(lamp, 1.0);
+        }
       }
 
       // The last vertex's BSDF ray only collects emission: none can reach
@@ -369,6 +421,7 @@ class Integrator {
   std::vector<AreaLampEmitter> lamps_;
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
+  bool oneLampSample_ = false;
   double fx_, fy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
   Eigen::Vector3d camT_;

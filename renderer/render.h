@@ -73,6 +73,18 @@ struct RayRecorder {
 // before and uninstall after them.
 void installRayRecorder(RayRecorder* recorder);
 
+// How next-event estimation reaches the area lamps at a path vertex. Every is
+// the default: on a door with three similar lamps (bench_render --compare
+// lamps, 2 spp) one-sample selection cast 29% fewer rays but had 3.3x the
+// pixel variance, 0.38x the efficiency; it can pay with many lamps of which
+// few matter at a point.
+enum class LampSampling {
+  Every,           // one shadow ray to every emitting lamp
+  OneByIntensity,  // one lamp, picked with probability proportional to its
+                   // radiance x area / distance^2 (renderer/render.cpp);
+                   // unbiased, 1 ray instead of one per lamp
+};
+
 struct RenderSettings {
   int spp = 16;                  // samples per pixel (camera paths)
   std::uint64_t seed = 0;        // with imageIndex keys every random stream
@@ -95,6 +107,7 @@ struct RenderSettings {
   // 0.93x as efficient (bench_render --rr-efficiency). It pays in closed,
   // bright cavities (RussianRoulette test: 31% fewer rays).
   bool russianRoulette = false;
+  LampSampling lampSampling = LampSampling::Every;
 };
 
 struct RenderResult {
