@@ -252,6 +252,17 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     x.lampDistanceMm =
         parseDistribution(*v, "lamp_distance_mm", x.lampDistanceMm, {.min = 100, .max = 20000});
     x.lampViewSpread = v->number("lamp_view_spread", x.lampViewSpread, {.min = 0, .max = 100});
+    x.spotLamps = parseDistribution(*v, "spot_lamps", x.spotLamps, {.min = 0, .max = 16});
+    x.spotLampSizeMm =
+        parseDistribution(*v, "spot_lamp_size_mm", x.spotLampSizeMm, {.min = 1, .max = 2000});
+    x.spotLampAspect =
+        parseDistribution(*v, "spot_lamp_aspect", x.spotLampAspect, {.min = 1, .max = 100});
+    x.spotLampDistanceMm = parseDistribution(*v, "spot_lamp_distance_mm", x.spotLampDistanceMm,
+                                             {.min = 50, .max = 20000});
+    x.spotLampRadiance =
+        parseDistribution(*v, "spot_lamp_radiance", x.spotLampRadiance, kNonNegative);
+    x.spotLampViewSpread =
+        v->number("spot_lamp_view_spread", x.spotLampViewSpread, {.min = 0, .max = 100});
     if (v->has("roughness"))
       x.roughness =
           parseDistribution(*v, "roughness", Distribution::fixed(0.3), {.min = 0.001, .max = 1});

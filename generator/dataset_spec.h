@@ -81,6 +81,14 @@ Distribution parseDistribution(const JsonReader& parent, const std::string& key,
 // | lamp_distance_mm      | dist   | mm      | range 800-2000  | lamp distance from its mirror point       |
 // | lamp_view_spread      | number | -       | 1.6             | mirror points drawn in this many fields   |
 // |                       |        |         |                 | of view around the target                 |
+// | spot_lamps            | dist   | -       | 0               | small ceiling lamps (downlights, strip    |
+// |                       |        |         |                 | lights) per negative/validation/test frame|
+// | spot_lamp_size_mm     | dist   | mm      | range 10-80     | spot lamp short side                      |
+// | spot_lamp_aspect      | dist   | -       | values 1, 1, 5  | long side / short side (1: square         |
+// |                       |        |         |                 | downlight, 5: strip light)                |
+// | spot_lamp_distance_mm | dist   | mm      | range 300-1500  | distance from its mirror point            |
+// | spot_lamp_radiance    | dist   | x L_sat | range 20-200    | radiance (x lamp_power_scale)             |
+// | spot_lamp_view_spread | number | -       | 1               | as lamp_view_spread, for spot lamps       |
 // | ambient_radiance      | dist   | x L_sat | range 0.03-0.3  | dome (room light) radiance                |
 // | roughness             | dist   | -       | effect range    | GGX alpha of the part                     |
 // | f0                    | dist   | -       | range 0.5-0.7   | metal reflectance at normal incidence     |
@@ -96,6 +104,12 @@ struct Variation {
   Distribution lampWidthMm = Distribution::uniform(50, 250);
   Distribution lampDistanceMm = Distribution::uniform(800, 2000);
   double lampViewSpread = 1.6;
+  Distribution spotLamps = Distribution::fixed(0);
+  Distribution spotLampSizeMm = Distribution::uniform(10, 80);
+  Distribution spotLampAspect = Distribution::choice({1, 1, 5});
+  Distribution spotLampDistanceMm = Distribution::uniform(300, 1500);
+  Distribution spotLampRadiance = Distribution::uniform(20, 200);
+  double spotLampViewSpread = 1.0;
   std::optional<Distribution> roughness;  // default: effects.ranges.roughness
   Distribution f0 = Distribution::uniform(0.5, 0.7);
 };

@@ -34,6 +34,7 @@ constexpr std::uint64_t kTagProbe = 0x50524F42ull;    // "PROB"
 constexpr std::uint64_t kTagRotation = 0x524F54ull;   // "ROT"
 constexpr std::uint64_t kTagLit = 0x4C4954ull;        // "LIT"
 constexpr std::uint64_t kTagGrid = 0x47524944ull;     // "GRID"
+constexpr std::uint64_t kTagSpot = 0x53504F54ull;     // "SPOT"
 
 double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -224,7 +225,7 @@ struct BaseFrame {
 
 BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
                          const std::string& partName, const std::string& sensorName,
-                         double resolutionScale, Rng& poseRng) {
+                         double resolutionScale, Rng& poseRng, Rng* spotRng) {
   BaseFrame b;
   const Variation& v = spec.variation;
   // Sensor and camera: the preset's optics at resolution_scale of its pixels,
@@ -300,31 +301,56 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   const int lamps = static_cast<int>(std::lround(v.lamps.sample(poseRng)));
   const double fovW = distance * cam.sensorWidthMm / cam.focalLengthMm;
   const double fovH = distance * cam.sensorHeightMm / cam.focalLengthMm;
-  nlohmann::json lampJson = nlohmann::json::array();
-  for (int i = 0; i < lamps; ++i) {
-    const double u = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovW;
-    const double w = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovH;
+  // A lamp on the mirror ray of a point (u, w) of the target's tangent
+  // plane (camera x, y), `lampDistance` from it, facing it, its long side
+  // (`length`) at angle phi in the ceiling plane.
+  auto hangLamp = [&](double u, double w, double lampDistance, double phi, double length,
+                      double width, double radiance, nlohmann::json& list) {
     const Eigen::Vector3d mirror = t.point + u * camR.col(0) + w * camR.col(1);
     const Eigen::Vector3d view = (mirror - camPos).normalized();
     const Eigen::Vector3d reflected = view - 2 * view.dot(t.normal) * t.normal;
-    const double lampDistance = v.lampDistanceMm.sample(poseRng) * 1e-3;
     const Eigen::Vector3d pos = mirror + lampDistance * reflected;
     AreaLamp l;
     l.worldFromLamp = Transform::Identity();
-    // The tube's long side along a random direction in the ceiling plane.
-    const double phi = poseRng.uniform(0, kPi);
     const Eigen::Vector3d along = std::cos(phi) * major + std::sin(phi) * minor;
     l.worldFromLamp.linear() = frameFromForward(mirror - pos, along);
     l.worldFromLamp.translation() = pos;
-    l.widthM = v.lampLengthMm.sample(poseRng) * 1e-3;
-    l.heightM = v.lampWidthMm.sample(poseRng) * 1e-3;
-    const double radiance = v.lampRadiance.sample(poseRng);
+    l.widthM = length;
+    l.heightM = width;
     l.radiance = radiance * lSat;
     s.lamps.push_back(l);
-    lampJson.push_back({{"mirror_offset_mm", {round4(u * 1e3), round4(w * 1e3)}},
-                        {"distance_mm", round4(lampDistance * 1e3)},
-                        {"size_mm", {round4(l.widthM * 1e3), round4(l.heightM * 1e3)}},
-                        {"radiance_lsat", round4(radiance)}});
+    list.push_back({{"mirror_offset_mm", {round4(u * 1e3), round4(w * 1e3)}},
+                    {"distance_mm", round4(lampDistance * 1e3)},
+                    {"size_mm", {round4(l.widthM * 1e3), round4(l.heightM * 1e3)}},
+                    {"radiance_lsat", round4(radiance)}});
+  };
+  nlohmann::json lampJson = nlohmann::json::array();
+  for (int i = 0; i < lamps; ++i) {
+    // Draw order kept from the first version (same bytes for old specs).
+    const double u = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovW;
+    const double w = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovH;
+    const double lampDistance = v.lampDistanceMm.sample(poseRng) * 1e-3;
+    const double phi = poseRng.uniform(0, kPi);
+    const double length = v.lampLengthMm.sample(poseRng) * 1e-3;
+    const double width = v.lampWidthMm.sample(poseRng) * 1e-3;
+    hangLamp(u, w, lampDistance, phi, length, width, v.lampRadiance.sample(poseRng), lampJson);
+  }
+  // Spot lamps (downlights, strip lights): small and bright, hung at the
+  // specular angle of points inside the view, so their highlights are
+  // compact, sharp, marker-sized bright squares and bars on a smooth part:
+  // what fools a Haar cascade in a real workshop. Their own stream, so
+  // spot_lamps 0 draws nothing and changes no byte.
+  nlohmann::json spotJson = nlohmann::json::array();
+  const int spots = spotRng ? static_cast<int>(std::lround(v.spotLamps.sample(*spotRng))) : 0;
+  for (int i = 0; i < spots; ++i) {
+    Rng& r = *spotRng;
+    const double u = (r.uniform() - 0.5) * v.spotLampViewSpread * fovW;
+    const double w = (r.uniform() - 0.5) * v.spotLampViewSpread * fovH;
+    const double lampDistance = v.spotLampDistanceMm.sample(r) * 1e-3;
+    const double phi = r.uniform(0, kPi);
+    const double width = v.spotLampSizeMm.sample(r) * 1e-3;
+    const double length = width * v.spotLampAspect.sample(r);
+    hangLamp(u, w, lampDistance, phi, length, width, v.spotLampRadiance.sample(r), spotJson);
   }
   const double ambient = s.dome.radiance / lSat;
   b.sensor = sp;
@@ -336,6 +362,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
                   {"lamp", lampJson},
                   {"ambient_lsat", round4(ambient)},
                   {"target", {round4(t.point.x()), round4(t.point.y()), round4(t.point.z())}}};
+  if (spots > 0) b.parameters["spot_lamp"] = spotJson;
   return b;
 }
 
@@ -424,7 +451,12 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   Rng poseRng(poseKey);
   const LoadedPart& part = parts.get(partName, partPath);
   const SceneGeometry& geo = *part.geometry;
-  BaseFrame base = buildBaseFrame(spec, part, partName, sensorName, scale, poseRng);
+  // Spot lamps stand in for a real workshop's lights: in the sets that
+  // stand in for photographs (negatives, validation, test), not in the
+  // positives (the paper's synthetic training crops).
+  Rng spotRng(hashKey({poseKey, kTagSpot}));
+  BaseFrame base = buildBaseFrame(spec, part, partName, sensorName, scale, poseRng,
+                                  item.set == SetKind::Positives ? nullptr : &spotRng);
 
   // One draw of the effect parameters, then the set's own factors.
   EffectValues values = sampleEffectValues(fx, rng);

@@ -537,7 +537,7 @@ TEST(FrameBuilder, GridNeighboursAddNoVisibleLightToACrop) {
     }
   }
   ASSERT_GE(crops, 6 * frames) << "too few positives to measure";
-  // Measured (16 frames, spp 8): grid_spacing 3 (the old grid) mean 0.09,
+  // Measured (16 frames, spp 4): grid_spacing 3 (the old grid) mean 0.09,
   // 99th percentile 1; 2.5 mean 0.19, p99 1; 2 mean 0.40, p99 3.
   std::sort(all.begin(), all.end());
   const double p99 = all[static_cast<std::size_t>(0.99 * (all.size() - 1))];
@@ -575,6 +575,129 @@ TEST(FrameBuilder, SensorWindowResamplesTheFrameAtItsPixelCentres) {
       const double u = (w.x + x + 0.5) * scale - 0.5, v = (w.y + y + 0.5) * scale - 0.5;
       ASSERT_NEAR(up.at<float>(y, x), ramp(u, v), 2e-3) << x << ", " << y;
     }
+}
+
+}  // namespace
+}  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// A negative frame of the plate, straight on, no tube lamp, one spot lamp
+// hung at the target's specular angle, on a near-mirror specular layer.
+DatasetSpec spotSpec(const std::string& spot) {
+  std::string text = R"({"name": "spot", "marker": "square", "spp": 4,
+    "effects": {"preset": "full", "ranges": {"specular_weight": [0.8, 0.8], "roughness": [0.002, 0.002],
+                "lamp_power_scale": [1, 1], "ambient_gradient": [0, 0], "stray_light_fraction": [0, 0],
+                "camera_focus_error_mm": [0, 0]}},
+    "variation": {"lamps": 0, "ambient_radiance": 0.01, "roll_deg": 0, "f0": 0.6,
+                  "distance_mm": 570)" +
+                     spot + R"(},
+    "negatives": {"count": 4, "parts": ["plate"], "resolution_scale": 0.25, "tilt_deg": 0,
+                  "exposure_ms": 250}})";
+  JsonDocument doc =
+      JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/spot.json");
+  return parseDatasetSpec(doc.root());
+}
+
+struct Blob {
+  double cx = 0, cy = 0, major = 0, minor = 0;  // centroid, std devs along the principal axes
+  int pixels = 0;
+};
+
+// Pixels at >= half the peak radiance: centroid and principal spreads.
+Blob brightBlob(const cv::Mat& r) {
+  double hi = 0;
+  cv::minMaxLoc(r, nullptr, &hi);
+  std::vector<cv::Point2d> pts;
+  for (int y = 0; y < r.rows; ++y)
+    for (int x = 0; x < r.cols; ++x)
+      if (r.at<float>(y, x) >= 0.5 * hi) pts.emplace_back(x + 0.5, y + 0.5);
+  Blob b;
+  b.pixels = static_cast<int>(pts.size());
+  if (pts.empty()) return b;
+  for (const auto& p : pts) b.cx += p.x / pts.size(), b.cy += p.y / pts.size();
+  double sxx = 0, syy = 0, sxy = 0;
+  for (const auto& p : pts) {
+    sxx += (p.x - b.cx) * (p.x - b.cx) / pts.size();
+    syy += (p.y - b.cy) * (p.y - b.cy) / pts.size();
+    sxy += (p.x - b.cx) * (p.y - b.cy) / pts.size();
+  }
+  const double m = 0.5 * (sxx + syy), d = std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+  b.major = std::sqrt(m + d);
+  b.minor = std::sqrt(std::max(0.0, m - d));
+  return b;
+}
+
+// A downlight's reflection is a compact bright blob at the mirror point:
+// its mirror image (side s seen at the camera's distance d plus the lamp's
+// D from the mirror point: s / (d + D) radians) spread by the lens's defocus
+// (the image lies d + D away, the focus on the part at d), so a round disc;
+// a strip light (aspect 5) gives a bar. These are the compact bright shapes
+// of real workshop photographs.
+TEST(FrameBuilder, SpotLampReflectsAsAMarkerSizedSquareOrBar) {
+  PartCache parts;
+  WorkItem item{SetKind::Negatives, 0, 0};
+  const std::string common = R"(, "spot_lamps": 1, "spot_lamp_view_spread": 0,
+      "spot_lamp_distance_mm": 600, "spot_lamp_radiance": 100, "spot_lamp_size_mm": 20)";
+  RenderedFrame square =
+      renderItemFrame(spotSpec(common + R"(, "spot_lamp_aspect": 1)"), item, 19, parts, {});
+  RenderedFrame strip =
+      renderItemFrame(spotSpec(common + R"(, "spot_lamp_aspect": 5)"), item, 19, parts, {});
+  writeDebug("spot_square", square.output);
+  writeDebug("spot_strip", strip.output);
+  ASSERT_EQ(square.parameters["spot_lamp"].size(), 1u);
+  EXPECT_EQ(square.parameters["lamps"].get<int>(), 0);
+
+  // The lamp's mirror image is s / (d + D) radians wide and lies d + D
+  // away, out of the focus plane (the part, d): the lens spreads it over a
+  // disc of f^2 / N (d + D - d) / ((d + D) (d - f)) on the sensor.
+  const SensorParams sp = sensorPreset("zeiss");
+  const int cols = square.aov.radiance.cols, rows = square.aov.radiance.rows;
+  const double pitchMm = sp.sensorWidthMm() / cols;
+  const double f = sp.focalLengthMm, d = 570, dd = 600;
+  const double sidePx = 20.0 / (d + dd) * f / pitchMm;
+  const double discPx = f * f / sp.fNumber * dd / ((d + dd) * (d - f)) / pitchMm;
+  // Around the mirror point only (the projector's lens, black panel and
+  // all, has its own reflection elsewhere on the mirror-like plate).
+  const cv::Rect around(cols / 2 - 60, rows / 2 - 60, 120, 120);
+  const Blob b = brightBlob(square.aov.radiance(around));
+  ASSERT_GT(b.pixels, 0);
+  EXPECT_NEAR(b.cx, 60, 2.0);
+  EXPECT_NEAR(b.cy, 60, 2.0);
+  // Half-maximum area of the square seen through the disc: between the two.
+  const double diameter = std::sqrt(4 * b.pixels / 3.14159265358979323846);
+  std::printf("spot: half-max diameter %.1f px; lamp image %.1f px, defocus disc %.1f px\n",
+              diameter, sidePx, discPx);
+  // (The half-maximum level sits on a noisy peak, and the GGX lobe rounds
+  // the square's corners: measured 15-17 px for a 19.8-px image.)
+  EXPECT_GT(diameter, 0.65 * std::max(sidePx, discPx));
+  EXPECT_LT(diameter, 1.2 * (sidePx + discPx));
+  EXPECT_LT(b.major / b.minor, 1.3);  // compact: as wide as high
+  const Blob s = brightBlob(strip.aov.radiance(around));
+  EXPECT_GT(s.major / s.minor, 1.5) << s.major << " / " << s.minor;  // a bar
+  // Bright: 0.8 x 0.6 x 100 L_sat through the blur still reaches the top.
+  double hi = 0;
+  cv::minMaxLoc(square.output(around), nullptr, &hi);
+  EXPECT_GE(hi, 0.9 * (square.output.depth() == CV_16U ? 65535.0 : 255.0));
+}
+
+// spot_lamps 0 (the default) draws nothing from the spot stream and changes
+// no byte; positives never get spot lamps.
+TEST(FrameBuilder, NoSpotLampsChangesNoByteAndPositivesHaveNone) {
+  PartCache parts;
+  WorkItem item{SetKind::Negatives, 0, 0};
+  RenderedFrame none = renderItemFrame(spotSpec(""), item, 23, parts, {});
+  RenderedFrame zero = renderItemFrame(spotSpec(R"(, "spot_lamps": 0)"), item, 23, parts, {});
+  EXPECT_EQ(none.parameters, zero.parameters);
+  EXPECT_FALSE(none.parameters.contains("spot_lamp"));
+  EXPECT_EQ(cv::norm(none.output, zero.output, cv::NORM_INF), 0.0);
+  DatasetSpec pos = spotSpec(R"(, "spot_lamps": 2)");
+  pos.positives.count = 6;
+  pos.positives.partPath = pos.negatives.partPaths.at(0);
+  pos.positives.resolutionScale = 0.2;
+  RenderedFrame p = renderItemFrame(pos, WorkItem{SetKind::Positives, 0, 0}, 23, parts, {});
+  EXPECT_FALSE(p.parameters.contains("spot_lamp"));
 }
 
 }  // namespace
