@@ -40,6 +40,7 @@ namespace projmark {
 namespace {
 
 constexpr int kTileSize = 16;
+constexpr int kCameraBatch = 16;  // camera rays intersected as one stream
 
 using Bsdf = std::variant<LambertianBsdf, ConductorBsdf, DiffuseSpecularBsdf>;
 
@@ -65,6 +66,7 @@ double powerHeuristic(double a, double b) {
 // cost as much as a ray cast.
 class PathRng {
  public:
+  PathRng() = default;
   explicit PathRng(std::uint64_t key) : state_(key) {}
   double uniform() {
     const std::uint64_t z = mix64(state_);  // core/rng.h's SplitMix64 step
@@ -73,7 +75,7 @@ class PathRng {
   }
 
  private:
-  std::uint64_t state_;
+  std::uint64_t state_ = 0;
 };
 
 // Lamps one-sample NEE chooses among (more: every lamp gets a ray).
@@ -127,6 +129,8 @@ class Integrator {
     if (!c.distortion.isIdentity()) buildUndistortionTable();
   }
 
+  const TraceScene& geometry() const { return geo_; }
+
   // Normalized (undistorted) camera coordinates of image point (u, v).
   Eigen::Vector2d normalized(double u, double v) const {
     double x = (u - cx_) / fx_, y = (v - cy_) / fy_;
@@ -141,9 +145,11 @@ class Integrator {
     return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
   }
 
-  PixelResult sample(int px, int py, std::uint64_t pixelKey, int s, std::vector<RecordedRay>* log,
-                     RenderStats& stats) const {
-    PathRng rng(mix64(pixelKey + std::uint64_t(s)));
+  // Camera sample s of pixel (px, py): its random stream (whose first four
+  // numbers pick the pixel and lens points) and its ray, unit direction.
+  void cameraRay(int px, int py, std::uint64_t pixelKey, int s, PathRng& rng, Eigen::Vector3d& o,
+                 Eigen::Vector3d& d) const {
+    rng = PathRng(mix64(pixelKey + std::uint64_t(s)));
     double ju = rng.uniform(), jv = rng.uniform();
     Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
     Eigen::Vector3d dirCam(xy.x(), xy.y(), 1.0), orgCam(0, 0, 0);
@@ -153,14 +159,17 @@ class Integrator {
       orgCam = {d.x(), d.y(), 0.0};
       dirCam = dirCam * focus_ - orgCam;
     }
-    Eigen::Vector3d o = camT_ + camR_ * orgCam;
-    Eigen::Vector3d d = camR_ * dirCam;
+    o = camT_ + camR_ * orgCam;
+    d = camR_ * dirCam;
     d *= 1.0 / std::sqrt(d.squaredNorm());
-    return trace(o, d, rng, log, stats);
   }
 
+  // One path from (o, d). `first`, if given, is the hit of (o, d) found
+  // already (the camera rays of a pixel are intersected as one coherent
+  // stream, renderTile); `firstFound` whether there was one.
   PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, PathRng& rng,
-                    std::vector<RecordedRay>* log, RenderStats& stats) const {
+                    std::vector<RecordedRay>* log, RenderStats& stats,
+                    const SurfaceHit* first = nullptr, bool firstFound = false) const {
     PixelResult out;
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
@@ -171,7 +180,13 @@ class Integrator {
       DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
       SurfaceHit hit;
       Eigen::Vector3f of = o.cast<float>(), df = d.cast<float>();
-      bool found = geo_.intersect(of, df, 0.0f, kInfinity, hit);
+      bool found;
+      if (depth == 0 && first) {
+        hit = *first;
+        found = firstFound;
+      } else {
+        found = geo_.intersect(of, df, 0.0f, kInfinity, hit);
+      }
       ++stats.intersectRays;
       ++ds.intersect;
       ds.escaped += !found;
@@ -477,10 +492,28 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
           log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
       const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
       double sum = 0, sumProj = 0;
-      for (int s = 0; s < job.spp; ++s) {
-        PixelResult p = job.integrator->sample(x, y, pixelKey, s, pixelLog, stats);
-        sum += p.radiance;
-        sumProj += p.projector;
+      // The pixel's camera rays leave one lens towards one pixel: they are
+      // intersected together as a coherent stream (rtcIntersect1M), then
+      // each path goes on alone, in sample order as before.
+      for (int s0 = 0; s0 < job.spp; s0 += kCameraBatch) {
+        const int n = std::min(kCameraBatch, job.spp - s0);
+        PathRng rngs[kCameraBatch];
+        Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
+        Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+        SurfaceHit hits[kCameraBatch];
+        bool found[kCameraBatch];
+        for (int i = 0; i < n; ++i) {
+          job.integrator->cameraRay(x, y, pixelKey, s0 + i, rngs[i], o[i], d[i]);
+          of[i] = o[i].cast<float>();
+          df[i] = d[i].cast<float>();
+        }
+        job.integrator->geometry().intersectCoherent(n, of, df, hits, found);
+        for (int i = 0; i < n; ++i) {
+          PixelResult p =
+              job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, &hits[i], found[i]);
+          sum += p.radiance;
+          sumProj += p.projector;
+        }
       }
       r.radiance.at<float>(y, x) = float(sum * invSpp);
       r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);

@@ -17,6 +17,7 @@
 // integrator traced.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -55,14 +56,27 @@ class TraceScene {
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(rtc_, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-    if (rh.hit.geomID == lampGeom_) {
-      hit.t = rh.ray.tfar;
-      hit.lamp = int(rh.hit.primID / 2);  // two triangles per lamp
-      return true;
+    return resolve(rh, d, hit);
+  }
+
+  // intersect() for n <= 16 coherent rays (one pixel's camera rays) in one
+  // rtcIntersect1M stream call with the coherent flag, so that Embree can
+  // trace them as a packet; tnear 0, tfar +inf.
+  void intersectCoherent(int n, const Eigen::Vector3f* o, const Eigen::Vector3f* d,
+                         SurfaceHit* hits, bool* found) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    RTCRayHit rh[16];
+    n = std::min(n, 16);
+    for (int i = 0; i < n; ++i) {
+      SceneGeometry::Impl::initRay(rh[i].ray, o[i], d[i], 0.0f, kInfinity);
+      rh[i].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh[i].hit.primID = RTC_INVALID_GEOMETRY_ID;
+      rh[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     }
-    parts_->resolveHit(rh, d, hit);
-    return true;
+    rtcIntersect1M(rtc_, &ctx, rh, unsigned(n), sizeof(RTCRayHit));
+    for (int i = 0; i < n; ++i) found[i] = resolve(rh[i], d[i], hits[i]);
   }
 
   bool occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear, float tfar) const {
@@ -76,6 +90,17 @@ class TraceScene {
   }
 
  private:
+  bool resolve(const RTCRayHit& rh, const Eigen::Vector3f& d, SurfaceHit& hit) const {
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    if (rh.hit.geomID == lampGeom_) {
+      hit.t = rh.ray.tfar;
+      hit.lamp = int(rh.hit.primID / 2);  // two triangles per lamp
+      return true;
+    }
+    parts_->resolveHit(rh, d, hit);
+    return true;
+  }
+
   std::shared_ptr<const SceneGeometry::Impl> parts_;
   RTCScene rtc_ = nullptr;  // retained: the flat scene, or the parts' scene without lamps
   unsigned lampGeom_ = RTC_INVALID_GEOMETRY_ID;  // geometry id of the lamp quads (= part count)
