@@ -1,9 +1,13 @@
 // The integrator: unidirectional path tracing from a thin-lens camera with
-// next-event estimation to every projector aperture and area lamp, combined
-// with BSDF sampling by the power heuristic (the dome is reached by BSDF
-// sampling only). Lamps are quads in the traced Embree scene
-// (renderer/trace_scene.h): they occlude, and camera and BSDF-sampled rays
-// that meet one collect its radiance with the MIS weight against its NEE pdf.
+// next-event estimation to every projector aperture and area lamp (or to one
+// lamp picked by intensity, RenderSettings::lampSampling), combined with
+// BSDF sampling by the power heuristic (the dome is reached by BSDF
+// sampling only), optional Russian roulette. Lamps are quads (two
+// triangles) in the flat traced Embree scene (renderer/trace_scene.h): they
+// occlude, and camera and BSDF-sampled rays that meet one collect its
+// radiance with the MIS weight against its NEE pdf. A pixel's camera rays
+// are intersected as one coherent stream; the rest of each path is traced
+// one ray at a time.
 // Fixed samples per pixel; every random number comes from a stream keyed by
 // (seed, imageIndex, pixel, sample), and each pixel is written by exactly one
 // task, so the bytes do not depend on the thread count.
@@ -103,6 +107,55 @@ struct PixelResult {
   double radiance = 0, projector = 0;
 };
 
+// Next-event shadow rays, deferred: whether a shadow ray is blocked only
+// decides whether its contribution is added, never how the path goes on, so
+// a pixel's paths queue them and they are traced together at the end of
+// the pixel: the rays from the camera hits (depth 0) toward one projector
+// aperture or one lamp as a coherent stream, the rest as an incoherent one
+// (rtcOccluded1M).
+class ShadowQueue {
+ public:
+  void push(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, double radiance,
+            double projector, std::uint64_t* blockedCounter, bool coherent) {
+    std::vector<Entry>& q = coherent ? coherent_ : incoherent_;
+    Entry& e = q.emplace_back();
+    SceneGeometry::Impl::initRay(e.ray, o, d, 0.0f, tfar);
+    e.radiance = radiance;
+    e.projector = projector;
+    e.blocked = blockedCounter;
+  }
+  // Traces the queued rays, adds the unblocked contributions in queue order
+  // and empties the queue.
+  void resolve(const TraceScene& scene, double& radiance, double& projector) {
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<Entry>& q = pass == 0 ? coherent_ : incoherent_;
+      if (q.empty()) continue;
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      ctx.flags =
+          pass == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+      rtcOccluded1M(scene.embree(), &ctx, &q[0].ray, unsigned(q.size()), sizeof(Entry));
+      for (const Entry& e : q) {
+        if (e.ray.tfar < 0.0f) {  // Embree sets tfar = -inf on a hit
+          ++*e.blocked;
+          continue;
+        }
+        radiance += e.radiance;
+        projector += e.projector;
+      }
+      q.clear();
+    }
+  }
+
+ private:
+  struct Entry {
+    RTCRay ray;  // first: the stream's stride is sizeof(Entry)
+    double radiance, projector;
+    std::uint64_t* blocked;
+  };
+  std::vector<Entry> coherent_, incoherent_;
+};
+
 class Integrator {
  public:
   Integrator(const Scene& scene, const TraceScene& traced, const RenderSettings& settings)
@@ -168,7 +221,7 @@ class Integrator {
   // already (the camera rays of a pixel are intersected as one coherent
   // stream, renderTile); `firstFound` whether there was one.
   PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, PathRng& rng,
-                    std::vector<RecordedRay>* log, RenderStats& stats,
+                    std::vector<RecordedRay>* log, RenderStats& stats, ShadowQueue& shadows,
                     const SurfaceHit* first = nullptr, bool firstFound = false) const {
     PixelResult out;
     double beta = 1.0;
@@ -273,13 +326,8 @@ class Integrator {
         ++stats.shadowRays;
         ++ds.projectorShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
-        if (geo_.occluded(sof, sdf, 0.0f, tfar)) {
-          ++ds.projectorOccluded;
-          continue;
-        }
-        double c = beta * e.intensity * wiL.z() * f * w / dist2;
-        out.radiance += c;
-        out.projector += c;
+        const double c = beta * e.intensity * wiL.z() * f * w / dist2;
+        shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
       }
       // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
       // selection) one lamp picked with probability selectP[k] gets one and
@@ -303,11 +351,9 @@ class Integrator {
         ++stats.shadowRays;
         ++ds.lampShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
-        if (geo_.occluded(sof, sdf, 0.0f, tfar)) {
-          ++ds.lampOccluded;
-          return;
-        }
-        out.radiance += beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb);
+        shadows.push(sof, sdf, tfar,
+                     beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb), 0.0,
+                     &ds.lampOccluded, depth == 0);
       };
       if (settings_.lampNextEvent && !lamps_.empty()) {
         if (oneLampSample_) {
@@ -485,6 +531,7 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   const int x1 = std::min(job.w, x0 + kTileSize), y1 = std::min(job.h, y0 + kTileSize);
   const double invSpp = 1.0 / job.spp;
   RenderResult& r = *job.r;
+  ShadowQueue shadows;
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
@@ -509,12 +556,13 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
         }
         job.integrator->geometry().intersectCoherent(n, of, df, hits, found);
         for (int i = 0; i < n; ++i) {
-          PixelResult p =
-              job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, &hits[i], found[i]);
+          PixelResult p = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
+                                                &hits[i], found[i]);
           sum += p.radiance;
           sumProj += p.projector;
         }
       }
+      shadows.resolve(job.integrator->geometry(), sum, sumProj);
       r.radiance.at<float>(y, x) = float(sum * invSpp);
       r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
       job.integrator->aovs(x, y, r, pixelLog, stats);
