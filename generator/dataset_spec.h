@@ -83,10 +83,10 @@ Distribution parseDistribution(const JsonReader& parent, const std::string& key,
 // |                       |        |         |                 | of view around the target                 |
 // | spot_lamps            | dist   | -       | 0               | small ceiling lamps (downlights, strip    |
 // |                       |        |         |                 | lights) per negative/validation/test frame|
-// | spot_lamp_size_mm     | dist   | mm      | range 10-80     | spot lamp short side                      |
+// | spot_lamp_size_mm     | dist   | mm      | range 10-60     | spot lamp short side                      |
 // | spot_lamp_aspect      | dist   | -       | values 1, 1, 5  | long side / short side (1: square         |
 // |                       |        |         |                 | downlight, 5: strip light)                |
-// | spot_lamp_distance_mm | dist   | mm      | range 300-1500  | distance from its mirror point            |
+// | spot_lamp_distance_mm | dist   | mm      | range 1000-2500 | distance from its mirror point            |
 // | spot_lamp_radiance    | dist   | x L_sat | range 20-200    | radiance (x lamp_power_scale)             |
 // | spot_lamp_view_spread | number | -       | 1               | as lamp_view_spread, for spot lamps       |
 // | ambient_radiance      | dist   | x L_sat | range 0.03-0.3  | dome (room light) radiance                |
@@ -105,9 +105,9 @@ struct Variation {
   Distribution lampDistanceMm = Distribution::uniform(800, 2000);
   double lampViewSpread = 1.6;
   Distribution spotLamps = Distribution::fixed(0);
-  Distribution spotLampSizeMm = Distribution::uniform(10, 80);
+  Distribution spotLampSizeMm = Distribution::uniform(10, 60);
   Distribution spotLampAspect = Distribution::choice({1, 1, 5});
-  Distribution spotLampDistanceMm = Distribution::uniform(300, 1500);
+  Distribution spotLampDistanceMm = Distribution::uniform(1000, 2500);
   Distribution spotLampRadiance = Distribution::uniform(20, 200);
   double spotLampViewSpread = 1.0;
   std::optional<Distribution> roughness;  // default: effects.ranges.roughness
