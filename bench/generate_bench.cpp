@@ -7,8 +7,10 @@
 // and on the same threads, raw Embree's rate on the generator's own rays:
 // while it runs, a ray recorder (renderer/render.h) keeps the rays of every
 // `stride`-th pixel of every render, in the Embree scene that render traced
-// (its part, and its lamps); afterwards those rays are re-cast with bare
-// rtcIntersect1 / rtcOccluded1 (no shading), best of 3, as bench_render does.
+// (its part, and its lamps); afterwards those rays are re-cast with no
+// shading, best of 3, as bench_render does: one at a time (rtcIntersect1 /
+// rtcOccluded1) and with the renderer's own per-pixel streams
+// (bench/ray_replay.h); the faster is the baseline.
 // The ratios say how much of the machine's ray budget the generator turns
 // into data: over the whole run, and over the render stage alone.
 // Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
@@ -46,7 +48,7 @@ double since(std::chrono::steady_clock::time_point t) {
 // Raw Embree on the recorded rays: every (render, tile) list is one task,
 // rays cast in the order the integrator cast them. Best of 3.
 double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::size_t* rays,
-                           double* hitFraction) {
+                           double* hitFraction, bool asTraced) {
   std::vector<std::pair<RTCScene, const std::vector<projmark::RecordedRay>*>> lists;
   *rays = 0;
   for (const auto& log : rec.logs)
@@ -63,7 +65,9 @@ double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::s
     auto t0 = std::chrono::steady_clock::now();
     arena.execute([&] {
       tbb::parallel_for(std::size_t(0), lists.size(), [&](std::size_t i) {
-        hits += projmark::bench::replayRecordedRays(lists[i].first, *lists[i].second);
+        hits += asTraced
+                    ? projmark::bench::replayRecordedRaysAsTraced(lists[i].first, *lists[i].second)
+                    : projmark::bench::replayRecordedRays(lists[i].first, *lists[i].second);
       });
     });
     best = std::min(best, since(t0));
@@ -125,7 +129,9 @@ int main(int argc, char** argv) {
   projmark::installRayRecorder(nullptr);
   double hitFraction = 0;
   std::size_t replayed = 0;
-  const double raw = replayRaysPerSecond(recorder, o.threads, &replayed, &hitFraction);
+  const double single = replayRaysPerSecond(recorder, o.threads, &replayed, &hitFraction, false);
+  const double streams = replayRaysPerSecond(recorder, o.threads, &replayed, &hitFraction, true);
+  const double raw = std::max(single, streams);
   const auto& t = r.timing;
   std::printf("spec %s x%.3g: %d positives, %d negatives, %d validation frames (%d markers)\n",
               spec.c_str(), scale, r.summary.positives, r.summary.negatives,
@@ -146,11 +152,12 @@ int main(int argc, char** argv) {
       t.embreeRays * 1e-6, t.embreeRays / secs * 1e-6,
       t.render > 0 ? t.embreeRays / t.render * 1e-6 : 0.0);
   std::printf(
-      "raw Embree %.2f M rays/s: replay of %.2f M recorded generator rays (every %d-th pixel of "
-      "%zu renders, %zu renders past the %.3g-ray cap not recorded; %.0f%% hit), same threads, "
-      "best of 3\n",
-      raw * 1e-6, replayed * 1e-6, stride, recorder.logs.size(), recorder.skipped, maxRecorded,
-      100 * hitFraction);
+      "raw Embree %.2f M rays/s (the faster of one at a time %.2f and as traced, with the "
+      "renderer's per-pixel streams, %.2f): replay of %.2f M recorded generator rays (every "
+      "%d-th pixel of %zu renders, %zu renders past the %.3g-ray cap not recorded; %.0f%% hit), "
+      "same threads, best of 3\n",
+      raw * 1e-6, single * 1e-6, streams * 1e-6, replayed * 1e-6, stride, recorder.logs.size(),
+      recorder.skipped, maxRecorded, 100 * hitFraction);
   std::printf("ratio generator / raw Embree = %.1f%% (whole run), %.1f%% (render stage)\n",
               100 * t.embreeRays / secs / raw,
               t.render > 0 ? 100 * t.embreeRays / t.render / raw : 0.0);

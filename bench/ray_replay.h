@@ -48,6 +48,95 @@ inline std::uint64_t replayRecordedRays(RTCScene scene, const std::vector<Record
   return hits;
 }
 
+// The same rays traced the way the integrator traced them
+// (RecordedRay::call): per pixel, the camera rays as coherent rtcIntersect1M
+// streams of up to 16, the shadow rays from camera hits as one coherent
+// rtcOccluded1M stream, the other shadow rays as one incoherent stream, the
+// rest one at a time. The fastest raw Embree gets on these rays with the
+// calls the integrator uses; returns the hit count like the above.
+inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
+                                                const std::vector<RecordedRay>& rays) {
+  std::uint64_t hits = 0;
+  std::vector<RTCRayHit> camera;
+  std::vector<RTCRay> coherent, incoherent;
+  auto toRay = [](const RecordedRay& q, RTCRay& r) {
+    r.org_x = q.org[0];
+    r.org_y = q.org[1];
+    r.org_z = q.org[2];
+    r.dir_x = q.dir[0];
+    r.dir_y = q.dir[1];
+    r.dir_z = q.dir[2];
+    r.tnear = q.tnear;
+    r.tfar = q.tfar;
+    r.time = 0;
+    r.mask = 0xFFFFFFFFu;
+    r.id = 0;
+    r.flags = 0;
+  };
+  RTCIntersectContext single, coh, incoh;
+  rtcInitIntersectContext(&single);
+  rtcInitIntersectContext(&coh);
+  rtcInitIntersectContext(&incoh);
+  coh.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  incoh.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  auto flushCamera = [&] {
+    if (camera.empty()) return;
+    rtcIntersect1M(scene, &coh, camera.data(), unsigned(camera.size()), sizeof(RTCRayHit));
+    for (const RTCRayHit& h : camera) hits += h.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    camera.clear();
+  };
+  auto flushShadows = [&] {
+    if (!coherent.empty())
+      rtcOccluded1M(scene, &coh, coherent.data(), unsigned(coherent.size()), sizeof(RTCRay));
+    if (!incoherent.empty())
+      rtcOccluded1M(scene, &incoh, incoherent.data(), unsigned(incoherent.size()), sizeof(RTCRay));
+    for (const RTCRay& r : coherent) hits += r.tfar < 0;
+    for (const RTCRay& r : incoherent) hits += r.tfar < 0;
+    coherent.clear();
+    incoherent.clear();
+  };
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const RecordedRay& q = rays[i];
+    if (i > 0 && q.pixel != rays[i - 1].pixel) {
+      flushCamera();
+      flushShadows();
+    }
+    switch (q.call) {
+      case RayCall::CameraStream: {
+        RTCRayHit& h = camera.emplace_back();
+        toRay(q, h.ray);
+        h.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        h.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        if (camera.size() == 16) flushCamera();
+        break;
+      }
+      case RayCall::CoherentShadowStream:
+        toRay(q, coherent.emplace_back());
+        break;
+      case RayCall::IncoherentShadowStream:
+        toRay(q, incoherent.emplace_back());
+        break;
+      case RayCall::Single: {
+        RTCRayHit rh;
+        toRay(q, rh.ray);
+        if (q.shadow) {
+          rtcOccluded1(scene, &single, &rh.ray);
+          hits += rh.ray.tfar < 0;
+        } else {
+          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+          rtcIntersect1(scene, &single, &rh);
+          hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
+        break;
+      }
+    }
+  }
+  flushCamera();
+  flushShadows();
+  return hits;
+}
+
 // Where the rays went: per path depth, camera/bounce rays (and how many met
 // nothing or carried < 0.1 throughput), next-event rays to projectors and
 // lamps (and how many were blocked), per camera sample.

@@ -14,7 +14,10 @@
 //    scene is flat (renderer/trace_scene.h): one BVH over the parts'
 //    triangles and the lamps' quads, no instance level. Single-ray calls
 //    with a default context are the fastest way Embree traces these
-//    incoherent rays one by one; the integrator traces them the same way.
+//    incoherent rays one by one. Then the same rays once more with the calls
+//    the integrator makes (camera rays and shadow rays as per-pixel
+//    rtcIntersect1M / rtcOccluded1M streams, bench/ray_replay.h). The ratio
+//    is taken against the faster of the two.
 // 3. Prints the ray budget: rays per camera sample by depth and kind.
 // Goal: integrator >= 50% of raw.
 //
@@ -150,7 +153,7 @@ int main(int argc, char** argv) {
   // flat BVH (renderer/trace_scene.h).
   RTCScene rtc = log.scene->embree();
   tbb::task_arena arena(projmark::resolveThreads(threads));
-  auto replay = [&](RTCScene rtc, double& best, double& bestCpu) {
+  auto replay = [&](RTCScene rtc, double& best, double& bestCpu, bool asTraced) {
     best = 1e30;
     bestCpu = 1e30;
     std::atomic<std::uint64_t> hits{0};
@@ -159,7 +162,8 @@ int main(int argc, char** argv) {
       double c0 = cpuSeconds();
       arena.execute([&] {
         tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
-          hits += projmark::bench::replayRecordedRays(rtc, log.perTile[tile]);
+          hits += asTraced ? projmark::bench::replayRecordedRaysAsTraced(rtc, log.perTile[tile])
+                           : projmark::bench::replayRecordedRays(rtc, log.perTile[tile]);
         });
       });
       bestCpu = std::min(bestCpu, cpuSeconds() - c0);
@@ -167,14 +171,16 @@ int main(int argc, char** argv) {
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
     }
   };
-  double best, bestCpu;
-  replay(rtc, best, bestCpu);
+  double best, bestCpu, streamBest, streamCpu;
+  replay(rtc, best, bestCpu, false);
+  replay(rtc, streamBest, streamCpu, true);
   // For reference: the same rays in the parts' scene alone (no lamp quads),
   // what session 2's baseline traced. Not the baseline: rays that met a lamp
   // pass through here.
   double partsBest = 0, partsCpu = 0;
-  if (log.scene->hasLamps()) replay(geometry.embreeScene(), partsBest, partsCpu);
+  if (log.scene->hasLamps()) replay(geometry.embreeScene(), partsBest, partsCpu, false);
   double rawRate = double(recorded) / best;
+  double streamRate = double(recorded) / streamBest;
 
   std::printf("scene            %s\n", scenePath.c_str());
   std::printf("resolution       %d x %d, %d spp, %d threads, %zu triangles, BVH build %.3f s\n",
@@ -192,11 +198,20 @@ int main(int argc, char** argv) {
   else
     std::printf("traced scene     the parts' scene (no lamps)\n");
   std::printf(
-      "raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d: "
-      "%.3f s: %.2f Mrays/s\n",
+      "raw Embree       %.2f M recorded rays (%.2f M shadow, every %d-th pixel), best of %d, "
+      "one at a time (rtcIntersect1/rtcOccluded1): %.3f s: %.2f Mrays/s\n",
       recorded * 1e-6, recordedShadow * 1e-6, stride, repeats, best, rawRate * 1e-6);
-  std::printf("ratio            integrator / raw = %.1f%% (goal >= 50%%)\n",
-              100.0 * integratorRate / rawRate);
+  std::printf(
+      "raw as traced    the same rays with the integrator's calls (per pixel: camera rays as "
+      "coherent rtcIntersect1M streams, shadow rays as rtcOccluded1M streams, the rest one at a "
+      "time): %.3f s: %.2f Mrays/s\n",
+      streamBest, streamRate * 1e-6);
+  const double fastest = std::max(rawRate, streamRate);
+  std::printf(
+      "ratio            integrator / raw = %.1f%% (goal >= 50%%) against the faster of the two; "
+      "%.1f%% against one at a time, %.1f%% against as traced\n",
+      100.0 * integratorRate / fastest, 100.0 * integratorRate / rawRate,
+      100.0 * integratorRate / streamRate);
   if (partsBest > 0)
     std::printf(
         "parts-only scene same rays without the lamp quads: %.3f s: %.2f Mrays/s (ratio "
@@ -204,9 +219,12 @@ int main(int argc, char** argv) {
         partsBest, recorded / partsBest * 1e-6, 100.0 * integratorRate / (recorded / partsBest));
   // CPU time of the process (all threads): on a loaded machine wall time
   // measures the other processes too, CPU time mostly this one's work.
-  double cpuRatio = (integratorRays / integratorCpu) / (double(recorded) / bestCpu);
-  std::printf("cpu time         integrator %.3f s, raw %.3f s: ratio %.1f%% (per CPU second)\n",
-              integratorCpu, bestCpu, 100.0 * cpuRatio);
+  double cpuRatio =
+      (integratorRays / integratorCpu) / (double(recorded) / std::min(bestCpu, streamCpu));
+  std::printf(
+      "cpu time         integrator %.3f s, raw %.3f s (faster replay): ratio %.1f%% (per CPU "
+      "second)\n",
+      integratorCpu, std::min(bestCpu, streamCpu), 100.0 * cpuRatio);
   std::printf("russian roulette %s, lamps: %s\n", rs.russianRoulette ? "on (--rr)" : "off",
               oneLamp ? "one-sample selection (--one-lamp)" : "NEE to every lamp");
   projmark::bench::printRayBudget(budget);

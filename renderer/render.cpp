@@ -244,7 +244,9 @@ class Integrator {
       ++ds.intersect;
       ds.escaped += !found;
       ds.lowThroughput += beta < 0.1;
-      if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
+      if (log)
+        log->push_back(record(of, df, 0.0f, kInfinity, false,
+                              depth == 0 && first ? RayCall::CameraStream : RayCall::Single));
       double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
 
       // The projector lenses the ray meets before the surface.
@@ -325,7 +327,7 @@ class Integrator {
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.projectorShadow;
-        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
         const double c = beta * e.intensity * wiL.z() * f * w / dist2;
         shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
       }
@@ -350,7 +352,7 @@ class Integrator {
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.lampShadow;
-        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
         shadows.push(sof, sdf, tfar,
                      beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb), 0.0,
                      &ds.lampOccluded, depth == 0);
@@ -455,8 +457,11 @@ class Integrator {
 
  private:
   static RecordedRay record(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
-                            float tfar, bool shadow) {
-    return {{o.x(), o.y(), o.z()}, {d.x(), d.y(), d.z()}, tnear, tfar, shadow};
+                            float tfar, bool shadow, RayCall call = RayCall::Single) {
+    return {{o.x(), o.y(), o.z()}, {d.x(), d.y(), d.z()}, tnear, tfar, shadow, call, 0};
+  }
+  static RayCall shadowCall(int depth) {
+    return depth == 0 ? RayCall::CoherentShadowStream : RayCall::IncoherentShadowStream;
   }
 
   void buildUndistortionTable() {
@@ -537,6 +542,7 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
       std::vector<RecordedRay>* pixelLog =
           log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
+      const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
       const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
       double sum = 0, sumProj = 0;
       // The pixel's camera rays leave one lens towards one pixel: they are
@@ -566,6 +572,9 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       r.radiance.at<float>(y, x) = float(sum * invSpp);
       r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
       job.integrator->aovs(x, y, r, pixelLog, stats);
+      if (pixelLog)
+        for (std::size_t i = logStart; i < pixelLog->size(); ++i)
+          (*pixelLog)[i].pixel = std::uint32_t(pixel);
     }
   }
 }

@@ -15,11 +15,21 @@ namespace projmark {
 
 // Benchmark hook: the rays the integrator casts for every `pixelStride`-th
 // pixel, in the order it casts them (Embree-ready floats), one list per tile.
+// How the integrator traced a ray, so that a replay can trace it the same
+// way: alone, or in one of the pixel's streams (renderer/render.cpp).
+enum class RayCall : std::uint8_t {
+  Single,                  // rtcIntersect1 / rtcOccluded1
+  CameraStream,            // the pixel's camera rays, rtcIntersect1M coherent, 16 at a time
+  CoherentShadowStream,    // the pixel's shadow rays from camera hits, rtcOccluded1M coherent
+  IncoherentShadowStream,  // the pixel's other shadow rays, rtcOccluded1M incoherent
+};
 struct RecordedRay {
   float org[3];
   float dir[3];  // unit
   float tnear, tfar;
-  bool shadow;  // rtcOccluded1 (true) or rtcIntersect1 (false)
+  bool shadow;  // occlusion (true) or nearest hit (false)
+  RayCall call = RayCall::Single;
+  std::uint32_t pixel = 0;  // the pixel's index (y w + x): streams group by it
 };
 class TraceScene;  // renderer/trace_scene.h
 struct RayLog {
