@@ -228,6 +228,25 @@ int main(int argc, char** argv) {
   std::printf("russian roulette %s, lamps: %s\n", rs.russianRoulette ? "on (--rr)" : "off",
               oneLamp ? "one-sample selection (--one-lamp)" : "NEE to every lamp");
   projmark::bench::printRayBudget(budget);
+  // What a fresh RenderResult costs (allocation, page faults, fill) against
+  // renderInto() reusing one, at 1 spp where it shows: process CPU seconds
+  // of 3 renders each, same settings.
+  {
+    projmark::RenderSettings one = rs;
+    one.spp = 1;
+    double c0 = cpuSeconds();
+    for (int k = 0; k < 3; ++k) projmark::render(scene, geometry, one);
+    const double fresh = cpuSeconds() - c0;
+    projmark::RenderResult reused;
+    projmark::renderInto(scene, geometry, one, reused);
+    c0 = cpuSeconds();
+    for (int k = 0; k < 3; ++k) projmark::renderInto(scene, geometry, one, reused);
+    const double again = cpuSeconds() - c0;
+    std::printf(
+        "result buffers   3 renders at 1 spp: fresh RenderResult %.3f CPU s, renderInto reusing "
+        "one %.3f CPU s (%.1f%% less)\n",
+        fresh, again, 100.0 * (1.0 - again / fresh));
+  }
   (void)r;
   return 0;
 }

@@ -590,15 +590,30 @@ RenderResult render(const Scene& scene, const RenderSettings& settings) {
 
 RenderResult render(const Scene& scene, const SceneGeometry& geometry,
                     const RenderSettings& settings) {
+  RenderResult r;
+  renderInto(scene, geometry, settings, r);
+  return r;
+}
+
+void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderSettings& settings,
+                RenderResult& r) {
   validate(scene, settings);
   const int w = scene.camera.width, h = scene.camera.height;
-  RenderResult r;
-  r.radiance = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
-  r.projectorLight = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
-  r.markerId = cv::Mat(h, w, CV_32SC1, cv::Scalar(-1));
-  r.projectorPx = cv::Mat(h, w, CV_32FC2, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
-  r.depth = cv::Mat(h, w, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
-  r.normal = cv::Mat(h, w, CV_32FC3, cv::Scalar::all(0));
+  // create() keeps buffers of the right size and type: no new pages to
+  // fault in (a fresh 1632 x 1088 result is 64 MB).
+  r.radiance.create(h, w, CV_32FC1);
+  r.projectorLight.create(h, w, CV_32FC1);
+  r.markerId.create(h, w, CV_32SC1);
+  r.projectorPx.create(h, w, CV_32FC2);
+  r.depth.create(h, w, CV_32FC1);
+  r.normal.create(h, w, CV_32FC3);
+  r.radiance.setTo(cv::Scalar(0));
+  r.projectorLight.setTo(cv::Scalar(0));
+  r.markerId.setTo(cv::Scalar(-1));
+  r.projectorPx.setTo(cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  r.depth.setTo(cv::Scalar(std::numeric_limits<float>::infinity()));
+  r.normal.setTo(cv::Scalar::all(0));
+  r.stats = RenderStats{};
 
   RayRecorder* installed = settings.rayLog ? nullptr : g_recorder.load();
   RenderSettings overridden;
@@ -664,7 +679,6 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
     for (const auto& t : recorderLog.perTile) recorder->rays += t.size();
     recorder->logs.push_back(std::move(recorderLog));
   }
-  return r;
 }
 
 void RenderStats::add(const RenderStats& o) {

@@ -152,5 +152,11 @@ class SceneGeometry;
 // one part): `geometry` must have been built from `scene`'s parts.
 RenderResult render(const Scene& scene, const SceneGeometry& geometry,
                     const RenderSettings& settings);
+// The same, into `out`, whose images are reused in place when their size and
+// type fit (no new allocation and page faults per frame; the generator's
+// frames are 64 MB each at 1632 x 1088): clone what must outlive the next
+// render. Same bytes as render().
+void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderSettings& settings,
+                RenderResult& out);
 
 }  // namespace projmark

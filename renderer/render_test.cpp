@@ -11,6 +11,7 @@
 
 #include "renderer/image_output.h"
 #include "renderer/microfacet.h"
+#include "renderer/scene_geometry.h"
 #include "renderer/test_scenes.h"
 
 namespace projmark {
@@ -355,6 +356,30 @@ TEST(Determinism, SameSeedSameBytesOnOneAndTwoThreads) {
   rs.imageIndex = 1;
   RenderResult d = render(s, rs);
   EXPECT_FALSE(sameBytes(a.radiance, d.radiance));
+}
+
+TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
+  Scene s = determinismScene();
+  SceneGeometry geometry(s);
+  RenderSettings rs;
+  rs.spp = 2;
+  rs.seed = 7;
+  RenderResult reused;
+  renderInto(s, geometry, rs, reused);
+  const uchar* radiance = reused.radiance.data;
+  const uchar* depth = reused.depth.data;
+  rs.seed = 8;
+  renderInto(s, geometry, rs, reused);
+  EXPECT_EQ(reused.radiance.data, radiance);
+  EXPECT_EQ(reused.depth.data, depth);
+  RenderResult fresh = render(s, geometry, rs);
+  EXPECT_TRUE(sameBytes(reused.radiance, fresh.radiance));
+  EXPECT_TRUE(sameBytes(reused.projectorLight, fresh.projectorLight));
+  EXPECT_TRUE(sameBytes(reused.markerId, fresh.markerId));
+  EXPECT_TRUE(sameBytes(reused.projectorPx, fresh.projectorPx));
+  EXPECT_TRUE(sameBytes(reused.depth, fresh.depth));
+  EXPECT_TRUE(sameBytes(reused.normal, fresh.normal));
+  EXPECT_EQ(reused.stats.intersectRays, fresh.stats.intersectRays);
 }
 
 TEST(Aovs, MarkerIdDepthAndProjectorPixelOfThePrimaryHit) {
