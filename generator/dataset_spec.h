@@ -87,7 +87,7 @@ Distribution parseDistribution(const JsonReader& parent, const std::string& key,
 // | spot_lamp_aspect      | dist   | -       | values 1, 1, 5  | long side / short side (1: square         |
 // |                       |        |         |                 | downlight, 5: strip light)                |
 // | spot_lamp_distance_mm | dist   | mm      | range 1000-2500 | distance from its mirror point            |
-// | spot_lamp_radiance    | dist   | x L_sat | range 20-200    | radiance (x lamp_power_scale)             |
+// | spot_lamp_radiance    | dist   | x L_sat | range 3-30      | radiance (x lamp_power_scale)             |
 // | spot_lamp_view_spread | number | -       | 1               | as lamp_view_spread, for spot lamps       |
 // | ambient_radiance      | dist   | x L_sat | range 0.03-0.3  | dome (room light) radiance                |
 // | roughness             | dist   | -       | effect range    | GGX alpha of the part                     |
@@ -108,7 +108,7 @@ struct Variation {
   Distribution spotLampSizeMm = Distribution::uniform(10, 60);
   Distribution spotLampAspect = Distribution::choice({1, 1, 5});
   Distribution spotLampDistanceMm = Distribution::uniform(1000, 2500);
-  Distribution spotLampRadiance = Distribution::uniform(20, 200);
+  Distribution spotLampRadiance = Distribution::uniform(3, 30);
   double spotLampViewSpread = 1.0;
   std::optional<Distribution> roughness;  // default: effects.ranges.roughness
   Distribution f0 = Distribution::uniform(0.5, 0.7);
