@@ -84,8 +84,9 @@ struct RayRecorder {
 void installRayRecorder(RayRecorder* recorder);
 
 // How next-event estimation reaches the area lamps at a path vertex. Every is
-// the default: on a door with three similar lamps (bench_render --compare
-// lamps, 2 spp) one-sample selection cast 29% fewer rays but had 3.3x the
+// the default: on a door with three similar lamps (bench_render
+// bench/scenes/door_three_lamps.json --spp 2 --compare lamps) one-sample
+// selection cast 29% fewer rays but had 3.3x the
 // pixel variance, 0.38x the efficiency; it can pay with many lamps of which
 // few matter at a point.
 enum class LampSampling {
