@@ -14,37 +14,45 @@
 
 namespace projmark::bench {
 
-// Traces `rays` in `scene` and returns how many hit (a shadow ray "hits" when
-// it is occluded); the count keeps the work from being optimised away and
-// is printed as a sanity check against the integrator's own hit fraction.
+// One recorded ray as an Embree ray (no time, all masks, no flags).
+inline void toEmbreeRay(const RecordedRay& q, RTCRay& r) {
+  r.org_x = q.org[0];
+  r.org_y = q.org[1];
+  r.org_z = q.org[2];
+  r.dir_x = q.dir[0];
+  r.dir_y = q.dir[1];
+  r.dir_z = q.dir[2];
+  r.tnear = q.tnear;
+  r.tfar = q.tfar;
+  r.time = 0;
+  r.mask = 0xFFFFFFFFu;
+  r.id = 0;
+  r.flags = 0;
+}
+
+// One ray cast alone with rtcIntersect1 / rtcOccluded1; true when it hits (a
+// shadow ray "hits" when it is occluded).
+inline bool castOne(RTCScene scene, RTCIntersectContext& ctx, const RecordedRay& q) {
+  RTCRayHit rh;
+  toEmbreeRay(q, rh.ray);
+  if (q.shadow) {
+    rtcOccluded1(scene, &ctx, &rh.ray);
+    return rh.ray.tfar < 0;
+  }
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &ctx, &rh);
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
+// Traces `rays` in `scene` and returns how many hit; the count keeps the work
+// from being optimised away and is printed as a sanity check against the
+// integrator's own hit fraction.
 inline std::uint64_t replayRecordedRays(RTCScene scene, const std::vector<RecordedRay>& rays) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   std::uint64_t hits = 0;
-  for (const RecordedRay& q : rays) {
-    RTCRayHit rh;
-    rh.ray.org_x = q.org[0];
-    rh.ray.org_y = q.org[1];
-    rh.ray.org_z = q.org[2];
-    rh.ray.dir_x = q.dir[0];
-    rh.ray.dir_y = q.dir[1];
-    rh.ray.dir_z = q.dir[2];
-    rh.ray.tnear = q.tnear;
-    rh.ray.tfar = q.tfar;
-    rh.ray.time = 0;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    if (q.shadow) {
-      rtcOccluded1(scene, &ctx, &rh.ray);
-      hits += rh.ray.tfar < 0;
-    } else {
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(scene, &ctx, &rh);
-      hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-    }
-  }
+  for (const RecordedRay& q : rays) hits += castOne(scene, ctx, q);
   return hits;
 }
 
@@ -59,20 +67,6 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
   std::uint64_t hits = 0;
   std::vector<RTCRayHit> camera;
   std::vector<RTCRay> coherent, incoherent;
-  auto toRay = [](const RecordedRay& q, RTCRay& r) {
-    r.org_x = q.org[0];
-    r.org_y = q.org[1];
-    r.org_z = q.org[2];
-    r.dir_x = q.dir[0];
-    r.dir_y = q.dir[1];
-    r.dir_z = q.dir[2];
-    r.tnear = q.tnear;
-    r.tfar = q.tfar;
-    r.time = 0;
-    r.mask = 0xFFFFFFFFu;
-    r.id = 0;
-    r.flags = 0;
-  };
   RTCIntersectContext single, coh, incoh;
   rtcInitIntersectContext(&single);
   rtcInitIntersectContext(&coh);
@@ -104,32 +98,21 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
     switch (q.call) {
       case RayCall::CameraStream: {
         RTCRayHit& h = camera.emplace_back();
-        toRay(q, h.ray);
+        toEmbreeRay(q, h.ray);
         h.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         h.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         if (camera.size() == 16) flushCamera();
         break;
       }
       case RayCall::CoherentShadowStream:
-        toRay(q, coherent.emplace_back());
+        toEmbreeRay(q, coherent.emplace_back());
         break;
       case RayCall::IncoherentShadowStream:
-        toRay(q, incoherent.emplace_back());
+        toEmbreeRay(q, incoherent.emplace_back());
         break;
-      case RayCall::Single: {
-        RTCRayHit rh;
-        toRay(q, rh.ray);
-        if (q.shadow) {
-          rtcOccluded1(scene, &single, &rh.ray);
-          hits += rh.ray.tfar < 0;
-        } else {
-          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-          rtcIntersect1(scene, &single, &rh);
-          hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-        }
+      case RayCall::Single:
+        hits += castOne(scene, single, q);
         break;
-      }
     }
   }
   flushCamera();

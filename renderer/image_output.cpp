@@ -99,12 +99,7 @@ RenderResult readRenderExr(const std::filesystem::path& path) {
       cU = channel("projectorPx.X"), cV = channel("projectorPx.Y"), cZ = channel("depth.Z"),
       cNx = channel("normal.X"), cNy = channel("normal.Y"), cNz = channel("normal.Z");
   RenderResult r;
-  r.radiance.create(h, w, CV_32FC1);
-  r.projectorLight.create(h, w, CV_32FC1);
-  r.markerId.create(h, w, CV_32SC1);
-  r.projectorPx.create(h, w, CV_32FC2);
-  r.depth.create(h, w, CV_32FC1);
-  r.normal.create(h, w, CV_32FC3);
+  r.allocate(w, h);  // every pixel of every image is set below
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const float* p = &px[(std::size_t(y) * w + x) * nc];

@@ -595,18 +595,20 @@ RenderResult render(const Scene& scene, const SceneGeometry& geometry,
   return r;
 }
 
+void RenderResult::allocate(int width, int height) {
+  radiance.create(height, width, CV_32FC1);
+  projectorLight.create(height, width, CV_32FC1);
+  markerId.create(height, width, CV_32SC1);
+  projectorPx.create(height, width, CV_32FC2);
+  depth.create(height, width, CV_32FC1);
+  normal.create(height, width, CV_32FC3);
+}
+
 void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderSettings& settings,
                 RenderResult& r) {
   validate(scene, settings);
   const int w = scene.camera.width, h = scene.camera.height;
-  // create() keeps buffers of the right size and type: no new pages to
-  // fault in (a fresh 1632 x 1088 result is 64 MB).
-  r.radiance.create(h, w, CV_32FC1);
-  r.projectorLight.create(h, w, CV_32FC1);
-  r.markerId.create(h, w, CV_32SC1);
-  r.projectorPx.create(h, w, CV_32FC2);
-  r.depth.create(h, w, CV_32FC1);
-  r.normal.create(h, w, CV_32FC3);
+  r.allocate(w, h);  // a fresh 1632 x 1088 result is 64 MB of new pages
   r.radiance.setTo(cv::Scalar(0));
   r.projectorLight.setTo(cv::Scalar(0));
   r.markerId.setTo(cv::Scalar(-1));

@@ -143,6 +143,11 @@ struct RenderResult {
   // CV_32FC3, world-space shading normal (x, y, z) of the primary hit, 0 if none.
   cv::Mat normal;
   RenderStats stats;
+
+  // Gives every image `width` x `height` and its type; create() keeps a
+  // buffer whose size and type already fit, so a reused result faults in no
+  // new pages. Contents are left as they were (or uninitialised).
+  void allocate(int width, int height);
 };
 
 // Loads the parts and renders. Throws InputError for unloadable parts.
