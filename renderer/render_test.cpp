@@ -332,6 +332,17 @@ bool sameBytes(const cv::Mat& a, const cv::Mat& b) {
          std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
 }
 
+// Every image of two results, byte for byte (projectorPx holds NaNs: bytes,
+// not values).
+void expectSameImages(const RenderResult& a, const RenderResult& b) {
+  EXPECT_TRUE(sameBytes(a.radiance, b.radiance));
+  EXPECT_TRUE(sameBytes(a.projectorLight, b.projectorLight));
+  EXPECT_TRUE(sameBytes(a.markerId, b.markerId));
+  EXPECT_TRUE(sameBytes(a.projectorPx, b.projectorPx));
+  EXPECT_TRUE(sameBytes(a.depth, b.depth));
+  EXPECT_TRUE(sameBytes(a.normal, b.normal));
+}
+
 TEST(Determinism, SameSeedSameBytesOnOneAndTwoThreads) {
   Scene s = determinismScene();
   RenderSettings rs;
@@ -341,13 +352,7 @@ TEST(Determinism, SameSeedSameBytesOnOneAndTwoThreads) {
   RenderResult a = render(s, rs);
   rs.threads = 2;
   RenderResult b = render(s, rs);
-  EXPECT_TRUE(sameBytes(a.radiance, b.radiance));
-  EXPECT_TRUE(sameBytes(a.projectorLight, b.projectorLight));
-  EXPECT_TRUE(sameBytes(a.markerId, b.markerId));
-  EXPECT_TRUE(sameBytes(a.depth, b.depth));
-  EXPECT_TRUE(sameBytes(a.normal, b.normal));
-  // projectorPx holds NaNs: compare bytes, not values.
-  EXPECT_TRUE(sameBytes(a.projectorPx, b.projectorPx));
+  expectSameImages(a, b);
   EXPECT_GT(cv::sum(a.radiance)[0], 0);
   rs.seed = 43;
   RenderResult c = render(s, rs);
@@ -373,12 +378,7 @@ TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
   EXPECT_EQ(reused.radiance.data, radiance);
   EXPECT_EQ(reused.depth.data, depth);
   RenderResult fresh = render(s, geometry, rs);
-  EXPECT_TRUE(sameBytes(reused.radiance, fresh.radiance));
-  EXPECT_TRUE(sameBytes(reused.projectorLight, fresh.projectorLight));
-  EXPECT_TRUE(sameBytes(reused.markerId, fresh.markerId));
-  EXPECT_TRUE(sameBytes(reused.projectorPx, fresh.projectorPx));
-  EXPECT_TRUE(sameBytes(reused.depth, fresh.depth));
-  EXPECT_TRUE(sameBytes(reused.normal, fresh.normal));
+  expectSameImages(reused, fresh);
   EXPECT_EQ(reused.stats.intersectRays, fresh.stats.intersectRays);
 }
 
