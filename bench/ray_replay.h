@@ -11,36 +11,35 @@
 #include <embree3/rtcore.h>
 
 #include "renderer/render.h"
+#include "renderer/scene_geometry_impl.h"
 
 namespace projmark::bench {
 
-// One recorded ray as an Embree ray (no time, all masks, no flags).
+// One recorded ray as an Embree ray (renderer/scene_geometry_impl.h's
+// initRay / initRayHit: no time, all masks, no flags, no hit yet).
+inline Eigen::Vector3f recordedOrigin(const RecordedRay& q) {
+  return {q.org[0], q.org[1], q.org[2]};
+}
+inline Eigen::Vector3f recordedDirection(const RecordedRay& q) {
+  return {q.dir[0], q.dir[1], q.dir[2]};
+}
 inline void toEmbreeRay(const RecordedRay& q, RTCRay& r) {
-  r.org_x = q.org[0];
-  r.org_y = q.org[1];
-  r.org_z = q.org[2];
-  r.dir_x = q.dir[0];
-  r.dir_y = q.dir[1];
-  r.dir_z = q.dir[2];
-  r.tnear = q.tnear;
-  r.tfar = q.tfar;
-  r.time = 0;
-  r.mask = 0xFFFFFFFFu;
-  r.id = 0;
-  r.flags = 0;
+  SceneGeometry::Impl::initRay(r, recordedOrigin(q), recordedDirection(q), q.tnear, q.tfar);
+}
+inline void toEmbreeRayHit(const RecordedRay& q, RTCRayHit& rh) {
+  SceneGeometry::Impl::initRayHit(rh, recordedOrigin(q), recordedDirection(q), q.tnear, q.tfar);
 }
 
 // One ray cast alone with rtcIntersect1 / rtcOccluded1; true when it hits (a
 // shadow ray "hits" when it is occluded).
 inline bool castOne(RTCScene scene, RTCIntersectContext& ctx, const RecordedRay& q) {
   RTCRayHit rh;
-  toEmbreeRay(q, rh.ray);
   if (q.shadow) {
+    toEmbreeRay(q, rh.ray);
     rtcOccluded1(scene, &ctx, &rh.ray);
     return rh.ray.tfar < 0;
   }
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  toEmbreeRayHit(q, rh);
   rtcIntersect1(scene, &ctx, &rh);
   return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
 }
@@ -98,9 +97,7 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
     switch (q.call) {
       case RayCall::CameraStream: {
         RTCRayHit& h = camera.emplace_back();
-        toEmbreeRay(q, h.ray);
-        h.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        h.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        toEmbreeRayHit(q, h);
         if (camera.size() == 16) flushCamera();
         break;
       }

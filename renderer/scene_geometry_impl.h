@@ -58,16 +58,21 @@ struct SceneGeometry::Impl {
     r.id = 0;
     r.flags = 0;
   }
+  // initRay() plus a hit record that says "no hit yet".
+  static void initRayHit(RTCRayHit& rh, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                         float tnear, float tfar) {
+    initRay(rh.ray, o, d, tnear, tfar);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  }
 
   bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear, float tfar,
                  SurfaceHit& hit) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh;
-    initRay(rh.ray, o, d, tnear, tfar);
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    initRayHit(rh, o, d, tnear, tfar);
     rh.hit.u = rh.hit.v = 0.0f;
     rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0.0f;
     rtcIntersect1(rtc, &ctx, &rh);

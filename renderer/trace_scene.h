@@ -51,10 +51,7 @@ class TraceScene {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh;
-    SceneGeometry::Impl::initRay(rh.ray, o, d, tnear, tfar);
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    SceneGeometry::Impl::initRayHit(rh, o, d, tnear, tfar);
     rtcIntersect1(rtc_, &ctx, &rh);
     return resolve(rh, d, hit);
   }
@@ -69,12 +66,7 @@ class TraceScene {
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     RTCRayHit rh[16];
     n = std::min(n, 16);
-    for (int i = 0; i < n; ++i) {
-      SceneGeometry::Impl::initRay(rh[i].ray, o[i], d[i], 0.0f, kInfinity);
-      rh[i].hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh[i].hit.primID = RTC_INVALID_GEOMETRY_ID;
-      rh[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    }
+    for (int i = 0; i < n; ++i) SceneGeometry::Impl::initRayHit(rh[i], o[i], d[i], 0.0f, kInfinity);
     rtcIntersect1M(rtc_, &ctx, rh, unsigned(n), sizeof(RTCRayHit));
     for (int i = 0; i < n; ++i) found[i] = resolve(rh[i], d[i], hits[i]);
   }
