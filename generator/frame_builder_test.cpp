@@ -471,9 +471,11 @@ TEST(FrameBuilder, MarkerUnderAStrongLampReflectionIsExcluded) {
   auto l = classCounts(lit), d = classCounts(dark);
   EXPECT_GE(l[ExposureClass::Excluded], 1);
   EXPECT_EQ(d[ExposureClass::Excluded], 0);
-  for (const MarkerLabel& m : lit.labels)
-    if (m.exposure == ExposureClass::Excluded && !m.evidence.touchesBorder)
+  for (const MarkerLabel& m : lit.labels) {
+    if (m.exposure == ExposureClass::Excluded && !m.evidence.touchesBorder) {
       EXPECT_GE(m.evidence.reflectionRatio, 1.0);
+    }
+  }
 }
 
 }  // namespace
