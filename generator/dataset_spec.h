@@ -5,22 +5,24 @@
 //
 // Top level:
 //
-// | name                    | type          | unit | default      | meaning |
+// clang-format off
+// | name                    | type          | unit | default      | meaning                                  |
 // |-------------------------|---------------|------|--------------|------------------------------------------|
-// | name                    | string        | -    | file stem    | dataset name (COCO info,
-// manifest)       | | marker                  | object/string | -    | required     |
-// scenes/marker.h spec or a shape name     | | effects                 | string/object | -    |
-// "full"       | renderer/effects.h preset or switches    | | sample_size             | [int, int]
-// | px   | [100, 100]   | positive/negative crop size (w, h)       | | primitive_to_background |
-// number        | -    | 2            | crop side / marker box side (2:1)        | | vec_size |
-// [int, int]    | px   | [24, 24]     | .vec sample size (w, h)                  | | spp | int | -
-// | 16           | samples per pixel                        | | max_depth               | int | -
-// | 3            | path vertices after the camera           | | projector               | object |
-// -    | see below    | projector model and nominal brightness   | | variation               |
-// object        | -    | see below    | scene randomisation (all sets)           | | positives |
-// object        | -    | see below    | positive training crops                  | | negatives |
-// object        | -    | see below    | marker-free training crops               | | validation,
-// test        | [session]     | -    | []           | full frames with several markers         |
+// | name                    | string        | -    | file stem    | dataset name (COCO info, manifest)       |
+// | marker                  | object/string | -    | required     | scenes/marker.h spec or a shape name     |
+// | effects                 | string/object | -    | "full"       | renderer/effects.h preset or switches    |
+// | sample_size             | [int, int]    | px   | [100, 100]   | positive/negative crop size (w, h)       |
+// | primitive_to_background | number        | -    | 2            | crop side / marker box side (2:1)        |
+// | vec_size                | [int, int]    | px   | [24, 24]     | .vec sample size (w, h)                  |
+// | spp                     | int           | -    | 16           | samples per pixel (the most, adaptive)   |
+// | max_depth               | int           | -    | 3            | path vertices after the camera           |
+// | adaptive                | object        | -    | see below    | adaptive sampling against sensor noise   |
+// | projector               | object        | -    | see below    | projector model and nominal brightness   |
+// | variation               | object        | -    | see below    | scene randomisation (all sets)           |
+// | positives               | object        | -    | see below    | positive training crops                  |
+// | negatives               | object        | -    | see below    | marker-free training crops               |
+// | validation, test        | [session]     | -    | []           | full frames with several markers         |
+// clang-format on
 #pragma once
 
 #include <array>
@@ -207,15 +209,17 @@ struct NegativeSet {
 // One acquisition session of a validation or test set (paper Table 4): every
 // combination of pose x exposure x tilt is one frame.
 //
-// | name              | type     | unit | default   | meaning |
+// clang-format off
+// | name              | type     | unit | default   | meaning                                      |
 // |-------------------|----------|------|-----------|----------------------------------------------|
-// | part              | string   | -    | required  | part name or glTF path | | sensor | string |
-// -    | "zeiss"   | sensor preset                                | | poses             | int | -
-// | 1         | number of camera poses (drawn from the seed) | | exposure_ms       | [number] | ms
-// | [250]     | exposure times                               | | tilt_deg          | [number] | deg
-// | [0]       | camera tilts                                 | | markers_per_frame | int      | -
-// | 12        | markers placed region-specifically           | | resolution_scale  | number   | -
-// | 0.25      | camera pixels / sensor pixels                |
+// | part              | string   | -    | required  | part name or glTF path                       |
+// | sensor            | string   | -    | "zeiss"   | sensor preset                                |
+// | poses             | int      | -    | 1         | number of camera poses (drawn from the seed) |
+// | exposure_ms       | [number] | ms   | [250]     | exposure times                               |
+// | tilt_deg          | [number] | deg  | [0]       | camera tilts                                 |
+// | markers_per_frame | int      | -    | 12        | markers placed region-specifically           |
+// | resolution_scale  | number   | -    | 0.25      | camera pixels / sensor pixels                |
+// clang-format on
 struct FrameSession {
   std::string part;
   std::filesystem::path partPath;
