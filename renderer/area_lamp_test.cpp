@@ -156,6 +156,35 @@ TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
               0.02 * meanOf(lit.radiance, side));
 }
 
+// The same closed form with adaptive sampling (RenderSettings::adaptive):
+// a sensor-like noise floor of 4% of the expected radiance, checked every 8
+// samples, stops most pixels well before 64 samples (19.4 per pixel on
+// average when written), and the centre still matches within 1% (the
+// stopping rule's bias is far below that).
+TEST(AreaLampGeometry, IrradianceStaysWithinOnePercentWithAdaptiveSampling) {
+  const double albedo = 0.5, L = 20.0;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(3, 3), Transform::Identity(), LambertianMaterial{albedo}));
+  s.lamps.push_back(lamp({0, 0, 1.0}, {0, 0, 0}, 0.2, 0.3, L));
+  s.camera = pinholeCamera({0, -0.6, 0.6}, {0, 0, 0}, 64, 64, 60);
+  const double expected = albedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, L);
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 1;
+  rs.adaptive.minSpp = 8;
+  // Shot-noise-like: sigma(expected) = 4% of it, and a read-noise-like
+  // floor (without it the black pixels beside the floor, sigma 0, never stop).
+  rs.adaptive.varPerRadiance = 0.04 * 0.04 * expected;
+  rs.adaptive.varConst = std::pow(0.005 * expected, 2);
+  RenderResult r = render(s, rs);
+  const cv::Rect centre(30, 30, 4, 4);
+  EXPECT_NEAR(meanOf(r.radiance, centre), expected, 0.01 * expected);
+  const std::uint64_t full = 64u * 64u * 64u;
+  EXPECT_LT(r.stats.cameraSamples, full / 2);
+  EXPECT_GT(r.stats.cameraSamples, 64u * 64u * 8u - 1);
+}
+
 // One-sample lamp selection (one NEE ray per vertex to a lamp picked by
 // radiance x area / distance^2) is unbiased: three lamps of different
 // strength over a glossy painted floor, one reflected into the camera, one

@@ -8,7 +8,9 @@
 // radiance with the MIS weight against its NEE pdf. A pixel's camera rays
 // are intersected as one coherent stream; the rest of each path is traced
 // one ray at a time.
-// Fixed samples per pixel; every random number comes from a stream keyed by
+// Fixed samples per pixel, or per-pixel adaptive counts that stop where the
+// Monte Carlo error is below the sensor's noise (AdaptiveSampling, render.h);
+// every random number comes from a stream keyed by
 // (seed, imageIndex, pixel, sample), and each pixel is written by exactly one
 // task, so the bytes do not depend on the thread count.
 
@@ -110,11 +112,15 @@ struct PixelResult {
 // Next-event shadow rays, deferred: whether a shadow ray is blocked only
 // decides whether its contribution is added, never how the path goes on, so
 // a pixel's paths queue them and they are traced together at the end of
-// the pixel: the rays from the camera hits (depth 0) toward one projector
-// aperture or one lamp as a coherent stream, the rest as an incoherent one
-// (rtcOccluded1M).
+// the pixel's batch of samples: the rays from the camera hits (depth 0)
+// toward one projector aperture or one lamp as a coherent stream, the rest
+// as an incoherent one (rtcOccluded1M). Each entry remembers its sample (its
+// index in the batch), so that every sample's value is known per sample
+// (adaptive sampling needs them) and is the same whatever the batch size.
 class ShadowQueue {
  public:
+  // The sample (index in the current batch) whose rays push() queues next.
+  void setSample(int sample) { sample_ = sample; }
   void push(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, double radiance,
             double projector, std::uint64_t* blockedCounter, bool coherent) {
     std::vector<Entry>& q = coherent ? coherent_ : incoherent_;
@@ -123,10 +129,13 @@ class ShadowQueue {
     e.radiance = radiance;
     e.projector = projector;
     e.blocked = blockedCounter;
+    e.sample = sample_;
   }
-  // Traces the queued rays, adds the unblocked contributions in queue order
-  // and empties the queue.
-  void resolve(const TraceScene& scene, double& radiance, double& projector) {
+  // Traces the queued rays, adds each unblocked contribution to its sample's
+  // radiance[sample] and projector[sample] in queue order (per sample: the
+  // coherent rays in the order queued, then the incoherent ones) and empties
+  // the queue.
+  void resolve(const TraceScene& scene, double* radiance, double* projector) {
     for (int pass = 0; pass < 2; ++pass) {
       std::vector<Entry>& q = pass == 0 ? coherent_ : incoherent_;
       if (q.empty()) continue;
@@ -140,8 +149,8 @@ class ShadowQueue {
           ++*e.blocked;
           continue;
         }
-        radiance += e.radiance;
-        projector += e.projector;
+        radiance[e.sample] += e.radiance;
+        projector[e.sample] += e.projector;
       }
       q.clear();
     }
@@ -152,8 +161,10 @@ class ShadowQueue {
     RTCRay ray;  // first: the stream's stride is sizeof(Entry)
     double radiance, projector;
     std::uint64_t* blocked;
+    int sample;
   };
   std::vector<Entry> coherent_, incoherent_;
+  int sample_ = 0;
 };
 
 class Integrator {
@@ -506,6 +517,13 @@ void validate(const Scene& scene, const RenderSettings& s) {
   checkLimit(Limit::CameraSamples, double(c.width) * c.height * s.spp, "", "spp",
              "camera width x height x samples per pixel");
   if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
+  const AdaptiveSampling& a = s.adaptive;
+  if (a.minSpp < 0) throw InputError("adaptive sampling: minSpp must be >= 0 (0: off)");
+  auto finiteNonNegative = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!finiteNonNegative(a.tolerance) || !finiteNonNegative(a.varConst) ||
+      !finiteNonNegative(a.varPerRadiance))
+    throw InputError(
+        "adaptive sampling: tolerance, varConst and varPerRadiance must be finite and >= 0");
   for (std::size_t i = 0; i < scene.projectors.size(); ++i) {
     const ProjectorModel& p = scene.projectors[i];
     if (!p.panel.empty() && (p.panel.type() != CV_32FC1 || p.panel.cols != p.panelWidth ||
@@ -528,14 +546,30 @@ struct TileJob {
   RayLog* rayLog;
   int w, h, tilesX, spp;
   std::uint64_t imageKey;  // hash of (seed, imageIndex)
+  AdaptiveSampling adaptive;
 };
+
+// Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
+// may stop (AdaptiveSampling): s^2 / n <= tolerance^2 sigma^2(mean).
+bool converged(const AdaptiveSampling& a, int n, double sum, double sumSq) {
+  if (n < 2) return false;
+  const double mean = sum / n;
+  const double sigma2 = a.varConst + a.varPerRadiance * std::max(mean, 0.0);
+  if (!(sigma2 > 0)) return false;
+  const double s2 = std::max(0.0, (sumSq - sum * mean) / (n - 1));
+  return s2 / n <= a.tolerance * a.tolerance * sigma2;
+}
 
 void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   std::vector<RecordedRay>* log = job.rayLog ? &job.rayLog->perTile[tile] : nullptr;
   const int x0 = (tile % job.tilesX) * kTileSize, y0 = (tile / job.tilesX) * kTileSize;
   const int x1 = std::min(job.w, x0 + kTileSize), y1 = std::min(job.h, y0 + kTileSize);
-  const double invSpp = 1.0 / job.spp;
   RenderResult& r = *job.r;
+  const bool adaptive = job.adaptive.minSpp > 0;
+  // Samples traced before their shadow rays are resolved (and, adaptive,
+  // before the pixel is checked): minSpp, or the camera stream's 16.
+  const int batch = std::min(job.spp, adaptive ? job.adaptive.minSpp : kCameraBatch);
+  std::vector<double> value(batch), valueProj(batch);  // per sample of the batch
   ShadowQueue shadows;
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
@@ -544,33 +578,47 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
           log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
       const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
       const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
-      double sum = 0, sumProj = 0;
-      // The pixel's camera rays leave one lens towards one pixel: they are
-      // intersected together as a coherent stream (rtcIntersect1M), then
-      // each path goes on alone, in sample order as before.
-      for (int s0 = 0; s0 < job.spp; s0 += kCameraBatch) {
-        const int n = std::min(kCameraBatch, job.spp - s0);
-        PathRng rngs[kCameraBatch];
-        Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
-        Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
-        SurfaceHit hits[kCameraBatch];
-        bool found[kCameraBatch];
-        for (int i = 0; i < n; ++i) {
-          job.integrator->cameraRay(x, y, pixelKey, s0 + i, rngs[i], o[i], d[i]);
-          of[i] = o[i].cast<float>();
-          df[i] = d[i].cast<float>();
+      double sum = 0, sumProj = 0, sumSq = 0;
+      int n = 0;  // samples traced
+      while (n < job.spp) {
+        const int m = std::min(batch, job.spp - n);
+        // The camera rays leave one lens towards one pixel: they are
+        // intersected together as coherent streams of up to 16
+        // (rtcIntersect1M), then each path goes on alone, in sample order.
+        for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
+          const int k = std::min(kCameraBatch, m - b0);
+          PathRng rngs[kCameraBatch];
+          Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
+          Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+          SurfaceHit hits[kCameraBatch];
+          bool found[kCameraBatch];
+          for (int i = 0; i < k; ++i) {
+            job.integrator->cameraRay(x, y, pixelKey, n + b0 + i, rngs[i], o[i], d[i]);
+            of[i] = o[i].cast<float>();
+            df[i] = d[i].cast<float>();
+          }
+          job.integrator->geometry().intersectCoherent(k, of, df, hits, found);
+          for (int i = 0; i < k; ++i) {
+            shadows.setSample(b0 + i);
+            PixelResult p = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
+                                                  &hits[i], found[i]);
+            value[b0 + i] = p.radiance;
+            valueProj[b0 + i] = p.projector;
+          }
         }
-        job.integrator->geometry().intersectCoherent(n, of, df, hits, found);
-        for (int i = 0; i < n; ++i) {
-          PixelResult p = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
-                                                &hits[i], found[i]);
-          sum += p.radiance;
-          sumProj += p.projector;
+        shadows.resolve(job.integrator->geometry(), value.data(), valueProj.data());
+        for (int i = 0; i < m; ++i) {
+          sum += value[i];
+          sumProj += valueProj[i];
+          sumSq += value[i] * value[i];
         }
+        n += m;
+        if (adaptive && n < job.spp && converged(job.adaptive, n, sum, sumSq)) break;
       }
-      shadows.resolve(job.integrator->geometry(), sum, sumProj);
-      r.radiance.at<float>(y, x) = float(sum * invSpp);
-      r.projectorLight.at<float>(y, x) = float(sumProj * invSpp);
+      stats.cameraSamples += std::uint64_t(n);
+      const double invN = 1.0 / n;
+      r.radiance.at<float>(y, x) = float(sum * invN);
+      r.projectorLight.at<float>(y, x) = float(sumProj * invN);
       job.integrator->aovs(x, y, r, pixelLog, stats);
       if (pixelLog)
         for (std::size_t i = logStart; i < pixelLog->size(); ++i)
@@ -653,8 +701,15 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
     rayLog->pixelStride = std::max(1, rayLog->pixelStride);
     rayLog->scene = traced;
   }
-  TileJob job{&integrator, &r,     rayLog,       w,
-              h,           tilesX, settings.spp, hashKey({settings.seed, settings.imageIndex})};
+  TileJob job{&integrator,
+              &r,
+              rayLog,
+              w,
+              h,
+              tilesX,
+              settings.spp,
+              hashKey({settings.seed, settings.imageIndex}),
+              settings.adaptive};
   std::atomic<std::uint64_t> done{0};
   std::vector<RenderStats> tileStats(tiles);
   auto start = std::chrono::steady_clock::now();
@@ -671,7 +726,6 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   });
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const RenderStats& t : tileStats) r.stats.add(t);
-  r.stats.cameraSamples = std::uint64_t(w) * std::uint64_t(h) * std::uint64_t(settings.spp);
   if (counter) {
     std::lock_guard lock(counter->mutex);
     counter->stats.add(r.stats);

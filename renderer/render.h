@@ -57,7 +57,7 @@ struct RenderStats {
   std::uint64_t intersectRays = 0;  // camera, bounce and AOV chief rays (rtcIntersect1)
   std::uint64_t shadowRays = 0;     // next-event and AOV visibility rays (rtcOccluded1)
   double seconds = 0;               // wall time of the tracing (not the BVH build)
-  std::uint64_t cameraSamples = 0;  // camera paths (pixels x spp)
+  std::uint64_t cameraSamples = 0;  // camera paths traced (pixels x spp without adaptive sampling)
   std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
   DepthRays byDepth[kStatDepths];
@@ -96,8 +96,36 @@ enum class LampSampling {
                    // unbiased, 1 ray instead of one per lamp
 };
 
+// Per-pixel adaptive sample count (off by default).
+//
+// Why: the rendered radiance becomes a sensor image whose own noise (photon
+// shot noise, read noise, quantisation) has a variance sigma^2(L) per pixel.
+// Once a pixel's Monte Carlo standard error is well below sigma, further
+// samples change nothing the sensor can show, so the pixel stops there.
+// Sample k of a pixel uses the same random stream whether or not the pixel
+// stops later, and the per-sample values are summed in sample order, so a
+// pixel that never stops has the fixed-spp render's bytes and one that stops
+// at n samples has the bytes of the spp = n render.
+//
+// Bias: stopping on an estimated variance favours runs of samples that
+// happen to agree (a pixel whose first samples all miss a rare bright path
+// stops low). minSpp >= 4 keeps this small; see docs/scene-format.md
+// ("Adaptive sampling") for what was measured.
+struct AdaptiveSampling {
+  int minSpp = 0;  // 0: off, every pixel gets RenderSettings::spp samples
+  // A pixel stops once it has n >= minSpp samples (checked every minSpp samples, n <= spp)
+  // and the standard error of its mean radiance, s / sqrt(n) (s: the sample standard
+  // deviation of its per-sample `radiance` values), is at most tolerance * sigma(mean),
+  // sigma^2(L) = varConst + varPerRadiance * L: a sensor's noise in radiance units.
+  // A pixel with sigma^2 = 0 never stops early (no sensor noise to hide in), nor
+  // one with a single sample (no variance estimate).
+  double tolerance = 0.5;
+  double varConst = 0;        // (W/(m^2 sr))^2
+  double varPerRadiance = 0;  // W/(m^2 sr)
+};
+
 struct RenderSettings {
-  int spp = 16;                  // samples per pixel (camera paths)
+  int spp = 16;                  // samples per pixel (camera paths); with adaptive: the most
   std::uint64_t seed = 0;        // with imageIndex keys every random stream
   std::uint64_t imageIndex = 0;  // a second key so dataset frames differ with one seed
   int threads = 0;               // 0 = all hardware threads
@@ -119,6 +147,7 @@ struct RenderSettings {
   // bright cavities (RussianRoulette test: 31% fewer rays).
   bool russianRoulette = false;
   LampSampling lampSampling = LampSampling::Every;
+  AdaptiveSampling adaptive;
 };
 
 struct RenderResult {

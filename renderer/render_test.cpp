@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 
+#include "core/error.h"
 #include "renderer/image_output.h"
 #include "renderer/microfacet.h"
 #include "renderer/scene_geometry.h"
@@ -380,6 +382,81 @@ TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
   RenderResult fresh = render(s, geometry, rs);
   expectSameImages(reused, fresh);
   EXPECT_EQ(reused.stats.intersectRays, fresh.stats.intersectRays);
+}
+
+// Adaptive sampling keeps sample k's random stream and the sample-order
+// sum: a pixel that never stops has the fixed-spp bytes (here no sensor
+// noise, sigma = 0: no pixel may stop), and one that stops at minSpp has
+// the bytes of the spp = minSpp render (here a huge noise floor).
+TEST(AdaptiveSampling, NeverMetCriterionGivesTheFixedSppBytes) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 16;
+  rs.seed = 5;
+  RenderResult fixed = render(s, rs);
+  rs.adaptive.minSpp = 4;  // checked after 4, 8 and 12 samples
+  RenderResult adaptive = render(s, rs);
+  expectSameImages(fixed, adaptive);
+  EXPECT_EQ(adaptive.stats.cameraSamples, 64u * 40u * 16u);
+  EXPECT_EQ(adaptive.stats.cameraSamples, fixed.stats.cameraSamples);
+  EXPECT_EQ(adaptive.stats.intersectRays, fixed.stats.intersectRays);
+  EXPECT_EQ(adaptive.stats.shadowRays, fixed.stats.shadowRays);
+}
+
+TEST(AdaptiveSampling, HugeNoiseFloorStopsEveryPixelAtMinSpp) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.seed = 5;
+  RenderResult four = render(s, rs);
+  rs.spp = 16;
+  rs.adaptive.minSpp = 4;
+  rs.adaptive.varConst = 1e30;
+  RenderResult adaptive = render(s, rs);
+  expectSameImages(four, adaptive);
+  EXPECT_EQ(adaptive.stats.cameraSamples, 64u * 40u * 4u);
+  EXPECT_EQ(adaptive.stats.intersectRays, four.stats.intersectRays);
+  // Shot-noise-like floor alone (varPerRadiance) stops them too.
+  rs.adaptive.varConst = 0;
+  rs.adaptive.varPerRadiance = 1e30;
+  RenderResult shot = render(s, rs);
+  EXPECT_TRUE(sameBytes(shot.radiance, four.radiance));
+  EXPECT_EQ(shot.stats.cameraSamples, 64u * 40u * 4u);
+}
+
+// A floor at which some pixels stop early and others run to spp: the same
+// bytes and sample counts on 1 and 2 threads.
+TEST(AdaptiveSampling, OneAndTwoThreadsGiveTheSameBytes) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 16;
+  rs.seed = 9;
+  rs.adaptive.minSpp = 4;
+  rs.adaptive.varPerRadiance = 0.02;
+  rs.threads = 1;
+  RenderResult a = render(s, rs);
+  rs.threads = 2;
+  RenderResult b = render(s, rs);
+  expectSameImages(a, b);
+  EXPECT_EQ(a.stats.cameraSamples, b.stats.cameraSamples);
+  EXPECT_EQ(a.stats.intersectRays, b.stats.intersectRays);
+  const std::uint64_t full = 64u * 40u * 16u;
+  EXPECT_LT(a.stats.cameraSamples, full * 9 / 10) << "too few pixels stopped early";
+  EXPECT_GT(a.stats.cameraSamples, full * 3 / 10) << "too many pixels stopped at minSpp";
+}
+
+TEST(AdaptiveSampling, BadSettingsAreInputErrors) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.adaptive.minSpp = -1;
+  EXPECT_THROW(render(s, rs), InputError);
+  rs.adaptive.minSpp = 4;
+  rs.adaptive.varConst = -1;
+  EXPECT_THROW(render(s, rs), InputError);
+  rs.adaptive.varConst = 0;
+  rs.adaptive.tolerance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(render(s, rs), InputError);
 }
 
 TEST(Aovs, MarkerIdDepthAndProjectorPixelOfThePrimaryHit) {
