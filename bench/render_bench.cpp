@@ -2,7 +2,8 @@
 // the same rays, in one run (issue 2's benchmark).
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
-//                [--one-lamp] [--compare rr|lamps]
+//                [--one-lamp] [--compare rr|lamps|adaptive] [--min-spp 4]
+//                [--tolerance 0.5]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -26,6 +27,16 @@
 // different seeds each, variance per pixel from their difference
 // (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and both
 // means (unbiasedness check).
+//
+// --compare adaptive measures adaptive sampling (RenderSettings::adaptive)
+// against the fixed-spp render with a rough sensor noise floor: the scene's
+// "sensor" if it has one, else the "zeiss" preset exposed so that the
+// 99.9th percentile of the fixed render's radiance fills 80% of the full
+// well; sigma^2(L) = (read^2 + dark + 8-bit output step^2 / 12) / k^2 + L / k
+// (k: electrons per unit radiance). It prints the samples traced, the
+// tracing times, the bias of stopping early (image mean of adaptive minus
+// fixed, same seed: they share their first samples) and each render's
+// error against a second fixed render (other seed) in units of sigma.
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -41,6 +52,7 @@
 #include "core/cli.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
+#include "renderer/sensor.h"
 #include "renderer/trace_scene.h"
 #include "scenes/scene.h"
 
@@ -89,6 +101,81 @@ int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometr
   return 0;
 }
 
+// Adaptive sampling against fixed spp (see the header).
+int compareAdaptive(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
+                    projmark::RenderSettings rs, int minSpp, double tolerance) {
+  rs.seed = 1000;
+  const projmark::RenderResult fixed = projmark::render(scene, geometry, rs);
+  rs.seed = 1001;
+  const projmark::RenderResult other = projmark::render(scene, geometry, rs);
+  projmark::SensorParams p = scene.sensor ? projmark::SensorModel::paramsFromJson(*scene.sensor)
+                                          : projmark::sensorPreset("zeiss");
+  const char* exposure = "the scene's sensor";
+  if (!scene.sensor) {
+    // Auto exposure: the 99.9th percentile radiance at 80% of the full well.
+    cv::Mat sorted = fixed.radiance.reshape(1, 1).clone();
+    cv::sort(sorted, sorted, cv::SORT_ASCENDING);
+    const double l999 = sorted.at<float>(0, int(0.999 * (sorted.cols - 1)));
+    p.fNumber = scene.camera.fNumber > 0 ? scene.camera.fNumber : p.fNumber;
+    p.exposureTimeS = 1.0;
+    const double kPerSecond = projmark::SensorModel(p).electronsPerRadiance();
+    p.exposureTimeS = 0.8 * p.fullWellE / (kPerSecond * l999);
+    exposure = "zeiss preset, auto exposure (99.9th percentile at 80% of the full well)";
+  }
+  const double k = projmark::SensorModel(p).electronsPerRadiance();
+  const double step =
+      p.gainEPerDn * std::ldexp(1.0, std::max(0, p.adcBits - 8));  // e- per 8-bit DN
+  const double varE =
+      p.readNoiseE * p.readNoiseE + p.darkCurrentEPerS * p.exposureTimeS + step * step / 12.0;
+  rs.adaptive.minSpp = minSpp;
+  rs.adaptive.tolerance = tolerance;
+  rs.adaptive.varConst = varE / (k * k);
+  rs.adaptive.varPerRadiance = 1.0 / k;
+  rs.seed = 1000;
+  const projmark::RenderResult adaptive = projmark::render(scene, geometry, rs);
+
+  // Errors against the other-seed render in units of the sensor's sigma at
+  // that pixel (both renders' Monte Carlo errors add: a fixed render shows
+  // sqrt(2) x its own error here).
+  auto errorInSigma = [&](const cv::Mat& img) {
+    double sum = 0;
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        const double ref = other.radiance.at<float>(y, x);
+        const double sigma2 =
+            rs.adaptive.varConst + rs.adaptive.varPerRadiance * std::max(ref, 0.0);
+        const double d = img.at<float>(y, x) - ref;
+        sum += d * d / sigma2;
+      }
+    return std::sqrt(sum / double(img.total()));
+  };
+  const double pixels = double(fixed.radiance.total());
+  const double meanFixed = cv::mean(fixed.radiance)[0],
+               meanAdaptive = cv::mean(adaptive.radiance)[0];
+  std::printf(
+      "sensor noise     %s: exposure %.4g s, k %.4g e- per W/(m^2 sr), sigma^2(L) = %.4g + %.4g "
+      "L\n",
+      exposure, p.exposureTimeS, k, rs.adaptive.varConst, rs.adaptive.varPerRadiance);
+  std::printf("fixed            %d spp: %.0f camera samples, %.3f s tracing, %.2f M rays\n", rs.spp,
+              double(fixed.stats.cameraSamples), fixed.stats.seconds,
+              double(fixed.stats.intersectRays + fixed.stats.shadowRays) * 1e-6);
+  std::printf(
+      "adaptive         min %d, tolerance %.2f: %.0f camera samples (%.2f per pixel, %.1f%% of "
+      "fixed), %.3f s tracing (%.1f%%), %.2f M rays\n",
+      minSpp, tolerance, double(adaptive.stats.cameraSamples),
+      double(adaptive.stats.cameraSamples) / pixels,
+      100.0 * double(adaptive.stats.cameraSamples) / double(fixed.stats.cameraSamples),
+      adaptive.stats.seconds, 100.0 * adaptive.stats.seconds / fixed.stats.seconds,
+      double(adaptive.stats.intersectRays + adaptive.stats.shadowRays) * 1e-6);
+  std::printf("bias             image mean fixed %.6g, adaptive %.6g: %+.4f%% (same seed)\n",
+              meanFixed, meanAdaptive, 100.0 * (meanAdaptive / meanFixed - 1.0));
+  std::printf(
+      "error / sigma    rms against a second fixed render: fixed %.4f, adaptive %.4f "
+      "(sqrt(2) x a render's own error if the two were alike)\n",
+      errorInSigma(fixed.radiance), errorInSigma(adaptive.radiance));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -96,6 +183,8 @@ int main(int argc, char** argv) {
   std::string scenePath = std::string(PROJMARK_SOURCE_DIR) + "/scenes/plate.json";
   int spp = 16, threads = 0, stride = 8, repeats = 3;
   bool rr = false, oneLamp = false;
+  int minSpp = 4;
+  double tolerance = 0.5;
   std::string compare;
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
@@ -105,8 +194,13 @@ int main(int argc, char** argv) {
   app.add_flag("--rr", rr, "render with Russian roulette (RenderSettings default: off)");
   app.add_flag("--one-lamp", oneLamp, "one-sample lamp selection instead of NEE to every lamp");
   app.add_option("--compare", compare,
-                 "variance x time: rr (roulette off vs on) or lamps (every lamp vs one-sample)")
-      ->check(CLI::IsMember({"rr", "lamps"}));
+                 "variance x time: rr (roulette off vs on) or lamps (every lamp vs one-sample); "
+                 "adaptive: adaptive sampling vs fixed spp with a rough sensor noise floor")
+      ->check(CLI::IsMember({"rr", "lamps", "adaptive"}));
+  app.add_option("--min-spp", minSpp, "--compare adaptive: AdaptiveSampling::minSpp")
+      ->capture_default_str();
+  app.add_option("--tolerance", tolerance, "--compare adaptive: AdaptiveSampling::tolerance")
+      ->capture_default_str();
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
@@ -120,6 +214,7 @@ int main(int argc, char** argv) {
   rs.russianRoulette = rr;
   rs.lampSampling =
       oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
+  if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
   if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare == "rr");
   projmark::RayLog log;
   log.pixelStride = stride;

@@ -108,9 +108,18 @@ enum class LampSampling {
 // at n samples has the bytes of the spp = n render.
 //
 // Bias: stopping on an estimated variance favours runs of samples that
-// happen to agree (a pixel whose first samples all miss a rare bright path
-// stops low). minSpp >= 4 keeps this small; see docs/scene-format.md
-// ("Adaptive sampling") for what was measured.
+// happen to agree. A pixel whose samples take two values (a camera pixel
+// over a projector pixel and its dark grid, a marker edge) and whose first
+// minSpp samples all fell on the same side has s = 0 and stops there: with
+// a lit fraction p of 0.85 (plate.json's fill factor), 0.85^4 = 52% of such
+// pixels stop at 4 samples, 1 / 0.85 = 1.18x too bright, +6.9% on average
+// (p + 3/4 p (1 - p) (p^3 - (1 - p)^3) for minSpp 4, spp 16). Measured on
+// plate.json at 16 spp with a ZEISS-like sensor (bench_render --compare
+// adaptive, docs/scene-format.md "Adaptive sampling"): image mean +2.3%
+// (minSpp 2, 47% of the samples), +1.5% (minSpp 4, 63%), +0.58% (minSpp 8,
+// 78%), +0.69% (minSpp 4, tolerance 0.25, 87%); +0.55% at minSpp 4 with
+// fill factor 1. So minSpp 4 is the least to use, 8 where the projector
+// grid's contrast matters (the exposure-class labels).
 struct AdaptiveSampling {
   int minSpp = 0;  // 0: off, every pixel gets RenderSettings::spp samples
   // A pixel stops once it has n >= minSpp samples (checked every minSpp samples, n <= spp)
