@@ -13,15 +13,28 @@
 // (bench/ray_replay.h); the faster is the baseline.
 // The ratios say how much of the machine's ray budget the generator turns
 // into data: over the whole run, and over the render stage alone.
+// Per set (positives, negatives, validation) it prints the wall time, the
+// camera samples traced and, with adaptive sampling, the saving: samples
+// traced / samples a fixed spp would trace.
 // Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
 //                       [--stride N] [--max-recorded M] [--rr]
+//                       [--in-flight K] [--min-spp N] [--tolerance X]
+//                       [--noise-study N]
 //   --rr renders with Russian roulette (a benchmark override through the ray
 //   recorder; the renderer's default is off) for before/after ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
+//   --in-flight K items side by side (GenerateOptions::itemsInFlight; 0 =
+//   the default, 1 = one item at a time as before session 5).
+//   --min-spp / --tolerance override the spec's adaptive sampling (0 = off).
+//   --noise-study N renders the first N frames of each set twice with
+//   independent render seeds and prints how the Monte Carlo noise of the
+//   spec's spp compares with the sensor's noise at each frame's exposure
+//   (sensorRadianceNoise), then exits.
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -76,13 +89,113 @@ double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::s
   return double(*rays) / best;
 }
 
+// Monte Carlo noise of a frame against its sensor's noise, from two renders
+// that differ only in their render seed: per pixel d = L1 - L2 has variance
+// 2 se^2 (se: the standard error of one render's mean radiance), so
+// d^2 / (2 sigma^2(L)) estimates (se / sigma)^2. Averaged over 8 x 8 blocks
+// (64 pixels: the estimate is good to ~18 %) it gives a distribution over the
+// frame; the spp an adaptive render would need in a block follows from
+// se ~ 1 / sqrt(n): n = spp (r / tolerance)^2, rounded up to a multiple of
+// min_spp, within [min_spp, spp].
+struct NoiseStudy {
+  double pixels = 0, sumRatio2 = 0;
+  double markerPixels = 0, markerSumRatio2 = 0;
+  std::vector<double> blockRatios;
+  double predictedSamples = 0, fixedSamples = 0;
+};
+
+void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame& b, int spp,
+                int minSpp, double tolerance, NoiseStudy& st) {
+  const cv::Mat& la = a.aov.radiance;
+  const cv::Mat& lb = b.aov.radiance;
+  constexpr int kBlock = 8;
+  for (int by = 0; by + kBlock <= la.rows; by += kBlock)
+    for (int bx = 0; bx + kBlock <= la.cols; bx += kBlock) {
+      double block = 0;
+      for (int y = by; y < by + kBlock; ++y)
+        for (int x = bx; x < bx + kBlock; ++x) {
+          const double l1 = la.at<float>(y, x), l2 = lb.at<float>(y, x);
+          const double var = a.sensorNoise.variance(std::max(0.0, 0.5 * (l1 + l2)));
+          const double r2 = (l1 - l2) * (l1 - l2) / (2 * var);
+          block += r2;
+          st.pixels += 1;
+          st.sumRatio2 += r2;
+          if (a.aov.markerId.at<int>(y, x) >= 0) {
+            st.markerPixels += 1;
+            st.markerSumRatio2 += r2;
+          }
+        }
+      const double r = std::sqrt(block / (kBlock * kBlock));
+      st.blockRatios.push_back(r);
+      double n = spp * (r / tolerance) * (r / tolerance);
+      n = std::clamp(std::ceil(n / minSpp) * minSpp, double(minSpp), double(spp));
+      st.predictedSamples += n * kBlock * kBlock;
+      st.fixedSamples += double(spp) * kBlock * kBlock;
+    }
+}
+
+int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int minSpp,
+                  double tolerance) {
+  using namespace projmark;
+  DatasetSpec spec = s;
+  spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
+  const std::vector<WorkItem> plan = buildPlan(spec);
+  PartCache parts;
+  std::printf(
+      "noise study: %d frames per set, 2 renders each at %d spp; blocks of 8x8 px; "
+      "predicted spp for min_spp %d, tolerance %.2f\n",
+      frames, spec.spp, minSpp, tolerance);
+  for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
+    NoiseStudy st;
+    int n = 0;
+    for (const WorkItem& w : plan) {
+      if (w.set != set || n >= frames) continue;
+      ++n;
+      FrameOptions fa, fb;
+      fa.threads = fb.threads = threads;
+      fb.renderSeedSalt = 0x5EED2;
+      const RenderedFrame a = renderItemFrame(spec, w, 1, parts, fa);
+      const RenderedFrame b = renderItemFrame(spec, w, 1, parts, fb);
+      studyFrame(a, b, spec.spp, minSpp, tolerance, st);
+    }
+    if (st.blockRatios.empty()) continue;
+    std::vector<double>& v = st.blockRatios;
+    std::sort(v.begin(), v.end());
+    auto pct = [&](double p) { return v[std::size_t(p * (v.size() - 1))]; };
+    auto below = [&](double t) {
+      return 100.0 * double(std::lower_bound(v.begin(), v.end(), t) - v.begin()) / v.size();
+    };
+    std::printf(
+        "  %-10s %d frames, %.2f M px: se/sigma RMS %.3f (marker pixels %.3f); blocks p10 %.3f "
+        "p50 %.3f p90 %.3f p99 %.3f max %.3f; blocks below 0.25: %.1f%%, below 0.5: %.1f%%; "
+        "predicted samples %.3f of fixed\n",
+        setName(set), n, st.pixels * 1e-6, std::sqrt(st.sumRatio2 / st.pixels),
+        st.markerPixels > 0 ? std::sqrt(st.markerSumRatio2 / st.markerPixels) : 0.0, pct(0.1),
+        pct(0.5), pct(0.9), pct(0.99), v.back(), below(0.25), below(0.5),
+        st.predictedSamples / st.fixedSamples);
+  }
+  return 0;
+}
+
+void printSet(const char* name, const projmark::SetReport& r) {
+  if (r.items == 0) return;
+  const auto& t = r.timing;
+  std::printf(
+      "  %-10s %4d items, wall %.1f s (%.1f-%.1f s of the run), camera samples %.1f M of %.1f M "
+      "at fixed spp (%.3f), item-seconds: setup %.1f, render %.1f, sensor+labels %.1f, write "
+      "%.1f\n",
+      name, r.items, r.wallSeconds, r.firstStart, r.lastEnd, t.cameraSamples * 1e-6,
+      t.fixedSppSamples * 1e-6, t.fixedSppSamples > 0 ? t.cameraSamples / t.fixedSppSamples : 1.0,
+      t.setup, t.render, t.sensor, t.write);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
-  int threads = 0, stride = 61;
-  double scale = 1.0, maxRecorded = 3e7;
+  int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1;
+  double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -98,6 +211,14 @@ int main(int argc, char** argv) {
       rr = true;
     else if (a == "--max-recorded" && i + 1 < argc)
       maxRecorded = std::atof(argv[++i]);
+    else if (a == "--in-flight" && i + 1 < argc)
+      inFlight = std::atoi(argv[++i]);
+    else if (a == "--noise-study" && i + 1 < argc)
+      noiseStudy = std::atoi(argv[++i]);
+    else if (a == "--min-spp" && i + 1 < argc)
+      minSpp = std::atoi(argv[++i]);
+    else if (a == "--tolerance" && i + 1 < argc)
+      tolerance = std::atof(argv[++i]);
     else
       spec = a;
   }
@@ -109,10 +230,16 @@ int main(int argc, char** argv) {
   s.validation[0].poses = std::max(1, static_cast<int>(10 * scale));
   s.validation[0].exposureMs = {250};
   s.validation[0].tiltDeg = {0, 15};
+  if (minSpp >= 0) s.adaptive.minSpp = minSpp;
+  if (tolerance > 0) s.adaptive.tolerance = tolerance;
+  if (noiseStudy > 0)
+    return runNoiseStudy(s, noiseStudy, projmark::resolveThreads(threads),
+                         s.adaptive.minSpp > 0 ? s.adaptive.minSpp : 4, s.adaptive.tolerance);
   std::filesystem::remove_all(out);
   projmark::GenerateOptions o;
   o.seed = 1;
   o.threads = projmark::resolveThreads(threads);
+  o.itemsInFlight = inFlight;
   projmark::ProgressBar bar(false);
   o.progress = bar.callback();
   // Recording costs a little (a push_back per recorded ray, ~1/stride of
@@ -136,21 +263,38 @@ int main(int argc, char** argv) {
   std::printf("spec %s x%.3g: %d positives, %d negatives, %d validation frames (%d markers)\n",
               spec.c_str(), scale, r.summary.positives, r.summary.negatives,
               r.summary.validationFrames, r.summary.validationMarkers);
-  std::printf("wall %.1f s, %.2f positives/s, %d items, %d threads\n", secs,
-              r.summary.positives / secs, r.itemsRun, o.threads);
+  std::printf("wall %.1f s, %.2f positives/s, %d items, %d threads, %d items in flight\n", secs,
+              r.summary.positives / secs, r.itemsRun, o.threads, r.itemsInFlight);
+  // With several items in flight the stages overlap: their item-seconds add
+  // up to more than the wall time (at most in-flight x wall).
   std::printf(
-      "time split: setup %.1f s (%.0f%%), render %.1f s (%.0f%%), sensor+labels %.1f s (%.0f%%), "
-      "crop+encode+write %.1f s (%.0f%%), merge %.1f s (%.0f%%)\n",
-      t.setup, 100 * t.setup / secs, t.render, 100 * t.render / secs, t.sensor,
+      "time split (item-seconds, %d in flight): setup %.1f s (%.0f%% of wall), render %.1f s "
+      "(%.0f%%), sensor+labels %.1f s (%.0f%%), crop+encode+write %.1f s (%.0f%%), merge %.1f s "
+      "(%.0f%%)\n",
+      r.itemsInFlight, t.setup, 100 * t.setup / secs, t.render, 100 * t.render / secs, t.sensor,
       100 * t.sensor / secs, t.write, 100 * t.write / secs, r.mergeSeconds,
       100 * r.mergeSeconds / secs);
-  std::printf("camera samples %.1f M (%.2f M/s of wall time)\n", r.cameraRays * 1e-6,
-              r.cameraRays / secs * 1e-6);
+  std::printf(
+      "camera samples %.1f M (%.2f M/s of wall time) of %.1f M at a fixed %d spp: %.3f "
+      "(adaptive sampling %s)\n",
+      t.cameraSamples * 1e-6, t.cameraSamples / secs * 1e-6, t.fixedSppSamples * 1e-6, s.spp,
+      t.fixedSppSamples > 0 ? t.cameraSamples / t.fixedSppSamples : 1.0,
+      s.adaptive.minSpp > 0 ? ("min_spp " + std::to_string(s.adaptive.minSpp) + ", tolerance " +
+                               std::to_string(s.adaptive.tolerance))
+                                  .c_str()
+                            : "off");
+  std::printf("per set:\n");
+  printSet("positives", r.set(projmark::SetKind::Positives));
+  printSet("negatives", r.set(projmark::SetKind::Negatives));
+  printSet("validation", r.set(projmark::SetKind::Validation));
+  // Render item-seconds x items in flight: the renders of the items in
+  // flight share the threads, so this is about the rate while rendering.
+  const double renderWall = t.render / r.itemsInFlight;
   std::printf(
       "generator rays %.1f M traced: %.2f M rays/s of wall time, %.2f M rays/s while "
-      "rendering\n",
+      "rendering (render item-seconds / %d in flight)\n",
       t.embreeRays * 1e-6, t.embreeRays / secs * 1e-6,
-      t.render > 0 ? t.embreeRays / t.render * 1e-6 : 0.0);
+      renderWall > 0 ? t.embreeRays / renderWall * 1e-6 : 0.0, r.itemsInFlight);
   std::printf(
       "raw Embree %.2f M rays/s (the faster of one at a time %.2f and as traced, with the "
       "renderer's per-pixel streams, %.2f): replay of %.2f M recorded generator rays (every "
@@ -160,7 +304,7 @@ int main(int argc, char** argv) {
       recorder.skipped, maxRecorded, 100 * hitFraction);
   std::printf("ratio generator / raw Embree = %.1f%% (whole run), %.1f%% (render stage)\n",
               100 * t.embreeRays / secs / raw,
-              t.render > 0 ? 100 * t.embreeRays / t.render / raw : 0.0);
+              renderWall > 0 ? 100 * t.embreeRays / renderWall / raw : 0.0);
   std::printf("russian roulette %s\n", rr ? "on (--rr)" : "as the renders set it (default off)");
   projmark::bench::printRayBudget(recorder.stats);
   return 0;

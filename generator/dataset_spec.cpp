@@ -224,6 +224,15 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   d.vecSize = parseSize(root, "vec_size", d.vecSize, 256);
   d.spp = static_cast<int>(root.integer("spp", 16, {.min = 1, .max = 4096}));
   d.maxDepth = static_cast<int>(root.integer("max_depth", 3, {.min = 1, .max = 16}));
+  if (auto a = root.optionalObject("adaptive")) {
+    d.adaptive.minSpp =
+        static_cast<int>(a->integer("min_spp", d.adaptive.minSpp, {.min = 0, .max = 4096}));
+    if (d.adaptive.minSpp > d.spp)
+      a->failAt("min_spp", "expected 0 (off) or at most spp (" + std::to_string(d.spp) + ")");
+    d.adaptive.tolerance = a->number("tolerance", d.adaptive.tolerance,
+                                     {.min = 0.0, .max = 10.0, .exclusiveMin = true});
+    a->finish();
+  }
 
   if (auto p = root.optionalObject("projector")) {
     cv::Size panel =

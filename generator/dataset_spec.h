@@ -235,6 +235,22 @@ struct FrameSession {
   int frames() const { return poses * static_cast<int>(exposureMs.size() * tiltDeg.size()); }
 };
 
+// Adaptive sampling (renderer/render.h AdaptiveSampling): a pixel stops
+// once its Monte Carlo standard error is at most tolerance x the sensor's
+// noise at its radiance (generator/sensor_radiance_noise.h), checked every
+// min_spp samples, at most spp.
+//
+// clang-format off
+// | name      | type   | unit | default | meaning                                        |
+// |-----------|--------|------|---------|------------------------------------------------|
+// | min_spp   | int    | -    | 0       | samples before the first check; 0 = off        |
+// | tolerance | number | -    | 0.5     | standard error / sensor sigma to stop at       |
+// clang-format on
+struct AdaptiveSpec {
+  int minSpp = 0;
+  double tolerance = 0.5;
+};
+
 struct DatasetSpec {
   std::string name;
   MarkerSpec marker;
@@ -244,6 +260,7 @@ struct DatasetSpec {
   cv::Size vecSize{24, 24};
   int spp = 16;
   int maxDepth = 3;
+  AdaptiveSpec adaptive;
   ProjectorSpec projector;
   Variation variation;
   PositiveSet positives;

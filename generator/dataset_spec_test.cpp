@@ -112,5 +112,25 @@ TEST(DatasetSpec, BadSpecsNameTheFieldAndWhatWasExpected) {
   EXPECT_NE(e.find("/test/0/sensor"), std::string::npos) << e;
 }
 
+TEST(DatasetSpec, AdaptiveSampling) {
+  const std::string part = partFile();
+  auto spec = [&](const std::string& extra) {
+    return R"({"marker": "square", "positives": {"count": 4, "part": ")" + part + R"("})" + extra +
+           "}";
+  };
+  EXPECT_EQ(parse(spec("")).adaptive.minSpp, 0);
+  DatasetSpec on = parse(spec(R"(, "spp": 16, "adaptive": {"min_spp": 4, "tolerance": 0.3})"));
+  EXPECT_EQ(on.adaptive.minSpp, 4);
+  EXPECT_DOUBLE_EQ(on.adaptive.tolerance, 0.3);
+  const std::string tooMany = errorOf(spec(R"(, "spp": 8, "adaptive": {"min_spp": 12})"));
+  EXPECT_NE(tooMany.find("spec.json: /adaptive/min_spp: expected 0 (off) or at most spp (8)"),
+            std::string::npos)
+      << tooMany;
+  EXPECT_NE(errorOf(spec(R"(, "adaptive": {"tolerance": 0})")).find("/adaptive/tolerance"),
+            std::string::npos);
+  EXPECT_NE(errorOf(spec(R"(, "adaptive": {"min_spp": 4, "tol": 1})")).find("/adaptive"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace projmark

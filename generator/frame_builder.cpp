@@ -183,7 +183,18 @@ double maxPanelHalfExtent(const MarkerSpec& marker, double lo, double hi) {
 
 }  // namespace
 
+void ItemTiming::add(const ItemTiming& o) {
+  setup += o.setup;
+  render += o.render;
+  sensor += o.sensor;
+  write += o.write;
+  embreeRays += o.embreeRays;
+  cameraSamples += o.cameraSamples;
+  fixedSppSamples += o.fixedSppSamples;
+}
+
 const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) {
+  std::lock_guard lock(mutex_);
   std::string key = gltf.string();
   auto it = parts_.find(key);
   if (it != parts_.end()) return *it->second;
@@ -637,7 +648,9 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   RenderSettings rs;
   rs.spp = spec.spp;
   rs.maxDepth = effectMaxDepth(fx, spec.maxDepth);
-  rs.seed = hashKey({seed, setKey, idx, kTagRender});
+  rs.seed = options.renderSeedSalt == 0
+                ? hashKey({seed, setKey, idx, kTagRender})
+                : hashKey({seed, setKey, idx, kTagRender, options.renderSeedSalt});
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   rs.threads = options.threads;
   RenderedFrame out;
@@ -645,8 +658,18 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   out.rotated = rotationRange[0] != 0 || rotationRange[1] != 0;
   out.setupSeconds = secondsSince(tStart);
   const auto tRender = std::chrono::steady_clock::now();
+  out.sensorNoise = sensorRadianceNoise(sensor, sensorNoiseSwitches(fx));
+  if (spec.adaptive.minSpp > 0) {
+    // Against the sensor this frame is exposed with; the class windows below
+    // copy these settings (same per-pixel radiometry at full resolution).
+    rs.adaptive.minSpp = spec.adaptive.minSpp;
+    rs.adaptive.tolerance = spec.adaptive.tolerance;
+    rs.adaptive.varConst = out.sensorNoise.varConst;
+    rs.adaptive.varPerRadiance = out.sensorNoise.varPerRadiance;
+  }
   out.aov = render(scene, geo, rs);
-  out.cameraRays = double(cam.width) * cam.height * rs.spp;
+  out.cameraRays = double(out.aov.stats.cameraSamples);
+  out.fixedSppCameraRays = double(cam.width) * cam.height * rs.spp;
   const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
   const bool glare = fx.overexposure && values.strayLightFraction > 0 && values.glareSigmaPx > 0;
   const cv::Mat unglared = valTest && glare ? out.aov.radiance.clone() : cv::Mat();
@@ -705,6 +728,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       zoom.camera = cameraWindow(sensorCam, w);
       RenderSettings zs = rs;
       zs.seed = hashKey({seed, setKey, idx, kTagGrid, static_cast<std::uint64_t>(l.region.id)});
+      if (options.renderSeedSalt != 0) zs.seed = hashKey({zs.seed, options.renderSeedSalt});
       RenderResult z = render(zoom, geo, zs);
       out.embreeRays += double(z.stats.intersectRays + z.stats.shadowRays);
       if (!spread.empty())
@@ -948,6 +972,8 @@ nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint6
     timing->sensor += fr.sensorSeconds;
     timing->write += secondsSince(tWrite);
     timing->embreeRays += fr.embreeRays;
+    timing->cameraSamples += fr.cameraRays;
+    timing->fixedSppSamples += fr.fixedSppCameraRays;
   }
   return rec;
 }

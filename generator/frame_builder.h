@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@
 
 #include "generator/dataset_spec.h"
 #include "generator/labels.h"
+#include "generator/sensor_radiance_noise.h"
 #include "generator/work_plan.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
@@ -48,11 +50,14 @@ struct LoadedPart {
   Eigen::AlignedBox3d bounds;
 };
 
+// Thread-safe: items running side by side share it; the first to ask for a
+// part loads it (and builds its BVH) while the others wait for it.
 class PartCache {
  public:
   const LoadedPart& get(const std::string& name, const std::filesystem::path& gltf);
 
  private:
+  std::mutex mutex_;
   std::map<std::string, std::unique_ptr<LoadedPart>> parts_;
 };
 
@@ -66,7 +71,12 @@ struct RenderedFrame {
   bool rotated = false;                   // the spec's rotation_deg range is not [0, 0]
   nlohmann::json parameters;              // the sampled frame parameters (for the record)
   nlohmann::json attributes;              // COCO image attributes
-  double cameraRays = 0;                  // primary samples traced (width x height x spp)
+  double cameraRays = 0;                  // camera samples traced (frame, not class windows)
+  double fixedSppCameraRays = 0;  // what a fixed spp would have traced (width x height x spp)
+  // The sensor's noise in radiance units at the exposure the frame was
+  // rendered for (before any exposure cap): what adaptive sampling stops
+  // against, and what measurements compare Monte Carlo noise with.
+  SensorRadianceNoise sensorNoise;
   // Where the time went (wall seconds, for the benchmark; not in any output).
   double embreeRays = 0;     // every ray the integrator traced (intersect + shadow)
   double setupSeconds = 0;   // scene, effects, marker placement, power probe
@@ -78,6 +88,9 @@ struct RenderedFrame {
 struct ItemTiming {
   double setup = 0, render = 0, sensor = 0, write = 0;  // write: crop, resize, encode, write
   double embreeRays = 0;                                // rays the integrator traced
+  double cameraSamples = 0;                             // camera samples of the frame renders
+  double fixedSppSamples = 0;  // what they would be at a fixed spp (no adaptive sampling)
+  void add(const ItemTiming& o);
 };
 
 struct FrameOptions {
@@ -88,6 +101,10 @@ struct FrameOptions {
   // full frame, so the difference of the two renders is exactly the light of
   // the other markers. -1 (default): every marker.
   int onlyMarker = -1;
+  // Measurement only: != 0 is mixed into the render seeds (frame and class
+  // windows), so a second render of a frame has independent Monte Carlo
+  // noise and everything else (scene, sensor seed) the same. 0: as generated.
+  std::uint64_t renderSeedSalt = 0;
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).

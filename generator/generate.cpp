@@ -1,15 +1,36 @@
 #include "generator/generate.h"
 
+#include <atomic>
 #include <chrono>
+#include <exception>
+#include <mutex>
+
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include "core/atomic_file.h"
+#include "core/cli.h"
 #include "generator/frame_builder.h"
 
 namespace projmark {
 
+namespace {
+
+std::size_t sampleCount(const WorkItem& w, const nlohmann::json& rec) {
+  if (w.set == SetKind::Positives) return rec["positives"].size();
+  if (w.set == SetKind::Negatives) return rec["negatives"].size();
+  return 1;
+}
+
+}  // namespace
+
 GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::path& dir,
                                const GenerateOptions& options) {
   auto start = std::chrono::steady_clock::now();
+  auto now = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   GenerateReport report;
   std::vector<WorkItem> plan = buildPlan(spec);
   report.itemsInPlan = static_cast<int>(plan.size());
@@ -34,44 +55,101 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
     return frames;
   };
 
+  const int threads = resolveThreads(options.threads);
+  const int inFlight = std::max(
+      1, std::min<int>(options.itemsInFlight > 0 ? options.itemsInFlight : std::min(threads, 2),
+                       static_cast<int>(std::max<std::size_t>(mine.size(), 1))));
+  report.itemsInFlight = inFlight;
+
   PartCache parts;
   FrameOptions fo;
-  fo.threads = options.threads;
-  SetKind current = SetKind::Positives;
-  std::uint64_t done = 0;
-  bool started = false;
-  for (const WorkItem& w : mine) {
-    if (!started || w.set != current) {
-      current = w.set;
-      done = 0;
-      started = true;
-    }
-    if (auto rec = readCompleteRecord(dir, w)) {
-      ++report.itemsSkipped;
-      if (w.set == SetKind::Positives)
-        done += (*rec)["positives"].size();
-      else if (w.set == SetKind::Negatives)
-        done += (*rec)["negatives"].size();
-      else
-        ++done;
-    } else {
-      double rays = 0;
-      nlohmann::json r = runItem(spec, w, options.seed, parts, fo, dir, &rays, &report.timing);
-      // The record goes last: it is what marks the item complete.
-      writeFileAtomic(dir / recordPath(w), dumpJson(r));
+  fo.threads = threads;
+
+  // Shared state of the workers, under `mutex`. Progress goes to the set of
+  // the earliest unfinished item, so stages appear once each, in plan order,
+  // however the items in flight finish.
+  std::mutex mutex;
+  std::vector<char> finished(mine.size(), 0);
+  std::size_t firstUnfinished = 0;
+  std::uint64_t done[5] = {0, 0, 0, 0, 0};
+  int reportedSet = -1;  // SetKind of the stage last reported
+  auto finishItem = [&](std::size_t i, std::size_t samples, const ItemTiming* timing,
+                        double itemStart, double cameraRays, bool ran) {
+    std::lock_guard lock(mutex);
+    const WorkItem& w = mine[i];
+    const int k = static_cast<int>(w.set);
+    finished[i] = 1;
+    done[k] += samples;
+    if (ran) {
       ++report.itemsRun;
-      report.cameraRays += rays;
-      if (w.set == SetKind::Positives)
-        done += r["positives"].size();
-      else if (w.set == SetKind::Negatives)
-        done += r["negatives"].size();
-      else
-        ++done;
+      report.cameraRays += cameraRays;
+      report.timing.add(*timing);
+      SetReport& s = report.sets[k];
+      ++s.items;
+      s.timing.add(*timing);
+      if (s.firstStart < 0 || itemStart < s.firstStart) s.firstStart = itemStart;
+      s.lastEnd = std::max(s.lastEnd, now());
+      s.wallSeconds = s.lastEnd - s.firstStart;
+    } else {
+      ++report.itemsSkipped;
     }
-    if (options.progress) {
-      std::uint64_t total = expected(w.set);
-      options.progress({setName(w.set), std::min(done, total), total, unitOf(w.set)});
+    while (firstUnfinished < mine.size() && finished[firstUnfinished]) ++firstUnfinished;
+    if (!options.progress) return;
+    const SetKind current =
+        firstUnfinished < mine.size() ? mine[firstUnfinished].set : mine.back().set;
+    // Close the stages before `current` at their final counts.
+    for (std::size_t j = 0; j < mine.size() && mine[j].set != current; ++j) {
+      const int kj = static_cast<int>(mine[j].set);
+      if (kj <= reportedSet) continue;
+      const std::uint64_t total = expected(mine[j].set);
+      options.progress(
+          {setName(mine[j].set), std::min(done[kj], total), total, unitOf(mine[j].set)});
+      reportedSet = kj;
     }
+    const int kc = static_cast<int>(current);
+    const std::uint64_t total = expected(current);
+    options.progress({setName(current), std::min(done[kc], total), total, unitOf(current)});
+    reportedSet = kc;
+  };
+
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto worker = [&] {
+    for (std::size_t i; !failed && (i = next++) < mine.size();) {
+      const WorkItem& w = mine[i];
+      try {
+        if (auto rec = readCompleteRecord(dir, w)) {
+          finishItem(i, sampleCount(w, *rec), nullptr, 0, 0, false);
+          continue;
+        }
+        const double itemStart = now();
+        double rays = 0;
+        ItemTiming timing;
+        nlohmann::json r;
+        // Isolated: while this item waits inside a parallel stage (BVH
+        // build, sensor rows), its thread must not pick up another item.
+        tbb::this_task_arena::isolate(
+            [&] { r = runItem(spec, w, options.seed, parts, fo, dir, &rays, &timing); });
+        // The record goes last: it is what marks the item complete.
+        writeFileAtomic(dir / recordPath(w), dumpJson(r));
+        finishItem(i, sampleCount(w, r), &timing, itemStart, rays, true);
+      } catch (...) {
+        failed = true;
+        throw;
+      }
+    }
+  };
+  if (!mine.empty()) {
+    // The renders make arenas of their own with `threads` slots, which would
+    // take a worker each per item in flight on a larger machine: the limit
+    // keeps the whole run to `threads` threads, as one item at a time was.
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    tbb::task_arena arena(inFlight);
+    arena.execute([&] {
+      tbb::task_group group;
+      for (int t = 0; t < inFlight; ++t) group.run(worker);
+      group.wait();
+    });
   }
 
   if (options.merge && incompleteItems(dir, plan).empty()) {
@@ -83,7 +161,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
     report.merged = true;
     if (options.progress) options.progress({"merge", 1, 1, "steps"});
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = now();
   return report;
 }
 

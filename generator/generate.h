@@ -17,9 +17,23 @@ namespace projmark {
 struct GenerateOptions {
   std::uint64_t seed = 0;
   int threads = 0;  // renderer threads, 0 = all
+  // Items in flight at once, 0 = min(threads, 2). Two side by side keep
+  // both cores busy through one item's single-threaded stretches (setup,
+  // labels, PNG encoding) while the other renders; bytes do not depend on it.
+  int itemsInFlight = 0;
   Shard shard;
   bool merge = true;  // merge when the plan is complete after this run
   ProgressCallback progress;
+};
+
+// One set's share of a run (items run, not skipped ones).
+struct SetReport {
+  int items = 0;
+  // Wall seconds from the first of its items starting to the last finishing
+  // (sets overlap a little where one ends and the next begins).
+  double wallSeconds = 0;
+  double firstStart = -1, lastEnd = 0;  // seconds since the run started
+  ItemTiming timing;                    // summed over its items
 };
 
 struct GenerateReport {
@@ -33,10 +47,16 @@ struct GenerateReport {
   double cameraRays = 0;  // camera samples traced by this run
   ItemTiming timing;      // wall seconds by stage, summed over the items run
   double mergeSeconds = 0;
+  int itemsInFlight = 1;
+  SetReport sets[5];  // indexed by SetKind (1..4)
+  const SetReport& set(SetKind k) const { return sets[static_cast<int>(k)]; }
 };
 
 // Writes into `dir`: plan.json first, then items, then (if complete) the
-// aggregates. Throws InputError if `dir` holds a different dataset.
+// aggregates. Throws InputError if `dir` holds a different dataset. Items
+// are taken in plan order by itemsInFlight workers; each writes its files
+// and then its record, so a kill at any moment leaves only complete items
+// (and unreferenced temporary or orphan files that a resume overwrites).
 GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::path& dir,
                                const GenerateOptions& options);
 
