@@ -704,3 +704,93 @@ TEST(FrameBuilder, NoSpotLampsChangesNoByteAndPositivesHaveNone) {
 
 }  // namespace
 }  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// Adaptive sampling (spec "adaptive") must keep what the data mean. The
+// frames of the label tests above (under-, normally and overexposed plates
+// at 8 / 250 / 4000 ms, the projector pixel grid seen at sensor resolution,
+// a positive grid) are rendered at 16 spp fixed and adaptively (min_spp 8,
+// tolerance 0.25, the Table 2 specs' setting), same seeds: every marker keeps its box and its
+// exposure class, and the radiance the sensor sees differs from the fixed render by noise whose RMS
+// is a small fraction of the sensor's own noise there, sqrt(mean((L_adaptive - L_fixed)^2 /
+// sigma^2(L))), with fewer samples.
+TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
+  struct Frame {
+    std::string name;
+    DatasetSpec spec;
+    WorkItem item;
+    std::uint64_t seed;
+  };
+  std::vector<Frame> frames;
+  DatasetSpec exposures = tinySpec(R"(, "validation": [{"part": "plate", "poses": 1,
+      "exposure_ms": [8, 250, 4000], "tilt_deg": [0], "markers_per_frame": 6, "resolution_scale": 0.15}])");
+  for (const WorkItem& w : buildPlan(exposures)) {
+    if (w.set == SetKind::Validation)
+      frames.push_back({"exposure_" + std::to_string(int(w.exposureMs)), exposures, w, 5});
+    else if (w.index == 0)
+      frames.push_back({"positives", exposures, w, 3});
+  }
+  DatasetSpec grid = gridSpec(0.55);
+  grid.validation[0].resolutionScale = 0.15;  // a third of the pixels; still below 1
+  for (const WorkItem& w : buildPlan(grid))
+    if (w.set == SetKind::Validation) frames.push_back({"grid", grid, w, 23});
+
+  // PROJMARK_ADAPTIVE="MIN_SPP TOLERANCE" measures other settings.
+  int kMinSpp = 8;
+  double kTolerance = 0.25;
+  if (const char* env = std::getenv("PROJMARK_ADAPTIVE"))
+    std::sscanf(env, "%d %lf", &kMinSpp, &kTolerance);
+  PartCache parts;
+  double traced = 0, fixed = 0, sumRatio2 = 0, pixels = 0, worstFrame = 0;
+  for (Frame& f : frames) {
+    f.spec.spp = 16;
+    DatasetSpec adaptive = f.spec;
+    adaptive.adaptive.minSpp = kMinSpp;
+    adaptive.adaptive.tolerance = kTolerance;
+    const RenderedFrame a = renderItemFrame(f.spec, f.item, f.seed, parts, {});
+    const RenderedFrame b = renderItemFrame(adaptive, f.item, f.seed, parts, {});
+    ASSERT_EQ(a.labels.size(), b.labels.size()) << f.name;
+    ASSERT_FALSE(a.labels.empty()) << f.name;
+    for (std::size_t i = 0; i < a.labels.size(); ++i) {
+      EXPECT_EQ(a.labels[i].region.id, b.labels[i].region.id) << f.name;
+      EXPECT_EQ(a.labels[i].region.box, b.labels[i].region.box) << f.name;
+      EXPECT_EQ(a.labels[i].exposure, b.labels[i].exposure)
+          << f.name << " marker " << a.labels[i].region.id << ": "
+          << exposureClassName(a.labels[i].exposure) << " at 16 spp, "
+          << exposureClassName(b.labels[i].exposure) << " adaptive";
+    }
+    double frameRatio2 = 0;
+    for (int y = 0; y < a.aov.radiance.rows; ++y)
+      for (int x = 0; x < a.aov.radiance.cols; ++x) {
+        const double la = a.aov.radiance.at<float>(y, x), lb = b.aov.radiance.at<float>(y, x);
+        frameRatio2 += (lb - la) * (lb - la) / a.sensorNoise.variance(std::max(0.0, la));
+      }
+    const double n = double(a.aov.radiance.total());
+    sumRatio2 += frameRatio2;
+    pixels += n;
+    worstFrame = std::max(worstFrame, std::sqrt(frameRatio2 / n));
+    traced += b.cameraRays;
+    fixed += b.fixedSppCameraRays;
+    EXPECT_DOUBLE_EQ(a.cameraRays, a.fixedSppCameraRays) << f.name;
+    std::printf("  %-12s samples %.3f of 16 spp, RMS (L_adaptive - L_16) / sigma %.3f\n",
+                f.name.c_str(), b.cameraRays / b.fixedSppCameraRays, std::sqrt(frameRatio2 / n));
+  }
+  const double rms = std::sqrt(sumRatio2 / pixels);
+  std::printf(
+      "  all: samples %.3f of 16 spp, RMS difference / sensor sigma %.3f (worst frame %.3f)\n",
+      traced / fixed, rms, worstFrame);
+  // Where a pixel stops at n samples with se_n <= 0.25 sigma, its mean
+  // differs from the 16-sample mean by sqrt(1 - n/16) se_n <= 0.18 sigma;
+  // most pixels stop well below the bound or never. Measured: 0.13 overall,
+  // 0.18 in the worst frame. min_spp 4 / tolerance 0.5 gave 0.51 and 2.4
+  // (pixels whose first 4 samples agreed by chance, e.g. all on a lit
+  // projector pixel, stopped with a wrong mean): this test fails there.
+  EXPECT_LT(rms, 0.2);
+  EXPECT_LT(worstFrame, 0.25);
+  EXPECT_LT(traced / fixed, 0.85) << "adaptive sampling saved almost nothing";
+}
+
+}  // namespace
+}  // namespace projmark
