@@ -38,30 +38,32 @@ struct ShadingFrame {
   }
 };
 
-// Cosine and sine of an angle in single precision: the sample directions only
-// need float accuracy (the rays are cast in float), and sincosf costs about a
-// third of the double-precision call in the integrator's hot loop.
-inline void sinCos(double phi, double& s, double& c) {
-  float fs = std::sin(float(phi)), fc = std::cos(float(phi));
-  s = fs;
-  c = fc;
+// sin and cos of |x| <= pi/4 by their Taylor polynomials to x^9 and x^10:
+// the remainders are below |x|^11 / 11! = 1.8e-9 and |x|^12 / 12! = 1.2e-10,
+// far below float precision (the rays are cast in float), so this is exact
+// for the renderer's purposes, unlike a cheap approximation; it costs a few
+// multiply-adds where the libm call (sincosf) was ~3% of the integrator.
+inline void sinCosQuarter(double x, double& s, double& c) {
+  const double x2 = x * x;
+  s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880)))));
+  c = 1.0 + x2 * (-0.5 +
+                  x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800)))));
 }
 
-// Uniform point in the unit disc (concentric map): returns (x, y).
+// Uniform point in the unit disc (Shirley-Chiu concentric map): returns
+// (x, y). The angle is written as pi/4 (b/a) in the |a| > |b| wedges and as
+// pi/2 - pi/4 (a/b) in the others, whose sin and cos swap, so that only
+// angles in [-pi/4, pi/4] are needed.
 inline Eigen::Vector2d sampleUnitDisc(double u1, double u2) {
-  double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0;
-  double r, phi;
+  const double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0;
   if (a == 0 && b == 0) return {0, 0};
-  if (a * a > b * b) {
-    r = a;
-    phi = (kPi / 4) * (b / a);
-  } else {
-    r = b;
-    phi = kPi / 2 - (kPi / 4) * (a / b);
-  }
   double s, c;
-  sinCos(phi, s, c);
-  return {r * c, r * s};
+  if (a * a > b * b) {
+    sinCosQuarter((kPi / 4) * (b / a), s, c);
+    return {a * c, a * s};
+  }
+  sinCosQuarter((kPi / 4) * (a / b), s, c);
+  return {b * s, b * c};  // cos(pi/2 - x) = sin x, sin(pi/2 - x) = cos x
 }
 
 // Cosine-weighted hemisphere direction from two uniforms (Malley: the

@@ -39,13 +39,21 @@ class DiffuseSpecularBsdf {
     return (1.0 - w_) * albedo_ * kInvPi + w_ * spec;
   }
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
+    double f;
     if (u3 < w_) {
+      // The lobe's sample already holds its pdf and f cos / pdf: no second
+      // evaluation of the lobe for the mixture.
       if (!lobe_.sample(wo, u1, u2, out)) return false;
+      const double ci = out.wi.z();
+      if (ci <= 0) return false;
+      const double specPdf = out.pdf;
+      f = (1.0 - w_) * albedo_ * kInvPi + w_ * (out.weight * specPdf / ci);
+      out.pdf = (1.0 - w_) * ci * kInvPi + w_ * specPdf;
     } else {
       out.wi = sampleCosineHemisphere(u1, u2);
+      if (out.wi.z() <= 0) return false;
+      f = evalPdf(wo, out.wi, out.pdf);
     }
-    if (out.wi.z() <= 0) return false;
-    double f = evalPdf(wo, out.wi, out.pdf);
     out.weight = out.pdf > 0 ? f * out.wi.z() / out.pdf : 0.0;
     return out.pdf > 0;
   }

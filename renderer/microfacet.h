@@ -83,9 +83,9 @@ class GgxLobe {
     Eigen::Vector3d t1(1, 0, 0);
     if (len2 > 0) t1 = Eigen::Vector3d(-vh.y(), vh.x(), 0) * (1.0 / std::sqrt(len2));
     Eigen::Vector3d t2 = vh.cross(t1);
-    double r = std::sqrt(u1), sinPhi, cosPhi;
-    sinCos(2.0 * kPi * u2, sinPhi, cosPhi);
-    double p1 = r * cosPhi, p2 = r * sinPhi;
+    // A uniform point of the unit disc (concentric map: no sin/cos call).
+    const Eigen::Vector2d p = sampleUnitDisc(u1, u2);
+    double p1 = p.x(), p2 = p.y();
     double s = 0.5 * (1.0 + vh.z());
     p2 = (1.0 - s) * std::sqrt(std::max(0.0, 1.0 - p1 * p1)) + s * p2;
     Eigen::Vector3d nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;

@@ -239,7 +239,9 @@ class Integrator {
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
     // One-sample lamp selection: each lamp's selection probability at the
     // current (after NEE: the previous) vertex.
-    double selectP[kMaxSelectedLamps] = {};
+    // Zeroed only when used: clearing it on every path was ~5% of trace().
+    double selectP[kMaxSelectedLamps];
+    if (oneLampSample_) std::fill(selectP, selectP + kMaxSelectedLamps, 0.0);
     for (int depth = 0;; ++depth) {
       DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
       SurfaceHit hit;
