@@ -728,6 +728,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   });
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const RenderStats& t : tileStats) r.stats.add(t);
+  r.stats.bvhBuildSeconds = traced->buildSeconds();
+  r.stats.bvhBuilds = traced->hasLamps() ? 1 : 0;
   if (counter) {
     std::lock_guard lock(counter->mutex);
     counter->stats.add(r.stats);
@@ -745,6 +747,8 @@ void RenderStats::add(const RenderStats& o) {
   cameraSamples += o.cameraSamples;
   aovRays += o.aovRays;
   rouletteStops += o.rouletteStops;
+  bvhBuildSeconds += o.bvhBuildSeconds;
+  bvhBuilds += o.bvhBuilds;
   for (int d = 0; d < kStatDepths; ++d) {
     DepthRays& a = byDepth[d];
     const DepthRays& b = o.byDepth[d];

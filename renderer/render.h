@@ -60,8 +60,10 @@ struct RenderStats {
   std::uint64_t cameraSamples = 0;  // camera paths traced (pixels x spp without adaptive sampling)
   std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
+  double bvhBuildSeconds = 0;       // wall time of the traced scene's BVH build (TraceScene)
+  int bvhBuilds = 0;                // renders whose traced scene was built (had lamps)
   DepthRays byDepth[kStatDepths];
-  void add(const RenderStats& o);  // sums every count (not seconds)
+  void add(const RenderStats& o);  // sums every count and the BVH builds (not seconds)
 };
 
 // Benchmark hook for renders whose settings the caller does not control (the
