@@ -118,16 +118,17 @@ struct Variation {
 
 // The projector model's fixed parameters and its nominal brightness.
 //
-// | name               | type   | unit | default | meaning |
-// |--------------------|--------|------|---------|-------------------------------------------------|
-// | panel              | [w, h] | px   | [1920, 1200] | panel resolution | | horizontal_fov_deg |
-// number | deg  | 40      | full horizontal field of view                   | | contrast_ratio |
-// number | -    | 2000    | full white / full black                         | | aperture_radius_mm
-// | number | mm   | 5       | lens aperture radius (blur on)                  | | fill_factor |
-// number | -    | 0.85    | used when pixelation is off: 1; on: effect range| | marker_level |
-// number | -    | 0.7     | nominal marker radiance as a fraction of the    | | |        |      |
-// | sensor's saturation radiance at its nominal     | |                    |        |      | |
-// exposure (sets the projector power per frame)   |
+// clang-format off
+// | name               | type   | unit | default      | meaning                                       |
+// |--------------------|--------|------|--------------|-----------------------------------------------|
+// | panel              | [w, h] | px   | [1920, 1200] | panel resolution                              |
+// | horizontal_fov_deg | number | deg  | 40           | full horizontal field of view                 |
+// | contrast_ratio     | number | -    | 2000         | full white / full black                       |
+// | aperture_radius_mm | number | mm   | 5            | lens aperture radius (blur on)                |
+// | marker_level       | number | -    | 0.7          | nominal marker radiance as a fraction of the  |
+// |                    |        |      |              | sensor's saturation radiance at its nominal   |
+// |                    |        |      |              | exposure (sets the projector power per frame) |
+// clang-format on
 struct ProjectorSpec {
   int panelWidth = 1920;
   int panelHeight = 1200;
@@ -139,17 +140,19 @@ struct ProjectorSpec {
 
 // positives: single-marker crops.
 //
-// | name              | type   | unit | default          | meaning |
-// |-------------------|--------|------|------------------|---------------------------------------------|
-// | count             | int    | -    | 0                | number of positive samples | | part |
-// string | -    | "plate"          | part name (assets/parts/NAME.gltf) or path  | | sensor |
-// string | -    | "zeiss"          | renderer/sensor.h preset                    | |
-// markers_per_frame | int    | -    | 12               | markers rendered per frame and cropped |
-// | resolution_scale  | number | -    | 0.5              | camera pixels / sensor pixels, same FOV
-// | | tilt_deg          | dist   | deg  | effect range     | camera tilt (perspective effect) | |
-// exposure_ms       | dist   | ms   | effect range     | exposure time (intensity effect) | |
-// spare_frames      | number | -    | 0.25             | extra frames planned, as a fraction, for |
-// |                   |        |      |                  | markers that fall off the part |
+// clang-format off
+// | name              | type   | unit | default      | meaning                                        |
+// |-------------------|--------|------|--------------|------------------------------------------------|
+// | count             | int    | -    | 0            | number of positive samples                     |
+// | part              | string | -    | "plate"      | part name (assets/parts/NAME.gltf) or path     |
+// | sensor            | string | -    | "zeiss"      | renderer/sensor.h preset                       |
+// | markers_per_frame | int    | -    | 12           | markers rendered per frame and cropped         |
+// | resolution_scale  | number | -    | 0.5          | camera pixels / sensor pixels, same FOV        |
+// | tilt_deg          | dist   | deg  | effect range | camera tilt (perspective effect)               |
+// | exposure_ms       | dist   | ms   | effect range | exposure time (intensity effect)               |
+// | spare_frames      | number | -    | 0.25         | extra frames planned, as a fraction, for       |
+// |                   |        |      |              | markers that fall off the part                 |
+// clang-format on
 struct PositiveSet {
   int count = 0;
   std::string part = "plate";
@@ -172,17 +175,19 @@ struct PositiveSet {
 
 // negatives: marker-free crops (the projector shows a black image).
 //
-// | name             | type     | unit | default                 | meaning |
-// |------------------|----------|------|-------------------------|-----------------------------------------|
-// | count            | int      | -    | 0                       | number of negative crops | |
-// parts            | [string] | -    | ["door_inside", "door_outside"] | parts, one chosen per
-// frame     | | sensor           | string   | -    | "zeiss"                 | sensor preset | |
-// resolution_scale | number   | -    | 0.25                    | camera pixels / sensor pixels | |
-// exposure_ms      | dist     | ms   | values 250, 350, 550    | exposure time (paper Table 4) | |
-// tilt_deg         | dist     | deg  | range 0-30              | camera tilt | | black_level      |
-// number   | -    | 0.02                    | a crop is black (omitted) if its 95th   | | | | | |
-// percentile is <= this x full scale      | | spare_frames     | number   | -    | 0.25 | extra
-// frames for omitted black crops    |
+// clang-format off
+// | name             | type     | unit | default                         | meaning                                  |
+// |------------------|----------|------|---------------------------------|------------------------------------------|
+// | count            | int      | -    | 0                               | number of negative crops                 |
+// | parts            | [string] | -    | ["door_inside", "door_outside"] | parts, one chosen per frame              |
+// | sensor           | string   | -    | "zeiss"                         | sensor preset                            |
+// | resolution_scale | number   | -    | 0.25                            | camera pixels / sensor pixels            |
+// | exposure_ms      | dist     | ms   | values 250, 350, 550            | exposure time (paper Table 4)            |
+// | tilt_deg         | dist     | deg  | range 0-30                      | camera tilt                              |
+// | black_level      | number   | -    | 0.02                            | a crop is black (omitted) if its 95th    |
+// |                  |          |      |                                 | percentile is <= this x full scale       |
+// | spare_frames     | number   | -    | 0.1                             | spare tiles for omitted black crops      |
+// clang-format on
 struct NegativeSet {
   int count = 0;
   std::vector<std::string> parts = {"door_inside", "door_outside"};
