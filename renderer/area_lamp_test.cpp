@@ -121,20 +121,31 @@ double rectangleIrradiance(double a, double b, double c, double L) {
   return kPiT * L * 4 * F;
 }
 
-TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
-  const double albedo = 0.5, L = 20.0;
+// A 3 x 3 m Lambertian floor of albedo 0.5 under a 0.2 x 0.3 m lamp of
+// radiance 20 at 1 m, seen from 0.85 m (64 x 64 px), and the floor radiance
+// the closed form predicts at the origin.
+constexpr double kFloorAlbedo = 0.5, kLampRadiance = 20.0;
+Scene lampOverFloorScene() {
   Scene s;
   s.parts.push_back(
-      meshPart(makeRectangleMesh(3, 3), Transform::Identity(), LambertianMaterial{albedo}));
-  s.lamps.push_back(lamp({0, 0, 1.0}, {0, 0, 0}, 0.2, 0.3, L));
+      meshPart(makeRectangleMesh(3, 3), Transform::Identity(), LambertianMaterial{kFloorAlbedo}));
+  s.lamps.push_back(lamp({0, 0, 1.0}, {0, 0, 0}, 0.2, 0.3, kLampRadiance));
   s.camera = pinholeCamera({0, -0.6, 0.6}, {0, 0, 0}, 64, 64, 60);
+  return s;
+}
+double lampOverFloorRadiance() {
+  return kFloorAlbedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, kLampRadiance);
+}
+
+TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
+  const Scene s = lampOverFloorScene();
   RenderSettings rs;
   rs.spp = 64;
   rs.maxDepth = 1;                      // direct light: the umbra must be black
   const cv::Rect centre(30, 30, 4, 4);  // ~6 cm of floor around the origin
 
   RenderResult lit = render(s, rs);
-  const double expected = albedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, L);
+  const double expected = lampOverFloorRadiance();
   EXPECT_NEAR(meanOf(lit.radiance, centre), expected, 0.01 * expected);
 
   // A part between the lamp and the floor (off the camera's line of sight).
@@ -162,13 +173,8 @@ TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {
 // average when written), and the centre still matches within 1% (the
 // stopping rule's bias is far below that).
 TEST(AreaLampGeometry, IrradianceStaysWithinOnePercentWithAdaptiveSampling) {
-  const double albedo = 0.5, L = 20.0;
-  Scene s;
-  s.parts.push_back(
-      meshPart(makeRectangleMesh(3, 3), Transform::Identity(), LambertianMaterial{albedo}));
-  s.lamps.push_back(lamp({0, 0, 1.0}, {0, 0, 0}, 0.2, 0.3, L));
-  s.camera = pinholeCamera({0, -0.6, 0.6}, {0, 0, 0}, 64, 64, 60);
-  const double expected = albedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, L);
+  const Scene s = lampOverFloorScene();
+  const double expected = lampOverFloorRadiance();
   RenderSettings rs;
   rs.spp = 64;
   rs.maxDepth = 1;
