@@ -7,7 +7,7 @@ target_link_libraries(bench_train PRIVATE projmark_trainer)
 # renderer: integrator rays/s vs raw Embree rtcIntersect1/rtcOccluded1 of the
 # same rays on scenes/plate.json at 1632x1088, 16 spp.
 add_executable(bench_render render_bench.cpp)
-target_link_libraries(bench_render PRIVATE projmark_renderer embree TBB::tbb)
+target_link_libraries(bench_render PRIVATE projmark_renderer projmark_generator embree TBB::tbb)
 target_compile_definitions(bench_render PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # generator: the "Full" training set (1000 pos + 1000 neg) + 20 validation frames.

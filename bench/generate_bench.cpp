@@ -287,7 +287,7 @@ int main(int argc, char** argv) {
   printSet("positives", r.set(projmark::SetKind::Positives));
   printSet("negatives", r.set(projmark::SetKind::Negatives));
   printSet("validation", r.set(projmark::SetKind::Validation));
-  // Render item-seconds x items in flight: the renders of the items in
+  // Render item-seconds / items in flight: the renders of the items in
   // flight share the threads, so this is about the rate while rendering.
   const double renderWall = t.render / r.itemsInFlight;
   std::printf(

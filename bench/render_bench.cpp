@@ -32,11 +32,12 @@
 // against the fixed-spp render with a rough sensor noise floor: the scene's
 // "sensor" if it has one, else the "zeiss" preset exposed so that the
 // 99.9th percentile of the fixed render's radiance fills 80% of the full
-// well; sigma^2(L) = (read^2 + dark + 8-bit output step^2 / 12) / k^2 + L / k
-// (k: electrons per unit radiance). It prints the samples traced, the
-// tracing times, the bias of stopping early (image mean of adaptive minus
-// fixed, same seed: they share their first samples) and each render's
-// error against a second fixed render (other seed) in units of sigma.
+// well; sigma^2(L) = var_const + var_per_radiance L as
+// generator/sensor_radiance_noise.h derives it (shot, dark and read noise,
+// the output step). It prints the samples traced, the tracing times, the
+// bias of stopping early (image mean of adaptive minus fixed, same seed:
+// they share their first samples) and each render's error against a second
+// fixed render (other seed) in units of sigma.
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -50,6 +51,7 @@
 
 #include "bench/ray_replay.h"
 #include "core/cli.h"
+#include "generator/sensor_radiance_noise.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
 #include "renderer/sensor.h"
@@ -123,14 +125,11 @@ int compareAdaptive(const projmark::Scene& scene, const projmark::SceneGeometry&
     exposure = "zeiss preset, auto exposure (99.9th percentile at 80% of the full well)";
   }
   const double k = projmark::SensorModel(p).electronsPerRadiance();
-  const double step =
-      p.gainEPerDn * std::ldexp(1.0, std::max(0, p.adcBits - 8));  // e- per 8-bit DN
-  const double varE =
-      p.readNoiseE * p.readNoiseE + p.darkCurrentEPerS * p.exposureTimeS + step * step / 12.0;
+  const projmark::SensorRadianceNoise noise = projmark::sensorRadianceNoise(p);
   rs.adaptive.minSpp = minSpp;
   rs.adaptive.tolerance = tolerance;
-  rs.adaptive.varConst = varE / (k * k);
-  rs.adaptive.varPerRadiance = 1.0 / k;
+  rs.adaptive.varConst = noise.varConst;
+  rs.adaptive.varPerRadiance = noise.varPerRadiance;
   rs.seed = 1000;
   const projmark::RenderResult adaptive = projmark::render(scene, geometry, rs);
 
