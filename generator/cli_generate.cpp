@@ -59,7 +59,7 @@ int generateCommand(int argc, char** argv) {
     std::fprintf(
         stderr, "%s: %d of %d items in shard %s (%d already complete), %.1f s, %.2f Msamples/s%s\n",
         outDir.c_str(), r.itemsInShard, r.itemsInPlan, shardText.c_str(), r.itemsSkipped, r.seconds,
-        r.seconds > 0 ? r.cameraRays / r.seconds * 1e-6 : 0.0,
+        r.seconds > 0 ? r.timing.cameraSamples / r.seconds * 1e-6 : 0.0,
         r.merged ? "" : " (not merged: other shards incomplete)");
     if (r.merged)
       std::fprintf(stderr,

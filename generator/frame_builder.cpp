@@ -864,10 +864,9 @@ std::vector<PositiveCrop> positiveCrops(const DatasetSpec& spec, const RenderedF
 
 nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                        PartCache& parts, const FrameOptions& options, const fs::path& dir,
-                       double* cameraRays, ItemTiming* timing) {
+                       ItemTiming* timing) {
   RenderedFrame fr = renderItemFrame(spec, item, seed, parts, options);
   const auto tWrite = std::chrono::steady_clock::now();
-  if (cameraRays) *cameraRays = fr.cameraRays;
   nlohmann::json rec = {{"set", setName(item.set)},
                         {"index", item.index},
                         {"parameters", fr.parameters},

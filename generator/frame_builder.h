@@ -132,7 +132,6 @@ std::vector<PositiveCrop> positiveCrops(const DatasetSpec& spec, const RenderedF
 // caller writes the record last). `dir` is the dataset directory.
 nlohmann::json runItem(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
                        PartCache& parts, const FrameOptions& options,
-                       const std::filesystem::path& dir, double* cameraRays = nullptr,
-                       ItemTiming* timing = nullptr);
+                       const std::filesystem::path& dir, ItemTiming* timing = nullptr);
 
 }  // namespace projmark

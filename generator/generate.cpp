@@ -74,7 +74,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
   std::uint64_t done[5] = {0, 0, 0, 0, 0};
   int reportedSet = -1;  // SetKind of the stage last reported
   auto finishItem = [&](std::size_t i, std::size_t samples, const ItemTiming* timing,
-                        double itemStart, double cameraRays, bool ran) {
+                        double itemStart, bool ran) {
     std::lock_guard lock(mutex);
     const WorkItem& w = mine[i];
     const int k = static_cast<int>(w.set);
@@ -82,7 +82,6 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
     done[k] += samples;
     if (ran) {
       ++report.itemsRun;
-      report.cameraRays += cameraRays;
       report.timing.add(*timing);
       SetReport& s = report.sets[k];
       ++s.items;
@@ -119,20 +118,19 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
       const WorkItem& w = mine[i];
       try {
         if (auto rec = readCompleteRecord(dir, w)) {
-          finishItem(i, sampleCount(w, *rec), nullptr, 0, 0, false);
+          finishItem(i, sampleCount(w, *rec), nullptr, 0, false);
           continue;
         }
         const double itemStart = now();
-        double rays = 0;
         ItemTiming timing;
         nlohmann::json r;
         // Isolated: while this item waits inside a parallel stage (BVH
         // build, sensor rows), its thread must not pick up another item.
         tbb::this_task_arena::isolate(
-            [&] { r = runItem(spec, w, options.seed, parts, fo, dir, &rays, &timing); });
+            [&] { r = runItem(spec, w, options.seed, parts, fo, dir, &timing); });
         // The record goes last: it is what marks the item complete.
         writeFileAtomic(dir / recordPath(w), dumpJson(r));
-        finishItem(i, sampleCount(w, r), &timing, itemStart, rays, true);
+        finishItem(i, sampleCount(w, r), &timing, itemStart, true);
       } catch (...) {
         failed = true;
         throw;

@@ -44,8 +44,7 @@ struct GenerateReport {
   bool merged = false;
   MergeSummary summary;
   double seconds = 0;
-  double cameraRays = 0;  // camera samples traced by this run
-  ItemTiming timing;      // wall seconds by stage, summed over the items run
+  ItemTiming timing;  // wall seconds by stage and camera samples, summed over the items run
   double mergeSeconds = 0;
   int itemsInFlight = 1;
   SetReport sets[5];  // indexed by SetKind (1..4)
