@@ -1,11 +1,11 @@
 projmark_module(renderer
   SOURCES distortion.cpp sensor.cpp sensor_noise.cpp sensor_blooming.cpp effects.cpp
-          mesh.cpp scene_geometry.cpp trace_scene.cpp projection.cpp projector.cpp render.cpp image_output.cpp
+          mesh.cpp scene_geometry.cpp trace_scene.cpp projection.cpp projector.cpp render.cpp sampler.cpp image_output.cpp
           cli_render.cpp placement.cpp
   DEPS projmark_core projmark_scenes projmark_opencv Eigen3::Eigen TBB::tbb embree
        OpenImageIO::OpenImageIO projmark_tinygltf
        projmark_assets  # the one tinygltf implementation (assets/tools/tinygltf_impl.cpp)
-  TESTS area_lamp_test.cpp distortion_test.cpp projector_test.cpp render_test.cpp sensor_test.cpp effects_test.cpp placement_test.cpp
+  TESTS area_lamp_test.cpp distortion_test.cpp projector_test.cpp render_test.cpp sampler_test.cpp sensor_test.cpp effects_test.cpp placement_test.cpp
   TEST_DEPS opencv_calib3d)
 projmark_command(render renderCommand "render a scene to EXR (radiance + AOVs) and PNG")
 # The integrator's scalar double-precision shading runs ~20% faster with AVX2 +

@@ -17,6 +17,7 @@
 #include "renderer/render.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -38,6 +39,7 @@
 #include "renderer/material_diffuse_specular.h"
 #include "renderer/material_lambertian.h"
 #include "renderer/projector.h"
+#include "renderer/sampler.h"
 #include "renderer/scene_geometry_impl.h"
 #include "renderer/trace_scene.h"
 
@@ -70,18 +72,34 @@ double powerHeuristic(double a, double b) {
 // once per pixel and mixed with the sample index. Core's Rng mixes twice per
 // draw and hashes its four-word key per construction; per camera sample that
 // cost as much as a ray cast.
+// With Sampler::Sobol the depth-0 dimension pairs (pair()) come instead
+// from the pixel's scrambled (0,2)-sequence (renderer/sampler.h), point
+// `sample` of each pair; everything else, and every pair at depth >= 1,
+// from the stream. With Sampler::Independent pair() draws two numbers from
+// the stream, in the order the integrator always drew them.
 class PathRng {
  public:
   PathRng() = default;
   explicit PathRng(std::uint64_t key) : state_(key) {}
+  PathRng(std::uint64_t key, Sampler sampler, std::uint64_t pixelKey, std::uint32_t sample)
+      : state_(key), pixelKey_(pixelKey), sample_(sample), sobol_(sampler == Sampler::Sobol) {}
   double uniform() {
     const std::uint64_t z = mix64(state_);  // core/rng.h's SplitMix64 step
     state_ += 0x9E3779B97F4A7C15ull;
     return double(z >> 11) * 0x1.0p-53;
   }
+  // A point in [0, 1)^2 for pair `pair` (sample_pair::...) at path vertex `depth`.
+  std::array<double, 2> pair(int depth, std::uint32_t pair) {
+    if (sobol_ && depth == 0) return sobolPair(pixelKey_, pair, sample_);
+    const double a = uniform();
+    return {a, uniform()};
+  }
 
  private:
   std::uint64_t state_ = 0;
+  std::uint64_t pixelKey_ = 0;
+  std::uint32_t sample_ = 0;
+  bool sobol_ = false;
 };
 
 // Lamps one-sample NEE chooses among (more: every lamp gets a ray).
@@ -213,11 +231,12 @@ class Integrator {
   // numbers pick the pixel and lens points) and its ray, unit direction.
   void cameraRay(int px, int py, std::uint64_t pixelKey, int s, PathRng& rng, Eigen::Vector3d& o,
                  Eigen::Vector3d& d) const {
-    rng = PathRng(mix64(pixelKey + std::uint64_t(s)));
-    double ju = rng.uniform(), jv = rng.uniform();
+    rng =
+        PathRng(mix64(pixelKey + std::uint64_t(s)), settings_.sampler, pixelKey, std::uint32_t(s));
+    const auto [ju, jv] = rng.pair(0, sample_pair::kPixelJitter);
     Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
     Eigen::Vector3d dirCam(xy.x(), xy.y(), 1.0), orgCam(0, 0, 0);
-    double l1 = rng.uniform(), l2 = rng.uniform();
+    const auto [l1, l2] = rng.pair(0, sample_pair::kLens);
     if (lensRadius_ > 0) {
       Eigen::Vector2d d = sampleUnitDisc(l1, l2) * lensRadius_;
       orgCam = {d.x(), d.y(), 0.0};
@@ -316,7 +335,8 @@ class Integrator {
 
       // Next-event estimation: projectors.
       for (const auto& proj : projectors_) {
-        double u1 = rng.uniform(), u2 = rng.uniform();
+        const auto [u1, u2] =
+            rng.pair(depth, sample_pair::kProjector + std::uint32_t(&proj - projectors_.data()));
         double r = proj.apertureRadius();
         Eigen::Vector3d a = proj.position();
         if (r > 0) {
@@ -348,7 +368,8 @@ class Integrator {
       // selection) one lamp picked with probability selectP[k] gets one and
       // its estimate is divided by selectP[k].
       auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
-        double u1 = rng.uniform(), u2 = rng.uniform();
+        const auto [u1, u2] =
+            rng.pair(depth, sample_pair::kLamp + std::uint32_t(&lamp - lamps_.data()));
         Eigen::Vector3d q = lamp.point(u1, u2);
         Eigen::Vector3d wi = q - xo;
         double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
@@ -397,7 +418,8 @@ class Integrator {
       // pinholes (their apertures cannot be hit).
       if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) break;
       // Continue the path by sampling the BSDF.
-      double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+      const auto [u1, u2] = rng.pair(depth, sample_pair::kBsdf);
+      double u3 = rng.uniform();
       BsdfSample bs;
       bool ok = std::visit([&](const auto& b) { return b.sample(woL, u1, u2, u3, bs); }, bsdf);
       if (!ok || !(bs.weight > 0)) break;
@@ -670,9 +692,11 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   RayRecorder* installed = settings.rayLog ? nullptr : g_recorder.load();
   RenderSettings overridden;
   const RenderSettings* used = &settings;
-  if (installed && installed->russianRoulette >= 0) {
+  if (installed && (installed->russianRoulette >= 0 || installed->sampler >= 0)) {
     overridden = settings;
-    overridden.russianRoulette = installed->russianRoulette == 1;
+    if (installed->russianRoulette >= 0)
+      overridden.russianRoulette = installed->russianRoulette == 1;
+    if (installed->sampler >= 0) overridden.sampler = Sampler(installed->sampler);
     used = &overridden;
   }
   int threads = resolveThreads(settings.threads);

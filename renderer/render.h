@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/progress.h"
+#include "renderer/sampler.h"
 #include "scenes/scene.h"
 
 namespace projmark {
@@ -80,6 +81,9 @@ struct RayRecorder {
   // Benchmark override of RenderSettings::russianRoulette for the renders
   // it sees (before/after figures): -1 keeps the settings', 0 off, 1 on.
   int russianRoulette = -1;
+  // Benchmark override of RenderSettings::sampler (before/after figures):
+  // -1 keeps the settings', else a Sampler value.
+  int sampler = -1;
 };
 // nullptr uninstalls. Not thread-safe against concurrent renders: install
 // before and uninstall after them.
@@ -159,6 +163,11 @@ struct RenderSettings {
   bool russianRoulette = false;
   LampSampling lampSampling = LampSampling::Every;
   AdaptiveSampling adaptive;
+  // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's
+  // aperture point, each lamp's point, the BSDF sample's first two numbers)
+  // come from: a per-pixel Owen-scrambled Sobol' (0,2)-sequence (default),
+  // or the path's independent stream as before session 6 (renderer/sampler.h).
+  Sampler sampler = Sampler::Sobol;
 };
 
 struct RenderResult {

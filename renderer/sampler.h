@@ -1,0 +1,159 @@
+// Low-discrepancy sample points for the path tracer: per pixel and per
+// dimension pair, an Owen-scrambled Sobol' (0,2)-sequence.
+//
+// | name    | type    | unit | default | meaning                                              |
+// |---------|---------|------|---------|------------------------------------------------------|
+// | sampler | Sampler | -    | Sobol   | RenderSettings::sampler: Independent or Sobol        |
+//
+// Why: a camera pixel that covers a projector pixel and its dark grid line
+// (or a marker edge) sees a two-valued integrand; with independent random
+// numbers the error of its 16-sample mean falls as 1/sqrt(n), and the
+// session-5 noise study measured it at 12-16x the sensor's noise on marker
+// pixels. Stratified points of a (0,m,2)-net put exactly one sample into
+// every elementary interval of area 2^-m, so such edges are integrated with
+// an error that falls about as n^-3/4 (Owen's scrambled-net variance,
+// O(n^-3/2) for a discontinuity along a curve).
+//
+// The sequence. Dimension 0 is van der Corput (the sample index's bits
+// reversed), dimension 1 the second Sobol' dimension (generator matrix from
+// the primitive polynomial x + 1: direction numbers V_1 = 1/2,
+// V_{k+1} = V_k xor V_k / 2). Together they are a (0,2)-sequence in base 2:
+// every aligned block of 2^m consecutive points is a (0,m,2)-net.
+//
+// The scrambles, all keyed by hashes of (pixel key, pair id), so every pixel
+// and every pair of a pixel has its own, independent ones:
+// - each coordinate gets a nested uniform (Owen) scramble: digit j of the
+//   point (from the most significant) is flipped by a pseudo-random function
+//   of the digits above it. This keeps every elementary interval's count, so
+//   the nets stay nets, and makes each point uniform on [0,1)^2: every
+//   estimator stays unbiased.
+// - the sample index gets the same scramble (its bits read from the most
+//   significant down), which maps every aligned block of 2^m indices onto
+//   another aligned block of 2^m, permuted: the first 2^m samples of a pair
+//   are still an aligned block of the sequence, hence a net, but which
+//   sample gets which of its points differs from pair to pair, so the pairs
+//   of one sample (pixel jitter, lens, projector aperture, ...) are not
+//   correlated with each other. (Scrambling the index from its least
+//   significant bit would change its high bits, and the second dimension's
+//   generator matrix lets high index bits move the leading digits: the
+//   prefixes would not be nets.)
+// The nested scramble is hash based (in the manner of Laine and Karras,
+// 2011): a sequence of steps that each change bit j of a word only by a
+// function of its lower bits (adding a constant, xor with the word times an
+// even number, multiplying by an odd number), with seed-dependent operands.
+// It is bijective on every prefix of bits, which is all the net property
+// needs; the flips are pseudo-random rather than fully independent.
+//
+// Point s of a pair is a pure function of (pixel key, pair, s): sample k of
+// a pixel does not depend on how many samples the pixel takes, as adaptive
+// sampling needs.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "core/rng.h"
+
+namespace projmark {
+
+// Where a render's first dimension pairs come from (RenderSettings::sampler).
+enum class Sampler : std::uint8_t {
+  Independent,  // every random number from the path's counter-based stream
+  Sobol,        // the depth-0 pairs from the per-pixel scrambled (0,2)-sequence
+};
+const char* samplerName(Sampler s);                // "independent", "sobol"
+Sampler samplerFromName(const std::string& name);  // InputError for another name
+
+// Pair ids of the depth-0 dimension pairs (any id gives an independent
+// scramble; these name the renderer's).
+namespace sample_pair {
+inline constexpr std::uint32_t kPixelJitter = 0;
+inline constexpr std::uint32_t kLens = 1;
+inline constexpr std::uint32_t kBsdf = 2;                       // the BSDF sample's (u1, u2)
+inline constexpr std::uint32_t kProjector = 16;                 // + projector index: aperture point
+inline constexpr std::uint32_t kLamp = std::uint32_t(1) << 16;  // + lamp index: point on the lamp
+}  // namespace sample_pair
+
+constexpr std::uint32_t reverseBits(std::uint32_t x) {
+  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  x = ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
+  x = ((x >> 8) & 0x00FF00FFu) | ((x & 0x00FF00FFu) << 8);
+  return (x >> 16) | (x << 16);
+}
+
+// Nested uniform scramble of the bits of x read from bit 0 up: bit j of the
+// result is bit j of x flipped by a pseudo-random function of (seed, bits
+// 0..j-1 of x). Every step below has that form, so the composition does
+// too; in particular the low m bits of the result are a bijection of the
+// low m bits of x, for every m.
+constexpr std::uint32_t nestedScramble(std::uint32_t x, std::uint32_t seed) {
+  const std::uint32_t odd = (seed * 0x2545F491u) | 1u;
+  const std::uint32_t even = ((seed ^ (seed >> 15)) * 0x9E3779B9u) << 1;
+  x += seed;
+  x ^= x * 0x5851F42Cu;
+  x *= odd;
+  x ^= x * even;
+  x += even ^ 0x7F4A7C15u;
+  x ^= x * 0xD2B74406u;
+  x *= 0x2C1B3C6Du;
+  x ^= x * 0x1B873594u;
+  return x;
+}
+
+// Owen scramble of a 32-bit fixed-point coordinate (bit 31 the most
+// significant digit).
+constexpr std::uint32_t owenScramble(std::uint32_t v, std::uint32_t seed) {
+  return reverseBits(nestedScramble(reverseBits(v), seed));
+}
+
+namespace detail {
+// The second Sobol' dimension is linear over GF(2) in the index bits: one
+// table of the xor of the direction numbers per index byte.
+struct Sobol2Tables {
+  std::uint32_t byByte[4][256];
+};
+constexpr Sobol2Tables makeSobol2Tables() {
+  Sobol2Tables t{};
+  std::uint32_t v[32]{};
+  v[0] = 0x80000000u;
+  for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+  for (int b = 0; b < 4; ++b)
+    for (int byte = 0; byte < 256; ++byte) {
+      std::uint32_t r = 0;
+      for (int j = 0; j < 8; ++j)
+        if (byte & (1 << j)) r ^= v[8 * b + j];
+      t.byByte[b][byte] = r;
+    }
+  return t;
+}
+inline constexpr Sobol2Tables kSobol2 = makeSobol2Tables();
+}  // namespace detail
+
+// The unscrambled second Sobol' dimension of index i, 32-bit fixed point.
+constexpr std::uint32_t sobolDimension1(std::uint32_t i) {
+  return detail::kSobol2.byByte[0][i & 0xFF] ^ detail::kSobol2.byByte[1][(i >> 8) & 0xFF] ^
+         detail::kSobol2.byByte[2][(i >> 16) & 0xFF] ^ detail::kSobol2.byByte[3][i >> 24];
+}
+
+// Point s (32-bit fixed point per coordinate) of pair `pair` of the
+// sequence keyed by `key` (the renderer: a pixel's key).
+constexpr std::array<std::uint32_t, 2> sobolPairBits(std::uint64_t key, std::uint32_t pair,
+                                                     std::uint32_t s) {
+  const std::uint64_t h = mix64(key ^ mix64(std::uint64_t(pair) + 0xA24BAED4963EE407ull));
+  const std::uint64_t h2 = mix64(h);
+  const std::uint32_t i = owenScramble(s, std::uint32_t(h));
+  // van der Corput's point is reverseBits(i); its Owen scramble
+  // reverseBits(nestedScramble(reverseBits(reverseBits(i)))) needs one reversal.
+  return {reverseBits(nestedScramble(i, std::uint32_t(h >> 32))),
+          owenScramble(sobolDimension1(i), std::uint32_t(h2))};
+}
+
+// The same point in [0, 1)^2.
+inline std::array<double, 2> sobolPair(std::uint64_t key, std::uint32_t pair, std::uint32_t s) {
+  const std::array<std::uint32_t, 2> b = sobolPairBits(key, pair, s);
+  return {double(b[0]) * 0x1.0p-32, double(b[1]) * 0x1.0p-32};
+}
+
+}  // namespace projmark

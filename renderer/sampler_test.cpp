@@ -1,0 +1,309 @@
+// The scrambled (0,2)-sequence (renderer/sampler.h) as a sampler: nets in
+// every power-of-two prefix, uniform points, independent pairs, a nested
+// (not merely shifted) scramble; and in the renderer, lower error than
+// independent samples on a closed-form edge integrand at the same spp.
+#include "renderer/sampler.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <vector>
+
+#include "core/error.h"
+#include "renderer/image_output.h"
+#include "renderer/render.h"
+#include "renderer/test_scenes.h"
+
+namespace projmark {
+namespace {
+
+const std::uint64_t kKeys[] = {0,        1, 0x9E3779B97F4A7C15ull, 123456789, 0xFFFFFFFFFFFFFFFFull,
+                               mix64(42)};
+const std::uint32_t kPairs[] = {
+    sample_pair::kPixelJitter,   sample_pair::kLens, sample_pair::kBsdf,    sample_pair::kProjector,
+    sample_pair::kProjector + 1, sample_pair::kLamp, sample_pair::kLamp + 3};
+
+// Whether points [first, first + 2^m) of (key, pair) are a (0,m,2)-net: for
+// every split of m into a + b, each of the 2^a x 2^b elementary intervals
+// holds exactly one point.
+::testing::AssertionResult isNet(std::uint64_t key, std::uint32_t pair, std::uint32_t first,
+                                 int m) {
+  const std::uint32_t n = std::uint32_t(1) << m;
+  for (int a = 0; a <= m; ++a) {
+    const int b = m - a;
+    std::vector<int> count(n, 0);
+    for (std::uint32_t s = first; s < first + n; ++s) {
+      const auto p = sobolPairBits(key, pair, s);
+      // The top a bits of x and top b bits of y name the interval.
+      const std::uint32_t ix = a ? p[0] >> (32 - a) : 0, iy = b ? p[1] >> (32 - b) : 0;
+      ++count[(ix << b) | iy];
+    }
+    for (std::uint32_t c = 0; c < n; ++c)
+      if (count[c] != 1)
+        return ::testing::AssertionFailure()
+               << "key " << key << " pair " << pair << " points [" << first << ", " << first + n
+               << "): interval " << c << " of the " << (1 << a) << " x " << (1 << b)
+               << " split holds " << count[c] << " points";
+  }
+  return ::testing::AssertionSuccess();
+}
+
+TEST(SobolSampler, EveryPowerOfTwoPrefixIsANet) {
+  for (std::uint64_t key : kKeys)
+    for (std::uint32_t pair : kPairs)
+      for (int m = 0; m <= 8; ++m) EXPECT_TRUE(isNet(key, pair, 0, m));
+}
+
+// Adaptive sampling takes batches of minSpp: samples [8, 16) are a net too,
+// as is every aligned block of a (0,2)-sequence.
+TEST(SobolSampler, AlignedBlocksAfterThePrefixAreNetsToo) {
+  for (std::uint64_t key : kKeys)
+    for (std::uint32_t pair : kPairs) {
+      EXPECT_TRUE(isNet(key, pair, 8, 3));
+      EXPECT_TRUE(isNet(key, pair, 16, 4));
+      EXPECT_TRUE(isNet(key, pair, 96, 5));
+    }
+}
+
+TEST(SobolSampler, PointsLieInTheUnitSquareAndAreDeterministic) {
+  for (std::uint64_t key : kKeys)
+    for (std::uint32_t s = 0; s < 4096; ++s) {
+      const auto p = sobolPair(key, sample_pair::kLens, s);
+      ASSERT_GE(p[0], 0.0);
+      ASSERT_LT(p[0], 1.0);
+      ASSERT_GE(p[1], 0.0);
+      ASSERT_LT(p[1], 1.0);
+      const auto q = sobolPair(key, sample_pair::kLens, s);
+      ASSERT_EQ(p, q);
+    }
+  static_assert(sobolPairBits(7, 2, 5)[0] == sobolPairBits(7, 2, 5)[0]);
+  // Different keys and pairs give different points.
+  EXPECT_NE(sobolPair(1, 0, 0), sobolPair(2, 0, 0));
+  EXPECT_NE(sobolPair(1, 0, 0), sobolPair(1, 1, 0));
+}
+
+// Across pixels, a given sample is an independent uniform point: its mean
+// is 1/2 and each coordinate's histogram passes a chi-square test.
+TEST(SobolSampler, EachSampleIsUniformAcrossPixels) {
+  constexpr int kBins = 32, kKeysN = 20000;
+  for (std::uint32_t s : {0u, 1u, 5u, 15u}) {
+    for (int dim = 0; dim < 2; ++dim) {
+      std::vector<int> hist(kBins, 0);
+      double sum = 0;
+      for (int k = 0; k < kKeysN; ++k) {
+        const double u = sobolPair(mix64(std::uint64_t(k)), sample_pair::kBsdf, s)[dim];
+        sum += u;
+        ++hist[int(u * kBins)];
+      }
+      // Mean of 20000 uniforms: sd 0.289 / sqrt(20000) = 0.002.
+      EXPECT_NEAR(sum / kKeysN, 0.5, 0.008) << "sample " << s << " dim " << dim;
+      double chi2 = 0;
+      const double expected = double(kKeysN) / kBins;
+      for (int c : hist) chi2 += (c - expected) * (c - expected) / expected;
+      // 31 degrees of freedom: P(chi2 > 61.1) = 0.001.
+      EXPECT_LT(chi2, 61.1) << "sample " << s << " dim " << dim;
+    }
+  }
+}
+
+// Within a pixel, two pairs' points over its 16 samples are uncorrelated:
+// the mean sample correlation r over many pixels is 0, and its mean square
+// is what exactly random nested (Owen) index permutations give: 0.099 for
+// 16 stratified points (a Python simulation with independent random flips
+// per node; 1 / (n - 1) = 0.067 would be a uniformly random permutation).
+// Without the index scramble the pairs share their stratification (van der
+// Corput's first digit is the index's parity in every pair): mean r^2 0.6.
+double meanSquaredCorrelation(std::uint32_t pairA, int dimA, std::uint32_t pairB, int dimB,
+                              bool shuffled, double* meanR) {
+  constexpr int kN = 16, kPixels = 4000;
+  double sumR = 0, sumR2 = 0;
+  for (int k = 0; k < kPixels; ++k) {
+    const std::uint64_t key = mix64(std::uint64_t(k) + 77);
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    for (int s = 0; s < kN; ++s) {
+      double a, b;
+      if (shuffled) {
+        a = sobolPair(key, pairA, s)[dimA];
+        b = sobolPair(key, pairB, s)[dimB];
+      } else {  // the same van der Corput index in both, own value scrambles
+        a = owenScramble(reverseBits(s), std::uint32_t(mix64(key + pairA))) * 0x1.0p-32;
+        b = owenScramble(reverseBits(s), std::uint32_t(mix64(key + pairB))) * 0x1.0p-32;
+      }
+      sa += a;
+      sb += b;
+      saa += a * a;
+      sbb += b * b;
+      sab += a * b;
+    }
+    const double cov = sab - sa * sb / kN, va = saa - sa * sa / kN, vb = sbb - sb * sb / kN;
+    const double r = cov / std::sqrt(va * vb);
+    sumR += r;
+    sumR2 += r * r;
+  }
+  *meanR = sumR / kPixels;
+  return sumR2 / kPixels;
+}
+
+TEST(SobolSampler, PairsOfOnePixelAreUncorrelated) {
+  const std::uint32_t pairs[][2] = {{sample_pair::kPixelJitter, sample_pair::kLens},
+                                    {sample_pair::kPixelJitter, sample_pair::kProjector},
+                                    {sample_pair::kBsdf, sample_pair::kLamp}};
+  double meanR = 0;
+  for (const auto& pp : pairs)
+    for (int da = 0; da < 2; ++da)
+      for (int db = 0; db < 2; ++db) {
+        const double r2 = meanSquaredCorrelation(pp[0], da, pp[1], db, true, &meanR);
+        // Mean r: sd about 0.3 / sqrt(4000) = 0.005.
+        EXPECT_NEAR(meanR, 0.0, 0.02) << pp[0] << " vs " << pp[1];
+        EXPECT_NEAR(r2, 0.099, 0.015) << pp[0] << " vs " << pp[1];
+      }
+  EXPECT_GT(meanSquaredCorrelation(0, 0, 1, 0, false, &meanR), 0.3)
+      << "the unshuffled control should be correlated";
+}
+
+TEST(SobolSampler, NestedScrambleIsABijectionOnEveryLowBitPrefix) {
+  for (std::uint32_t seed : {0u, 1u, 0xDEADBEEFu, 0x80000000u}) {
+    for (int m = 1; m <= 12; ++m) {
+      const std::uint32_t mask = (std::uint32_t(1) << m) - 1;
+      std::set<std::uint32_t> seen;
+      for (std::uint32_t x = 0; x <= mask; ++x) seen.insert(nestedScramble(x, seed) & mask);
+      EXPECT_EQ(seen.size(), std::size_t(mask) + 1) << "seed " << seed << " m " << m;
+    }
+  }
+}
+
+// An Owen scramble flips digit j by a function of the digits above it: for
+// two coordinates that differ above digit j, the flips of digit j agree for
+// half the seeds. A random digital shift (xor with one word) would flip them
+// alike for every seed.
+TEST(SobolSampler, ScrambleFlipsDependOnTheHigherDigits) {
+  constexpr int kSeeds = 4000;
+  for (int j = 1; j <= 10; ++j) {
+    // a and b differ in digit 0 (the most significant), have digit j = 0.
+    const std::uint32_t a = 0x00000000u, b = 0x80000000u;
+    const std::uint32_t bit = std::uint32_t(1) << (31 - j);
+    int agree = 0;
+    for (int k = 0; k < kSeeds; ++k) {
+      const std::uint32_t seed = std::uint32_t(mix64(std::uint64_t(k) * 3 + 1));
+      agree += ((owenScramble(a, seed) & bit) != 0) == ((owenScramble(b, seed) & bit) != 0);
+    }
+    EXPECT_NEAR(double(agree) / kSeeds, 0.5, 0.05) << "digit " << j;
+    // ... and the top digit of a and of a with a lower digit changed are
+    // flipped alike (the scramble never lets lower digits move higher ones).
+    for (int k = 0; k < 64; ++k) {
+      const std::uint32_t seed = std::uint32_t(mix64(std::uint64_t(k)));
+      EXPECT_EQ(owenScramble(a, seed) >> (32 - j), owenScramble(a | bit, seed) >> (32 - j));
+    }
+  }
+}
+
+TEST(SobolSampler, NamesRoundTripAndUnknownIsAnInputError) {
+  EXPECT_EQ(samplerFromName(samplerName(Sampler::Sobol)), Sampler::Sobol);
+  EXPECT_EQ(samplerFromName(samplerName(Sampler::Independent)), Sampler::Independent);
+  EXPECT_THROW(samplerFromName("halton"), InputError);
+}
+
+// The renderer's two closed-form edge integrands, where a camera pixel sees
+// two values: (1) the projector's pixel grid (fill factor 0.8, 14.2 camera
+// pixels per panel pixel, pinhole projector: a 2-D integral over the pixel
+// footprint); (2) a projected edge blurred by a 6 mm projector aperture
+// (4-D: footprint x aperture). The RMS error of a 16-spp image against a
+// 1024-spp reference is lower with the scrambled sequence than with
+// independent samples (measured: 0.25x on the grid, 0.45x on the blurred
+// edge, i.e. 16x and 5x less variance); both renders are unbiased, so each one's mean agrees
+// with the reference's.
+Scene gridScene() {
+  using namespace testing;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.7}));
+  const Eigen::Vector3d pos(0, 0, 1.0);
+  s.projectors.push_back(uniformProjector(lookAtTransform(pos, {0, 0, 0}), 1.0, 0.8, 0.0));
+  const double widthM = 4.5 / s.projectors[0].focalPx();  // 4.5 panel pixels across 64 px
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  s.camera =
+      pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 64, 64, hfov);
+  return s;
+}
+
+Scene blurredEdgeScene() {
+  using namespace testing;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.8}));
+  const Eigen::Vector3d pos(0, 0, 1.0);
+  ProjectorModel p = uniformProjector(lookAtTransform(pos, {0, 0, 0}), 0.0, 1.0, 0.003);
+  p.focusDistanceM = 0.9;  // blur disc radius 0.003 x 0.1 / 0.9 = 0.33 mm = 3.3 px
+  p.contrastRatio = 1e9;
+  p.panel(cv::Rect(0, 0, p.panelWidth / 2, p.panelHeight)).setTo(1.0);
+  s.projectors.push_back(p);
+  const double widthM = 0.0064;  // 0.1 mm per camera pixel
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  s.camera = pinholeCamera(pos, {0, 0, 0}, 64, 16, hfov);
+  return s;
+}
+
+double rmsDifference(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d = a - b;
+  return std::sqrt(cv::mean(d.mul(d))[0]);
+}
+
+void expectLowerErrorThanIndependent(const Scene& scene, const char* name, double maxRatio) {
+  RenderSettings rs;
+  rs.maxDepth = 1;
+  rs.seed = 3;
+  rs.spp = 1024;
+  const cv::Mat reference = render(scene, rs).radiance;
+  rs.spp = 16;
+  double error[2], mean[2];
+  cv::Mat image[2];
+  for (Sampler sampler : {Sampler::Independent, Sampler::Sobol}) {
+    const int i = sampler == Sampler::Sobol;
+    // Average the squared error over 4 seeds: the ratio is then good to ~10 %.
+    double e2 = 0, m = 0;
+    for (std::uint64_t seed : {11, 12, 13, 14}) {
+      rs.seed = seed;
+      rs.sampler = sampler;
+      image[i] = render(scene, rs).radiance;
+      const double e = rmsDifference(image[i], reference);
+      e2 += e * e / 4;
+      m += cv::mean(image[i])[0] / 4;
+    }
+    error[i] = std::sqrt(e2);
+    mean[i] = m;
+  }
+  const double refMean = cv::mean(reference)[0];
+  std::printf(
+      "%s: rms error at 16 spp: independent %.4g, sobol %.4g (ratio %.3f); mean %.6g %.6g, "
+      "reference %.6g\n",
+      name, error[0], error[1], error[1] / error[0], mean[0], mean[1], refMean);
+  EXPECT_LT(error[1], maxRatio * error[0]) << name;
+  // Unbiased: the means of 64 x 64 x 16 x 4 samples agree with the
+  // reference to well within their own edge-pixel noise (< 0.5 %).
+  EXPECT_NEAR(mean[0] / refMean, 1.0, 0.005) << name;
+  EXPECT_NEAR(mean[1] / refMean, 1.0, 0.005) << name;
+  if (::testing::Test::HasFailure()) {
+    const std::filesystem::path dir = PROJMARK_TEST_OUTPUT_DIR;
+    writePng(dir / (std::string(name) + "_independent.png"), previewImage(image[0]));
+    writePng(dir / (std::string(name) + "_sobol.png"), previewImage(image[1]));
+    writePng(dir / (std::string(name) + "_reference.png"), previewImage(reference));
+  }
+}
+
+TEST(SobolSampler, ProjectorGridPixelsHaveLowerErrorThanWithIndependentSamples) {
+  expectLowerErrorThanIndependent(gridScene(), "sobol_grid", 0.4);
+}
+
+TEST(SobolSampler, BlurredEdgeHasLowerErrorThanWithIndependentSamples) {
+  expectLowerErrorThanIndependent(blurredEdgeScene(), "sobol_blurred_edge", 0.65);
+}
+
+TEST(SobolSampler, IsTheDefault) {
+  EXPECT_EQ(RenderSettings{}.sampler, Sampler::Sobol);
+}
+
+}  // namespace
+}  // namespace projmark
