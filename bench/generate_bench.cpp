@@ -19,13 +19,15 @@
 // Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
 //                       [--stride N] [--max-recorded M] [--rr]
 //                       [--in-flight K] [--min-spp N] [--tolerance X]
-//                       [--noise-study N]
+//                       [--noise-study N] [--sampler sobol|independent]
 //   --rr renders with Russian roulette (a benchmark override through the ray
 //   recorder; the renderer's default is off) for before/after ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 //   --in-flight K items side by side (GenerateOptions::itemsInFlight; 0 =
 //   the default, 1 = one item at a time as before session 5).
 //   --min-spp / --tolerance override the spec's adaptive sampling (0 = off).
+//   --sampler sobol|independent overrides the renders' RenderSettings::sampler
+//   (through the ray recorder) for before/after figures.
 //   --noise-study N renders the first N frames of each set twice with
 //   independent render seeds and prints how the Monte Carlo noise of the
 //   spec's spp compares with the sensor's noise at each frame's exposure
@@ -135,16 +137,24 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
 }
 
 int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int minSpp,
-                  double tolerance) {
+                  double tolerance, int sampler) {
   using namespace projmark;
   DatasetSpec spec = s;
   spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
   const std::vector<WorkItem> plan = buildPlan(spec);
   PartCache parts;
+  // --sampler reaches the frames' renders through a ray recorder's
+  // override; it records no rays (cap 0).
+  RayRecorder recorder;
+  recorder.maxRays = 0;
+  recorder.sampler = sampler;
+  installRayRecorder(&recorder);
   std::printf(
-      "noise study: %d frames per set, 2 renders each at %d spp; blocks of 8x8 px; "
+      "noise study: %d frames per set, 2 renders each at %d spp, sampler %s; blocks of 8x8 px; "
       "predicted spp for min_spp %d, tolerance %.2f\n",
-      frames, spec.spp, minSpp, tolerance);
+      frames, spec.spp,
+      sampler >= 0 ? samplerName(Sampler(sampler)) : "as the renders set it (default sobol)",
+      minSpp, tolerance);
   for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
     NoiseStudy st;
     int n = 0;
@@ -174,6 +184,7 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
         pct(0.5), pct(0.9), pct(0.99), v.back(), below(0.25), below(0.5),
         st.predictedSamples / st.fixedSamples);
   }
+  installRayRecorder(nullptr);
   return 0;
 }
 
@@ -197,6 +208,7 @@ int main(int argc, char** argv) {
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false;
+  int sampler = -1;  // RayRecorder::sampler: -1 the renders' own (RenderSettings default)
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc)
@@ -219,6 +231,8 @@ int main(int argc, char** argv) {
       minSpp = std::atoi(argv[++i]);
     else if (a == "--tolerance" && i + 1 < argc)
       tolerance = std::atof(argv[++i]);
+    else if (a == "--sampler" && i + 1 < argc)
+      sampler = int(projmark::samplerFromName(argv[++i]));
     else
       spec = a;
   }
@@ -234,7 +248,8 @@ int main(int argc, char** argv) {
   if (tolerance > 0) s.adaptive.tolerance = tolerance;
   if (noiseStudy > 0)
     return runNoiseStudy(s, noiseStudy, projmark::resolveThreads(threads),
-                         s.adaptive.minSpp > 0 ? s.adaptive.minSpp : 4, s.adaptive.tolerance);
+                         s.adaptive.minSpp > 0 ? s.adaptive.minSpp : 4, s.adaptive.tolerance,
+                         sampler);
   std::filesystem::remove_all(out);
   projmark::GenerateOptions o;
   o.seed = 1;
@@ -248,6 +263,7 @@ int main(int argc, char** argv) {
   recorder.pixelStride = stride;
   recorder.maxRays = static_cast<std::size_t>(maxRecorded);
   if (rr) recorder.russianRoulette = 1;
+  recorder.sampler = sampler;
   projmark::installRayRecorder(&recorder);
   auto t0 = std::chrono::steady_clock::now();
   projmark::GenerateReport r = projmark::generateDataset(s, out, o);
@@ -306,6 +322,8 @@ int main(int argc, char** argv) {
               100 * t.embreeRays / secs / raw,
               renderWall > 0 ? 100 * t.embreeRays / renderWall / raw : 0.0);
   std::printf("russian roulette %s\n", rr ? "on (--rr)" : "as the renders set it (default off)");
+  std::printf("sampler %s\n", sampler >= 0 ? projmark::samplerName(projmark::Sampler(sampler))
+                                           : "as the renders set it (default sobol)");
   projmark::bench::printRayBudget(recorder.stats);
   return 0;
 }

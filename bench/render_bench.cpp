@@ -2,8 +2,8 @@
 // the same rays, in one run (issue 2's benchmark).
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
-//                [--one-lamp] [--compare rr|lamps|adaptive] [--min-spp 4]
-//                [--tolerance 0.5]
+//                [--one-lamp] [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
+//                [--tolerance 0.5] [--sampler sobol|independent]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -22,8 +22,9 @@
 // 3. Prints the ray budget: rays per camera sample by depth and kind.
 // Goal: integrator >= 50% of raw.
 //
-// --compare rr|lamps instead compares Russian roulette off and on, or NEE
-// to every lamp against one-sample lamp selection: two renders with
+// --compare rr|lamps|sampler instead compares Russian roulette off and on,
+// NEE to every lamp against one-sample lamp selection, or independent
+// against Sobol' depth-0 samples (RenderSettings::sampler): two renders with
 // different seeds each, variance per pixel from their difference
 // (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and both
 // means (unbiasedness check).
@@ -70,13 +71,20 @@ double cpuSeconds() {
 }
 // Variance x time of two variants (see the header).
 int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
-                      projmark::RenderSettings rs, bool roulette) {
+                      projmark::RenderSettings rs, const std::string& what) {
   double eff[2] = {0, 0};
-  const char* names[2] = {roulette ? "roulette off" : "every lamp ",
-                          roulette ? "roulette on " : "one lamp   "};
+  const bool roulette = what == "rr", sampler = what == "sampler";
+  const char* names[2] = {roulette  ? "roulette off"
+                          : sampler ? "independent "
+                                    : "every lamp ",
+                          roulette  ? "roulette on "
+                          : sampler ? "sobol       "
+                                    : "one lamp   "};
   for (int rr = 0; rr < 2; ++rr) {
     if (roulette)
       rs.russianRoulette = rr == 1;
+    else if (sampler)
+      rs.sampler = rr == 1 ? projmark::Sampler::Sobol : projmark::Sampler::Independent;
     else
       rs.lampSampling =
           rr == 1 ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
@@ -184,7 +192,7 @@ int main(int argc, char** argv) {
   bool rr = false, oneLamp = false;
   int minSpp = 4;
   double tolerance = 0.5;
-  std::string compare;
+  std::string compare, sampler = "sobol";
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
@@ -193,12 +201,17 @@ int main(int argc, char** argv) {
   app.add_flag("--rr", rr, "render with Russian roulette (RenderSettings default: off)");
   app.add_flag("--one-lamp", oneLamp, "one-sample lamp selection instead of NEE to every lamp");
   app.add_option("--compare", compare,
-                 "variance x time: rr (roulette off vs on) or lamps (every lamp vs one-sample); "
+                 "variance x time: rr (roulette off vs on), lamps (every lamp vs one-sample) or "
+                 "sampler (independent vs sobol); "
                  "adaptive: adaptive sampling vs fixed spp with a rough sensor noise floor")
-      ->check(CLI::IsMember({"rr", "lamps", "adaptive"}));
+      ->check(CLI::IsMember({"rr", "lamps", "sampler", "adaptive"}));
   app.add_option("--min-spp", minSpp, "--compare adaptive: AdaptiveSampling::minSpp")
       ->capture_default_str();
   app.add_option("--tolerance", tolerance, "--compare adaptive: AdaptiveSampling::tolerance")
+      ->capture_default_str();
+  app.add_option("--sampler", sampler,
+                 "depth-0 dimension pairs: sobol (RenderSettings default) or independent")
+      ->check(CLI::IsMember({"sobol", "independent"}))
       ->capture_default_str();
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
@@ -211,10 +224,11 @@ int main(int argc, char** argv) {
   rs.spp = spp;
   rs.threads = threads;
   rs.russianRoulette = rr;
+  rs.sampler = projmark::samplerFromName(sampler);
   rs.lampSampling =
       oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
   if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
-  if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare == "rr");
+  if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare);
   projmark::RayLog log;
   log.pixelStride = stride;
   rs.rayLog = &log;

@@ -543,6 +543,10 @@ void validate(const Scene& scene, const RenderSettings& s) {
   if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
   const AdaptiveSampling& a = s.adaptive;
   if (a.minSpp < 0) throw InputError("adaptive sampling: minSpp must be >= 0 (0: off)");
+  if (a.minSpp > 0 && a.criterion == AdaptiveCriterion::NetHalves &&
+      (a.minSpp % 2 != 0 || !(a.pixelFactor >= 1) || !std::isfinite(a.pixelFactor)))
+    throw InputError(
+        "adaptive sampling (net halves): minSpp must be even and pixelFactor finite and >= 1");
   auto finiteNonNegative = [](double v) { return std::isfinite(v) && v >= 0; };
   if (!finiteNonNegative(a.tolerance) || !finiteNonNegative(a.varConst) ||
       !finiteNonNegative(a.varPerRadiance))
@@ -574,7 +578,7 @@ struct TileJob {
 };
 
 // Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
-// may stop (AdaptiveSampling): s^2 / n <= tolerance^2 sigma^2(mean).
+// may stop (AdaptiveCriterion::SampleVariance): s^2 / n <= tolerance^2 sigma^2(mean).
 bool converged(const AdaptiveSampling& a, int n, double sum, double sumSq) {
   if (n < 2) return false;
   const double mean = sum / n;
@@ -584,69 +588,158 @@ bool converged(const AdaptiveSampling& a, int n, double sum, double sumSq) {
   return s2 / n <= a.tolerance * a.tolerance * sigma2;
 }
 
+// A pixel's running sums while it is sampled.
+struct PixelSums {
+  double sum = 0, sumProj = 0, sumSq = 0;
+  int n = 0;  // samples traced
+  // AdaptiveCriterion::NetHalves: the radiance sum of each run of minSpp / 2
+  // consecutive samples.
+  std::vector<double> runs;
+};
+
+// AdaptiveCriterion::NetHalves: a pixel's squared error over sigma^2(mean),
+// estimated from the means A and B of the first and second half of its n
+// samples as (A - B)^2 / 4 (the squared error of the mean of two
+// independent halves; the halves of a scrambled net are negatively
+// correlated, so this overestimates it: at most 2^1.5 - 1 = 1.8x for an
+// error falling as n^-3/4). +inf where sigma = 0: such a pixel never stops.
+double halvesErrorRatio(const AdaptiveSampling& a, const PixelSums& p) {
+  const std::size_t half = p.runs.size() / 2;
+  double first = 0, second = 0;
+  for (std::size_t i = 0; i < half; ++i) first += p.runs[i];
+  for (std::size_t i = half; i < p.runs.size(); ++i) second += p.runs[i];
+  const double d = (first - second) / (0.5 * p.n);  // A - B
+  const double sigma2 = a.varConst + a.varPerRadiance * std::max(p.sum / p.n, 0.0);
+  return sigma2 > 0 ? d * d / (4 * sigma2) : std::numeric_limits<double>::infinity();
+}
+
+// AdaptiveCriterion::NetHalves: a block stops when the mean of its pixels'
+// ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2.
+bool blockConverged(const AdaptiveSampling& a, const PixelSums* pixels, int count) {
+  const double t2 = a.tolerance * a.tolerance;
+  double sum = 0;
+  for (int i = 0; i < count; ++i) {
+    const double r = halvesErrorRatio(a, pixels[i]);
+    if (!(r <= a.pixelFactor * t2)) return false;
+    sum += r;
+  }
+  return sum <= t2 * count;
+}
+
+constexpr int kAdaptiveBlock = 4;  // NetHalves: pixels pooled in aligned 4 x 4 blocks
+
 void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   std::vector<RecordedRay>* log = job.rayLog ? &job.rayLog->perTile[tile] : nullptr;
   const int x0 = (tile % job.tilesX) * kTileSize, y0 = (tile / job.tilesX) * kTileSize;
   const int x1 = std::min(job.w, x0 + kTileSize), y1 = std::min(job.h, y0 + kTileSize);
   RenderResult& r = *job.r;
   const bool adaptive = job.adaptive.minSpp > 0;
+  const bool byBlock = adaptive && job.adaptive.criterion == AdaptiveCriterion::NetHalves;
+  const int run = byBlock ? job.adaptive.minSpp / 2 : 0;  // samples per PixelSums::runs entry
   // Samples traced before their shadow rays are resolved (and, adaptive,
   // before the pixel is checked): minSpp, or the camera stream's 16.
   const int batch = std::min(job.spp, adaptive ? job.adaptive.minSpp : kCameraBatch);
   std::vector<double> value(batch), valueProj(batch);  // per sample of the batch
   ShadowQueue shadows;
-  for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
-      std::vector<RecordedRay>* pixelLog =
-          log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
-      const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
-      const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
-      double sum = 0, sumProj = 0, sumSq = 0;
-      int n = 0;  // samples traced
+  auto pixelLogOf = [&](std::uint64_t pixel) {
+    return log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
+  };
+  // Traces samples [p.n, p.n + m) of pixel (x, y) and adds them to p in
+  // sample order.
+  auto traceBatch = [&](int x, int y, int m, PixelSums& p) {
+    const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
+    std::vector<RecordedRay>* pixelLog = pixelLogOf(pixel);
+    const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
+    const std::uint64_t pixelKey = mix64(job.imageKey ^ mix64(pixel));
+    // The camera rays leave one lens towards one pixel: they are
+    // intersected together as coherent streams of up to 16
+    // (rtcIntersect1M), then each path goes on alone, in sample order.
+    for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
+      const int k = std::min(kCameraBatch, m - b0);
+      PathRng rngs[kCameraBatch];
+      Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
+      Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+      SurfaceHit hits[kCameraBatch];
+      bool found[kCameraBatch];
+      for (int i = 0; i < k; ++i) {
+        job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, rngs[i], o[i], d[i]);
+        of[i] = o[i].cast<float>();
+        df[i] = d[i].cast<float>();
+      }
+      job.integrator->geometry().intersectCoherent(k, of, df, hits, found);
+      for (int i = 0; i < k; ++i) {
+        shadows.setSample(b0 + i);
+        PixelResult pr = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
+                                               &hits[i], found[i]);
+        value[b0 + i] = pr.radiance;
+        valueProj[b0 + i] = pr.projector;
+      }
+    }
+    shadows.resolve(job.integrator->geometry(), value.data(), valueProj.data());
+    for (int i = 0; i < m; ++i) {
+      p.sum += value[i];
+      p.sumProj += valueProj[i];
+      p.sumSq += value[i] * value[i];
+      if (run > 0) {
+        const std::size_t j = std::size_t((p.n + i) / run);
+        if (j >= p.runs.size()) p.runs.resize(j + 1, 0.0);
+        p.runs[j] += value[i];
+      }
+    }
+    p.n += m;
+    if (pixelLog)
+      for (std::size_t i = logStart; i < pixelLog->size(); ++i)
+        (*pixelLog)[i].pixel = std::uint32_t(pixel);
+  };
+  auto finish = [&](int x, int y, const PixelSums& p) {
+    stats.cameraSamples += std::uint64_t(p.n);
+    const double invN = 1.0 / p.n;
+    r.radiance.at<float>(y, x) = float(p.sum * invN);
+    r.projectorLight.at<float>(y, x) = float(p.sumProj * invN);
+    const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
+    std::vector<RecordedRay>* pixelLog = pixelLogOf(pixel);
+    const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
+    job.integrator->aovs(x, y, r, pixelLog, stats);
+    if (pixelLog)
+      for (std::size_t i = logStart; i < pixelLog->size(); ++i)
+        (*pixelLog)[i].pixel = std::uint32_t(pixel);
+  };
+  if (!byBlock) {
+    // Pixel by pixel, each stopping on its own.
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        PixelSums p;
+        while (p.n < job.spp) {
+          traceBatch(x, y, std::min(batch, job.spp - p.n), p);
+          if (adaptive && p.n < job.spp && converged(job.adaptive, p.n, p.sum, p.sumSq)) break;
+        }
+        finish(x, y, p);
+      }
+    }
+    return;
+  }
+  // Block by block: every pixel of a block gets each batch, then the block
+  // is checked as a whole (tiles are aligned to blocks, so which pixels
+  // pool does not depend on the tiling's thread schedule).
+  PixelSums pixels[kAdaptiveBlock * kAdaptiveBlock];
+  for (int by = y0; by < y1; by += kAdaptiveBlock) {
+    for (int bx = x0; bx < x1; bx += kAdaptiveBlock) {
+      const int bw = std::min(kAdaptiveBlock, x1 - bx), bh = std::min(kAdaptiveBlock, y1 - by);
+      const int count = bw * bh;
+      for (int i = 0; i < count; ++i) {
+        PixelSums& p = pixels[i];
+        p.sum = p.sumProj = p.sumSq = 0;
+        p.n = 0;
+        p.runs.clear();  // keeps its capacity from block to block
+      }
+      int n = 0;
       while (n < job.spp) {
         const int m = std::min(batch, job.spp - n);
-        // The camera rays leave one lens towards one pixel: they are
-        // intersected together as coherent streams of up to 16
-        // (rtcIntersect1M), then each path goes on alone, in sample order.
-        for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
-          const int k = std::min(kCameraBatch, m - b0);
-          PathRng rngs[kCameraBatch];
-          Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
-          Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
-          SurfaceHit hits[kCameraBatch];
-          bool found[kCameraBatch];
-          for (int i = 0; i < k; ++i) {
-            job.integrator->cameraRay(x, y, pixelKey, n + b0 + i, rngs[i], o[i], d[i]);
-            of[i] = o[i].cast<float>();
-            df[i] = d[i].cast<float>();
-          }
-          job.integrator->geometry().intersectCoherent(k, of, df, hits, found);
-          for (int i = 0; i < k; ++i) {
-            shadows.setSample(b0 + i);
-            PixelResult p = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
-                                                  &hits[i], found[i]);
-            value[b0 + i] = p.radiance;
-            valueProj[b0 + i] = p.projector;
-          }
-        }
-        shadows.resolve(job.integrator->geometry(), value.data(), valueProj.data());
-        for (int i = 0; i < m; ++i) {
-          sum += value[i];
-          sumProj += valueProj[i];
-          sumSq += value[i] * value[i];
-        }
+        for (int i = 0; i < count; ++i) traceBatch(bx + i % bw, by + i / bw, m, pixels[i]);
         n += m;
-        if (adaptive && n < job.spp && converged(job.adaptive, n, sum, sumSq)) break;
+        if (n < job.spp && blockConverged(job.adaptive, pixels, count)) break;
       }
-      stats.cameraSamples += std::uint64_t(n);
-      const double invN = 1.0 / n;
-      r.radiance.at<float>(y, x) = float(sum * invN);
-      r.projectorLight.at<float>(y, x) = float(sumProj * invN);
-      job.integrator->aovs(x, y, r, pixelLog, stats);
-      if (pixelLog)
-        for (std::size_t i = logStart; i < pixelLog->size(); ++i)
-          (*pixelLog)[i].pixel = std::uint32_t(pixel);
+      for (int i = 0; i < count; ++i) finish(bx + i % bw, by + i / bw, pixels[i]);
     }
   }
 }

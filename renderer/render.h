@@ -126,6 +126,23 @@ enum class LampSampling {
 // 78%), +0.69% (minSpp 4, tolerance 0.25, 87%); +0.55% at minSpp 4 with
 // fill factor 1. So minSpp 4 is the least to use, 8 where the projector
 // grid's contrast matters (the exposure-class labels).
+//
+// Why the sample variance alone is not enough with Sampler::Sobol: the
+// scrambled net's error falls faster than s / sqrt(n) says (its samples are
+// stratified, not independent), so that criterion stops no more pixels than
+// with independent samples. AdaptiveCriterion::NetHalves sees the
+// stratification: the first and second halves of a pixel's n = 2^k samples
+// are each a net, and their difference estimates the error. One pixel's
+// (A - B)^2 has one degree of freedom, so the estimate is pooled over
+// aligned 4 x 4 pixel blocks, which stop together. A and B are
+// exchangeable, so A - B is uncorrelated with A + B (independent for
+// Gaussian noise): stopping on it does not favour one side, unlike s^2,
+// which is small exactly when a pixel's first samples all fell on one side.
+enum class AdaptiveCriterion {
+  SampleVariance,  // per pixel: s^2 / n <= tolerance^2 sigma^2(mean) (session 5)
+  NetHalves,       // per 4 x 4 block: (A - B)^2 / 4 against tolerance^2 sigma^2
+};
+
 struct AdaptiveSampling {
   int minSpp = 0;  // 0: off, every pixel gets RenderSettings::spp samples
   // A pixel stops once it has n >= minSpp samples (checked every minSpp samples, n <= spp)
@@ -137,6 +154,14 @@ struct AdaptiveSampling {
   double tolerance = 0.5;
   double varConst = 0;        // (W/(m^2 sr))^2
   double varPerRadiance = 0;  // W/(m^2 sr)
+  // NetHalves: checked every minSpp samples (minSpp even); with r_p =
+  // (A_p - B_p)^2 / (4 sigma^2(mean_p)) per pixel (A_p, B_p: the means of
+  // its first and second n / 2 samples), a block stops once the mean of its
+  // r_p is <= tolerance^2 and no r_p exceeds pixelFactor x tolerance^2 (one
+  // edge pixel among smooth ones keeps its block going). A pixel with sigma
+  // = 0 keeps its block going.
+  AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
+  double pixelFactor = 8;
 };
 
 struct RenderSettings {

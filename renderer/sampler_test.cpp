@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <set>
 #include <vector>
@@ -303,6 +305,146 @@ TEST(SobolSampler, BlurredEdgeHasLowerErrorThanWithIndependentSamples) {
 
 TEST(SobolSampler, IsTheDefault) {
   EXPECT_EQ(RenderSettings{}.sampler, Sampler::Sobol);
+}
+
+// AdaptiveCriterion::NetHalves: the properties the sample-variance
+// criterion has (fixed-spp bytes when never met, min-spp bytes under a huge
+// floor, the same bytes on any thread count, bad settings rejected), and on
+// the closed-form fill-factor window an unbiased mean with fewer samples.
+Scene adaptiveScene() {
+  using namespace testing;
+  Scene s = gridScene();
+  s.dome.radiance = 0.05;  // a second, noisy light (bounce and NEE stay on PathRng at depth >= 1)
+  return s;
+}
+
+void expectSameImages(const RenderResult& a, const RenderResult& b) {
+  auto same = [](const cv::Mat& x, const cv::Mat& y) {
+    return x.size() == y.size() && x.type() == y.type() &&
+           std::memcmp(x.data, y.data, x.total() * x.elemSize()) == 0;
+  };
+  EXPECT_TRUE(same(a.radiance, b.radiance));
+  EXPECT_TRUE(same(a.projectorLight, b.projectorLight));
+  EXPECT_TRUE(same(a.markerId, b.markerId));
+  EXPECT_TRUE(same(a.projectorPx, b.projectorPx));
+  EXPECT_TRUE(same(a.depth, b.depth));
+  EXPECT_TRUE(same(a.normal, b.normal));
+}
+
+RenderSettings netHalvesSettings() {
+  RenderSettings rs;
+  rs.maxDepth = 2;
+  rs.spp = 16;
+  rs.seed = 21;
+  rs.adaptive.minSpp = 4;  // checked after 4, 8 and 12 samples
+  rs.adaptive.criterion = AdaptiveCriterion::NetHalves;
+  return rs;
+}
+
+TEST(NetHalvesAdaptive, NeverMetCriterionGivesTheFixedSppBytes) {
+  const Scene s = adaptiveScene();
+  RenderSettings rs = netHalvesSettings();
+  RenderResult adaptive = render(s, rs);  // sigma = 0: no block may stop
+  rs.adaptive.minSpp = 0;
+  RenderResult fixed = render(s, rs);
+  expectSameImages(fixed, adaptive);
+  EXPECT_EQ(adaptive.stats.cameraSamples, 64u * 64u * 16u);
+  EXPECT_EQ(adaptive.stats.intersectRays, fixed.stats.intersectRays);
+  EXPECT_EQ(adaptive.stats.shadowRays, fixed.stats.shadowRays);
+}
+
+TEST(NetHalvesAdaptive, HugeNoiseFloorStopsEveryPixelAtMinSpp) {
+  const Scene s = adaptiveScene();
+  RenderSettings rs = netHalvesSettings();
+  rs.adaptive.varConst = 1e30;
+  RenderResult adaptive = render(s, rs);
+  rs.adaptive.minSpp = 0;
+  rs.spp = 4;
+  RenderResult four = render(s, rs);
+  expectSameImages(four, adaptive);
+  EXPECT_EQ(adaptive.stats.cameraSamples, 64u * 64u * 4u);
+  EXPECT_EQ(adaptive.stats.intersectRays, four.stats.intersectRays);
+}
+
+TEST(NetHalvesAdaptive, OneAndTwoThreadsGiveTheSameBytes) {
+  const Scene s = adaptiveScene();
+  RenderSettings rs = netHalvesSettings();
+  rs.adaptive.varPerRadiance = 2e-4;
+  rs.adaptive.tolerance = 0.5;
+  rs.threads = 1;
+  RenderResult a = render(s, rs);
+  rs.threads = 2;
+  RenderResult b = render(s, rs);
+  expectSameImages(a, b);
+  EXPECT_EQ(a.stats.cameraSamples, b.stats.cameraSamples);
+  const std::uint64_t full = 64u * 64u * 16u;
+  EXPECT_LT(a.stats.cameraSamples, full * 9 / 10) << "too few blocks stopped early";
+  EXPECT_GT(a.stats.cameraSamples, full * 3 / 10) << "too many blocks stopped at minSpp";
+}
+
+TEST(NetHalvesAdaptive, BadSettingsAreInputErrors) {
+  const Scene s = adaptiveScene();
+  RenderSettings rs = netHalvesSettings();
+  rs.adaptive.minSpp = 3;  // the halves need an even count
+  EXPECT_THROW(render(s, rs), InputError);
+  rs.adaptive.minSpp = 4;
+  rs.adaptive.pixelFactor = 0.5;
+  EXPECT_THROW(render(s, rs), InputError);
+}
+
+// The FillFactor test's window (9 x 9 periods of a panel with fill factor
+// 0.8 across 128 px): its mean over the lit level is the lit fraction 0.8.
+// With a sensor-like floor the interior pixels (exact after any number of
+// samples) stop at minSpp and the grid lines' pixels go on; the mean stays
+// within the FillFactor test's tolerance with fewer samples. The
+// sample-variance criterion is run beside it for the figures.
+TEST(NetHalvesAdaptive, FillFactorWindowStaysUnbiasedWithFewerSamples) {
+  using namespace testing;
+  const double ff = 0.8;
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.7}));
+  const Eigen::Vector3d pos(0, 0, 1.0);
+  s.projectors.push_back(uniformProjector(lookAtTransform(pos, {0, 0, 0}), 1.0, ff, 0.0));
+  const double widthM = 9 / s.projectors[0].focalPx();
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  s.camera =
+      pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 128, 128, hfov);
+  RenderSettings rs;
+  rs.spp = 16;
+  rs.maxDepth = 1;
+  rs.seed = 4;
+  const RenderResult fixed = render(s, rs);
+  double maxV = 0;
+  cv::minMaxLoc(fixed.radiance, nullptr, &maxV);
+  std::vector<float> lit;
+  for (auto it = fixed.radiance.begin<float>(); it != fixed.radiance.end<float>(); ++it)
+    if (*it >= 0.5 * maxV) lit.push_back(*it);
+  std::nth_element(lit.begin(), lit.begin() + lit.size() / 2, lit.end());
+  const double litLevel = lit[lit.size() / 2];
+  // sigma = 2 % of the lit level there (shot-noise-like).
+  rs.adaptive.minSpp = 4;
+  rs.adaptive.tolerance = 0.5;
+  rs.adaptive.varPerRadiance = 0.02 * 0.02 * litLevel;
+  double fraction[2], byMean[2];
+  for (AdaptiveCriterion c : {AdaptiveCriterion::SampleVariance, AdaptiveCriterion::NetHalves}) {
+    const int i = c == AdaptiveCriterion::NetHalves;
+    rs.adaptive.criterion = c;
+    const RenderResult a = render(s, rs);
+    fraction[i] = double(a.stats.cameraSamples) / double(fixed.stats.cameraSamples);
+    byMean[i] = cv::mean(a.radiance)[0] / litLevel;
+    if (i == 1 && ::testing::Test::HasFailure())
+      writePng(std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "net_halves_fill_factor.png",
+               previewImage(a.radiance));
+  }
+  const double fixedMean = cv::mean(fixed.radiance)[0] / litLevel;
+  std::printf(
+      "fill factor %.2f: lit fraction fixed %.5f; sample variance %.5f with %.3f of the "
+      "samples; net halves %.5f with %.3f\n",
+      ff, fixedMean, byMean[0], fraction[0], byMean[1], fraction[1]);
+  EXPECT_NEAR(fixedMean, ff, 0.005);
+  EXPECT_NEAR(byMean[1], ff, 0.005);
+  EXPECT_LT(fraction[1], 0.75);  // measured 0.688 (sample variance: 0.469, lit fraction 0.80215)
 }
 
 }  // namespace
