@@ -3,7 +3,8 @@
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
 //                [--one-lamp] [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
-//                [--tolerance 0.5] [--sampler sobol|independent]
+//                [--tolerance 0.5] [--criterion variance|net_halves]
+//                [--sampler sobol|independent]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -167,10 +168,11 @@ int compareAdaptive(const projmark::Scene& scene, const projmark::SceneGeometry&
               double(fixed.stats.cameraSamples), fixed.stats.seconds,
               double(fixed.stats.intersectRays + fixed.stats.shadowRays) * 1e-6);
   std::printf(
-      "adaptive         min %d, tolerance %.2f: %.0f camera samples (%.2f per pixel, %.1f%% of "
+      "adaptive         min %d, tolerance %.2f, %s: %.0f camera samples (%.2f per pixel, %.1f%% of "
       "fixed), %.3f s tracing (%.1f%%), %.2f M rays\n",
-      minSpp, tolerance, double(adaptive.stats.cameraSamples),
-      double(adaptive.stats.cameraSamples) / pixels,
+      minSpp, tolerance,
+      rs.adaptive.criterion == projmark::AdaptiveCriterion::NetHalves ? "net halves" : "variance",
+      double(adaptive.stats.cameraSamples), double(adaptive.stats.cameraSamples) / pixels,
       100.0 * double(adaptive.stats.cameraSamples) / double(fixed.stats.cameraSamples),
       adaptive.stats.seconds, 100.0 * adaptive.stats.seconds / fixed.stats.seconds,
       double(adaptive.stats.intersectRays + adaptive.stats.shadowRays) * 1e-6);
@@ -192,7 +194,7 @@ int main(int argc, char** argv) {
   bool rr = false, oneLamp = false;
   int minSpp = 4;
   double tolerance = 0.5;
-  std::string compare, sampler = "sobol";
+  std::string compare, sampler = "sobol", criterion = "variance";
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
@@ -208,6 +210,11 @@ int main(int argc, char** argv) {
   app.add_option("--min-spp", minSpp, "--compare adaptive: AdaptiveSampling::minSpp")
       ->capture_default_str();
   app.add_option("--tolerance", tolerance, "--compare adaptive: AdaptiveSampling::tolerance")
+      ->capture_default_str();
+  app.add_option("--criterion", criterion,
+                 "--compare adaptive: AdaptiveSampling::criterion, variance (per pixel s^2 / n) "
+                 "or net_halves (per 4x4 block, the halves' difference)")
+      ->check(CLI::IsMember({"variance", "net_halves"}))
       ->capture_default_str();
   app.add_option("--sampler", sampler,
                  "depth-0 dimension pairs: sobol (RenderSettings default) or independent")
@@ -227,6 +234,8 @@ int main(int argc, char** argv) {
   rs.sampler = projmark::samplerFromName(sampler);
   rs.lampSampling =
       oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
+  rs.adaptive.criterion = criterion == "net_halves" ? projmark::AdaptiveCriterion::NetHalves
+                                                    : projmark::AdaptiveCriterion::SampleVariance;
   if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
   if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare);
   projmark::RayLog log;

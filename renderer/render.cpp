@@ -72,17 +72,19 @@ double powerHeuristic(double a, double b) {
 // once per pixel and mixed with the sample index. Core's Rng mixes twice per
 // draw and hashes its four-word key per construction; per camera sample that
 // cost as much as a ray cast.
-// With Sampler::Sobol the depth-0 dimension pairs (pair()) come instead
-// from the pixel's scrambled (0,2)-sequence (renderer/sampler.h), point
-// `sample` of each pair; everything else, and every pair at depth >= 1,
-// from the stream. With Sampler::Independent pair() draws two numbers from
-// the stream, in the order the integrator always drew them.
+// With a SobolBatch (Sampler::Sobol) the depth-0 dimension pairs (pair())
+// come instead from the pixel's scrambled (0,2)-sequence
+// (renderer/sampler.h), this sample's point of each pair; everything else,
+// and every pair at depth >= 1, from the stream. Without one
+// (Sampler::Independent) pair() draws two numbers from the stream, in the
+// order the integrator always drew them.
 class PathRng {
  public:
   PathRng() = default;
   explicit PathRng(std::uint64_t key) : state_(key) {}
-  PathRng(std::uint64_t key, Sampler sampler, std::uint64_t pixelKey, std::uint32_t sample)
-      : state_(key), pixelKey_(pixelKey), sample_(sample), sobol_(sampler == Sampler::Sobol) {}
+  // `sobol`: the batch holding this sample as its point `inBatch`, or nullptr.
+  PathRng(std::uint64_t key, SobolBatch* sobol, int inBatch)
+      : state_(key), sobol_(sobol), inBatch_(inBatch) {}
   double uniform() {
     const std::uint64_t z = mix64(state_);  // core/rng.h's SplitMix64 step
     state_ += 0x9E3779B97F4A7C15ull;
@@ -90,16 +92,15 @@ class PathRng {
   }
   // A point in [0, 1)^2 for pair `pair` (sample_pair::...) at path vertex `depth`.
   std::array<double, 2> pair(int depth, std::uint32_t pair) {
-    if (sobol_ && depth == 0) return sobolPair(pixelKey_, pair, sample_);
+    if (sobol_ && depth == 0) return sobol_->point(pair, inBatch_);
     const double a = uniform();
     return {a, uniform()};
   }
 
  private:
   std::uint64_t state_ = 0;
-  std::uint64_t pixelKey_ = 0;
-  std::uint32_t sample_ = 0;
-  bool sobol_ = false;
+  SobolBatch* sobol_ = nullptr;
+  int inBatch_ = 0;
 };
 
 // Lamps one-sample NEE chooses among (more: every lamp gets a ray).
@@ -227,12 +228,13 @@ class Integrator {
     return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
   }
 
-  // Camera sample s of pixel (px, py): its random stream (whose first four
-  // numbers pick the pixel and lens points) and its ray, unit direction.
-  void cameraRay(int px, int py, std::uint64_t pixelKey, int s, PathRng& rng, Eigen::Vector3d& o,
-                 Eigen::Vector3d& d) const {
-    rng =
-        PathRng(mix64(pixelKey + std::uint64_t(s)), settings_.sampler, pixelKey, std::uint32_t(s));
+  // Camera sample s of pixel (px, py): its random numbers (the pixel and
+  // lens points first) and its ray, unit direction. `sobol`: the pixel's
+  // batch of Sobol' points holding sample s as point `inBatch` (nullptr with
+  // Sampler::Independent: the stream's first four numbers).
+  void cameraRay(int px, int py, std::uint64_t pixelKey, int s, SobolBatch* sobol, int inBatch,
+                 PathRng& rng, Eigen::Vector3d& o, Eigen::Vector3d& d) const {
+    rng = PathRng(mix64(pixelKey + std::uint64_t(s)), sobol, inBatch);
     const auto [ju, jv] = rng.pair(0, sample_pair::kPixelJitter);
     Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
     Eigen::Vector3d dirCam(xy.x(), xy.y(), 1.0), orgCam(0, 0, 0);
@@ -575,6 +577,7 @@ struct TileJob {
   int w, h, tilesX, spp;
   std::uint64_t imageKey;  // hash of (seed, imageIndex)
   AdaptiveSampling adaptive;
+  Sampler sampler = Sampler::Sobol;  // the used settings' (renderInto: after any recorder override)
 };
 
 // Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
@@ -641,6 +644,9 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   const int batch = std::min(job.spp, adaptive ? job.adaptive.minSpp : kCameraBatch);
   std::vector<double> value(batch), valueProj(batch);  // per sample of the batch
   ShadowQueue shadows;
+  static_assert(SobolBatch::kMaxCount >= kCameraBatch);
+  SobolBatch sobolBatch;
+  SobolBatch* sobol = job.sampler == Sampler::Sobol ? &sobolBatch : nullptr;
   auto pixelLogOf = [&](std::uint64_t pixel) {
     return log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
   };
@@ -656,13 +662,14 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
     // (rtcIntersect1M), then each path goes on alone, in sample order.
     for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
       const int k = std::min(kCameraBatch, m - b0);
+      if (sobol) sobol->reset(pixelKey, std::uint32_t(p.n + b0), k);
       PathRng rngs[kCameraBatch];
       Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
       Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
       SurfaceHit hits[kCameraBatch];
       bool found[kCameraBatch];
       for (int i = 0; i < k; ++i) {
-        job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, rngs[i], o[i], d[i]);
+        job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, sobol, i, rngs[i], o[i], d[i]);
         of[i] = o[i].cast<float>();
         df[i] = d[i].cast<float>();
       }
@@ -828,7 +835,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
               tilesX,
               settings.spp,
               hashKey({settings.seed, settings.imageIndex}),
-              settings.adaptive};
+              settings.adaptive,
+              used->sampler};
   std::atomic<std::uint64_t> done{0};
   std::vector<RenderStats> tileStats(tiles);
   auto start = std::chrono::steady_clock::now();

@@ -52,6 +52,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/rng.h"
 
@@ -79,8 +80,7 @@ constexpr std::uint32_t reverseBits(std::uint32_t x) {
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
   x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
   x = ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
-  x = ((x >> 8) & 0x00FF00FFu) | ((x & 0x00FF00FFu) << 8);
-  return (x >> 16) | (x << 16);
+  return __builtin_bswap32(x);  // the bytes' order (one instruction)
 }
 
 // Nested uniform scramble of the bits of x read from bit 0 up: bit j of the
@@ -137,17 +137,28 @@ constexpr std::uint32_t sobolDimension1(std::uint32_t i) {
          detail::kSobol2.byByte[2][(i >> 16) & 0xFF] ^ detail::kSobol2.byByte[3][i >> 24];
 }
 
-// Point s (32-bit fixed point per coordinate) of pair `pair` of the
-// sequence keyed by `key` (the renderer: a pixel's key).
-constexpr std::array<std::uint32_t, 2> sobolPairBits(std::uint64_t key, std::uint32_t pair,
-                                                     std::uint32_t s) {
+// The scramble seeds of one pair of the sequence keyed by `key` (the
+// renderer: a pixel's key): the index's, and each coordinate's.
+struct PairScramble {
+  std::uint32_t index, u, v;
+};
+constexpr PairScramble pairScramble(std::uint64_t key, std::uint32_t pair) {
   const std::uint64_t h = mix64(key ^ mix64(std::uint64_t(pair) + 0xA24BAED4963EE407ull));
-  const std::uint64_t h2 = mix64(h);
-  const std::uint32_t i = owenScramble(s, std::uint32_t(h));
+  return {std::uint32_t(h), std::uint32_t(h >> 32), std::uint32_t(mix64(h))};
+}
+
+// Point s (32-bit fixed point per coordinate) of a pair with scramble `sc`.
+constexpr std::array<std::uint32_t, 2> sobolPointBits(const PairScramble& sc, std::uint32_t s) {
+  const std::uint32_t i = owenScramble(s, sc.index);
   // van der Corput's point is reverseBits(i); its Owen scramble
   // reverseBits(nestedScramble(reverseBits(reverseBits(i)))) needs one reversal.
-  return {reverseBits(nestedScramble(i, std::uint32_t(h >> 32))),
-          owenScramble(sobolDimension1(i), std::uint32_t(h2))};
+  return {reverseBits(nestedScramble(i, sc.u)), owenScramble(sobolDimension1(i), sc.v)};
+}
+
+// Point s of pair `pair` of the sequence keyed by `key`.
+constexpr std::array<std::uint32_t, 2> sobolPairBits(std::uint64_t key, std::uint32_t pair,
+                                                     std::uint32_t s) {
+  return sobolPointBits(pairScramble(key, pair), s);
 }
 
 // The same point in [0, 1)^2.
@@ -155,5 +166,46 @@ inline std::array<double, 2> sobolPair(std::uint64_t key, std::uint32_t pair, st
   const std::array<std::uint32_t, 2> b = sobolPairBits(key, pair, s);
   return {double(b[0]) * 0x1.0p-32, double(b[1]) * 0x1.0p-32};
 }
+
+// The points of samples [first, first + count) of one pixel (key), each
+// pair's computed together the first time the pair is asked for. Why: one
+// point is a chain of dependent multiplies (~40 ns on its own), and the
+// points of different samples are independent, so a loop over the samples
+// pipelines them; on demand inside each path they cost the plate 40 % more
+// render time (4 spp, one thread, five pairs per sample).
+class SobolBatch {
+ public:
+  static constexpr int kMaxCount = 16;
+  void reset(std::uint64_t key, std::uint32_t first, int count) {
+    key_ = key;
+    first_ = first;
+    count_ = count < kMaxCount ? count : kMaxCount;
+    used_ = 0;
+  }
+  // Point i (0 <= i < count) of the batch, of pair `pair`: sobolPair(key, pair, first + i).
+  const std::array<double, 2>& point(std::uint32_t pair, int i) {
+    for (int e = 0; e < used_; ++e)
+      if (entries_[e].pair == pair) return entries_[e].points[i];
+    if (used_ == int(entries_.size())) entries_.emplace_back();
+    Entry& e = entries_[used_++];
+    e.pair = pair;
+    const PairScramble sc = pairScramble(key_, pair);
+    for (int k = 0; k < count_; ++k) {
+      const std::array<std::uint32_t, 2> b = sobolPointBits(sc, first_ + std::uint32_t(k));
+      e.points[k] = {double(b[0]) * 0x1.0p-32, double(b[1]) * 0x1.0p-32};
+    }
+    return e.points[i];
+  }
+
+ private:
+  struct Entry {
+    std::uint32_t pair = 0;
+    std::array<double, 2> points[kMaxCount];
+  };
+  std::vector<Entry> entries_;  // the first used_ are this batch's
+  int used_ = 0, count_ = 0;
+  std::uint64_t key_ = 0;
+  std::uint32_t first_ = 0;
+};
 
 }  // namespace projmark

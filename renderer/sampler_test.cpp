@@ -202,6 +202,21 @@ TEST(SobolSampler, ScrambleFlipsDependOnTheHigherDigits) {
   }
 }
 
+// The renderer asks a SobolBatch (points computed a pair at a time for the
+// batch's samples): the same points as sobolPair, in any order of asking.
+TEST(SobolSampler, BatchGivesTheSamePointsAsOneAtATime) {
+  SobolBatch batch;
+  for (std::uint64_t key : kKeys)
+    for (std::uint32_t first : {0u, 8u, 16u, 40u})
+      for (int count : {1, 5, 16}) {
+        batch.reset(key, first, count);
+        for (int i = count - 1; i >= 0; --i)
+          for (std::uint32_t pair : kPairs)
+            ASSERT_EQ(batch.point(pair, i), sobolPair(key, pair, first + i))
+                << key << " " << first << " " << count << " " << pair << " " << i;
+      }
+}
+
 TEST(SobolSampler, NamesRoundTripAndUnknownIsAnInputError) {
   EXPECT_EQ(samplerFromName(samplerName(Sampler::Sobol)), Sampler::Sobol);
   EXPECT_EQ(samplerFromName(samplerName(Sampler::Independent)), Sampler::Independent);
