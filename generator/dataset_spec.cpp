@@ -231,6 +231,11 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
       a->failAt("min_spp", "expected 0 (off) or at most spp (" + std::to_string(d.spp) + ")");
     d.adaptive.tolerance = a->number("tolerance", d.adaptive.tolerance,
                                      {.min = 0.0, .max = 10.0, .exclusiveMin = true});
+    if (a->choice("criterion", {"variance", "net_halves"}, "variance") == "net_halves") {
+      d.adaptive.criterion = AdaptiveCriterion::NetHalves;
+      if (d.adaptive.minSpp % 2 != 0)
+        a->failAt("min_spp", "expected an even number with criterion \"net_halves\"");
+    }
     a->finish();
   }
 

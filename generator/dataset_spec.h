@@ -38,6 +38,7 @@
 #include "core/json_reader.h"
 #include "core/rng.h"
 #include "renderer/effects.h"
+#include "renderer/render.h"
 #include "scenes/marker.h"
 
 namespace projmark {
@@ -246,14 +247,16 @@ struct FrameSession {
 // min_spp samples, at most spp.
 //
 // clang-format off
-// | name      | type   | unit | default | meaning                                        |
-// |-----------|--------|------|---------|------------------------------------------------|
-// | min_spp   | int    | -    | 0       | samples before the first check; 0 = off        |
-// | tolerance | number | -    | 0.5     | standard error / sensor sigma to stop at       |
+// | name      | type   | unit | default    | meaning                                              |
+// |-----------|--------|------|------------|------------------------------------------------------|
+// | min_spp   | int    | -    | 0          | samples before the first check; 0 = off              |
+// | tolerance | number | -    | 0.5        | standard error / sensor sigma to stop at             |
+// | criterion | string | -    | "variance" | "variance": per pixel, s^2 / n; "net_halves": per 4x4 block, the two halves' difference (min_spp even) |
 // clang-format on
 struct AdaptiveSpec {
   int minSpp = 0;
   double tolerance = 0.5;
+  AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
 };
 
 struct DatasetSpec {

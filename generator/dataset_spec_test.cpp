@@ -130,6 +130,15 @@ TEST(DatasetSpec, AdaptiveSampling) {
             std::string::npos);
   EXPECT_NE(errorOf(spec(R"(, "adaptive": {"min_spp": 4, "tol": 1})")).find("/adaptive"),
             std::string::npos);
+  EXPECT_EQ(on.adaptive.criterion, AdaptiveCriterion::SampleVariance);
+  DatasetSpec halves = parse(spec(R"(, "adaptive": {"min_spp": 8, "criterion": "net_halves"})"));
+  EXPECT_EQ(halves.adaptive.criterion, AdaptiveCriterion::NetHalves);
+  EXPECT_NE(errorOf(spec(R"(, "adaptive": {"min_spp": 8, "criterion": "halves"})"))
+                .find("/adaptive/criterion"),
+            std::string::npos);
+  EXPECT_NE(errorOf(spec(R"(, "adaptive": {"min_spp": 3, "criterion": "net_halves"})"))
+                .find("/adaptive/min_spp: expected an even number"),
+            std::string::npos);
 }
 
 }  // namespace

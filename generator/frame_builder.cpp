@@ -664,6 +664,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     // copy these settings (same per-pixel radiometry at full resolution).
     rs.adaptive.minSpp = spec.adaptive.minSpp;
     rs.adaptive.tolerance = spec.adaptive.tolerance;
+    rs.adaptive.criterion = spec.adaptive.criterion;
     rs.adaptive.varConst = out.sensorNoise.varConst;
     rs.adaptive.varPerRadiance = out.sensorNoise.varPerRadiance;
   }
