@@ -712,7 +712,8 @@ namespace {
 // frames of the label tests above (under-, normally and overexposed plates
 // at 8 / 250 / 4000 ms, the projector pixel grid seen at sensor resolution,
 // a positive grid) are rendered at 16 spp fixed and adaptively (min_spp 8,
-// tolerance 0.25, the Table 2 specs' setting), same seeds: every marker keeps its box and its
+// tolerance 0.5, criterion net_halves: the Table 2 specs' setting since
+// session 6), same seeds: every marker keeps its box and its
 // exposure class, and the radiance the sensor sees differs from the fixed render by noise whose RMS
 // is a small fraction of the sensor's own noise there, sqrt(mean((L_adaptive - L_fixed)^2 /
 // sigma^2(L))), with fewer samples.
@@ -737,11 +738,16 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
   for (const WorkItem& w : buildPlan(grid))
     if (w.set == SetKind::Validation) frames.push_back({"grid", grid, w, 23});
 
-  // PROJMARK_ADAPTIVE="MIN_SPP TOLERANCE" measures other settings.
+  // PROJMARK_ADAPTIVE="MIN_SPP TOLERANCE h|v" measures other settings (h:
+  // criterion net_halves, v: variance). Measured with the Sobol' sampler
+  // (session 6): samples / RMS / worst frame 0.694 / 0.104 / 0.203 (8 0.5 h),
+  // 0.778 / 0.045 / 0.081 (8 0.25 h), 0.723 / 0.102 / 0.194 (8 0.25 v),
+  // 0.568 / 0.136 / 0.259 (4 0.5 h: fails the worst-frame bound).
   int kMinSpp = 8;
-  double kTolerance = 0.25;
+  double kTolerance = 0.5;
+  char kCriterion = 'h';
   if (const char* env = std::getenv("PROJMARK_ADAPTIVE"))
-    std::sscanf(env, "%d %lf", &kMinSpp, &kTolerance);
+    std::sscanf(env, "%d %lf %c", &kMinSpp, &kTolerance, &kCriterion);
   PartCache parts;
   double traced = 0, fixed = 0, sumRatio2 = 0, pixels = 0, worstFrame = 0;
   for (Frame& f : frames) {
@@ -749,6 +755,7 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
     DatasetSpec adaptive = f.spec;
     adaptive.adaptive.minSpp = kMinSpp;
     adaptive.adaptive.tolerance = kTolerance;
+    if (kCriterion == 'h') adaptive.adaptive.criterion = AdaptiveCriterion::NetHalves;
     const RenderedFrame a = renderItemFrame(f.spec, f.item, f.seed, parts, {});
     const RenderedFrame b = renderItemFrame(adaptive, f.item, f.seed, parts, {});
     ASSERT_EQ(a.labels.size(), b.labels.size()) << f.name;
@@ -783,10 +790,11 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
       traced / fixed, rms, worstFrame);
   // Where a pixel stops at n samples with se_n <= 0.25 sigma, its mean
   // differs from the 16-sample mean by sqrt(1 - n/16) se_n <= 0.18 sigma;
-  // most pixels stop well below the bound or never. Measured: 0.13 overall,
-  // 0.18 in the worst frame. min_spp 4 / tolerance 0.5 gave 0.51 and 2.4
-  // (pixels whose first 4 samples agreed by chance, e.g. all on a lit
-  // projector pixel, stopped with a wrong mean): this test fails there.
+  // most pixels stop well below the bound or never. Session 5 (independent
+  // samples, variance criterion 8 / 0.25) measured 0.13 overall, 0.18 in the
+  // worst frame; min_spp 4 / tolerance 0.5 gave 0.51 and 2.4 there (pixels
+  // whose first 4 samples agreed by chance, e.g. all on a lit projector
+  // pixel, stopped with a wrong mean): this test fails there.
   EXPECT_LT(rms, 0.2);
   EXPECT_LT(worstFrame, 0.25);
   EXPECT_LT(traced / fixed, 0.85) << "adaptive sampling saved almost nothing";
