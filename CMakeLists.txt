@@ -17,6 +17,8 @@ option(PROJMARK_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments e
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ProjmarkDependencies)
 include(ProjmarkModule)
+# -march for every target alike (cmake/ProjmarkIsa.cmake); before any add_subdirectory().
+include(ProjmarkIsa)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(PROJMARK_SANITIZE)

@@ -8,10 +8,5 @@ projmark_module(renderer
   TESTS area_lamp_test.cpp distortion_test.cpp projector_test.cpp render_test.cpp sensor_test.cpp effects_test.cpp placement_test.cpp
   TEST_DEPS opencv_calib3d)
 projmark_command(render renderCommand "render a scene to EXR (radiance + AOVs) and PNG")
-# The integrator's scalar double-precision shading runs ~20% faster with AVX2 +
-# FMA code generation (bench_render, session 2); off by default because the
-# binary then needs an AVX2 CPU.
-option(PROJMARK_RENDERER_AVX2 "compile the renderer for AVX2 + FMA CPUs" OFF)
-if(PROJMARK_RENDERER_AVX2)
-  target_compile_options(projmark_renderer PRIVATE -mavx2 -mfma)
-endif()
+# The instruction set is chosen for the whole project (PROJMARK_ISA,
+# cmake/ProjmarkIsa.cmake), never per library: see there why.
