@@ -276,5 +276,58 @@ TEST(AreaLampGeometry, TraceSceneIsFlatAndOutlivesItsSceneGeometry) {
   EXPECT_FALSE(traced->occluded({0.5f, 0.5f, 0.5f}, up, 0, 10));
 }
 
+// SceneGeometry caches the traced scene by lamp geometry: a second render
+// with the same lamps builds no BVH and gives the same bytes as a render on
+// a fresh SceneGeometry (no cache); other lamps build again; a lamp's power
+// is not part of the key; the cache holds kTraceSceneCacheSize lamp sets.
+TEST(AreaLampGeometry, TraceSceneCacheBuildsOncePerLampSetWithTheSameBytes) {
+  const Scene s = lampOverFloorScene();
+  RenderSettings rs;
+  rs.spp = 2;
+  rs.threads = 2;
+  SceneGeometry geometry(s);
+  const RenderResult first = render(s, geometry, rs);
+  EXPECT_EQ(first.stats.bvhBuilds, 1);
+  const RenderResult again = render(s, geometry, rs);
+  EXPECT_EQ(again.stats.bvhBuilds, 0);
+  EXPECT_EQ(again.stats.bvhBuildSeconds, 0.0);
+  const RenderResult fresh = render(s, rs);  // its own SceneGeometry: built
+  EXPECT_EQ(fresh.stats.bvhBuilds, 1);
+  for (const RenderResult* r : {&again, &fresh}) {
+    ASSERT_EQ(cv::norm(r->radiance, first.radiance, cv::NORM_INF), 0.0);
+    ASSERT_EQ(cv::norm(r->projectorLight, first.projectorLight, cv::NORM_INF), 0.0);
+    ASSERT_EQ(cv::norm(r->depth, first.depth, cv::NORM_INF), 0.0);
+    ASSERT_EQ(cv::norm(r->normal, first.normal, cv::NORM_INF), 0.0);
+  }
+
+  // Twice the power, same place: the cached BVH, twice the floor radiance.
+  Scene brighter = s;
+  brighter.lamps[0].radiance *= 2;
+  const RenderResult b = render(brighter, geometry, rs);
+  EXPECT_EQ(b.stats.bvhBuilds, 0);
+  EXPECT_NEAR(cv::mean(b.radiance)[0], 2 * cv::mean(first.radiance)[0],
+              1e-5 * cv::mean(first.radiance)[0]);
+
+  // Moved lamps build; after kTraceSceneCacheSize other lamp sets an older
+  // one is gone (bounded memory) and builds again.
+  std::vector<Scene> moved;
+  for (std::size_t k = 0; k <= SceneGeometry::kTraceSceneCacheSize; ++k) {
+    Scene m = s;
+    m.lamps[0].worldFromLamp.translation().x() += 0.05 * double(k + 1);
+    moved.push_back(m);
+  }
+  const RenderResult m0 = render(moved[0], geometry, rs);
+  EXPECT_EQ(m0.stats.bvhBuilds, 1);
+  EXPECT_GT(cv::norm(m0.radiance, first.radiance, cv::NORM_INF), 0.0);
+  EXPECT_EQ(render(moved[0], geometry, rs).stats.bvhBuilds, 0);
+  EXPECT_EQ(render(s, geometry, rs).stats.bvhBuilds, 0);  // two sets cached
+  for (std::size_t k = 1; k < moved.size(); ++k)
+    EXPECT_EQ(render(moved[k], geometry, rs).stats.bvhBuilds, 1);
+  // kTraceSceneCacheSize other sets since the original set's last use: evicted.
+  const RenderResult rebuilt = render(s, geometry, rs);
+  EXPECT_EQ(rebuilt.stats.bvhBuilds, 1);
+  EXPECT_EQ(cv::norm(rebuilt.radiance, first.radiance, cv::NORM_INF), 0.0);
+}
+
 }  // namespace
 }  // namespace projmark

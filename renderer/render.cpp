@@ -677,7 +677,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   }
   int threads = resolveThreads(settings.threads);
   tbb::task_arena arena(threads);
-  auto traced = std::make_shared<const TraceScene>(geometry.sharedImpl(), scene.lamps);
+  bool builtBvh = false;  // false: SceneGeometry's cache had these lamps
+  const std::shared_ptr<const TraceScene> traced = geometry.traceScene(scene.lamps, &builtBvh);
   Integrator integrator(scene, *traced, *used);  // may build a table in parallel
   const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
   const int tiles = tilesX * tilesY;
@@ -728,8 +729,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   });
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const RenderStats& t : tileStats) r.stats.add(t);
-  r.stats.bvhBuildSeconds = traced->buildSeconds();
-  r.stats.bvhBuilds = traced->hasLamps() ? 1 : 0;
+  r.stats.bvhBuildSeconds = builtBvh ? traced->buildSeconds() : 0.0;
+  r.stats.bvhBuilds = builtBvh ? 1 : 0;
   if (counter) {
     std::lock_guard lock(counter->mutex);
     counter->stats.add(r.stats);

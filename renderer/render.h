@@ -60,8 +60,8 @@ struct RenderStats {
   std::uint64_t cameraSamples = 0;  // camera paths traced (pixels x spp without adaptive sampling)
   std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
-  double bvhBuildSeconds = 0;       // wall time of the traced scene's BVH build (TraceScene)
-  int bvhBuilds = 0;                // renders whose traced scene was built (had lamps)
+  double bvhBuildSeconds = 0;  // wall time of the traced scene's BVH build (TraceScene), if built
+  int bvhBuilds = 0;  // renders that built their traced scene (lamps not in SceneGeometry's cache)
   DepthRays byDepth[kStatDepths];
   void add(const RenderStats& o);  // sums every count and the BVH builds (not seconds)
 };

@@ -6,11 +6,13 @@
 #include "renderer/scene_geometry_impl.h"
 
 #include <cmath>
+#include <deque>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 
 #include "core/error.h"
+#include "renderer/trace_scene.h"
 
 namespace projmark {
 
@@ -112,7 +114,19 @@ SceneGeometry::Impl::~Impl() {
   if (device) rtcReleaseDevice(device);
 }
 
-SceneGeometry::SceneGeometry(const Scene& scene) : impl_(std::make_shared<Impl>(scene)) {}
+// Most recently used first. Each entry owns its TraceScene (which shares
+// the Impl, not this cache: no ownership cycle).
+struct SceneGeometry::TraceCache {
+  struct Entry {
+    std::vector<float> lampVertices;
+    std::shared_ptr<const TraceScene> scene;
+  };
+  std::mutex mutex;
+  std::deque<Entry> entries;
+};
+
+SceneGeometry::SceneGeometry(const Scene& scene)
+    : impl_(std::make_shared<Impl>(scene)), cache_(std::make_unique<TraceCache>()) {}
 SceneGeometry::~SceneGeometry() = default;
 SceneGeometry::SceneGeometry(SceneGeometry&&) noexcept = default;
 SceneGeometry& SceneGeometry::operator=(SceneGeometry&&) noexcept = default;
@@ -125,6 +139,39 @@ Eigen::AlignedBox3d SceneGeometry::bounds() const {
 }
 RTCSceneTy* SceneGeometry::embreeScene() const {
   return impl_->rtc;
+}
+
+std::shared_ptr<const TraceScene> SceneGeometry::traceScene(const std::vector<AreaLamp>& lamps,
+                                                            bool* built) const {
+  if (built) *built = false;
+  // Without lamps the traced scene is the parts' own: nothing to build.
+  if (lamps.empty()) return std::make_shared<const TraceScene>(impl_, lamps);
+  std::vector<float> key = TraceScene::lampVertices(lamps);
+  auto find = [&]() -> std::shared_ptr<const TraceScene> {
+    auto& e = cache_->entries;
+    for (auto it = e.begin(); it != e.end(); ++it)
+      if (it->lampVertices == key) {
+        TraceCache::Entry hit = std::move(*it);
+        e.erase(it);
+        e.push_front(std::move(hit));
+        return e.front().scene;
+      }
+    return nullptr;
+  };
+  {
+    std::lock_guard lock(cache_->mutex);
+    if (auto s = find()) return s;
+  }
+  // Outside the lock: Embree's parallel build may let this thread pick up
+  // another task that asks the cache too (a non-recursive mutex would then
+  // deadlock), and the other item in flight need not wait.
+  auto scene = std::make_shared<const TraceScene>(impl_, lamps);
+  if (built) *built = true;
+  std::lock_guard lock(cache_->mutex);
+  if (auto s = find()) return s;  // built meanwhile by another render: one copy kept
+  cache_->entries.push_front({std::move(key), scene});
+  if (cache_->entries.size() > kTraceSceneCacheSize) cache_->entries.pop_back();
+  return scene;
 }
 
 std::optional<Hit> SceneGeometry::intersect(const Ray& ray) const {

@@ -16,6 +16,8 @@ struct RTCSceneTy;  // Embree's scene handle (RTCScene), for the benchmark
 
 namespace projmark {
 
+class TraceScene;
+
 struct Ray {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // need not be unit length
@@ -61,8 +63,26 @@ class SceneGeometry {
   std::shared_ptr<const Impl> sharedImpl() const { return impl_; }
   RTCSceneTy* embreeScene() const;
 
+  // The flat traced scene of these parts and these lamps (TraceScene): taken
+  // from a cache of the last kTraceSceneCacheSize lamp geometries, or built
+  // (and cached) when none matches. Why: the generator renders each frame
+  // several times with the same lamps (power probe, main render, the class
+  // windows), and on the door each build costs ~50 ms. Lamps match when
+  // their triangle vertices (TraceScene::lampVertices) are equal bit for
+  // bit: their power does not enter the BVH. Thread-safe; the build runs
+  // outside the lock (two renders may then build the same lamps at once;
+  // one result is kept). `built`, if given, says whether this call built it.
+  std::shared_ptr<const TraceScene> traceScene(const std::vector<AreaLamp>& lamps,
+                                               bool* built = nullptr) const;
+  // Bounded memory: each entry holds one BVH over every part (~100 MB for a
+  // 1.9 M-triangle door). Three covers the generator's two items in flight
+  // with one to spare while one item moves on to its next frame.
+  static constexpr std::size_t kTraceSceneCacheSize = 3;
+
  private:
+  struct TraceCache;
   std::shared_ptr<Impl> impl_;
+  std::unique_ptr<TraceCache> cache_;
 };
 
 }  // namespace projmark

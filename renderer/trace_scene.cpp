@@ -5,6 +5,20 @@
 
 namespace projmark {
 
+std::vector<float> TraceScene::lampVertices(const std::vector<AreaLamp>& lamps) {
+  std::vector<float> v(12 * lamps.size());
+  for (std::size_t i = 0; i < lamps.size(); ++i) {
+    const AreaLamp& l = lamps[i];
+    const Eigen::Vector3d c = l.worldFromLamp.translation();
+    const Eigen::Vector3d u = 0.5 * l.widthM * l.worldFromLamp.linear().col(0);
+    const Eigen::Vector3d w = 0.5 * l.heightM * l.worldFromLamp.linear().col(1);
+    const Eigen::Vector3d corner[4] = {c - u - w, c + u - w, c + u + w, c - u + w};
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a) v[12 * i + 3 * k + a] = float(corner[k][a]);
+  }
+  return v;
+}
+
 TraceScene::TraceScene(std::shared_ptr<const SceneGeometry::Impl> parts,
                        const std::vector<AreaLamp>& lamps)
     : parts_(std::move(parts)) {
@@ -37,14 +51,9 @@ TraceScene::TraceScene(std::shared_ptr<const SceneGeometry::Impl> parts,
     auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
         quads, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2 * lamps.size()));
     if (!v || !idx) throw std::runtime_error("cannot allocate the Embree lamp buffers");
+    const std::vector<float> vertices = lampVertices(lamps);
+    std::copy(vertices.begin(), vertices.end(), v);
     for (std::size_t i = 0; i < lamps.size(); ++i) {
-      const AreaLamp& l = lamps[i];
-      const Eigen::Vector3d c = l.worldFromLamp.translation();
-      const Eigen::Vector3d u = 0.5 * l.widthM * l.worldFromLamp.linear().col(0);
-      const Eigen::Vector3d w = 0.5 * l.heightM * l.worldFromLamp.linear().col(1);
-      const Eigen::Vector3d corner[4] = {c - u - w, c + u - w, c + u + w, c - u + w};
-      for (int k = 0; k < 4; ++k)
-        for (int a = 0; a < 3; ++a) v[12 * i + 3 * k + a] = float(corner[k][a]);
       const unsigned b = unsigned(4 * i);
       const unsigned tris[6] = {b, b + 1, b + 2, b, b + 2, b + 3};
       for (int k = 0; k < 6; ++k) idx[6 * i + k] = tris[k];

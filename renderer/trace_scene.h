@@ -38,6 +38,11 @@ class TraceScene {
   TraceScene(const TraceScene&) = delete;
   TraceScene& operator=(const TraceScene&) = delete;
 
+  // The lamps' triangle vertices as the traced scene stores them: x y z of
+  // corners (-u -w), (+u -w), (+u +w), (-u +w) per lamp, in float. Equal
+  // vectors give the same BVH (SceneGeometry::traceScene's cache key).
+  static std::vector<float> lampVertices(const std::vector<AreaLamp>& lamps);
+
   RTCScene embree() const { return rtc_; }
   bool hasLamps() const { return lampGeom_ != RTC_INVALID_GEOMETRY_ID; }
   // Wall time of this scene's BVH build (0 without lamps: the parts' BVH is
