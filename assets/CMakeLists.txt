@@ -21,3 +21,6 @@ if(TARGET projmark_renderer)
   target_link_libraries(scene_docs PRIVATE projmark_renderer CLI11::CLI11)
   target_compile_definitions(scene_docs PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+# The committed parts must come out bit for bit the same from a baseline and
+# an x86-64-v3 build (PROJMARK_ISA): no a*b+c contracted into FMA here.
+target_compile_options(projmark_assets PRIVATE -ffp-contract=off)

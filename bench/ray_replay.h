@@ -128,8 +128,8 @@ inline void printRayBudget(const RenderStats& s) {
       double(s.intersectRays + s.shadowRays) / n, s.cameraSamples * 1e-6, s.intersectRays / n,
       s.shadowRays / n, s.aovRays / n, s.rouletteStops / n);
   std::printf(
-      "bvh builds       %d traced scenes built (renders with lamps), %.3f s wall in all, %.2f ms "
-      "each\n",
+      "bvh builds       %d traced scenes built (renders whose lamps SceneGeometry had not cached), "
+      "%.3f s wall in all, %.2f ms each\n",
       s.bvhBuilds, s.bvhBuildSeconds,
       s.bvhBuilds > 0 ? 1e3 * s.bvhBuildSeconds / s.bvhBuilds : 0.0);
   std::printf(

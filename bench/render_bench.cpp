@@ -287,7 +287,7 @@ int main(int argc, char** argv) {
   if (log.scene->hasLamps())
     std::printf(
         "traced scene     flat: the parts' triangles + %zu lamp quads in one BVH (no instance "
-        "level), built per render in %.4f s\n",
+        "level), built once per lamp set in %.4f s\n",
         scene.lamps.size(), log.scene->buildSeconds());
   else
     std::printf("traced scene     the parts' scene (no lamps)\n");

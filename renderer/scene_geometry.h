@@ -74,8 +74,8 @@ class SceneGeometry {
   // one result is kept). `built`, if given, says whether this call built it.
   std::shared_ptr<const TraceScene> traceScene(const std::vector<AreaLamp>& lamps,
                                                bool* built = nullptr) const;
-  // Bounded memory: each entry holds one BVH over every part (~100 MB for a
-  // 1.9 M-triangle door). Three covers the generator's two items in flight
+  // Bounded memory: each entry holds one BVH over every part (a few MB for
+  // the door's 51 k triangles). Three covers the generator's two items in flight
   // with one to spare while one item moves on to its next frame.
   static constexpr std::size_t kTraceSceneCacheSize = 3;
 
