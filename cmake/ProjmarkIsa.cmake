@@ -1,8 +1,10 @@
 # PROJMARK_ISA: the instruction set every target of the project is compiled for.
 #
 #   auto (default)  x86-64-v3 when the configuring machine's CPU has AVX, AVX2,
-#                   FMA, BMI1, BMI2 and F16C (checked by running a probe) and the
-#                   compiler accepts -march=x86-64-v3; baseline otherwise.
+#                   FMA, BMI1 and BMI2 (checked by running a probe; every such
+#                   CPU has v3's F16C, LZCNT and MOVBE too, and clang 14's
+#                   __builtin_cpu_supports knows no "f16c") and the compiler
+#                   accepts -march=x86-64-v3; baseline otherwise.
 #   x86-64-v3       -march=x86-64-v3 (AVX2 + FMA + BMI2; Haswell / Zen 1 and newer).
 #   baseline        the compiler's default target (x86-64), runs on any x86-64 CPU.
 #
@@ -16,7 +18,9 @@
 # A v3 binary needs a v3 CPU at run time. Its bytes are the same on any thread
 # count and shard split, but a v3 build and a baseline build may differ in the
 # last bits (the compiler contracts a*b+c into FMA), so a farm runs one build:
-# with older nodes, configure -DPROJMARK_ISA=baseline.
+# with older nodes, configure -DPROJMARK_ISA=baseline. Code whose output is
+# committed bit for bit (assets/: the parts' meshes) opts out of contraction
+# with -ffp-contract=off (a codegen choice, no ABI change).
 include_guard(GLOBAL)
 include(CheckCXXCompilerFlag)
 
@@ -45,11 +49,14 @@ elseif(PROJMARK_ISA STREQUAL "auto")
            "  __builtin_cpu_init();\n"
            "  const bool v3 = __builtin_cpu_supports(\"avx\") && __builtin_cpu_supports(\"avx2\") &&\n"
            "                  __builtin_cpu_supports(\"fma\") && __builtin_cpu_supports(\"bmi\") &&\n"
-           "                  __builtin_cpu_supports(\"bmi2\") && __builtin_cpu_supports(\"f16c\");\n"
+           "                  __builtin_cpu_supports(\"bmi2\");\n"
            "  return v3 ? 0 : 1;\n"
            "}\n")
       try_run(_run_result _compile_result ${CMAKE_BINARY_DIR}/CMakeFiles/projmark_isa_probe ${_probe})
-      if(_compile_result AND _run_result EQUAL 0)
+      if(NOT _compile_result)
+        message(STATUS "projmark ISA: the CPU probe did not compile with this compiler")
+        set(PROJMARK_HOST_HAS_X86_64_V3 OFF CACHE INTERNAL "configuring CPU supports x86-64-v3")
+      elseif(_run_result EQUAL 0)
         set(PROJMARK_HOST_HAS_X86_64_V3 ON CACHE INTERNAL "configuring CPU supports x86-64-v3")
       else()
         set(PROJMARK_HOST_HAS_X86_64_V3 OFF CACHE INTERNAL "configuring CPU supports x86-64-v3")
@@ -57,9 +64,9 @@ elseif(PROJMARK_ISA STREQUAL "auto")
     endif()
     if(PROJMARK_HOST_HAS_X86_64_V3)
       set(_projmark_isa_chosen x86-64-v3)
-      set(_projmark_isa_why "auto: this CPU has AVX2, FMA, BMI2 and F16C")
+      set(_projmark_isa_why "auto: this CPU has AVX2, FMA and BMI2")
     else()
-      set(_projmark_isa_why "auto: this CPU lacks one of AVX2, FMA, BMI2, F16C")
+      set(_projmark_isa_why "auto: this CPU (or the probe) lacks one of AVX2, FMA, BMI2")
     endif()
   endif()
 endif()
