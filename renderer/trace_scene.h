@@ -1,4 +1,4 @@
-// What the integrator traces: one flat Embree scene per render holding the
+// What the integrator traces: one flat Embree scene per lamp set holding the
 // parts' triangle geometries and, when the scene has rectangular area lamps,
 // one quad (two triangles) per lamp. Without lamps it is the parts' own
 // scene.
@@ -7,9 +7,10 @@
 // parts' scene beside the lamp quads) made every ray 1.5-1.9x slower in raw
 // Embree on plate.json (session 3). Here the parts' RTCGeometry objects (and
 // so their vertex and index buffers: no copy) are attached to a new scene
-// beside the lamp quads, and its BVH is rebuilt per render; the generator
-// renders ~150 frames of one part with other lamps each time, so that build
-// is measured in buildSeconds() and by bench_render (door: see
+// beside the lamp quads, and its BVH is built once per lamp set
+// (SceneGeometry::traceScene caches the last few); the generator renders
+// ~150 frames of one part with other lamps each time, so that build is
+// measured in buildSeconds() and by bench_render (door: see
 // docs/scene-format.md). Lamps are opaque from both sides (the back is the
 // housing) and emit from their +z side (renderer/area_lamp.h).
 //
