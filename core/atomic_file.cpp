@@ -56,6 +56,14 @@ std::filesystem::path temporaryPathFor(const std::filesystem::path& path) {
          ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
 }
 
+bool isTemporaryPath(const std::filesystem::path& path) {
+  const std::string name = path.filename().string();
+  const std::size_t tag = name.rfind(".tmp.");
+  if (name.size() < 2 || name[0] != '.' || tag == std::string::npos || tag < 2) return false;
+  const std::size_t pid = tag + 5;
+  return pid < name.size() && name.find_first_not_of("0123456789", pid) == std::string::npos;
+}
+
 AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
   if (path_.has_parent_path()) {
     std::error_code ec;

@@ -21,6 +21,10 @@ std::string readFile(const std::filesystem::path& path);
 // The temporary name writeFileAtomic and AtomicFile use for `path`.
 std::filesystem::path temporaryPathFor(const std::filesystem::path& path);
 
+// Whether `path` has the form of such a temporary name (".NAME.tmp.PID"): a
+// file a writer left behind when it was killed before its rename.
+bool isTemporaryPath(const std::filesystem::path& path);
+
 // Streaming variant: write() any number of times, then commit(). Destroyed
 // without commit() (an exception, a failed write) removes the temporary file.
 class AtomicFile {

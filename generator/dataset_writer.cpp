@@ -196,6 +196,29 @@ std::vector<std::string> listFiles(const fs::path& dir) {
 
 }  // namespace
 
+namespace {
+
+// mergeDataset(): the temporaries killed item writers left (see the header).
+int removeStaleItemTemporaries(const fs::path& dir) {
+  std::vector<fs::path> folders = {dir / "train/pos", dir / "train/neg", dir / "val/images",
+                                   dir / "test/images"};
+  std::error_code ec;
+  if (fs::is_directory(dir / "items", ec))
+    for (const auto& e : fs::directory_iterator(dir / "items"))
+      if (e.is_directory()) folders.push_back(e.path());
+  int removed = 0;
+  for (const fs::path& folder : folders) {
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(folder))
+      if (e.is_regular_file() && isTemporaryPath(e.path())) stale.push_back(e.path());
+    for (const fs::path& f : stale) removed += fs::remove(f, ec) ? 1 : 0;
+  }
+  return removed;
+}
+
+}  // namespace
+
 MergeSummary mergeDataset(const fs::path& dir) {
   fs::path planPath = dir / "plan.json";
   nlohmann::json planJson;
@@ -229,6 +252,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
   }
 
   MergeSummary sum;
+  sum.staleTemporariesRemoved = removeStaleItemTemporaries(dir);
   const int wantPos = planJson.at("counts").at("positives").get<int>();
   const int wantNeg = planJson.at("counts").at("negatives").get<int>();
   const cv::Size sample(planJson.at("sample_size").at(0).get<int>(),

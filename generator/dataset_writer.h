@@ -44,6 +44,7 @@ struct MergeSummary {
   int validationMarkers = 0, testMarkers = 0;
   int positivesShort = 0, negativesShort = 0;  // asked for but not produced
   int backgroundFrames = 0;                    // full negative frames in bg.txt
+  int staleTemporariesRemoved = 0;             // left in the item folders by killed writers
 };
 
 // Items of the plan whose record is missing or fails its checksums.
@@ -52,6 +53,12 @@ std::vector<WorkItem> incompleteItems(const std::filesystem::path& dir,
 
 // Reads DIR/plan.json and every record, then writes the aggregates and the
 // manifest. Throws std::runtime_error listing incomplete items, if any.
+// Once every item is complete it removes the temporary files
+// (core/atomic_file.h) that item writers killed mid-write left in the item
+// folders (train/pos, train/neg, val/images, test/images, items/*): no live
+// item writer can own one then, since an item's record is written last. The
+// merge's own outputs (train/, val/, test/, the top level) are not touched,
+// where another merge of the same dataset may be writing.
 MergeSummary mergeDataset(const std::filesystem::path& dir);
 
 // Pieces, exposed for tests.

@@ -156,6 +156,30 @@ TEST(DatasetWriter, MergeWritesListsVecCocoAndManifest) {
   EXPECT_EQ(readFile(d.dir / "manifest.json"), before);
 }
 
+// A writer killed between writing its temporary file and the rename leaves
+// ".NAME.tmp.PID" behind (the Slurm test's scancel found one in train/neg).
+// The merge removes those in the item folders once every item is complete,
+// and leaves the merge outputs' folders alone (another merge may be writing).
+TEST(DatasetWriter, MergeRemovesTemporariesThatKilledItemWritersLeft) {
+  FakeDataset d("stale_temporaries");
+  for (const auto& w : d.plan) d.writeItem(w);
+  const std::vector<fs::path> stale = {
+      d.dir / "train/neg/.n000000_001.png.tmp.14683", d.dir / "train/pos/.p000001_00.png.tmp.7",
+      d.dir / "test/images/.000001.png.tmp.123", d.dir / "items/negatives/.000000.json.tmp.99"};
+  const std::vector<fs::path> kept = {d.dir / "train/.positives.vec.tmp.5",
+                                      d.dir / "train/neg/.notes.tmp.x",
+                                      d.dir / "train/neg/a.tmp.1"};
+  for (const auto& f : stale) writeFileAtomic(f, "half");
+  for (const auto& f : kept) writeFileAtomic(f, "other");
+  MergeSummary s = mergeDataset(d.dir);
+  EXPECT_EQ(s.staleTemporariesRemoved, 4);
+  for (const auto& f : stale) EXPECT_FALSE(fs::exists(f)) << f;
+  for (const auto& f : kept) EXPECT_TRUE(fs::exists(f)) << f;
+  EXPECT_TRUE(isTemporaryPath(temporaryPathFor(d.dir / "x.png")));
+  EXPECT_FALSE(isTemporaryPath(d.dir / ".x.png"));
+  EXPECT_FALSE(isTemporaryPath(d.dir / ".tmp.12"));
+}
+
 TEST(DatasetWriter, PlanOfAnotherDatasetIsRefused) {
   FakeDataset d("other");
   DatasetSpec other;
