@@ -420,7 +420,10 @@ class Integrator {
       // pinholes (their apertures cannot be hit).
       if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) break;
       // Continue the path by sampling the BSDF.
-      const auto [u1, u2] = rng.pair(depth, sample_pair::kBsdf);
+      // Not a structured binding: the lambda below captures u1 and u2, which
+      // clang 14 (the fuzz build's compiler) cannot do with bindings.
+      const std::array<double, 2> ub = rng.pair(depth, sample_pair::kBsdf);
+      const double u1 = ub[0], u2 = ub[1];
       double u3 = rng.uniform();
       BsdfSample bs;
       bool ok = std::visit([&](const auto& b) { return b.sample(woL, u1, u2, u3, bs); }, bsdf);
