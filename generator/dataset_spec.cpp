@@ -98,23 +98,28 @@ std::filesystem::path builtinAssetDir() {
 std::filesystem::path resolvePartPath(const JsonReader& r, const std::string& key,
                                       const std::string& value) {
   if (value.empty()) r.failAt(key, "expected a part name or glTF path, got an empty string");
+  // The error_code overloads: a name the file system rejects (too long, say)
+  // is an unknown part, not a filesystem_error (fuzz_dataset_spec found one).
+  auto isFile = [](const std::filesystem::path& p) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(p, ec);
+  };
   std::filesystem::path asPath(value);
   std::filesystem::path rel =
       asPath.is_absolute() ? asPath : std::filesystem::path(r.file()).parent_path() / asPath;
   if (value.find('/') != std::string::npos || asPath.has_extension()) {
-    if (!std::filesystem::is_regular_file(rel))
-      r.failAt(key, "part file \"" + rel.string() + "\" does not exist");
+    if (!isFile(rel)) r.failAt(key, "part file \"" + rel.string() + "\" does not exist");
     return rel;
   }
   std::filesystem::path builtin = builtinAssetDir() / "parts" / (value + ".gltf");
-  if (std::filesystem::is_regular_file(builtin)) return builtin;
+  if (isFile(builtin)) return builtin;
   // NAME_inside / NAME_outside: the part NAME seen from its back or front.
   for (const std::string suffix : {"_inside", "_outside"})
     if (value.size() > suffix.size() &&
         value.compare(value.size() - suffix.size(), suffix.size(), suffix) == 0) {
       std::filesystem::path base =
           builtinAssetDir() / "parts" / (value.substr(0, value.size() - suffix.size()) + ".gltf");
-      if (std::filesystem::is_regular_file(base)) return base;
+      if (isFile(base)) return base;
     }
   std::string known;
   std::error_code ec;
