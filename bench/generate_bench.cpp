@@ -163,6 +163,7 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
       ++n;
       FrameOptions fa, fb;
       fa.threads = fb.threads = threads;
+      fa.fullWindow = fb.fullWindow = true;  // every window pixel at the spec's spp
       fb.renderSeedSalt = 0x5EED2;
       const RenderedFrame a = renderItemFrame(spec, w, 1, parts, fa);
       const RenderedFrame b = renderItemFrame(spec, w, 1, parts, fb);

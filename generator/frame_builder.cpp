@@ -36,6 +36,17 @@ constexpr std::uint64_t kTagLit = 0x4C4954ull;        // "LIT"
 constexpr std::uint64_t kTagGrid = 0x47524944ull;     // "GRID"
 constexpr std::uint64_t kTagSpot = 0x53504F54ull;     // "SPOT"
 
+// Samples per pixel of a positive window's context: the pixels outside every
+// marker's crop rectangle (the gaps of the grid, its empty cells). They are
+// never written; they reach the crops only through veiling glare (a share
+// stray_light_fraction <= 0.03 by default, spread by a Gaussian of 8-40 px,
+// which averages their Monte Carlo error away) and blooming (charge of
+// saturated regions, pooled per region before it spreads). A 4-sample
+// scrambled Sobol' net gives them an unbiased radiance at a quarter of the
+// 16-spp cost. RenderSettings::sampleCap; FrameOptions::fullWindow turns it
+// off.
+constexpr int kWindowContextSpp = 4;
+
 double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -610,7 +621,10 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                               hashKey({seed, setKey, idx, kTagProbe}), options.threads);
 
   nlohmann::json parameters = base.parameters;
-  // Positives render only the window around their grid.
+  // Positives render only the window around their grid, and its pixels
+  // outside every marker's crop rectangle at kWindowContextSpp.
+  std::vector<cv::Rect> cropRects;  // frame pixels, before the window
+  cv::Mat windowCap;                // RenderSettings::sampleCap of the window
   if (item.set == SetKind::Positives && !sites.empty()) {
     cv::Rect win;
     bool first = true;
@@ -635,11 +649,17 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                  static_cast<int>(std::ceil(2 * half)) + 1);
       win = first ? r : (win | r);
       first = false;
+      cropRects.push_back(r);
     }
     win &= cv::Rect(0, 0, cam.width, cam.height);
     if (win.area() > 0) {
       cam = cameraWindow(cam, win);
       parameters["window"] = {win.x, win.y, win.width, win.height};
+      if (!options.fullWindow && spec.spp > kWindowContextSpp) {
+        windowCap = cv::Mat(win.size(), CV_8UC1, cv::Scalar(kWindowContextSpp));
+        for (const cv::Rect& r : cropRects)
+          windowCap((r - win.tl()) & cv::Rect(0, 0, win.width, win.height)).setTo(0);
+      }
     }
   }
   sensor.width = cam.width;
@@ -657,8 +677,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   out.markerRotationDeg = markerRotation;
   out.rotated = rotationRange[0] != 0 || rotationRange[1] != 0;
   out.setupSeconds = secondsSince(tStart);
-  const auto tRender = std::chrono::steady_clock::now();
   out.sensorNoise = sensorRadianceNoise(sensor, sensorNoiseSwitches(fx));
+  const bool glare = fx.overexposure && values.strayLightFraction > 0 && values.glareSigmaPx > 0;
   if (spec.adaptive.minSpp > 0) {
     // Against the sensor this frame is exposed with; the class windows below
     // copy these settings (same per-pixel radiometry at full resolution).
@@ -667,34 +687,67 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     rs.adaptive.criterion = spec.adaptive.criterion;
     rs.adaptive.varConst = out.sensorNoise.varConst;
     rs.adaptive.varPerRadiance = out.sensorNoise.varPerRadiance;
+    // Blocks surely past the full well stop at min_spp: their output is the
+    // full well whatever their error. Only where the exposure stays as
+    // rendered (overexposure on: applyRadianceEffects caps it otherwise,
+    // which raises the full well's radiance after the render); veiling glare
+    // keeps at least (1 - f) of a pixel's radiance.
+    const double f = glare ? values.strayLightFraction : 0.0;
+    if (fx.overexposure && f < 1)
+      rs.adaptive.clipRadiance = SensorModel(sensor).saturationRadiance() / (1.0 - f);
   }
-  out.aov = render(scene, geo, rs);
-  out.cameraRays = double(out.aov.stats.cameraSamples);
-  out.fixedSppCameraRays = double(cam.width) * cam.height * rs.spp;
+  const SensorParams sensorAsRendered = sensor;  // applyRadianceEffects may shorten the exposure
   const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
-  const bool glare = fx.overexposure && values.strayLightFraction > 0 && values.glareSigmaPx > 0;
-  const cv::Mat unglared = valTest && glare ? out.aov.radiance.clone() : cv::Mat();
-  out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
-  out.renderSeconds = secondsSince(tRender);
-  out.embreeRays = double(out.aov.stats.intersectRays + out.aov.stats.shadowRays);
-  const auto tSensor = std::chrono::steady_clock::now();
-  SensorModel model(sensor);
-  out.dn = model.expose(out.aov.radiance, hashKey({seed, setKey, idx, kTagSensor}),
-                        sensorNoiseSwitches(fx));
-  out.output = model.toOutput(out.dn);
-
+  cv::Mat unglared;
   LabelInputs in;
-  in.dn = out.dn;
-  in.radiance = out.aov.radiance;
-  in.projectorLight = out.aov.projectorLight;
-  in.markerId = out.aov.markerId;
-  in.projectorPx = out.aov.projectorPx;
-  in.blackDn = sensor.blackOffsetDn;
-  double satDn = std::min<double>(sensor.adcMax(),
-                                  sensor.blackOffsetDn + sensor.fullWellE / sensor.gainEPerDn);
-  in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
-  in.fillFactor = proj.fillFactor;
-  if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
+  bool rerendered = false;
+  for (bool capped = !windowCap.empty();;) {
+    const auto tPass = std::chrono::steady_clock::now();
+    rs.sampleCap = capped ? windowCap : cv::Mat();
+    sensor = sensorAsRendered;
+    out.aov = render(scene, geo, rs);
+    out.cameraRays += double(out.aov.stats.cameraSamples);
+    out.fixedSppCameraRays = double(cam.width) * cam.height * rs.spp;
+    unglared = valTest && glare ? out.aov.radiance.clone() : cv::Mat();
+    out.aov.radiance = applyRadianceEffects(fx, values, out.aov.radiance, sensor);
+    out.embreeRays += double(out.aov.stats.intersectRays + out.aov.stats.shadowRays);
+    out.renderSeconds += secondsSince(tPass);
+    const auto tLabels = std::chrono::steady_clock::now();
+    SensorModel model(sensor);
+    out.dn = model.expose(out.aov.radiance, hashKey({seed, setKey, idx, kTagSensor}),
+                          sensorNoiseSwitches(fx));
+    out.output = model.toOutput(out.dn);
+
+    in.dn = out.dn;
+    in.radiance = out.aov.radiance;
+    in.projectorLight = out.aov.projectorLight;
+    in.markerId = out.aov.markerId;
+    in.projectorPx = out.aov.projectorPx;
+    in.blackDn = sensor.blackOffsetDn;
+    double satDn = std::min<double>(sensor.adcMax(),
+                                    sensor.blackOffsetDn + sensor.fullWellE / sensor.gainEPerDn);
+    in.saturationDn = satDn - 3 * sensor.readNoiseE / sensor.gainEPerDn - 1;
+    in.fillFactor = proj.fillFactor;
+    if (markers > 0) out.labels = labelMarkers(in, options.thresholds);
+    out.sensorSeconds += secondsSince(tLabels);
+    if (!capped) break;
+    // Every crop that becomes a positive must lie in the pixels rendered at
+    // spp. The crop rectangles above come from the marker's predicted
+    // extent (5 px of margin); should a measured box outgrow its rectangle,
+    // the window is rendered again without the cap (same seeds: the bytes
+    // of FrameOptions::fullWindow).
+    bool inside = true;
+    for (const PositiveCrop& pc : positiveCrops(spec, out, options.thresholds))
+      inside = inside && cv::countNonZero(windowCap(pc.crop)) == 0;
+    if (inside) break;
+    capped = false;
+    rerendered = true;
+  }
+  if (item.set == SetKind::Positives && parameters.contains("window")) {
+    parameters["context_spp"] = windowCap.empty() ? spec.spp : kWindowContextSpp;
+    if (rerendered) parameters["context_rerendered"] = true;
+  }
+  const auto tSensor = std::chrono::steady_clock::now();
 
   // The grid rule at the sensor's own pixel pitch. At resolution_scale 0.25 a
   // frame pixel spans about two projector pixels, so no grid can show in it,
@@ -757,7 +810,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       }
     }
   }
-  out.sensorSeconds = secondsSince(tSensor);
+  out.sensorSeconds += secondsSince(tSensor);
 
   const double exposureMs = sensor.exposureTimeS * 1e3;
   out.parameters = parameters;

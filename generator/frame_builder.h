@@ -105,6 +105,10 @@ struct FrameOptions {
   // windows), so a second render of a frame has independent Monte Carlo
   // noise and everything else (scene, sensor seed) the same. 0: as generated.
   std::uint64_t renderSeedSalt = 0;
+  // Measurement only: true renders a positive window's context (the pixels
+  // outside every crop rectangle) at spp too, as before session 8; false
+  // (default) at kWindowContextSpp (generator/frame_builder.cpp).
+  bool fullWindow = false;
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).

@@ -557,6 +557,12 @@ void validate(const Scene& scene, const RenderSettings& s) {
       !finiteNonNegative(a.varPerRadiance))
     throw InputError(
         "adaptive sampling: tolerance, varConst and varPerRadiance must be finite and >= 0");
+  if (!(a.clipRadiance > 0))  // +inf (off) passes; NaN does not
+    throw InputError("adaptive sampling: clipRadiance must be > 0 (+inf: off)");
+  if (!s.sampleCap.empty() &&
+      (s.sampleCap.type() != CV_8UC1 || s.sampleCap.cols != c.width || s.sampleCap.rows != c.height))
+    throw InputError("sample cap: must be CV_8UC1 of the camera's " + std::to_string(c.width) +
+                     "x" + std::to_string(c.height) + " pixels");
   for (std::size_t i = 0; i < scene.projectors.size(); ++i) {
     const ProjectorModel& p = scene.projectors[i];
     if (!p.panel.empty() && (p.panel.type() != CV_32FC1 || p.panel.cols != p.panelWidth ||
@@ -581,6 +587,7 @@ struct TileJob {
   std::uint64_t imageKey;  // hash of (seed, imageIndex)
   AdaptiveSampling adaptive;
   Sampler sampler = Sampler::Sobol;  // the used settings' (renderInto: after any recorder override)
+  const cv::Mat* sampleCap = nullptr;  // RenderSettings::sampleCap, nullptr if empty
 };
 
 // Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
@@ -603,6 +610,19 @@ struct PixelSums {
   std::vector<double> runs;
 };
 
+// AdaptiveCriterion::NetHalves: the means A and B of the first and second
+// half of a pixel's n samples.
+struct HalfMeans {
+  double a = 0, b = 0;
+};
+HalfMeans halfMeans(const PixelSums& p) {
+  const std::size_t half = p.runs.size() / 2;
+  double first = 0, second = 0;
+  for (std::size_t i = 0; i < half; ++i) first += p.runs[i];
+  for (std::size_t i = half; i < p.runs.size(); ++i) second += p.runs[i];
+  return {first / (0.5 * p.n), second / (0.5 * p.n)};
+}
+
 // AdaptiveCriterion::NetHalves: a pixel's squared error over sigma^2(mean),
 // estimated from the means A and B of the first and second half of its n
 // samples as (A - B)^2 / 4 (the squared error of the mean of two
@@ -610,18 +630,29 @@ struct PixelSums {
 // correlated, so this overestimates it: at most 2^1.5 - 1 = 1.8x for an
 // error falling as n^-3/4). +inf where sigma = 0: such a pixel never stops.
 double halvesErrorRatio(const AdaptiveSampling& a, const PixelSums& p) {
-  const std::size_t half = p.runs.size() / 2;
-  double first = 0, second = 0;
-  for (std::size_t i = 0; i < half; ++i) first += p.runs[i];
-  for (std::size_t i = half; i < p.runs.size(); ++i) second += p.runs[i];
-  const double d = (first - second) / (0.5 * p.n);  // A - B
+  const HalfMeans h = halfMeans(p);
+  const double d = h.a - h.b;
   const double sigma2 = a.varConst + a.varPerRadiance * std::max(p.sum / p.n, 0.0);
   return sigma2 > 0 ? d * d / (4 * sigma2) : std::numeric_limits<double>::infinity();
 }
 
+// AdaptiveSampling::clipRadiance: min(A, B) - |A - B| = mean - 3 |A - B| / 2
+// at or above it. The halves are exchangeable, so the test does not favour
+// one of them.
+bool surelyClipped(const AdaptiveSampling& a, const PixelSums& p) {
+  const HalfMeans h = halfMeans(p);
+  return std::min(h.a, h.b) - std::abs(h.a - h.b) >= a.clipRadiance;
+}
+
 // AdaptiveCriterion::NetHalves: a block stops when the mean of its pixels'
-// ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2.
+// ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2,
+// or when every one of its pixels is surely clipped (clipRadiance).
 bool blockConverged(const AdaptiveSampling& a, const PixelSums* pixels, int count) {
+  if (std::isfinite(a.clipRadiance)) {
+    int clipped = 0;
+    while (clipped < count && surelyClipped(a, pixels[clipped])) ++clipped;
+    if (clipped == count) return true;
+  }
   const double t2 = a.tolerance * a.tolerance;
   double sum = 0;
   for (int i = 0; i < count; ++i) {
@@ -714,14 +745,21 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       for (std::size_t i = logStart; i < pixelLog->size(); ++i)
         (*pixelLog)[i].pixel = std::uint32_t(pixel);
   };
+  // RenderSettings::sampleCap: the most samples pixel (x, y) may take.
+  auto sampleLimit = [&](int x, int y) {
+    if (!job.sampleCap) return job.spp;
+    const int cap = job.sampleCap->at<std::uint8_t>(y, x);
+    return cap > 0 ? std::min(cap, job.spp) : job.spp;
+  };
   if (!byBlock) {
     // Pixel by pixel, each stopping on its own.
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
         PixelSums p;
-        while (p.n < job.spp) {
-          traceBatch(x, y, std::min(batch, job.spp - p.n), p);
-          if (adaptive && p.n < job.spp && converged(job.adaptive, p.n, p.sum, p.sumSq)) break;
+        const int limit = sampleLimit(x, y);
+        while (p.n < limit) {
+          traceBatch(x, y, std::min(batch, limit - p.n), p);
+          if (adaptive && p.n < limit && converged(job.adaptive, p.n, p.sum, p.sumSq)) break;
         }
         finish(x, y, p);
       }
@@ -742,12 +780,15 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
         p.n = 0;
         p.runs.clear();  // keeps its capacity from block to block
       }
+      // The block's pixels share the largest of their caps.
+      int limit = 0;
+      for (int i = 0; i < count; ++i) limit = std::max(limit, sampleLimit(bx + i % bw, by + i / bw));
       int n = 0;
-      while (n < job.spp) {
-        const int m = std::min(batch, job.spp - n);
+      while (n < limit) {
+        const int m = std::min(batch, limit - n);
         for (int i = 0; i < count; ++i) traceBatch(bx + i % bw, by + i / bw, m, pixels[i]);
         n += m;
-        if (n < job.spp && blockConverged(job.adaptive, pixels, count)) break;
+        if (n < limit && blockConverged(job.adaptive, pixels, count)) break;
       }
       for (int i = 0; i < count; ++i) finish(bx + i % bw, by + i / bw, pixels[i]);
     }
@@ -840,7 +881,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
               settings.spp,
               hashKey({settings.seed, settings.imageIndex}),
               settings.adaptive,
-              used->sampler};
+              used->sampler,
+              settings.sampleCap.empty() ? nullptr : &settings.sampleCap};
   std::atomic<std::uint64_t> done{0};
   std::vector<RenderStats> tileStats(tiles);
   auto start = std::chrono::steady_clock::now();

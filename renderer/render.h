@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -162,6 +163,16 @@ struct AdaptiveSampling {
   // = 0 keeps its block going.
   AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
   double pixelFactor = 8;
+  // NetHalves: the radiance from which the sensor's output of a pixel no
+  // longer depends on it (its full well; the generator sets it where no
+  // exposure cap follows the render, divided by 1 - the veiling glare's
+  // share). A block whose every pixel is surely above it, the lower half's
+  // mean minus |A - B| (the mean minus 3 x the halves' standard error
+  // estimate |A - B| / 2) at or above it, stops: its outputs are the full
+  // well whatever their Monte Carlo error (sigma(L) says nothing there).
+  // Only whole blocks: a clipped pixel never helps a mixed block stop.
+  // +inf: off.
+  double clipRadiance = std::numeric_limits<double>::infinity();
 };
 
 struct RenderSettings {
@@ -193,6 +204,15 @@ struct RenderSettings {
   // come from: a per-pixel Owen-scrambled Sobol' (0,2)-sequence (default),
   // or the path's independent stream as before session 6 (renderer/sampler.h).
   Sampler sampler = Sampler::Sobol;
+  // Per-pixel cap on the camera samples: empty (every pixel up to spp), or
+  // CV_8UC1 of the camera's size, where v > 0 gives the pixel at most
+  // min(v, spp) samples and 0 spp. For pixels that feed only wide effects
+  // (the generator's positive windows: the gaps between the crops, which
+  // reach the crops through veiling glare and blooming alone). With
+  // AdaptiveCriterion::NetHalves a 4 x 4 block takes the largest cap of its
+  // pixels, so its pixels still pool and stop together. A capped pixel has
+  // the bytes of the spp = cap render.
+  cv::Mat sampleCap;
 };
 
 struct RenderResult {
