@@ -1,7 +1,9 @@
 // `projmark generate SPEC.json -o DIR [--seed S] [--threads T] [--shard i/N]`
 // and `projmark generate --merge DIR`.
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <string>
 
 #include "core/cli.h"
 #include "core/error.h"
@@ -10,6 +12,30 @@
 #include "generator/generate.h"
 
 namespace projmark {
+
+namespace {
+
+// PROJMARK_PAUSE_AFTER_ITEMS=N:SECONDS (GenerateOptions::pauseAfterItems),
+// the tests' way to interrupt a shard at a known point.
+void pauseFromEnvironment(GenerateOptions& opt) {
+  const char* env = std::getenv("PROJMARK_PAUSE_AFTER_ITEMS");
+  if (!env || !*env) return;
+  const std::string text = env;
+  const auto colon = text.find(':');
+  char* end = nullptr;
+  const long n = std::strtol(text.c_str(), &end, 10);
+  const bool countOk = colon != std::string::npos && end == text.c_str() + colon && n > 0;
+  const char* secondsText = countOk ? text.c_str() + colon + 1 : "";
+  const double seconds = std::strtod(secondsText, &end);
+  if (!countOk || end == secondsText || *end != '\0' || !(seconds >= 0 && seconds <= 3600))
+    throw InputError("environment variable PROJMARK_PAUSE_AFTER_ITEMS: expected N:SECONDS with N "
+                     "> 0 items and 0 <= SECONDS <= 3600, got '" +
+                     text + "'");
+  opt.pauseAfterItems = static_cast<int>(n);
+  opt.pauseSeconds = seconds;
+}
+
+}  // namespace
 
 int generateCommand(int argc, char** argv) {
   CLI::App app(
@@ -51,6 +77,7 @@ int generateCommand(int argc, char** argv) {
   opt.threads = resolveThreads(threads);
   opt.shard = parseShard(shardText);
   opt.merge = !noMerge;
+  pauseFromEnvironment(opt);
   ProgressBar bar(quiet);
   opt.progress = bar.callback();
   GenerateReport r = generateDataset(spec, outDir, opt);

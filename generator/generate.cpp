@@ -4,6 +4,7 @@
 #include <chrono>
 #include <exception>
 #include <mutex>
+#include <thread>
 
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
@@ -113,6 +114,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
 
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
+  std::atomic<int> itemsCompletedHere{0};
   auto worker = [&] {
     for (std::size_t i; !failed && (i = next++) < mine.size();) {
       const WorkItem& w = mine[i];
@@ -131,6 +133,8 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
         // The record goes last: it is what marks the item complete.
         writeFileAtomic(dir / recordPath(w), dumpJson(r));
         finishItem(i, sampleCount(w, r), &timing, itemStart, true);
+        if (options.pauseAfterItems > 0 && ++itemsCompletedHere == options.pauseAfterItems)
+          std::this_thread::sleep_for(std::chrono::duration<double>(options.pauseSeconds));
       } catch (...) {
         failed = true;
         throw;

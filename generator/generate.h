@@ -23,6 +23,14 @@ struct GenerateOptions {
   int itemsInFlight = 0;
   Shard shard;
   bool merge = true;  // merge when the plan is complete after this run
+  // Fault injection for tests that interrupt a run (the Slurm kill and
+  // requeue checks): after this process has completed `pauseAfterItems`
+  // items, the worker that completed the last of them sleeps
+  // `pauseSeconds` once before going on, so that a kill or requeue sent
+  // in that window lands mid-run however fast the items are. 0 = off.
+  // `projmark generate` takes it from PROJMARK_PAUSE_AFTER_ITEMS=N:SECONDS.
+  int pauseAfterItems = 0;
+  double pauseSeconds = 0;
   ProgressCallback progress;
 };
 

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -94,6 +95,24 @@ TEST(GenerateCli, BadSpecsExitTwoAndWriteNothing) {
   CliRun r =
       run("generate " + (d / "spec0.json").string() + " -o " + (d / "x").string() + " --shard 3/3");
   EXPECT_EQ(r.exitCode, 2) << r.output;
+}
+
+// The Slurm test's hook (PROJMARK_PAUSE_AFTER_ITEMS=N:SECONDS): a value
+// that is not N:SECONDS is an input error that names the variable and what it
+// expects, before anything is written.
+TEST(GenerateCli, MalformedPauseHookIsAnInputError) {
+  fs::path d = outDir("pause_hook");
+  writeText(d / "spec.json", kSpec);
+  for (const char* bad : {"8", "0:5", "1:", "1:x", "x:1", "1:-2", "1:5s"}) {
+    ::setenv("PROJMARK_PAUSE_AFTER_ITEMS", bad, 1);
+    fs::path out = d / "out";
+    CliRun r = run("generate " + (d / "spec.json").string() + " -o " + out.string() + " -q");
+    ::unsetenv("PROJMARK_PAUSE_AFTER_ITEMS");
+    EXPECT_EQ(r.exitCode, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("PROJMARK_PAUSE_AFTER_ITEMS"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("N:SECONDS"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << bad << " wrote " << out;
+  }
 }
 
 TEST(GenerateCli, SameBytesOnOneAndTwoThreadsAndAcrossShards) {

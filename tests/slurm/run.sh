@@ -169,6 +169,14 @@ for mode in corrupt missing; do
   grep -q "shard [0-9]/4" "$WORK/merge-$mode.log" || die "merge message does not name the shard"
 done
 
+# The interrupted runs pause for 8 s after each shard's first item
+# (PROJMARK_PAUSE_AFTER_ITEMS, passed on by sbatch's default --export=ALL),
+# so the requeue and the kill land mid-run: without it a shard of 3 small
+# items could finish between the poll that saw it running and the signal,
+# and the merge of a "killed" set then rightly succeeded (a CI failure).
+# farm resume runs without it.
+PAUSE=1:8
+
 # Waits until task $1 runs and its dataset has at least one finished item
 # record newer than the submission, so that the interruption is mid-run.
 wait_running() {
@@ -193,7 +201,8 @@ wait_running() {
 
 # 4. --requeue: Slurm requeues a running shard; its rerun ends in the same bytes.
 say "farm submit --requeue, then scontrol requeue of a running shard"
-"$PROJMARK" farm submit "$SPEC" -o "$WORK/requeue" --shards 4 --cpus 1 --requeue || die "submit failed"
+PROJMARK_PAUSE_AFTER_ITEMS=$PAUSE "$PROJMARK" farm submit "$SPEC" -o "$WORK/requeue" --shards 4 --cpus 1 --requeue ||
+  die "submit failed"
 shard_job=$(job_id_of "$WORK/requeue" shards)
 merge_job=$(job_id_of "$WORK/requeue" merge)
 wait_running "${shard_job}_0" "$WORK/requeue" 600
@@ -208,7 +217,8 @@ compare_datasets "$WORK/ref" "$WORK/requeue"
 
 # 5. Kill a shard mid-run; the merge must not run; farm resume finishes it.
 say "farm submit, then scancel of a running shard, then farm resume"
-"$PROJMARK" farm submit "$SPEC" -o "$WORK/killed" --shards 4 --cpus 1 || die "submit failed"
+PROJMARK_PAUSE_AFTER_ITEMS=$PAUSE "$PROJMARK" farm submit "$SPEC" -o "$WORK/killed" --shards 4 --cpus 1 ||
+  die "submit failed"
 shard_job=$(job_id_of "$WORK/killed" shards)
 merge_job=$(job_id_of "$WORK/killed" merge)
 wait_running "${shard_job}_1" "$WORK/killed" 600
