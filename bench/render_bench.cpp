@@ -2,14 +2,20 @@
 // the same rays, in one run (issue 2's benchmark).
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
-//                [--one-lamp] [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
+//                [--repeats 3] [--scale 1] [--one-lamp]
+//                [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
 //                [--tolerance 0.5] [--criterion variance|net_halves]
 //                [--sampler sobol|independent]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
 //    issues: integrator rays/s = rays / tracing wall time (shading, sampling,
-//    AOVs and all).
+//    AOVs and all). Timed as the best of `repeats` rounds, each round a raw
+//    replay (2. below) and then an integrator render, so that both sides
+//    see the same host state: on a shared 2-core machine one timed run is
+//    mostly noise, and best-of-N against best-of-N is the fair ratio.
+//    `--scale` multiplies the camera resolution (same field of view) for
+//    reduced runs, e.g. under callgrind.
 // 2. Records the rays of every `stride`-th pixel and re-casts exactly those
 //    with bare rtcIntersect1 / rtcOccluded1 (no shading) on the same threads,
 //    in the Embree scene the integrator traced: raw Embree rays/s. That
@@ -40,11 +46,14 @@
 // bias of stopping early (image mean of adaptive minus fixed, same seed:
 // they share their first samples) and each render's error against a second
 // fixed render (other seed) in units of sigma.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <string>
+#include <vector>
 
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -191,6 +200,7 @@ int main(int argc, char** argv) {
   CLI::App app("Integrator vs raw Embree ray throughput on one scene.");
   std::string scenePath = std::string(PROJMARK_SOURCE_DIR) + "/scenes/plate.json";
   int spp = 16, threads = 0, stride = 8, repeats = 3;
+  double scale = 1.0;
   bool rr = false, oneLamp = false;
   int minSpp = 4;
   double tolerance = 0.5;
@@ -199,7 +209,15 @@ int main(int argc, char** argv) {
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
   app.add_option("--stride", stride, "record the rays of every N-th pixel")->capture_default_str();
-  app.add_option("--repeats", repeats, "raw replays (best is reported)")->capture_default_str();
+  app.add_option("--repeats", repeats,
+                 "timed rounds, each a raw replay then an integrator render, interleaved (the "
+                 "best of each is reported)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--scale", scale,
+                 "camera resolution factor (same field of view), e.g. 0.25 for a reduced run")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
   app.add_flag("--rr", rr, "render with Russian roulette (RenderSettings default: off)");
   app.add_flag("--one-lamp", oneLamp, "one-sample lamp selection instead of NEE to every lamp");
   app.add_option("--compare", compare,
@@ -223,6 +241,13 @@ int main(int argc, char** argv) {
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
+  if (scale != 1.0) {
+    // fx = focal / sensor width x width: the field of view stays.
+    projmark::CameraModel& c = scene.camera;
+    c.width = std::max(1, int(std::lround(c.width * scale)));
+    c.height = std::max(1, int(std::lround(c.height * scale)));
+    c.principalOffsetPx *= scale;
+  }
   auto t0 = std::chrono::steady_clock::now();
   projmark::SceneGeometry geometry(scene);
   double buildS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -251,16 +276,8 @@ int main(int argc, char** argv) {
     w.spp = 1;
     projmark::render(small, geometry, w);
   }
+  // The logged render: the rays the replays re-cast.
   projmark::RenderResult r = projmark::render(scene, geometry, rs);
-  // Logging costs a little: measure the integrator once more without it.
-  rs.rayLog = nullptr;
-  double cpu0 = cpuSeconds();
-  projmark::RenderResult r2 = projmark::render(scene, geometry, rs);
-  double integratorCpu = cpuSeconds() - cpu0;
-  double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
-  const projmark::RenderStats budget = r2.stats;
-  double integratorRate = integratorRays / r2.stats.seconds;
-
   std::size_t recorded = 0, recordedShadow = 0;
   for (const auto& t : log.perTile) {
     recorded += t.size();
@@ -270,32 +287,58 @@ int main(int argc, char** argv) {
   // flat BVH (renderer/trace_scene.h).
   RTCScene rtc = log.scene->embree();
   tbb::task_arena arena(projmark::resolveThreads(threads));
-  auto replay = [&](RTCScene rtc, double& best, double& bestCpu, bool asTraced) {
-    best = 1e30;
-    bestCpu = 1e30;
+  // One replay of the recorded rays: wall and process CPU seconds.
+  auto replayOnce = [&](RTCScene rtc, bool asTraced, double& wall, double& cpu) {
     std::atomic<std::uint64_t> hits{0};
-    for (int rep = 0; rep < repeats; ++rep) {
-      auto s = std::chrono::steady_clock::now();
-      double c0 = cpuSeconds();
-      arena.execute([&] {
-        tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
-          hits += asTraced ? projmark::bench::replayRecordedRaysAsTraced(rtc, log.perTile[tile])
-                           : projmark::bench::replayRecordedRays(rtc, log.perTile[tile]);
-        });
+    auto s = std::chrono::steady_clock::now();
+    double c0 = cpuSeconds();
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t(0), log.perTile.size(), [&](std::size_t tile) {
+        hits += asTraced ? projmark::bench::replayRecordedRaysAsTraced(rtc, log.perTile[tile])
+                         : projmark::bench::replayRecordedRays(rtc, log.perTile[tile]);
       });
-      bestCpu = std::min(bestCpu, cpuSeconds() - c0);
-      best = std::min(best,
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
-    }
+    });
+    cpu = cpuSeconds() - c0;
+    wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count();
   };
-  double best, bestCpu, streamBest, streamCpu;
-  replay(rtc, best, bestCpu, false);
-  replay(rtc, streamBest, streamCpu, true);
+  // Rounds: raw one at a time, raw as traced, then the integrator (without
+  // logging, which costs a little); the best of each over the rounds.
+  rs.rayLog = nullptr;
+  double best = 1e30, bestCpu = 1e30, streamBest = 1e30, streamCpu = 1e30;
+  double integratorBest = 1e30, integratorCpu = 1e30;
+  std::vector<double> integratorRuns;
+  projmark::RenderResult r2;
+  for (int rep = 0; rep < repeats; ++rep) {
+    double wall, cpu;
+    replayOnce(rtc, false, wall, cpu);
+    best = std::min(best, wall);
+    bestCpu = std::min(bestCpu, cpu);
+    replayOnce(rtc, true, wall, cpu);
+    streamBest = std::min(streamBest, wall);
+    streamCpu = std::min(streamCpu, cpu);
+    const double cpu0 = cpuSeconds();
+    projmark::renderInto(scene, geometry, rs, r2);
+    integratorCpu = std::min(integratorCpu, cpuSeconds() - cpu0);
+    integratorBest = std::min(integratorBest, r2.stats.seconds);
+    integratorRuns.push_back(double(r2.stats.intersectRays + r2.stats.shadowRays) /
+                             r2.stats.seconds);
+  }
+  // Every round traces the same rays (same seed): the stats are the last's.
+  double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
+  const projmark::RenderStats budget = r2.stats;
+  double integratorRate = integratorRays / integratorBest;
   // For reference: the same rays in the parts' scene alone (no lamp quads),
   // what session 2's baseline traced. Not the baseline: rays that met a lamp
   // pass through here.
-  double partsBest = 0, partsCpu = 0;
-  if (log.scene->hasLamps()) replay(geometry.embreeScene(), partsBest, partsCpu, false);
+  double partsBest = 0;
+  if (log.scene->hasLamps()) {
+    partsBest = 1e30;
+    for (int rep = 0; rep < repeats; ++rep) {
+      double wall, cpu;
+      replayOnce(geometry.embreeScene(), false, wall, cpu);
+      partsBest = std::min(partsBest, wall);
+    }
+  }
   double rawRate = double(recorded) / best;
   double streamRate = double(recorded) / streamBest;
 
@@ -304,9 +347,13 @@ int main(int argc, char** argv) {
               scene.camera.width, scene.camera.height, spp, projmark::resolveThreads(threads),
               geometry.triangleCount(), buildS);
   std::printf(
-      "integrator       %.3f s, %.2f M rays (%.2f M intersect + %.2f M shadow): %.2f Mrays/s\n",
-      r2.stats.seconds, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
+      "integrator       %.3f s (best of %d), %.2f M rays (%.2f M intersect + %.2f M shadow): "
+      "%.2f Mrays/s\n",
+      integratorBest, repeats, integratorRays * 1e-6, r2.stats.intersectRays * 1e-6,
       r2.stats.shadowRays * 1e-6, integratorRate * 1e-6);
+  std::printf("integrator runs ");
+  for (double rate : integratorRuns) std::printf(" %.2f", rate * 1e-6);
+  std::printf(" Mrays/s (each round's, interleaved with the raw replays)\n");
   if (log.scene->hasLamps())
     std::printf(
         "traced scene     flat: the parts' triangles + %zu lamp quads in one BVH (no instance "
@@ -339,9 +386,9 @@ int main(int argc, char** argv) {
   double cpuRatio =
       (integratorRays / integratorCpu) / (double(recorded) / std::min(bestCpu, streamCpu));
   std::printf(
-      "cpu time         integrator %.3f s, raw %.3f s (faster replay): ratio %.1f%% (per CPU "
-      "second)\n",
-      integratorCpu, std::min(bestCpu, streamCpu), 100.0 * cpuRatio);
+      "cpu time         integrator %.3f s, raw %.3f s (faster replay), best of %d each: ratio "
+      "%.1f%% (per CPU second)\n",
+      integratorCpu, std::min(bestCpu, streamCpu), repeats, 100.0 * cpuRatio);
   std::printf("russian roulette %s, lamps: %s\n", rs.russianRoulette ? "on (--rr)" : "off",
               oneLamp ? "one-sample selection (--one-lamp)" : "NEE to every lamp");
   projmark::bench::printRayBudget(budget);
