@@ -194,6 +194,19 @@ int compareAdaptive(const projmark::Scene& scene, const projmark::SceneGeometry&
   return 0;
 }
 
+// One timed integrator round. Out of line under its own name so that
+// callgrind can count it alone:
+//   valgrind --tool=callgrind --collect-atstart=no
+//            --toggle-collect='*timedIntegratorRender*' bench_render ...
+// (the other renders, the logged one and the 1 spp buffer check, are not
+// the integrator's figure).
+__attribute__((noinline)) void timedIntegratorRender(const projmark::Scene& scene,
+                                                     const projmark::SceneGeometry& geometry,
+                                                     const projmark::RenderSettings& rs,
+                                                     projmark::RenderResult& r) {
+  projmark::renderInto(scene, geometry, rs, r);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -317,7 +330,7 @@ int main(int argc, char** argv) {
     streamBest = std::min(streamBest, wall);
     streamCpu = std::min(streamCpu, cpu);
     const double cpu0 = cpuSeconds();
-    projmark::renderInto(scene, geometry, rs, r2);
+    timedIntegratorRender(scene, geometry, rs, r2);
     integratorCpu = std::min(integratorCpu, cpuSeconds() - cpu0);
     integratorBest = std::min(integratorBest, r2.stats.seconds);
     integratorRuns.push_back(double(r2.stats.intersectRays + r2.stats.shadowRays) /
