@@ -655,7 +655,10 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     if (win.area() > 0) {
       cam = cameraWindow(cam, win);
       parameters["window"] = {win.x, win.y, win.width, win.height};
-      if (!options.fullWindow && spec.spp > kWindowContextSpp) {
+      // Not with overexposure off: applyRadianceEffects then sets the
+      // exposure from the window's peak radiance, which a noisier context
+      // would raise.
+      if (!options.fullWindow && fx.overexposure && spec.spp > kWindowContextSpp) {
         windowCap = cv::Mat(win.size(), CV_8UC1, cv::Scalar(kWindowContextSpp));
         for (const cv::Rect& r : cropRects)
           windowCap((r - win.tl()) & cv::Rect(0, 0, win.width, win.height)).setTo(0);
@@ -687,14 +690,12 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     rs.adaptive.criterion = spec.adaptive.criterion;
     rs.adaptive.varConst = out.sensorNoise.varConst;
     rs.adaptive.varPerRadiance = out.sensorNoise.varPerRadiance;
-    // Blocks surely past the full well stop at min_spp: their output is the
-    // full well whatever their error. Only where the exposure stays as
-    // rendered (overexposure on: applyRadianceEffects caps it otherwise,
-    // which raises the full well's radiance after the render); veiling glare
-    // keeps at least (1 - f) of a pixel's radiance.
-    const double f = glare ? values.strayLightFraction : 0.0;
-    if (fx.overexposure && f < 1)
-      rs.adaptive.clipRadiance = SensorModel(sensor).saturationRadiance() / (1.0 - f);
+    // No AdaptiveSampling::clipRadiance: the exposure stays as rendered
+    // only with overexposure on, and then blooming is on too, which spreads
+    // a saturated region's excess charge (its radiance above the full well)
+    // into its neighbours, so a pixel past the full well still needs its
+    // radiance. On Full (session 9, bench_generate --stride 307 --threads
+    // 2) it saved 1 % of the negatives' and validation frames' samples.
   }
   const SensorParams sensorAsRendered = sensor;  // applyRadianceEffects may shorten the exposure
   const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;

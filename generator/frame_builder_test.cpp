@@ -756,8 +756,15 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
     adaptive.adaptive.minSpp = kMinSpp;
     adaptive.adaptive.tolerance = kTolerance;
     if (kCriterion == 'h') adaptive.adaptive.criterion = AdaptiveCriterion::NetHalves;
-    const RenderedFrame a = renderItemFrame(f.spec, f.item, f.seed, parts, {});
-    const RenderedFrame b = renderItemFrame(adaptive, f.item, f.seed, parts, {});
+    // Every window pixel at spp in both (FrameOptions::fullWindow): the
+    // capped context of a positive window is not output, and its pixels in
+    // 4 x 4 blocks that reach into a crop take the block's samples with
+    // net_halves but 4 per pixel at fixed spp (tested on its own in
+    // CappedWindowContextKeepsLabelsCropsAndCropPixels).
+    FrameOptions whole;
+    whole.fullWindow = true;
+    const RenderedFrame a = renderItemFrame(f.spec, f.item, f.seed, parts, whole);
+    const RenderedFrame b = renderItemFrame(adaptive, f.item, f.seed, parts, whole);
     ASSERT_EQ(a.labels.size(), b.labels.size()) << f.name;
     ASSERT_FALSE(a.labels.empty()) << f.name;
     for (std::size_t i = 0; i < a.labels.size(); ++i) {
@@ -798,6 +805,86 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
   EXPECT_LT(rms, 0.2);
   EXPECT_LT(worstFrame, 0.25);
   EXPECT_LT(traced / fixed, 0.85) << "adaptive sampling saved almost nothing";
+}
+
+}  // namespace
+}  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// A positive window's context (the pixels outside every crop rectangle)
+// is rendered at 4 spp (frame_builder.cpp kWindowContextSpp). The crops'
+// own pixels keep their samples and seeds, so they reach the output
+// through veiling glare alone (a share <= 0.03 of a wide blur of the
+// context's Monte Carlo error): the same labels and crops, and crop
+// radiance within a small fraction of the sensor's noise of the
+// FrameOptions::fullWindow render; with overexposure off (the exposure
+// follows the window's peak) nothing is capped.
+TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
+  const DatasetSpec base = tinySpec(R"(, "effects": "full")");
+  PartCache parts;
+  double traced = 0, fixedTraced = 0, sumRatio2 = 0, pixels = 0, worstGrey = 0;
+  int crops = 0;
+  for (int f = 0; f < 3; ++f) {
+    DatasetSpec spec = base;
+    spec.spp = 16;
+    spec.positives.markersPerFrame = 12;  // the default: a 5 x 3 grid with 3 empty cells
+    const WorkItem item{SetKind::Positives, f, f};
+    FrameOptions whole;
+    whole.fullWindow = true;
+    const RenderedFrame a = renderItemFrame(spec, item, 41, parts, whole);
+    const RenderedFrame b = renderItemFrame(spec, item, 41, parts, {});
+    ASSERT_TRUE(b.parameters.contains("window")) << f;
+    EXPECT_EQ(a.parameters["context_spp"], 16) << f;
+    EXPECT_EQ(b.parameters["context_spp"], 4) << f;
+    EXPECT_FALSE(b.parameters.contains("context_rerendered")) << f;
+    ASSERT_EQ(a.output.size(), b.output.size());
+    ASSERT_EQ(a.labels.size(), b.labels.size()) << f;
+    for (std::size_t i = 0; i < a.labels.size(); ++i) {
+      EXPECT_EQ(a.labels[i].region.id, b.labels[i].region.id) << f;
+      EXPECT_EQ(a.labels[i].region.box, b.labels[i].region.box) << f;
+      EXPECT_EQ(a.labels[i].exposure, b.labels[i].exposure) << f << " marker " << i;
+    }
+    const std::vector<PositiveCrop> ca = positiveCrops(spec, a, {}),
+                                    cb = positiveCrops(spec, b, {});
+    ASSERT_EQ(ca.size(), cb.size()) << f;
+    const double fullScale = a.output.depth() == CV_16U ? 65535.0 : 255.0;
+    for (std::size_t i = 0; i < ca.size(); ++i) {
+      ASSERT_EQ(ca[i].crop, cb[i].crop) << f;
+      ASSERT_EQ(ca[i].label, cb[i].label) << f;
+      ++crops;
+      const cv::Rect& c = ca[i].crop;
+      for (int y = c.y; y < c.y + c.height; ++y)
+        for (int x = c.x; x < c.x + c.width; ++x) {
+          const double la = a.aov.radiance.at<float>(y, x), lb = b.aov.radiance.at<float>(y, x);
+          sumRatio2 += (lb - la) * (lb - la) / a.sensorNoise.variance(std::max(0.0, la));
+          pixels += 1;
+        }
+      cv::Mat oa, ob;
+      a.output(c).convertTo(oa, CV_64F, 255.0 / fullScale);
+      b.output(c).convertTo(ob, CV_64F, 255.0 / fullScale);
+      worstGrey = std::max(worstGrey, cv::mean(cv::abs(oa - ob))[0]);
+    }
+    traced += b.cameraRays;
+    fixedTraced += a.cameraRays;
+  }
+  ASSERT_GE(crops, 6) << "too few positives to compare";
+  const double rms = std::sqrt(sumRatio2 / pixels);
+  std::printf(
+      "capped window context: %d crops, camera samples %.3f of the full window's, crop RMS "
+      "(L_capped - L_full) / sigma %.4f, worst crop mean |diff| %.3f grey levels\n",
+      crops, traced / fixedTraced, rms, worstGrey);
+  // Measured (seed 41, frames 0-2): 0.0002 sigma, 0.001 grey levels; 0.84 of the samples.
+  EXPECT_LT(rms, 0.01);
+  EXPECT_LT(worstGrey, 0.05);
+  EXPECT_LT(traced / fixedTraced, 0.9) << "the cap saved almost nothing";
+
+  DatasetSpec off = tinySpec(R"(, "effects": "reduced")");
+  off.spp = 16;
+  const RenderedFrame r = renderItemFrame(off, WorkItem{SetKind::Positives, 0, 0}, 41, parts, {});
+  EXPECT_EQ(r.parameters["context_spp"], 16);
+  EXPECT_DOUBLE_EQ(r.cameraRays, r.fixedSppCameraRays);
 }
 
 }  // namespace

@@ -559,8 +559,8 @@ void validate(const Scene& scene, const RenderSettings& s) {
         "adaptive sampling: tolerance, varConst and varPerRadiance must be finite and >= 0");
   if (!(a.clipRadiance > 0))  // +inf (off) passes; NaN does not
     throw InputError("adaptive sampling: clipRadiance must be > 0 (+inf: off)");
-  if (!s.sampleCap.empty() &&
-      (s.sampleCap.type() != CV_8UC1 || s.sampleCap.cols != c.width || s.sampleCap.rows != c.height))
+  if (!s.sampleCap.empty() && (s.sampleCap.type() != CV_8UC1 || s.sampleCap.cols != c.width ||
+                               s.sampleCap.rows != c.height))
     throw InputError("sample cap: must be CV_8UC1 of the camera's " + std::to_string(c.width) +
                      "x" + std::to_string(c.height) + " pixels");
   for (std::size_t i = 0; i < scene.projectors.size(); ++i) {
@@ -782,7 +782,8 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       }
       // The block's pixels share the largest of their caps.
       int limit = 0;
-      for (int i = 0; i < count; ++i) limit = std::max(limit, sampleLimit(bx + i % bw, by + i / bw));
+      for (int i = 0; i < count; ++i)
+        limit = std::max(limit, sampleLimit(bx + i % bw, by + i / bw));
       int n = 0;
       while (n < limit) {
         const int m = std::min(batch, limit - n);
