@@ -830,11 +830,25 @@ TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
     DatasetSpec spec = base;
     spec.spp = 16;
     spec.positives.markersPerFrame = 12;  // the default: a 5 x 3 grid with 3 empty cells
+    if (f == 2) {                         // the Table 2 specs' adaptive sampling
+      spec.adaptive.minSpp = 8;
+      spec.adaptive.tolerance = 0.5;
+      spec.adaptive.criterion = AdaptiveCriterion::NetHalves;
+    }
     const WorkItem item{SetKind::Positives, f, f};
-    FrameOptions whole;
+    FrameOptions whole, one, two;
     whole.fullWindow = true;
+    one.threads = 1;
+    two.threads = 2;
     const RenderedFrame a = renderItemFrame(spec, item, 41, parts, whole);
-    const RenderedFrame b = renderItemFrame(spec, item, 41, parts, {});
+    const RenderedFrame b = renderItemFrame(spec, item, 41, parts, one);
+    if (f > 0) {  // same seed, same bytes on 1 and 2 threads with the cap
+      const RenderedFrame b2 = renderItemFrame(spec, item, 41, parts, two);
+      EXPECT_EQ(b.output.size(), b2.output.size());
+      EXPECT_EQ(cv::norm(b.output, b2.output, cv::NORM_INF), 0) << f;
+      EXPECT_EQ(cv::norm(b.aov.radiance, b2.aov.radiance, cv::NORM_INF), 0) << f;
+      EXPECT_EQ(b.cameraRays, b2.cameraRays) << f;
+    }
     ASSERT_TRUE(b.parameters.contains("window")) << f;
     EXPECT_EQ(a.parameters["context_spp"], 16) << f;
     EXPECT_EQ(b.parameters["context_spp"], 4) << f;
@@ -875,7 +889,8 @@ TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
       "capped window context: %d crops, camera samples %.3f of the full window's, crop RMS "
       "(L_capped - L_full) / sigma %.4f, worst crop mean |diff| %.3f grey levels\n",
       crops, traced / fixedTraced, rms, worstGrey);
-  // Measured (seed 41, frames 0-2): 0.0002 sigma, 0.001 grey levels; 0.84 of the samples.
+  // Measured (seed 41, frames 0-2, frame 2 net_halves 8 / 0.5): 0.0002
+  // sigma, 0.001 grey levels; 0.84 of the samples.
   EXPECT_LT(rms, 0.01);
   EXPECT_LT(worstGrey, 0.05);
   EXPECT_LT(traced / fixedTraced, 0.9) << "the cap saved almost nothing";
