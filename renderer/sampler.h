@@ -108,33 +108,29 @@ constexpr std::uint32_t owenScramble(std::uint32_t v, std::uint32_t seed) {
   return reverseBits(nestedScramble(reverseBits(v), seed));
 }
 
-namespace detail {
-// The second Sobol' dimension is linear over GF(2) in the index bits: one
-// table of the xor of the direction numbers per index byte.
-struct Sobol2Tables {
-  std::uint32_t byByte[4][256];
-};
-constexpr Sobol2Tables makeSobol2Tables() {
-  Sobol2Tables t{};
-  std::uint32_t v[32]{};
-  v[0] = 0x80000000u;
-  for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
-  for (int b = 0; b < 4; ++b)
-    for (int byte = 0; byte < 256; ++byte) {
-      std::uint32_t r = 0;
-      for (int j = 0; j < 8; ++j)
-        if (byte & (1 << j)) r ^= v[8 * b + j];
-      t.byByte[b][byte] = r;
-    }
-  return t;
+// The second Sobol' dimension in closed form. Its direction numbers follow
+// V_{k+1} = V_k xor V_k / 2 from V_1 = 1/2, which is Pascal's rule mod 2:
+// digit j (from the most significant, j = 0..31) of V_{k+1} is C(k, j) mod 2,
+// and by Lucas' theorem C(k, j) is odd exactly when the bits of j are a
+// subset of those of k. So digit j of the point of index i is the parity of
+// the index bits k of i with k a superset of j: the superset (zeta)
+// transform over GF(2) of i's bits, five shift-mask-xor steps, one per bit
+// of the digit position. Returned with digit j at bit j (reversed), which is
+// how the Owen scramble wants it. Why not the direction numbers' tables:
+// four table lookups per point do not vectorise (no gathers worth it), these
+// steps do, and SobolBatch fills eight points at a time.
+constexpr std::uint32_t sobolDimension1Reversed(std::uint32_t i) {
+  i ^= (i >> 1) & 0x55555555u;  // positions j with bit 0 of j clear take j | 1's
+  i ^= (i >> 2) & 0x33333333u;
+  i ^= (i >> 4) & 0x0F0F0F0Fu;
+  i ^= (i >> 8) & 0x00FF00FFu;
+  i ^= (i >> 16) & 0x0000FFFFu;
+  return i;
 }
-inline constexpr Sobol2Tables kSobol2 = makeSobol2Tables();
-}  // namespace detail
 
 // The unscrambled second Sobol' dimension of index i, 32-bit fixed point.
 constexpr std::uint32_t sobolDimension1(std::uint32_t i) {
-  return detail::kSobol2.byByte[0][i & 0xFF] ^ detail::kSobol2.byByte[1][(i >> 8) & 0xFF] ^
-         detail::kSobol2.byByte[2][(i >> 16) & 0xFF] ^ detail::kSobol2.byByte[3][i >> 24];
+  return reverseBits(sobolDimension1Reversed(i));
 }
 
 // The scramble seeds of one pair of the sequence keyed by `key` (the
@@ -151,8 +147,10 @@ constexpr PairScramble pairScramble(std::uint64_t key, std::uint32_t pair) {
 constexpr std::array<std::uint32_t, 2> sobolPointBits(const PairScramble& sc, std::uint32_t s) {
   const std::uint32_t i = owenScramble(s, sc.index);
   // van der Corput's point is reverseBits(i); its Owen scramble
-  // reverseBits(nestedScramble(reverseBits(reverseBits(i)))) needs one reversal.
-  return {reverseBits(nestedScramble(i, sc.u)), owenScramble(sobolDimension1(i), sc.v)};
+  // reverseBits(nestedScramble(reverseBits(reverseBits(i)))) needs one
+  // reversal, and so does the second dimension's, whose digits come reversed.
+  return {reverseBits(nestedScramble(i, sc.u)),
+          reverseBits(nestedScramble(sobolDimension1Reversed(i), sc.v))};
 }
 
 // Point s of pair `pair` of the sequence keyed by `key`.
@@ -172,10 +170,15 @@ inline std::array<double, 2> sobolPair(std::uint64_t key, std::uint32_t pair, st
 // point is a chain of dependent multiplies (~40 ns on its own), and the
 // points of different samples are independent, so a loop over the samples
 // pipelines them; on demand inside each path they cost the plate 40 % more
-// render time (4 spp, one thread, five pairs per sample).
+// render time (4 spp, one thread, five pairs per sample). The fill works
+// kLanes samples at a time in plain arrays, which the compiler turns into
+// vector code (AVX2: one register per step for all eight); the same bits as
+// sobolPointBits one at a time.
 class SobolBatch {
  public:
   static constexpr int kMaxCount = 16;
+  static constexpr int kLanes = 8;  // the fill's vector width; kMaxCount is a multiple
+  static_assert(kMaxCount % kLanes == 0);
   void reset(std::uint64_t key, std::uint32_t first, int count) {
     key_ = key;
     first_ = first;
@@ -183,24 +186,26 @@ class SobolBatch {
     used_ = 0;
   }
   // Point i (0 <= i < count) of the batch, of pair `pair`: sobolPair(key, pair, first + i).
-  const std::array<double, 2>& point(std::uint32_t pair, int i) {
+  std::array<double, 2> point(std::uint32_t pair, int i) {
     for (int e = 0; e < used_; ++e)
-      if (entries_[e].pair == pair) return entries_[e].points[i];
+      if (entries_[e].pair == pair) return {entries_[e].u[i], entries_[e].v[i]};
     if (used_ == int(entries_.size())) entries_.emplace_back();
     Entry& e = entries_[used_++];
     e.pair = pair;
-    const PairScramble sc = pairScramble(key_, pair);
-    for (int k = 0; k < count_; ++k) {
-      const std::array<std::uint32_t, 2> b = sobolPointBits(sc, first_ + std::uint32_t(k));
-      e.points[k] = {double(b[0]) * 0x1.0p-32, double(b[1]) * 0x1.0p-32};
-    }
-    return e.points[i];
+    fill(pairScramble(key_, pair), first_, count_, e.u, e.v);
+    return {e.u[i], e.v[i]};
   }
+
+  // Points [first, first + count) (count <= kMaxCount) of the pair with
+  // scramble `sc` into u[] and v[] (kMaxCount each: whole groups of kLanes
+  // are written, the ones past count too). Out of line so that the
+  // renderer's hot loop stays small and the vector code is in one place.
+  static void fill(const PairScramble& sc, std::uint32_t first, int count, double* u, double* v);
 
  private:
   struct Entry {
     std::uint32_t pair = 0;
-    std::array<double, 2> points[kMaxCount];
+    double u[kMaxCount], v[kMaxCount];
   };
   std::vector<Entry> entries_;  // the first used_ are this batch's
   int used_ = 0, count_ = 0;

@@ -217,6 +217,64 @@ TEST(SobolSampler, BatchGivesTheSamePointsAsOneAtATime) {
       }
 }
 
+// The closed form of the second dimension (Lucas' theorem, renderer/sampler.h)
+// against the definition: the xor of the direction numbers V_1 = 1/2,
+// V_{k+1} = V_k xor V_k / 2 of the index's set bits. Both are linear over
+// GF(2), so agreeing on the 32 unit indices proves them equal; random and
+// small indices check the xor composition as well.
+TEST(SobolSampler, SecondDimensionClosedFormMatchesTheDirectionNumbers) {
+  std::uint32_t v[32];
+  v[0] = 0x80000000u;
+  for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+  auto byDefinition = [&](std::uint32_t i) {
+    std::uint32_t r = 0;
+    for (int k = 0; k < 32; ++k)
+      if (i >> k & 1u) r ^= v[k];
+    return r;
+  };
+  for (int k = 0; k < 32; ++k)
+    ASSERT_EQ(sobolDimension1(std::uint32_t(1) << k), v[k]) << "index bit " << k;
+  for (std::uint32_t i = 0; i < 4096; ++i) ASSERT_EQ(sobolDimension1(i), byDefinition(i)) << i;
+  std::uint64_t state = 7;
+  for (int n = 0; n < 100000; ++n) {
+    const std::uint32_t i = std::uint32_t(mix64(state++));
+    ASSERT_EQ(sobolDimension1(i), byDefinition(i)) << i;
+  }
+  // The first points of the textbook sequence: 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8.
+  const std::uint32_t expected[] = {0u,          0x80000000u, 0xC0000000u, 0x40000000u,
+                                    0xA0000000u, 0x20000000u, 0x60000000u, 0xE0000000u};
+  for (std::uint32_t i = 0; i < 8; ++i) EXPECT_EQ(sobolDimension1(i), expected[i]) << i;
+}
+
+// SobolBatch::fill (eight lanes at a time, signed conversion) against the
+// scalar point for many keys, pairs, first samples (up to the 32-bit
+// index's wrap) and counts: the same doubles, bit for bit.
+TEST(SobolSampler, BatchFillMatchesTheScalarPointsBitForBit) {
+  std::uint64_t state = 11;
+  double u[SobolBatch::kMaxCount], v[SobolBatch::kMaxCount];
+  for (int n = 0; n < 20000; ++n) {
+    const std::uint64_t key = mix64(state++);
+    const std::uint32_t pair = std::uint32_t(mix64(state++));
+    const std::uint32_t r = std::uint32_t(mix64(state++));
+    // Small, aligned, arbitrary and near-wrap first samples.
+    const std::uint32_t first = n % 4 == 0   ? r % 64
+                                : n % 4 == 1 ? (r % 64) * 16
+                                : n % 4 == 2 ? r
+                                             : 0xFFFFFFFFu - r % 20;
+    const int count = 1 + n % SobolBatch::kMaxCount;
+    const PairScramble sc = pairScramble(key, pair);
+    SobolBatch::fill(sc, first, count, u, v);
+    for (int k = 0; k < count; ++k) {
+      const std::array<std::uint32_t, 2> b = sobolPointBits(sc, first + std::uint32_t(k));
+      const double eu = double(b[0]) * 0x1.0p-32, ev = double(b[1]) * 0x1.0p-32;
+      ASSERT_EQ(std::memcmp(&u[k], &eu, sizeof(double)), 0)
+          << key << " " << pair << " " << first << " " << k << ": " << u[k] << " vs " << eu;
+      ASSERT_EQ(std::memcmp(&v[k], &ev, sizeof(double)), 0)
+          << key << " " << pair << " " << first << " " << k << ": " << v[k] << " vs " << ev;
+    }
+  }
+}
+
 TEST(SobolSampler, NamesRoundTripAndUnknownIsAnInputError) {
   EXPECT_EQ(samplerFromName(samplerName(Sampler::Sobol)), Sampler::Sobol);
   EXPECT_EQ(samplerFromName(samplerName(Sampler::Independent)), Sampler::Independent);
