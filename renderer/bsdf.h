@@ -22,6 +22,18 @@ struct BsdfSample {
   double pdf = 0;     // solid angle
 };
 
+// What a path vertex's light samples and its BSDF sample share about the
+// outgoing direction (local frame): every BSDF computes it once per vertex
+// (view(wo)) and takes it in evalPdf() and sample(). Why: next-event
+// estimation evaluates the BSDF once per projector and lamp, and the GGX
+// terms of wo (a square root and a division) were computed again in each.
+struct BsdfView {
+  Eigen::Vector3d wo{0, 0, 1};
+  double co = 1;       // wo.z()
+  double ao = 0;       // GGX: A(co) = sqrt(a^2 + (1 - a^2) co^2) (renderer/microfacet.h)
+  double invCoAo = 0;  // GGX: 1 / (co + ao), 0 when co <= 0
+};
+
 // Orthonormal basis around a unit normal (Duff et al. 2017, branchless).
 struct ShadingFrame {
   Eigen::Vector3d s, t, n;

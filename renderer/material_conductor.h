@@ -28,6 +28,14 @@ class ConductorBsdf {
   bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
     return lobe_.sample(wo, u1, u2, out);
   }
+  // The same with the vertex's shared terms (renderer/bsdf.h).
+  BsdfView view(const Eigen::Vector3d& wo) const { return lobe_.view(wo); }
+  double evalPdf(const BsdfView& v, const Eigen::Vector3d& wi, double& pdf) const {
+    return lobe_.evalPdf(v, wi, pdf);
+  }
+  bool sample(const BsdfView& v, double u1, double u2, double u3, BsdfSample& out) const {
+    return lobe_.sample(v, u1, u2, out);
+  }
 
  private:
   GgxLobe lobe_;

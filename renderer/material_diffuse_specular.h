@@ -29,32 +29,40 @@ class DiffuseSpecularBsdf {
     return (1.0 - w_) * wi.z() * kInvPi + w_ * lobe_.pdf(wo, wi);
   }
   double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
+    return evalPdf(view(wo), wi, pdf);
+  }
+  bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
+    return sample(view(wo), u1, u2, u3, out);
+  }
+  // The same with the vertex's shared terms (renderer/bsdf.h).
+  BsdfView view(const Eigen::Vector3d& wo) const { return lobe_.view(wo); }
+  double evalPdf(const BsdfView& v, const Eigen::Vector3d& wi, double& pdf) const {
     if (wi.z() <= 0) {
       pdf = 0;
       return 0;
     }
     double specPdf;
-    double spec = lobe_.evalPdf(wo, wi, specPdf);
+    double spec = lobe_.evalPdf(v, wi, specPdf);
     pdf = (1.0 - w_) * wi.z() * kInvPi + w_ * specPdf;
     return (1.0 - w_) * albedo_ * kInvPi + w_ * spec;
   }
-  bool sample(const Eigen::Vector3d& wo, double u1, double u2, double u3, BsdfSample& out) const {
-    double f;
+  bool sample(const BsdfView& v, double u1, double u2, double u3, BsdfSample& out) const {
+    double fCos;  // f(wo, wi) cos(theta_i)
     if (u3 < w_) {
       // The lobe's sample already holds its pdf and f cos / pdf: no second
       // evaluation of the lobe for the mixture.
-      if (!lobe_.sample(wo, u1, u2, out)) return false;
+      if (!lobe_.sample(v, u1, u2, out)) return false;
       const double ci = out.wi.z();
       if (ci <= 0) return false;
       const double specPdf = out.pdf;
-      f = (1.0 - w_) * albedo_ * kInvPi + w_ * (out.weight * specPdf / ci);
+      fCos = (1.0 - w_) * albedo_ * kInvPi * ci + w_ * (out.weight * specPdf);
       out.pdf = (1.0 - w_) * ci * kInvPi + w_ * specPdf;
     } else {
       out.wi = sampleCosineHemisphere(u1, u2);
       if (out.wi.z() <= 0) return false;
-      f = evalPdf(wo, out.wi, out.pdf);
+      fCos = evalPdf(v, out.wi, out.pdf) * out.wi.z();
     }
-    out.weight = out.pdf > 0 ? f * out.wi.z() / out.pdf : 0.0;
+    out.weight = out.pdf > 0 ? fCos / out.pdf : 0.0;
     return out.pdf > 0;
   }
 

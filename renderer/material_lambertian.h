@@ -29,6 +29,19 @@ class LambertianBsdf {
     out.weight = albedo_;
     return out.wi.z() > 0;
   }
+  // The same with the vertex's shared terms (renderer/bsdf.h): none needed.
+  BsdfView view(const Eigen::Vector3d& wo) const {
+    BsdfView v;
+    v.wo = wo;
+    v.co = wo.z();
+    return v;
+  }
+  double evalPdf(const BsdfView& v, const Eigen::Vector3d& wi, double& pdf) const {
+    return evalPdf(v.wo, wi, pdf);
+  }
+  bool sample(const BsdfView& v, double u1, double u2, double u3, BsdfSample& out) const {
+    return sample(v.wo, u1, u2, u3, out);
+  }
 
  private:
   double albedo_;

@@ -43,40 +43,55 @@ class GgxLobe {
   // (cos + A) / (2 cos), so G1(wo) = 2 co / (co + Ao) and the
   // height-correlated G2 / (4 co ci) = 1 / (2 (ci Ao + co Ai)).
   double A(double c) const { return std::sqrt(a2_ + (1.0 - a2_) * c * c); }
-  // a^2 / (pi ((a^2 - 1) cos_h^2 + 1)^2) / 2: half of D, with the squared
-  // length |wo + wi|^2 = m2 of the unnormalised half vector folded in.
-  double halfD(double hz, double m2) const {
-    double d = hz * hz * (a2_ - 1.0) + m2;
-    return a2_ * m2 * m2 / (2.0 * kPi * d * d);
+  // The terms of wo the evaluations and the sample below share.
+  BsdfView view(const Eigen::Vector3d& wo) const {
+    BsdfView v;
+    v.wo = wo;
+    v.co = wo.z();
+    v.ao = A(v.co);
+    v.invCoAo = v.co > 0 ? 1.0 / (v.co + v.ao) : 0.0;
+    return v;
   }
 
   double eval(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
     double pdf;
-    return evalPdf(wo, wi, pdf);
+    return evalPdf(view(wo), wi, pdf);
   }
   double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const {
     double pdf;
-    evalPdf(wo, wi, pdf);
+    evalPdf(view(wo), wi, pdf);
     return pdf;
   }
-  // f(wo, wi) and pdf(wo, wi) at once: they share the half vector, D and
-  // A(wo) (next-event estimation needs both for every light sample).
   double evalPdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, double& pdf) const {
-    const double co = wo.z(), ci = wi.z();
+    return evalPdf(view(wo), wi, pdf);
+  }
+  // f(wo, wi) and pdf(wo, wi) at once: they share the half vector, D and
+  // A(wo) (next-event estimation needs both for every light sample). With
+  // d = (a^2 - 1) m_z^2 + |m|^2 (m = wo + wi, the unnormalised half vector)
+  // D / 2 = a^2 |m|^4 / (2 pi d^2), pdf = D / 2 / (co + ao) and
+  // f = D / 2 F / (ci ao + co ai); one division gives both, 1 / (d^2 (ci ao + co ai)).
+  double evalPdf(const BsdfView& v, const Eigen::Vector3d& wi, double& pdf) const {
+    const double co = v.co, ci = wi.z();
     if (co <= 0 || ci <= 0) {
       pdf = 0;
       return 0;
     }
-    const Eigen::Vector3d m = wo + wi;  // unnormalised half vector
+    const Eigen::Vector3d m = v.wo + wi;
     const double m2 = m.squaredNorm();
-    const double k = halfD(m.z(), m2);  // D / 2, with h = m / |m|
-    const double ao = A(co), ai = A(ci);
-    pdf = k / (co + ao);
+    const double d = m.z() * m.z() * (a2_ - 1.0) + m2;
+    const double ai = A(ci);
+    const double den = ci * v.ao + co * ai;
+    const double kq = a2_ * m2 * m2 * (0.5 * kInvPi) / (d * d * den);  // D / 2 / den
+    pdf = kq * den * v.invCoAo;
     // cos(wi, h) = wi.m / |m| = |m| / 2 for a reflection half vector.
-    return k * F(0.5 * std::sqrt(m2)) / (ci * ao + co * ai);
+    return kq * F(0.5 * std::sqrt(m2));
+  }
+  bool sample(const Eigen::Vector3d& wo, double u1, double u2, BsdfSample& out) const {
+    return sample(view(wo), u1, u2, out);
   }
   // Samples a visible normal and reflects wo about it.
-  bool sample(const Eigen::Vector3d& wo, double u1, double u2, BsdfSample& out) const {
+  bool sample(const BsdfView& v, double u1, double u2, BsdfSample& out) const {
+    const Eigen::Vector3d& wo = v.wo;
     Eigen::Vector3d vh(a_ * wo.x(), a_ * wo.y(), wo.z());
     vh *= 1.0 / std::sqrt(vh.squaredNorm());
     double len2 = vh.x() * vh.x() + vh.y() * vh.y();
@@ -95,10 +110,14 @@ class GgxLobe {
     Eigen::Vector3d wi = 2.0 * woh * h - wo;
     if (wi.z() <= 0) return false;
     out.wi = wi;
-    const double co = wo.z(), ci = wi.z(), ao = A(co), ai = A(ci);
-    out.pdf = halfD(h.z(), 1.0) / (co + ao);
-    // F G2 / G1(wo) = F ci (co + ao) / (ci ao + co ai).
-    out.weight = F(woh) * ci * (co + ao) / (ci * ao + co * ai);
+    const double co = v.co, ci = wi.z(), ao = v.ao, ai = A(ci);
+    // pdf = D / 2 / (co + ao) with D / 2 = a^2 / (2 pi d^2), d = (a^2 - 1) h_z^2 + 1;
+    // F G2 / G1(wo) = F ci (co + ao) / (ci ao + co ai): one division for both.
+    const double d = h.z() * h.z() * (a2_ - 1.0) + 1.0;
+    const double den = ci * ao + co * ai;
+    const double q = 1.0 / (d * d * den);
+    out.pdf = a2_ * (0.5 * kInvPi) * q * den * v.invCoAo;
+    out.weight = F(woh) * ci * (co + ao) * d * d * q;
     return true;
   }
 

@@ -332,6 +332,8 @@ class Integrator {
       Eigen::Vector3d woL = frame.toLocal(-d);
       if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
       const Bsdf& bsdf = bsdfs_[hit.part];
+      // wo's terms, shared by the light samples' evaluations and the BSDF sample.
+      const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
       double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
       Eigen::Vector3d xo = x + eps * ng;
 
@@ -354,16 +356,26 @@ class Integrator {
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) continue;
         double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
+        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
         if (f <= 0) continue;
-        double w = 1.0;
-        if (r > 0) w = powerHeuristic(dist2 / (kPi * r * r * e.cosTheta), pb);
+        // I cos f / r^2 times the power heuristic's weight against the BSDF
+        // pdf pb, with the aperture's solid-angle pdf pl = r^2 / s (s = pi R^2
+        // cos_a): w / r^2 = pl^2 / (pl^2 + pb^2) / r^2 = r^2 / (r^4 + pb^2 s^2),
+        // one division (a pinhole, R = 0: w = 1).
+        double wOverDist2;
+        if (r > 0) {
+          const double sArea = kPi * r * r * e.cosTheta;
+          const double pbs = pb * sArea;
+          wOverDist2 = dist2 / (dist2 * dist2 + pbs * pbs);
+        } else {
+          wOverDist2 = 1.0 / dist2;
+        }
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.projectorShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        const double c = beta * e.intensity * wiL.z() * f * w / dist2;
+        const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
         shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
       }
       // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
@@ -381,16 +393,20 @@ class Integrator {
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) return;
         double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
+        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
         if (f <= 0) return;
-        double pl = selectP * dist2 / (lamp.area() * cosL);
+        // L f cos / pl times the power heuristic's pl^2 / (pl^2 + pb^2), with
+        // pl = P r^2 / (A cos_l) (P: the selection probability) the lamp
+        // sample's solid-angle pdf: pl / (pl^2 + pb^2) = t s / (t^2 + (pb s)^2)
+        // with t = P r^2, s = A cos_l: one division.
+        const double t = selectP * dist2, sArea = lamp.area() * cosL, pbs = pb * sArea;
+        const double wOverPl = t * sArea / (t * t + pbs * pbs);
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.lampShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        shadows.push(sof, sdf, tfar,
-                     beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb), 0.0,
+        shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
                      &ds.lampOccluded, depth == 0);
       };
       if (settings_.lampNextEvent && !lamps_.empty()) {
@@ -426,7 +442,7 @@ class Integrator {
       const double u1 = ub[0], u2 = ub[1];
       double u3 = rng.uniform();
       BsdfSample bs;
-      bool ok = std::visit([&](const auto& b) { return b.sample(woL, u1, u2, u3, bs); }, bsdf);
+      bool ok = std::visit([&](const auto& b) { return b.sample(view, u1, u2, u3, bs); }, bsdf);
       if (!ok || !(bs.weight > 0)) break;
       Eigen::Vector3d wi = frame.toWorld(bs.wi);
       if (wi.dot(ng) <= 0) break;  // below the geometric surface
