@@ -143,12 +143,14 @@ class ShadowQueue {
   void push(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, double radiance,
             double projector, std::uint64_t* blockedCounter, bool coherent) {
     std::vector<Entry>& q = coherent ? coherent_ : incoherent_;
-    Entry& e = q.emplace_back();
+    // Every member set here: emplace_back() would zero the entry first.
+    Entry e;
     SceneGeometry::Impl::initRay(e.ray, o, d, 0.0f, tfar);
     e.radiance = radiance;
     e.projector = projector;
     e.blocked = blockedCounter;
     e.sample = sample_;
+    q.push_back(e);
   }
   // Traces the queued rays, adds each unblocked contribution to its sample's
   // radiance[sample] and projector[sample] in queue order (per sample: the
@@ -666,6 +668,13 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   static_assert(SobolBatch::kMaxCount >= kCameraBatch);
   SobolBatch sobolBatch;
   SobolBatch* sobol = job.sampler == Sampler::Sobol ? &sobolBatch : nullptr;
+  // One batch of camera samples (traceBatch), constructed once per tile:
+  // SurfaceHit zeroes its normals on construction.
+  PathRng rngs[kCameraBatch];
+  Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
+  Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+  SurfaceHit hits[kCameraBatch];
+  bool found[kCameraBatch];
   auto pixelLogOf = [&](std::uint64_t pixel) {
     return log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
   };
@@ -682,11 +691,6 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
     for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
       const int k = std::min(kCameraBatch, m - b0);
       if (sobol) sobol->reset(pixelKey, std::uint32_t(p.n + b0), k);
-      PathRng rngs[kCameraBatch];
-      Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
-      Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
-      SurfaceHit hits[kCameraBatch];
-      bool found[kCameraBatch];
       for (int i = 0; i < k; ++i) {
         job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, sobol, i, rngs[i], o[i], d[i]);
         of[i] = o[i].cast<float>();
