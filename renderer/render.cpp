@@ -205,6 +205,8 @@ class Integrator {
     const CameraModel& c = scene.camera;
     fx_ = c.fxPx();
     fy_ = c.fyPx();
+    invFx_ = 1.0 / fx_;
+    invFy_ = 1.0 / fy_;
     cx_ = c.cxPx();
     cy_ = c.cyPx();
     lensRadius_ = c.apertureRadiusM();
@@ -218,7 +220,8 @@ class Integrator {
 
   // Normalized (undistorted) camera coordinates of image point (u, v).
   Eigen::Vector2d normalized(double u, double v) const {
-    double x = (u - cx_) / fx_, y = (v - cy_) / fy_;
+    // Multiplies by the inverse focal lengths: no division per camera sample.
+    double x = (u - cx_) * invFx_, y = (v - cy_) * invFy_;
     if (table_.empty()) return {x, y};
     // Bilinear in a table sampled at pixel corners (i - 0.5, j - 0.5).
     double gx = std::clamp(u + 0.5, 0.0, double(tw_ - 1) - 1e-9);
@@ -546,7 +549,7 @@ class Integrator {
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
   bool oneLampSample_ = false;
-  double fx_, fy_, cx_, cy_, lensRadius_, focus_;
+  double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
   Eigen::Vector3d camT_;
   std::vector<Eigen::Vector2d> table_;
