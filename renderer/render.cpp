@@ -143,12 +143,14 @@ class ShadowQueue {
   void push(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, double radiance,
             double projector, std::uint64_t* blockedCounter, bool coherent) {
     std::vector<Entry>& q = coherent ? coherent_ : incoherent_;
-    Entry& e = q.emplace_back();
+    // Every member set here: emplace_back() would zero the entry first.
+    Entry e;
     SceneGeometry::Impl::initRay(e.ray, o, d, 0.0f, tfar);
     e.radiance = radiance;
     e.projector = projector;
     e.blocked = blockedCounter;
     e.sample = sample_;
+    q.push_back(e);
   }
   // Traces the queued rays, adds each unblocked contribution to its sample's
   // radiance[sample] and projector[sample] in queue order (per sample: the
@@ -203,6 +205,8 @@ class Integrator {
     const CameraModel& c = scene.camera;
     fx_ = c.fxPx();
     fy_ = c.fyPx();
+    invFx_ = 1.0 / fx_;
+    invFy_ = 1.0 / fy_;
     cx_ = c.cxPx();
     cy_ = c.cyPx();
     lensRadius_ = c.apertureRadiusM();
@@ -216,7 +220,8 @@ class Integrator {
 
   // Normalized (undistorted) camera coordinates of image point (u, v).
   Eigen::Vector2d normalized(double u, double v) const {
-    double x = (u - cx_) / fx_, y = (v - cy_) / fy_;
+    // Multiplies by the inverse focal lengths: no division per camera sample.
+    double x = (u - cx_) * invFx_, y = (v - cy_) * invFy_;
     if (table_.empty()) return {x, y};
     // Bilinear in a table sampled at pixel corners (i - 0.5, j - 0.5).
     double gx = std::clamp(u + 0.5, 0.0, double(tw_ - 1) - 1e-9);
@@ -332,6 +337,8 @@ class Integrator {
       Eigen::Vector3d woL = frame.toLocal(-d);
       if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
       const Bsdf& bsdf = bsdfs_[hit.part];
+      // wo's terms, shared by the light samples' evaluations and the BSDF sample.
+      const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
       double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
       Eigen::Vector3d xo = x + eps * ng;
 
@@ -354,16 +361,26 @@ class Integrator {
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) continue;
         double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
+        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
         if (f <= 0) continue;
-        double w = 1.0;
-        if (r > 0) w = powerHeuristic(dist2 / (kPi * r * r * e.cosTheta), pb);
+        // I cos f / r^2 times the power heuristic's weight against the BSDF
+        // pdf pb, with the aperture's solid-angle pdf pl = r^2 / s (s = pi R^2
+        // cos_a): w / r^2 = pl^2 / (pl^2 + pb^2) / r^2 = r^2 / (r^4 + pb^2 s^2),
+        // one division (a pinhole, R = 0: w = 1).
+        double wOverDist2;
+        if (r > 0) {
+          const double sArea = kPi * r * r * e.cosTheta;
+          const double pbs = pb * sArea;
+          wOverDist2 = dist2 / (dist2 * dist2 + pbs * pbs);
+        } else {
+          wOverDist2 = 1.0 / dist2;
+        }
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.projectorShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        const double c = beta * e.intensity * wiL.z() * f * w / dist2;
+        const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
         shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
       }
       // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
@@ -381,16 +398,20 @@ class Integrator {
         Eigen::Vector3d wiL = frame.toLocal(wi);
         if (wiL.z() <= 0) return;
         double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(woL, wiL, pb); }, bsdf);
+        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
         if (f <= 0) return;
-        double pl = selectP * dist2 / (lamp.area() * cosL);
+        // L f cos / pl times the power heuristic's pl^2 / (pl^2 + pb^2), with
+        // pl = P r^2 / (A cos_l) (P: the selection probability) the lamp
+        // sample's solid-angle pdf: pl / (pl^2 + pb^2) = t s / (t^2 + (pb s)^2)
+        // with t = P r^2, s = A cos_l: one division.
+        const double t = selectP * dist2, sArea = lamp.area() * cosL, pbs = pb * sArea;
+        const double wOverPl = t * sArea / (t * t + pbs * pbs);
         Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
         float tfar = float(dist) * (1.0f - 1e-5f);
         ++stats.shadowRays;
         ++ds.lampShadow;
         if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        shadows.push(sof, sdf, tfar,
-                     beta * lamp.radiance() * f * wiL.z() / pl * powerHeuristic(pl, pb), 0.0,
+        shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
                      &ds.lampOccluded, depth == 0);
       };
       if (settings_.lampNextEvent && !lamps_.empty()) {
@@ -426,7 +447,7 @@ class Integrator {
       const double u1 = ub[0], u2 = ub[1];
       double u3 = rng.uniform();
       BsdfSample bs;
-      bool ok = std::visit([&](const auto& b) { return b.sample(woL, u1, u2, u3, bs); }, bsdf);
+      bool ok = std::visit([&](const auto& b) { return b.sample(view, u1, u2, u3, bs); }, bsdf);
       if (!ok || !(bs.weight > 0)) break;
       Eigen::Vector3d wi = frame.toWorld(bs.wi);
       if (wi.dot(ng) <= 0) break;  // below the geometric surface
@@ -528,7 +549,7 @@ class Integrator {
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
   bool oneLampSample_ = false;
-  double fx_, fy_, cx_, cy_, lensRadius_, focus_;
+  double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
   Eigen::Vector3d camT_;
   std::vector<Eigen::Vector2d> table_;
@@ -681,6 +702,13 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   static_assert(SobolBatch::kMaxCount >= kCameraBatch);
   SobolBatch sobolBatch;
   SobolBatch* sobol = job.sampler == Sampler::Sobol ? &sobolBatch : nullptr;
+  // One batch of camera samples (traceBatch), constructed once per tile:
+  // SurfaceHit zeroes its normals on construction.
+  PathRng rngs[kCameraBatch];
+  Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
+  Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+  SurfaceHit hits[kCameraBatch];
+  bool found[kCameraBatch];
   auto pixelLogOf = [&](std::uint64_t pixel) {
     return log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
   };
@@ -697,11 +725,6 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
     for (int b0 = 0; b0 < m; b0 += kCameraBatch) {
       const int k = std::min(kCameraBatch, m - b0);
       if (sobol) sobol->reset(pixelKey, std::uint32_t(p.n + b0), k);
-      PathRng rngs[kCameraBatch];
-      Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
-      Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
-      SurfaceHit hits[kCameraBatch];
-      bool found[kCameraBatch];
       for (int i = 0; i < k; ++i) {
         job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, sobol, i, rngs[i], o[i], d[i]);
         of[i] = o[i].cast<float>();
