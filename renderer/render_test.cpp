@@ -461,6 +461,22 @@ TEST(AdaptiveSampling, BadSettingsAreInputErrors) {
   EXPECT_THROW(render(s, rs), InputError);
 }
 
+// The scene rendered at 16, 8 and 4 spp with `rs` otherwise; leaves
+// rs.spp = 16. The references of the per-pixel sample rules below.
+struct ThreeRenders {
+  RenderResult full, eight, four;
+};
+ThreeRenders rendersAt16And8And4Spp(const Scene& s, RenderSettings& rs) {
+  ThreeRenders t;
+  rs.spp = 8;
+  t.eight = render(s, rs);
+  rs.spp = 4;
+  t.four = render(s, rs);
+  rs.spp = 16;
+  t.full = render(s, rs);
+  return t;
+}
+
 // RenderSettings::sampleCap: a pixel with cap v > 0 has the bytes of the
 // spp = min(v, spp) render, a pixel with cap 0 those of the spp render, and
 // the camera samples add up pixel by pixel (determinismScene's 64 x 40).
@@ -468,13 +484,8 @@ TEST(SampleCap, CappedPixelsHaveTheBytesOfTheirCapsRender) {
   Scene s = determinismScene();
   RenderSettings rs;
   rs.seed = 11;
-  rs.spp = 16;
-  const RenderResult full = render(s, rs);
-  rs.spp = 8;
-  const RenderResult eight = render(s, rs);
-  rs.spp = 4;
-  const RenderResult four = render(s, rs);
-  rs.spp = 16;
+  const ThreeRenders refs = rendersAt16And8And4Spp(s, rs);
+  const RenderResult &full = refs.full, &eight = refs.eight, &four = refs.four;
   cv::Mat cap(40, 64, CV_8UC1, cv::Scalar(0));
   cap(cv::Rect(0, 0, 20, 40)).setTo(4);
   cap(cv::Rect(20, 0, 10, 40)).setTo(8);
@@ -551,12 +562,8 @@ TEST(ClipRadiance, BlocksSurelyAboveTheLevelStopAtMinSpp) {
   Scene s = determinismScene();
   RenderSettings rs;
   rs.seed = 13;
-  rs.spp = 16;
-  const RenderResult full = render(s, rs);
-  rs.spp = 8;
-  const RenderResult eight = render(s, rs);
-  rs.spp = 4;
-  const RenderResult four = render(s, rs);
+  const ThreeRenders refs = rendersAt16And8And4Spp(s, rs);
+  const RenderResult &full = refs.full, &eight = refs.eight, &four = refs.four;
   std::vector<float> v(full.radiance.begin<float>(), full.radiance.end<float>());
   std::sort(v.begin(), v.end());
   const double clip = v[v.size() / 20];  // 5th percentile: 27 of 160 blocks stop
