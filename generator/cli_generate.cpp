@@ -28,9 +28,10 @@ void pauseFromEnvironment(GenerateOptions& opt) {
   const char* secondsText = countOk ? text.c_str() + colon + 1 : "";
   const double seconds = std::strtod(secondsText, &end);
   if (!countOk || end == secondsText || *end != '\0' || !(seconds >= 0 && seconds <= 3600))
-    throw InputError("environment variable PROJMARK_PAUSE_AFTER_ITEMS: expected N:SECONDS with N "
-                     "> 0 items and 0 <= SECONDS <= 3600, got '" +
-                     text + "'");
+    throw InputError(
+        "environment variable PROJMARK_PAUSE_AFTER_ITEMS: expected N:SECONDS with N "
+        "> 0 items and 0 <= SECONDS <= 3600, got '" +
+        text + "'");
   opt.pauseAfterItems = static_cast<int>(n);
   opt.pauseSeconds = seconds;
 }
