@@ -690,7 +690,8 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     rs.adaptive.criterion = spec.adaptive.criterion;
     rs.adaptive.varConst = out.sensorNoise.varConst;
     rs.adaptive.varPerRadiance = out.sensorNoise.varPerRadiance;
-    // No AdaptiveSampling::clipRadiance: the exposure stays as rendered
+    // No early stop for blocks surely past the full well (tried in session
+    // 9 and dropped): the exposure stays as rendered
     // only with overexposure on, and then blooming is on too, which spreads
     // a saturated region's excess charge (its radiance above the full well)
     // into its neighbours, so a pixel past the full well still needs its

@@ -578,8 +578,6 @@ void validate(const Scene& scene, const RenderSettings& s) {
       !finiteNonNegative(a.varPerRadiance))
     throw InputError(
         "adaptive sampling: tolerance, varConst and varPerRadiance must be finite and >= 0");
-  if (!(a.clipRadiance > 0))  // +inf (off) passes; NaN does not
-    throw InputError("adaptive sampling: clipRadiance must be > 0 (+inf: off)");
   if (!s.sampleCap.empty() && (s.sampleCap.type() != CV_8UC1 || s.sampleCap.cols != c.width ||
                                s.sampleCap.rows != c.height))
     throw InputError("sample cap: must be CV_8UC1 of the camera's " + std::to_string(c.width) +
@@ -631,19 +629,6 @@ struct PixelSums {
   std::vector<double> runs;
 };
 
-// AdaptiveCriterion::NetHalves: the means A and B of the first and second
-// half of a pixel's n samples.
-struct HalfMeans {
-  double a = 0, b = 0;
-};
-HalfMeans halfMeans(const PixelSums& p) {
-  const std::size_t half = p.runs.size() / 2;
-  double first = 0, second = 0;
-  for (std::size_t i = 0; i < half; ++i) first += p.runs[i];
-  for (std::size_t i = half; i < p.runs.size(); ++i) second += p.runs[i];
-  return {first / (0.5 * p.n), second / (0.5 * p.n)};
-}
-
 // AdaptiveCriterion::NetHalves: a pixel's squared error over sigma^2(mean),
 // estimated from the means A and B of the first and second half of its n
 // samples as (A - B)^2 / 4 (the squared error of the mean of two
@@ -651,29 +636,18 @@ HalfMeans halfMeans(const PixelSums& p) {
 // correlated, so this overestimates it: at most 2^1.5 - 1 = 1.8x for an
 // error falling as n^-3/4). +inf where sigma = 0: such a pixel never stops.
 double halvesErrorRatio(const AdaptiveSampling& a, const PixelSums& p) {
-  const HalfMeans h = halfMeans(p);
-  const double d = h.a - h.b;
+  const std::size_t half = p.runs.size() / 2;
+  double first = 0, second = 0;
+  for (std::size_t i = 0; i < half; ++i) first += p.runs[i];
+  for (std::size_t i = half; i < p.runs.size(); ++i) second += p.runs[i];
+  const double d = (first - second) / (0.5 * p.n);  // A - B
   const double sigma2 = a.varConst + a.varPerRadiance * std::max(p.sum / p.n, 0.0);
   return sigma2 > 0 ? d * d / (4 * sigma2) : std::numeric_limits<double>::infinity();
 }
 
-// AdaptiveSampling::clipRadiance: min(A, B) - |A - B| = mean - 3 |A - B| / 2
-// at or above it. The halves are exchangeable, so the test does not favour
-// one of them.
-bool surelyClipped(const AdaptiveSampling& a, const PixelSums& p) {
-  const HalfMeans h = halfMeans(p);
-  return std::min(h.a, h.b) - std::abs(h.a - h.b) >= a.clipRadiance;
-}
-
 // AdaptiveCriterion::NetHalves: a block stops when the mean of its pixels'
-// ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2,
-// or when every one of its pixels is surely clipped (clipRadiance).
+// ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2.
 bool blockConverged(const AdaptiveSampling& a, const PixelSums* pixels, int count) {
-  if (std::isfinite(a.clipRadiance)) {
-    int clipped = 0;
-    while (clipped < count && surelyClipped(a, pixels[clipped])) ++clipped;
-    if (clipped == count) return true;
-  }
   const double t2 = a.tolerance * a.tolerance;
   double sum = 0;
   for (int i = 0; i < count; ++i) {

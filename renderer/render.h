@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -163,17 +162,6 @@ struct AdaptiveSampling {
   // = 0 keeps its block going.
   AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
   double pixelFactor = 8;
-  // NetHalves: the radiance from which the sensor's output of a pixel no
-  // longer depends on it (its full well, divided by 1 - the veiling glare's
-  // share where glare follows). A block whose every pixel is surely above
-  // it, the lower half's mean minus |A - B| (the mean minus 3 x the halves'
-  // standard error estimate |A - B| / 2) at or above it, stops: its outputs
-  // are the full well whatever their Monte Carlo error (sigma(L) says
-  // nothing there). Only whole blocks: a clipped pixel never helps a mixed
-  // block stop. Not with blooming, which spreads the charge above the full
-  // well to the neighbours: the generator (blooming on wherever the
-  // exposure is not capped after the render) leaves it off. +inf: off.
-  double clipRadiance = std::numeric_limits<double>::infinity();
 };
 
 struct RenderSettings {

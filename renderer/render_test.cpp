@@ -461,22 +461,6 @@ TEST(AdaptiveSampling, BadSettingsAreInputErrors) {
   EXPECT_THROW(render(s, rs), InputError);
 }
 
-// The scene rendered at 16, 8 and 4 spp with `rs` otherwise; leaves
-// rs.spp = 16. The references of the per-pixel sample rules below.
-struct ThreeRenders {
-  RenderResult full, eight, four;
-};
-ThreeRenders rendersAt16And8And4Spp(const Scene& s, RenderSettings& rs) {
-  ThreeRenders t;
-  rs.spp = 8;
-  t.eight = render(s, rs);
-  rs.spp = 4;
-  t.four = render(s, rs);
-  rs.spp = 16;
-  t.full = render(s, rs);
-  return t;
-}
-
 // RenderSettings::sampleCap: a pixel with cap v > 0 has the bytes of the
 // spp = min(v, spp) render, a pixel with cap 0 those of the spp render, and
 // the camera samples add up pixel by pixel (determinismScene's 64 x 40).
@@ -484,8 +468,13 @@ TEST(SampleCap, CappedPixelsHaveTheBytesOfTheirCapsRender) {
   Scene s = determinismScene();
   RenderSettings rs;
   rs.seed = 11;
-  const ThreeRenders refs = rendersAt16And8And4Spp(s, rs);
-  const RenderResult &full = refs.full, &eight = refs.eight, &four = refs.four;
+  rs.spp = 16;
+  const RenderResult full = render(s, rs);
+  rs.spp = 8;
+  const RenderResult eight = render(s, rs);
+  rs.spp = 4;
+  const RenderResult four = render(s, rs);
+  rs.spp = 16;
   cv::Mat cap(40, 64, CV_8UC1, cv::Scalar(0));
   cap(cv::Rect(0, 0, 20, 40)).setTo(4);
   cap(cv::Rect(20, 0, 10, 40)).setTo(8);
@@ -549,62 +538,6 @@ TEST(SampleCap, WrongSizeOrTypeIsAnInputError) {
   EXPECT_THROW(render(s, rs), InputError);
   rs.sampleCap = cv::Mat(40, 64, CV_8UC1, cv::Scalar(1));
   EXPECT_NO_THROW(render(s, rs));
-}
-
-// AdaptiveSampling::clipRadiance (NetHalves, minSpp 8): a block stops at 8
-// samples when each of its pixels has min(A, B) - |A - B| >= clipRadiance
-// (A, B: the means of samples 0-3 and 4-7), else it runs on (here to spp:
-// sigma = 0). A is the pixel of the spp = 4 render and B = 2 L_8 - A, so
-// the rule is checked block by block against the 4- and 8-spp renders
-// (blocks within float rounding of the level are not judged); every block
-// has the bytes of the 8- or the 16-spp render.
-TEST(ClipRadiance, BlocksSurelyAboveTheLevelStopAtMinSpp) {
-  Scene s = determinismScene();
-  RenderSettings rs;
-  rs.seed = 13;
-  const ThreeRenders refs = rendersAt16And8And4Spp(s, rs);
-  const RenderResult &full = refs.full, &eight = refs.eight, &four = refs.four;
-  std::vector<float> v(full.radiance.begin<float>(), full.radiance.end<float>());
-  std::sort(v.begin(), v.end());
-  const double clip = v[v.size() / 20];  // 5th percentile: 27 of 160 blocks stop
-  rs.spp = 16;
-  rs.adaptive.minSpp = 8;
-  rs.adaptive.criterion = AdaptiveCriterion::NetHalves;
-  rs.adaptive.clipRadiance = clip;
-  const RenderResult r = render(s, rs);
-  int stopped = 0, ran = 0, neither = 0, wrongRule = 0;
-  for (int by = 0; by < 40; by += 4)
-    for (int bx = 0; bx < 64; bx += 4) {
-      const cv::Rect b(bx, by, 4, 4);
-      // The rule's margin over the block's pixels: > 0 all surely clipped.
-      double margin = std::numeric_limits<double>::infinity();
-      for (int y = by; y < by + 4; ++y)
-        for (int x = bx; x < bx + 4; ++x) {
-          const double a = four.radiance.at<float>(y, x);
-          const double bb = 2.0 * eight.radiance.at<float>(y, x) - a;
-          margin = std::min(margin, std::min(a, bb) - std::abs(a - bb) - clip);
-        }
-      const bool isStopped = sameBytes(r.radiance(b).clone(), eight.radiance(b).clone());
-      const bool isRan = sameBytes(r.radiance(b).clone(), full.radiance(b).clone());
-      stopped += isStopped;
-      ran += isRan && !isStopped;
-      neither += !isStopped && !isRan;
-      if (std::abs(margin) > 1e-5 * clip) wrongRule += isStopped != (margin > 0);
-    }
-  EXPECT_EQ(neither, 0);
-  EXPECT_EQ(wrongRule, 0);
-  EXPECT_GT(stopped, 10);
-  EXPECT_GT(ran, 10);
-  EXPECT_EQ(r.stats.cameraSamples, std::uint64_t(stopped) * 16 * 8 + std::uint64_t(ran) * 16 * 16);
-  // Off (+inf, the default) and a level above every pixel: the fixed-spp bytes.
-  for (double off : {std::numeric_limits<double>::infinity(), 2.0 * v.back()}) {
-    rs.adaptive.clipRadiance = off;
-    expectSameImages(render(s, rs), full);
-  }
-  rs.adaptive.clipRadiance = 0;
-  EXPECT_THROW(render(s, rs), InputError);
-  rs.adaptive.clipRadiance = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(render(s, rs), InputError);
 }
 
 TEST(Aovs, MarkerIdDepthAndProjectorPixelOfThePrimaryHit) {
