@@ -254,218 +254,242 @@ class Integrator {
     d *= 1.0 / std::sqrt(d.squaredNorm());
   }
 
-  // One path from (o, d). `first`, if given, is the hit of (o, d) found
-  // already (the camera rays of a pixel are intersected as one coherent
-  // stream, renderTile); `firstFound` whether there was one.
-  PixelResult trace(Eigen::Vector3d o, Eigen::Vector3d d, PathRng& rng,
-                    std::vector<RecordedRay>* log, RenderStats& stats, ShadowQueue& shadows,
-                    const SurfaceHit* first = nullptr, bool firstFound = false) const {
-    PixelResult out;
+  // A path between two vertices: the ray it goes on along and what it has
+  // collected so far.
+  struct Path {
+    Eigen::Vector3d o, d;
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
     // One-sample lamp selection: each lamp's selection probability at the
     // current (after NEE: the previous) vertex.
     // Zeroed only when used: clearing it on every path was ~5% of trace().
     double selectP[kMaxSelectedLamps];
-    if (oneLampSample_) std::fill(selectP, selectP + kMaxSelectedLamps, 0.0);
-    for (int depth = 0;; ++depth) {
-      DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
-      SurfaceHit hit;
-      Eigen::Vector3f of = o.cast<float>(), df = d.cast<float>();
-      bool found;
-      if (depth == 0 && first) {
-        hit = *first;
-        found = firstFound;
-      } else {
-        found = geo_.intersect(of, df, 0.0f, kInfinity, hit);
-      }
-      ++stats.intersectRays;
-      ++ds.intersect;
-      ds.escaped += !found;
-      ds.lowThroughput += beta < 0.1;
-      if (log)
-        log->push_back(record(of, df, 0.0f, kInfinity, false,
-                              depth == 0 && first ? RayCall::CameraStream : RayCall::Single));
-      double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
+    PixelResult out;
+  };
 
-      // The projector lenses the ray meets before the surface.
-      bool absorbed = false;
-      for (const auto& proj : projectors_) {
-        double t;
-        if (proj.intersectAperture(o, d, t) && t < tHit) {
-          Eigen::Vector3d a = o + t * d;
-          ProjectorLight::Emission e = proj.emission(a, o);
-          if (e.intensity > 0) {
-            double r2 = proj.apertureRadius() * proj.apertureRadius();
-            double le = e.intensity / (kPi * r2 * e.cosTheta);
-            double w = depth > 0 ? powerHeuristic(prevPdf, t * t / (kPi * r2 * e.cosTheta)) : 1.0;
-            out.radiance += beta * le * w;
-            out.projector += beta * le * w;
-          }
-          absorbed = true;
-          tHit = t;
-        }
-      }
-      if (absorbed) break;
-      // A lamp: its radiance from the front (NEE covers it too, hence MIS
-      // after a BSDF sample), nothing from the housing behind; either way
-      // the path ends.
-      if (found && hit.lamp >= 0) {
-        const AreaLampEmitter& lamp = lamps_[hit.lamp];
-        const double cosL = -d.dot(lamp.normal());
-        if (cosL > 0 && lamp.radiance() > 0) {
-          double w = 1.0;
-          // selectP: the previous vertex's chance of picking this lamp for
-          // NEE (1 when every lamp gets a ray, 0 when it could not be picked
-          // there: then BSDF sampling is the only way and w = 1).
-          const double sel = oneLampSample_ ? selectP[hit.lamp] : 1.0;
-          if (depth > 0 && settings_.lampNextEvent && sel > 0)
-            w = powerHeuristic(prevPdf, sel * tHit * tHit / (lamp.area() * cosL));
-          out.radiance += beta * lamp.radiance() * w;
-        }
-        break;
-      }
-      if (!found) {
-        out.radiance += beta * dome_.radiance(d);
-        break;
-      }
-      if (depth >= settings_.maxDepth) break;
+  // A path from the camera ray (o, d).
+  void start(Path& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+    p.o = o;
+    p.d = d;
+    p.beta = 1.0;
+    p.prevPdf = 0;
+    p.out = {};
+    if (oneLampSample_) std::fill(p.selectP, p.selectP + kMaxSelectedLamps, 0.0);
+  }
 
-      Eigen::Vector3d x = o + double(hit.t) * d;
-      Eigen::Vector3d ng = hit.ng.cast<double>(), ns = hit.ns.cast<double>();
-      ShadingFrame frame(ns);
-      Eigen::Vector3d woL = frame.toLocal(-d);
-      if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
-      const Bsdf& bsdf = bsdfs_[hit.part];
-      // wo's terms, shared by the light samples' evaluations and the BSDF sample.
-      const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
-      double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
-      Eigen::Vector3d xo = x + eps * ng;
+  // Vertex `depth` of path p: `hit` is where p's ray (p.o, p.d) ends
+  // (`found`: whether it meets a surface at all); collects its emission,
+  // queues its next-event rays and samples the ray the path goes on along.
+  // Returns whether the path goes on. Why per vertex and not one loop per
+  // path: renderTile shades the camera hits (depth 0) of a pixel's batch of
+  // samples one after another, then follows each path further; between two
+  // depth-0 vertices there is no bounce ray's traversal, so the out-of-order
+  // core overlaps one vertex's square root and division chains with the
+  // next one's.
+  bool vertex(Path& p, int depth, const SurfaceHit& hit, bool found, PathRng& rng,
+              std::vector<RecordedRay>* log, RenderStats& stats, ShadowQueue& shadows,
+              RayCall call) const {
+    Eigen::Vector3d& o = p.o;
+    Eigen::Vector3d& d = p.d;
+    double& beta = p.beta;
+    double& prevPdf = p.prevPdf;
+    double* selectP = p.selectP;
+    PixelResult& out = p.out;
+    DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
+    ++stats.intersectRays;
+    ++ds.intersect;
+    ds.escaped += !found;
+    ds.lowThroughput += beta < 0.1;
+    if (log) log->push_back(record(o.cast<float>(), d.cast<float>(), 0.0f, kInfinity, false, call));
+    double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
 
-      // Next-event estimation: projectors.
-      for (const auto& proj : projectors_) {
-        const auto [u1, u2] =
-            rng.pair(depth, sample_pair::kProjector + std::uint32_t(&proj - projectors_.data()));
-        double r = proj.apertureRadius();
-        Eigen::Vector3d a = proj.position();
-        if (r > 0) {
-          Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
-          a = proj.lensPoint(disc.x(), disc.y());
+    // The projector lenses the ray meets before the surface.
+    bool absorbed = false;
+    for (const auto& proj : projectors_) {
+      double t;
+      if (proj.intersectAperture(o, d, t) && t < tHit) {
+        Eigen::Vector3d a = o + t * d;
+        ProjectorLight::Emission e = proj.emission(a, o);
+        if (e.intensity > 0) {
+          double r2 = proj.apertureRadius() * proj.apertureRadius();
+          double le = e.intensity / (kPi * r2 * e.cosTheta);
+          double w = depth > 0 ? powerHeuristic(prevPdf, t * t / (kPi * r2 * e.cosTheta)) : 1.0;
+          out.radiance += beta * le * w;
+          out.projector += beta * le * w;
         }
-        Eigen::Vector3d wi = a - xo;
-        double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-        wi *= 1.0 / dist;
-        if (wi.dot(ng) <= 0) continue;
-        ProjectorLight::Emission e = proj.emission(a, x);
-        if (e.intensity <= 0) continue;
-        Eigen::Vector3d wiL = frame.toLocal(wi);
-        if (wiL.z() <= 0) continue;
-        double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
-        if (f <= 0) continue;
-        // I cos f / r^2 times the power heuristic's weight against the BSDF
-        // pdf pb, with the aperture's solid-angle pdf pl = r^2 / s (s = pi R^2
-        // cos_a): w / r^2 = pl^2 / (pl^2 + pb^2) / r^2 = r^2 / (r^4 + pb^2 s^2),
-        // one division (a pinhole, R = 0: w = 1).
-        double wOverDist2;
-        if (r > 0) {
-          const double sArea = kPi * r * r * e.cosTheta;
-          const double pbs = pb * sArea;
-          wOverDist2 = dist2 / (dist2 * dist2 + pbs * pbs);
-        } else {
-          wOverDist2 = 1.0 / dist2;
-        }
-        Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
-        float tfar = float(dist) * (1.0f - 1e-5f);
-        ++stats.shadowRays;
-        ++ds.projectorShadow;
-        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
-        shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
+        absorbed = true;
+        tHit = t;
       }
-      // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
-      // selection) one lamp picked with probability selectP[k] gets one and
-      // its estimate is divided by selectP[k].
-      auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
-        const auto [u1, u2] =
-            rng.pair(depth, sample_pair::kLamp + std::uint32_t(&lamp - lamps_.data()));
-        Eigen::Vector3d q = lamp.point(u1, u2);
-        Eigen::Vector3d wi = q - xo;
-        double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-        wi *= 1.0 / dist;
-        double cosL = -wi.dot(lamp.normal());
-        if (cosL <= 0 || wi.dot(ng) <= 0) return;
-        Eigen::Vector3d wiL = frame.toLocal(wi);
-        if (wiL.z() <= 0) return;
-        double pb;
-        double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
-        if (f <= 0) return;
-        // L f cos / pl times the power heuristic's pl^2 / (pl^2 + pb^2), with
-        // pl = P r^2 / (A cos_l) (P: the selection probability) the lamp
-        // sample's solid-angle pdf: pl / (pl^2 + pb^2) = t s / (t^2 + (pb s)^2)
-        // with t = P r^2, s = A cos_l: one division.
-        const double t = selectP * dist2, sArea = lamp.area() * cosL, pbs = pb * sArea;
-        const double wOverPl = t * sArea / (t * t + pbs * pbs);
-        Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
-        float tfar = float(dist) * (1.0f - 1e-5f);
-        ++stats.shadowRays;
-        ++ds.lampShadow;
-        if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
-        shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
-                     &ds.lampOccluded, depth == 0);
-      };
-      if (settings_.lampNextEvent && !lamps_.empty()) {
-        if (oneLampSample_) {
-          double sum = 0;
-          for (std::size_t k = 0; k < lamps_.size(); ++k) {
-            selectP[k] = lampSelectionWeight(lamps_[k], xo, ng);
-            sum += selectP[k];
-          }
-          for (std::size_t k = 0; k < lamps_.size(); ++k)
-            selectP[k] = sum > 0 ? selectP[k] / sum : 0;
-          if (sum > 0) {
-            const double u = rng.uniform();
-            std::size_t k = 0;
-            for (double c = selectP[0]; k + 1 < lamps_.size() && (u >= c || selectP[k] <= 0);)
-              c += selectP[++k];
-            if (selectP[k] > 0) lampNee(lamps_[k], selectP[k]);
-          }
-        } else {
-          for (const auto& lamp : lamps_)
-            if (lamp.radiance() > 0) lampNee(lamp, 1.0);
-        }
-      }
-
-      // The last vertex's BSDF ray only collects emission: none can reach
-      // it when the dome is black, no lamp emits and the projectors are
-      // pinholes (their apertures cannot be hit).
-      if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) break;
-      // Continue the path by sampling the BSDF.
-      // Not a structured binding: the lambda below captures u1 and u2, which
-      // clang 14 (the fuzz build's compiler) cannot do with bindings.
-      const std::array<double, 2> ub = rng.pair(depth, sample_pair::kBsdf);
-      const double u1 = ub[0], u2 = ub[1];
-      double u3 = rng.uniform();
-      BsdfSample bs;
-      bool ok = std::visit([&](const auto& b) { return b.sample(view, u1, u2, u3, bs); }, bsdf);
-      if (!ok || !(bs.weight > 0)) break;
-      Eigen::Vector3d wi = frame.toWorld(bs.wi);
-      if (wi.dot(ng) <= 0) break;  // below the geometric surface
-      beta *= bs.weight;
-      // Russian roulette from the second bounce on (RenderSettings): survive
-      // with probability q = min(1, beta), then carry beta / q.
-      if (depth >= 1 && settings_.russianRoulette && beta < 1.0) {
-        if (rng.uniform() >= beta) {
-          ++stats.rouletteStops;
-          break;
-        }
-        beta = 1.0;
-      }
-      prevPdf = bs.pdf;
-      o = xo;
-      d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
     }
-    return out;
+    if (absorbed) return false;
+    // A lamp: its radiance from the front (NEE covers it too, hence MIS
+    // after a BSDF sample), nothing from the housing behind; either way
+    // the path ends.
+    if (found && hit.lamp >= 0) {
+      const AreaLampEmitter& lamp = lamps_[hit.lamp];
+      const double cosL = -d.dot(lamp.normal());
+      if (cosL > 0 && lamp.radiance() > 0) {
+        double w = 1.0;
+        // selectP: the previous vertex's chance of picking this lamp for
+        // NEE (1 when every lamp gets a ray, 0 when it could not be picked
+        // there: then BSDF sampling is the only way and w = 1).
+        const double sel = oneLampSample_ ? selectP[hit.lamp] : 1.0;
+        if (depth > 0 && settings_.lampNextEvent && sel > 0)
+          w = powerHeuristic(prevPdf, sel * tHit * tHit / (lamp.area() * cosL));
+        out.radiance += beta * lamp.radiance() * w;
+      }
+      return false;
+    }
+    if (!found) {
+      out.radiance += beta * dome_.radiance(d);
+      return false;
+    }
+    if (depth >= settings_.maxDepth) return false;
+
+    Eigen::Vector3d x = o + double(hit.t) * d;
+    Eigen::Vector3d ng = hit.ng.cast<double>(), ns = hit.ns.cast<double>();
+    ShadingFrame frame(ns);
+    Eigen::Vector3d woL = frame.toLocal(-d);
+    if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
+    const Bsdf& bsdf = bsdfs_[hit.part];
+    // wo's terms, shared by the light samples' evaluations and the BSDF sample.
+    const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
+    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
+    Eigen::Vector3d xo = x + eps * ng;
+
+    // Next-event estimation: projectors.
+    for (const auto& proj : projectors_) {
+      const auto [u1, u2] =
+          rng.pair(depth, sample_pair::kProjector + std::uint32_t(&proj - projectors_.data()));
+      double r = proj.apertureRadius();
+      Eigen::Vector3d a = proj.position();
+      if (r > 0) {
+        Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
+        a = proj.lensPoint(disc.x(), disc.y());
+      }
+      Eigen::Vector3d wi = a - xo;
+      double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
+      wi *= 1.0 / dist;
+      if (wi.dot(ng) <= 0) continue;
+      ProjectorLight::Emission e = proj.emission(a, x);
+      if (e.intensity <= 0) continue;
+      Eigen::Vector3d wiL = frame.toLocal(wi);
+      if (wiL.z() <= 0) continue;
+      double pb;
+      double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
+      if (f <= 0) continue;
+      // I cos f / r^2 times the power heuristic's weight against the BSDF
+      // pdf pb, with the aperture's solid-angle pdf pl = r^2 / s (s = pi R^2
+      // cos_a): w / r^2 = pl^2 / (pl^2 + pb^2) / r^2 = r^2 / (r^4 + pb^2 s^2),
+      // one division (a pinhole, R = 0: w = 1).
+      double wOverDist2;
+      if (r > 0) {
+        const double sArea = kPi * r * r * e.cosTheta;
+        const double pbs = pb * sArea;
+        wOverDist2 = dist2 / (dist2 * dist2 + pbs * pbs);
+      } else {
+        wOverDist2 = 1.0 / dist2;
+      }
+      Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+      float tfar = float(dist) * (1.0f - 1e-5f);
+      ++stats.shadowRays;
+      ++ds.projectorShadow;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
+      const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
+      shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
+    }
+    // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
+    // selection) one lamp picked with probability selectP[k] gets one and
+    // its estimate is divided by selectP[k].
+    auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
+      const auto [u1, u2] =
+          rng.pair(depth, sample_pair::kLamp + std::uint32_t(&lamp - lamps_.data()));
+      Eigen::Vector3d q = lamp.point(u1, u2);
+      Eigen::Vector3d wi = q - xo;
+      double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
+      wi *= 1.0 / dist;
+      double cosL = -wi.dot(lamp.normal());
+      if (cosL <= 0 || wi.dot(ng) <= 0) return;
+      Eigen::Vector3d wiL = frame.toLocal(wi);
+      if (wiL.z() <= 0) return;
+      double pb;
+      double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
+      if (f <= 0) return;
+      // L f cos / pl times the power heuristic's pl^2 / (pl^2 + pb^2), with
+      // pl = P r^2 / (A cos_l) (P: the selection probability) the lamp
+      // sample's solid-angle pdf: pl / (pl^2 + pb^2) = t s / (t^2 + (pb s)^2)
+      // with t = P r^2, s = A cos_l: one division.
+      const double t = selectP * dist2, sArea = lamp.area() * cosL, pbs = pb * sArea;
+      const double wOverPl = t * sArea / (t * t + pbs * pbs);
+      Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+      float tfar = float(dist) * (1.0f - 1e-5f);
+      ++stats.shadowRays;
+      ++ds.lampShadow;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
+      shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
+                   &ds.lampOccluded, depth == 0);
+    };
+    if (settings_.lampNextEvent && !lamps_.empty()) {
+      if (oneLampSample_) {
+        double sum = 0;
+        for (std::size_t k = 0; k < lamps_.size(); ++k) {
+          selectP[k] = lampSelectionWeight(lamps_[k], xo, ng);
+          sum += selectP[k];
+        }
+        for (std::size_t k = 0; k < lamps_.size(); ++k) selectP[k] = sum > 0 ? selectP[k] / sum : 0;
+        if (sum > 0) {
+          const double u = rng.uniform();
+          std::size_t k = 0;
+          for (double c = selectP[0]; k + 1 < lamps_.size() && (u >= c || selectP[k] <= 0);)
+            c += selectP[++k];
+          if (selectP[k] > 0) lampNee(lamps_[k], selectP[k]);
+        }
+      } else {
+        for (const auto& lamp : lamps_)
+          if (lamp.radiance() > 0) lampNee(lamp, 1.0);
+      }
+    }
+
+    // The last vertex's BSDF ray only collects emission: none can reach
+    // it when the dome is black, no lamp emits and the projectors are
+    // pinholes (their apertures cannot be hit).
+    if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) return false;
+    // Continue the path by sampling the BSDF.
+    // Not a structured binding: the lambda below captures u1 and u2, which
+    // clang 14 (the fuzz build's compiler) cannot do with bindings.
+    const std::array<double, 2> ub = rng.pair(depth, sample_pair::kBsdf);
+    const double u1 = ub[0], u2 = ub[1];
+    double u3 = rng.uniform();
+    BsdfSample bs;
+    bool ok = std::visit([&](const auto& b) { return b.sample(view, u1, u2, u3, bs); }, bsdf);
+    if (!ok || !(bs.weight > 0)) return false;
+    Eigen::Vector3d wi = frame.toWorld(bs.wi);
+    if (wi.dot(ng) <= 0) return false;  // below the geometric surface
+    beta *= bs.weight;
+    // Russian roulette from the second bounce on (RenderSettings): survive
+    // with probability q = min(1, beta), then carry beta / q.
+    if (depth >= 1 && settings_.russianRoulette && beta < 1.0) {
+      if (rng.uniform() >= beta) {
+        ++stats.rouletteStops;
+        return false;
+      }
+      beta = 1.0;
+    }
+    prevPdf = bs.pdf;
+    o = xo;
+    d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
+    return true;
+  }
+
+  // Follows path p from vertex 1 on (vertex() shaded its camera hit), one
+  // ray at a time.
+  void follow(Path& p, PathRng& rng, std::vector<RecordedRay>* log, RenderStats& stats,
+              ShadowQueue& shadows) const {
+    for (int depth = 1;; ++depth) {
+      SurfaceHit hit;
+      const bool found = geo_.intersect(p.o.cast<float>(), p.d.cast<float>(), 0.0f, kInfinity, hit);
+      if (!vertex(p, depth, hit, found, rng, log, stats, shadows, RayCall::Single)) return;
+    }
   }
 
   // The chief ray through the pixel centre and the lens centre: AOVs.
@@ -682,7 +706,8 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
   Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
   SurfaceHit hits[kCameraBatch];
-  bool found[kCameraBatch];
+  bool found[kCameraBatch], goesOn[kCameraBatch];
+  Integrator::Path paths[kCameraBatch];
   auto pixelLogOf = [&](std::uint64_t pixel) {
     return log && pixel % job.rayLog->pixelStride == 0 ? log : nullptr;
   };
@@ -705,12 +730,22 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
         df[i] = d[i].cast<float>();
       }
       job.integrator->geometry().intersectCoherent(k, of, df, hits, found);
+      // The camera hits first, then each path on from its second vertex
+      // (Integrator::vertex says why). Each sample's random numbers, its
+      // additions and its shadow rays' order are those of tracing it alone.
       for (int i = 0; i < k; ++i) {
         shadows.setSample(b0 + i);
-        PixelResult pr = job.integrator->trace(o[i], d[i], rngs[i], pixelLog, stats, shadows,
-                                               &hits[i], found[i]);
-        value[b0 + i] = pr.radiance;
-        valueProj[b0 + i] = pr.projector;
+        job.integrator->start(paths[i], o[i], d[i]);
+        goesOn[i] = job.integrator->vertex(paths[i], 0, hits[i], found[i], rngs[i], pixelLog, stats,
+                                           shadows, RayCall::CameraStream);
+      }
+      for (int i = 0; i < k; ++i) {
+        if (goesOn[i]) {
+          shadows.setSample(b0 + i);
+          job.integrator->follow(paths[i], rngs[i], pixelLog, stats, shadows);
+        }
+        value[b0 + i] = paths[i].out.radiance;
+        valueProj[b0 + i] = paths[i].out.projector;
       }
     }
     shadows.resolve(job.integrator->geometry(), value.data(), valueProj.data());

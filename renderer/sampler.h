@@ -184,14 +184,26 @@ class SobolBatch {
     first_ = first;
     count_ = count < kMaxCount ? count : kMaxCount;
     used_ = 0;
+    slot_.fill(0);
   }
   // Point i (0 <= i < count) of the batch, of pair `pair`: sobolPair(key, pair, first + i).
   std::array<double, 2> point(std::uint32_t pair, int i) {
-    for (int e = 0; e < used_; ++e)
-      if (entries_[e].pair == pair) return {entries_[e].u[i], entries_[e].v[i]};
+    // The renderer's pairs (sample_pair: 0..2, 16 + projector, 2^16 + lamp)
+    // map to slots directly: a path asks five or more times per camera
+    // sample, and searching the entries cost ~5 % of the integrator's
+    // instructions. Other pairs are searched for.
+    const int s = directSlot(pair);
+    if (s >= 0 && slot_[s] > 0) {
+      const Entry& e = entries_[slot_[s] - 1];
+      return {e.u[i], e.v[i]};
+    }
+    if (s < 0)
+      for (int k = 0; k < used_; ++k)
+        if (entries_[k].pair == pair) return {entries_[k].u[i], entries_[k].v[i]};
     if (used_ == int(entries_.size())) entries_.emplace_back();
     Entry& e = entries_[used_++];
     e.pair = pair;
+    if (s >= 0) slot_[s] = used_;
     fill(pairScramble(key_, pair), first_, count_, e.u, e.v);
     return {e.u[i], e.v[i]};
   }
@@ -207,7 +219,17 @@ class SobolBatch {
     std::uint32_t pair = 0;
     double u[kMaxCount], v[kMaxCount];
   };
+  static constexpr int kDirectSlots = 48;
+  // Slot of `pair` in slot_, or -1: pairs 0..15, 16..31 (projectors 0..15)
+  // and 2^16..2^16 + 15 (lamps 0..15).
+  static int directSlot(std::uint32_t pair) {
+    if (pair < 32) return int(pair);
+    const std::uint32_t lamp = pair - sample_pair::kLamp;
+    return lamp < 16 ? 32 + int(lamp) : -1;
+  }
   std::vector<Entry> entries_;  // the first used_ are this batch's
+  // 1 + the entry of a directly mapped pair, 0 if not filled yet this batch.
+  std::array<int, kDirectSlots> slot_{};
   int used_ = 0, count_ = 0;
   std::uint64_t key_ = 0;
   std::uint32_t first_ = 0;

@@ -217,6 +217,36 @@ TEST(SobolSampler, BatchGivesTheSamePointsAsOneAtATime) {
       }
 }
 
+// SobolBatch finds the renderer's pairs through a direct slot table
+// (sample_pair: 0..31 and 16 lamps) and any other pair by search: both kinds
+// mixed, asked repeatedly and after resets (a slot of the previous batch
+// must not leak into the next), each pair keeps its own points.
+TEST(SobolSampler, BatchKeepsDirectAndSearchedPairsApart) {
+  const std::uint32_t pairs[] = {sample_pair::kLamp + 200,
+                                 sample_pair::kBsdf,
+                                 31u,
+                                 32u,
+                                 sample_pair::kLamp + 15,
+                                 sample_pair::kLamp + 16,
+                                 sample_pair::kProjector,
+                                 sample_pair::kLamp - 1,
+                                 sample_pair::kPixelJitter,
+                                 sample_pair::kLamp};
+  SobolBatch batch;
+  for (std::uint64_t key : kKeys)
+    for (int round = 0; round < 3; ++round) {
+      batch.reset(key, std::uint32_t(16 * round), 16);
+      // Round 1 asks the pairs in reverse order, round 2 only every other.
+      for (int rep = 0; rep < 2; ++rep)
+        for (int k = 0; k < 10; k += round == 2 ? 2 : 1) {
+          const std::uint32_t pair = pairs[round == 1 ? 9 - k : k];
+          for (int i : {0, 7, 15})
+            ASSERT_EQ(batch.point(pair, i), sobolPair(key, pair, 16 * round + i))
+                << key << " round " << round << " pair " << pair << " i " << i;
+        }
+    }
+}
+
 // The closed form of the second dimension (Lucas' theorem, renderer/sampler.h)
 // against the definition: the xor of the direction numbers V_1 = 1/2,
 // V_{k+1} = V_k xor V_k / 2 of the index's set bits. Both are linear over
