@@ -66,16 +66,20 @@ inline void sinCosQuarter(double x, double& s, double& c) {
 // (x, y). The angle is written as pi/4 (b/a) in the |a| > |b| wedges and as
 // pi/2 - pi/4 (a/b) in the others, whose sin and cos swap, so that only
 // angles in [-pi/4, pi/4] are needed.
+// The wedge is chosen by selects, not a branch: the random point falls in
+// either half at random, so a branch mispredicts half the time, and the
+// renderer draws three disc points per camera sample (lens, projector
+// aperture, visible normal). Same values as branching.
 inline Eigen::Vector2d sampleUnitDisc(double u1, double u2) {
   const double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0;
   if (a == 0 && b == 0) return {0, 0};
+  const bool wide = a * a > b * b;  // |a| > |b|: the angle pi/4 (b/a)
+  const double r = wide ? a : b, num = wide ? b : a;
   double s, c;
-  if (a * a > b * b) {
-    sinCosQuarter((kPi / 4) * (b / a), s, c);
-    return {a * c, a * s};
-  }
-  sinCosQuarter((kPi / 4) * (a / b), s, c);
-  return {b * s, b * c};  // cos(pi/2 - x) = sin x, sin(pi/2 - x) = cos x
+  sinCosQuarter((kPi / 4) * (num / r), s, c);
+  // Otherwise pi/2 - pi/4 (a/b): cos(pi/2 - x) = sin x, sin(pi/2 - x) = cos x.
+  const double x = wide ? c : s, y = wide ? s : c;
+  return {r * x, r * y};
 }
 
 // Cosine-weighted hemisphere direction from two uniforms (Malley: the
