@@ -4,6 +4,7 @@
 // integrator adds on top of Embree's traversal of the same rays.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <vector>
@@ -58,14 +59,17 @@ inline std::uint64_t replayRecordedRays(RTCScene scene, const std::vector<Record
 // The same rays traced the way the integrator traced them
 // (RecordedRay::call): per pixel, the camera rays as coherent rtcIntersect1M
 // streams of up to 16, the shadow rays from camera hits as one coherent
-// rtcOccluded1M stream, the other shadow rays as one incoherent stream, the
-// rest one at a time. The fastest raw Embree gets on these rays with the
+// rtcOccluded1M stream per light (RecordedRay::stream), the other shadow
+// rays as one incoherent stream, the rest one at a time. The fastest raw Embree gets on these rays with the
 // calls the integrator uses; returns the hit count like the above.
 inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
                                                 const std::vector<RecordedRay>& rays) {
   std::uint64_t hits = 0;
   std::vector<RTCRayHit> camera;
-  std::vector<RTCRay> coherent, incoherent;
+  // The integrator's coherent shadow streams: one per light
+  // (RecordedRay::stream), traced in that order.
+  std::vector<std::vector<RTCRay>> coherent(256);
+  std::vector<RTCRay> incoherent;
   RTCIntersectContext single, coh, incoh;
   rtcInitIntersectContext(&single);
   rtcInitIntersectContext(&coh);
@@ -78,14 +82,19 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
     for (const RTCRayHit& h : camera) hits += h.hit.geomID != RTC_INVALID_GEOMETRY_ID;
     camera.clear();
   };
+  int streams = 0;  // coherent[0, streams) may hold rays
   auto flushShadows = [&] {
-    if (!coherent.empty())
-      rtcOccluded1M(scene, &coh, coherent.data(), unsigned(coherent.size()), sizeof(RTCRay));
+    for (int k = 0; k < streams; ++k) {
+      std::vector<RTCRay>& c = coherent[std::size_t(k)];
+      if (c.empty()) continue;
+      rtcOccluded1M(scene, &coh, c.data(), unsigned(c.size()), sizeof(RTCRay));
+      for (const RTCRay& r : c) hits += r.tfar < 0;
+      c.clear();
+    }
+    streams = 0;
     if (!incoherent.empty())
       rtcOccluded1M(scene, &incoh, incoherent.data(), unsigned(incoherent.size()), sizeof(RTCRay));
-    for (const RTCRay& r : coherent) hits += r.tfar < 0;
     for (const RTCRay& r : incoherent) hits += r.tfar < 0;
-    coherent.clear();
     incoherent.clear();
   };
   for (std::size_t i = 0; i < rays.size(); ++i) {
@@ -102,7 +111,8 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
         break;
       }
       case RayCall::CoherentShadowStream:
-        toEmbreeRay(q, coherent.emplace_back());
+        toEmbreeRay(q, coherent[q.stream].emplace_back());
+        streams = std::max(streams, int(q.stream) + 1);
         break;
       case RayCall::IncoherentShadowStream:
         toEmbreeRay(q, incoherent.emplace_back());

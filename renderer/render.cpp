@@ -132,17 +132,25 @@ struct PixelResult {
 // decides whether its contribution is added, never how the path goes on, so
 // a pixel's paths queue them and they are traced together at the end of
 // the pixel's batch of samples: the rays from the camera hits (depth 0)
-// toward one projector aperture or one lamp as a coherent stream, the rest
-// as an incoherent one (rtcOccluded1M). Each entry remembers its sample (its
-// index in the batch), so that every sample's value is known per sample
-// (adaptive sampling needs them) and is the same whatever the batch size.
+// toward each light (projector aperture or lamp) as a coherent stream of
+// that light's own, the rest as one incoherent stream (rtcOccluded1M). Why
+// one stream per light: Embree builds packets from consecutive rays of a
+// coherent stream, and rays alternating between a projector and a lamp
+// make every packet diverge. Each entry remembers its sample (its index in
+// the batch), so that every sample's value is known per sample (adaptive
+// sampling needs them) and is the same whatever the batch size.
 class ShadowQueue {
  public:
+  // Coherent streams for lights 0 .. lights - 1 (the integrator numbers
+  // projectors first, then lamps, in the order it samples them).
+  void setLights(int lights) { coherent_.resize(std::size_t(std::max(lights, 0))); }
   // The sample (index in the current batch) whose rays push() queues next.
   void setSample(int sample) { sample_ = sample; }
+  // `light` >= 0: a camera-hit ray to light `light` (its coherent stream);
+  // -1: incoherent.
   void push(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tfar, double radiance,
-            double projector, std::uint64_t* blockedCounter, bool coherent) {
-    std::vector<Entry>& q = coherent ? coherent_ : incoherent_;
+            double projector, std::uint64_t* blockedCounter, int light) {
+    std::vector<Entry>& q = light >= 0 ? coherent_[std::size_t(light)] : incoherent_;
     // Every member set here: emplace_back() would zero the entry first.
     Entry e;
     SceneGeometry::Impl::initRay(e.ray, o, d, 0.0f, tfar);
@@ -153,17 +161,19 @@ class ShadowQueue {
     q.push_back(e);
   }
   // Traces the queued rays, adds each unblocked contribution to its sample's
-  // radiance[sample] and projector[sample] in queue order (per sample: the
-  // coherent rays in the order queued, then the incoherent ones) and empties
-  // the queue.
+  // radiance[sample] and projector[sample] stream by stream (light 0's,
+  // light 1's, ..., then the incoherent one), so per sample in the order
+  // its rays were queued (a sample queues its camera-hit rays light by
+  // light, before any other), and empties the queue.
   void resolve(const TraceScene& scene, double* radiance, double* projector) {
-    for (int pass = 0; pass < 2; ++pass) {
-      std::vector<Entry>& q = pass == 0 ? coherent_ : incoherent_;
+    for (std::size_t pass = 0; pass <= coherent_.size(); ++pass) {
+      const bool coherent = pass < coherent_.size();
+      std::vector<Entry>& q = coherent ? coherent_[pass] : incoherent_;
       if (q.empty()) continue;
       RTCIntersectContext ctx;
       rtcInitIntersectContext(&ctx);
       ctx.flags =
-          pass == 0 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+          coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
       rtcOccluded1M(scene.embree(), &ctx, &q[0].ray, unsigned(q.size()), sizeof(Entry));
       for (const Entry& e : q) {
         if (e.ray.tfar < 0.0f) {  // Embree sets tfar = -inf on a hit
@@ -184,7 +194,8 @@ class ShadowQueue {
     std::uint64_t* blocked;
     int sample;
   };
-  std::vector<Entry> coherent_, incoherent_;
+  std::vector<std::vector<Entry>> coherent_;
+  std::vector<Entry> incoherent_;
   int sample_ = 0;
 };
 
@@ -217,6 +228,8 @@ class Integrator {
   }
 
   const TraceScene& geometry() const { return geo_; }
+  // The lights next-event estimation samples: projectors, then lamps.
+  int lightCount() const { return int(projectors_.size() + lamps_.size()); }
 
   // Normalized (undistorted) camera coordinates of image point (u, v).
   Eigen::Vector2d normalized(double u, double v) const {
@@ -394,9 +407,10 @@ class Integrator {
       float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
       ++ds.projectorShadow;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
+      const int light = depth == 0 ? int(&proj - projectors_.data()) : -1;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), 0, light));
       const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
-      shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, depth == 0);
+      shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, light);
     }
     // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
     // selection) one lamp picked with probability selectP[k] gets one and
@@ -425,9 +439,11 @@ class Integrator {
       float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
       ++ds.lampShadow;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth)));
+      const int light =
+          depth == 0 ? int(projectors_.size() + std::size_t(&lamp - lamps_.data())) : -1;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), 0, light));
       shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
-                   &ds.lampOccluded, depth == 0);
+                   &ds.lampOccluded, light);
     };
     if (settings_.lampNextEvent && !lamps_.empty()) {
       if (oneLampSample_) {
@@ -602,8 +618,15 @@ class Integrator {
  private:
   static RecordedRay record(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
                             float tfar, bool shadow, RayCall call = RayCall::Single,
-                            std::uint32_t pixel = 0) {
-    return {{o.x(), o.y(), o.z()}, {d.x(), d.y(), d.z()}, tnear, tfar, shadow, call, pixel};
+                            std::uint32_t pixel = 0, int stream = 0) {
+    return {{o.x(), o.y(), o.z()},
+            {d.x(), d.y(), d.z()},
+            tnear,
+            tfar,
+            shadow,
+            call,
+            std::uint8_t(std::clamp(stream, 0, 255)),
+            pixel};
   }
   static RayCall shadowCall(int depth) {
     return depth == 0 ? RayCall::CoherentShadowStream : RayCall::IncoherentShadowStream;
@@ -757,6 +780,7 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   const int batch = std::min(job.spp, adaptive ? job.adaptive.minSpp : kCameraBatch);
   std::vector<double> value(batch), valueProj(batch);  // per sample of the batch
   ShadowQueue shadows;
+  shadows.setLights(job.integrator->lightCount());
   static_assert(SobolBatch::kMaxCount >= kCameraBatch);
   SobolBatch sobolBatch;
   SobolBatch* sobol = job.sampler == Sampler::Sobol ? &sobolBatch : nullptr;

@@ -30,6 +30,9 @@ struct RecordedRay {
   float tnear, tfar;
   bool shadow;  // occlusion (true) or nearest hit (false)
   RayCall call = RayCall::Single;
+  // CoherentShadowStream: which of the pixel's coherent shadow streams (the
+  // integrator keeps one per light: projectors, then lamps; 255 and up share).
+  std::uint8_t stream = 0;
   std::uint32_t pixel = 0;  // the pixel's index (y w + x): streams group by it
 };
 class TraceScene;  // renderer/trace_scene.h
