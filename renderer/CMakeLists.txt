@@ -10,3 +10,7 @@ projmark_module(renderer
 projmark_command(render renderCommand "render a scene to EXR (radiance + AOVs) and PNG")
 # The instruction set is chosen for the whole project (PROJMARK_ISA,
 # cmake/ProjmarkIsa.cmake), never per library: see there why.
+# The integrator's square roots as bare instructions: with errno semantics
+# (GCC's default) every std::sqrt carries a compare and a libm fallback
+# call for negative input, which nothing here reads. Same results.
+set_source_files_properties(render.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
