@@ -361,28 +361,54 @@ class Integrator {
 
     Eigen::Vector3d x = o + double(hit.t) * d;
     Eigen::Vector3d ng = hit.ng.cast<double>(), ns = hit.ns.cast<double>();
+    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
+    Eigen::Vector3d xo = x + eps * ng;
+
+    // The first projectors' lens points and the unit directions to them
+    // come before the shading frame and the BSDF view, which they do not
+    // need: their chain (disc point, division, transform, square root,
+    // division) then runs beside the frame's and the view's instead of
+    // after them. The same values and the same draws in the same order
+    // (nothing between here and the projector loop draws).
+    struct LensSample {
+      Eigen::Vector3d a, wi;
+      double dist2, dist;
+    };
+    auto lensSample = [&](std::size_t k, LensSample& ls) {
+      const ProjectorLight& proj = projectors_[k];
+      const auto [u1, u2] = rng.pair(depth, sample_pair::kProjector + std::uint32_t(k));
+      ls.a = proj.position();
+      if (proj.apertureRadius() > 0) {
+        Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
+        ls.a = proj.lensPoint(disc.x(), disc.y());
+      }
+      ls.wi = ls.a - xo;
+      ls.dist2 = ls.wi.squaredNorm();
+      ls.dist = std::sqrt(ls.dist2);
+      ls.wi *= 1.0 / ls.dist;
+    };
+    constexpr std::size_t kEarlyLenses = 4;
+    LensSample early[kEarlyLenses];
+    const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLenses);
+    for (std::size_t k = 0; k < earlyLenses; ++k) lensSample(k, early[k]);
+
     ShadingFrame frame(ns);
     Eigen::Vector3d woL = frame.toLocal(-d);
     if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
     const Bsdf& bsdf = bsdfs_[hit.part];
     // wo's terms, shared by the light samples' evaluations and the BSDF sample.
     const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
-    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
-    Eigen::Vector3d xo = x + eps * ng;
 
     // Next-event estimation: projectors.
     for (const auto& proj : projectors_) {
-      const auto [u1, u2] =
-          rng.pair(depth, sample_pair::kProjector + std::uint32_t(&proj - projectors_.data()));
-      double r = proj.apertureRadius();
-      Eigen::Vector3d a = proj.position();
-      if (r > 0) {
-        Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
-        a = proj.lensPoint(disc.x(), disc.y());
-      }
-      Eigen::Vector3d wi = a - xo;
-      double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-      wi *= 1.0 / dist;
+      const std::size_t k = std::size_t(&proj - projectors_.data());
+      LensSample later;
+      if (k >= earlyLenses) lensSample(k, later);
+      const LensSample& ls = k < earlyLenses ? early[k] : later;
+      const double r = proj.apertureRadius();
+      const Eigen::Vector3d& a = ls.a;
+      const Eigen::Vector3d& wi = ls.wi;
+      const double dist2 = ls.dist2, dist = ls.dist;
       if (wi.dot(ng) <= 0) continue;
       ProjectorLight::Emission e = proj.emission(a, x);
       if (e.intensity <= 0) continue;
