@@ -16,10 +16,11 @@
 // Per set (positives, negatives, validation) it prints the wall time, the
 // camera samples traced and, with adaptive sampling, the saving: samples
 // traced / samples a fixed spp would trace.
-// Usage: bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
-//                       [--stride N] [--max-recorded M] [--rr]
-//                       [--in-flight K] [--min-spp N] [--tolerance X]
-//                       [--noise-study N] [--sampler sobol|independent]
+// Usage (bench_generate --help lists the options with their defaults):
+//   bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
+//                  [--stride N] [--max-recorded M] [--rr]
+//                  [--in-flight K] [--min-spp N] [--tolerance X]
+//                  [--noise-study N] [--sampler sobol|independent]
 //   --rr renders with Russian roulette (a benchmark override through the ray
 //   recorder; the renderer's default is off) for before/after ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
@@ -204,39 +205,58 @@ void printSet(const char* name, const projmark::SetReport& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app(
+      "projmark generate on the paper's \"Full\" set (1000 positives, 1000 negatives, 20 "
+      "validation frames): wall time, time split and ray rate vs raw Embree.");
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false;
-  int sampler = -1;  // RayRecorder::sampler: -1 the renders' own (RenderSettings default)
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--threads" && i + 1 < argc)
-      threads = std::atoi(argv[++i]);
-    else if (a == "--out" && i + 1 < argc)
-      out = argv[++i];
-    else if (a == "--scale" && i + 1 < argc)
-      scale = std::atof(argv[++i]);
-    else if (a == "--stride" && i + 1 < argc)
-      stride = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--rr")
-      rr = true;
-    else if (a == "--max-recorded" && i + 1 < argc)
-      maxRecorded = std::atof(argv[++i]);
-    else if (a == "--in-flight" && i + 1 < argc)
-      inFlight = std::atoi(argv[++i]);
-    else if (a == "--noise-study" && i + 1 < argc)
-      noiseStudy = std::atoi(argv[++i]);
-    else if (a == "--min-spp" && i + 1 < argc)
-      minSpp = std::atoi(argv[++i]);
-    else if (a == "--tolerance" && i + 1 < argc)
-      tolerance = std::atof(argv[++i]);
-    else if (a == "--sampler" && i + 1 < argc)
-      sampler = int(projmark::samplerFromName(argv[++i]));
-    else
-      spec = a;
-  }
+  std::string samplerName;  // empty: the renders' own (RenderSettings default)
+  app.add_option("spec", spec,
+                 "dataset spec JSON (its test set is dropped, validation set to 10 x scale poses "
+                 "at 250 ms, tilt 0 and 15 deg)")
+      ->capture_default_str();
+  app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
+  app.add_option("--out", out, "dataset directory (removed first)")->capture_default_str();
+  app.add_option("--scale", scale, "multiplies the positive and negative counts, e.g. 0.1")
+      ->check(CLI::Range(0.001, 1000.0))
+      ->capture_default_str();
+  app.add_option("--stride", stride, "record the rays of every N-th pixel of every render")
+      ->check(CLI::Range(1, 1 << 30))
+      ->capture_default_str();
+  app.add_option("--max-recorded", maxRecorded,
+                 "cap on recorded rays; renders past it are not recorded")
+      ->check(CLI::Range(0.0, 1e12))
+      ->capture_default_str();
+  app.add_flag("--rr", rr,
+               "render with Russian roulette (through the ray recorder; the renderer's default "
+               "is off)");
+  app.add_option("--in-flight", inFlight,
+                 "items side by side (GenerateOptions::itemsInFlight; 0 = the default, 1 = one "
+                 "at a time)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--min-spp", minSpp,
+                 "overrides the spec's adaptive sampling min_spp (0 = off, -1 = the spec's)")
+      ->check(CLI::Range(-1, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--tolerance", tolerance,
+                 "overrides the spec's adaptive sampling tolerance (<= 0 = the spec's)")
+      ->capture_default_str();
+  app.add_option("--noise-study", noiseStudy,
+                 "render the first N frames of each set twice with independent render seeds, "
+                 "print Monte Carlo noise vs sensor noise, and exit (0 = off)")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--sampler", samplerName,
+                 "overrides the renders' depth-0 sampler: sobol or independent (default: the "
+                 "renders' own, sobol)")
+      ->check(CLI::IsMember({"sobol", "independent"}));
+  if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
+  // RayRecorder::sampler: -1 the renders' own (RenderSettings default).
+  const int sampler = samplerName.empty() ? -1 : int(projmark::samplerFromName(samplerName));
   projmark::DatasetSpec s = projmark::loadDatasetSpec(spec);
   s.positives.count = static_cast<int>(s.positives.count * scale);
   s.negatives.count = static_cast<int>(s.negatives.count * scale);
