@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
@@ -405,9 +406,13 @@ double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
                                              static_cast<int>(std::lround(c.y())) - 4, 8, 8));
   ProjectorModel& p = probe.projectors[0];
   p.powerW = 1.0;
-  // New images: cv::Mat copies share pixels, and the frame keeps its panel.
-  p.panel = cv::Mat(p.panel.size(), CV_32FC1, cv::Scalar(1.0));
-  p.markerIds = cv::Mat(p.markerIds.size(), CV_32SC1, cv::Scalar(-1));
+  // A white panel with no markers: an empty panel is full white and an
+  // empty id map gives every pixel -1 (ProjectorLight::panelTransmission,
+  // the integrator's marker AOV), the same light as a panel of 1.0 and an id
+  // map of -1, without filling two panel-sized images per frame (~18 MB at
+  // 1920 x 1200). (cv::Mat copies share pixels: the frame keeps its panel.)
+  p.panel = cv::Mat();
+  p.markerIds = cv::Mat();
   RenderSettings rs;
   rs.spp = 4;
   rs.maxDepth = 1;
@@ -506,16 +511,14 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     values.tiltDeg = -values.tiltDeg;
 
   // The view after the effects (tilt, roll), for placing the markers.
-  // (cv::Mat copies share pixels: the effects blur the panel in place, so
-  // every scene copy gets its own panel.)
-  auto ownPanels = [](Scene& sc) {
-    for (ProjectorModel& p : sc.projectors) {
-      p.panel = p.panel.clone();
-      p.markerIds = p.markerIds.clone();
-    }
-  };
+  // It needs no panel: the camera effects do not read it, and the
+  // placement below gets a copy of the base panel. An empty panel skips the
+  // lens blur and the binarisation of a blank 1920 x 1200 image.
   Scene view = base.scene;
-  ownPanels(view);
+  for (ProjectorModel& p : view.projectors) {
+    p.panel = cv::Mat();
+    p.markerIds = cv::Mat();
+  }
   {
     SensorParams tmp = base.sensor;
     applyEffectValues(values, view, tmp, &geo);
@@ -568,8 +571,10 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
           std::tan(0.5 * baseProj.horizontalFovDeg * kDeg) / baseProj.panelWidth;
       ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
       Scene placing = view;
-      placing.projectors[0].panel = baseProj.panel.clone();
-      placing.projectors[0].markerIds = baseProj.markerIds.clone();
+      // placeMarkers reads the scene only (const): the base panel itself,
+      // no copy.
+      placing.projectors[0].panel = baseProj.panel;
+      placing.projectors[0].markerIds = baseProj.markerIds;
       for (const PlacedMarker& pm : placeMarkers(placing, geo, 0, ps)) sites.push_back(pm.panelPx);
     }
     // In-plane rotation per marker, from its own stream keyed by the pose, so
@@ -608,8 +613,9 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   }
 
   // The frame: base + effect values + switched-off effects removed.
-  Scene scene = base.scene;
-  ownPanels(scene);
+  // The base scene is not used again: the frame takes its panel as it is
+  // (no copy; the effects blur it in place).
+  Scene scene = std::move(base.scene);
   SensorParams sensor = base.sensor;
   applyEffectValues(values, scene, sensor, &geo);
   applyEffects(fx, scene, sensor, &geo);

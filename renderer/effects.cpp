@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -357,6 +358,52 @@ EffectValues sampleEffectValues(const EffectSwitches& e, Rng& rng) {
   return v;
 }
 
+void blurPanel(cv::Mat& panel, double sigmaPx) {
+  if (!(sigmaPx > 0) || panel.empty()) return;
+  CV_Assert(panel.type() == CV_32FC1);
+  // Rows and columns holding a non-zero bit pattern (-0.0 counts: harmless,
+  // it only widens the box). An OR over a row's words is a cheap test.
+  int x0 = panel.cols, x1 = -1, y0 = panel.rows, y1 = -1;
+  for (int y = 0; y < panel.rows; ++y) {
+    const auto* row = reinterpret_cast<const std::uint32_t*>(panel.ptr<float>(y));
+    std::uint32_t any = 0;
+    for (int x = 0; x < panel.cols; ++x) any |= row[x];
+    if (!any) continue;
+    y0 = std::min(y0, y);
+    y1 = y;
+    int a = 0, b = panel.cols - 1;
+    while (!row[a]) ++a;
+    while (!row[b]) --b;
+    x0 = std::min(x0, a);
+    x1 = std::max(x1, b);
+  }
+  if (y1 < 0) return;  // all zero: the blur is zero
+  // OpenCV's kernel for a float image has ksize = round(8 sigma + 1) | 1,
+  // so a radius <= 4 sigma + 1; one more pixel of margin for safety.
+  const int r = static_cast<int>(std::ceil(4 * sigmaPx)) + 2;
+  // Whole 64-pixel column blocks from the panel's left edge: OpenCV's row
+  // filter runs SIMD lanes over the ROI and a scalar loop over a ROI's ragged
+  // end, which may round differently (FMA); with the ROI's width a multiple
+  // of 64 (or reaching the panel's right edge, as the full blur does) every
+  // pixel takes the path it takes in a whole-panel blur.
+  constexpr int kBlock = 64;
+  const int left = std::max(0, x0 - r) / kBlock * kBlock;
+  int right = std::min(panel.cols, (x1 + r + 1 + kBlock - 1) / kBlock * kBlock);
+  if (panel.cols - right < kBlock) right = panel.cols;
+  const int top = std::max(0, y0 - r), bottom = std::min(panel.rows, y1 + r + 1);
+  if (left == 0 && top == 0 && right == panel.cols && bottom == panel.rows) {
+    cv::GaussianBlur(panel, panel, cv::Size(), sigmaPx, sigmaPx, cv::BORDER_REPLICATE);
+    return;
+  }
+  // A ROI filter reads its neighbours outside the ROI from the whole panel
+  // (not BORDER_ISOLATED), so it sees exactly what the whole-panel blur sees;
+  // the result goes through a separate image, the source stays intact.
+  const cv::Rect roi(left, top, right - left, bottom - top);
+  cv::Mat blurred;
+  cv::GaussianBlur(panel(roi), blurred, cv::Size(), sigmaPx, sigmaPx, cv::BORDER_REPLICATE);
+  blurred.copyTo(panel(roi));
+}
+
 void applyEffectValues(const EffectValues& v, Scene& scene, SensorParams& sensor,
                        const SceneGeometry* geometry) {
   // Intensity and overexposure: exposure time and projector power.
@@ -369,9 +416,7 @@ void applyEffectValues(const EffectValues& v, Scene& scene, SensorParams& sensor
     p.powerW *= v.projectorPowerScale;
     p.focusDistanceM = std::max(0.01, p.focusDistanceM + v.projectorFocusErrorMm * 1e-3);
     p.fillFactor = v.projectorFillFactor;
-    if (v.projectorLensBlurPx > 0 && !p.panel.empty())
-      cv::GaussianBlur(p.panel, p.panel, cv::Size(), v.projectorLensBlurPx, v.projectorLensBlurPx,
-                       cv::BORDER_REPLICATE);
+    blurPanel(p.panel, v.projectorLensBlurPx);
   }
   // Perspective: roll about the optical axis, then tilt about the camera's
   // x axis, both through the point the camera looks at.

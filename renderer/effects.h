@@ -179,6 +179,15 @@ EffectValues sampleEffectValues(const EffectSwitches& e, Rng& rng);
 void applyEffectValues(const EffectValues& v, Scene& scene, SensorParams& sensor,
                        const SceneGeometry* geometry = nullptr);
 
+// The projector lens PSF on a panel image (CV_32FC1, in place): the same
+// bytes as cv::GaussianBlur(panel, panel, cv::Size(), sigmaPx, sigmaPx,
+// cv::BORDER_REPLICATE) over the whole panel, but only the bounding box of
+// the non-zero pixels, grown by the kernel's radius and widened to whole
+// 64-pixel column blocks, is filtered: a panel is mostly black (markers on a
+// 1920 x 1200 zero background) and the blur of an all-zero neighbourhood is
+// exactly 0. sigmaPx <= 0 or an empty panel: nothing.
+void blurPanel(cv::Mat& panel, double sigmaPx);
+
 // Removes every switched-off effect from a scene and sensor. Also sets the
 // sensor's f-number (brightness) from the camera's before blur off makes the
 // camera a pinhole, so switching blur off changes sharpness only.

@@ -1,6 +1,7 @@
 #include "renderer/effects.h"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -250,6 +251,52 @@ TEST(Effects, EdgeDistortionOffBinarisesThePanel) {
   EXPECT_EQ(greyPixels(sharp.projectors[0].panel), 0);
   // Same markers: the lit area changes by less than the anti-aliased rim.
   EXPECT_NEAR(cv::sum(sharp.projectors[0].panel)[0], cv::sum(panel)[0], 0.05 * cv::sum(panel)[0]);
+}
+
+// blurPanel filters only the box around the non-zero pixels; it must give
+// the whole-panel blur's bytes: panels with marks in the middle, at every
+// edge and corner, sparse and dense, sigmas of the effect's range and wider.
+TEST(Effects, BlurPanelMatchesTheWholePanelBlurBitForBit) {
+  Rng rng{0xB1u, 0x42u};
+  auto sameBytes = [](const cv::Mat& a, const cv::Mat& b) {
+    if (a.size() != b.size() || a.type() != b.type()) return false;
+    for (int y = 0; y < a.rows; ++y)
+      if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+    return true;
+  };
+  for (int trial = 0; trial < 60; ++trial) {
+    const int w = trial % 3 == 0 ? 1920 : 600 + static_cast<int>(rng.below(700));
+    const int h = trial % 3 == 0 ? 1200 : 400 + static_cast<int>(rng.below(500));
+    cv::Mat panel(h, w, CV_32FC1, cv::Scalar(0));
+    const int marks = trial % 10 == 9 ? 0 : 1 + static_cast<int>(rng.below(14));
+    for (int m = 0; m < marks; ++m) {
+      // Every fourth trial puts its marks against the edges and corners.
+      const bool edge = trial % 4 == 1;
+      const int mw = 1 + static_cast<int>(rng.below(40)), mh = 1 + static_cast<int>(rng.below(40));
+      int x = static_cast<int>(rng.below(w - mw)), y = static_cast<int>(rng.below(h - mh));
+      if (edge) {
+        x = rng.uniform() < 0.5 ? static_cast<int>(rng.below(3))
+                                : w - mw - static_cast<int>(rng.below(3));
+        y = rng.uniform() < 0.5 ? static_cast<int>(rng.below(3))
+                                : h - mh - static_cast<int>(rng.below(3));
+      }
+      cv::Mat r = panel(cv::Rect(x, y, mw, mh));
+      for (int j = 0; j < r.rows; ++j)
+        for (int i = 0; i < r.cols; ++i) r.at<float>(j, i) = static_cast<float>(rng.uniform());
+    }
+    const double sigma = trial % 5 == 4 ? rng.uniform(2.0, 6.0) : rng.uniform(0.3, 1.5);
+    cv::Mat whole;
+    cv::GaussianBlur(panel, whole, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::Mat mine = panel.clone();
+    blurPanel(mine, sigma);
+    EXPECT_TRUE(sameBytes(mine, whole))
+        << "trial " << trial << ": " << w << "x" << h << ", " << marks << " marks, sigma " << sigma;
+  }
+  // A constant (lit) panel is blurred whole, as before.
+  cv::Mat lit(1200, 1920, CV_32FC1, cv::Scalar(0.2)), whole;
+  cv::GaussianBlur(lit, whole, cv::Size(), 0.7, 0.7, cv::BORDER_REPLICATE);
+  blurPanel(lit, 0.7);
+  EXPECT_TRUE(sameBytes(lit, whole));
 }
 
 TEST(Effects, SwitchesReachTheSceneAndSensor) {
