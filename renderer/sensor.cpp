@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/atomic_file.h"
@@ -173,11 +175,32 @@ double SensorModel::saturationRadiance() const {
 cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance) const {
   if (radiance.empty() || radiance.channels() != 1)
     throw std::invalid_argument("SensorModel::meanElectrons: expected a 1-channel radiance image");
+  const double k = electronsPerRadiance();
   cv::Mat e;
-  radiance.convertTo(e, CV_64FC1, electronsPerRadiance());
-  // Negative or NaN radiance cannot come from light; treat it as dark.
-  cv::Mat bad = ~(e >= 0.0);  // also catches NaN (comparisons are false)
-  e.setTo(0.0, bad);
+  if (radiance.depth() != CV_32F) {
+    radiance.convertTo(e, CV_64FC1, k);
+    // Negative or NaN radiance cannot come from light; treat it as dark.
+    cv::Mat bad = ~(e >= 0.0);  // also catches NaN (comparisons are false)
+    e.setTo(0.0, bad);
+    return e;
+  }
+  // The renderer's float radiance: one pass over rows on the threads instead
+  // of convertTo, a comparison mask and a masked setTo (three serial passes
+  // and a mask image per frame); the same values (a float times k in double,
+  // negative or NaN to 0; +0 for a zero, which every later stage treats as
+  // -0). Sensor.MeanElectronsOfFloatRadianceMatchesConvertTo compares.
+  e.create(radiance.size(), CV_64FC1);
+  tbb::parallel_for(tbb::blocked_range<int>(0, radiance.rows, 32),
+                    [&](const tbb::blocked_range<int>& r) {
+                      for (int y = r.begin(); y != r.end(); ++y) {
+                        const float* in = radiance.ptr<float>(y);
+                        double* out = e.ptr<double>(y);
+                        for (int x = 0; x < radiance.cols; ++x) {
+                          const double v = static_cast<double>(in[x]) * k;
+                          out[x] = v > 0.0 ? v : 0.0;
+                        }
+                      }
+                    });
   return e;
 }
 

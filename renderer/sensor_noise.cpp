@@ -25,12 +25,29 @@ void forEachRow(int rows, Fn&& fn) {
   });
 }
 
+// Rng::poisson(mean) for a fixed mean in (0, 64] with exp(-mean) computed
+// once by the caller: the same draw and the same arithmetic, so the same
+// count. The dark current's mean is one value for the whole frame.
+std::uint64_t poissonWithExp(Rng& rng, double mean, double expNegMean) {
+  double u = rng.uniform(), p = expNegMean, cdf = p;
+  std::uint64_t k = 0;
+  while (u > cdf && k < 1000) {
+    ++k;
+    p *= mean / static_cast<double>(k);
+    cdf += p;
+  }
+  return k;
+}
+
 }  // namespace
 
 cv::Mat SensorModel::sampleCharge(const cv::Mat& meanElectrons, std::uint64_t seed,
                                   const SensorNoiseSwitches& sw) const {
   CV_Assert(meanElectrons.type() == CV_64FC1);
   const double darkMean = p_.darkCurrentEPerS * p_.exposureTimeS;
+  // Rng::poisson's inversion branch (0 < mean <= 64) with exp(-mean) hoisted.
+  const bool darkByInversion = darkMean > 0 && darkMean <= 64.0;
+  const double darkExp = darkByInversion ? std::exp(-darkMean) : 0.0;
   cv::Mat charge(meanElectrons.size(), CV_64FC1);
   const int width = meanElectrons.cols;
   forEachRow(meanElectrons.rows, [&](int y) {
@@ -40,7 +57,10 @@ cv::Mat SensorModel::sampleCharge(const cv::Mat& meanElectrons, std::uint64_t se
       const std::uint64_t pixel = static_cast<std::uint64_t>(y) * width + x;
       Rng rng{seed, static_cast<std::uint64_t>(SensorStream::Charge), pixel};
       const double photo = sw.shot ? static_cast<double>(rng.poisson(in[x])) : in[x];
-      const double dark = sw.dark ? static_cast<double>(rng.poisson(darkMean)) : darkMean;
+      const double dark =
+          !sw.dark ? darkMean
+                   : static_cast<double>(darkByInversion ? poissonWithExp(rng, darkMean, darkExp)
+                                                         : rng.poisson(darkMean));
       out[x] = photo + dark;
     }
   });

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <numeric>
 #include <vector>
 
@@ -12,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "core/rng.h"
 
 namespace projmark {
 namespace {
@@ -205,6 +207,61 @@ TEST(Sensor, SameBytesOnAnyThreadCount) {
   tbb::task_arena oneThread(1);
   oneThread.execute([&] { single = model.expose(radiance, 42); });
   EXPECT_EQ(cv::norm(reference, single, cv::NORM_INF), 0.0);
+}
+
+// meanElectrons' one-pass float path against the convertTo / mask / setTo
+// pipeline it replaces: dark, bright, negative, NaN, infinite and signed-zero
+// radiance.
+TEST(Sensor, MeanElectronsOfFloatRadianceMatchesConvertTo) {
+  const SensorParams p = smallSensor("zeiss", 173, 61);
+  const SensorModel model(p);
+  cv::Mat radiance(p.height, p.width, CV_32FC1);
+  cv::randu(radiance, -0.2 * model.saturationRadiance(), 3.0 * model.saturationRadiance());
+  radiance.at<float>(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  radiance.at<float>(0, 1) = std::numeric_limits<float>::infinity();
+  radiance.at<float>(0, 2) = -std::numeric_limits<float>::infinity();
+  radiance.at<float>(0, 3) = -0.0f;
+  radiance.at<float>(0, 4) = 0.0f;
+  radiance.at<float>(0, 5) = std::numeric_limits<float>::denorm_min();
+  cv::Mat expected;
+  radiance.convertTo(expected, CV_64FC1, model.electronsPerRadiance());
+  expected.setTo(0.0, ~(expected >= 0.0));
+  const cv::Mat e = model.meanElectrons(radiance);
+  ASSERT_EQ(e.type(), CV_64FC1);
+  ASSERT_EQ(e.size(), radiance.size());
+  int differing = 0;
+  for (int y = 0; y < e.rows; ++y)
+    for (int x = 0; x < e.cols; ++x)
+      differing += !(e.at<double>(y, x) == expected.at<double>(y, x));  // -0 == +0
+  EXPECT_EQ(differing, 0);
+  EXPECT_EQ(e.at<double>(0, 0), 0.0);
+  EXPECT_TRUE(std::isinf(e.at<double>(0, 1)));
+}
+
+// sampleCharge's hoisted exp(-dark mean) draws what Rng::poisson draws: the
+// charge of every pixel equals the per-pixel reference (the stage's stream
+// tag 0x5e11c4a46e, renderer/sensor_noise.cpp) for a small, a medium and a
+// large dark mean (the last through Rng::poisson's normal branch).
+TEST(Sensor, SampleChargeMatchesPerPixelPoisson) {
+  for (double darkRate : {1.0, 40.0, 400.0}) {
+    SensorParams p = smallSensor("zeiss", 67, 45);
+    p.darkCurrentEPerS = darkRate;
+    const SensorModel model(p);
+    cv::Mat mean(p.height, p.width, CV_64FC1);
+    cv::randu(mean, 0.0, 200.0);  // both branches of the photo-electron Poisson
+    const std::uint64_t seed = 99;
+    const cv::Mat q = model.sampleCharge(mean, seed, SensorNoiseSwitches{});
+    const double darkMean = p.darkCurrentEPerS * p.exposureTimeS;
+    int differing = 0;
+    for (int y = 0; y < p.height; ++y)
+      for (int x = 0; x < p.width; ++x) {
+        Rng rng{seed, 0x5e11c4a46eull, static_cast<std::uint64_t>(y) * p.width + x};
+        const double photo = static_cast<double>(rng.poisson(mean.at<double>(y, x)));
+        const double dark = static_cast<double>(rng.poisson(darkMean));
+        differing += q.at<double>(y, x) != photo + dark;
+      }
+    EXPECT_EQ(differing, 0) << "dark rate " << darkRate;
+  }
 }
 
 TEST(Sensor, OutputDepth) {
