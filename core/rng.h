@@ -55,7 +55,13 @@ class Rng {
       double v = std::floor(mean + std::sqrt(mean) * normal() + 0.5);
       return v < 0 ? 0 : static_cast<std::uint64_t>(v);
     }
-    double u = uniform(), p = std::exp(-mean), cdf = p;
+    return poissonSmall(mean, std::exp(-mean));
+  }
+  // poisson(mean) for 0 < mean <= 64 by inversion, with expNegMean =
+  // exp(-mean) given: a caller drawing many counts of one mean (the
+  // sensor's dark current) computes it once. The same draws and values.
+  std::uint64_t poissonSmall(double mean, double expNegMean) {
+    double u = uniform(), p = expNegMean, cdf = p;
     std::uint64_t k = 0;
     while (u > cdf && k < 1000) {
       ++k;

@@ -25,20 +25,6 @@ void forEachRow(int rows, Fn&& fn) {
   });
 }
 
-// Rng::poisson(mean) for a fixed mean in (0, 64] with exp(-mean) computed
-// once by the caller: the same draw and the same arithmetic, so the same
-// count. The dark current's mean is one value for the whole frame.
-std::uint64_t poissonWithExp(Rng& rng, double mean, double expNegMean) {
-  double u = rng.uniform(), p = expNegMean, cdf = p;
-  std::uint64_t k = 0;
-  while (u > cdf && k < 1000) {
-    ++k;
-    p *= mean / static_cast<double>(k);
-    cdf += p;
-  }
-  return k;
-}
-
 }  // namespace
 
 cv::Mat SensorModel::sampleCharge(const cv::Mat& meanElectrons, std::uint64_t seed,
@@ -59,7 +45,7 @@ cv::Mat SensorModel::sampleCharge(const cv::Mat& meanElectrons, std::uint64_t se
       const double photo = sw.shot ? static_cast<double>(rng.poisson(in[x])) : in[x];
       const double dark =
           !sw.dark ? darkMean
-                   : static_cast<double>(darkByInversion ? poissonWithExp(rng, darkMean, darkExp)
+                   : static_cast<double>(darkByInversion ? rng.poissonSmall(darkMean, darkExp)
                                                          : rng.poisson(darkMean));
       out[x] = photo + dark;
     }
