@@ -391,6 +391,25 @@ class Integrator {
     LensSample early[kEarlyLenses];
     const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLenses);
     for (std::size_t k = 0; k < earlyLenses; ++k) lensSample(k, early[k]);
+    // Likewise the first lamps' points when every lamp gets a ray, and only
+    // when no projector's draw comes later (the draws keep their order:
+    // projectors, then the lamps that emit). One-sample selection draws its
+    // choice first, so it samples its lamp in place.
+    auto lampSample = [&](std::size_t k, LensSample& ls) {
+      const auto [u1, u2] = rng.pair(depth, sample_pair::kLamp + std::uint32_t(k));
+      ls.a = lamps_[k].point(u1, u2);
+      ls.wi = ls.a - xo;
+      ls.dist2 = ls.wi.squaredNorm();
+      ls.dist = std::sqrt(ls.dist2);
+      ls.wi *= 1.0 / ls.dist;
+    };
+    LensSample earlyLamp[kEarlyLenses];
+    const std::size_t earlyLamps =
+        settings_.lampNextEvent && !oneLampSample_ && projectors_.size() <= kEarlyLenses
+            ? std::min(lamps_.size(), kEarlyLenses)
+            : 0;
+    for (std::size_t k = 0; k < earlyLamps; ++k)
+      if (lamps_[k].radiance() > 0) lampSample(k, earlyLamp[k]);
 
     ShadingFrame frame(ns);
     Eigen::Vector3d woL = frame.toLocal(-d);
@@ -442,12 +461,12 @@ class Integrator {
     // selection) one lamp picked with probability selectP[k] gets one and
     // its estimate is divided by selectP[k].
     auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
-      const auto [u1, u2] =
-          rng.pair(depth, sample_pair::kLamp + std::uint32_t(&lamp - lamps_.data()));
-      Eigen::Vector3d q = lamp.point(u1, u2);
-      Eigen::Vector3d wi = q - xo;
-      double dist2 = wi.squaredNorm(), dist = std::sqrt(dist2);
-      wi *= 1.0 / dist;
+      const std::size_t k = std::size_t(&lamp - lamps_.data());
+      LensSample later;
+      if (k >= earlyLamps) lampSample(k, later);
+      const LensSample& ls = k < earlyLamps ? earlyLamp[k] : later;
+      const Eigen::Vector3d& wi = ls.wi;
+      const double dist2 = ls.dist2, dist = ls.dist;
       double cosL = -wi.dot(lamp.normal());
       if (cosL <= 0 || wi.dot(ng) <= 0) return;
       Eigen::Vector3d wiL = frame.toLocal(wi);
