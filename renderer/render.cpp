@@ -553,111 +553,54 @@ class Integrator {
     }
   }
 
-  // A shadow ray of the AOVs: from a chief ray's hit to a projector's lens
-  // centre (aovRow).
-  struct AovShadow {
-    RTCRay ray;  // first: the stream's stride is sizeof(AovShadow)
-    int pixel;   // in the row
-    int projector;
-    float panelX, panelY;
-  };
-
-  // The AOVs of pixels [x0, x1) of row y (at most kCameraBatch): the chief
-  // rays through the pixel centres and the lens centre, intersected as one
-  // coherent stream, then the rays from their hits towards each
-  // projector's lens centre as another. Why streams: one at a time these
-  // rays cost ~4.5 % of the integrator's time on plate.json at 16 spp, and
-  // the chief rays of neighbouring pixels are as coherent as one pixel's
-  // camera rays. Their rays count (and are logged) like the paths' rays,
-  // so the benchmark's integrator rate includes them; logged rays (pixels
-  // with index % logStride == 0) carry the row's first pixel index, so
-  // that a replay groups them into the streams they were cast in.
-  void aovRow(int x0, int x1, int y, RenderResult& r, std::vector<AovShadow>& shadows,
-              std::vector<RecordedRay>* log, int logStride, RenderStats& stats) const {
-    const int n = std::min(x1 - x0, kCameraBatch);
-    const std::uint64_t rowPixel = std::uint64_t(y) * std::uint64_t(r.radiance.cols) + x0;
-    auto logged = [&](int i) {
-      return log && (rowPixel + std::uint64_t(i)) % std::uint64_t(logStride) == 0;
-    };
-    Eigen::Vector3d d[kCameraBatch];
-    Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
-    double dirZ[kCameraBatch];
-    SurfaceHit hits[kCameraBatch];
-    bool found[kCameraBatch];
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector2d xy = normalized(x0 + i, y);
-      const Eigen::Vector3d dirCam = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
-      d[i] = camR_ * dirCam;
-      dirZ[i] = dirCam.z();
-      of[i] = camT_.cast<float>();
-      df[i] = d[i].cast<float>();
-      ++stats.intersectRays;
+  // The chief ray through the pixel centre and the lens centre: AOVs.
+  // Its rays count (and are logged) like the paths' rays: the benchmark's
+  // integrator rate includes them.
+  // (One ray at a time: a tile row's chief rays and their projector rays
+  // as two coherent streams measured no faster on bench_render plate.json.)
+  void aovs(int px, int py, RenderResult& r, std::vector<RecordedRay>* log,
+            RenderStats& stats) const {
+    Eigen::Vector2d xy = normalized(px, py);
+    Eigen::Vector3d dirCam = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+    Eigen::Vector3d d = camR_ * dirCam;
+    SurfaceHit hit;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    r.projectorPx.at<cv::Vec2f>(py, px) = {nan, nan};
+    const Eigen::Vector3f of = camT_.cast<float>(), df = d.cast<float>();
+    ++stats.intersectRays;
+    ++stats.aovRays;
+    if (log) log->push_back(record(of, df, 0.0f, kInfinity, false));
+    if (!geo_.intersect(of, df, 0.0f, kInfinity, hit) || hit.lamp >= 0) return;
+    r.depth.at<float>(py, px) = float(hit.t * dirCam.z());
+    r.normal.at<cv::Vec3f>(py, px) = {hit.ns.x(), hit.ns.y(), hit.ns.z()};
+    Eigen::Vector3d x = camT_ + double(hit.t) * d;
+    Eigen::Vector3d ng = hit.ng.cast<double>();
+    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
+    Eigen::Vector3d xo = x + eps * ng;
+    int id = -1;
+    for (std::size_t k = 0; k < projectors_.size(); ++k) {
+      const ProjectorLight& proj = projectors_[k];
+      Eigen::Vector3d a = proj.position();
+      Eigen::Vector3d wi = a - xo;
+      double dist = wi.norm();
+      wi /= dist;
+      ProjectorLight::Emission e = proj.emission(a, x);
+      const ProjectorModel& m = proj.model();
+      bool inPanel = e.cosTheta > 0 && e.panelPx.x() >= 0 && e.panelPx.y() >= 0 &&
+                     e.panelPx.x() < m.panelWidth && e.panelPx.y() < m.panelHeight;
+      if (!inPanel || wi.dot(ng) <= 0) continue;
+      const Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
+      const float tfar = float(dist) * (1.0f - 1e-5f);
+      ++stats.shadowRays;
       ++stats.aovRays;
-      if (logged(i))
-        log->push_back(record(of[i], df[i], 0.0f, kInfinity, false, RayCall::CameraStream,
-                              std::uint32_t(rowPixel)));
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true));
+      if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
+      if (k == 0)
+        r.projectorPx.at<cv::Vec2f>(py, px) = {float(e.panelPx.x()), float(e.panelPx.y())};
+      if (id < 0 && !m.markerIds.empty())
+        id = m.markerIds.at<int>(int(e.panelPx.y()), int(e.panelPx.x()));
     }
-    geo_.intersectCoherent(n, of, df, hits, found);
-    shadows.clear();
-    for (int i = 0; i < n; ++i) {
-      if (!found[i] || hits[i].lamp >= 0) continue;
-      const SurfaceHit& hit = hits[i];
-      r.depth.at<float>(y, x0 + i) = float(hit.t * dirZ[i]);
-      r.normal.at<cv::Vec3f>(y, x0 + i) = {hit.ns.x(), hit.ns.y(), hit.ns.z()};
-      const Eigen::Vector3d x = camT_ + double(hit.t) * d[i];
-      const Eigen::Vector3d ng = hit.ng.cast<double>();
-      const double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
-      const Eigen::Vector3d xo = x + eps * ng;
-      for (std::size_t k = 0; k < projectors_.size(); ++k) {
-        const ProjectorLight& proj = projectors_[k];
-        const Eigen::Vector3d a = proj.position();
-        Eigen::Vector3d wi = a - xo;
-        const double dist = wi.norm();
-        wi /= dist;
-        const ProjectorLight::Emission e = proj.emission(a, x);
-        const ProjectorModel& m = proj.model();
-        const bool inPanel = e.cosTheta > 0 && e.panelPx.x() >= 0 && e.panelPx.y() >= 0 &&
-                             e.panelPx.x() < m.panelWidth && e.panelPx.y() < m.panelHeight;
-        if (!inPanel || wi.dot(ng) <= 0) continue;
-        const Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
-        const float tfar = float(dist) * (1.0f - 1e-5f);
-        ++stats.shadowRays;
-        ++stats.aovRays;
-        if (logged(i))
-          log->push_back(record(sof, sdf, 0.0f, tfar, true, RayCall::CoherentShadowStream,
-                                std::uint32_t(rowPixel)));
-        AovShadow& q = shadows.emplace_back();
-        SceneGeometry::Impl::initRay(q.ray, sof, sdf, 0.0f, tfar);
-        q.pixel = i;
-        q.projector = int(k);
-        q.panelX = float(e.panelPx.x());
-        q.panelY = float(e.panelPx.y());
-        // TraceScene::occluded() counts an empty interval as unblocked;
-        // Embree leaves such a ray alone too, but say so outright.
-        if (!(tfar > 0.0f)) q.ray.tnear = q.ray.tfar = -1.0f;
-      }
-    }
-    if (!shadows.empty()) {
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      rtcOccluded1M(geo_.embree(), &ctx, &shadows[0].ray, unsigned(shadows.size()),
-                    sizeof(AovShadow));
-    }
-    // Per pixel in projector order, as before: projector 0's panel
-    // coordinate, and the marker of the first unblocked projector with
-    // marker ids.
-    int id[kCameraBatch];
-    std::fill(id, id + n, -1);
-    for (const AovShadow& q : shadows) {
-      if (q.ray.tfar == -std::numeric_limits<float>::infinity()) continue;  // blocked
-      const ProjectorModel& m = projectors_[q.projector].model();
-      if (q.projector == 0) r.projectorPx.at<cv::Vec2f>(y, x0 + q.pixel) = {q.panelX, q.panelY};
-      if (id[q.pixel] < 0 && !m.markerIds.empty())
-        id[q.pixel] = m.markerIds.at<int>(int(q.panelY), int(q.panelX));
-    }
-    for (int i = 0; i < n; ++i)
-      if (found[i] && hits[i].lamp < 0) r.markerId.at<int>(y, x0 + i) = id[i];
+    r.markerId.at<int>(py, px) = id;
   }
 
  private:
@@ -898,14 +841,13 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
     const double invN = 1.0 / p.n;
     r.radiance.at<float>(y, x) = float(p.sum * invN);
     r.projectorLight.at<float>(y, x) = float(p.sumProj * invN);
-  };
-  // The AOVs, a row of the tile at a time, after its samples.
-  std::vector<Integrator::AovShadow> aovShadows;
-  auto aovs = [&] {
-    static_assert(kTileSize <= kCameraBatch);
-    for (int y = y0; y < y1; ++y)
-      job.integrator->aovRow(x0, x1, y, r, aovShadows, log, log ? job.rayLog->pixelStride : 1,
-                             stats);
+    const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
+    std::vector<RecordedRay>* pixelLog = pixelLogOf(pixel);
+    const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
+    job.integrator->aovs(x, y, r, pixelLog, stats);
+    if (pixelLog)
+      for (std::size_t i = logStart; i < pixelLog->size(); ++i)
+        (*pixelLog)[i].pixel = std::uint32_t(pixel);
   };
   // RenderSettings::sampleCap: the most samples pixel (x, y) may take.
   auto sampleLimit = [&](int x, int y) {
@@ -926,7 +868,6 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
         finish(x, y, p);
       }
     }
-    aovs();
     return;
   }
   // Block by block: every pixel of a block gets each batch, then the block
@@ -957,7 +898,6 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       for (int i = 0; i < count; ++i) finish(bx + i % bw, by + i / bw, pixels[i]);
     }
   }
-  aovs();
 }
 
 std::atomic<RayRecorder*> g_recorder{nullptr};
