@@ -60,8 +60,8 @@ inline std::uint64_t replayRecordedRays(RTCScene scene, const std::vector<Record
 // (RecordedRay::call): per pixel, the camera rays as coherent rtcIntersect1M
 // streams of up to 16, the shadow rays from camera hits as one coherent
 // rtcOccluded1M stream per light (RecordedRay::stream), the other shadow
-// rays as one incoherent stream, the rest one at a time. The fastest raw Embree gets on these rays with the
-// calls the integrator uses; returns the hit count like the above.
+// rays as one incoherent stream, the rest one at a time. The fastest raw Embree gets on these rays
+// with the calls the integrator uses; returns the hit count like the above.
 inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
                                                 const std::vector<RecordedRay>& rays) {
   std::uint64_t hits = 0;
