@@ -293,12 +293,11 @@ class Integrator {
   // Vertex `depth` of path p: `hit` is where p's ray (p.o, p.d) ends
   // (`found`: whether it meets a surface at all); collects its emission,
   // queues its next-event rays and samples the ray the path goes on along.
-  // Returns whether the path goes on. Why per vertex and not one loop per
-  // path: renderTile shades the camera hits (depth 0) of a pixel's batch of
-  // samples one after another, then follows each path further; between two
-  // depth-0 vertices there is no bounce ray's traversal, so the out-of-order
-  // core overlaps one vertex's square root and division chains with the
-  // next one's.
+  // Returns whether the path goes on. Per vertex, not one loop per path:
+  // renderTile shades the camera hits (depth 0) of a pixel's batch one
+  // after another, then follows each path further, which is where batched
+  // work per depth can go (on its own this order measured no faster:
+  // bench_render plate, session 10).
   bool vertex(Path& p, int depth, const SurfaceHit& hit, bool found, PathRng& rng,
               std::vector<RecordedRay>* log, RenderStats& stats, ShadowQueue& shadows,
               RayCall call) const {
