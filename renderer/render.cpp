@@ -369,43 +369,44 @@ class Integrator {
     // division) then runs beside the frame's and the view's instead of
     // after them. The same values and the same draws in the same order
     // (nothing between here and the projector loop draws).
-    struct LensSample {
+    // A point on a light (lens or lamp) and the unit direction from xo to it.
+    struct LightSample {
       Eigen::Vector3d a, wi;
       double dist2, dist;
     };
-    auto lensSample = [&](std::size_t k, LensSample& ls) {
-      const ProjectorLight& proj = projectors_[k];
-      const auto [u1, u2] = rng.pair(depth, sample_pair::kProjector + std::uint32_t(k));
-      ls.a = proj.position();
-      if (proj.apertureRadius() > 0) {
-        Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
-        ls.a = proj.lensPoint(disc.x(), disc.y());
-      }
-      ls.wi = ls.a - xo;
+    auto toward = [&](const Eigen::Vector3d& a, LightSample& ls) {
+      ls.a = a;
+      ls.wi = a - xo;
       ls.dist2 = ls.wi.squaredNorm();
       ls.dist = std::sqrt(ls.dist2);
       ls.wi *= 1.0 / ls.dist;
     };
-    constexpr std::size_t kEarlyLenses = 4;
-    LensSample early[kEarlyLenses];
-    const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLenses);
+    auto lensSample = [&](std::size_t k, LightSample& ls) {
+      const ProjectorLight& proj = projectors_[k];
+      const auto [u1, u2] = rng.pair(depth, sample_pair::kProjector + std::uint32_t(k));
+      if (proj.apertureRadius() > 0) {
+        const Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
+        toward(proj.lensPoint(disc.x(), disc.y()), ls);
+      } else {
+        toward(proj.position(), ls);
+      }
+    };
+    constexpr std::size_t kEarlyLights = 4;
+    LightSample early[kEarlyLights];
+    const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLights);
     for (std::size_t k = 0; k < earlyLenses; ++k) lensSample(k, early[k]);
     // Likewise the first lamps' points when every lamp gets a ray, and only
     // when no projector's draw comes later (the draws keep their order:
     // projectors, then the lamps that emit). One-sample selection draws its
     // choice first, so it samples its lamp in place.
-    auto lampSample = [&](std::size_t k, LensSample& ls) {
+    auto lampSample = [&](std::size_t k, LightSample& ls) {
       const auto [u1, u2] = rng.pair(depth, sample_pair::kLamp + std::uint32_t(k));
-      ls.a = lamps_[k].point(u1, u2);
-      ls.wi = ls.a - xo;
-      ls.dist2 = ls.wi.squaredNorm();
-      ls.dist = std::sqrt(ls.dist2);
-      ls.wi *= 1.0 / ls.dist;
+      toward(lamps_[k].point(u1, u2), ls);
     };
-    LensSample earlyLamp[kEarlyLenses];
+    LightSample earlyLamp[kEarlyLights];
     const std::size_t earlyLamps =
-        settings_.lampNextEvent && !oneLampSample_ && projectors_.size() <= kEarlyLenses
-            ? std::min(lamps_.size(), kEarlyLenses)
+        settings_.lampNextEvent && !oneLampSample_ && projectors_.size() <= kEarlyLights
+            ? std::min(lamps_.size(), kEarlyLights)
             : 0;
     for (std::size_t k = 0; k < earlyLamps; ++k)
       if (lamps_[k].radiance() > 0) lampSample(k, earlyLamp[k]);
@@ -420,9 +421,9 @@ class Integrator {
     // Next-event estimation: projectors.
     for (const auto& proj : projectors_) {
       const std::size_t k = std::size_t(&proj - projectors_.data());
-      LensSample later;
+      LightSample later;
       if (k >= earlyLenses) lensSample(k, later);
-      const LensSample& ls = k < earlyLenses ? early[k] : later;
+      const LightSample& ls = k < earlyLenses ? early[k] : later;
       const double r = proj.apertureRadius();
       const Eigen::Vector3d& a = ls.a;
       const Eigen::Vector3d& wi = ls.wi;
@@ -451,8 +452,8 @@ class Integrator {
       float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
       ++ds.projectorShadow;
-      const int light = depth == 0 ? int(&proj - projectors_.data()) : -1;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), 0, light));
+      const int light = depth == 0 ? int(k) : -1;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), light));
       const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
       shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, light);
     }
@@ -461,9 +462,9 @@ class Integrator {
     // its estimate is divided by selectP[k].
     auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
       const std::size_t k = std::size_t(&lamp - lamps_.data());
-      LensSample later;
+      LightSample later;
       if (k >= earlyLamps) lampSample(k, later);
-      const LensSample& ls = k < earlyLamps ? earlyLamp[k] : later;
+      const LightSample& ls = k < earlyLamps ? earlyLamp[k] : later;
       const Eigen::Vector3d& wi = ls.wi;
       const double dist2 = ls.dist2, dist = ls.dist;
       double cosL = -wi.dot(lamp.normal());
@@ -483,9 +484,8 @@ class Integrator {
       float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
       ++ds.lampShadow;
-      const int light =
-          depth == 0 ? int(projectors_.size() + std::size_t(&lamp - lamps_.data())) : -1;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), 0, light));
+      const int light = depth == 0 ? int(projectors_.size() + k) : -1;
+      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), light));
       shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
                    &ds.lampOccluded, light);
     };
@@ -605,7 +605,7 @@ class Integrator {
  private:
   static RecordedRay record(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
                             float tfar, bool shadow, RayCall call = RayCall::Single,
-                            std::uint32_t pixel = 0, int stream = 0) {
+                            int stream = 0) {
     return {{o.x(), o.y(), o.z()},
             {d.x(), d.y(), d.z()},
             tnear,
@@ -613,7 +613,7 @@ class Integrator {
             shadow,
             call,
             std::uint8_t(std::clamp(stream, 0, 255)),
-            pixel};
+            0};
   }
   static RayCall shadowCall(int depth) {
     return depth == 0 ? RayCall::CoherentShadowStream : RayCall::IncoherentShadowStream;
