@@ -4,7 +4,6 @@
 // integrator adds on top of Embree's traversal of the same rays.
 #pragma once
 
-#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <vector>
@@ -67,8 +66,9 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
   std::uint64_t hits = 0;
   std::vector<RTCRayHit> camera;
   // The integrator's coherent shadow streams: one per light
-  // (RecordedRay::stream), traced in that order.
-  std::vector<std::vector<RTCRay>> coherent(256);
+  // (RecordedRay::stream), traced in that order; grown to the highest
+  // stream seen, since the timed replay calls this once per tile's list.
+  std::vector<std::vector<RTCRay>> coherent;
   std::vector<RTCRay> incoherent;
   RTCIntersectContext single, coh, incoh;
   rtcInitIntersectContext(&single);
@@ -82,16 +82,13 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
     for (const RTCRayHit& h : camera) hits += h.hit.geomID != RTC_INVALID_GEOMETRY_ID;
     camera.clear();
   };
-  int streams = 0;  // coherent[0, streams) may hold rays
   auto flushShadows = [&] {
-    for (int k = 0; k < streams; ++k) {
-      std::vector<RTCRay>& c = coherent[std::size_t(k)];
+    for (std::vector<RTCRay>& c : coherent) {
       if (c.empty()) continue;
       rtcOccluded1M(scene, &coh, c.data(), unsigned(c.size()), sizeof(RTCRay));
       for (const RTCRay& r : c) hits += r.tfar < 0;
       c.clear();
     }
-    streams = 0;
     if (!incoherent.empty())
       rtcOccluded1M(scene, &incoh, incoherent.data(), unsigned(incoherent.size()), sizeof(RTCRay));
     for (const RTCRay& r : incoherent) hits += r.tfar < 0;
@@ -111,8 +108,8 @@ inline std::uint64_t replayRecordedRaysAsTraced(RTCScene scene,
         break;
       }
       case RayCall::CoherentShadowStream:
+        if (q.stream >= coherent.size()) coherent.resize(std::size_t(q.stream) + 1);
         toEmbreeRay(q, coherent[q.stream].emplace_back());
-        streams = std::max(streams, int(q.stream) + 1);
         break;
       case RayCall::IncoherentShadowStream:
         toEmbreeRay(q, incoherent.emplace_back());
