@@ -229,6 +229,8 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   d.vecSize = parseSize(root, "vec_size", d.vecSize, 256);
   d.spp = static_cast<int>(root.integer("spp", 16, {.min = 1, .max = 4096}));
   d.maxDepth = static_cast<int>(root.integer("max_depth", 3, {.min = 1, .max = 16}));
+  d.blackLevelRayRate = root.number("black_level_ray_rate", d.blackLevelRayRate,
+                                    {.min = 0, .max = 1, .exclusiveMin = true});
   if (auto a = root.optionalObject("adaptive")) {
     d.adaptive.minSpp =
         static_cast<int>(a->integer("min_spp", d.adaptive.minSpp, {.min = 0, .max = 4096}));

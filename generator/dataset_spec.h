@@ -16,6 +16,7 @@
 // | vec_size                | [int, int]    | px   | [24, 24]     | .vec sample size (w, h)                  |
 // | spp                     | int           | -    | 16           | samples per pixel (the most, adaptive)   |
 // | max_depth               | int           | -    | 3            | path vertices after the camera           |
+// | black_level_ray_rate    | number        | -    | 0.125        | share of black-level projector rays traced |
 // | adaptive                | object        | -    | see below    | adaptive sampling against sensor noise   |
 // | projector               | object        | -    | see below    | projector model and nominal brightness   |
 // | variation               | object        | -    | see below    | scene randomisation (all sets)           |
@@ -268,6 +269,7 @@ struct DatasetSpec {
   cv::Size vecSize{24, 24};
   int spp = 16;
   int maxDepth = 3;
+  double blackLevelRayRate = 0.125;  // RenderSettings::blackLevelRayRate
   AdaptiveSpec adaptive;
   ProjectorSpec projector;
   Variation variation;

@@ -56,6 +56,12 @@ TEST(DatasetSpec, DefaultsAndFields) {
   EXPECT_EQ(d.validation[0].exposureMs, std::vector<double>{250});
   EXPECT_EQ(d.positives.rotationDeg, (std::array<double, 2>{0, 0}));
   EXPECT_EQ(d.validation[0].rotationDeg, (std::array<double, 2>{0, 0}));
+  EXPECT_DOUBLE_EQ(d.blackLevelRayRate, 0.125);
+  EXPECT_DOUBLE_EQ(parse(R"({"marker": "square", "black_level_ray_rate": 1, "positives":
+    {"count": 1, "part": ")" +
+                         part + "\"}}")
+                       .blackLevelRayRate,
+                   1.0);
 }
 
 TEST(DatasetSpec, RotationRangeForPositivesAndSessions) {
@@ -110,6 +116,11 @@ TEST(DatasetSpec, BadSpecsNameTheFieldAndWhatWasExpected) {
   EXPECT_NE(e.find("asks for nothing"), std::string::npos) << e;
   e = errorOf(R"({"marker": "square", "test": [{"part": ")" + part + R"(", "sensor": "webcam"}]})");
   EXPECT_NE(e.find("/test/0/sensor"), std::string::npos) << e;
+  for (const char* rate : {"0", "1.5"}) {
+    e = errorOf(std::string(R"({"marker": "square", "black_level_ray_rate": )") + rate +
+                R"(, "positives": {"count": 1, "part": ")" + part + "\"}}");
+    EXPECT_NE(e.find("/black_level_ray_rate"), std::string::npos) << e;
+  }
 }
 
 TEST(DatasetSpec, AdaptiveSampling) {

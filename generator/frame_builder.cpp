@@ -677,6 +677,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   RenderSettings rs;
   rs.spp = spec.spp;
   rs.maxDepth = effectMaxDepth(fx, spec.maxDepth);
+  rs.blackLevelRayRate = spec.blackLevelRayRate;
   rs.seed = options.renderSeedSalt == 0
                 ? hashKey({seed, setKey, idx, kTagRender})
                 : hashKey({seed, setKey, idx, kTagRender, options.renderSeedSalt});

@@ -75,12 +75,17 @@ class ProjectorLight {
     double intensity = 0;  // W/sr, I(d(p))
     double cosTheta = 0;   // cos of the angle of a -> x to the optical axis
     Eigen::Vector2d panelPx{0, 0};
+    // The panel pixel is 0: x gets only the black level (1 / contrast ratio
+    // of white), which lights the whole frustum.
+    bool blackOnly = false;
   };
   Emission emission(const Eigen::Vector3d& a, const Eigen::Vector3d& x) const;
 
   // The panel transmission t / fill_factor at continuous panel coordinates
   // (0 in the grid between pixels and outside the panel).
   double panelTransmission(const Eigen::Vector2d& panelPx) const;
+  // The same, and whether the pixel's panel value is 0 (where it is > 0).
+  double panelTransmission(const Eigen::Vector2d& panelPx, bool& blackOnly) const;
 
   // Ray-aperture intersection for paths that hit the lens from the front:
   // true with the distance t along (o, d) (d unit) if the ray meets the disc.
@@ -94,12 +99,18 @@ class ProjectorLight {
 
 // Inline: the integrator calls these per path vertex and per ray.
 inline double ProjectorLight::panelTransmission(const Eigen::Vector2d& px) const {
+  bool blackOnly;
+  return panelTransmission(px, blackOnly);
+}
+
+inline double ProjectorLight::panelTransmission(const Eigen::Vector2d& px, bool& blackOnly) const {
   const ProjectorModel& m = *model_;
   if (!(px.x() >= 0 && px.y() >= 0 && px.x() < m.panelWidth && px.y() < m.panelHeight)) return 0;
   int i = static_cast<int>(px.x()), j = static_cast<int>(px.y());
   // The lit square is centred in the pixel.
   if (std::abs(px.x() - i - 0.5) > halfSide_ || std::abs(px.y() - j - 0.5) > halfSide_) return 0;
   double v = m.panel.empty() ? 1.0 : m.panel.at<float>(j, i);
+  blackOnly = v == 0;
   return (black_ + (1.0 - black_) * v) * invFill_;
 }
 
@@ -118,7 +129,7 @@ inline ProjectorLight::Emission ProjectorLight::emission(const Eigen::Vector3d& 
   double dx = a.x() * invFocus_ + ax.x() * toFocus;
   double dy = a.y() * invFocus_ + ax.y() * toFocus;
   e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
-  double t = panelTransmission(e.panelPx);
+  double t = panelTransmission(e.panelPx, e.blackOnly);
   if (t <= 0) return e;
   // 1 / cos^3 of the chief ray = q^(3/2), q = 1 + dx^2 + dy^2.
   const double q = 1.0 + dx * dx + dy * dy;

@@ -207,6 +207,7 @@ class Integrator {
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
+    blackRate_ = settings.blackLevelRayRate;
     oneLampSample_ = settings.lampSampling == LampSampling::OneByIntensity && lamps_.size() > 1 &&
                      lamps_.size() <= std::size_t(kMaxSelectedLamps);
     bounceCanSeeEmission_ = dome_.active();
@@ -431,6 +432,16 @@ class Integrator {
       if (wi.dot(ng) <= 0) continue;
       ProjectorLight::Emission e = proj.emission(a, x);
       if (e.intensity <= 0) continue;
+      // Black-level light only (RenderSettings::blackLevelRayRate): traced
+      // with probability q, then carrying 1 / q of its contribution.
+      double survival = 1.0;
+      if (e.blackOnly && blackRate_ < 1.0) {
+        if (rng.uniform() >= blackRate_) {
+          ++stats.blackLevelSkipped;
+          continue;
+        }
+        survival = blackRate_;
+      }
       Eigen::Vector3d wiL = frame.toLocal(wi);
       if (wiL.z() <= 0) continue;
       double pb;
@@ -454,7 +465,7 @@ class Integrator {
       ++ds.projectorShadow;
       const int light = depth == 0 ? int(k) : -1;
       if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), light));
-      const double c = beta * e.intensity * wiL.z() * f * wOverDist2;
+      const double c = beta * e.intensity * wiL.z() * f * wOverDist2 / survival;
       shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, light);
     }
     // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
@@ -642,6 +653,7 @@ class Integrator {
   std::vector<AreaLampEmitter> lamps_;
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
+  double blackRate_ = 1.0;  // RenderSettings::blackLevelRayRate
   bool oneLampSample_ = false;
   double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
@@ -661,6 +673,8 @@ void validate(const Scene& scene, const RenderSettings& s) {
   checkLimit(Limit::CameraSamples, double(c.width) * c.height * s.spp, "", "spp",
              "camera width x height x samples per pixel");
   if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
+  if (!(s.blackLevelRayRate > 0 && s.blackLevelRayRate <= 1))
+    throw InputError("black-level ray rate must be in (0, 1]");
   const AdaptiveSampling& a = s.adaptive;
   if (a.minSpp < 0) throw InputError("adaptive sampling: minSpp must be >= 0 (0: off)");
   if (a.minSpp > 0 && a.criterion == AdaptiveCriterion::NetHalves &&
@@ -1022,6 +1036,7 @@ void RenderStats::add(const RenderStats& o) {
   cameraSamples += o.cameraSamples;
   aovRays += o.aovRays;
   rouletteStops += o.rouletteStops;
+  blackLevelSkipped += o.blackLevelSkipped;
   bvhBuildSeconds += o.bvhBuildSeconds;
   bvhBuilds += o.bvhBuilds;
   for (int d = 0; d < kStatDepths; ++d) {

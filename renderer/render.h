@@ -64,6 +64,8 @@ struct RenderStats {
   std::uint64_t cameraSamples = 0;  // camera paths traced (pixels x spp without adaptive sampling)
   std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
+  // projector next-event rays not traced (RenderSettings::blackLevelRayRate)
+  std::uint64_t blackLevelSkipped = 0;
   double bvhBuildSeconds = 0;  // wall time of the traced scene's BVH build (TraceScene), if built
   int bvhBuilds = 0;  // renders that built their traced scene (lamps not in SceneGeometry's cache)
   DepthRays byDepth[kStatDepths];
@@ -189,6 +191,14 @@ struct RenderSettings {
   // 0.93x as efficient (bench_render --rr-efficiency). It pays in closed,
   // bright cavities (RussianRoulette test: 31% fewer rays).
   bool russianRoulette = false;
+  // Russian roulette on projector next-event rays that carry only the
+  // projector's black level (its panel pixel is 0: 1 / contrast ratio of
+  // white, lighting the whole frustum): such a ray is traced with this
+  // probability q and its contribution divided by q, so the estimate stays
+  // unbiased; the variance it adds per sample is (1 / q - 1) c^2 for a
+  // contribution c (black-level light is 1/2000 of white for the default
+  // projector). 1 traces every ray (the default here); in (0, 1].
+  double blackLevelRayRate = 1.0;
   LampSampling lampSampling = LampSampling::Every;
   AdaptiveSampling adaptive;
   // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's

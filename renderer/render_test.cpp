@@ -390,6 +390,80 @@ TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
 // sum: a pixel that never stops has the fixed-spp bytes (here no sensor
 // noise, sigma = 0: no pixel may stop), and one that stops at minSpp has
 // the bytes of the spp = minSpp render (here a huge noise floor).
+// RenderSettings::blackLevelRayRate: Russian roulette on the projector rays
+// that carry only its black level. A Lambertian plane under a projector
+// whose panel is white on the left half and 0 on the right, with a black
+// level of 1/50 so that the right half is well above zero.
+Scene blackLevelScene() {
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(4, 4), Transform::Identity(), LambertianMaterial{0.7}));
+  Eigen::Vector3d pos(0, 0, 1.0);
+  ProjectorModel p = uniformProjector(lookAtTransform(pos, {0, 0, 0}), 0.0, 1.0, 0.005);
+  p.contrastRatio = 50;
+  p.panel(cv::Rect(0, 0, p.panelWidth / 2, p.panelHeight)).setTo(1.0);
+  s.projectors.push_back(p);
+  s.camera = pinholeCamera(pos + Eigen::Vector3d(0.05, 0, 0), {0, 0, 0}, 96, 32, 6);
+  return s;
+}
+
+TEST(BlackLevelRoulette, UnbiasedOnTheBlackLevelAndNoChangeWhereThePanelIsLit) {
+  const Scene s = blackLevelScene();
+  RenderSettings rs;
+  rs.spp = 64;
+  rs.maxDepth = 1;
+  rs.seed = 7;
+  const RenderResult all = render(s, rs);
+  rs.blackLevelRayRate = 0.125;
+  const RenderResult rr = render(s, rs);
+  EXPECT_EQ(all.stats.blackLevelSkipped, 0u);
+  // Every black-level candidate is traced or skipped; nothing else changes.
+  EXPECT_EQ(rr.stats.byDepth[0].projectorShadow + rr.stats.blackLevelSkipped,
+            all.stats.byDepth[0].projectorShadow);
+  // Find the panel's edge in the image: the columns whose every pixel is
+  // lit above the black level are left of it (x < edge).
+  const cv::Mat& a = all.radiance;
+  const cv::Mat& b = rr.radiance;
+  const double white = a.at<float>(a.rows / 2, 0);
+  int edge = 0;
+  while (edge < a.cols && a.at<float>(a.rows / 2, edge) > 0.5 * white) ++edge;
+  ASSERT_GT(edge, 20);
+  ASSERT_LT(edge, a.cols - 20);
+  // Lit pixels (a few columns from the edge, where defocus and the pixel
+  // footprint end) draw no roulette number: the same bytes.
+  const cv::Rect lit(0, 0, edge - 4, a.rows), black(edge + 4, 0, a.cols - edge - 4, a.rows);
+  EXPECT_TRUE(sameBytes(a(lit).clone(), b(lit).clone()));
+  // Black-level pixels: the same mean within 4 standard errors of the
+  // per-pixel differences, and about 7/8 of their rays skipped.
+  double sumA = 0, sumD = 0, sumD2 = 0;
+  for (int y = black.y; y < black.y + black.height; ++y)
+    for (int x = black.x; x < black.x + black.width; ++x) {
+      const double d = double(b.at<float>(y, x)) - a.at<float>(y, x);
+      sumA += a.at<float>(y, x);
+      sumD += d;
+      sumD2 += d * d;
+    }
+  const double n = double(black.area());
+  const double meanA = sumA / n, meanD = sumD / n;
+  const double se = std::sqrt(std::max(0.0, sumD2 / n - meanD * meanD) / (n - 1));
+  EXPECT_GT(meanA, 0.005 * white);  // the black level is 1/50 of white
+  EXPECT_GT(se, 0);                 // the roulette does add noise there
+  EXPECT_LT(std::abs(meanD), 4 * se) << "black-level mean " << meanA << ", difference " << meanD;
+  const double candidates = double(all.stats.byDepth[0].projectorShadow);
+  const double skipped = double(rr.stats.blackLevelSkipped);
+  // The black columns hold most of the candidates; 7/8 of theirs go.
+  EXPECT_GT(skipped, 0.875 * candidates * (black.width - 8.0) / a.cols);
+  EXPECT_LT(skipped, 0.875 * candidates * (a.cols - edge + 4.0) / a.cols);
+  if (HasFailure()) {
+    writeFailure("black_level_all", a);
+    writeFailure("black_level_roulette", b);
+  }
+  rs.blackLevelRayRate = 0;
+  EXPECT_THROW(render(s, rs), InputError);
+  rs.blackLevelRayRate = 1.5;
+  EXPECT_THROW(render(s, rs), InputError);
+}
+
 TEST(AdaptiveSampling, NeverMetCriterionGivesTheFixedSppBytes) {
   Scene s = determinismScene();
   RenderSettings rs;
