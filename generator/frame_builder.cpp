@@ -418,6 +418,7 @@ double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
   rs.maxDepth = 1;
   rs.seed = seed;
   rs.threads = threads;
+  rs.aovs = false;  // only projectorLight is read
   RenderResult r = render(probe, geo, rs);
   double k = cv::mean(r.projectorLight)[0];  // radiance per watt
   SensorParams nominal = sensor;
@@ -682,6 +683,11 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                 : hashKey({seed, setKey, idx, kTagRender, options.renderSeedSalt});
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   rs.threads = options.threads;
+  // The AOVs feed the labels (and the positive crops, the masks and the
+  // class windows, which exist only with labels): a frame without markers
+  // (the negatives) has no reader of them, and its radiance is the same
+  // bytes without them.
+  rs.aovs = markers > 0 || options.allAovs;
   RenderedFrame out;
   out.markerRotationDeg = markerRotation;
   out.rotated = rotationRange[0] != 0 || rotationRange[1] != 0;

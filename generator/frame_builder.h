@@ -63,6 +63,8 @@ class PartCache {
 
 // Everything a rendered frame gives the item writers.
 struct RenderedFrame {
+  // A frame without markers (negatives) is rendered without AOVs (unless
+  // FrameOptions::allAovs): its markerId ... normal hold the "no hit" values.
   RenderResult aov;
   cv::Mat dn;      // CV_16UC1 raw DN
   cv::Mat output;  // CV_8UC1 / CV_16UC1 as written to PNG
@@ -109,6 +111,10 @@ struct FrameOptions {
   // outside every crop rectangle) at spp too, as before session 8; false
   // (default) at kWindowContextSpp (generator/frame_builder.cpp).
   bool fullWindow = false;
+  // Measurement only: true renders the AOVs of every frame, also of those
+  // without markers (negatives), whose AOVs no label reads, as before
+  // session 11; the bytes written are the same either way.
+  bool allAovs = false;
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).

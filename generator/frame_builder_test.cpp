@@ -195,10 +195,14 @@ DatasetSpec negativeSpec(const std::string& lit) {
 TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
-  RenderedFrame dark = renderItemFrame(negativeSpec(""), item, 11, parts, {});
+  // With every AOV (FrameOptions::allAovs): the generator renders
+  // negatives without them, so only these show whether a marker is lit.
+  FrameOptions withAovs;
+  withAovs.allAovs = true;
+  RenderedFrame dark = renderItemFrame(negativeSpec(""), item, 11, parts, withAovs);
   RenderedFrame lit =
       renderItemFrame(negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})"),
-                      item, 11, parts, {});
+                      item, 11, parts, withAovs);
   writeDebug("negative_dark", dark.output);
   writeDebug("negative_lit", lit.output);
   for (const RenderedFrame* f : {&dark, &lit}) {
@@ -206,7 +210,18 @@ TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
     double lo, hi;
     cv::minMaxLoc(f->aov.markerId, &lo, &hi);
     EXPECT_LT(hi, 0) << "a marker id in a negative frame";
+    // The AOVs had hits (the chief rays met the plate).
+    EXPECT_GT(cv::countNonZero(f->aov.depth < 1e30), 0);
   }
+  // As generated (no AOVs): the same radiance and output bytes, fewer rays.
+  const RenderedFrame asGenerated =
+      renderItemFrame(negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})"),
+                      item, 11, parts, {});
+  EXPECT_EQ(cv::norm(asGenerated.aov.radiance, lit.aov.radiance, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(asGenerated.aov.projectorLight, lit.aov.projectorLight, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(asGenerated.output, lit.output, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::countNonZero(asGenerated.aov.depth < 1e30), 0);
+  EXPECT_LT(asGenerated.embreeRays, lit.embreeRays);
   ASSERT_TRUE(lit.parameters.contains("panel_level"));
   const double level = lit.parameters["panel_level"].get<double>();
   EXPECT_GE(level, 0.5);

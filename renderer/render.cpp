@@ -701,6 +701,7 @@ struct TileJob {
   AdaptiveSampling adaptive;
   Sampler sampler = Sampler::Sobol;  // the used settings' (renderInto: after any recorder override)
   const cv::Mat* sampleCap = nullptr;  // RenderSettings::sampleCap, nullptr if empty
+  bool aovs = true;                    // RenderSettings::aovs
 };
 
 // Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
@@ -840,6 +841,8 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
     const double invN = 1.0 / p.n;
     r.radiance.at<float>(y, x) = float(p.sum * invN);
     r.projectorLight.at<float>(y, x) = float(p.sumProj * invN);
+    // Off: the AOV images keep renderInto's "no hit" fill.
+    if (!job.aovs) return;
     const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
     std::vector<RecordedRay>* pixelLog = pixelLogOf(pixel);
     const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
@@ -986,7 +989,8 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
               hashKey({settings.seed, settings.imageIndex}),
               settings.adaptive,
               used->sampler,
-              settings.sampleCap.empty() ? nullptr : &settings.sampleCap};
+              settings.sampleCap.empty() ? nullptr : &settings.sampleCap,
+              settings.aovs};
   std::atomic<std::uint64_t> done{0};
   std::vector<RenderStats> tileStats(tiles);
   auto start = std::chrono::steady_clock::now();

@@ -62,7 +62,7 @@ struct RenderStats {
   std::uint64_t shadowRays = 0;     // next-event and AOV visibility rays (rtcOccluded1)
   double seconds = 0;               // wall time of the tracing (not the BVH build)
   std::uint64_t cameraSamples = 0;  // camera paths traced (pixels x spp without adaptive sampling)
-  std::uint64_t aovRays = 0;        // of the rays above, the AOV chief and visibility rays
+  std::uint64_t aovRays = 0;  // of the rays above, the AOV chief and visibility rays (0: aovs off)
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
   double bvhBuildSeconds = 0;  // wall time of the traced scene's BVH build (TraceScene), if built
   int bvhBuilds = 0;  // renders that built their traced scene (lamps not in SceneGeometry's cache)
@@ -205,6 +205,14 @@ struct RenderSettings {
   // pixels, so its pixels still pool and stop together. A capped pixel has
   // the bytes of the spp = cap render.
   cv::Mat sampleCap;
+  // false: no AOV rays (the pixel-centre chief ray and its projector
+  // visibility rays, RenderResult's markerId ... normal) are traced or
+  // counted, and every AOV image holds its "no hit" value (markerId -1,
+  // projectorPx NaN, depth +inf, normal 0). For renders whose AOVs nobody
+  // reads (the generator's negatives and power probe): radiance and
+  // projectorLight are the same bytes either way (the chief ray uses no
+  // random numbers), ~3 % fewer rays on a negative frame.
+  bool aovs = true;
 };
 
 struct RenderResult {
@@ -214,6 +222,8 @@ struct RenderResult {
   // CV_32FC1, the part of `radiance` whose light came from the projector(s),
   // direct and interreflected, same units.
   cv::Mat projectorLight;
+  // The AOVs below hold their "no hit" values everywhere when
+  // RenderSettings::aovs is false.
   // CV_32SC1, panel id-map value of the marker whose light reaches the pixel's
   // primary hit (through the pixel centre, lens centre) directly and
   // unoccluded from the projector's aperture centre; -1 if none. A primary

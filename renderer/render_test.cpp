@@ -565,5 +565,54 @@ TEST(Aovs, MarkerIdDepthAndProjectorPixelOfThePrimaryHit) {
   EXPECT_GT(r.radiance.at<float>(20, 20), 100 * r.radiance.at<float>(0, 0));
 }
 
+// RenderSettings::aovs off: the radiance and projectorLight bytes of the
+// render with AOVs, no AOV ray traced or counted, and every AOV image at
+// its documented "no hit" value, also in a reused result whose AOVs had
+// hits (renderInto must overwrite them).
+TEST(Aovs, OffKeepsTheRadianceBytesAndFillsTheNoHitValues) {
+  // determinismScene: a tilted plate, a sphere, a lamp, a dome and a panel
+  // with lit squares and a marker id map, so the AOVs have hits and ids.
+  Scene s = determinismScene();
+  s.projectors[0].markerIds(cv::Rect(0, 400, 1920, 300)).setTo(3);
+  SceneGeometry geometry(s);
+  for (int threads : {1, 2}) {
+    RenderSettings rs;
+    rs.spp = 4;
+    rs.seed = 9;
+    rs.threads = threads;
+    RenderResult reused;
+    renderInto(s, geometry, rs, reused);
+    const RenderResult on = render(s, geometry, rs);
+    const std::uint64_t pixels = on.radiance.total();
+    // The AOVs of the render with them are not all "no hit".
+    double lo, hi;
+    cv::minMaxLoc(on.markerId, &lo, &hi);
+    ASSERT_EQ(hi, 3) << "no marker id in the test scene's AOV";
+    ASSERT_LT(cv::countNonZero(on.depth == std::numeric_limits<float>::infinity()), int(pixels));
+    ASSERT_GE(on.stats.aovRays, pixels);
+
+    rs.aovs = false;
+    renderInto(s, geometry, rs, reused);
+    const RenderResult& off = reused;
+    EXPECT_TRUE(sameBytes(off.radiance, on.radiance)) << threads;
+    EXPECT_TRUE(sameBytes(off.projectorLight, on.projectorLight)) << threads;
+    EXPECT_EQ(cv::countNonZero(off.markerId != -1), 0);
+    std::vector<cv::Mat> uv;
+    cv::split(off.projectorPx, uv);
+    for (const cv::Mat& c : uv) EXPECT_EQ(cv::countNonZero(c == c), 0) << "a non-NaN panel px";
+    EXPECT_EQ(cv::countNonZero(off.depth != std::numeric_limits<float>::infinity()), 0);
+    EXPECT_EQ(cv::countNonZero(off.normal.reshape(1) != 0), 0);
+    EXPECT_EQ(off.stats.aovRays, 0u);
+    // The rays saved are exactly the AOV rays: one chief ray per pixel,
+    // the rest projector visibility rays.
+    EXPECT_EQ(off.stats.intersectRays, on.stats.intersectRays - pixels);
+    EXPECT_EQ(off.stats.shadowRays, on.stats.shadowRays - (on.stats.aovRays - pixels));
+    EXPECT_EQ(off.stats.cameraSamples, on.stats.cameraSamples);
+    // And a fresh result: the same bytes as the reused one.
+    const RenderResult fresh = render(s, geometry, rs);
+    expectSameImages(fresh, reused);
+  }
+}
+
 }  // namespace
 }  // namespace projmark
