@@ -199,10 +199,10 @@ TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
   // negatives without them, so only these show whether a marker is lit.
   FrameOptions withAovs;
   withAovs.allAovs = true;
+  const DatasetSpec litSpec =
+      negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})");
   RenderedFrame dark = renderItemFrame(negativeSpec(""), item, 11, parts, withAovs);
-  RenderedFrame lit =
-      renderItemFrame(negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})"),
-                      item, 11, parts, withAovs);
+  RenderedFrame lit = renderItemFrame(litSpec, item, 11, parts, withAovs);
   writeDebug("negative_dark", dark.output);
   writeDebug("negative_lit", lit.output);
   for (const RenderedFrame* f : {&dark, &lit}) {
@@ -214,9 +214,7 @@ TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
     EXPECT_GT(cv::countNonZero(f->aov.depth < 1e30), 0);
   }
   // As generated (no AOVs): the same radiance and output bytes, fewer rays.
-  const RenderedFrame asGenerated =
-      renderItemFrame(negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})"),
-                      item, 11, parts, {});
+  const RenderedFrame asGenerated = renderItemFrame(litSpec, item, 11, parts, {});
   EXPECT_EQ(cv::norm(asGenerated.aov.radiance, lit.aov.radiance, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(asGenerated.aov.projectorLight, lit.aov.projectorLight, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(asGenerated.output, lit.output, cv::NORM_INF), 0);

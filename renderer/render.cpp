@@ -397,9 +397,11 @@ class Integrator {
     const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLights);
     for (std::size_t k = 0; k < earlyLenses; ++k) lensSample(k, early[k]);
     // Likewise the first lamps' points when every lamp gets a ray, and only
-    // when no projector's draw comes later (the draws keep their order:
-    // projectors, then the lamps that emit). One-sample selection draws its
-    // choice first, so it samples its lamp in place.
+    // when no projector's point is drawn later (the points keep their order:
+    // projectors, then the lamps that emit; a black-level roulette number,
+    // RenderSettings::blackLevelRayRate, is drawn after them, independent
+    // of them). One-sample selection draws its choice first, so it samples
+    // its lamp in place.
     auto lampSample = [&](std::size_t k, LightSample& ls) {
       const auto [u1, u2] = rng.pair(depth, sample_pair::kLamp + std::uint32_t(k));
       toward(lamps_[k].point(u1, u2), ls);

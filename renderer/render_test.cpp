@@ -386,10 +386,6 @@ TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
   EXPECT_EQ(reused.stats.intersectRays, fresh.stats.intersectRays);
 }
 
-// Adaptive sampling keeps sample k's random stream and the sample-order
-// sum: a pixel that never stops has the fixed-spp bytes (here no sensor
-// noise, sigma = 0: no pixel may stop), and one that stops at minSpp has
-// the bytes of the spp = minSpp render (here a huge noise floor).
 // RenderSettings::blackLevelRayRate: Russian roulette on the projector rays
 // that carry only its black level. A Lambertian plane under a projector
 // whose panel is white on the left half and 0 on the right, with a black
@@ -464,6 +460,10 @@ TEST(BlackLevelRoulette, UnbiasedOnTheBlackLevelAndNoChangeWhereThePanelIsLit) {
   EXPECT_THROW(render(s, rs), InputError);
 }
 
+// Adaptive sampling keeps sample k's random stream and the sample-order
+// sum: a pixel that never stops has the fixed-spp bytes (here no sensor
+// noise, sigma = 0: no pixel may stop), and one that stops at minSpp has
+// the bytes of the spp = minSpp render (here a huge noise floor).
 TEST(AdaptiveSampling, NeverMetCriterionGivesTheFixedSppBytes) {
   Scene s = determinismScene();
   RenderSettings rs;
