@@ -300,8 +300,11 @@ int main(int argc, char** argv) {
   std::printf("spec %s x%.3g: %d positives, %d negatives, %d validation frames (%d markers)\n",
               spec.c_str(), scale, r.summary.positives, r.summary.negatives,
               r.summary.validationFrames, r.summary.validationMarkers);
-  std::printf("wall %.1f s, %.2f positives/s, %d items, %d threads, %d items in flight\n", secs,
-              r.summary.positives / secs, r.itemsRun, o.threads, r.itemsInFlight);
+  std::printf(
+      "wall %.1f s, %.2f positives/s, %d items run (%d surplus skipped, %d rewritten at the "
+      "merge), %d threads, %d items in flight\n",
+      secs, r.summary.positives / secs, r.itemsRun, r.itemsSurplus, r.summary.surplusRewritten,
+      o.threads, r.itemsInFlight);
   // With several items in flight the stages overlap: their item-seconds add
   // up to more than the wall time (at most in-flight x wall).
   std::printf(

@@ -84,11 +84,13 @@ int generateCommand(int argc, char** argv) {
   GenerateReport r = generateDataset(spec, outDir, opt);
   bar.finish();
   if (!quiet) {
-    std::fprintf(
-        stderr, "%s: %d of %d items in shard %s (%d already complete), %.1f s, %.2f Msamples/s%s\n",
-        outDir.c_str(), r.itemsInShard, r.itemsInPlan, shardText.c_str(), r.itemsSkipped, r.seconds,
-        r.seconds > 0 ? r.timing.cameraSamples / r.seconds * 1e-6 : 0.0,
-        r.merged ? "" : " (not merged: other shards incomplete)");
+    std::fprintf(stderr,
+                 "%s: %d of %d items in shard %s (%d already complete, %d surplus), %.1f s, %.2f "
+                 "Msamples/s%s\n",
+                 outDir.c_str(), r.itemsInShard, r.itemsInPlan, shardText.c_str(), r.itemsSkipped,
+                 r.itemsSurplus, r.seconds,
+                 r.seconds > 0 ? r.timing.cameraSamples / r.seconds * 1e-6 : 0.0,
+                 r.merged ? "" : " (not merged: other shards incomplete)");
     if (r.merged)
       std::fprintf(stderr,
                    "dataset: %d positives, %d negatives, %d validation frames (%d markers), %d "

@@ -217,6 +217,45 @@ int removeStaleItemTemporaries(const fs::path& dir) {
   return removed;
 }
 
+// mergeDataset(): surplus items that ran (in another shard than the records
+// that make them surplus, or in flight when the quota was reached) lose
+// their files, then get the record a run that skipped them writes. In that
+// order: a kill in between leaves a record whose files are gone, an
+// incomplete item that the next run skips as surplus or renders again (and
+// its merge rewrites), never a file that no record lists. Returns how many
+// were rewritten.
+int rewriteSurplusItems(const fs::path& dir, const std::vector<WorkItem>& plan,
+                        std::vector<nlohmann::json>& records, int wantPos, int wantNeg) {
+  int rewritten = 0;
+  for (SetKind set : {SetKind::Positives, SetKind::Negatives}) {
+    const int quota = set == SetKind::Positives ? wantPos : wantNeg;
+    const char* key = set == SetKind::Positives ? "positives" : "negatives";
+    long before = 0;
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      if (plan[i].set != set) continue;
+      nlohmann::json& r = records[i];
+      // A whole negative frame (the first full_frames) is kept whatever the count.
+      const bool surplus = provesSurplus(quota, 0, plan[i], before) && !r.contains("background");
+      const fs::path rel = recordPath(plan[i]);
+      if (isSurplusRecord(r) && !surplus)
+        throw std::runtime_error(
+            (dir / rel).string() + ": marked surplus, but the set's earlier items hold only " +
+            std::to_string(before) + " of the " + std::to_string(quota) +
+            " crops asked for (were items removed?); delete this record and run again");
+      if (surplus && !isSurplusRecord(r)) {
+        std::error_code ec;
+        for (auto it = r.at("files").begin(); it != r.at("files").end(); ++it)
+          fs::remove(resolveInside(dir, it.key(), "item record", "/files"), ec);
+        r = surplusRecord(plan[i]);
+        writeFileAtomic(dir / rel, dumpJson(r));
+        ++rewritten;
+      }
+      before += static_cast<long>(r.at(key).size());
+    }
+  }
+  return rewritten;
+}
+
 }  // namespace
 
 MergeSummary mergeDataset(const fs::path& dir) {
@@ -262,6 +301,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
   const std::string category = planJson.at("category").get<std::string>();
   const std::string name = planJson.at("name").get<std::string>();
   const std::uint64_t seed = planJson.at("seed").get<std::uint64_t>();
+  sum.surplusRewritten = rewriteSurplusItems(dir, plan, records, wantPos, wantNeg);
 
   // Positives and negatives in item order, the first `count` of each.
   std::vector<nlohmann::json> pos, neg, backgrounds;

@@ -45,6 +45,7 @@ struct MergeSummary {
   int positivesShort = 0, negativesShort = 0;  // asked for but not produced
   int backgroundFrames = 0;                    // full negative frames in bg.txt
   int staleTemporariesRemoved = 0;             // left in the item folders by killed writers
+  int surplusRewritten = 0;  // surplus items that ran, given the skipped form (work_plan.h)
 };
 
 // Items of the plan whose record is missing or fails its checksums.
@@ -58,7 +59,9 @@ std::vector<WorkItem> incompleteItems(const std::filesystem::path& dir,
 // folders (train/pos, train/neg, val/images, test/images, items/*): no live
 // item writer can own one then, since an item's record is written last. The
 // merge's own outputs (train/, val/, test/, the top level) are not touched,
-// where another merge of the same dataset may be writing.
+// where another merge of the same dataset may be writing. Surplus items that
+// ran (work_plan.h) lose their files and get the record of a skipped one,
+// so that the dataset is the same bytes whichever items a run skipped.
 MergeSummary mergeDataset(const std::filesystem::path& dir);
 
 // Pieces, exposed for tests.

@@ -23,12 +23,14 @@ namespace fs = std::filesystem;
 struct FakeDataset {
   fs::path dir;
   std::vector<WorkItem> plan;
-  explicit FakeDataset(const std::string& name) {
+  // positives: the count asked for; the 2 frames make 4 crops, so 3 uses
+  // one of frame 1's and 2 makes frame 1 surplus.
+  explicit FakeDataset(const std::string& name, int positives = 3) {
     dir = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "dataset_writer_test" / name;
     fs::remove_all(dir);
     DatasetSpec spec;
     spec.name = "fake";
-    spec.positives.count = 3;  // one crop more than asked is produced
+    spec.positives.count = positives;
     spec.positives.markersPerFrame = 2;
     spec.positives.spareFrames = 0;
     spec.negatives.count = 3;
@@ -178,6 +180,61 @@ TEST(DatasetWriter, MergeRemovesTemporariesThatKilledItemWritersLeft) {
   EXPECT_TRUE(isTemporaryPath(temporaryPathFor(d.dir / "x.png")));
   EXPECT_FALSE(isTemporaryPath(d.dir / ".x.png"));
   EXPECT_FALSE(isTemporaryPath(d.dir / ".tmp.12"));
+}
+
+// Surplus items (work_plan.h): with 2 positives asked for, positive frame 0's
+// two crops are the set, so frame 1 is surplus. Whether a run skipped it
+// (its surplus record) or rendered it (a shard that could not know), the
+// merge gives the same files: frame 1's crops are removed and its record
+// is the skipped one.
+TEST(DatasetWriter, SurplusItemsMergeToTheSameBytesWhetherTheyRanOrNot) {
+  FakeDataset ran("surplus_ran", 2), skipped("surplus_skipped", 2);
+  for (const auto& w : ran.plan) ran.writeItem(w);
+  for (const auto& w : skipped.plan)
+    if (w.set == SetKind::Positives && w.index == 1)
+      writeFileAtomic(skipped.dir / recordPath(w), dumpJson(surplusRecord(w)));
+    else
+      skipped.writeItem(w);
+  ASSERT_TRUE(fs::exists(ran.dir / "train/pos/p000001_00.png"));
+  MergeSummary a = mergeDataset(ran.dir), b = mergeDataset(skipped.dir);
+  EXPECT_EQ(a.surplusRewritten, 1);
+  EXPECT_EQ(b.surplusRewritten, 0);
+  EXPECT_EQ(a.positives, 2);
+  EXPECT_EQ(a.positivesShort, 0);
+  EXPECT_FALSE(fs::exists(ran.dir / "train/pos/p000001_00.png"));
+  EXPECT_FALSE(fs::exists(ran.dir / "train/pos/p000001_01.png"));
+  EXPECT_TRUE(fs::exists(ran.dir / "train/pos/p000000_01.png"));
+  const WorkItem& p1 = ran.plan[1];
+  EXPECT_EQ(readFile(ran.dir / recordPath(p1)), dumpJson(surplusRecord(p1)));
+  EXPECT_TRUE(readCompleteRecord(ran.dir, p1).has_value());
+  // The same manifest (it holds the SHA-256 of every other file, records included).
+  EXPECT_EQ(readFile(ran.dir / "manifest.json"), readFile(skipped.dir / "manifest.json"));
+  // The negative frame's 3 tiles are exactly the count asked for: it stays.
+  EXPECT_TRUE(fs::exists(ran.dir / "train/neg/n000000_002.png"));
+  // Merging again changes nothing.
+  const std::string before = readFile(ran.dir / "manifest.json");
+  EXPECT_EQ(mergeDataset(ran.dir).surplusRewritten, 0);
+  EXPECT_EQ(readFile(ran.dir / "manifest.json"), before);
+}
+
+// A surplus record where the set still needs crops (an earlier item's record
+// lost crops, or a hand edit) is refused by name, not merged into a short set.
+TEST(DatasetWriter, SurplusRecordOfANeededItemIsRefused) {
+  FakeDataset d("surplus_needed", 3);
+  for (const auto& w : d.plan)
+    if (w.set == SetKind::Positives && w.index == 1)
+      writeFileAtomic(d.dir / recordPath(w), dumpJson(surplusRecord(w)));
+    else
+      d.writeItem(w);
+  try {
+    mergeDataset(d.dir);
+    ADD_FAILURE() << "merged a set short of its count";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("items/positives/000001.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("2 of the 3"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(fs::exists(d.dir / "manifest.json"));
 }
 
 TEST(DatasetWriter, PlanOfAnotherDatasetIsRefused) {

@@ -71,17 +71,22 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
   // however the items in flight finish.
   std::mutex mutex;
   std::vector<char> finished(mine.size(), 0);
+  std::vector<long> crops(mine.size(), 0);  // of finished items
   std::size_t firstUnfinished = 0;
   std::uint64_t done[5] = {0, 0, 0, 0, 0};
   int reportedSet = -1;  // SetKind of the stage last reported
+  enum class Outcome { Ran, Complete, Surplus };
   auto finishItem = [&](std::size_t i, std::size_t samples, const ItemTiming* timing,
-                        double itemStart, bool ran) {
+                        double itemStart, Outcome outcome) {
     std::lock_guard lock(mutex);
     const WorkItem& w = mine[i];
     const int k = static_cast<int>(w.set);
     finished[i] = 1;
+    crops[i] = static_cast<long>(samples);
     done[k] += samples;
-    if (ran) {
+    if (outcome == Outcome::Surplus) {
+      ++report.itemsSurplus;
+    } else if (outcome == Outcome::Ran) {
       ++report.itemsRun;
       report.timing.add(*timing);
       SetReport& s = report.sets[k];
@@ -112,6 +117,20 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
     reportedSet = kc;
   };
 
+  // Whether the records finished so far prove mine[i] surplus
+  // (work_plan.h): its set's earlier items of this shard already hold the
+  // set's count. Items of other shards are not counted (a lower bound).
+  auto provenSurplus = [&](std::size_t i) {
+    const WorkItem& w = mine[i];
+    const int quota = surplusQuota(spec, w.set);
+    if (quota <= 0) return false;
+    std::lock_guard lock(mutex);
+    long before = 0;
+    for (std::size_t j = 0; j < i; ++j)
+      if (mine[j].set == w.set && finished[j]) before += crops[j];
+    return provesSurplus(quota, alwaysKept(spec, w.set), w, before);
+  };
+
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::atomic<int> itemsCompletedHere{0};
@@ -120,7 +139,12 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
       const WorkItem& w = mine[i];
       try {
         if (auto rec = readCompleteRecord(dir, w)) {
-          finishItem(i, sampleCount(w, *rec), nullptr, 0, false);
+          finishItem(i, sampleCount(w, *rec), nullptr, 0, Outcome::Complete);
+          continue;
+        }
+        if (provenSurplus(i)) {
+          writeFileAtomic(dir / recordPath(w), dumpJson(surplusRecord(w)));
+          finishItem(i, 0, nullptr, 0, Outcome::Surplus);
           continue;
         }
         const double itemStart = now();
@@ -132,7 +156,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
             [&] { r = runItem(spec, w, options.seed, parts, fo, dir, &timing); });
         // The record goes last: it is what marks the item complete.
         writeFileAtomic(dir / recordPath(w), dumpJson(r));
-        finishItem(i, sampleCount(w, r), &timing, itemStart, true);
+        finishItem(i, sampleCount(w, r), &timing, itemStart, Outcome::Ran);
         if (options.pauseAfterItems > 0 && ++itemsCompletedHere == options.pauseAfterItems)
           std::this_thread::sleep_for(std::chrono::duration<double>(options.pauseSeconds));
       } catch (...) {

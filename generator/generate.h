@@ -48,6 +48,7 @@ struct GenerateReport {
   int itemsInPlan = 0;
   int itemsInShard = 0;
   int itemsSkipped = 0;  // already complete (resume)
+  int itemsSurplus = 0;  // not run: their set's count was reached before them (work_plan.h)
   int itemsRun = 0;
   bool merged = false;
   MergeSummary summary;

@@ -1,5 +1,6 @@
 #include "generator/work_plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -114,6 +115,32 @@ std::optional<nlohmann::json> readCompleteRecord(const std::filesystem::path& di
     if (sha256File(f) != it.value().get<std::string>()) return std::nullopt;
   }
   return j;
+}
+
+int surplusQuota(const DatasetSpec& spec, SetKind set) {
+  if (set == SetKind::Positives) return std::max(0, spec.positives.count);
+  if (set == SetKind::Negatives) return std::max(0, spec.negatives.count);
+  return 0;
+}
+
+int alwaysKept(const DatasetSpec& spec, SetKind set) {
+  return set == SetKind::Negatives ? std::max(0, spec.negatives.fullFrames) : 0;
+}
+
+bool provesSurplus(int quota, int kept, const WorkItem& item, long cropsBefore) {
+  return quota > 0 && item.index >= kept && cropsBefore >= quota;
+}
+
+nlohmann::json surplusRecord(const WorkItem& item) {
+  return {{"set", setName(item.set)},
+          {"index", item.index},
+          {"files", nlohmann::json::object()},
+          {item.set == SetKind::Negatives ? "negatives" : "positives", nlohmann::json::array()},
+          {"surplus", true}};
+}
+
+bool isSurplusRecord(const nlohmann::json& record) {
+  return record.is_object() && record.value("surplus", false);
 }
 
 std::string dumpJson(const nlohmann::json& j) {

@@ -58,6 +58,28 @@ std::string frameStem(const WorkItem& item);             // NNNNNN
 std::optional<nlohmann::json> readCompleteRecord(const std::filesystem::path& dir,
                                                  const WorkItem& item);
 
+// Surplus items. The positive (negative) set is the first `count` crops in
+// plan order, so an item of that set whose predecessors in the set already
+// hold `count` crops adds nothing: it is surplus (negatives: unless it is one
+// of the first `full_frames`, whose whole frame is a background). Which items
+// are surplus follows from the records alone, whatever the thread count or
+// shard split; a run skips an item once the records it has seen prove it
+// surplus, and the merge rewrites any surplus item that did run (a shard
+// cannot see another's records) to the same short record and removes its
+// files, so every run gives the same dataset.
+//
+// The quota of a set (0: no surplus, validation and test frames), and the
+// number of leading items that are always kept (negatives: full_frames).
+int surplusQuota(const DatasetSpec& spec, SetKind set);
+int alwaysKept(const DatasetSpec& spec, SetKind set);
+// Whether an item is surplus given the crops of its set's earlier items:
+// `cropsBefore` counts crops of earlier items whose records are complete
+// (a lower bound of the true prefix count suffices to prove surplus).
+bool provesSurplus(int quota, int kept, const WorkItem& item, long cropsBefore);
+// The record of a surplus item: set, index, no files, no crops, "surplus".
+nlohmann::json surplusRecord(const WorkItem& item);
+bool isSurplusRecord(const nlohmann::json& record);
+
 // The deterministic serialisation every generated JSON file uses (sorted keys,
 // two-space indent, trailing newline).
 std::string dumpJson(const nlohmann::json& j);

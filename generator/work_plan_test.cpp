@@ -90,5 +90,33 @@ TEST(WorkPlan, RecordIsCompleteOnlyWhileItsFilesMatch) {
   EXPECT_FALSE(readCompleteRecord(dir, w));
 }
 
+// Surplus (work_plan.h): an item is surplus once its set's earlier items hold
+// the count, never before, never for the leading kept items (negatives'
+// whole frames), and never for a set without a count.
+TEST(WorkPlan, SurplusNeedsTheCountReachedBeforeTheItem) {
+  DatasetSpec d;
+  d.positives.count = 10;
+  d.negatives.count = 20;
+  d.negatives.fullFrames = 2;
+  EXPECT_EQ(surplusQuota(d, SetKind::Positives), 10);
+  EXPECT_EQ(surplusQuota(d, SetKind::Negatives), 20);
+  EXPECT_EQ(surplusQuota(d, SetKind::Test), 0);
+  EXPECT_EQ(alwaysKept(d, SetKind::Negatives), 2);
+  EXPECT_EQ(alwaysKept(d, SetKind::Positives), 0);
+  const WorkItem p5{SetKind::Positives, 5}, n1{SetKind::Negatives, 1}, n2{SetKind::Negatives, 2};
+  EXPECT_FALSE(provesSurplus(10, 0, p5, 9));
+  EXPECT_TRUE(provesSurplus(10, 0, p5, 10));
+  EXPECT_FALSE(provesSurplus(20, 2, n1, 500));  // a whole frame: kept
+  EXPECT_TRUE(provesSurplus(20, 2, n2, 20));
+  EXPECT_FALSE(provesSurplus(0, 0, p5, 100));
+  const nlohmann::json r = surplusRecord(n2);
+  EXPECT_TRUE(isSurplusRecord(r));
+  EXPECT_EQ(r["set"], "negatives");
+  EXPECT_EQ(r["index"], 2);
+  EXPECT_TRUE(r["negatives"].empty());
+  EXPECT_TRUE(r["files"].empty());
+  EXPECT_FALSE(isSurplusRecord(nlohmann::json{{"set", "negatives"}, {"index", 2}}));
+}
+
 }  // namespace
 }  // namespace projmark

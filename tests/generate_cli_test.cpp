@@ -131,6 +131,15 @@ TEST(GenerateCli, SameBytesOnOneAndTwoThreadsAndAcrossShards) {
   EXPECT_GT(bg.find("neg/f000000.png"), bg.find("neg/n")) << bg;
   EXPECT_NE(pmtest::slurp(d / "t1/test/annotations.json").find("\"rotation_deg\""),
             std::string::npos);
+  // Surplus (generator/work_plan.h): positive frames 0 and 1 hold the 12
+  // crops asked for, so the one-item-at-a-time run skips spare frame 2. The
+  // two-thread run has it in flight beside frame 1, and the shards cannot
+  // see each other's records: both render it, and their merges rewrite it
+  // to the same record, so the trees below are equal.
+  EXPECT_NE(pmtest::slurp(d / "t1/items/positives/000002.json").find("\"surplus\": true"),
+            std::string::npos);
+  for (const auto& e : fs::directory_iterator(d / "t1/train/pos"))
+    EXPECT_NE(e.path().filename().string().rfind("p000002_", 0), 0u) << e.path();
   CliRun b = run("generate -q " + spec + " -o " + (d / "t2").string() + " --seed 9 --threads 2");
   ASSERT_EQ(b.exitCode, 0) << b.output;
   expectSameTree(d / "t1", d / "t2");
