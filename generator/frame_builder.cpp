@@ -785,6 +785,14 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
     sensorCam.height = static_cast<int>(std::lround(cam.height * k));
     sensorCam.principalOffsetPx = cam.principalOffsetPx * k;
     for (MarkerLabel& l : out.labels) {
+      // The window only replaces the grid evidence, and the grid rule comes
+      // after the exclusion and overexposure rules, which read the frame's
+      // evidence alone (classifyExposure): such a marker keeps its class
+      // whatever the window shows. Full: 100 of 240 validation markers,
+      // ~2.9 of ~7 item-seconds of windows.
+      if (!options.zoomEveryMarker &&
+          (l.exposure == ExposureClass::Excluded || l.exposure == ExposureClass::Overexposed))
+        continue;
       const cv::Rect& b = l.region.box;
       constexpr int kMargin = 4;  // full-resolution px around the box
       cv::Rect w(static_cast<int>(std::floor(b.x * k)) - kMargin,

@@ -115,6 +115,11 @@ struct FrameOptions {
   // without markers (negatives), whose AOVs no label reads, as before
   // session 11; the bytes written are the same either way.
   bool allAovs = false;
+  // Measurement only: true renders the full-resolution grid window of every
+  // validation/test marker, as before session 12; false (default) skips the
+  // markers the frame's evidence already makes excluded or overexposed,
+  // whose class the grid cannot change. The classes are the same either way.
+  bool zoomEveryMarker = false;
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).

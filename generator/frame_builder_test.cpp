@@ -97,6 +97,47 @@ TEST(FrameBuilder, ExposureClassesComeOutAsConstructed) {
   EXPECT_EQ(majority(4000), ExposureClass::Overexposed);
 }
 
+// The full-resolution grid window (frame_builder.cpp) is skipped for a
+// marker the frame's evidence makes excluded or overexposed: the window only
+// replaces the grid evidence, which those rules do not read. Against
+// FrameOptions::zoomEveryMarker (every marker windowed, as before session
+// 12): the same image and the same boxes and classes, and the windowed
+// markers' grid evidence is the same numbers.
+TEST(FrameBuilder, GridWindowSkipsOnlyMarkersWhoseClassItCannotChange) {
+  DatasetSpec spec = tinySpec(R"(, "validation": [{"part": "plate", "poses": 1,
+      "exposure_ms": [250, 4000], "tilt_deg": [0], "markers_per_frame": 6, "resolution_scale": 0.15}])");
+  PartCache parts;
+  FrameOptions every;
+  every.zoomEveryMarker = true;
+  int skipped = 0, windowed = 0;
+  for (const WorkItem& w : buildPlan(spec)) {
+    if (w.set != SetKind::Validation) continue;
+    const RenderedFrame a = renderItemFrame(spec, w, 5, parts, {});
+    const RenderedFrame b = renderItemFrame(spec, w, 5, parts, every);
+    EXPECT_EQ(cv::norm(a.output, b.output, cv::NORM_INF), 0.0) << w.exposureMs << " ms";
+    ASSERT_EQ(a.labels.size(), b.labels.size());
+    for (std::size_t i = 0; i < a.labels.size(); ++i) {
+      const MarkerLabel &la = a.labels[i], &lb = b.labels[i];
+      EXPECT_EQ(la.region.box, lb.region.box);
+      EXPECT_EQ(la.exposure, lb.exposure) << w.exposureMs << " ms, marker " << la.region.id;
+      EXPECT_TRUE(lb.evidence.gridMeasuredAtSensorResolution);
+      const bool settled =
+          la.exposure == ExposureClass::Excluded || la.exposure == ExposureClass::Overexposed;
+      EXPECT_EQ(la.evidence.gridMeasuredAtSensorResolution, !settled);
+      if (settled) {
+        ++skipped;
+      } else {
+        ++windowed;
+        EXPECT_EQ(la.evidence.gridContrast, lb.evidence.gridContrast);
+        EXPECT_EQ(la.evidence.gridZ, lb.evidence.gridZ);
+      }
+    }
+  }
+  // Both kinds occur: 250 ms is mostly normal, 4000 ms mostly overexposed.
+  EXPECT_GT(skipped, 0);
+  EXPECT_GT(windowed, 0);
+}
+
 // A positive frame of upright 26-px squares, no tilt or roll, so a marker's
 // box follows from its in-plane rotation alone.
 DatasetSpec rotationSpec(const std::string& rotation) {
@@ -415,7 +456,9 @@ TEST(FrameBuilder, PixelGridSeenAtSensorResolutionIsUnderexposed) {
   EXPECT_EQ(f[ExposureClass::Underexposed], 0);
   EXPECT_GE(f[ExposureClass::Normal], static_cast<int>(flat.labels.size()) - 1);
   for (const MarkerLabel& l : grid.labels) {
-    EXPECT_TRUE(l.evidence.gridMeasuredAtSensorResolution);
+    // Excluded and overexposed markers get no window (their class is settled).
+    EXPECT_EQ(l.evidence.gridMeasuredAtSensorResolution,
+              l.exposure != ExposureClass::Excluded && l.exposure != ExposureClass::Overexposed);
     if (l.exposure == ExposureClass::Underexposed) {
       EXPECT_GE(l.evidence.gridContrast, 0.03);
       EXPECT_GE(l.evidence.gridZ, 4.0);
