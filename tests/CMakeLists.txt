@@ -46,7 +46,8 @@ gtest_discover_tests(render_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK render
 # partway through `projmark generate` (injected), then a rerun, identical to
 # an uninterrupted run (tests/reliability_e2e_test.cpp).
 add_executable(reliability_e2e_tests reliability_e2e_test.cpp)
-target_link_libraries(reliability_e2e_tests PRIVATE GTest::gtest GTest::gtest_main)
+target_link_libraries(reliability_e2e_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest
+                                             GTest::gtest_main)
 target_compile_definitions(reliability_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")

@@ -20,9 +20,11 @@
 #include <iterator>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "cli_support.h"
 
@@ -211,6 +213,28 @@ constexpr const char* kSmallSpec = R"({
   "negatives": {"count": 6, "parts": ["door_inside"], "resolution_scale": 0.1}
 })";
 
+// Files of an interrupted run that the finished dataset replaces by design:
+// a surplus item (generator/work_plan.h) that ran, here the spare positive
+// frame in flight beside the first, keeps its full record and its crops
+// until the merge removes the crops and writes its short record. Those are
+// complete files too, just not the final ones: the paths in `cut` of every
+// item whose record in `ref` is a surplus record.
+std::set<std::string> surplusItemFiles(const std::map<std::string, std::string>& ref,
+                                       const std::map<std::string, std::string>& cut) {
+  std::set<std::string> out;
+  for (const auto& [rel, bytes] : ref) {
+    if (rel.rfind("items/", 0) != 0) continue;
+    if (!nlohmann::json::parse(bytes).value("surplus", false)) continue;
+    auto it = cut.find(rel);
+    if (it == cut.end()) continue;
+    out.insert(rel);
+    const nlohmann::json record = nlohmann::json::parse(it->second);
+    for (auto f = record.at("files").begin(); f != record.at("files").end(); ++f)
+      out.insert(f.key());
+  }
+  return out;
+}
+
 TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically) {
   fs::path d = outDir("disk_full");
   writeText(d / "spec.json", kSmallSpec);
@@ -237,9 +261,10 @@ TEST(ReliabilityDiskFull, InterruptedRunLosesNothingAndRerunCompletesIdentically
   const auto cutFiles = tree(d / "cut");
   EXPECT_LT(cutFiles.size(), refFiles.size()) << "the injected failure did not cut the run short";
   EXPECT_FALSE(cutFiles.count("manifest.json")) << "a manifest for an incomplete dataset";
+  const std::set<std::string> replaced = surplusItemFiles(refFiles, cutFiles);
   for (const auto& [rel, bytes] : cutFiles) {
     EXPECT_FALSE(isTemporary(rel)) << "temporary file left behind: " << rel;
-    if (rel == "plan.json" || isTemporary(rel)) continue;
+    if (rel == "plan.json" || isTemporary(rel) || replaced.count(rel)) continue;
     auto it = refFiles.find(rel);
     ASSERT_NE(it, refFiles.end()) << "file the uninterrupted run does not write: " << rel;
     EXPECT_TRUE(it->second == bytes) << "finished file differs from the uninterrupted run: " << rel;
@@ -325,9 +350,10 @@ TEST(ReliabilityDiskFull, RealFullTmpfsLosesNothingAndRerunWithMoreSpaceComplete
   const auto cutFiles = tree(out);
   EXPECT_LT(cutFiles.size(), refFiles.size()) << "the small tmpfs did not cut the run short";
   EXPECT_FALSE(cutFiles.count("manifest.json")) << "a manifest for an incomplete dataset";
+  const std::set<std::string> replaced = surplusItemFiles(refFiles, cutFiles);
   for (const auto& [rel, bytes] : cutFiles) {
     EXPECT_FALSE(isTemporary(rel)) << "temporary file left behind: " << rel;
-    if (rel == "plan.json" || isTemporary(rel)) continue;
+    if (rel == "plan.json" || isTemporary(rel) || replaced.count(rel)) continue;
     auto it = refFiles.find(rel);
     ASSERT_NE(it, refFiles.end()) << "file the uninterrupted run does not write: " << rel;
     EXPECT_TRUE(it->second == bytes) << "finished file differs from the uninterrupted run: " << rel;
