@@ -1,6 +1,12 @@
 #include "generator/dataset_writer.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <map>
 #include <stdexcept>
 
@@ -258,6 +264,38 @@ int rewriteSurplusItems(const fs::path& dir, const std::vector<WorkItem>& plan,
 
 }  // namespace
 
+namespace {
+
+// An exclusive advisory lock on DIR/.merge.lock for the length of a merge.
+// Shards run at the same time may each find the plan complete and merge;
+// one merge rewriting a surplus item (its files removed, then its record)
+// would make the other's checksum check see that item incomplete, so
+// merges of one dataset take turns. The file is hidden: not part of the
+// dataset's file list.
+class MergeLock {
+ public:
+  explicit MergeLock(const fs::path& dir) {
+    const fs::path p = dir / ".merge.lock";
+    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      throw std::runtime_error("cannot open " + p.string() + ": " + std::strerror(errno));
+    while (::flock(fd_, LOCK_EX) != 0)
+      if (errno != EINTR) {
+        const int e = errno;
+        ::close(fd_);
+        throw std::runtime_error("cannot lock " + p.string() + ": " + std::strerror(e));
+      }
+  }
+  ~MergeLock() { ::close(fd_); }  // closing releases the lock
+  MergeLock(const MergeLock&) = delete;
+  MergeLock& operator=(const MergeLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace
+
 MergeSummary mergeDataset(const fs::path& dir) {
   fs::path planPath = dir / "plan.json";
   nlohmann::json planJson;
@@ -270,6 +308,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
     throw InputError(planPath.string() + ": /format: expected \"" + kPlanFormat + "\"");
   std::vector<WorkItem> plan = planFromJson(planJson);
 
+  const MergeLock lock(dir);
   std::vector<nlohmann::json> records;
   std::vector<WorkItem> missing;
   for (const WorkItem& w : plan) {

@@ -62,6 +62,9 @@ std::vector<WorkItem> incompleteItems(const std::filesystem::path& dir,
 // where another merge of the same dataset may be writing. Surplus items that
 // ran (work_plan.h) lose their files and get the record of a skipped one,
 // so that the dataset is the same bytes whichever items a run skipped.
+// Merges of one dataset take turns (an exclusive flock on the hidden
+// DIR/.merge.lock), so that one merge's rewrites never look like an
+// incomplete item to another merging at the same time.
 MergeSummary mergeDataset(const std::filesystem::path& dir);
 
 // Pieces, exposed for tests.

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -215,6 +216,37 @@ TEST(DatasetWriter, SurplusItemsMergeToTheSameBytesWhetherTheyRanOrNot) {
   const std::string before = readFile(ran.dir / "manifest.json");
   EXPECT_EQ(mergeDataset(ran.dir).surplusRewritten, 0);
   EXPECT_EQ(readFile(ran.dir / "manifest.json"), before);
+}
+
+// Shards that finish together may both merge. One merge rewriting a surplus
+// item (its crops removed, then its record) must not make the other see an
+// incomplete plan: merges of one dataset take turns (DIR/.merge.lock). Both
+// succeed and leave the bytes one merge leaves.
+TEST(DatasetWriter, ConcurrentMergesOfOneDatasetBothSucceed) {
+  FakeDataset ref("surplus_once", 2);
+  for (const auto& w : ref.plan) ref.writeItem(w);
+  mergeDataset(ref.dir);
+  const std::string want = readFile(ref.dir / "manifest.json");
+  for (int round = 0; round < 10; ++round) {
+    FakeDataset d("surplus_concurrent", 2);
+    for (const auto& w : d.plan) d.writeItem(w);
+    std::string errors[2];
+    int rewritten[2] = {0, 0};
+    auto merge = [&](int k) {
+      try {
+        rewritten[k] = mergeDataset(d.dir).surplusRewritten;
+      } catch (const std::exception& e) {
+        errors[k] = e.what();
+      }
+    };
+    std::thread a(merge, 0), b(merge, 1);
+    a.join();
+    b.join();
+    EXPECT_EQ(errors[0], "") << "round " << round;
+    EXPECT_EQ(errors[1], "") << "round " << round;
+    EXPECT_EQ(rewritten[0] + rewritten[1], 1) << "round " << round;  // the first rewrites
+    EXPECT_EQ(readFile(d.dir / "manifest.json"), want) << "round " << round;
+  }
 }
 
 // A surplus record where the set still needs crops (an earlier item's record
