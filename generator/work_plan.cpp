@@ -140,7 +140,10 @@ nlohmann::json surplusRecord(const WorkItem& item) {
 }
 
 bool isSurplusRecord(const nlohmann::json& record) {
-  return record.is_object() && record.value("surplus", false);
+  // A damaged field (not a boolean) does not make a record surplus.
+  if (!record.is_object() || !record.contains("surplus")) return false;
+  const nlohmann::json& s = record.at("surplus");
+  return s.is_boolean() && s.get<bool>();
 }
 
 std::string dumpJson(const nlohmann::json& j) {

@@ -64,9 +64,9 @@ std::optional<nlohmann::json> readCompleteRecord(const std::filesystem::path& di
 // of the first `full_frames`, whose whole frame is a background). Which items
 // are surplus follows from the records alone, whatever the thread count or
 // shard split; a run skips an item once the records it has seen prove it
-// surplus, and the merge rewrites any surplus item that did run (a shard
-// cannot see another's records) to the same short record and removes its
-// files, so every run gives the same dataset.
+// surplus, and the merge removes the files of any surplus item that did run
+// (a shard cannot see another's records) and gives it the same short
+// record, so every run gives the same dataset.
 //
 // The quota of a set (0: no surplus, validation and test frames), and the
 // number of leading items that are always kept (negatives: full_frames).

@@ -116,6 +116,8 @@ TEST(WorkPlan, SurplusNeedsTheCountReachedBeforeTheItem) {
   EXPECT_TRUE(r["negatives"].empty());
   EXPECT_TRUE(r["files"].empty());
   EXPECT_FALSE(isSurplusRecord(nlohmann::json{{"set", "negatives"}, {"index", 2}}));
+  EXPECT_FALSE(isSurplusRecord(nlohmann::json{{"surplus", "yes"}}));  // damaged: not a boolean
+  EXPECT_FALSE(isSurplusRecord(nlohmann::json::array()));
 }
 
 }  // namespace
