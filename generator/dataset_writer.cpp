@@ -262,10 +262,6 @@ int rewriteSurplusItems(const fs::path& dir, const std::vector<WorkItem>& plan,
   return rewritten;
 }
 
-}  // namespace
-
-namespace {
-
 // An exclusive advisory lock on DIR/.merge.lock for the length of a merge.
 // Shards run at the same time may each find the plan complete and merge;
 // one merge rewriting a surplus item (its files removed, then its record)
