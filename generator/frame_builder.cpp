@@ -790,9 +790,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
       // evidence alone (classifyExposure): such a marker keeps its class
       // whatever the window shows. Full: 100 of 240 validation markers,
       // ~2.9 of ~7 item-seconds of windows.
-      if (!options.zoomEveryMarker &&
-          (l.exposure == ExposureClass::Excluded || l.exposure == ExposureClass::Overexposed))
-        continue;
+      if (!options.zoomEveryMarker && classPrecedesGridRule(l.exposure)) continue;
       const cv::Rect& b = l.region.box;
       constexpr int kMargin = 4;  // full-resolution px around the box
       cv::Rect w(static_cast<int>(std::floor(b.x * k)) - kMargin,

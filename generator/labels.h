@@ -91,6 +91,12 @@ ExposureEvidence measureMarker(const LabelInputs& in, const MarkerRegion& region
                                const LabelThresholds& t = {});
 // Rules in priority order: excluded, overexposed, underexposed, normal.
 ExposureClass classifyExposure(const ExposureEvidence& e, const LabelThresholds& t = {});
+// Whether class c comes from a rule before the grid rule (excluded,
+// overexposed), which reads none of the grid evidence: a new grid
+// measurement cannot change it.
+constexpr bool classPrecedesGridRule(ExposureClass c) {
+  return c == ExposureClass::Excluded || c == ExposureClass::Overexposed;
+}
 
 struct MarkerLabel {
   MarkerRegion region;

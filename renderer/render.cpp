@@ -207,7 +207,6 @@ class Integrator {
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
-    blackRate_ = settings.blackLevelRayRate;
     oneLampSample_ = settings.lampSampling == LampSampling::OneByIntensity && lamps_.size() > 1 &&
                      lamps_.size() <= std::size_t(kMaxSelectedLamps);
     bounceCanSeeEmission_ = dome_.active();
@@ -437,12 +436,13 @@ class Integrator {
       // Black-level light only (RenderSettings::blackLevelRayRate): traced
       // with probability q, then carrying 1 / q of its contribution.
       double survival = 1.0;
-      if (e.blackOnly && blackRate_ < 1.0) {
-        if (rng.uniform() >= blackRate_) {
+      const double blackRate = settings_.blackLevelRayRate;
+      if (e.blackOnly && blackRate < 1.0) {
+        if (rng.uniform() >= blackRate) {
           ++stats.blackLevelSkipped;
           continue;
         }
-        survival = blackRate_;
+        survival = blackRate;
       }
       Eigen::Vector3d wiL = frame.toLocal(wi);
       if (wiL.z() <= 0) continue;
@@ -655,7 +655,6 @@ class Integrator {
   std::vector<AreaLampEmitter> lamps_;
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
-  double blackRate_ = 1.0;  // RenderSettings::blackLevelRayRate
   bool oneLampSample_ = false;
   double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
