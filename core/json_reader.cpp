@@ -84,7 +84,7 @@ JsonDocument JsonDocument::parse(std::string_view text, std::string name) {
   } catch (const nlohmann::json::exception& e) {
     // The parser also throws out_of_range (406: a number like 1e6666 that
     // overflows a double) and others without a byte offset; they are still
-    // the file's fault, not the program's (fuzz finding, session 2).
+    // the file's fault, not the program's (fuzz/regressions/*/number_overflow.json).
     throwInputError(*doc.name_, "", std::string("invalid JSON (") + e.what() + ")");
   }
   return doc;

@@ -8,9 +8,9 @@
 // Why: a camera pixel that covers a projector pixel and its dark grid line
 // (or a marker edge) sees a two-valued integrand; with independent random
 // numbers the error of its 16-sample mean falls as 1/sqrt(n), and the
-// session-5 noise study measured it at 12-16x the sensor's noise on marker
-// pixels. Stratified points of a (0,m,2)-net put exactly one sample into
-// every elementary interval of area 2^-m, so such edges are integrated with
+// noise study (bench_generate --noise-study 3 --sampler independent)
+// measures it at 12-16x the sensor's noise on marker pixels. Stratified points of a (0,m,2)-net put
+// exactly one sample into every elementary interval of area 2^-m, so such edges are integrated with
 // an error that falls about as n^-3/4 (Owen's scrambled-net variance,
 // O(n^-3/2) for a discontinuity along a curve).
 //
