@@ -9,10 +9,11 @@
 // (or a marker edge) sees a two-valued integrand; with independent random
 // numbers the error of its 16-sample mean falls as 1/sqrt(n), and the
 // noise study (bench_generate --noise-study 3 --sampler independent)
-// measures it at 12-16x the sensor's noise on marker pixels. Stratified points of a (0,m,2)-net put
-// exactly one sample into every elementary interval of area 2^-m, so such edges are integrated with
-// an error that falls about as n^-3/4 (Owen's scrambled-net variance,
-// O(n^-3/2) for a discontinuity along a curve).
+// measures it at 12-16x the sensor's noise on marker pixels. Stratified
+// points of a (0,m,2)-net put exactly one sample into every elementary
+// interval of area 2^-m, so such edges are integrated with an error that
+// falls about as n^-3/4 (Owen's scrambled-net variance, O(n^-3/2) for a
+// discontinuity along a curve).
 //
 // The sequence. Dimension 0 is van der Corput (the sample index's bits
 // reversed), dimension 1 the second Sobol' dimension (generator matrix from
