@@ -162,12 +162,14 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
     for (const WorkItem& w : plan) {
       if (w.set != set || n >= frames) continue;
       ++n;
-      FrameOptions fa, fb;
-      fa.threads = fb.threads = threads;
-      fa.fullWindow = fb.fullWindow = true;  // every window pixel at the spec's spp
-      fb.renderSeedSalt = 0x5EED2;
-      const RenderedFrame a = renderItemFrame(spec, w, 1, parts, fa);
-      const RenderedFrame b = renderItemFrame(spec, w, 1, parts, fb);
+      FrameOptions fo;
+      fo.threads = threads;
+      FrameRecipe ra = planFrame(spec, w, 1, parts);
+      ra.windowCap = cv::Mat();  // every window pixel at the spec's spp
+      FrameRecipe rb = ra;
+      reseedRender(rb, 0x5EED2);  // independent Monte Carlo noise, all else the same
+      const RenderedFrame a = renderFrame(spec, ra, fo);
+      const RenderedFrame b = renderFrame(spec, rb, fo);
       studyFrame(a, b, spec.spp, minSpp, tolerance, st);
     }
     if (st.blockRatios.empty()) continue;

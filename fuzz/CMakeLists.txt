@@ -1,7 +1,7 @@
 # One fuzz target per input format; see cmake/ProjmarkFuzz.cmake for the two
 # ways each is built (libFuzzer with PROJMARK_FUZZ, corpus replay otherwise).
 include(ProjmarkFuzz)
-projmark_fuzz_target(scene fuzz_scene.cpp DEPS projmark_renderer projmark_scenes)
+projmark_fuzz_target(scene fuzz_scene.cpp DEPS projmark_generator projmark_scenes)
 projmark_fuzz_target(gltf fuzz_gltf.cpp DEPS projmark_renderer)
 projmark_fuzz_target(vec fuzz_vec.cpp DEPS projmark_core)
 projmark_fuzz_target(info_dat fuzz_info_dat.cpp DEPS projmark_core)

@@ -2,7 +2,7 @@
 // command validates right after loading (sensor, effects).
 #include "core/json_reader.h"
 #include "fuzz/fuzz_support.h"
-#include "renderer/effects.h"
+#include "generator/effects/effects.h"
 #include "renderer/sensor.h"
 #include "scenes/scene.h"
 

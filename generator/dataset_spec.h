@@ -38,7 +38,7 @@
 
 #include "core/json_reader.h"
 #include "core/rng.h"
-#include "renderer/effects.h"
+#include "generator/effects/effects.h"
 #include "renderer/render.h"
 #include "scenes/marker.h"
 

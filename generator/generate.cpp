@@ -12,7 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/cli.h"
-#include "generator/frame_builder.h"
+#include "generator/item_record.h"
 
 namespace projmark {
 

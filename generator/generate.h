@@ -9,7 +9,7 @@
 #include "core/progress.h"
 #include "generator/dataset_spec.h"
 #include "generator/dataset_writer.h"
-#include "generator/frame_builder.h"
+#include "generator/item_record.h"
 #include "generator/work_plan.h"
 
 namespace projmark {

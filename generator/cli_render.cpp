@@ -12,7 +12,7 @@
 #include "core/limits.h"
 #include "core/progress.h"
 #include "core/rng.h"
-#include "renderer/effects.h"
+#include "generator/effects/effects.h"
 #include "renderer/image_output.h"
 #include "renderer/placement.h"
 #include "renderer/render.h"
@@ -64,20 +64,23 @@ int renderCommand(int argc, char** argv) {
   // Region-specific projection (a pattern's "placement") needs the loaded
   // parts, so it is resolved here, before rendering (renderer/placement.h).
   auto placed = applyPlacements(scene, geometry);
-  // Effects (renderer/effects.h steps 1-4): one draw of their parameters,
+  // Effects (generator/effects/effects.h): one draw of their parameters,
   // keyed like the render's random streams; they change camera, lights,
-  // materials and sensor, not the parts' geometry.
+  // materials, panels and sensor, not the parts' geometry.
   std::optional<EffectValues> values;
   if (effects) {
     Rng rng{settings.seed, settings.imageIndex, 0x656666656374ull};
     values = sampleEffectValues(*effects, rng);
-    applyEffectValues(*values, scene, sensorParams, &geometry);
-    applyEffects(*effects, scene, sensorParams, &geometry);
+    applyEffects(*effects, *values, scene, sensorParams, &geometry);
     settings.maxDepth = effectMaxDepth(*effects, settings.maxDepth);
   }
   RenderResult r = render(scene, geometry, settings);
   bar.finish();
-  if (effects) r.radiance = applyRadianceEffects(*effects, *values, r.radiance, sensorParams);
+  if (effects) {
+    RadianceAfterEffects after = applyRadianceEffects(*effects, *values, r.radiance, sensorParams);
+    r.radiance = after.radiance;
+    sensorParams.exposureTimeS = after.exposureTimeS;
+  }
   std::optional<SensorModel> sensor;
   if (scene.sensor) sensor.emplace(sensorParams);
 

@@ -1,4 +1,4 @@
-#include "renderer/effects.h"
+#include "generator/effects/effects.h"
 
 #include <cmath>
 #include <cstring>
@@ -109,6 +109,9 @@ TEST(Effects, CatalogMatchesDocs) {
   EXPECT_NE(text.str().find(effectCatalogMarkdown()), std::string::npos)
       << "docs/effects.md is out of date; its table must be exactly:\n"
       << effectCatalogMarkdown();
+  EXPECT_NE(text.str().find(effectParameterMarkdown()), std::string::npos)
+      << "docs/effects.md is out of date; its parameter table must be exactly:\n"
+      << effectParameterMarkdown();
 }
 
 TEST(Effects, SamplingKeepsOffEffectsAtTheirOffValues) {
@@ -116,18 +119,22 @@ TEST(Effects, SamplingKeepsOffEffectsAtTheirOffValues) {
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
     Rng a{seed, 1}, b{seed, 1};
     const EffectValues on = sampleEffectValues(full, a), off = sampleEffectValues(minimal, b);
-    EXPECT_TRUE(full.ranges.tiltDeg.contains(on.tiltDeg));
-    EXPECT_TRUE(full.ranges.projectorFillFactor.contains(on.projectorFillFactor));
-    EXPECT_TRUE(full.ranges.overexposureFactor.contains(on.overexposureFactor));
-    EXPECT_EQ(off.tiltDeg, 0);
-    EXPECT_EQ(off.rollDeg, 0);
-    EXPECT_EQ(off.overexposureFactor, 1);
-    EXPECT_EQ(off.strayLightFraction, 0);
-    EXPECT_EQ(off.projectorFillFactor, 1);
-    EXPECT_EQ(off.lampPowerScale, 0);
-    EXPECT_EQ(off.specularWeight, 0);
-    EXPECT_EQ(off.projectorLensBlurPx, 0);
+    ASSERT_TRUE(on.tiltDeg && on.projectorFillFactor && on.overexposureFactor);
+    EXPECT_TRUE(full.ranges.tiltDeg.contains(*on.tiltDeg));
+    EXPECT_TRUE(full.ranges.projectorFillFactor.contains(*on.projectorFillFactor));
+    EXPECT_TRUE(full.ranges.overexposureFactor.contains(*on.overexposureFactor));
+    // Off: every field unset, i.e. the scene keeps its value.
+    EXPECT_FALSE(off.tiltDeg);
+    EXPECT_FALSE(off.rollDeg);
+    EXPECT_FALSE(off.overexposureFactor);
+    EXPECT_FALSE(off.strayLightFraction);
+    EXPECT_FALSE(off.projectorFillFactor);
+    EXPECT_FALSE(off.lampPowerScale);
+    EXPECT_FALSE(off.specularWeight);
+    EXPECT_FALSE(off.roughness);
+    EXPECT_FALSE(off.projectorLensBlurPx);
     // Effects on in both draw the same values (ablations compare like with like).
+    ASSERT_TRUE(off.exposureMs && off.cameraFocusErrorMm);
     EXPECT_EQ(off.exposureMs, on.exposureMs);
     EXPECT_EQ(off.cameraFocusErrorMm, on.cameraFocusErrorMm);
   }
@@ -136,8 +143,8 @@ TEST(Effects, SamplingKeepsOffEffectsAtTheirOffValues) {
   noIntensity.intensity = false;
   Rng rng{7};
   const EffectValues v = sampleEffectValues(noIntensity, rng);
-  EXPECT_EQ(v.exposureMs, 0);  // keep the sensor's
-  EXPECT_EQ(v.projectorPowerScale, 1);
+  EXPECT_FALSE(v.exposureMs);  // keep the sensor's
+  EXPECT_FALSE(v.projectorPowerScale);
 }
 
 TEST(Effects, NoiseOffGivesTheMean) {
@@ -177,7 +184,7 @@ TEST(Effects, PerspectiveOffLooksAlongTheNormal) {
   ray.direction = cameraAxis(s);
   const Eigen::Vector3d target = geometry.intersect(ray)->position;
   const double distance = (target - ray.origin).norm();
-  applyEffects(e, s, sensor, &geometry);
+  removeSwitchedOffEffects(e, s, sensor, &geometry);
   // The plate faces +z: the camera now looks along -z at the same point from
   // the same distance.
   EXPECT_LT(angleDeg(cameraAxis(s), Eigen::Vector3d(0, 0, -1)), 1e-6);
@@ -195,7 +202,7 @@ TEST(Effects, TiltTurnsTheCameraAboutItsTarget) {
   SensorParams sensor = sensorPreset("zeiss");
   EffectSwitches e = effectPreset("full");
   e.perspective = false;
-  applyEffects(e, s, sensor, &geometry);  // straight on
+  removeSwitchedOffEffects(e, s, sensor, &geometry);  // straight on
   EffectValues v;
   v.tiltDeg = 25;
   v.rollDeg = 40;
@@ -219,11 +226,12 @@ TEST(Effects, UnevenOffIsUniformAndDiffuse) {
   SensorParams sensor = sensorPreset("zeiss");
   ASSERT_FALSE(s.lamps.empty());
   ASSERT_NE(s.dome.gradient, 0);
-  const double reflectance = (1 - 0.4) * 0.35 + 0.4 * 0.6;
+  // Diffuse only: the diffuse albedo of the diffuse + specular plate.
+  const double reflectance = 0.35;
   EffectSwitches e = effectPreset("full");
   e.unevenIllumination = false;
   e.perspective = true;  // no geometry needed
-  applyEffects(e, s, sensor);
+  removeSwitchedOffEffects(e, s, sensor);
   EXPECT_TRUE(s.lamps.empty());
   EXPECT_EQ(s.dome.gradient, 0);
   EXPECT_GT(s.dome.radiance, 0);  // ambient stays, uniform
@@ -247,7 +255,7 @@ TEST(Effects, EdgeDistortionOffBinarisesThePanel) {
   e.edgeDistortion = false;
   Scene sharp = s;
   sharp.projectors[0].panel = panel.clone();
-  applyEffects(e, sharp, sensor);
+  removeSwitchedOffEffects(e, sharp, sensor);
   EXPECT_EQ(greyPixels(sharp.projectors[0].panel), 0);
   // Same markers: the lit area changes by less than the anti-aliased rim.
   EXPECT_NEAR(cv::sum(sharp.projectors[0].panel)[0], cv::sum(panel)[0], 0.05 * cv::sum(panel)[0]);
@@ -305,7 +313,7 @@ TEST(Effects, SwitchesReachTheSceneAndSensor) {
   sensor.fNumber = 4;  // the camera's f-number (8) wins
   EffectSwitches e = effectPreset("minimal");
   e.perspective = true;  // (tested above; avoids loading geometry)
-  applyEffects(e, s, sensor);
+  removeSwitchedOffEffects(e, s, sensor);
   EXPECT_EQ(sensor.fNumber, 8);
   EXPECT_FALSE(sensor.blooming);                   // overexposure off
   EXPECT_EQ(s.projectors[0].fillFactor, 1.0);      // pixelation off
@@ -313,7 +321,7 @@ TEST(Effects, SwitchesReachTheSceneAndSensor) {
   EXPECT_EQ(effectMaxDepth(e, 4), 1);              // no interreflection
   EXPECT_EQ(effectMaxDepth(effectPreset("extended"), 4), 4);
   e.blur = false;
-  applyEffects(e, s, sensor);
+  removeSwitchedOffEffects(e, s, sensor);
   EXPECT_EQ(s.camera.fNumber, 0);
   EXPECT_EQ(s.projectors[0].apertureRadiusM, 0);
   EXPECT_EQ(sensor.fNumber, 8);  // exposure unchanged by the pinhole
@@ -326,21 +334,21 @@ TEST(Effects, OverexposureOffCapsExposureBelowFullWell) {
   radiance(cv::Rect(4, 4, 4, 4)).setTo(50.0 * SensorModel(p).saturationRadiance());
   EffectSwitches off = effectPreset("reduced");
   SensorParams capped = p;
-  applyRadianceEffects(off, EffectValues{}, radiance, capped);
+  capped.exposureTimeS = applyRadianceEffects(off, EffectValues{}, radiance, p).exposureTimeS;
   EXPECT_LT(capped.exposureTimeS, p.exposureTimeS / 50);
   const double peakElectrons = SensorModel(capped).meanElectrons(radiance).at<double>(5, 5) +
                                capped.darkCurrentEPerS * capped.exposureTimeS;
   EXPECT_NEAR(peakElectrons, 0.8 * p.fullWellE, 1e-6 * p.fullWellE);
   // A dim image is left alone.
-  SensorParams dim = p;
-  applyRadianceEffects(off, EffectValues{}, cv::Mat(16, 16, CV_32FC1, cv::Scalar(0.01)), dim);
+  const RadianceAfterEffects dim =
+      applyRadianceEffects(off, EffectValues{}, cv::Mat(16, 16, CV_32FC1, cv::Scalar(0.01)), p);
   EXPECT_EQ(dim.exposureTimeS, p.exposureTimeS);
   // Overexposure on: veiling glare raises the background, conserving energy.
   EffectValues v;
   v.strayLightFraction = 0.03;
   v.glareSigmaPx = 3;
-  SensorParams on = p;
-  const cv::Mat glared = applyRadianceEffects(effectPreset("extended"), v, radiance, on);
+  const RadianceAfterEffects on = applyRadianceEffects(effectPreset("extended"), v, radiance, p);
+  const cv::Mat& glared = on.radiance;
   EXPECT_EQ(on.exposureTimeS, p.exposureTimeS);
   EXPECT_GT(glared.at<float>(5, 10), 2 * radiance.at<float>(5, 10));
   EXPECT_LT(glared.at<float>(5, 5), radiance.at<float>(5, 5));
@@ -391,14 +399,15 @@ Frame renderWithEffects(const EffectSwitches& e, const EffectValues& v, Scene sc
   f.sensor.width = f.scene.camera.width;
   f.sensor.height = f.scene.camera.height;
   const SceneGeometry geometry(f.scene);
-  applyEffectValues(v, f.scene, f.sensor, &geometry);
-  applyEffects(e, f.scene, f.sensor, &geometry);
+  applyEffects(e, v, f.scene, f.sensor, &geometry);
   RenderSettings settings;
   settings.spp = spp;
   settings.seed = seed;
   settings.maxDepth = effectMaxDepth(e, 3);
   f.render = render(f.scene, geometry, settings);
-  f.radiance = applyRadianceEffects(e, v, f.render.radiance, f.sensor);
+  const RadianceAfterEffects after = applyRadianceEffects(e, v, f.render.radiance, f.sensor);
+  f.radiance = after.radiance;
+  f.sensor.exposureTimeS = after.exposureTimeS;
   f.dn = SensorModel(f.sensor).expose(f.radiance, seed, sensorNoiseSwitches(e));
   return f;
 }
@@ -689,6 +698,79 @@ TEST(EffectsRender, EdgeDistortionWidensMarkerEdges) {
     writeFailureImage("edge_off", off);
   }
   EXPECT_GT(wOn, 1.5 * wOff);
+}
+
+// An unset value keeps the scene's: a draw with nothing set changes no field
+// (the scene's own fill factor, roughness, specular weight, dome gradient,
+// lamp radiance, focus, power and exposure stay), whatever the scene holds.
+TEST(Effects, UnsetValuesKeepTheScenesValues) {
+  Scene s = plateScene();
+  s.projectors[0].fillFactor = 0.7;
+  s.dome.gradient = 0.25;
+  auto& mat = std::get<DiffuseSpecularMaterial>(s.parts[0].material);
+  mat.roughness = 0.33;
+  mat.specularWeight = 0.44;
+  SensorParams sensor = sensorPreset("zeiss");
+  const Scene before = s;
+  const SensorParams sensorBefore = sensor;
+  applyEffectValues(EffectValues{}, s, sensor);
+  EXPECT_EQ(s.projectors[0].fillFactor, 0.7);
+  EXPECT_EQ(s.dome.gradient, 0.25);
+  const auto& after = std::get<DiffuseSpecularMaterial>(s.parts[0].material);
+  EXPECT_EQ(after.roughness, 0.33);
+  EXPECT_EQ(after.specularWeight, 0.44);
+  ASSERT_EQ(s.lamps.size(), before.lamps.size());
+  for (std::size_t i = 0; i < s.lamps.size(); ++i)
+    EXPECT_EQ(s.lamps[i].radiance, before.lamps[i].radiance);
+  EXPECT_EQ(s.camera.focusDistanceM, before.camera.focusDistanceM);
+  EXPECT_EQ(s.projectors[0].focusDistanceM, before.projectors[0].focusDistanceM);
+  EXPECT_EQ(s.projectors[0].powerW, before.projectors[0].powerW);
+  EXPECT_TRUE(s.camera.worldFromCamera.isApprox(before.camera.worldFromCamera, 0));
+  EXPECT_EQ(sensor.exposureTimeS, sensorBefore.exposureTimeS);
+  EXPECT_EQ(cv::norm(s.projectors[0].panel, before.projectors[0].panel, cv::NORM_INF), 0);
+  // A set value replaces (fill factor) or scales (power) as its table says;
+  // pixelation on keeps the drawn fill factor, off removes the grid.
+  EffectValues v;
+  v.projectorFillFactor = 0.6;
+  v.projectorPowerScale = 2;
+  applyEffectValues(v, s, sensor);
+  EXPECT_EQ(s.projectors[0].fillFactor, 0.6);
+  EXPECT_EQ(s.projectors[0].powerW, 2 * before.projectors[0].powerW);
+  EffectSwitches e = effectPreset("full");
+  e.perspective = true;
+  removeSwitchedOffEffects(e, s, sensor);
+  EXPECT_EQ(s.projectors[0].fillFactor, 0.6);
+  e.pixelation = false;
+  removeSwitchedOffEffects(e, s, sensor);
+  EXPECT_EQ(s.projectors[0].fillFactor, 1.0);
+}
+
+// Panels drawn after the effects (the frame recipe's order) get the same
+// panel effects as a panel that was there from the start.
+TEST(Effects, PanelEffectsAfterTheSceneEffectsGiveTheSameBytes) {
+  for (bool edge : {true, false}) {
+    const Scene s = plateScene();
+    EffectSwitches e = effectPreset("full");
+    e.edgeDistortion = edge;
+    e.perspective = true;
+    Rng rng{3, edge};
+    const EffectValues v = sampleEffectValues(e, rng);
+    Scene together = s;
+    together.projectors[0].panel = s.projectors[0].panel.clone();
+    SensorParams sensor = sensorPreset("zeiss");
+    applyEffects(e, v, together, sensor);
+    Scene later = s;
+    later.projectors[0].panel = cv::Mat();
+    SensorParams sensor2 = sensorPreset("zeiss");
+    applyEffects(e, v, later, sensor2);
+    later.projectors[0].panel = s.projectors[0].panel.clone();
+    applyPanelEffects(e, v, later.projectors[0]);
+    EXPECT_TRUE(cv::norm(together.projectors[0].panel, later.projectors[0].panel, cv::NORM_INF) ==
+                    0 &&
+                std::memcmp(together.projectors[0].panel.data, later.projectors[0].panel.data,
+                            together.projectors[0].panel.total() * 4) == 0)
+        << edge;
+  }
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // Labels on rendered frames with known geometry: boxes hold their marker and
 // nothing else, and frames built to be under-, normally and overexposed are
 // labeled so. Small frames, few samples.
-#include "generator/frame_builder.h"
+#include "generator/item_record.h"
+
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -30,21 +32,36 @@ DatasetSpec tinySpec(const std::string& extra) {
   return parseDatasetSpec(doc.root());
 }
 
+// A frame as the generator renders it: planFrame, `edit` on the recipe (a
+// measurement's change; none for the generated frame), renderFrame.
+RenderedFrame frameOf(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                      PartCache& parts, const FrameOptions& options = {},
+                      const std::function<void(FrameRecipe&)>& edit = {}) {
+  FrameRecipe recipe = planFrame(spec, item, seed, parts);
+  if (edit) edit(recipe);
+  return renderFrame(spec, recipe, options);
+}
+
+// Every window pixel at spp (no cap on the context).
+void wholeWindow(FrameRecipe& r) {
+  r.windowCap = cv::Mat();
+}
+
 void writeDebug(const std::string& name, const cv::Mat& img) {
   // A look for humans; failing to write it must not fail the test.
   try {
-    cv::imwrite(std::string(PROJMARK_TEST_OUTPUT_DIR) + "/frame_builder_" + name + ".png", img);
+    cv::imwrite(std::string(PROJMARK_TEST_OUTPUT_DIR) + "/frame_render_" + name + ".png", img);
   } catch (const cv::Exception& e) {
     ADD_FAILURE() << "cannot write debug image " << name << " (" << img.cols << "x" << img.rows
                   << " type " << img.type() << "): " << e.what();
   }
 }
 
-TEST(FrameBuilder, EveryBoxHoldsItsMarkerAndNothingElse) {
+TEST(Frame, EveryBoxHoldsItsMarkerAndNothingElse) {
   DatasetSpec spec = tinySpec("");
   PartCache parts;
   WorkItem item{SetKind::Positives, 0, 0};
-  RenderedFrame f = renderItemFrame(spec, item, 3, parts, {});
+  RenderedFrame f = frameOf(spec, item, 3, parts, {});
   writeDebug("positives", f.output);
   ASSERT_GE(f.labels.size(), 4u) << "markers missing from the positive frame";
   for (const MarkerLabel& l : f.labels) {
@@ -69,7 +86,7 @@ TEST(FrameBuilder, EveryBoxHoldsItsMarkerAndNothingElse) {
   }
 }
 
-TEST(FrameBuilder, ExposureClassesComeOutAsConstructed) {
+TEST(Frame, ExposureClassesComeOutAsConstructed) {
   // The same view of the plate at three exposure times: 8 ms (a marker at
   // 0.7 x saturation at 250 ms is at ~2% of the range), 250 ms (nominal),
   // 4000 ms (16x: saturated, blooming into the background).
@@ -80,7 +97,7 @@ TEST(FrameBuilder, ExposureClassesComeOutAsConstructed) {
   std::map<double, std::map<ExposureClass, int>> counts;
   for (const WorkItem& w : plan) {
     if (w.set != SetKind::Validation) continue;
-    RenderedFrame f = renderItemFrame(spec, w, 5, parts, {});
+    RenderedFrame f = frameOf(spec, w, 5, parts, {});
     writeDebug("exposure_" + std::to_string(static_cast<int>(w.exposureMs)), f.output);
     ASSERT_FALSE(f.labels.empty());
     for (const MarkerLabel& l : f.labels) ++counts[w.exposureMs][l.exposure];
@@ -97,23 +114,22 @@ TEST(FrameBuilder, ExposureClassesComeOutAsConstructed) {
   EXPECT_EQ(majority(4000), ExposureClass::Overexposed);
 }
 
-// The full-resolution grid window (frame_builder.cpp) is skipped for a
+// The full-resolution grid window (generator/frame_render.cpp) is skipped for a
 // marker the frame's evidence makes excluded or overexposed: the window only
 // replaces the grid evidence, which those rules do not read. Against
 // FrameOptions::zoomEveryMarker (every marker windowed, as before session
 // 12): the same image and the same boxes and classes, and the windowed
 // markers' grid evidence is the same numbers.
-TEST(FrameBuilder, GridWindowSkipsOnlyMarkersWhoseClassItCannotChange) {
+TEST(Frame, GridWindowSkipsOnlyMarkersWhoseClassItCannotChange) {
   DatasetSpec spec = tinySpec(R"(, "validation": [{"part": "plate", "poses": 1,
       "exposure_ms": [250, 4000], "tilt_deg": [0], "markers_per_frame": 6, "resolution_scale": 0.15}])");
   PartCache parts;
-  FrameOptions every;
-  every.zoomEveryMarker = true;
+  const auto every = [](FrameRecipe& r) { r.gridWindowForEveryMarker = true; };
   int skipped = 0, windowed = 0;
   for (const WorkItem& w : buildPlan(spec)) {
     if (w.set != SetKind::Validation) continue;
-    const RenderedFrame a = renderItemFrame(spec, w, 5, parts, {});
-    const RenderedFrame b = renderItemFrame(spec, w, 5, parts, every);
+    const RenderedFrame a = frameOf(spec, w, 5, parts, {});
+    const RenderedFrame b = frameOf(spec, w, 5, parts, {}, every);
     EXPECT_EQ(cv::norm(a.output, b.output, cv::NORM_INF), 0.0) << w.exposureMs << " ms";
     ASSERT_EQ(a.labels.size(), b.labels.size());
     for (std::size_t i = 0; i < a.labels.size(); ++i) {
@@ -158,14 +174,12 @@ double squareFill(double deg) {
   return 1.0 / (k * k);
 }
 
-TEST(FrameBuilder, RotationDegRotatesEachMarker) {
+TEST(Frame, RotationDegRotatesEachMarker) {
   PartCache parts;
   WorkItem item{SetKind::Positives, 0, 0};
-  RenderedFrame upright = renderItemFrame(rotationSpec(""), item, 3, parts, {});
-  RenderedFrame turned =
-      renderItemFrame(rotationSpec(R"(, "rotation_deg": [45, 45])"), item, 3, parts, {});
-  RenderedFrame random =
-      renderItemFrame(rotationSpec(R"(, "rotation_deg": [0, 90])"), item, 3, parts, {});
+  RenderedFrame upright = frameOf(rotationSpec(""), item, 3, parts, {});
+  RenderedFrame turned = frameOf(rotationSpec(R"(, "rotation_deg": [45, 45])"), item, 3, parts, {});
+  RenderedFrame random = frameOf(rotationSpec(R"(, "rotation_deg": [0, 90])"), item, 3, parts, {});
   writeDebug("rotation_0", upright.output);
   writeDebug("rotation_45", turned.output);
   writeDebug("rotation_0_90", random.output);
@@ -210,12 +224,11 @@ TEST(FrameBuilder, RotationDegRotatesEachMarker) {
   EXPECT_FALSE(upright.rotated);
 }
 
-TEST(FrameBuilder, ZeroRotationRangeChangesNoByte) {
+TEST(Frame, ZeroRotationRangeChangesNoByte) {
   PartCache parts;
   WorkItem item{SetKind::Positives, 0, 0};
-  RenderedFrame none = renderItemFrame(rotationSpec(""), item, 7, parts, {});
-  RenderedFrame zero =
-      renderItemFrame(rotationSpec(R"(, "rotation_deg": [0, 0])"), item, 7, parts, {});
+  RenderedFrame none = frameOf(rotationSpec(""), item, 7, parts, {});
+  RenderedFrame zero = frameOf(rotationSpec(R"(, "rotation_deg": [0, 0])"), item, 7, parts, {});
   EXPECT_EQ(none.parameters, zero.parameters);
   ASSERT_EQ(none.output.size(), zero.output.size());
   EXPECT_EQ(cv::norm(none.output, zero.output, cv::NORM_INF), 0.0);
@@ -233,17 +246,16 @@ DatasetSpec negativeSpec(const std::string& lit) {
   return parseDatasetSpec(doc.root());
 }
 
-TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
+TEST(Frame, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
-  // With every AOV (FrameOptions::allAovs): the generator renders
+  // With every AOV (FrameRecipe::render.aovs): the generator renders
   // negatives without them, so only these show whether a marker is lit.
-  FrameOptions withAovs;
-  withAovs.allAovs = true;
+  const auto withAovs = [](FrameRecipe& r) { r.render.aovs = true; };
   const DatasetSpec litSpec =
       negativeSpec(R"(, "lit_fraction": 1, "lit_level": {"range": [0.5, 0.6]})");
-  RenderedFrame dark = renderItemFrame(negativeSpec(""), item, 11, parts, withAovs);
-  RenderedFrame lit = renderItemFrame(litSpec, item, 11, parts, withAovs);
+  RenderedFrame dark = frameOf(negativeSpec(""), item, 11, parts, {}, withAovs);
+  RenderedFrame lit = frameOf(litSpec, item, 11, parts, {}, withAovs);
   writeDebug("negative_dark", dark.output);
   writeDebug("negative_lit", lit.output);
   for (const RenderedFrame* f : {&dark, &lit}) {
@@ -255,7 +267,7 @@ TEST(FrameBuilder, LitNegativesShowTheProjectorsBlankLightAndNoMarker) {
     EXPECT_GT(cv::countNonZero(f->aov.depth < 1e30), 0);
   }
   // As generated (no AOVs): the same radiance and output bytes, fewer rays.
-  const RenderedFrame asGenerated = renderItemFrame(litSpec, item, 11, parts, {});
+  const RenderedFrame asGenerated = frameOf(litSpec, item, 11, parts, {});
   EXPECT_EQ(cv::norm(asGenerated.aov.radiance, lit.aov.radiance, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(asGenerated.aov.projectorLight, lit.aov.projectorLight, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(asGenerated.output, lit.output, cv::NORM_INF), 0);
@@ -303,15 +315,15 @@ double rectangleIrradianceFactor(double a, double b, double c) {
   return kPi * 4 * corner;
 }
 
-TEST(FrameBuilder, LampAtTheSpecularAngleReflectsItsRadiance) {
+TEST(Frame, LampAtTheSpecularAngleReflectsItsRadiance) {
   // A 1.6 m square lamp 1 m away on the mirror ray of the target covers the
   // whole alpha = 0.05 lobe at the image centre, so there the part reflects
   // w F L (Schlick F ~ f0 at normal incidence) plus the diffuse base's share
   // (1 - w) albedo / pi x E, E from the rectangle's view factor.
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
-  RenderedFrame lit = renderItemFrame(lampSpec(1, 1600, 1600), item, 13, parts, {});
-  RenderedFrame dark = renderItemFrame(lampSpec(0, 1600, 1600), item, 13, parts, {});
+  RenderedFrame lit = frameOf(lampSpec(1, 1600, 1600), item, 13, parts, {});
+  RenderedFrame dark = frameOf(lampSpec(0, 1600, 1600), item, 13, parts, {});
   writeDebug("lamp_mirror", lit.output);
   ASSERT_EQ(lit.parameters["lamps"].get<int>(), 1);
   const cv::Rect centre(lit.aov.radiance.cols / 2 - 5, lit.aov.radiance.rows / 2 - 5, 11, 11);
@@ -327,12 +339,12 @@ TEST(FrameBuilder, LampAtTheSpecularAngleReflectsItsRadiance) {
   EXPECT_NEAR(gain / expected, 1.0, 0.12) << "gain " << gain << " expected " << expected;
 }
 
-TEST(FrameBuilder, LampHighlightFallsAtItsMirrorPoint) {
+TEST(Frame, LampHighlightFallsAtItsMirrorPoint) {
   // A small lamp (0.25 x 0.25 m at 1 m): its reflection is a compact spot
   // centred on the mirror point, here the target at the image centre.
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
-  RenderedFrame f = renderItemFrame(lampSpec(1, 250, 250), item, 17, parts, {});
+  RenderedFrame f = frameOf(lampSpec(1, 250, 250), item, 17, parts, {});
   writeDebug("lamp_spot", f.output);
   const cv::Mat& r = f.aov.radiance;
   double lo, hi;
@@ -353,7 +365,7 @@ TEST(FrameBuilder, LampHighlightFallsAtItsMirrorPoint) {
   EXPECT_GT(hi, 5 * cv::mean(r(cv::Rect(0, 0, r.cols / 6, r.rows / 6)))[0]);
 }
 
-TEST(FrameBuilder, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
+TEST(Frame, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
   // Circles on the plate, straight on: each record's COCO RLE decodes to
   // exactly the marker's AOV pixels, its box is the label's box, and a circle
   // (an axis-aligned ellipse after the projector's sideways obliquity) fills
@@ -369,7 +381,7 @@ TEST(FrameBuilder, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
   WorkItem item;
   for (const WorkItem& w : buildPlan(spec))
     if (w.set == SetKind::Validation) item = w;
-  RenderedFrame f = renderItemFrame(spec, item, 19, parts, {});
+  RenderedFrame f = frameOf(spec, item, 19, parts, {});
   const std::filesystem::path dir = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "fb_mask";
   std::filesystem::remove_all(dir);
   nlohmann::json rec = runItem(spec, item, 19, parts, {}, dir);
@@ -434,7 +446,7 @@ std::map<ExposureClass, int> classCounts(const RenderedFrame& f) {
   return c;
 }
 
-TEST(FrameBuilder, PixelGridSeenAtSensorResolutionIsUnderexposed) {
+TEST(Frame, PixelGridSeenAtSensorResolutionIsUnderexposed) {
   // The same frame with the projector's pixel grid (fill factor 0.55) and
   // without it (fill factor 1). The grid rule is measured on
   // each marker re-rendered at the full sensor resolution, where a sensor
@@ -445,8 +457,7 @@ TEST(FrameBuilder, PixelGridSeenAtSensorResolutionIsUnderexposed) {
   for (bool px : {true, false}) {
     DatasetSpec spec = gridSpec(px ? 0.55 : 1.0);
     for (const WorkItem& w : buildPlan(spec))
-      if (w.set == SetKind::Validation)
-        (px ? grid : flat) = renderItemFrame(spec, w, 23, parts, {});
+      if (w.set == SetKind::Validation) (px ? grid : flat) = frameOf(spec, w, 23, parts, {});
   }
   writeDebug("grid_on", grid.output);
   ASSERT_GE(grid.labels.size(), 3u);
@@ -466,14 +477,14 @@ TEST(FrameBuilder, PixelGridSeenAtSensorResolutionIsUnderexposed) {
   }
 }
 
-TEST(FrameBuilder, MarkerCutByTheImageBorderIsExcluded) {
+TEST(Frame, MarkerCutByTheImageBorderIsExcluded) {
   // A rendered frame cropped so the image border cuts one marker's box: that
   // marker is excluded, the markers wholly inside keep their class.
   DatasetSpec spec = gridSpec(1.0);
   PartCache parts;
   RenderedFrame f;
   for (const WorkItem& w : buildPlan(spec))
-    if (w.set == SetKind::Validation) f = renderItemFrame(spec, w, 29, parts, {});
+    if (w.set == SetKind::Validation) f = frameOf(spec, w, 29, parts, {});
   ASSERT_GE(f.labels.size(), 2u);
   const MarkerLabel& cut = f.labels[0];
   const cv::Rect& b = cut.region.box;
@@ -498,7 +509,7 @@ TEST(FrameBuilder, MarkerCutByTheImageBorderIsExcluded) {
   }
 }
 
-TEST(FrameBuilder, MarkerUnderAStrongLampReflectionIsExcluded) {
+TEST(Frame, MarkerUnderAStrongLampReflectionIsExcluded) {
   // Positive frames (a compact grid of markers around the target) with a
   // bright lamp mirrored at the target: its highlight outshines the markers
   // at the image centre, which are excluded (reflection ratio >= 1); without
@@ -520,8 +531,8 @@ TEST(FrameBuilder, MarkerUnderAStrongLampReflectionIsExcluded) {
   };
   PartCache parts;
   WorkItem item{SetKind::Positives, 0, 0};
-  RenderedFrame lit = renderItemFrame(spec(1), item, 31, parts, {});
-  RenderedFrame dark = renderItemFrame(spec(0), item, 31, parts, {});
+  RenderedFrame lit = frameOf(spec(1), item, 31, parts, {});
+  RenderedFrame dark = frameOf(spec(0), item, 31, parts, {});
   writeDebug("reflection", lit.output);
   ASSERT_GE(lit.labels.size(), 4u);
   auto l = classCounts(lit), d = classCounts(dark);
@@ -543,11 +554,11 @@ namespace {
 // The positives' grid is tight (grid_spacing 2.5 extents): the light of the
 // other markers in a crop (projector and camera defocus, veiling glare,
 // blooming, interreflection) must stay invisible. Each frame is rendered
-// again with only one marker on the panel (FrameOptions::onlyMarker: same
+// again with only one marker on the panel (drawOnlyMarker: same
 // sites, window and seeds), so the difference of the two crops is exactly
 // what the neighbours add. Full preset, the Table 2 marker and scale.
 // PROJMARK_GRID_LEAK_FRAMES=N measures more frames (docs/dataset-spec.md).
-TEST(FrameBuilder, GridNeighboursAddNoVisibleLightToACrop) {
+TEST(Frame, GridNeighboursAddNoVisibleLightToACrop) {
   const char* env = std::getenv("PROJMARK_GRID_LEAK_FRAMES");
   const int frames = env ? std::max(1, std::atoi(env)) : 1;
   const char* spacingEnv = std::getenv("PROJMARK_GRID_LEAK_SPACING");
@@ -565,12 +576,12 @@ TEST(FrameBuilder, GridNeighboursAddNoVisibleLightToACrop) {
   std::vector<double> all;
   for (int f = 0; f < frames; ++f) {
     WorkItem item{SetKind::Positives, f, f};
-    RenderedFrame full = renderItemFrame(spec, item, 5, parts, {});
+    RenderedFrame full = frameOf(spec, item, 5, parts, {});
     const double fullScale = full.output.depth() == CV_16U ? 65535.0 : 255.0;
     for (const PositiveCrop& pc : positiveCrops(spec, full, {})) {
-      FrameOptions only;
-      only.onlyMarker = full.labels[pc.label].region.id;
-      RenderedFrame alone = renderItemFrame(spec, item, 5, parts, only);
+      const int id = full.labels[pc.label].region.id;
+      RenderedFrame alone =
+          frameOf(spec, item, 5, parts, {}, [id](FrameRecipe& r) { drawOnlyMarker(r, id); });
       ASSERT_EQ(alone.output.size(), full.output.size());
       cv::Mat a, b, d;
       full.output(pc.crop).convertTo(a, CV_64F, 255.0 / fullScale);
@@ -619,7 +630,7 @@ namespace {
 // The glare term a full-resolution window takes from its frame: a linear
 // ramp in frame pixels must come out as the same ramp evaluated at each
 // sensor pixel's centre (bilinear is exact on a ramp away from the border).
-TEST(FrameBuilder, SensorWindowResamplesTheFrameAtItsPixelCentres) {
+TEST(Frame, SensorWindowResamplesTheFrameAtItsPixelCentres) {
   const double scale = 0.25;
   cv::Mat frame(60, 80, CV_32FC1);
   auto ramp = [](double u, double v) { return 3.0 + 0.5 * u - 0.25 * v; };
@@ -693,15 +704,15 @@ Blob brightBlob(const cv::Mat& r) {
 // (the image lies d + D away, the focus on the part at d), so a round disc;
 // a strip light (aspect 5) gives a bar. These are the compact bright shapes
 // of real workshop photographs.
-TEST(FrameBuilder, SpotLampReflectsAsAMarkerSizedSquareOrBar) {
+TEST(Frame, SpotLampReflectsAsAMarkerSizedSquareOrBar) {
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
   const std::string common = R"(, "spot_lamps": 1, "spot_lamp_view_spread": 0,
       "spot_lamp_distance_mm": 600, "spot_lamp_radiance": 100, "spot_lamp_size_mm": 20)";
   RenderedFrame square =
-      renderItemFrame(spotSpec(common + R"(, "spot_lamp_aspect": 1)"), item, 19, parts, {});
+      frameOf(spotSpec(common + R"(, "spot_lamp_aspect": 1)"), item, 19, parts, {});
   RenderedFrame strip =
-      renderItemFrame(spotSpec(common + R"(, "spot_lamp_aspect": 5)"), item, 19, parts, {});
+      frameOf(spotSpec(common + R"(, "spot_lamp_aspect": 5)"), item, 19, parts, {});
   writeDebug("spot_square", square.output);
   writeDebug("spot_strip", strip.output);
   ASSERT_EQ(square.parameters["spot_lamp"].size(), 1u);
@@ -742,11 +753,11 @@ TEST(FrameBuilder, SpotLampReflectsAsAMarkerSizedSquareOrBar) {
 
 // spot_lamps 0 (the default) draws nothing from the spot stream and changes
 // no byte; positives never get spot lamps.
-TEST(FrameBuilder, NoSpotLampsChangesNoByteAndPositivesHaveNone) {
+TEST(Frame, NoSpotLampsChangesNoByteAndPositivesHaveNone) {
   PartCache parts;
   WorkItem item{SetKind::Negatives, 0, 0};
-  RenderedFrame none = renderItemFrame(spotSpec(""), item, 23, parts, {});
-  RenderedFrame zero = renderItemFrame(spotSpec(R"(, "spot_lamps": 0)"), item, 23, parts, {});
+  RenderedFrame none = frameOf(spotSpec(""), item, 23, parts, {});
+  RenderedFrame zero = frameOf(spotSpec(R"(, "spot_lamps": 0)"), item, 23, parts, {});
   EXPECT_EQ(none.parameters, zero.parameters);
   EXPECT_FALSE(none.parameters.contains("spot_lamp"));
   EXPECT_EQ(cv::norm(none.output, zero.output, cv::NORM_INF), 0.0);
@@ -754,7 +765,7 @@ TEST(FrameBuilder, NoSpotLampsChangesNoByteAndPositivesHaveNone) {
   pos.positives.count = 6;
   pos.positives.partPath = pos.negatives.partPaths.at(0);
   pos.positives.resolutionScale = 0.2;
-  RenderedFrame p = renderItemFrame(pos, WorkItem{SetKind::Positives, 0, 0}, 23, parts, {});
+  RenderedFrame p = frameOf(pos, WorkItem{SetKind::Positives, 0, 0}, 23, parts, {});
   EXPECT_FALSE(p.parameters.contains("spot_lamp"));
 }
 
@@ -768,12 +779,12 @@ namespace {
 // frames of the label tests above (under-, normally and overexposed plates
 // at 8 / 250 / 4000 ms, the projector pixel grid seen at sensor resolution,
 // a positive grid) are rendered at 16 spp fixed and adaptively (min_spp 8,
-// tolerance 0.5, criterion net_halves: the Table 2 specs' setting since
-// session 6), same seeds: every marker keeps its box and its
+// tolerance 0.5, criterion net_halves: the Table 2 specs' setting), same
+// seeds: every marker keeps its box and its
 // exposure class, and the radiance the sensor sees differs from the fixed render by noise whose RMS
 // is a small fraction of the sensor's own noise there, sqrt(mean((L_adaptive - L_fixed)^2 /
 // sigma^2(L))), with fewer samples.
-TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
+TEST(Frame, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
   struct Frame {
     std::string name;
     DatasetSpec spec;
@@ -795,8 +806,8 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
     if (w.set == SetKind::Validation) frames.push_back({"grid", grid, w, 23});
 
   // PROJMARK_ADAPTIVE="MIN_SPP TOLERANCE h|v" measures other settings (h:
-  // criterion net_halves, v: variance). Measured with the Sobol' sampler
-  // (session 6): samples / RMS / worst frame 0.694 / 0.104 / 0.203 (8 0.5 h),
+  // criterion net_halves, v: variance). Measured with the Sobol' sampler:
+  // samples / RMS / worst frame 0.694 / 0.104 / 0.203 (8 0.5 h),
   // 0.778 / 0.045 / 0.081 (8 0.25 h), 0.723 / 0.102 / 0.194 (8 0.25 v),
   // 0.568 / 0.136 / 0.259 (4 0.5 h: fails the worst-frame bound).
   int kMinSpp = 8;
@@ -812,15 +823,13 @@ TEST(FrameBuilder, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
     adaptive.adaptive.minSpp = kMinSpp;
     adaptive.adaptive.tolerance = kTolerance;
     if (kCriterion == 'h') adaptive.adaptive.criterion = AdaptiveCriterion::NetHalves;
-    // Every window pixel at spp in both (FrameOptions::fullWindow): the
+    // Every window pixel at spp in both (a recipe without windowCap): the
     // capped context of a positive window is not output, and its pixels in
     // 4 x 4 blocks that reach into a crop take the block's samples with
     // net_halves but 4 per pixel at fixed spp (tested on its own in
     // CappedWindowContextKeepsLabelsCropsAndCropPixels).
-    FrameOptions whole;
-    whole.fullWindow = true;
-    const RenderedFrame a = renderItemFrame(f.spec, f.item, f.seed, parts, whole);
-    const RenderedFrame b = renderItemFrame(adaptive, f.item, f.seed, parts, whole);
+    const RenderedFrame a = frameOf(f.spec, f.item, f.seed, parts, {}, wholeWindow);
+    const RenderedFrame b = frameOf(adaptive, f.item, f.seed, parts, {}, wholeWindow);
     ASSERT_EQ(a.labels.size(), b.labels.size()) << f.name;
     ASSERT_FALSE(a.labels.empty()) << f.name;
     for (std::size_t i = 0; i < a.labels.size(); ++i) {
@@ -870,14 +879,14 @@ namespace projmark {
 namespace {
 
 // A positive window's context (the pixels outside every crop rectangle)
-// is rendered at 4 spp (frame_builder.cpp kWindowContextSpp). The crops'
+// is rendered at 4 spp (kWindowContextSpp). The crops'
 // own pixels keep their samples and seeds, so they reach the output
 // through veiling glare alone (a share <= 0.03 of a wide blur of the
 // context's Monte Carlo error): the same labels and crops, and crop
 // radiance within a small fraction of the sensor's noise of the
-// FrameOptions::fullWindow render; with overexposure off (the exposure
+// a recipe without windowCap render; with overexposure off (the exposure
 // follows the window's peak) nothing is capped.
-TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
+TEST(Frame, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
   const DatasetSpec base = tinySpec(R"(, "effects": "full")");
   PartCache parts;
   double traced = 0, fixedTraced = 0, sumRatio2 = 0, pixels = 0, worstGrey = 0;
@@ -892,14 +901,13 @@ TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
       spec.adaptive.criterion = AdaptiveCriterion::NetHalves;
     }
     const WorkItem item{SetKind::Positives, f, f};
-    FrameOptions whole, one, two;
-    whole.fullWindow = true;
+    FrameOptions one, two;
     one.threads = 1;
     two.threads = 2;
-    const RenderedFrame a = renderItemFrame(spec, item, 41, parts, whole);
-    const RenderedFrame b = renderItemFrame(spec, item, 41, parts, one);
+    const RenderedFrame a = frameOf(spec, item, 41, parts, {}, wholeWindow);
+    const RenderedFrame b = frameOf(spec, item, 41, parts, one);
     if (f > 0) {  // same seed, same bytes on 1 and 2 threads with the cap
-      const RenderedFrame b2 = renderItemFrame(spec, item, 41, parts, two);
+      const RenderedFrame b2 = frameOf(spec, item, 41, parts, two);
       EXPECT_EQ(b.output.size(), b2.output.size());
       EXPECT_EQ(cv::norm(b.output, b2.output, cv::NORM_INF), 0) << f;
       EXPECT_EQ(cv::norm(b.aov.radiance, b2.aov.radiance, cv::NORM_INF), 0) << f;
@@ -953,7 +961,7 @@ TEST(FrameBuilder, CappedWindowContextKeepsLabelsCropsAndCropPixels) {
 
   DatasetSpec off = tinySpec(R"(, "effects": "reduced")");
   off.spp = 16;
-  const RenderedFrame r = renderItemFrame(off, WorkItem{SetKind::Positives, 0, 0}, 41, parts, {});
+  const RenderedFrame r = frameOf(off, WorkItem{SetKind::Positives, 0, 0}, 41, parts, {});
   EXPECT_EQ(r.parameters["context_spp"], 16);
   EXPECT_DOUBLE_EQ(r.cameraRays, r.fixedSppCameraRays);
 }

@@ -1,0 +1,643 @@
+#include "generator/frame_recipe.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "generator/stream_tags.h"
+#include "renderer/placement.h"
+#include "renderer/projection.h"
+
+namespace projmark {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// Camera-style frame: columns x right, y down, z forward.
+Eigen::Matrix3d frameFromForward(const Eigen::Vector3d& forward, const Eigen::Vector3d& rightHint) {
+  Eigen::Vector3d z = forward.normalized();
+  Eigen::Vector3d x = rightHint - rightHint.dot(z) * z;
+  if (x.norm() < 1e-9) x = z.unitOrthogonal();
+  x.normalize();
+  Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d m;
+  m.col(0) = x;
+  m.col(1) = y;
+  m.col(2) = z;
+  return m;
+}
+
+struct PartAxes {
+  int thin = 2, major = 0, minor = 1;  // indices of the bounding box axes
+};
+
+PartAxes partAxes(const Eigen::AlignedBox3d& b) {
+  Eigen::Vector3d e = b.sizes();
+  PartAxes a;
+  std::array<int, 3> idx = {0, 1, 2};
+  std::sort(idx.begin(), idx.end(), [&](int i, int j) { return e[i] < e[j]; });
+  a.thin = idx[0];
+  a.minor = idx[1];
+  a.major = idx[2];
+  return a;
+}
+
+struct Target {
+  Eigen::Vector3d point, normal;
+  bool found = false;
+};
+
+// A point on the part seen from its +thin side (or -thin side if `back`).
+Target findTarget(const LoadedPart& part, Rng& rng, bool back) {
+  const auto& b = part.bounds;
+  PartAxes ax = partAxes(b);
+  Eigen::Vector3d lo = b.min(), hi = b.max(), size = b.sizes();
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    // Later attempts widen the search from the central 70% to the whole part.
+    double spread = attempt < 32 ? 0.7 : 0.95;
+    Eigen::Vector3d o = b.center();
+    o[ax.major] += (rng.uniform() - 0.5) * spread * size[ax.major];
+    o[ax.minor] += (rng.uniform() - 0.5) * spread * size[ax.minor];
+    Eigen::Vector3d dir = Eigen::Vector3d::Zero();
+    if (!back) {
+      o[ax.thin] = hi[ax.thin] + 0.1;
+      dir[ax.thin] = -1;
+    } else {
+      o[ax.thin] = lo[ax.thin] - 0.1;
+      dir[ax.thin] = 1;
+    }
+    Ray r;
+    r.origin = o;
+    r.direction = dir;
+    auto hit = part.geometry->intersect(r);
+    if (!hit) continue;
+    // Facing the viewing side within 45 degrees: a usable view.
+    if (-hit->geometricNormal.dot(dir) < std::cos(45 * kDeg)) continue;
+    return {hit->position, hit->geometricNormal, true};
+  }
+  return {};
+}
+
+// The marker site check of the positives' grid: the marker's centre and
+// corners land on one flat, camera-visible piece of the part.
+bool markerSiteOk(const ProjectorModel& proj, const CameraModel& cam, const SceneGeometry& geo,
+                  const Eigen::Vector2d& q, double radiusPx, int marginPx) {
+  if (!insidePanel(proj, q + Eigen::Vector2d(radiusPx, radiusPx)) ||
+      !insidePanel(proj, q - Eigen::Vector2d(radiusPx, radiusPx)))
+    return false;
+  auto h0 = geo.intersect(panelRay(proj, q));
+  if (!h0) return false;
+  const Eigen::Vector3d n0 = h0->geometricNormal;
+  for (auto [dx, dy] : {std::pair{1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
+    auto h = geo.intersect(panelRay(proj, q + Eigen::Vector2d(dx * radiusPx, dy * radiusPx)));
+    if (!h || h->part != h0->part) return false;
+    if (h->geometricNormal.dot(n0) < std::cos(10 * kDeg)) return false;
+    Eigen::Vector3d d = h->position - h0->position;
+    if (std::abs(d.dot(n0)) > 0.02 * d.norm() + 2e-4) return false;
+  }
+  auto px = projectToImage(cam, h0->position);
+  if (!px) return false;
+  if (px->x() < marginPx || px->y() < marginPx || px->x() > cam.width - 1 - marginPx ||
+      px->y() > cam.height - 1 - marginPx)
+    return false;
+  Eigen::Vector3d camPos = cam.worldFromCamera.translation();
+  if (geo.occluded(camPos, h0->position)) return false;
+  if (n0.dot(camPos - h0->position) <= 0) return false;
+  return true;
+}
+
+// Camera pixels per panel pixel near a world point (for crop and window sizes).
+double cameraPxPerPanelPx(const ProjectorModel& proj, const CameraModel& cam,
+                          const SceneGeometry& geo, const Eigen::Vector2d& q) {
+  auto a = geo.intersect(panelRay(proj, q - Eigen::Vector2d(5, 0)));
+  auto b = geo.intersect(panelRay(proj, q + Eigen::Vector2d(5, 0)));
+  auto c = geo.intersect(panelRay(proj, q - Eigen::Vector2d(0, 5)));
+  auto d = geo.intersect(panelRay(proj, q + Eigen::Vector2d(0, 5)));
+  if (!a || !b || !c || !d) return 1.0;
+  auto pa = projectToImage(cam, a->position), pb = projectToImage(cam, b->position);
+  auto pc = projectToImage(cam, c->position), pd = projectToImage(cam, d->position);
+  if (!pa || !pb || !pc || !pd) return 1.0;
+  return std::max((*pb - *pa).norm(), (*pd - *pc).norm()) / 10.0;
+}
+
+// Largest panel half extent (x or y) of the marker over rotations added in
+// [lo, hi] degrees (sampled every degree plus the ends; the extent is smooth).
+double maxPanelHalfExtent(const MarkerSpec& marker, double lo, double hi) {
+  double e = 0;
+  for (double a = lo;; a += 1.0) {
+    const double rot = std::min(a, hi);
+    MarkerSpec m = marker;
+    m.rotationDeg += rot;
+    const cv::Point2d h = markerPanelHalfExtents(m);
+    e = std::max({e, h.x, h.y});
+    if (rot >= hi) break;
+  }
+  return e;
+}
+
+// The effects a set uses: positives follow the spec's preset (the paper's
+// synthetic training sets); negatives, validation and test stand in for
+// real photographs and so have every effect on, with the spec's ranges.
+EffectSwitches effectsFor(const DatasetSpec& spec, SetKind set) {
+  if (set == SetKind::Positives) return spec.effects;
+  EffectSwitches e = effectPreset("full");
+  e.ranges = spec.effects.ranges;
+  e.preset = spec.effects.preset;
+  return e;
+}
+
+// What the item's set asks for.
+struct SetChoice {
+  std::string partName, sensorName;
+  fs::path partPath;
+  double scale = 0.25;
+  int markers = 0;
+  std::array<double, 2> rotationRange{0, 0};
+  std::uint64_t poseKey = 0;
+};
+
+SetChoice chooseForSet(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                       Rng& rng) {
+  const std::uint64_t setKey = static_cast<std::uint64_t>(item.set);
+  SetChoice c;
+  c.poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.index), kTagPose});
+  switch (item.set) {
+    case SetKind::Positives:
+      c.partName = spec.positives.part;
+      c.partPath = spec.positives.partPath;
+      c.sensorName = spec.positives.sensor;
+      c.scale = spec.positives.resolutionScale;
+      c.markers = spec.positives.markersPerFrame;
+      c.rotationRange = spec.positives.rotationDeg;
+      break;
+    case SetKind::Negatives: {
+      std::size_t k = rng.below(spec.negatives.parts.size());
+      c.partName = spec.negatives.parts[k];
+      c.partPath = spec.negatives.partPaths[k];
+      c.sensorName = spec.negatives.sensor;
+      c.scale = spec.negatives.resolutionScale;
+      break;
+    }
+    case SetKind::Validation:
+    case SetKind::Test: {
+      const auto& sessions = item.set == SetKind::Validation ? spec.validation : spec.test;
+      const FrameSession& s = sessions.at(item.session);
+      c.partName = s.part;
+      c.partPath = s.partPath;
+      c.sensorName = s.sensor;
+      c.scale = s.resolutionScale;
+      c.markers = s.markersPerFrame;
+      c.rotationRange = s.rotationDeg;
+      c.poseKey = hashKey({seed, setKey, static_cast<std::uint64_t>(item.session),
+                           static_cast<std::uint64_t>(item.pose), kTagPose});
+      break;
+    }
+  }
+  return c;
+}
+
+// The scene before effects: camera looking straight at the target along the
+// surface normal, projector beside it aimed at and focused on the target
+// with a blank panel, lamps and dome at their nominal levels.
+struct BaseFrame {
+  Scene scene;
+  SensorParams sensor;
+  double nominalExposureS = 0.25;
+  Eigen::Vector3d target;
+  nlohmann::json parameters;
+};
+
+BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
+                         const std::string& partName, const std::string& sensorName,
+                         double resolutionScale, Rng& poseRng, Rng* spotRng) {
+  BaseFrame b;
+  const Variation& v = spec.variation;
+  // Sensor and camera: the preset's optics at resolution_scale of its pixels,
+  // same field of view; the per-pixel radiometry stays the full sensor's, so
+  // exposure classes mean the same at every scale.
+  SensorParams sp = sensorPreset(sensorName);
+  b.nominalExposureS = sp.exposureTimeS;
+  CameraModel cam;
+  cam.width = std::max(8, static_cast<int>(std::lround(sp.width * resolutionScale)));
+  cam.height = std::max(8, static_cast<int>(std::lround(sp.height * resolutionScale)));
+  cam.sensorWidthMm = sp.sensorWidthMm();
+  cam.sensorHeightMm = sp.sensorHeightMm();
+  cam.focalLengthMm = sp.focalLengthMm;
+  cam.fNumber = sp.fNumber;
+  sp.width = cam.width;
+  sp.height = cam.height;
+
+  Target t = findTarget(part, poseRng, partSeenFromBack(partName));
+  if (!t.found)
+    throw std::runtime_error("part " + partName + ": no surface found to look at (is it empty?)");
+  b.target = t.point;
+  PartAxes ax = partAxes(part.bounds);
+  Eigen::Vector3d major = Eigen::Vector3d::Zero(), minor = Eigen::Vector3d::Zero();
+  major[ax.major] = 1;
+  minor[ax.minor] = 1;
+  const double distance = v.distanceMm.sample(poseRng) * 1e-3;
+  const double baseline = v.projectorBaselineMm.sample(poseRng) * 1e-3;
+  Eigen::Matrix3d camR = frameFromForward(-t.normal, major);
+  Eigen::Vector3d camPos = t.point - distance * camR.col(2);
+  cam.worldFromCamera = Transform::Identity();
+  cam.worldFromCamera.linear() = camR;
+  cam.worldFromCamera.translation() = camPos;
+  cam.focusDistanceM = distance;
+
+  ProjectorModel proj;
+  proj.panelWidth = spec.projector.panelWidth;
+  proj.panelHeight = spec.projector.panelHeight;
+  proj.horizontalFovDeg = spec.projector.horizontalFovDeg;
+  proj.contrastRatio = spec.projector.contrastRatio;
+  proj.apertureRadiusM = spec.projector.apertureRadiusMm * 1e-3;
+  Eigen::Vector3d projPos = camPos + baseline * camR.col(0);
+  Eigen::Matrix3d projR = frameFromForward(t.point - projPos, camR.col(0));
+  proj.worldFromProjector = Transform::Identity();
+  proj.worldFromProjector.linear() = projR;
+  proj.worldFromProjector.translation() = projPos;
+  proj.focusDistanceM = (t.point - projPos).dot(projR.col(2));
+  proj.color = sensorName == "zeiss" ? ProjectorColor::Blue : ProjectorColor::White;
+  proj.powerW = 1.0;  // the panel is drawn after the effects (planFrame)
+
+  // Untreated sheet metal: a diffuse base under a GGX layer (the effects set
+  // the layer's weight and the roughness).
+  DiffuseSpecularMaterial mat;
+  mat.roughness = v.roughness ? v.roughness->sample(poseRng) : 0.2;
+  mat.f0 = v.f0.sample(poseRng);
+  mat.diffuseAlbedo = 0.35;
+
+  Scene& s = b.scene;
+  s.camera = cam;
+  s.parts = part.scene.parts;
+  s.parts[0].material = mat;
+  s.projectors.push_back(proj);
+  // Light levels in units of the saturation radiance at the nominal
+  // exposure, so "bright lamp" means the same for every sensor.
+  const double lSat = SensorModel(sp).saturationRadiance();
+  s.dome.radiance = v.ambientRadiance.sample(poseRng) * lSat;
+  // Ceiling tube lamps placed by their mirror image: a lamp is put on the
+  // mirror ray of a random point near the view, so on a flat part its
+  // specular highlight falls at that point. Points are drawn in
+  // lamp_view_spread fields of view around the target, so some lamps are
+  // seen in reflection (the paper's bright reflections) and the others light
+  // the part from off to the side.
+  const int lamps = static_cast<int>(std::lround(v.lamps.sample(poseRng)));
+  const double fovW = distance * cam.sensorWidthMm / cam.focalLengthMm;
+  const double fovH = distance * cam.sensorHeightMm / cam.focalLengthMm;
+  // A lamp on the mirror ray of a point (u, w) of the target's tangent
+  // plane (camera x, y), `lampDistance` from it, facing it, its long side
+  // (`length`) at angle phi in the ceiling plane.
+  auto hangLamp = [&](double u, double w, double lampDistance, double phi, double length,
+                      double width, double radiance, nlohmann::json& list) {
+    const Eigen::Vector3d mirror = t.point + u * camR.col(0) + w * camR.col(1);
+    const Eigen::Vector3d view = (mirror - camPos).normalized();
+    const Eigen::Vector3d reflected = view - 2 * view.dot(t.normal) * t.normal;
+    const Eigen::Vector3d pos = mirror + lampDistance * reflected;
+    AreaLamp l;
+    l.worldFromLamp = Transform::Identity();
+    const Eigen::Vector3d along = std::cos(phi) * major + std::sin(phi) * minor;
+    l.worldFromLamp.linear() = frameFromForward(mirror - pos, along);
+    l.worldFromLamp.translation() = pos;
+    l.widthM = length;
+    l.heightM = width;
+    l.radiance = radiance * lSat;
+    s.lamps.push_back(l);
+    list.push_back({{"mirror_offset_mm", {round4(u * 1e3), round4(w * 1e3)}},
+                    {"distance_mm", round4(lampDistance * 1e3)},
+                    {"size_mm", {round4(l.widthM * 1e3), round4(l.heightM * 1e3)}},
+                    {"radiance_lsat", round4(radiance)}});
+  };
+  nlohmann::json lampJson = nlohmann::json::array();
+  for (int i = 0; i < lamps; ++i) {
+    // This draw order is part of the dataset format: the same spec and seed
+    // give the same lamps.
+    const double u = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovW;
+    const double w = (poseRng.uniform() - 0.5) * v.lampViewSpread * fovH;
+    const double lampDistance = v.lampDistanceMm.sample(poseRng) * 1e-3;
+    const double phi = poseRng.uniform(0, kPi);
+    const double length = v.lampLengthMm.sample(poseRng) * 1e-3;
+    const double width = v.lampWidthMm.sample(poseRng) * 1e-3;
+    hangLamp(u, w, lampDistance, phi, length, width, v.lampRadiance.sample(poseRng), lampJson);
+  }
+  // Spot lamps (downlights, strip lights): small and bright, hung at the
+  // specular angle of points inside the view, so their highlights are
+  // compact, sharp, marker-sized bright squares and bars on a smooth part:
+  // what fools a Haar cascade in a real workshop. Their own stream, so
+  // spot_lamps 0 draws nothing and changes no byte.
+  nlohmann::json spotJson = nlohmann::json::array();
+  const int spots = spotRng ? static_cast<int>(std::lround(v.spotLamps.sample(*spotRng))) : 0;
+  for (int i = 0; i < spots; ++i) {
+    Rng& r = *spotRng;
+    const double u = (r.uniform() - 0.5) * v.spotLampViewSpread * fovW;
+    const double w = (r.uniform() - 0.5) * v.spotLampViewSpread * fovH;
+    const double lampDistance = v.spotLampDistanceMm.sample(r) * 1e-3;
+    const double phi = r.uniform(0, kPi);
+    const double width = v.spotLampSizeMm.sample(r) * 1e-3;
+    const double length = width * v.spotLampAspect.sample(r);
+    hangLamp(u, w, lampDistance, phi, length, width, v.spotLampRadiance.sample(r), spotJson);
+  }
+  const double ambient = s.dome.radiance / lSat;
+  b.sensor = sp;
+  b.parameters = {{"part", partName},
+                  {"sensor", sensorName},
+                  {"distance_mm", round4(distance * 1e3)},
+                  {"baseline_mm", round4(baseline * 1e3)},
+                  {"lamps", lamps},
+                  {"lamp", lampJson},
+                  {"ambient_lsat", round4(ambient)},
+                  {"target", {round4(t.point.x()), round4(t.point.y()), round4(t.point.z())}}};
+  if (spots > 0) b.parameters["spot_lamp"] = spotJson;
+  return b;
+}
+
+// The frame's draw of the effect parameters, then the set's own factors.
+EffectValues frameEffectValues(const DatasetSpec& spec, const WorkItem& item,
+                               const EffectSwitches& fx, Rng& rng, Rng& poseRng) {
+  EffectValues values = sampleEffectValues(fx, rng);
+  // Markers are projected upright and the cascade is not rotation invariant
+  // (paper Sect. 5.2): roll comes from variation.roll_deg, not 0-360 deg.
+  values.rollDeg =
+      fx.perspective ? std::optional<double>(spec.variation.rollDeg.sample(rng)) : std::nullopt;
+  const bool valTest = item.set == SetKind::Validation || item.set == SetKind::Test;
+  if (valTest) {
+    values.exposureMs = item.exposureMs;
+    values.overexposureFactor = 1;
+    values.tiltDeg = item.tiltDeg;
+    values.rollDeg = spec.variation.rollDeg.sample(poseRng);
+  } else if (item.set == SetKind::Negatives) {
+    values.exposureMs = spec.negatives.exposureMs.sample(rng);
+    values.overexposureFactor = 1;
+    values.tiltDeg = spec.negatives.tiltDeg.sample(rng);
+  } else {
+    if (spec.positives.exposureMs) values.exposureMs = spec.positives.exposureMs->sample(rng);
+    if (spec.positives.tiltDeg && fx.perspective)
+      values.tiltDeg = spec.positives.tiltDeg->sample(rng);
+    // Half the frames at the nominal exposure length, half overexposed.
+    if (fx.overexposure && rng.uniform() < 0.5) values.overexposureFactor = 1;
+  }
+  // Half the training frames tilted the other way. The number is drawn for
+  // validation/test too (and not used), as the dataset format has it.
+  if (values.tiltDeg.value_or(0) != 0 && rng.uniform() < 0.5 && !valTest)
+    values.tiltDeg = -*values.tiltDeg;
+  return values;
+}
+
+// The panel: blank (new images: copies of the recipe keep theirs), the
+// sites' markers (or only one of them), a lit negative's flat level, then
+// the panel effects.
+void drawPanel(FrameRecipe& r, int onlyId, bool clear) {
+  ProjectorModel& proj = r.scene.projectors[0];
+  if (clear) proj.clearPanel();
+  for (std::size_t i = 0; i < r.sites.size(); ++i) {
+    if (onlyId >= 0 && onlyId != static_cast<int>(i)) continue;
+    MarkerSpec m = r.marker;
+    m.rotationDeg += r.sites[i].rotationDeg;
+    drawMarker(m, cv::Point2d(r.sites[i].panelPx.x(), r.sites[i].panelPx.y()), static_cast<int>(i),
+               proj.panel, proj.markerIds);
+  }
+  if (r.litLevel >= 0) proj.panel.setTo(cv::Scalar(r.litLevel));
+  applyPanelEffects(r.effects, r.values, proj);
+}
+
+}  // namespace
+
+double round4(double v) {
+  return std::round(v * 1e4) / 1e4;
+}
+
+const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) {
+  std::lock_guard lock(mutex_);
+  std::string key = gltf.string();
+  auto it = parts_.find(key);
+  if (it != parts_.end()) return *it->second;
+  auto p = std::make_unique<LoadedPart>();
+  p->name = name;
+  Part part;
+  part.name = name;
+  part.gltf = gltf;
+  p->scene.parts.push_back(part);
+  p->geometry = std::make_unique<SceneGeometry>(p->scene);
+  p->bounds = p->geometry->bounds();
+  return *parts_.emplace(key, std::move(p)).first->second;
+}
+
+CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w) {
+  CameraModel c = full;
+  c.width = w.width;
+  c.height = w.height;
+  c.sensorWidthMm = full.sensorWidthMm * w.width / full.width;
+  c.sensorHeightMm = full.sensorHeightMm * w.height / full.height;
+  c.principalOffsetPx = Eigen::Vector2d(full.cxPx() - w.x - 0.5 * (w.width - 1),
+                                        full.cyPx() - w.y - 0.5 * (w.height - 1));
+  return c;
+}
+
+FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64_t seed,
+                      PartCache& parts) {
+  const std::uint64_t setKey = static_cast<std::uint64_t>(item.set);
+  const std::uint64_t idx = static_cast<std::uint64_t>(item.index);
+  Rng rng{seed, setKey, idx, kTagFrame};
+  FrameRecipe r;
+  r.item = item;
+  r.seed = seed;
+  r.effects = effectsFor(spec, item.set);
+  r.marker = spec.marker;
+  const SetChoice set = chooseForSet(spec, item, seed, rng);
+  r.partName = set.partName;
+  r.sensorName = set.sensorName;
+  r.resolutionScale = set.scale;
+  r.markersWanted = set.markers;
+  r.rotated = set.rotationRange[0] != 0 || set.rotationRange[1] != 0;
+  Rng poseRng(set.poseKey);
+  r.part = &parts.get(set.partName, set.partPath);
+  const SceneGeometry& geo = *r.part->geometry;
+  // Spot lamps stand in for a real workshop's lights: in the sets that
+  // stand in for photographs (negatives, validation, test), not in the
+  // positives (the paper's synthetic training crops).
+  Rng spotRng(hashKey({set.poseKey, kTagSpot}));
+  BaseFrame base = buildBaseFrame(spec, *r.part, set.partName, set.sensorName, set.scale, poseRng,
+                                  item.set == SetKind::Positives ? nullptr : &spotRng);
+  r.values = frameEffectValues(spec, item, r.effects, rng, poseRng);
+
+  // The effects, once, on a blank panel (the panel effects come after the
+  // markers are drawn; an empty panel skips them here).
+  r.scene = std::move(base.scene);
+  r.sensor = base.sensor;
+  r.nominalExposureS = base.nominalExposureS;
+  r.target = base.target;
+  ProjectorModel& proj = r.scene.projectors[0];
+  applyEffects(r.effects, r.values, r.scene, r.sensor, &geo);
+  proj.clearPanel();  // blank for the placement, then drawn
+  const CameraModel& cam = r.scene.camera;
+
+  // Marker sites where this camera sees them.
+  const double radius = markerBoundingRadius(spec.marker);
+  std::vector<Eigen::Vector2d> sites;
+  if (set.markers > 0) {
+    const double spacing = 3.0 * spec.marker.sizePx;
+    auto qt = projectToPanel(proj, base.target);
+    Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
+    if (item.set == SetKind::Positives) {
+      // A compact grid around the target, cropped afterwards. The pitch is
+      // grid_spacing x the marker's longest panel extent at the worst
+      // rotation of the range, so the crops (primitive_to_background x that
+      // extent wide) keep a gap to every neighbour (docs/dataset-spec.md).
+      const double pitch =
+          spec.positives.gridSpacing * 2 *
+          maxPanelHalfExtent(spec.marker, set.rotationRange[0], set.rotationRange[1]);
+      int cols = static_cast<int>(std::ceil(std::sqrt(set.markers * 1.5)));
+      int rows = (set.markers + cols - 1) / cols;
+      for (int y = 0; y < rows; ++y)
+        for (int k = 0; k < cols && y * cols + k < set.markers; ++k) {
+          Eigen::Vector2d q =
+              c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * pitch, (y - 0.5 * (rows - 1)) * pitch);
+          // Sub-pixel jitter: every phase of the panel grid occurs.
+          q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, 2)) sites.push_back(q);
+        }
+    } else {
+      // Region-specific projection (renderer/placement.h): places on the
+      // part where the marker's footprint is flat, lit and visible from the
+      // camera, in the pose's seeded order, at least 3 marker sizes apart.
+      MarkerPlacementSpec ps;
+      ps.marker = spec.marker;
+      ps.count = set.markers;
+      ps.allowFewer = true;
+      ps.seed = set.poseKey;
+      ps.footprintScale = 1.2;
+      ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
+      ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
+      const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
+                                      2 * std::tan(0.5 * proj.horizontalFovDeg * kDeg) /
+                                      proj.panelWidth;
+      ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
+      for (const PlacedMarker& pm : placeMarkers(r.scene, geo, 0, ps)) sites.push_back(pm.panelPx);
+    }
+    // In-plane rotation per marker, from its own stream keyed by the pose, so
+    // every exposure and tilt of a validation/test pose shows the same
+    // markers, and a [0, 0] range leaves every other draw untouched.
+    // markerBoundingRadius holds the marker at any rotation, so the site
+    // checks above stay valid.
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      MarkerSite s;
+      s.panelPx = sites[i];
+      s.rotationDeg = set.rotationRange[0];
+      if (set.rotationRange[1] > set.rotationRange[0]) {
+        Rng rotRng{set.poseKey, kTagRotation, static_cast<std::uint64_t>(i)};
+        s.rotationDeg = rotRng.uniform(set.rotationRange[0], set.rotationRange[1]);
+      }
+      MarkerSpec m = spec.marker;
+      m.rotationDeg += s.rotationDeg;
+      s.halfExtentPx = maxPanelHalfExtent(m, 0, 0);
+      r.sites.push_back(s);
+    }
+  }
+
+  // Hard negatives: the projector's blank light. A flat panel lights the part
+  // as a marker would (edges, holes, highlights) with no marker in it. Its
+  // own stream: lit_fraction 0 draws nothing.
+  if (item.set == SetKind::Negatives && spec.negatives.litFraction > 0) {
+    Rng litRng{seed, setKey, idx, kTagLit};
+    if (litRng.uniform() < spec.negatives.litFraction)
+      r.litLevel = spec.negatives.litLevel.sample(litRng);
+  }
+  drawPanel(r, -1, false);  // still blank from the placement
+
+  r.parameters = base.parameters;
+  // Positives render only the window around their grid, and its pixels
+  // outside every marker's crop rectangle at kWindowContextSpp.
+  if (item.set == SetKind::Positives && !r.sites.empty()) {
+    cv::Rect win;
+    bool first = true;
+    for (const MarkerSite& s : r.sites) {
+      auto h = geo.intersect(panelRay(proj, s.panelPx));
+      if (!h) continue;
+      auto px = projectToImage(cam, h->position);
+      if (!px) continue;
+      // The crop is primitive_to_background x the marker box's longer side,
+      // centred on the box: the marker's own extent at its rotation, not its
+      // bounding radius (1.41x larger for a square), sizes it; 5 px of margin
+      // hold the box's rounding and the change of scale across the marker.
+      double extent = 2 * s.halfExtentPx * cameraPxPerPanelPx(proj, cam, geo, s.panelPx);
+      double half = 0.5 * spec.primitiveToBackground * extent *
+                        std::max(spec.sampleSize.width, spec.sampleSize.height) /
+                        std::min(spec.sampleSize.width, spec.sampleSize.height) +
+                    5;
+      cv::Rect c(static_cast<int>(std::floor(px->x() - half)),
+                 static_cast<int>(std::floor(px->y() - half)),
+                 static_cast<int>(std::ceil(2 * half)) + 1,
+                 static_cast<int>(std::ceil(2 * half)) + 1);
+      win = first ? c : (win | c);
+      first = false;
+      r.cropRects.push_back(c);
+    }
+    win &= cv::Rect(0, 0, cam.width, cam.height);
+    if (win.area() > 0) {
+      r.window = win;
+      r.parameters["window"] = {win.x, win.y, win.width, win.height};
+      // Not with overexposure off: applyRadianceEffects then sets the
+      // exposure from the window's peak radiance, which a noisier context
+      // would raise.
+      if (r.effects.overexposure && spec.spp > kWindowContextSpp) {
+        r.windowCap = cv::Mat(win.size(), CV_8UC1, cv::Scalar(kWindowContextSpp));
+        for (const cv::Rect& c : r.cropRects)
+          r.windowCap((c - win.tl()) & cv::Rect(0, 0, win.width, win.height)).setTo(0);
+      }
+    }
+  }
+
+  RenderSettings& rs = r.render;
+  rs.spp = spec.spp;
+  rs.maxDepth = effectMaxDepth(r.effects, spec.maxDepth);
+  rs.blackLevelRayRate = spec.blackLevelRayRate;
+  rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
+  // The AOVs feed the labels (and the positive crops, the masks and the
+  // class windows, which exist only with labels): a frame without markers
+  // (the negatives) has no reader of them, and its radiance is the same
+  // bytes without them.
+  rs.aovs = set.markers > 0;
+  rs.adaptive.minSpp = spec.adaptive.minSpp;
+  rs.adaptive.tolerance = spec.adaptive.tolerance;
+  rs.adaptive.criterion = spec.adaptive.criterion;
+  r.probeSeed = hashKey({seed, setKey, idx, kTagProbe});
+  r.sensorSeed = hashKey({seed, setKey, idx, kTagSensor});
+  reseedRender(r, 0);
+  return r;
+}
+
+void drawOnlyMarker(FrameRecipe& recipe, int id) {
+  drawPanel(recipe, id, true);
+}
+
+void reseedRender(FrameRecipe& recipe, std::uint64_t salt) {
+  recipe.renderSeedSalt = salt;
+  const std::uint64_t setKey = static_cast<std::uint64_t>(recipe.item.set);
+  const std::uint64_t idx = static_cast<std::uint64_t>(recipe.item.index);
+  recipe.render.seed = salt == 0 ? hashKey({recipe.seed, setKey, idx, kTagRender})
+                                 : hashKey({recipe.seed, setKey, idx, kTagRender, salt});
+}
+
+std::uint64_t gridRenderSeed(const FrameRecipe& recipe, int id) {
+  const std::uint64_t setKey = static_cast<std::uint64_t>(recipe.item.set);
+  const std::uint64_t idx = static_cast<std::uint64_t>(recipe.item.index);
+  std::uint64_t s = hashKey({recipe.seed, setKey, idx, kTagGrid, static_cast<std::uint64_t>(id)});
+  if (recipe.renderSeedSalt != 0) s = hashKey({s, recipe.renderSeedSalt});
+  return s;
+}
+
+std::uint64_t gridSensorSeed(const FrameRecipe& recipe, int id) {
+  const std::uint64_t setKey = static_cast<std::uint64_t>(recipe.item.set);
+  const std::uint64_t idx = static_cast<std::uint64_t>(recipe.item.index);
+  return hashKey({recipe.seed, setKey, idx, kTagGrid, kTagSensor, static_cast<std::uint64_t>(id)});
+}
+
+}  // namespace projmark
