@@ -310,6 +310,11 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.spareFrames = p->number("spare_frames", 0.25, {.min = 0, .max = 10});
     s.gridSpacing = p->number("grid_spacing", s.gridSpacing, {.min = 1, .max = 20});
     s.rotationDeg = parseRange(*p, "rotation_deg", s.rotationDeg, {.min = -360, .max = 360});
+    if (p->has("marker_level"))
+      s.markerLevel = parseDistribution(*p, "marker_level", Distribution::fixed(0.7),
+                                        {.min = 0.001, .max = 100});
+    s.surroundLevel =
+        parseDistribution(*p, "surround_level", s.surroundLevel, {.min = 0, .max = 1});
     p->finish();
   }
 
@@ -342,6 +347,30 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     n->finish();
     if (s.fullFrames > 0 && s.count == 0)
       n->failAt("full_frames", "needs negatives.count > 0 (full frames come with the crops)");
+  }
+
+  if (auto x = root.optionalObject("distractors")) {
+    DistractorSpec& s = d.distractors;
+    s.fringeFraction = x->number("fringe_fraction", 0, {.min = 0, .max = 1});
+    s.fringePeriodPx =
+        parseDistribution(*x, "fringe_period_px", s.fringePeriodPx, {.min = 2, .max = 1000});
+    s.fringeBinaryFraction = x->number("fringe_binary_fraction", 0.5, {.min = 0, .max = 1});
+    s.fringeCoverage =
+        parseDistribution(*x, "fringe_coverage", s.fringeCoverage, {.min = 0.01, .max = 2});
+    s.fringeLevel = parseDistribution(*x, "fringe_level", s.fringeLevel, {.min = 0, .max = 1});
+    s.shapes = parseDistribution(*x, "shapes", s.shapes, {.min = 0, .max = 64});
+    s.shapeSize = parseDistribution(*x, "shape_size", s.shapeSize, {.min = 0.1, .max = 20});
+    s.partialMarkers =
+        parseDistribution(*x, "partial_markers", s.partialMarkers, {.min = 0, .max = 64});
+    s.partialKeep =
+        parseDistribution(*x, "partial_keep", s.partialKeep, {.min = 0.05, .max = 0.95});
+    s.patches = parseDistribution(*x, "patches", s.patches, {.min = 0, .max = 64});
+    s.patchSize = parseDistribution(*x, "patch_size", s.patchSize, {.min = 0.1, .max = 50});
+    s.patchLevel = parseDistribution(*x, "patch_level", s.patchLevel, {.min = 0, .max = 1});
+    s.leds = parseDistribution(*x, "leds", s.leds, {.min = 0, .max = 64});
+    s.ledSizeMm = parseDistribution(*x, "led_size_mm", s.ledSizeMm, {.min = 0.1, .max = 100});
+    s.ledRadiance = parseDistribution(*x, "led_radiance", s.ledRadiance, kNonNegative);
+    x->finish();
   }
 
   d.validation = parseSessions(root, "validation");

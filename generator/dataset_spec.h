@@ -10,7 +10,7 @@
 // |-------------------------|---------------|------|--------------|------------------------------------------|
 // | name                    | string        | -    | file stem    | dataset name (COCO info, manifest)       |
 // | marker                  | object/string | -    | required     | scenes/marker.h spec or a shape name     |
-// | effects                 | string/object | -    | "full"       | renderer/effects.h preset or switches    |
+// | effects                 | string/object | -    | "full"       | generator/effects preset or switches     |
 // | sample_size             | [int, int]    | px   | [100, 100]   | positive/negative crop size (w, h)       |
 // | primitive_to_background | number        | -    | 2            | crop side / marker box side (2:1)        |
 // | vec_size                | [int, int]    | px   | [24, 24]     | .vec sample size (w, h)                  |
@@ -22,6 +22,8 @@
 // | variation               | object        | -    | see below    | scene randomisation (all sets)           |
 // | positives               | object        | -    | see below    | positive training crops                  |
 // | negatives               | object        | -    | see below    | marker-free training crops               |
+// | distractors             | object        | -    | none         | marker-like clutter in negatives and     |
+// |                         |               |      |              | validation/test (generator/distractors.h)|
 // | validation, test        | [session]     | -    | []           | full frames with several markers         |
 // clang-format on
 #pragma once
@@ -165,6 +167,12 @@ struct PositiveSet {
   std::optional<Distribution> tiltDeg;
   std::optional<Distribution> exposureMs;
   double spareFrames = 0.25;
+  // marker_level   | dist | - | projector.marker_level | the frame's nominal marker
+  //                |      |   |                        | radiance / L_sat (dim to saturated)
+  // surround_level | dist | - | 0                      | panel value around the markers
+  //                |      |   |                        | (a lit surround: low contrast)
+  std::optional<Distribution> markerLevel;
+  Distribution surroundLevel = Distribution::fixed(0);
   // grid_spacing | number | marker extents | 2.5 | centre distance of the grid's
   // markers, in units of the longer side of a marker's panel extent (its
   // axis-aligned box at its rotation; docs/dataset-spec.md, positives)
@@ -260,6 +268,30 @@ struct AdaptiveSpec {
   AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
 };
 
+// "distractors": marker-like clutter (generator/distractors.h has the table).
+struct DistractorSpec {
+  double fringeFraction = 0;
+  Distribution fringePeriodPx = Distribution::uniform(6, 40);
+  double fringeBinaryFraction = 0.5;
+  Distribution fringeCoverage = Distribution::uniform(0.2, 0.8);
+  Distribution fringeLevel = Distribution::uniform(0.3, 1);
+  Distribution shapes = Distribution::fixed(0);
+  Distribution shapeSize = Distribution::uniform(0.4, 2.5);
+  Distribution partialMarkers = Distribution::fixed(0);
+  Distribution partialKeep = Distribution::uniform(0.3, 0.7);
+  Distribution patches = Distribution::fixed(0);
+  Distribution patchSize = Distribution::uniform(0.5, 4);
+  Distribution patchLevel = Distribution::uniform(0.3, 1);
+  Distribution leds = Distribution::fixed(0);
+  Distribution ledSizeMm = Distribution::uniform(2, 6);
+  Distribution ledRadiance = Distribution::uniform(1, 20);
+  // Whether any distractor can occur (else nothing is drawn, not even a count).
+  bool any() const {
+    return fringeFraction > 0 || shapes.maxValue() > 0 || partialMarkers.maxValue() > 0 ||
+           patches.maxValue() > 0 || leds.maxValue() > 0;
+  }
+};
+
 struct DatasetSpec {
   std::string name;
   MarkerSpec marker;
@@ -275,6 +307,7 @@ struct DatasetSpec {
   Variation variation;
   PositiveSet positives;
   NegativeSet negatives;
+  DistractorSpec distractors;
   std::vector<FrameSession> validation;
   std::vector<FrameSession> test;
   nlohmann::json source;   // the spec as written (for the manifest)

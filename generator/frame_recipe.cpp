@@ -212,7 +212,8 @@ struct BaseFrame {
   Scene scene;
   SensorParams sensor;
   double nominalExposureS = 0.25;
-  Eigen::Vector3d target;
+  Eigen::Vector3d target, targetNormal;
+  double lSat = 0;  // the sensor's saturation radiance at its nominal exposure
   nlohmann::json parameters;
 };
 
@@ -240,6 +241,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   if (!t.found)
     throw std::runtime_error("part " + partName + ": no surface found to look at (is it empty?)");
   b.target = t.point;
+  b.targetNormal = t.normal;
   PartAxes ax = partAxes(part.bounds);
   Eigen::Vector3d major = Eigen::Vector3d::Zero(), minor = Eigen::Vector3d::Zero();
   major[ax.major] = 1;
@@ -283,6 +285,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   // Light levels in units of the saturation radiance at the nominal
   // exposure, so "bright lamp" means the same for every sensor.
   const double lSat = SensorModel(sp).saturationRadiance();
+  b.lSat = lSat;
   s.dome.radiance = v.ambientRadiance.sample(poseRng) * lSat;
   // Ceiling tube lamps placed by their mirror image: a lamp is put on the
   // mirror ray of a random point near the view, so on a flat part its
@@ -397,6 +400,7 @@ EffectValues frameEffectValues(const DatasetSpec& spec, const WorkItem& item,
 void drawPanel(FrameRecipe& r, int onlyId, bool clear) {
   ProjectorModel& proj = r.scene.projectors[0];
   if (clear) proj.clearPanel();
+  if (r.surroundLevel > 0) proj.panel.setTo(cv::Scalar(r.surroundLevel));
   for (std::size_t i = 0; i < r.sites.size(); ++i) {
     if (onlyId >= 0 && onlyId != static_cast<int>(i)) continue;
     MarkerSpec m = r.marker;
@@ -405,9 +409,77 @@ void drawPanel(FrameRecipe& r, int onlyId, bool clear) {
                proj.panel, proj.markerIds);
   }
   if (r.litLevel >= 0) proj.panel.setTo(cv::Scalar(r.litLevel));
+  for (const PanelDistractor& d : r.distractors) drawPanelDistractor(d, proj.panel);
   applyPanelEffects(r.effects, r.values, proj);
 }
 
+// The frame's distractors: projected ones into r.distractors, LEDs into the
+// scene's lamps, both listed in the record.
+void addDistractors(const DatasetSpec& spec, const BaseFrame& base, const CameraModel& cam,
+                    const SceneGeometry& geo, FrameRecipe& r, Rng& rng) {
+  const ProjectorModel& proj = r.scene.projectors[0];
+  auto qt = projectToPanel(proj, base.target);
+  DistractorRegion region;
+  region.centerPx = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
+  const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() * 2 *
+                                  std::tan(0.5 * proj.horizontalFovDeg * kDeg) / proj.panelWidth;
+  const double camDistance = (base.target - cam.worldFromCamera.translation()).norm();
+  region.halfWidthPx = 0.5 * camDistance * cam.sensorWidthMm / cam.focalLengthMm / metresPerPanelPx;
+  region.halfHeightPx =
+      0.5 * camDistance * cam.sensorHeightMm / cam.focalLengthMm / metresPerPanelPx;
+  region.panelWidth = proj.panelWidth;
+  region.panelHeight = proj.panelHeight;
+  for (const MarkerSite& s : r.sites) region.keepClear.push_back(s.panelPx);
+  region.keepClearRadiusPx = markerBoundingRadius(spec.marker);
+  r.distractors = samplePanelDistractors(spec.distractors, spec.marker, region, rng);
+  nlohmann::json list = nlohmann::json::array();
+  for (const PanelDistractor& d : r.distractors) list.push_back(d.toJson());
+  r.parameters["distractors"] = list;
+
+  // LEDs: small emitters on the part where the camera sees them, clear of
+  // the markers, facing out of the surface.
+  const DistractorSpec& ds = spec.distractors;
+  const int leds = std::max(0, static_cast<int>(std::lround(ds.leds.sample(rng))));
+  nlohmann::json ledJson = nlohmann::json::array();
+  const Eigen::Vector3d camPos = cam.worldFromCamera.translation();
+  for (int i = 0; i < leds; ++i) {
+    const double size = ds.ledSizeMm.sample(rng) * 1e-3;
+    const double radiance = ds.ledRadiance.sample(rng);
+    const double phi = rng.uniform(0, kPi);
+    for (int attempt = 0; attempt < 16; ++attempt) {
+      const Eigen::Vector2d q(region.centerPx.x() + rng.uniform(-1, 1) * region.halfWidthPx,
+                              region.centerPx.y() + rng.uniform(-1, 1) * region.halfHeightPx);
+      bool clear = true;
+      for (const Eigen::Vector2d& m : region.keepClear)
+        clear = clear && (q - m).norm() > 4 * region.keepClearRadiusPx;
+      if (!clear) continue;
+      auto hit = geo.intersect(panelRay(proj, q));
+      if (!hit) continue;
+      auto px = projectToImage(cam, hit->position);
+      if (!px || px->x() < 2 || px->y() < 2 || px->x() > cam.width - 3 || px->y() > cam.height - 3)
+        continue;
+      Eigen::Vector3d n = hit->geometricNormal;
+      if (n.dot(camPos - hit->position) < 0) n = -n;
+      const Eigen::Vector3d pos = hit->position + 5e-4 * n;
+      if (geo.occluded(camPos, pos)) continue;
+      AreaLamp led;
+      led.worldFromLamp = Transform::Identity();
+      const Eigen::Vector3d any =
+          std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+      const Eigen::Vector3d u = n.cross(any).normalized(), w = n.cross(u);
+      led.worldFromLamp.linear() = frameFromForward(n, std::cos(phi) * u + std::sin(phi) * w);
+      led.worldFromLamp.translation() = pos;
+      led.widthM = led.heightM = size;
+      led.radiance = radiance * base.lSat;
+      r.scene.lamps.push_back(led);
+      ledJson.push_back({{"position_m", {round4(pos.x()), round4(pos.y()), round4(pos.z())}},
+                         {"size_mm", round4(size * 1e3)},
+                         {"radiance_lsat", round4(radiance)}});
+      break;
+    }
+  }
+  if (leds > 0) r.parameters["leds"] = ledJson;
+}
 }  // namespace
 
 double round4(double v) {
@@ -550,9 +622,30 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
     if (litRng.uniform() < spec.negatives.litFraction)
       r.litLevel = spec.negatives.litLevel.sample(litRng);
   }
+  r.parameters = base.parameters;
+  // Positives: the frame's marker level and lit surround, from their own
+  // stream (absent fields draw nothing).
+  r.markerLevel = spec.projector.markerLevel;
+  if (item.set == SetKind::Positives &&
+      (spec.positives.markerLevel || spec.positives.surroundLevel.maxValue() > 0)) {
+    Rng levelRng{seed, setKey, idx, kTagLevel};
+    if (spec.positives.markerLevel) {
+      r.markerLevel = spec.positives.markerLevel->sample(levelRng);
+      r.parameters["marker_level"] = round4(r.markerLevel);
+    }
+    if (spec.positives.surroundLevel.maxValue() > 0) {
+      r.surroundLevel = spec.positives.surroundLevel.sample(levelRng);
+      r.parameters["surround_level"] = round4(r.surroundLevel);
+    }
+  }
+  // Distractors in the frames that stand in for photographs.
+  if (item.set != SetKind::Positives && spec.distractors.any()) {
+    Rng clutterRng{item.set == SetKind::Negatives ? hashKey({seed, setKey, idx}) : set.poseKey,
+                   kTagClutter};
+    addDistractors(spec, base, cam, geo, r, clutterRng);
+  }
   drawPanel(r, -1, false);  // still blank from the placement
 
-  r.parameters = base.parameters;
   // Positives render only the window around their grid, and its pixels
   // outside every marker's crop rectangle at kWindowContextSpp.
   if (item.set == SetKind::Positives && !r.sites.empty()) {

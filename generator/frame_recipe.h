@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 
 #include "generator/dataset_spec.h"
+#include "generator/distractors.h"
 #include "generator/effects/effects.h"
 #include "generator/work_plan.h"
 #include "renderer/render.h"
@@ -89,7 +90,13 @@ struct FrameRecipe {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // where the camera looks
   MarkerSpec marker;                                 // the spec's marker (sites add their rotation)
   std::vector<MarkerSite> sites;                     // index = marker id
-  double litLevel = -1;  // negatives lit by a flat panel: its level; else -1
+  double litLevel = -1;      // negatives lit by a flat panel: its level; else -1
+  double surroundLevel = 0;  // positives: the panel's value around the markers
+  // Projected distractors (negatives, validation, test), drawn after the
+  // markers; LEDs are lamps in the scene.
+  std::vector<PanelDistractor> distractors;
+  // The nominal marker radiance / L_sat the projector is calibrated to.
+  double markerLevel = 0.7;
 
   // Positives: the frame pixels rendered (around the crops; empty: the whole
   // frame), each crop's rectangle in frame pixels, and the window's sample

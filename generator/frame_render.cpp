@@ -20,8 +20,7 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
 // Projector power that puts a white panel pixel at the target to
 // marker_level x saturation radiance at the nominal exposure, measured with
 // an 8 x 8 probe at the image point of the target, direct light only.
-double calibrateProjectorPower(const DatasetSpec& spec, const FrameRecipe& recipe,
-                               const SceneGeometry& geo, int threads) {
+double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& geo, int threads) {
   Scene probe = recipe.scene;
   probe.lamps.clear();
   probe.dome = DomeLight{};
@@ -51,7 +50,7 @@ double calibrateProjectorPower(const DatasetSpec& spec, const FrameRecipe& recip
   nominal.exposureTimeS = recipe.nominalExposureS;
   double lSat = SensorModel(nominal).saturationRadiance();
   if (!(k > 0)) return 1.0;
-  return spec.projector.markerLevel * lSat / k;
+  return recipe.markerLevel * lSat / k;
 }
 
 // The inputs of the labels from a render and its exposure.
@@ -160,7 +159,7 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
   Scene scene = recipe.scene;
   ProjectorModel& proj = scene.projectors[0];
   proj.powerW = values.projectorPowerScale.value_or(1.0) *
-                calibrateProjectorPower(spec, recipe, geo, options.threads);
+                calibrateProjectorPower(recipe, geo, options.threads);
   CameraModel& cam = scene.camera;
   if (recipe.window.area() > 0) cam = cameraWindow(cam, recipe.window);
   SensorParams sensor = recipe.sensor;

@@ -16,5 +16,7 @@ inline constexpr std::uint64_t kTagRotation = 0x524F54ull;   // "ROT"
 inline constexpr std::uint64_t kTagLit = 0x4C4954ull;        // "LIT"
 inline constexpr std::uint64_t kTagGrid = 0x47524944ull;     // "GRID"
 inline constexpr std::uint64_t kTagSpot = 0x53504F54ull;     // "SPOT"
+inline constexpr std::uint64_t kTagClutter = 0x434C5554ull;  // "CLUT"
+inline constexpr std::uint64_t kTagLevel = 0x4C45564Cull;    // "LEVL"
 
 }  // namespace projmark

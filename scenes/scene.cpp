@@ -295,7 +295,7 @@ Scene parseScene(const JsonReader& root) {
     if (!p.isObject()) p.fail("expected a part object");
     s.parts.push_back(parsePart(p, i));
   }
-  // Delegated to renderer/sensor.h and renderer/effects.h, which validate
+  // Delegated to renderer/sensor.h and generator/effects/effects.h, which validate
   // their content (the render command does so right after loading).
   if (auto sensor = root.optionalObject("sensor")) s.sensor = sensor;
   if (auto effects = root.optionalMember("effects")) s.effects = effects;

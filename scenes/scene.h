@@ -163,7 +163,7 @@ struct Scene {
   std::vector<Part> parts;
   std::filesystem::path sourceFile;  // empty for scenes built in code
   // Delegated sub-objects, validated by their owners (renderer/sensor.h
-  // SensorModel::fromJson, renderer/effects.h): kept as readers so their
+  // SensorModel::fromJson, generator/effects/effects.h): kept as readers so their
   // errors still name the file and JSON path.
   std::optional<JsonReader> sensor;
   std::optional<JsonReader> effects;
