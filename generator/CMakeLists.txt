@@ -7,13 +7,13 @@ projmark_module(generator
           effects/perspective.cpp effects/overexposure.cpp effects/uneven_illumination.cpp
           effects/pixelation.cpp effects/edge_distortion.cpp
           dataset_spec.cpp labels.cpp work_plan.cpp dataset_writer.cpp
-          distractors.cpp frame_recipe.cpp frame_render.cpp item_record.cpp
+          distractors.cpp frame_recipe.cpp frame_render.cpp item_record.cpp user_negatives.cpp
           sensor_radiance_noise.cpp
           generate.cpp cli_generate.cpp cli_render.cpp
   DEPS projmark_renderer projmark_scenes projmark_core projmark_opencv
   TESTS effects/effects_test.cpp dataset_spec_test.cpp labels_test.cpp work_plan_test.cpp
         dataset_writer_test.cpp distractors_test.cpp frame_recipe_test.cpp frame_render_test.cpp
-        sensor_radiance_noise_test.cpp)
+        sensor_radiance_noise_test.cpp user_negatives_test.cpp)
 target_compile_definitions(projmark_generator PRIVATE
   PROJMARK_VERSION="${PROJECT_VERSION}"
   PROJMARK_SOURCE_ASSET_DIR="${PROJECT_SOURCE_DIR}/assets")

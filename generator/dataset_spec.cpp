@@ -13,6 +13,8 @@
 
 namespace projmark {
 
+namespace fs = std::filesystem;
+
 double Distribution::sample(Rng& rng) const {
   switch (kind) {
     case Kind::Fixed:
@@ -342,6 +344,13 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.blackLevel = n->number("black_level", 0.02, {.min = 0, .max = 1});
     s.spareFrames = n->number("spare_frames", s.spareFrames, {.min = 0, .max = 10});
     s.fullFrames = static_cast<int>(n->integer("full_frames", 0, {.min = 0, .max = 100000}));
+    if (auto photos = n->optionalArray("photos")) {
+      const fs::path base = fs::path(n->file()).parent_path();
+      for (std::size_t i = 0; i < photos->size(); ++i) {
+        const fs::path d = (*photos)[i].asString();
+        s.photoDirs.push_back(d.is_absolute() ? d : base / d);
+      }
+    }
     s.litFraction = n->number("lit_fraction", 0, {.min = 0, .max = 1});
     s.litLevel = parseDistribution(*n, "lit_level", s.litLevel, {.min = 0, .max = 1});
     n->finish();

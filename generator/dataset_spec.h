@@ -217,6 +217,10 @@ struct NegativeSet {
   //              |        |    |           | projector shows a flat image
   // lit_level    | dist   | -  | range 0.2-1 | panel value of that flat image
   int fullFrames = 0;
+  // photos | [string] | - | [] | folders of the user's own marker-free
+  //        |          |   |    | photographs, added whole to bg.txt
+  //        |          |   |    | (generator/user_negatives.h); off by default
+  std::vector<std::filesystem::path> photoDirs;
   double litFraction = 0;
   Distribution litLevel = Distribution::uniform(0.2, 1.0);
 };

@@ -19,6 +19,7 @@
 #include "core/rng.h"
 #include "core/sha256.h"
 #include "core/vec_file.h"
+#include "generator/user_negatives.h"
 
 #ifndef PROJMARK_VERSION
 #define PROJMARK_VERSION "unknown"
@@ -56,17 +57,22 @@ nlohmann::json makePlanJson(const DatasetSpec& spec, std::uint64_t seed,
   nlohmann::json items = nlohmann::json::array();
   for (const WorkItem& w : plan)
     items.push_back({setName(w.set), w.index, w.session, w.pose, w.exposureMs, w.tiltDeg});
-  return {{"format", kPlanFormat},
-          {"projmark_version", PROJMARK_VERSION},
-          {"name", spec.name},
-          {"seed", seed},
-          {"category", markerShapeName(spec.marker.shape)},
-          {"preset", spec.effects.preset},
-          {"counts", {{"positives", spec.positives.count}, {"negatives", spec.negatives.count}}},
-          {"sample_size", {spec.sampleSize.width, spec.sampleSize.height}},
-          {"vec_size", {spec.vecSize.width, spec.vecSize.height}},
-          {"spec", spec.source},
-          {"items", items}};
+  nlohmann::json j = {
+      {"format", kPlanFormat},
+      {"projmark_version", PROJMARK_VERSION},
+      {"name", spec.name},
+      {"seed", seed},
+      {"category", markerShapeName(spec.marker.shape)},
+      {"preset", spec.effects.preset},
+      {"counts", {{"positives", spec.positives.count}, {"negatives", spec.negatives.count}}},
+      {"sample_size", {spec.sampleSize.width, spec.sampleSize.height}},
+      {"vec_size", {spec.vecSize.width, spec.vecSize.height}},
+      {"spec", spec.source},
+      {"items", items}};
+  // Only when asked for: plans without photos keep their bytes.
+  if (!spec.negatives.photoDirs.empty() && spec.negatives.count > 0)
+    j["user_negatives"] = userNegativesPlan(listUserPhotos(spec.negatives.photoDirs));
+  return j;
 }
 
 std::vector<WorkItem> planFromJson(const nlohmann::json& j) {
@@ -421,6 +427,15 @@ MergeSummary mergeDataset(const fs::path& dir) {
     for (const auto& b : backgrounds)
       bg.push_back(resolveInside(dir, b.at("file").get<std::string>(), "item record", "/file"));
     sum.backgroundFrames = static_cast<int>(backgrounds.size());
+    // The user's photographs last (generate wrote them, the plan lists them).
+    for (const auto& u : planJson.value("user_negatives", nlohmann::json::array())) {
+      fs::path file =
+          resolveInside(dir, u.at("file").get<std::string>(), "plan", "/user_negatives");
+      if (!fs::exists(file))
+        throw InputError(file.string() + ": missing user negative (run projmark generate again)");
+      bg.push_back(file);
+      ++sum.userNegatives;
+    }
     writeBackgroundList(dir / "train" / "bg.txt", bg);
   }
   for (auto [records2, folder, label, markers] :
@@ -482,6 +497,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       {"items", plan.size()},
       {"files", files}};
   if (sum.backgroundFrames > 0) manifest["counts"]["background_frames"] = sum.backgroundFrames;
+  if (sum.userNegatives > 0) manifest["counts"]["user_negatives"] = sum.userNegatives;
   writeFileAtomic(dir / "manifest.json", dumpJson(manifest));
   return sum;
 }

@@ -13,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/cli.h"
 #include "generator/item_record.h"
+#include "generator/user_negatives.h"
 
 namespace projmark {
 
@@ -35,7 +36,9 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
   GenerateReport report;
   std::vector<WorkItem> plan = buildPlan(spec);
   report.itemsInPlan = static_cast<int>(plan.size());
-  writeOrCheckPlan(dir, makePlanJson(spec, options.seed, plan));
+  const nlohmann::json planJson = makePlanJson(spec, options.seed, plan);
+  writeOrCheckPlan(dir, planJson);
+  if (planJson.contains("user_negatives")) importUserNegatives(planJson["user_negatives"], dir);
 
   std::vector<WorkItem> mine;
   for (const WorkItem& w : plan)
