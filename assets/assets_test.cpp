@@ -4,7 +4,6 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <numbers>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -16,6 +15,7 @@
 #include "assets/tools/parts.h"
 #include "assets/tools/sheet_mesh.h"
 #include "core/atomic_file.h"
+#include "core/math.h"
 #include "scenes/marker.h"
 
 namespace projmark::assets {
@@ -180,7 +180,7 @@ TEST(SheetMesh, HoleFollowsTheOutlineCurve) {
   SheetMesh m = buildSheet(s);
   ClosedCheck c = checkClosed(m.positions, m.indices);
   EXPECT_EQ(c.badEdges, 0u);
-  double area = 0.04 - std::numbers::pi * 0.03 * 0.03;
+  double area = 0.04 - kPi * 0.03 * 0.03;
   EXPECT_NEAR(c.signedVolume, area * 0.002, 0.01 * area * 0.002);
 }
 

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "core/math.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
 #include "renderer/test_scenes.h"
@@ -19,8 +20,6 @@ namespace {
 using testing::lookAtTransform;
 using testing::meshPart;
 using testing::pinholeCamera;
-
-constexpr double kPiT = 3.14159265358979323846;
 
 AreaLamp lamp(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double w, double h,
               double radiance) {
@@ -117,8 +116,8 @@ TEST(AreaLampGeometry, SpecularReflectionWithMisMatchesBsdfSamplingAlone) {
 double rectangleIrradiance(double a, double b, double c, double L) {
   const double A = a / c, B = b / c;
   const double sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
-  const double F = (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * kPiT);
-  return kPiT * L * 4 * F;
+  const double F = (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * kPi);
+  return kPi * L * 4 * F;
 }
 
 // A 3 x 3 m Lambertian floor of albedo 0.5 under a 0.2 x 0.3 m lamp of
@@ -134,7 +133,7 @@ Scene lampOverFloorScene() {
   return s;
 }
 double lampOverFloorRadiance() {
-  return kFloorAlbedo / kPiT * rectangleIrradiance(0.1, 0.15, 1.0, kLampRadiance);
+  return kFloorAlbedo / kPi * rectangleIrradiance(0.1, 0.15, 1.0, kLampRadiance);
 }
 
 TEST(AreaLampGeometry, IrradianceMatchesTheClosedFormAndOccludersCastShadows) {

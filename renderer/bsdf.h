@@ -6,15 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-namespace projmark {
+#include "core/math.h"
 
-inline constexpr double kPi = std::numbers::pi;
-inline constexpr double kInvPi = 1.0 / std::numbers::pi;
+namespace projmark {
 
 struct BsdfSample {
   Eigen::Vector3d wi{0, 0, 1};

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/math.h"
 
 // tinygltf's implementation is compiled once for the whole program, in
 // assets/tools/tinygltf_impl.cpp (projmark_assets, which also sets the
@@ -15,8 +16,6 @@
 namespace projmark {
 
 namespace {
-
-constexpr double kPiD = 3.14159265358979323846;
 
 bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, int,
                  const unsigned char*, int, void*) {
@@ -232,9 +231,9 @@ TriangleMesh makeRectangleMesh(double width, double height) {
 TriangleMesh makeSphereMesh(double radius, int rings, int segments) {
   TriangleMesh m;
   for (int i = 0; i <= rings; ++i) {
-    double theta = kPiD * i / rings;
+    double theta = kPi * i / rings;
     for (int j = 0; j <= segments; ++j) {
-      double phi = 2.0 * kPiD * j / segments;
+      double phi = 2.0 * kPi * j / segments;
       Eigen::Vector3f n(float(std::sin(theta) * std::cos(phi)), float(std::cos(theta)),
                         float(std::sin(theta) * std::sin(phi)));
       m.positions.push_back(n * float(radius));

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "core/rng.h"
 #include "renderer/projection.h"
 #include "scenes/coded_marker.h"
@@ -15,11 +16,9 @@
 namespace projmark {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   double c = a.normalized().dot(b.normalized());
-  return std::acos(std::clamp(c, -1.0, 1.0)) * kRadToDeg;
+  return degrees(std::acos(std::clamp(c, -1.0, 1.0)));
 }
 
 // Footprint sample offsets on the panel, in units of the footprint radius:
@@ -30,7 +29,7 @@ const std::vector<Eigen::Vector2d>& footprintPattern() {
     const std::pair<double, int> rings[] = {{1.0 / 3, 8}, {2.0 / 3, 12}, {1.0, 12}};
     for (auto [r, n] : rings)
       for (int k = 0; k < n; ++k) {
-        double a = 2 * 3.14159265358979323846 * (k + 0.5 * (n == 12)) / n;
+        double a = 2 * kPi * (k + 0.5 * (n == 12)) / n;
         p.emplace_back(r * std::cos(a), r * std::sin(a));
       }
     return p;

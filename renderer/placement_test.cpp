@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "core/rng.h"
 #include "renderer/mesh.h"
 #include "renderer/projection.h"
@@ -207,7 +208,7 @@ TEST(Placement, RejectsRegionsCurvedBeyondTheTolerance) {
   FootprintCheck c = checkFootprint(scene, geometry, 0, spec, {960, 600});
   EXPECT_FALSE(c.ok);
   const ProjectorModel& proj = scene.projectors[0];
-  double pxM = 2 * std::tan(0.5 * proj.horizontalFovDeg * 3.14159265358979 / 180) / proj.panelWidth;
+  double pxM = 2 * std::tan(0.5 * proj.horizontalFovDeg * kPi / 180) / proj.panelWidth;
   double r = spec.footprintScale * markerBoundingRadius(spec.marker) * pxM;
   double sagitta = r * r / (2 * 0.2);
   EXPECT_GT(c.marker.planarityM, 0.3 * sagitta);

@@ -7,14 +7,13 @@
 
 #include <cmath>
 
+#include "core/math.h"
 #include "renderer/projection.h"
 #include "renderer/render.h"
 #include "renderer/test_scenes.h"
 
 namespace projmark {
 namespace {
-
-constexpr double kPiT = 3.14159265358979323846;
 
 using testing::lookAtTransform;
 using testing::meshPart;
@@ -50,7 +49,7 @@ TEST(ProjectorIrradiance, InverseSquareAndCosineLawWithinOnePercent) {
     Scene s;
     Transform plane = Transform::Identity();
     plane.linear() =
-        Eigen::AngleAxisd(c.tiltDeg * kPiT / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+        Eigen::AngleAxisd(c.tiltDeg * kPi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
     s.parts.push_back(meshPart(makeRectangleMesh(8, 8), plane, LambertianMaterial{albedo}));
     Eigen::Vector3d pos(0, 0, c.distance);
     ProjectorModel proj =
@@ -78,7 +77,7 @@ TEST(ProjectorIrradiance, InverseSquareAndCosineLawWithinOnePercent) {
     double cosX = n.dot(toLens) / dist;
     double cosA = proj.worldFromProjector.linear().col(2).dot(-toLens) / dist;
     double e = power * tr * f * f / (1920.0 * 1200.0) * cosX / (std::pow(cosA, 3) * dist * dist);
-    double expected = albedo / kPiT * e;
+    double expected = albedo / kPi * e;
     double got = meanCentre(r.radiance, 4);
     EXPECT_NEAR(got / expected, 1.0, 0.01) << "expected " << expected << " got " << got;
     // All of it came from the projector.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "renderer/image_output.h"
 #include "renderer/microfacet.h"
 #include "renderer/scene_geometry.h"
@@ -138,7 +139,7 @@ TEST(FillFactor, DarkFractionOfThePixelGridIsOneMinusFillFactor) {
   // number, so the grid lines fall at every sub-pixel phase).
   double panelPixelM = 1.0 / p.focalPx();
   double widthM = 9 * panelPixelM;
-  double hfov = 2.0 * std::atan(0.5 * widthM / 1.0) * 180.0 / 3.14159265358979323846;
+  double hfov = 2.0 * std::atan(0.5 * widthM / 1.0) * 180.0 / kPi;
   s.camera =
       pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 128, 128, hfov);
   RenderSettings rs;
@@ -190,7 +191,7 @@ double edgeSpreadVariance(double apertureRadius, std::string* failName, cv::Mat*
   p.panel(cv::Rect(0, 0, p.panelWidth / 2, p.panelHeight)).setTo(1.0);
   s.projectors.push_back(p);
   const double widthM = 0.012;  // 12 mm across 120 px: 0.1 mm per camera pixel
-  double hfov = 2.0 * std::atan(0.5 * widthM / D) * 180.0 / 3.14159265358979323846;
+  double hfov = 2.0 * std::atan(0.5 * widthM / D) * 180.0 / kPi;
   s.camera = pinholeCamera(pos, {0, 0, 0}, 120, 24, hfov);
   RenderSettings rs;
   rs.spp = 64;

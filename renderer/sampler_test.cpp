@@ -328,7 +328,7 @@ Scene gridScene() {
   const Eigen::Vector3d pos(0, 0, 1.0);
   s.projectors.push_back(uniformProjector(lookAtTransform(pos, {0, 0, 0}), 1.0, 0.8, 0.0));
   const double widthM = 4.5 / s.projectors[0].focalPx();  // 4.5 panel pixels across 64 px
-  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / kPi;
   s.camera =
       pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 64, 64, hfov);
   return s;
@@ -346,7 +346,7 @@ Scene blurredEdgeScene() {
   p.panel(cv::Rect(0, 0, p.panelWidth / 2, p.panelHeight)).setTo(1.0);
   s.projectors.push_back(p);
   const double widthM = 0.0064;  // 0.1 mm per camera pixel
-  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / kPi;
   s.camera = pinholeCamera(pos, {0, 0, 0}, 64, 16, hfov);
   return s;
 }
@@ -510,7 +510,7 @@ TEST(NetHalvesAdaptive, FillFactorWindowStaysUnbiasedWithFewerSamples) {
   const Eigen::Vector3d pos(0, 0, 1.0);
   s.projectors.push_back(uniformProjector(lookAtTransform(pos, {0, 0, 0}), 1.0, ff, 0.0));
   const double widthM = 9 / s.projectors[0].focalPx();
-  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / 3.14159265358979323846;
+  const double hfov = 2.0 * std::atan(0.5 * widthM) * 180.0 / kPi;
   s.camera =
       pinholeCamera(pos + Eigen::Vector3d(0.0005, 0.0003, 0), {0.0005, 0.0003, 0}, 128, 128, hfov);
   RenderSettings rs;

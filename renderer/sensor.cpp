@@ -13,13 +13,13 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "core/math.h"
 
 namespace projmark {
 namespace {
 
 constexpr double kPlanck = 6.62607015e-34;      // J s
 constexpr double kSpeedOfLight = 2.99792458e8;  // m/s
-constexpr double kPi = 3.14159265358979323846;
 
 [[noreturn]] void badParam(const std::string& name, const std::string& what) {
   throwInputError("", "", "sensor parameter " + name + ": " + what);

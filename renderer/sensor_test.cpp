@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "core/math.h"
 #include "core/rng.h"
 
 namespace projmark {
@@ -40,7 +41,7 @@ TEST(Sensor, CameraEquationClosedForm) {
   const SensorModel model(p);
   // E = L T pi / (4 N^2); electrons = E A t QE lambda / (h c).
   const double lambda = 460e-9;
-  const double expected = 0.85 * M_PI / (4 * 64.0) * std::pow(3.45e-6, 2) * 0.25 * 0.65 * lambda /
+  const double expected = 0.85 * kPi / (4 * 64.0) * std::pow(3.45e-6, 2) * 0.25 * 0.65 * lambda /
                           (6.62607015e-34 * 2.99792458e8);
   EXPECT_NEAR(model.electronsPerRadiance(), expected, 1e-9 * expected);
   // Linear in exposure time and in 1/N^2.

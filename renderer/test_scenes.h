@@ -3,6 +3,7 @@
 
 #include <memory>
 
+#include "core/math.h"
 #include "renderer/mesh.h"
 #include "scenes/scene.h"
 
@@ -10,13 +11,8 @@ namespace projmark::testing {
 
 inline Transform lookAtTransform(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                  const Eigen::Vector3d& up = Eigen::Vector3d::UnitY()) {
-  Eigen::Vector3d z = (to - from).normalized();
-  Eigen::Vector3d x = z.cross(up).normalized();
-  Eigen::Vector3d y = z.cross(x);
   Transform t = Transform::Identity();
-  t.linear().col(0) = x;
-  t.linear().col(1) = y;
-  t.linear().col(2) = z;
+  t.linear() = worldFromLookAt(to - from, up).value();
   t.translation() = from;
   return t;
 }
@@ -31,7 +27,7 @@ inline CameraModel pinholeCamera(const Eigen::Vector3d& from, const Eigen::Vecto
   c.height = h;
   c.sensorWidthMm = 36.0;
   c.sensorHeightMm = 36.0 * h / w;
-  c.focalLengthMm = 18.0 / std::tan(0.5 * hfovDeg * 3.14159265358979323846 / 180.0);
+  c.focalLengthMm = 18.0 / std::tan(0.5 * hfovDeg * kPi / 180.0);
   c.fNumber = 0;  // pinhole
   return c;
 }

@@ -2,12 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
+
+#include "core/math.h"
 
 namespace projmark {
 namespace {
@@ -88,8 +89,8 @@ bool codedMarkerInside(std::uint32_t code, double x, double y) {
 int codedMarkerSector(double x, double y) {
   // Counter-clockwise in the image: y points down, so the angle uses -y.
   double a = std::atan2(-y, x);
-  if (a < 0) a += 2 * std::numbers::pi;
-  int sector = static_cast<int>(a / (2 * std::numbers::pi) * kCodedMarkerBits);
+  if (a < 0) a += 2 * kPi;
+  int sector = static_cast<int>(a / (2 * kPi) * kCodedMarkerBits);
   return std::clamp(sector, 0, kCodedMarkerBits - 1);
 }
 

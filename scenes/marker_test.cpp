@@ -2,13 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <numbers>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "scenes/coded_marker.h"
 
 namespace projmark {
@@ -71,7 +71,7 @@ TEST(Marker, CircleAreaIsPiRSquared) {
   for (double d : {10.0, 26.0, 41.5}) {
     cv::Mat r = rasterizeMarker(spec(MarkerShape::Circle, d), -0.45, 0.25);
     EXPECT_EQ(r.cols, static_cast<int>(std::ceil(d)) + 2);
-    double area = std::numbers::pi * d * d / 4;
+    double area = kPi * d * d / 4;
     EXPECT_NEAR(cv::sum(r)[0], area, 0.01 * area) << d;
     cv::Point2d c = centroidContinuous(r);
     EXPECT_NEAR(c.x, 0.5 * r.cols - 0.45, 0.02);
@@ -178,8 +178,8 @@ TEST(Marker, CodedMarkerAreaMatchesItsCode) {
   std::uint32_t code = codedMarkerCode(m.codeId);
   int lit = __builtin_popcount(code);
   double R = 30;
-  double dot = std::numbers::pi * std::pow(R * kCodedDotRadius, 2);
-  double ring = std::numbers::pi * (R * R - std::pow(R * kCodedRingInner, 2));
+  double dot = kPi * std::pow(R * kCodedDotRadius, 2);
+  double ring = kPi * (R * R - std::pow(R * kCodedRingInner, 2));
   double expected = dot + ring * lit / kCodedMarkerBits;
   cv::Mat r = rasterizeMarker(m);
   EXPECT_NEAR(cv::sum(r)[0], expected, 0.01 * expected);
@@ -218,7 +218,7 @@ TEST(Marker, DrawMarkerIntoPanel) {
   EXPECT_NEAR(c.x, 40.25, 0.03);
   EXPECT_NEAR(c.y, 50.5, 0.03);
   int idCount = cv::countNonZero(ids == 7);
-  EXPECT_NEAR(idCount, std::numbers::pi * 13 * 13, 12);
+  EXPECT_NEAR(idCount, kPi * 13 * 13, 12);
   EXPECT_EQ(ids.at<int>(50, 40), 7);
   EXPECT_EQ(ids.at<int>(10, 10), -1);
   EXPECT_FLOAT_EQ(panel.at<float>(10, 10), 0.1f);

@@ -4,40 +4,33 @@
 #include "scenes/scene.h"
 
 #include <cmath>
-#include <numbers>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/math.h"
 #include "scenes/marker.h"
 
 namespace projmark {
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-
 Eigen::Vector3d vec3(const std::vector<double>& v) {
   return {v[0], v[1], v[2]};
 }
 
 // A frame whose +z points from `position` to `target`, +y down (OpenCV camera
-// convention) relative to `up`.
+// convention) relative to `up` (core/math.h).
 Transform lookAt(const JsonReader& r, const Eigen::Vector3d& position,
                  const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
-  Eigen::Vector3d z = target - position;
-  if (z.norm() < 1e-12) r.failAt("look_at", "expected a point different from \"position\"");
-  z.normalize();
-  Eigen::Vector3d x = z.cross(up);  // right = forward x up, for y down
-  if (x.norm() < 1e-9) r.failAt("up", "expected an up vector not parallel to the view direction");
-  x.normalize();
-  Eigen::Vector3d y = z.cross(x);
+  const Eigen::Vector3d forward = target - position;
+  if (forward.norm() < 1e-12) r.failAt("look_at", "expected a point different from \"position\"");
+  auto worldFromFrame = worldFromLookAt(forward, up);
+  if (!worldFromFrame) r.failAt("up", "expected an up vector not parallel to the view direction");
   Transform t = Transform::Identity();
-  t.linear().col(0) = x;
-  t.linear().col(1) = y;
-  t.linear().col(2) = z;
+  t.linear() = *worldFromFrame;
   t.translation() = position;
   return t;
 }
@@ -45,7 +38,7 @@ Transform lookAt(const JsonReader& r, const Eigen::Vector3d& position,
 double parseRadianceOrPower(const JsonReader& r, double area) {
   bool hasL = r.has("radiance"), hasP = r.has("power_w");
   if (hasL && hasP) r.fail("expected either \"radiance\" or \"power_w\", not both");
-  if (hasP) return r.number("power_w", {.min = 0}) / (std::numbers::pi * area);
+  if (hasP) return r.number("power_w", {.min = 0}) / (kPi * area);
   return r.number("radiance", 0.0, {.min = 0});
 }
 
@@ -211,7 +204,7 @@ Part parsePart(const JsonReader& r, std::size_t index) {
 }  // namespace
 
 double ProjectorModel::focalPx() const {
-  return 0.5 * panelWidth / std::tan(0.5 * horizontalFovDeg * kDegToRad);
+  return 0.5 * panelWidth / std::tan(radians(0.5 * horizontalFovDeg));
 }
 
 void ProjectorModel::clearPanel() {
@@ -231,9 +224,9 @@ Transform parseTransform(const JsonReader& r) {
   } else {
     // Rotations about the world X, then Y, then Z axes (R = Rz Ry Rx).
     auto rot = r.numbers("rotation_deg", 3, std::vector<double>{0, 0, 0});
-    t.linear() = (Eigen::AngleAxisd(rot[2] * kDegToRad, Eigen::Vector3d::UnitZ()) *
-                  Eigen::AngleAxisd(rot[1] * kDegToRad, Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(rot[0] * kDegToRad, Eigen::Vector3d::UnitX()))
+    t.linear() = (Eigen::AngleAxisd(radians(rot[2]), Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(radians(rot[1]), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(radians(rot[0]), Eigen::Vector3d::UnitX()))
                      .toRotationMatrix();
     t.translation() = position;
   }

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/math.h"
 #include "core/rng.h"
 
 namespace projmark::trainer {
@@ -21,7 +22,7 @@ void drawShape(cv::Mat& big, DrawnShape shape, cv::Point2d c, double size, doubl
   const cv::Point2d C = c * kSuper;
   const int shift = 4;  // sub-pixel bits for cv::fillPoly
   auto P = [&](double x, double y) {
-    const double a = angleDeg * CV_PI / 180, ca = std::cos(a), sa = std::sin(a);
+    const double a = angleDeg * kPi / 180, ca = std::cos(a), sa = std::sin(a);
     return cv::Point(static_cast<int>(std::lround((C.x + ca * x - sa * y) * (1 << shift))),
                      static_cast<int>(std::lround((C.y + sa * x + ca * y) * (1 << shift))));
   };
