@@ -57,22 +57,6 @@ std::string ofarText(const TrainingParams& t) {
 
 }  // namespace
 
-const char* refinementDecisionName(RefinementDecision d) {
-  switch (d) {
-    case RefinementDecision::Base:
-      return "base";
-    case RefinementDecision::Kept:
-      return "kept";
-    case RefinementDecision::KeptForPrecision:
-      return "kept (precision)";
-    case RefinementDecision::Rejected:
-      return "rejected";
-    case RefinementDecision::Unchanged:
-      return "same as current";
-  }
-  return "?";
-}
-
 RefinementDecision decideRefinement(const RefinementScore& current,
                                     const RefinementScore& candidate, const RefinementRule& rule) {
   const double dRecall = candidate.recall - current.recall;

@@ -35,6 +35,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/enum_names.h"
 #include "core/json_reader.h"
 #include "eval/experiment.h"
 
@@ -61,7 +62,16 @@ enum class RefinementDecision {
   Rejected,
   Unchanged,  // the variant equals the current configuration: not trained again
 };
-const char* refinementDecisionName(RefinementDecision d);
+inline constexpr EnumNames<RefinementDecision, 5> kRefinementDecisionNames{
+    "refinement decision",
+    {{{RefinementDecision::Base, "base"},
+      {RefinementDecision::Kept, "kept"},
+      {RefinementDecision::KeptForPrecision, "kept (precision)"},
+      {RefinementDecision::Rejected, "rejected"},
+      {RefinementDecision::Unchanged, "same as current"}}}};
+inline const char* refinementDecisionName(RefinementDecision d) {
+  return kRefinementDecisionNames.name(d);
+}
 
 // The rule of Sect. 3.3: "when [the recall] increased, with no significant
 // drop in the precision, did we move on ... In the case that the recall

@@ -155,24 +155,6 @@ std::string batchScript(const BatchJob& job) {
   return s.str();
 }
 
-const char* jobStateName(JobState s) {
-  switch (s) {
-    case JobState::Pending:
-      return "pending";
-    case JobState::Running:
-      return "running";
-    case JobState::Completed:
-      return "completed";
-    case JobState::Failed:
-      return "failed";
-    case JobState::Cancelled:
-      return "cancelled";
-    case JobState::Unknown:
-      return "unknown";
-  }
-  return "unknown";
-}
-
 JobState parseJobState(const std::string& slurmState) {
   // sacct prints e.g. "CANCELLED by 0"; the first word is the state.
   std::string w = trim(slurmState);

@@ -32,6 +32,8 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
+
 namespace projmark {
 
 struct ProcessResult {
@@ -78,7 +80,16 @@ std::string batchScript(const BatchJob& job);
 
 // Slurm job states, reduced to what the farm acts on.
 enum class JobState { Pending, Running, Completed, Failed, Cancelled, Unknown };
-const char* jobStateName(JobState s);
+inline constexpr EnumNames<JobState, 6> kJobStateNames{"job state",
+                                                       {{{JobState::Pending, "pending"},
+                                                         {JobState::Running, "running"},
+                                                         {JobState::Completed, "completed"},
+                                                         {JobState::Failed, "failed"},
+                                                         {JobState::Cancelled, "cancelled"},
+                                                         {JobState::Unknown, "unknown"}}}};
+inline const char* jobStateName(JobState s) {
+  return kJobStateNames.name(s);
+}
 // Maps a Slurm state word ("RUNNING", "CANCELLED by 0", "OUT_OF_MEMORY", ...).
 JobState parseJobState(const std::string& slurmState);
 

@@ -206,11 +206,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   // The marker: a shape name or a full scenes/marker.h object.
   JsonReader m = root.member("marker");
   if (m.isString()) {
-    try {
-      d.marker.shape = parseMarkerShape(m.asString());
-    } catch (const InputError& e) {
-      m.fail(e.what());  // add the file and JSON path
-    }
+    d.marker.shape = parseMarkerShape(m.asString(), m.file(), m.path());
     if (d.marker.shape == MarkerShape::Template)
       m.fail("a template marker needs an object with \"template\": PATH");
   } else if (m.isObject()) {

@@ -11,20 +11,6 @@
 
 namespace projmark {
 
-const char* setName(SetKind s) {
-  switch (s) {
-    case SetKind::Positives:
-      return "positives";
-    case SetKind::Negatives:
-      return "negatives";
-    case SetKind::Validation:
-      return "validation";
-    case SetKind::Test:
-      return "test";
-  }
-  return "?";
-}
-
 int positiveFrameCount(const DatasetSpec& spec) {
   const PositiveSet& p = spec.positives;
   if (p.count <= 0) return 0;

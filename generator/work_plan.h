@@ -14,12 +14,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/enum_names.h"
 #include "generator/dataset_spec.h"
 
 namespace projmark {
 
 enum class SetKind { Positives = 1, Negatives = 2, Validation = 3, Test = 4 };
-const char* setName(SetKind s);  // "positives" | "negatives" | "validation" | "test"
+inline constexpr EnumNames<SetKind, 4> kSetNames{"set",
+                                                 {{{SetKind::Positives, "positives"},
+                                                   {SetKind::Negatives, "negatives"},
+                                                   {SetKind::Validation, "validation"},
+                                                   {SetKind::Test, "test"}}}};
+inline const char* setName(SetKind s) {
+  return kSetNames.name(s);
+}
 
 struct WorkItem {
   SetKind set = SetKind::Positives;

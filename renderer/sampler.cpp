@@ -1,24 +1,11 @@
-// Names of the samplers (renderer/sampler.h) for command lines and reports,
-// and SobolBatch's fill.
+// SobolBatch's fill (renderer/sampler.h).
 #include "renderer/sampler.h"
 
 #if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
-#include "core/error.h"
-
 namespace projmark {
-
-const char* samplerName(Sampler s) {
-  return s == Sampler::Sobol ? "sobol" : "independent";
-}
-
-Sampler samplerFromName(const std::string& name) {
-  if (name == "sobol") return Sampler::Sobol;
-  if (name == "independent") return Sampler::Independent;
-  throw InputError("sampler: expected \"sobol\" or \"independent\", got \"" + name + "\"");
-}
 
 #if defined(__AVX2__)
 namespace {

@@ -54,6 +54,7 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/rng.h"
 
 namespace projmark {
@@ -63,8 +64,15 @@ enum class Sampler : std::uint8_t {
   Independent,  // every random number from the path's counter-based stream
   Sobol,        // the depth-0 pairs from the per-pixel scrambled (0,2)-sequence
 };
-const char* samplerName(Sampler s);                // "independent", "sobol"
-Sampler samplerFromName(const std::string& name);  // InputError for another name
+inline constexpr EnumNames<Sampler, 2> kSamplerNames{
+    "sampler", {{{Sampler::Independent, "independent"}, {Sampler::Sobol, "sobol"}}}};
+inline const char* samplerName(Sampler s) {
+  return kSamplerNames.name(s);
+}
+// InputError naming `option` for another name.
+inline Sampler samplerFromName(std::string_view name, std::string_view option = {}) {
+  return kSamplerNames.parse(name, {}, option);
+}
 
 // Pair ids of the depth-0 dimension pairs (any id gives an independent
 // scramble; these name the renderer's).

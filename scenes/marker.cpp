@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -11,21 +10,12 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "core/rng.h"
 #include "scenes/coded_marker.h"
 
 namespace projmark {
 namespace {
-
-struct ShapeNames {
-  MarkerShape shape;
-  const char* name;
-};
-constexpr ShapeNames kShapeNames[] = {{MarkerShape::Square, "square"},
-                                      {MarkerShape::Circle, "circle"},
-                                      {MarkerShape::Cross, "cross"},
-                                      {MarkerShape::Coded, "coded"},
-                                      {MarkerShape::Template, "template"}};
 
 // Scale from template pixels to projector pixels (longer side = sizePx).
 double templateScale(const MarkerSpec& m) {
@@ -46,7 +36,7 @@ cv::Point2d panelHalfExtents(const MarkerSpec& m) {
   if (m.shape == MarkerShape::Circle || m.shape == MarkerShape::Coded)
     return {0.5 * m.sizePx, 0.5 * m.sizePx};
   cv::Point2d h = localHalfExtents(m);
-  double t = m.rotationDeg * std::numbers::pi / 180.0;
+  double t = m.rotationDeg * kPi / 180.0;
   double c = std::abs(std::cos(t)), s = std::abs(std::sin(t));
   // Round away float noise so that 90-degree rotations keep the exact extent.
   auto clean = [](double v) { return std::round(v * 1e9) / 1e9; };
@@ -107,7 +97,7 @@ double clippedArea(std::vector<cv::Point2d> poly, double px, double py) {
 class CoverageSampler {
  public:
   explicit CoverageSampler(const MarkerSpec& m) : m_(m) {
-    double t = m.rotationDeg * std::numbers::pi / 180.0;
+    double t = m.rotationDeg * kPi / 180.0;
     cos_ = std::cos(t);
     sin_ = std::sin(t);
     if (m.shape == MarkerShape::Coded) code_ = codedMarkerCode(m.codeId);
@@ -209,21 +199,6 @@ class CoverageSampler {
 
 }  // namespace
 
-MarkerShape parseMarkerShape(const std::string& name) {
-  std::string names;
-  for (const auto& s : kShapeNames) {
-    if (name == s.name) return s.shape;
-    names += (names.empty() ? "" : ", ") + std::string(s.name);
-  }
-  throw InputError("unknown marker shape \"" + name + "\"; expected one of " + names);
-}
-
-std::string markerShapeName(MarkerShape shape) {
-  for (const auto& s : kShapeNames)
-    if (s.shape == shape) return s.name;
-  return "unknown";
-}
-
 cv::Mat loadMarkerTemplate(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file))
     throw InputError(file.string() + ": marker template file not found");
@@ -238,9 +213,7 @@ cv::Mat loadMarkerTemplate(const std::filesystem::path& file) {
 
 MarkerSpec parseMarkerSpec(const JsonReader& r) {
   MarkerSpec m;
-  std::string shape =
-      r.choice("shape", {"square", "circle", "cross", "coded", "template"}, std::string("square"));
-  m.shape = parseMarkerShape(shape);
+  m.shape = parseMarkerShape(r.choice("shape", kMarkerShapeNames.names(), std::string("square")));
   m.sizePx = r.number("size_px", 26.0, {.min = 0.5, .max = 4096});
   m.rotationDeg = r.number("rotation_deg", 0.0, {.min = -360, .max = 360});
   switch (m.shape) {

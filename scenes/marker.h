@@ -27,11 +27,20 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/enum_names.h"
 #include "core/json_reader.h"
 
 namespace projmark {
 
 enum class MarkerShape { Square, Circle, Cross, Coded, Template };
+
+inline constexpr EnumNames<MarkerShape, 5> kMarkerShapeNames{
+    "marker shape",
+    {{{MarkerShape::Square, "square"},
+      {MarkerShape::Circle, "circle"},
+      {MarkerShape::Cross, "cross"},
+      {MarkerShape::Coded, "coded"},
+      {MarkerShape::Template, "template"}}}};
 
 struct MarkerSpec {
   MarkerShape shape = MarkerShape::Square;
@@ -48,9 +57,14 @@ struct MarkerSpec {
 };
 
 // "square" | "circle" | "cross" | "coded" | "template"; throws InputError
-// listing the valid names.
-MarkerShape parseMarkerShape(const std::string& name);
-std::string markerShapeName(MarkerShape shape);
+// naming `file` and `path` and listing the valid names.
+inline MarkerShape parseMarkerShape(std::string_view name, std::string_view file = {},
+                                    std::string_view path = {}) {
+  return kMarkerShapeNames.parse(name, file, path);
+}
+inline std::string markerShapeName(MarkerShape shape) {
+  return kMarkerShapeNames.name(shape);
+}
 
 // Reads {"shape": ..., "size_px": ..., ...} (fields in the table above) and
 // calls finish() on the object: a caller that keeps its own keys in the same

@@ -16,28 +16,6 @@
 
 namespace projmark::trainer {
 
-std::string_view boostTypeName(BoostType b) {
-  switch (b) {
-    case BoostType::Discrete:
-      return "DAB";
-    case BoostType::Real:
-      return "RAB";
-    case BoostType::Logit:
-      return "LB";
-    case BoostType::Gentle:
-      return "GAB";
-  }
-  return "GAB";
-}
-
-BoostType parseBoostType(std::string_view s) {
-  if (s == "DAB") return BoostType::Discrete;
-  if (s == "RAB") return BoostType::Real;
-  if (s == "LB") return BoostType::Logit;
-  if (s == "GAB") return BoostType::Gentle;
-  throw std::invalid_argument("expected DAB, RAB, LB or GAB, got '" + std::string(s) + "'");
-}
-
 namespace {
 
 constexpr int kBins = 256;

@@ -44,8 +44,19 @@
 namespace projmark::trainer {
 
 enum class BoostType { Discrete, Real, Logit, Gentle };
-std::string_view boostTypeName(BoostType b);   // "DAB", "RAB", "LB", "GAB"
-BoostType parseBoostType(std::string_view s);  // throws std::invalid_argument
+inline constexpr EnumNames<BoostType, 4> kBoostTypeNames{"boost type",
+                                                         {{{BoostType::Discrete, "DAB"},
+                                                           {BoostType::Real, "RAB"},
+                                                           {BoostType::Logit, "LB"},
+                                                           {BoostType::Gentle, "GAB"}}}};
+inline std::string_view boostTypeName(BoostType b) {
+  return kBoostTypeNames.name(b);
+}
+// InputError naming `file` and `path` for another name.
+inline BoostType parseBoostType(std::string_view s, std::string_view file = {},
+                                std::string_view path = {}) {
+  return kBoostTypeNames.parse(s, file, path);
+}
 
 // A node of a weak tree as cv::CascadeClassifier reads it: go left if
 // value < threshold; a child > 0 is an internal node index, a child <= 0 is

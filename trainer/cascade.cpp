@@ -302,12 +302,10 @@ CascadeParams readParams(const std::filesystem::path& file) try {
   out.window.height = static_cast<int>(number(file, p["height"], "/params/height"));
   out.window.width = static_cast<int>(number(file, p["width"], "/params/width"));
   cv::FileNode sp = p["stageParams"];
-  try {
-    out.stage.boost = parseBoostType(text(file, sp["boostType"], "/params/stageParams/boostType"));
-    out.mode = parseHaarMode(text(file, p["featureParams"]["mode"], "/params/featureParams/mode"));
-  } catch (const std::invalid_argument& e) {
-    bad(file, "/params", e.what());
-  }
+  out.stage.boost = parseBoostType(text(file, sp["boostType"], "/params/stageParams/boostType"),
+                                   file.string(), "/params/stageParams/boostType");
+  out.mode = parseHaarMode(text(file, p["featureParams"]["mode"], "/params/featureParams/mode"),
+                           file.string(), "/params/featureParams/mode");
   out.stage.minHitRate =
       static_cast<float>(number(file, sp["minHitRate"], "/params/stageParams/minHitRate"));
   out.stage.maxFalseAlarm =

@@ -121,8 +121,8 @@ int trainCommand(int argc, char** argv) {
 
   trainer::CascadeParams p;
   p.window = cv::Size(static_cast<int>(flags.integer("-w")), static_cast<int>(flags.integer("-h")));
-  p.mode = trainer::parseHaarMode(flags.text("-mode"));
-  p.stage.boost = trainer::parseBoostType(flags.text("-bt"));
+  p.mode = trainer::parseHaarMode(flags.text("-mode"), "", "-mode");
+  p.stage.boost = trainer::parseBoostType(flags.text("-bt"), "", "-bt");
   p.stage.minHitRate = flags.real("-minHitRate");
   p.stage.maxFalseAlarm = flags.real("-maxFalseAlarmRate");
   p.stage.weightTrimRate = flags.real("-weightTrimRate");

@@ -5,25 +5,6 @@
 
 namespace projmark::trainer {
 
-std::string_view haarModeName(HaarMode m) {
-  switch (m) {
-    case HaarMode::Basic:
-      return "BASIC";
-    case HaarMode::Core:
-      return "CORE";
-    case HaarMode::All:
-      return "ALL";
-  }
-  return "BASIC";
-}
-
-HaarMode parseHaarMode(std::string_view s) {
-  if (s == "BASIC") return HaarMode::Basic;
-  if (s == "CORE") return HaarMode::Core;
-  if (s == "ALL") return HaarMode::All;
-  throw std::invalid_argument("expected BASIC, CORE or ALL, got '" + std::string(s) + "'");
-}
-
 namespace {
 
 HaarFeature make(bool tilted, HaarRect a, HaarRect b, HaarRect c = {}) {

@@ -25,14 +25,23 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/enum_names.h"
 #include "trainer/integral.h"
 
 namespace projmark::trainer {
 
 enum class HaarMode { Basic, Core, All };
 
-std::string_view haarModeName(HaarMode m);   // "BASIC", "CORE", "ALL"
-HaarMode parseHaarMode(std::string_view s);  // throws std::invalid_argument
+inline constexpr EnumNames<HaarMode, 3> kHaarModeNames{
+    "Haar mode", {{{HaarMode::Basic, "BASIC"}, {HaarMode::Core, "CORE"}, {HaarMode::All, "ALL"}}}};
+inline std::string_view haarModeName(HaarMode m) {
+  return kHaarModeNames.name(m);
+}
+// InputError naming `file` and `path` for another name.
+inline HaarMode parseHaarMode(std::string_view s, std::string_view file = {},
+                              std::string_view path = {}) {
+  return kHaarModeNames.parse(s, file, path);
+}
 
 struct HaarRect {
   int x = 0, y = 0, w = 0, h = 0;

@@ -10,22 +10,6 @@
 
 namespace projmark::trainer {
 
-std::string_view stopReasonName(StopReason r) {
-  switch (r) {
-    case StopReason::Completed:
-      return "completed";
-    case StopReason::FalseAlarmReached:
-      return "false-alarm-target-reached";
-    case StopReason::AcceptanceRatioBreak:
-      return "acceptance-ratio-break";
-    case StopReason::OutOfNegatives:
-      return "out-of-negatives";
-    case StopReason::OutOfPositives:
-      return "out-of-positives";
-  }
-  return "completed";
-}
-
 namespace {
 
 double secondsSince(std::chrono::steady_clock::time_point t) {

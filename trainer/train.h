@@ -20,6 +20,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/enum_names.h"
 #include "trainer/cascade.h"
 
 namespace projmark::trainer {
@@ -31,7 +32,16 @@ enum class StopReason {
   OutOfNegatives,
   OutOfPositives
 };
-std::string_view stopReasonName(StopReason r);
+inline constexpr EnumNames<StopReason, 5> kStopReasonNames{
+    "stop reason",
+    {{{StopReason::Completed, "completed"},
+      {StopReason::FalseAlarmReached, "false-alarm-target-reached"},
+      {StopReason::AcceptanceRatioBreak, "acceptance-ratio-break"},
+      {StopReason::OutOfNegatives, "out-of-negatives"},
+      {StopReason::OutOfPositives, "out-of-positives"}}}};
+inline std::string_view stopReasonName(StopReason r) {
+  return kStopReasonNames.name(r);
+}
 
 struct StageReport {
   int index = 0;
