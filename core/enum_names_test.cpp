@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/exposure_class.h"
+
 namespace projmark {
 namespace {
 
@@ -33,6 +35,19 @@ TEST(EnumNames, UnknownNameIsAnInputErrorListingTheAllowedNames) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "unknown fruit \"\"; expected one of apple, pear, plum");
   }
+}
+
+TEST(ExposureClass, NamesAreTheCocoAttributeValues) {
+  EXPECT_STREQ(exposureClassName(ExposureClass::Underexposed), "underexposed");
+  EXPECT_STREQ(exposureClassName(ExposureClass::Normal), "normal");
+  EXPECT_STREQ(exposureClassName(ExposureClass::Overexposed), "overexposed");
+  EXPECT_STREQ(exposureClassName(ExposureClass::Excluded), "excluded");
+  for (ExposureClass c : kExposureClassNames.values())
+    EXPECT_EQ(parseExposureClass(exposureClassName(c)), c);
+  EXPECT_THROW(parseExposureClass("bright", "a.json", "/annotations/0/attributes/exposure"),
+               InputError);
+  EXPECT_EQ(std::size(kScoredExposureClasses), 3u);
+  for (ExposureClass c : kScoredExposureClasses) EXPECT_NE(c, ExposureClass::Excluded);
 }
 
 }  // namespace

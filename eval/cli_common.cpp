@@ -1,5 +1,7 @@
 #include "eval/cli_common.h"
 
+#include <iostream>
+
 #include "core/error.h"
 
 namespace projmark {
@@ -33,6 +35,17 @@ DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
   d.maxSize = toSize(o.maxSize, "--max-size");
   if (!(d.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
   if (d.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected an integer >= 0");
+  return d;
+}
+
+CocoDataset readCocoForCommand(const std::string& file, const std::string& imageRoot) {
+  CocoDataset d = readCoco(
+      file, imageRoot.empty() ? std::nullopt : std::optional<std::filesystem::path>(imageRoot));
+  if (!d.ignoredFields.empty()) {
+    std::string list;
+    for (const std::string& f : d.ignoredFields) list += (list.empty() ? "" : ", ") + f;
+    std::cerr << "warning: " << file << ": ignored fields projmark does not read: " << list << "\n";
+  }
   return d;
 }
 

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/coco.h"
 #include "eval/detector.h"
 
 namespace projmark {
@@ -20,5 +21,9 @@ struct DetectorCliOptions {
 void addDetectorOptions(CLI::App& app, DetectorCliOptions& o);
 // Validates the sizes (InputError naming the option) and builds the options.
 DetectorOptions toDetectorOptions(const DetectorCliOptions& o);
+
+// readCoco, then one warning line on stderr listing the fields it ignored
+// (COCO files from other tools carry their own; none is an error).
+CocoDataset readCocoForCommand(const std::string& file, const std::string& imageRoot);
 
 }  // namespace projmark

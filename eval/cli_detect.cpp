@@ -2,13 +2,11 @@
 // DIR/detections.json (COCO results) and overlay PNGs in DIR/overlays/.
 #include <iostream>
 
-#include <nlohmann/json.hpp>
-
 #include "core/atomic_file.h"
 #include "core/cli.h"
+#include "core/coco.h"
 #include "core/error.h"
 #include "eval/cli_common.h"
-#include "eval/coco.h"
 #include "eval/detector.h"
 #include "eval/overlay.h"
 #include "eval/plots.h"
@@ -42,8 +40,7 @@ int runDetect(int argc, char** argv) {
   CascadeDetector detector(cascade, toDetectorOptions(det));
   CocoDataset dataset;
   if (!coco.empty()) {
-    dataset = readCoco(
-        coco, images.empty() ? std::nullopt : std::optional<std::filesystem::path>(images));
+    dataset = readCocoForCommand(coco, images);
   } else {
     // Plain files: a minimal COCO set (ids in command-line order), written to
     // DIR/images.json so the results can be scored or read back later.
@@ -64,7 +61,8 @@ int runDetect(int argc, char** argv) {
   ProgressBar bar;
   std::vector<Detection> all;
   std::uint64_t done = 0;
-  nlohmann::ordered_json imagesJson = nlohmann::ordered_json::array();
+  CocoDataset written;  // DIR/images.json for plain files
+  written.categories = {{category, "marker"}};
   for (CocoImage& image : dataset.images) {
     cv::Mat grey = loadGrey8(dataset.imagePath(image));
     std::vector<Detection> d = detector.detect(grey, image.id, category);
@@ -72,21 +70,12 @@ int runDetect(int argc, char** argv) {
       writePngImage(dir / "overlays" / overlayFileName(image.fileName),
                     drawDetectionsOverlay(grey, d));
     all.insert(all.end(), d.begin(), d.end());
-    imagesJson.push_back({{"id", image.id},
-                          {"file_name", image.fileName},
-                          {"width", grey.cols},
-                          {"height", grey.rows}});
+    written.images.push_back({image.id, image.fileName, grey.cols, grey.rows, {}});
     bar.update({"detect", ++done, dataset.images.size(), "images"});
   }
   bar.finish();
   writeFileAtomic(dir / "detections.json", detectionsToJson(all));
-  if (coco.empty()) {
-    nlohmann::ordered_json j;
-    j["categories"] = {{{"id", category}, {"name", "marker"}}};
-    j["images"] = imagesJson;
-    j["annotations"] = nlohmann::ordered_json::array();
-    writeFileAtomic(dir / "images.json", j.dump(2) + "\n");
-  }
+  if (coco.empty()) writeCoco(dir / "images.json", written, CocoGeometry::Integers);
   std::cout << all.size() << " detections in " << dataset.images.size() << " images -> "
             << (dir / "detections.json").string() << "\n";
   return kExitOk;

@@ -8,9 +8,9 @@
 
 #include "core/atomic_file.h"
 #include "core/cli.h"
+#include "core/coco.h"
 #include "core/error.h"
 #include "eval/cli_common.h"
-#include "eval/coco.h"
 #include "eval/detector.h"
 #include "eval/feature_extraction.h"
 #include "eval/metrics.h"
@@ -65,8 +65,7 @@ int runEval(int argc, char** argv) {
   if (cascade.empty() == detectionsFile.empty())
     throwInputError("", "", "give exactly one of --cascade X.xml or --detections RESULTS.json");
 
-  CocoDataset dataset =
-      readCoco(coco, images.empty() ? std::nullopt : std::optional<std::filesystem::path>(images));
+  CocoDataset dataset = readCocoForCommand(coco, images);
   if (category == 0) category = dataset.categories.empty() ? 1 : dataset.categories.front().id;
   std::filesystem::path dir(out);
   std::filesystem::create_directories(dir);
@@ -122,9 +121,9 @@ int runEval(int argc, char** argv) {
               static_cast<long long>(o.fp), static_cast<long long>(o.fn),
               percentCell(o.recall()).c_str(), percentCell(o.precision()).c_str(),
               percentCell(o.f1()).c_str());
-  for (MarkerExposure c : kScoredExposureClasses) {
+  for (ExposureClass c : kScoredExposureClasses) {
     const Counts& k = metrics.byExposure.at(c);
-    std::printf("  %-13s recall %s (%lld/%lld)\n", std::string(markerExposureName(c)).c_str(),
+    std::printf("  %-13s recall %s (%lld/%lld)\n", std::string(exposureClassName(c)).c_str(),
                 percentCell(k.recall()).c_str(), static_cast<long long>(k.tp),
                 static_cast<long long>(k.tp + k.fn));
   }

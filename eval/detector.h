@@ -19,8 +19,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/coco.h"
 #include "core/progress.h"
-#include "eval/coco.h"
 
 namespace cv {
 class CascadeClassifier;

@@ -50,20 +50,6 @@ cv::Mat closeEdges(const cv::Mat& edges) {
 
 }  // namespace
 
-std::string_view featureMethodName(FeatureMethod m) {
-  switch (m) {
-    case FeatureMethod::OtsuLocal:
-      return "otsu_local";
-    case FeatureMethod::OtsuGlobal:
-      return "otsu_global";
-    case FeatureMethod::CannyLocal:
-      return "canny_local";
-    case FeatureMethod::CannyGlobal:
-      return "canny_global";
-  }
-  return "otsu_local";
-}
-
 GlobalFeatureMaps computeGlobalFeatureMaps(const cv::Mat& grey) {
   CV_Assert(grey.type() == CV_8UC1);
   GlobalFeatureMaps g;
@@ -150,7 +136,7 @@ double FeatureRow::meanIou(FeatureMethod m) const {
 }
 
 void addFeatureExtraction(FeatureTable& table, const cv::Mat& grey, const ImageEvaluation& ev) {
-  for (MarkerExposure c : kScoredExposureClasses) table.byExposure[c];
+  for (ExposureClass c : kScoredExposureClasses) table.byExposure[c];
   GlobalFeatureMaps global;
   bool haveGlobal = false;
   cv::Rect imageRect(0, 0, grey.cols, grey.rows);
@@ -183,7 +169,7 @@ std::string featureTableToCsv(const FeatureTable& t) {
       s << ',' << (r.regions ? formatNumber(r.meanIou(m)) : std::string());
     s << "\n";
   };
-  for (const auto& [c, r] : t.byExposure) row(markerExposureName(c), r);
+  for (const auto& [c, r] : t.byExposure) row(exposureClassName(c), r);
   row("all", t.overall);
   return s.str();
 }
@@ -208,7 +194,7 @@ std::string featureTableToMarkdown(const FeatureTable& t) {
     }
     s << " |\n";
   };
-  for (const auto& [c, r] : t.byExposure) row(markerExposureName(c), r);
+  for (const auto& [c, r] : t.byExposure) row(exposureClassName(c), r);
   row("**all**", t.overall);
   return s.str();
 }
@@ -224,7 +210,7 @@ void writeFeatureTables(const std::filesystem::path& dir, const FeatureTable& t)
     return o;
   };
   for (const auto& [c, r] : t.byExposure)
-    j["by_exposure"][std::string(markerExposureName(c))] = rowJson(r);
+    j["by_exposure"][std::string(exposureClassName(c))] = rowJson(r);
   j["overall"] = rowJson(t.overall);
   writeFileAtomic(dir / "feature_extraction.json", j.dump(2) + "\n");
   writeFileAtomic(dir / "feature_extraction.csv", featureTableToCsv(t));

@@ -29,7 +29,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "eval/coco.h"
+#include "core/coco.h"
+#include "core/enum_names.h"
 #include "eval/metrics.h"
 
 namespace projmark {
@@ -38,8 +39,15 @@ enum class FeatureMethod { OtsuLocal, OtsuGlobal, CannyLocal, CannyGlobal };
 inline constexpr std::array<FeatureMethod, 4> kFeatureMethods = {
     FeatureMethod::OtsuLocal, FeatureMethod::OtsuGlobal, FeatureMethod::CannyLocal,
     FeatureMethod::CannyGlobal};
-// "otsu_local", "otsu_global", "canny_local", "canny_global".
-std::string_view featureMethodName(FeatureMethod m);
+inline constexpr EnumNames<FeatureMethod, 4> kFeatureMethodNames{
+    "feature method",
+    {{{FeatureMethod::OtsuLocal, "otsu_local"},
+      {FeatureMethod::OtsuGlobal, "otsu_global"},
+      {FeatureMethod::CannyLocal, "canny_local"},
+      {FeatureMethod::CannyGlobal, "canny_global"}}}};
+inline std::string_view featureMethodName(FeatureMethod m) {
+  return kFeatureMethodNames.name(m);
+}
 
 // Global parameters computed once per image (they do not depend on the ROI).
 struct GlobalFeatureMaps {
@@ -67,7 +75,7 @@ struct FeatureRow {
 };
 
 struct FeatureTable {
-  std::map<MarkerExposure, FeatureRow> byExposure;  // the scored classes
+  std::map<ExposureClass, FeatureRow> byExposure;  // the scored classes
   FeatureRow overall;
 };
 

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "core/atomic_file.h"
+#include "core/json_reader.h"
+#include "core/math.h"
 #include "eval/detector.h"
 #include "eval/matching.h"
 
@@ -88,7 +90,7 @@ TEST(FeatureExtraction, TableAveragesPerExposureClass) {
   CocoImage image;
   CocoAnnotation a;
   a.bbox = {40, 40, 20, 20};
-  a.exposure = MarkerExposure::Overexposed;
+  a.exposure = ExposureClass::Overexposed;
   ImageEvaluation ev;
   ev.image = &image;
   ev.annotations = {&a};
@@ -98,8 +100,8 @@ TEST(FeatureExtraction, TableAveragesPerExposureClass) {
   ev.match.markerMatchedBy = {0};
   addFeatureExtraction(t, grey, ev);
   EXPECT_EQ(t.overall.regions, 1);
-  EXPECT_EQ(t.byExposure.at(MarkerExposure::Overexposed).regions, 1);
-  EXPECT_EQ(t.byExposure.at(MarkerExposure::Normal).regions, 0);
+  EXPECT_EQ(t.byExposure.at(ExposureClass::Overexposed).regions, 1);
+  EXPECT_EQ(t.byExposure.at(ExposureClass::Normal).regions, 0);
   EXPECT_DOUBLE_EQ(t.overall.meanIou(FeatureMethod::OtsuLocal), 1.0);
   std::string csv = featureTableToCsv(t);
   EXPECT_NE(csv.find("overexposed,1,1,"), std::string::npos) << csv;
@@ -187,9 +189,33 @@ TEST(FeatureExtraction, CocoCircleIsScoredAgainstItsRleMaskWithTheBoxAsFallback)
   auto [boxOnly, boxSet] = table(dir / "box_only.json");
   ASSERT_EQ(boxOnly.overall.regions, 1);
   const double circleFill = cv::countNonZero(mask) / double(box.area());  // ~ pi/4
-  EXPECT_NEAR(circleFill, 3.14159265 / 4, 0.05);  // 41x41 pixel box of a r = 20 disc
+  EXPECT_NEAR(circleFill, kPi / 4, 0.05);  // 41x41 pixel box of a r = 20 disc
   EXPECT_NEAR(boxOnly.overall.meanIou(FeatureMethod::OtsuLocal), circleFill, 0.02);
   EXPECT_NEAR(boxOnly.overall.meanIou(FeatureMethod::OtsuGlobal), circleFill, 0.02);
+}
+
+std::string rleSetJson(const std::string& segmentation) {
+  return R"({"images": [{"id": 1, "file_name": "a.png", "width": 9, "height": 8}],
+             "annotations": [{"id": 1, "image_id": 1, "bbox": [3, 6, 6, 2],
+                              "segmentation": )" +
+         segmentation + "}]}";
+}
+
+TEST(FeatureExtraction, CompressedAndUncompressedRleGiveTheSameColumnMajorMask) {
+  for (const char* seg : {R"({"counts": "n02W1O", "size": [8, 9]})",
+                          R"({"counts": [30, 2, 39, 1], "size": [8, 9]})"}) {
+    CocoDataset d = parseCoco(JsonDocument::parse(rleSetJson(seg), "rle.json"), ".");
+    const CocoAnnotation& a = d.annotations.at(0);
+    EXPECT_EQ(a.rleCounts, (std::vector<std::uint32_t>{30, 2, 39, 1})) << seg;
+    EXPECT_EQ(a.rleSize, (std::array<int, 2>{8, 9}));
+    // Pixels 30, 31 (column 3, rows 6 and 7) and 71 (column 8, row 7).
+    const cv::Mat m = markerMask(a, cv::Size(9, 8));
+    EXPECT_EQ(cv::countNonZero(m), 3) << seg;
+    EXPECT_EQ(m.at<std::uint8_t>(6, 3), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(7, 3), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(7, 8), 255);
+    EXPECT_EQ(m.at<std::uint8_t>(5, 3), 0);
+  }
 }
 
 }  // namespace

@@ -5,24 +5,6 @@
 
 namespace projmark {
 
-std::string_view outcomeName(ProposalOutcome o) {
-  switch (o) {
-    case ProposalOutcome::TruePositive:
-      return "tp";
-    case ProposalOutcome::Duplicate:
-      return "duplicate";
-    case ProposalOutcome::Several:
-      return "several";
-    case ProposalOutcome::Partial:
-      return "partial";
-    case ProposalOutcome::Background:
-      return "background";
-    case ProposalOutcome::Ignored:
-      return "ignored";
-  }
-  return "background";
-}
-
 namespace {
 
 std::vector<std::size_t> matchingOrder(const std::vector<Detection>& p) {

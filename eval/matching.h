@@ -40,15 +40,16 @@
 #include <variant>
 #include <vector>
 
-#include "eval/box.h"
-#include "eval/coco.h"
+#include "core/box.h"
+#include "core/coco.h"
+#include "core/enum_names.h"
 
 namespace projmark {
 
 struct TruthMarker {
   Box box;
-  MarkerExposure exposure = MarkerExposure::Normal;
-  bool excluded() const { return exposure == MarkerExposure::Excluded; }
+  ExposureClass exposure = ExposureClass::Normal;
+  bool excluded() const { return exposure == ExposureClass::Excluded; }
 };
 
 struct ContainmentRule {
@@ -71,8 +72,17 @@ enum class ProposalOutcome {
   Ignored,     // on an excluded marker only
 };
 
-// "tp", "duplicate", "several", "partial", "background", "ignored".
-std::string_view outcomeName(ProposalOutcome o);
+inline constexpr EnumNames<ProposalOutcome, 6> kProposalOutcomeNames{
+    "proposal outcome",
+    {{{ProposalOutcome::TruePositive, "tp"},
+      {ProposalOutcome::Duplicate, "duplicate"},
+      {ProposalOutcome::Several, "several"},
+      {ProposalOutcome::Partial, "partial"},
+      {ProposalOutcome::Background, "background"},
+      {ProposalOutcome::Ignored, "ignored"}}}};
+inline std::string_view outcomeName(ProposalOutcome o) {
+  return kProposalOutcomeNames.name(o);
+}
 inline bool isFalsePositive(ProposalOutcome o) {
   return o != ProposalOutcome::TruePositive && o != ProposalOutcome::Ignored;
 }

@@ -12,7 +12,7 @@ Detection prop(double x, double y, double w, double h, double score = 1.0) {
 }
 
 TruthMarker marker(double x, double y, double w, double h,
-                   MarkerExposure e = MarkerExposure::Normal) {
+                   ExposureClass e = ExposureClass::Normal) {
   return {{x, y, w, h}, e};
 }
 
@@ -70,7 +70,7 @@ TEST(Matching, EqualScoresTheTighterProposalWins) {
 }
 
 TEST(Matching, ExcludedMarkerCountsNeitherWay) {
-  std::vector<TruthMarker> t = {marker(100, 100, 40, 40, MarkerExposure::Excluded)};
+  std::vector<TruthMarker> t = {marker(100, 100, 40, 40, ExposureClass::Excluded)};
   // A proposal on it is ignored, half of it too; no proposal: not a FN.
   expectCounts(matchImage(t, {prop(80, 80, 80, 80)}, ContainmentRule{}), 0, 0, 0, 1);
   expectCounts(matchImage(t, {prop(80, 80, 40, 80)}, ContainmentRule{}), 0, 0, 0, 1);
@@ -120,7 +120,7 @@ TEST(Matching, IouRule) {
 
 TEST(Matching, ResultDoesNotDependOnProposalOrder) {
   std::vector<TruthMarker> t = {marker(100, 100, 40, 40), marker(200, 100, 40, 40),
-                                marker(300, 100, 40, 40, MarkerExposure::Excluded)};
+                                marker(300, 100, 40, 40, ExposureClass::Excluded)};
   std::vector<Detection> p = {prop(90, 90, 60, 60, 2),  prop(85, 85, 70, 70, 2),
                               prop(190, 90, 60, 60, 1), prop(295, 95, 50, 50, 4),
                               prop(90, 90, 160, 60, 3), prop(600, 600, 30, 30, 9)};

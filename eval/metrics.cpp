@@ -80,7 +80,7 @@ std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
 
 Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   Metrics m;
-  for (MarkerExposure c : kScoredExposureClasses) m.byExposure[c] = {};
+  for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
   std::set<std::string> keys;
   for (const ImageEvaluation& ev : images)
     for (const auto& [k, v] : ev.image->attributes) keys.insert(k);
@@ -109,8 +109,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
       }
     }
     for (std::size_t k = 0; k < ev.truth.size(); ++k) {
-      MarkerExposure e = ev.truth[k].exposure;
-      if (e == MarkerExposure::Excluded) {
+      ExposureClass e = ev.truth[k].exposure;
+      if (e == ExposureClass::Excluded) {
         ++m.excludedMarkers;
         continue;
       }
@@ -121,8 +121,9 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
     }
     for (const std::string& key : keys) {
       auto it = ev.image->attributes.find(key);
-      AttributeValue v =
-          it != ev.image->attributes.end() ? it->second : AttributeValue{kMissingAttribute, {}};
+      AttributeValue v = it != ev.image->attributes.end()
+                             ? it->second
+                             : AttributeValue(std::string(kMissingAttribute));
       GroupRow& row = groups[key][v];
       row.value = v;
       ++row.images;
@@ -134,7 +135,7 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
     for (auto& [v, row] : rows) b.rows.push_back(row);
     // Images without the attribute go last, after the real values.
     std::stable_partition(b.rows.begin(), b.rows.end(), [](const GroupRow& r) {
-      return r.value.number || r.value.text != kMissingAttribute;
+      return r.value.number() || r.value.text() != kMissingAttribute;
     });
     m.byAttribute.push_back(std::move(b));
   }

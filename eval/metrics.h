@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/coco.h"
+#include "core/coco.h"
 #include "eval/matching.h"
 
 namespace projmark {
@@ -58,7 +58,7 @@ struct Metrics {
   Counts overall;
   FalsePositiveKinds falsePositives;
   // Underexposed, normal, overexposed: tp and fn only (see above).
-  std::map<MarkerExposure, Counts> byExposure;
+  std::map<ExposureClass, Counts> byExposure;
   std::vector<AttributeBreakdown> byAttribute;  // sorted by key
 };
 

@@ -69,25 +69,25 @@ TEST(Metrics, HandMadeSetGivesTheKnownAnswers) {
   EXPECT_EQ(m.falsePositives.partial, 1);
   EXPECT_EQ(m.falsePositives.background, 1);
 
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Normal).tp, 2);
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Normal).fn, 1);
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Underexposed).tp, 0);
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Underexposed).fn, 2);
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Overexposed).tp, 1);
-  EXPECT_EQ(m.byExposure.at(MarkerExposure::Overexposed).fn, 0);
-  EXPECT_DOUBLE_EQ(*m.byExposure.at(MarkerExposure::Normal).recall(), 2.0 / 3.0);
-  EXPECT_DOUBLE_EQ(*m.byExposure.at(MarkerExposure::Underexposed).recall(), 0.0);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Normal).tp, 2);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Normal).fn, 1);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Underexposed).tp, 0);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Underexposed).fn, 2);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Overexposed).tp, 1);
+  EXPECT_EQ(m.byExposure.at(ExposureClass::Overexposed).fn, 0);
+  EXPECT_DOUBLE_EQ(*m.byExposure.at(ExposureClass::Normal).recall(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(*m.byExposure.at(ExposureClass::Underexposed).recall(), 0.0);
 
   ASSERT_EQ(m.byAttribute.size(), 2u);
   EXPECT_EQ(m.byAttribute[0].key, "sensor");
   ASSERT_EQ(m.byAttribute[0].rows.size(), 2u);
-  EXPECT_EQ(m.byAttribute[0].rows[0].value.text, "dslr");
+  EXPECT_EQ(m.byAttribute[0].rows[0].value.text(), "dslr");
   EXPECT_EQ(m.byAttribute[0].rows[0].counts, (Counts{1, 1, 1, 0}));
   EXPECT_EQ(m.byAttribute[0].rows[1].counts, (Counts{2, 3, 2, 1}));
   EXPECT_EQ(m.byAttribute[1].key, "tilt_deg");
-  EXPECT_EQ(m.byAttribute[1].rows[0].value.text, "0");
+  EXPECT_EQ(m.byAttribute[1].rows[0].value.text(), "0");
   EXPECT_EQ(m.byAttribute[1].rows[0].counts, (Counts{2, 2, 1, 1}));
-  EXPECT_EQ(m.byAttribute[1].rows[1].value.text, "10");
+  EXPECT_EQ(m.byAttribute[1].rows[1].value.text(), "10");
   EXPECT_EQ(m.byAttribute[1].rows[1].images, 2);
   EXPECT_EQ(m.byAttribute[1].rows[1].counts, (Counts{1, 2, 2, 0}));
 }
@@ -113,7 +113,7 @@ TEST(Metrics, ImagesMissingAnAttributeAreGroupedAsNone) {
   f.truth.images[2].attributes.erase("sensor");
   Metrics m = accumulate(matchDataset(f.truth, f.det, ContainmentRule{}));
   ASSERT_EQ(m.byAttribute[0].rows.size(), 3u);
-  EXPECT_EQ(m.byAttribute[0].rows[2].value.text, kMissingAttribute);
+  EXPECT_EQ(m.byAttribute[0].rows[2].value.text(), kMissingAttribute);
   EXPECT_EQ(m.byAttribute[0].rows[2].counts, (Counts{0, 1, 1, 0}));
 }
 

@@ -16,9 +16,9 @@ namespace projmark {
 
 std::vector<BarDatum> recallByExposure(const Metrics& m) {
   std::vector<BarDatum> out;
-  for (MarkerExposure c : kScoredExposureClasses) {
+  for (ExposureClass c : kScoredExposureClasses) {
     const Counts& k = m.byExposure.at(c);
-    out.push_back({std::string(markerExposureName(c)), k.tp, k.fn, k.recall()});
+    out.push_back({std::string(exposureClassName(c)), k.tp, k.fn, k.recall()});
   }
   return out;
 }
@@ -26,7 +26,7 @@ std::vector<BarDatum> recallByExposure(const Metrics& m) {
 std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b) {
   std::vector<BarDatum> out;
   for (const GroupRow& r : b.rows)
-    out.push_back({r.value.text, r.counts.tp, r.counts.fn, r.counts.recall()});
+    out.push_back({r.value.text(), r.counts.tp, r.counts.fn, r.counts.recall()});
   return out;
 }
 

@@ -30,15 +30,15 @@ std::vector<std::vector<std::string>> readCsv(const std::filesystem::path& p) {
 Metrics sampleMetrics() {
   Metrics m;
   m.images = 4;
-  m.byExposure[MarkerExposure::Underexposed] = {1, 0, 3, 0};
-  m.byExposure[MarkerExposure::Normal] = {9, 0, 1, 0};
-  m.byExposure[MarkerExposure::Overexposed] = {0, 0, 0, 0};  // undefined recall
+  m.byExposure[ExposureClass::Underexposed] = {1, 0, 3, 0};
+  m.byExposure[ExposureClass::Normal] = {9, 0, 1, 0};
+  m.byExposure[ExposureClass::Overexposed] = {0, 0, 0, 0};  // undefined recall
   AttributeBreakdown tilt{"tilt_deg", {}};
-  tilt.rows.push_back({{"0", 0.0}, 2, {5, 1, 1, 0}});
-  tilt.rows.push_back({{"30", 30.0}, 2, {5, 2, 3, 0}});
+  tilt.rows.push_back({AttributeValue(std::int64_t{0}), 2, {5, 1, 1, 0}});
+  tilt.rows.push_back({AttributeValue(30.0), 2, {5, 2, 3, 0}});
   m.byAttribute.push_back(tilt);
   AttributeBreakdown sensor{"sensor", {}};
-  sensor.rows.push_back({{"zeiss", {}}, 4, {10, 3, 4, 0}});
+  sensor.rows.push_back({AttributeValue(std::string("zeiss")), 4, {10, 3, 4, 0}});
   m.byAttribute.push_back(sensor);
   for (auto& [c, k] : m.byExposure) m.overall += k;
   return m;

@@ -85,9 +85,9 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
                           {"background", m.falsePositives.background}};
   j["excluded_markers"] = m.excludedMarkers;
   nlohmann::ordered_json ex = nlohmann::ordered_json::array();
-  for (MarkerExposure c : kScoredExposureClasses) {
+  for (ExposureClass c : kScoredExposureClasses) {
     nlohmann::ordered_json row;
-    row["exposure"] = std::string(markerExposureName(c));
+    row["exposure"] = std::string(exposureClassName(c));
     const Counts& k = m.byExposure.at(c);
     row["markers"] = k.tp + k.fn;
     nlohmann::ordered_json counts = countsToJson(k, false);
@@ -100,10 +100,10 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
     nlohmann::ordered_json rows = nlohmann::ordered_json::array();
     for (const GroupRow& r : b.rows) {
       nlohmann::ordered_json row;
-      if (r.value.number)
-        row["value"] = *r.value.number;
+      if (r.value.number())
+        row["value"] = *r.value.number();
       else
-        row["value"] = r.value.text;
+        row["value"] = r.value.text();
       row["images"] = r.images;
       nlohmann::ordered_json counts = countsToJson(r.counts, true);
       for (auto& [key, v] : counts.items()) row[key] = v;
@@ -127,11 +127,11 @@ std::string metricsToCsv(const Metrics& m) {
       << (withPrecision ? csvNumber(c.f1()) : "") << '\n';
   };
   row("overall", "all", std::to_string(m.images), m.overall, true);
-  for (MarkerExposure c : kScoredExposureClasses)
-    row("exposure", std::string(markerExposureName(c)), "", m.byExposure.at(c), false);
+  for (ExposureClass c : kScoredExposureClasses)
+    row("exposure", std::string(exposureClassName(c)), "", m.byExposure.at(c), false);
   for (const AttributeBreakdown& b : m.byAttribute)
     for (const GroupRow& r : b.rows)
-      row(b.key, r.value.text, std::to_string(r.images), r.counts, true);
+      row(b.key, r.value.text(), std::to_string(r.images), r.counts, true);
   return s.str();
 }
 
@@ -152,9 +152,9 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
        "Precision is not defined per class: a false positive on the background belongs to no "
        "marker and so to no class.\n\n"
        "| Exposure | Markers | TP | FN | Recall |\n|---|---:|---:|---:|---:|\n";
-  for (MarkerExposure c : kScoredExposureClasses) {
+  for (ExposureClass c : kScoredExposureClasses) {
     const Counts& k = m.byExposure.at(c);
-    s << "| " << markerExposureName(c) << " | " << k.tp + k.fn << " | " << k.tp << " | " << k.fn
+    s << "| " << exposureClassName(c) << " | " << k.tp + k.fn << " | " << k.tp << " | " << k.fn
       << " | " << percentCell(k.recall()) << " |\n";
   }
   for (const AttributeBreakdown& b : m.byAttribute) {
@@ -162,7 +162,7 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
       << " | Images | TP | FP | FN | Recall | Precision | F1 |\n"
          "|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const GroupRow& r : b.rows)
-      s << "| " << mdEscape(r.value.text) << " | " << r.images << " | " << r.counts.tp << " | "
+      s << "| " << mdEscape(r.value.text()) << " | " << r.images << " | " << r.counts.tp << " | "
         << r.counts.fp << " | " << r.counts.fn << " | " << percentCell(r.counts.recall()) << " | "
         << percentCell(r.counts.precision()) << " | " << percentCell(r.counts.f1()) << " |\n";
   }

@@ -1,7 +1,7 @@
 // COCO JSON: the same bytes as ground truth, and as results checked against
 // a small valid ground truth (ids must exist in it).
+#include "core/coco.h"
 #include "core/json_reader.h"
-#include "eval/coco.h"
 #include "fuzz/fuzz_support.h"
 
 namespace {

@@ -32,12 +32,6 @@ namespace {
 
 constexpr const char* kPlanFormat = "projmark-dataset-plan/1";
 
-SetKind setFromName(const std::string& s) {
-  for (SetKind k : {SetKind::Positives, SetKind::Negatives, SetKind::Validation, SetKind::Test})
-    if (s == setName(k)) return k;
-  throw std::runtime_error("plan.json: unknown set \"" + s + "\"");
-}
-
 }  // namespace
 
 std::string writePngAtomic(const fs::path& path, const cv::Mat& image) {
@@ -73,7 +67,8 @@ std::vector<WorkItem> planFromJson(const nlohmann::json& j) {
   std::vector<WorkItem> plan;
   for (const auto& row : j.at("items")) {
     WorkItem w;
-    w.set = setFromName(row.at(0).get<std::string>());
+    w.set = kSetNames.parse(row.at(0).get<std::string>(), "plan.json",
+                            "/items/" + std::to_string(plan.size()) + "/0");
     w.index = row.at(1).get<int>();
     w.session = row.at(2).get<int>();
     w.pose = row.at(3).get<int>();
@@ -106,46 +101,70 @@ std::vector<WorkItem> incompleteItems(const fs::path& dir, const std::vector<Wor
   return out;
 }
 
-nlohmann::json cocoFromRecords(const std::vector<nlohmann::json>& records,
-                               const std::string& categoryName, const std::string& datasetName,
-                               const std::string& setLabel) {
-  nlohmann::json images = nlohmann::json::array(), annotations = nlohmann::json::array();
-  int imageId = 0, annId = 0;
+namespace {
+
+// Image and marker attributes of an item record (scalars the generator wrote).
+Attributes attributesFromRecord(const nlohmann::json& j) {
+  Attributes out;
+  for (const auto& item : j.items()) {
+    auto v = AttributeValue::fromJson(item.value());
+    if (!v)
+      throw std::runtime_error("item record: attribute \"" + item.key() + "\" is not a scalar");
+    out.emplace(item.key(), std::move(*v));
+  }
+  return out;
+}
+
+CocoAnnotation annotationFromRecord(const nlohmann::json& a, std::int64_t id,
+                                    std::int64_t imageId) {
+  CocoAnnotation ann;
+  ann.id = id;
+  ann.imageId = imageId;
+  ann.categoryId = 1;
+  const auto& b = a.at("bbox");
+  ann.bbox = {b.at(0).get<double>(), b.at(1).get<double>(), b.at(2).get<double>(),
+              b.at(3).get<double>()};
+  ann.area = ann.bbox.w * ann.bbox.h;
+  ann.exposure = parseExposureClass(a.at("exposure").get<std::string>(), "item record", "exposure");
+  // Only specs with a rotation_deg range carry it (older datasets keep their bytes).
+  if (a.contains("rotation_deg"))
+    ann.attributes.emplace("rotation_deg", *AttributeValue::fromJson(a.at("rotation_deg")));
+  return ann;
+}
+
+}  // namespace
+
+CocoDataset cocoFromRecords(const std::vector<nlohmann::json>& records,
+                            const std::string& categoryName, const std::string& datasetName,
+                            const std::string& setLabel) {
+  CocoDataset d;
+  d.info = {datasetName + " " + setLabel + " set", PROJMARK_VERSION, "projmark generate"};
+  d.categories = {{1, categoryName}};
+  std::int64_t imageId = 0, annId = 0;
   for (const auto& r : records) {
     const auto& f = r.at("frame");
-    ++imageId;
-    images.push_back({{"id", imageId},
-                      {"file_name", f.at("file_name")},
-                      {"width", f.at("width")},
-                      {"height", f.at("height")},
-                      {"attributes", f.at("attributes")}});
+    CocoImage im;
+    im.id = ++imageId;
+    im.fileName = f.at("file_name").get<std::string>();
+    im.width = f.at("width").get<int>();
+    im.height = f.at("height").get<int>();
+    im.attributes = attributesFromRecord(f.at("attributes"));
+    d.images.push_back(std::move(im));
     for (const auto& a : f.at("annotations")) {
-      const auto& b = a.at("bbox");
-      nlohmann::json attrs = {{"exposure", a.at("exposure")}, {"marker_id", a.at("marker_id")}};
-      // Only specs with a rotation_deg range carry it (older datasets keep their bytes).
-      if (a.contains("rotation_deg")) attrs["rotation_deg"] = a.at("rotation_deg");
-      nlohmann::json ann = {{"id", ++annId},
-                            {"image_id", imageId},
-                            {"category_id", 1},
-                            {"bbox", b},
-                            {"area", b.at(2).get<int>() * b.at(3).get<int>()},
-                            {"iscrowd", 0},
-                            {"attributes", attrs}};
+      CocoAnnotation ann = annotationFromRecord(a, ++annId, imageId);
+      ann.attributes.emplace("marker_id", *AttributeValue::fromJson(a.at("marker_id")));
       // Records with the true mask: COCO RLE segmentation, area = mask pixels.
       if (a.contains("segmentation")) {
-        ann["segmentation"] = a.at("segmentation");
-        ann["area"] = a.at("pixels");
+        const auto& seg = a.at("segmentation");
+        ann.rleCounts = seg.at("counts").get<std::vector<std::uint32_t>>();
+        ann.rleSize = {seg.at("size").at(0).get<int>(), seg.at("size").at(1).get<int>()};
+        ann.area = a.at("pixels").get<double>();
       }
-      annotations.push_back(ann);
+      d.annotations.push_back(std::move(ann));
     }
   }
-  return {{"info",
-           {{"description", datasetName + " " + setLabel + " set"},
-            {"version", PROJMARK_VERSION},
-            {"contributor", "projmark generate"}}},
-          {"categories", {{{"id", 1}, {"name", categoryName}}}},
-          {"images", images},
-          {"annotations", annotations}};
+  d.reindex();
+  return d;
 }
 
 cv::Mat contactSheet(const std::vector<cv::Mat>& tiles, cv::Size tile, int columns) {
@@ -372,8 +391,10 @@ MergeSummary mergeDataset(const fs::path& dir) {
   if (!pos.empty()) {
     std::vector<InfoEntry> info;
     VecWriter vec(dir / "train" / "positives.vec", vecSize.width, vecSize.height);
-    nlohmann::json images = nlohmann::json::array(), anns = nlohmann::json::array();
-    int id = 0;
+    CocoDataset coco;
+    coco.info = {name + " positive crops", PROJMARK_VERSION, ""};
+    coco.categories = {{1, category}};
+    std::int64_t id = 0;
     for (const auto& p : pos) {
       // Records are files on disk: a damaged one must not make us read outside DIR.
       fs::path file = resolveInside(dir, p.at("file").get<std::string>(), "item record", "/file");
@@ -385,30 +406,19 @@ MergeSummary mergeDataset(const fs::path& dir) {
       vec.add(vecSample(img, vecSize));
       ++id;
       fs::path rel = fs::path(p.at("file").get<std::string>()).lexically_relative("train");
-      images.push_back({{"id", id},
-                        {"file_name", rel.generic_string()},
-                        {"width", img.cols},
-                        {"height", img.rows},
-                        {"attributes", p.at("attributes")}});
-      const auto& b = p.at("bbox");
-      nlohmann::json attrs = {{"exposure", p.at("exposure")}};
-      if (p.contains("rotation_deg")) attrs["rotation_deg"] = p.at("rotation_deg");
-      anns.push_back({{"id", id},
-                      {"image_id", id},
-                      {"category_id", 1},
-                      {"bbox", b},
-                      {"area", b.at(2).get<double>() * b.at(3).get<double>()},
-                      {"iscrowd", 0},
-                      {"attributes", attrs}});
+      CocoImage im;
+      im.id = id;
+      im.fileName = rel.generic_string();
+      im.width = img.cols;
+      im.height = img.rows;
+      im.attributes = attributesFromRecord(p.at("attributes"));
+      coco.images.push_back(std::move(im));
+      coco.annotations.push_back(annotationFromRecord(p, id, id));
     }
     writeInfoFile(dir / "train" / "info.dat", info);
     vec.commit();
-    nlohmann::json coco = {
-        {"info", {{"description", name + " positive crops"}, {"version", PROJMARK_VERSION}}},
-        {"categories", {{{"id", 1}, {"name", category}}}},
-        {"images", images},
-        {"annotations", anns}};
-    writeFileAtomic(dir / "train" / "positives.json", dumpJson(coco));
+    // Boxes scaled into the crops: sub-pixel, so written as reals.
+    writeCoco(dir / "train" / "positives.json", coco, CocoGeometry::Reals);
   }
   if (!neg.empty()) {
     std::vector<fs::path> bg;
@@ -427,9 +437,10 @@ MergeSummary mergeDataset(const fs::path& dir) {
        {std::tuple{&val, "val", "validation", &sum.validationMarkers},
         std::tuple{&test, "test", "test", &sum.testMarkers}}) {
     if (records2->empty()) continue;
-    nlohmann::json coco = cocoFromRecords(*records2, category, name, label);
-    *markers = static_cast<int>(coco.at("annotations").size());
-    writeFileAtomic(dir / folder / "annotations.json", dumpJson(coco));
+    CocoDataset coco = cocoFromRecords(*records2, category, name, label);
+    *markers = static_cast<int>(coco.annotations.size());
+    // Boxes on the pixel grid, areas counting pixels: written as integers.
+    writeCoco(dir / folder / "annotations.json", coco, CocoGeometry::Integers);
     std::vector<InfoEntry> info;
     for (const auto& r : *records2) {
       InfoEntry e;

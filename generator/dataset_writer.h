@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "core/coco.h"
 #include "generator/dataset_spec.h"
 #include "generator/work_plan.h"
 
@@ -68,10 +69,11 @@ std::vector<WorkItem> incompleteItems(const std::filesystem::path& dir,
 MergeSummary mergeDataset(const std::filesystem::path& dir);
 
 // Pieces, exposed for tests.
-// COCO JSON of frame records (set validation or test) as in the contract.
-nlohmann::json cocoFromRecords(const std::vector<nlohmann::json>& records,
-                               const std::string& categoryName, const std::string& datasetName,
-                               const std::string& setLabel);
+// The COCO set of frame records (set validation or test), written by
+// core/coco.h's writer with integer geometry.
+CocoDataset cocoFromRecords(const std::vector<nlohmann::json>& records,
+                            const std::string& categoryName, const std::string& datasetName,
+                            const std::string& setLabel);
 // A grid of tiles (CV_8UC1, any sizes, letterboxed into `tile`).
 cv::Mat contactSheet(const std::vector<cv::Mat>& tiles, cv::Size tile, int columns);
 // Resizes a crop to the .vec size as opencv_createsamples does for -info

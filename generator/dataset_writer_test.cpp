@@ -291,15 +291,22 @@ TEST(DatasetWriter, CocoCarriesTheRecordsMaskAsRleWithItsPixelCountAsArea) {
                              {"pixels", 3},
                              {"segmentation", seg}},
                             {{"bbox", {0, 0, 1, 1}}, {"exposure", "normal"}, {"marker_id", 1}}}}}}};
-  nlohmann::json coco = cocoFromRecords({rec}, "circle", "t", "test");
-  ASSERT_EQ(coco["annotations"].size(), 2u);
-  const auto& a = coco["annotations"][0];
-  EXPECT_EQ(a["segmentation"], seg);
-  EXPECT_EQ(a["area"], 3);
-  EXPECT_EQ(a["iscrowd"], 0);
+  CocoDataset coco = cocoFromRecords({rec}, "circle", "t", "test");
+  ASSERT_EQ(coco.annotations.size(), 2u);
+  const CocoAnnotation& a = coco.annotations[0];
+  EXPECT_EQ(a.rleCounts, (std::vector<std::uint32_t>{3, 2, 1, 1, 5}));
+  EXPECT_EQ(a.rleSize, (std::array<int, 2>{3, 4}));
+  EXPECT_EQ(a.area, 3);
+  EXPECT_FALSE(a.crowd);
+  EXPECT_EQ(a.attributes.at("marker_id").text(), "0");
+  // As written: the record's segmentation unchanged, integer areas.
+  auto j = nlohmann::json::parse(cocoJson(coco, CocoGeometry::Integers));
+  EXPECT_EQ(j["annotations"][0]["segmentation"], seg);
+  EXPECT_EQ(j["annotations"][0]["area"], 3);
+  EXPECT_EQ(j["annotations"][0]["iscrowd"], 0);
   // A record without a mask (older datasets) keeps the box area and no segmentation.
-  EXPECT_FALSE(coco["annotations"][1].contains("segmentation"));
-  EXPECT_EQ(coco["annotations"][1]["area"], 1);
+  EXPECT_FALSE(j["annotations"][1].contains("segmentation"));
+  EXPECT_EQ(j["annotations"][1]["area"], 1);
 }
 
 }  // namespace

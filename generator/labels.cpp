@@ -6,31 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "core/error.h"
-
 namespace projmark {
-
-const char* exposureClassName(ExposureClass c) {
-  switch (c) {
-    case ExposureClass::Underexposed:
-      return "underexposed";
-    case ExposureClass::Normal:
-      return "normal";
-    case ExposureClass::Overexposed:
-      return "overexposed";
-    case ExposureClass::Excluded:
-      return "excluded";
-  }
-  return "normal";
-}
-
-ExposureClass exposureClassFromName(const std::string& name) {
-  for (auto c : {ExposureClass::Underexposed, ExposureClass::Normal, ExposureClass::Overexposed,
-                 ExposureClass::Excluded})
-    if (name == exposureClassName(c)) return c;
-  throw InputError("unknown exposure class \"" + name +
-                   "\" (expected underexposed, normal, overexposed or excluded)");
-}
 
 std::vector<MarkerRegion> markerRegions(const cv::Mat& markerId) {
   CV_Assert(markerId.type() == CV_32SC1);

@@ -27,13 +27,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/exposure_class.h"
+
 namespace projmark {
-
-enum class ExposureClass { Underexposed, Normal, Overexposed, Excluded };
-
-// "underexposed" | "normal" | "overexposed" | "excluded" (the COCO attribute).
-const char* exposureClassName(ExposureClass c);
-ExposureClass exposureClassFromName(const std::string& name);  // throws InputError
 
 struct MarkerRegion {
   int id = -1;

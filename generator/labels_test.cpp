@@ -6,6 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/math.h"
 #include "core/rng.h"
 
 namespace projmark {
@@ -148,13 +149,6 @@ TEST(Labels, BorderAndReflectionAreExcluded) {
   EXPECT_EQ(r.classify(), ExposureClass::Excluded);
 }
 
-TEST(Labels, ClassNamesRoundTrip) {
-  for (auto c : {ExposureClass::Underexposed, ExposureClass::Normal, ExposureClass::Overexposed,
-                 ExposureClass::Excluded})
-    EXPECT_EQ(exposureClassFromName(exposureClassName(c)), c);
-  EXPECT_THROW(exposureClassFromName("bright"), std::exception);
-}
-
 TEST(Labels, PositiveCropIsCentredAtTheRatio) {
   EXPECT_EQ(positiveCropRect({20, 20, 10, 10}, 2.0, {100, 100}), cv::Rect(15, 15, 20, 20));
   EXPECT_EQ(positiveCropRect({20, 20, 10, 6}, 2.0, {100, 100}), cv::Rect(15, 13, 20, 20));
@@ -191,8 +185,7 @@ TEST(Labels, MarkerRleIsTheAovMaskAndACircleFillsPiOverFourOfItsBox) {
     EXPECT_EQ(cv::boundingRect(mask), r.box);
     if (r.id == 5) EXPECT_EQ(counts[0], 0u);
     // A digital disc of radius 20 px: pi r^2 pixels in a (2r + 1)^2 box, ~pi/4.
-    if (r.id == 3)
-      EXPECT_NEAR(double(r.pixels) / r.box.area(), 3.14159265358979 * 400 / (41.0 * 41.0), 0.01);
+    if (r.id == 3) EXPECT_NEAR(double(r.pixels) / r.box.area(), kPi * 400 / (41.0 * 41.0), 0.01);
   }
   // An absent id: one run of zeros over the whole image.
   EXPECT_EQ(markerRleCounts(ids, 9), std::vector<std::uint32_t>{90u * 120u});

@@ -183,6 +183,49 @@ TEST(EvalE2E, DetectOnPlainImageFiles) {
   EXPECT_GE(perImage[2], 1);
 }
 
+// COCO from other tools: fields projmark does not know, at every level, are
+// skipped with one warning line (as pycocotools skips them); the scores are
+// those of the plain file.
+TEST(EvalE2E, CocoWithForeignFieldsScoresAsThePlainFile) {
+  fs::path ann = writeDataset();
+  nlohmann::json j = loadJson(ann);
+  j["licenses"] = nlohmann::json::array({{{"id", 1}, {"name", "CC-BY"}}});
+  j["info"]["year"] = 2024;
+  for (auto& im : j["images"]) {
+    im["lamp_highlight_in_view"] = im["id"] == 2;
+    im["capture"] = {{"iso", 100}};
+    im["license"] = 1;
+  }
+  for (auto& a : j["annotations"]) {
+    a["bbox_unclipped"] = a["bbox"];
+    a["attributes"]["occluded"] = false;
+  }
+  j["categories"][0]["color"] = "red";
+  const fs::path foreign = ann.parent_path() / "foreign.json";
+  std::ofstream(foreign) << j.dump(2);
+
+  fs::path ev = kOut / "eval_foreign";
+  fs::remove_all(ev);
+  CmdResult r = projmark("eval --cascade " + kCascade.string() + " --coco " + foreign.string() +
+                         " -o " + ev.string() + " --overlays none");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectKnownAnswers(loadJson(ev / "metrics.json"));
+  const std::string warning = "warning: " + foreign.string() +
+                              ": ignored fields projmark does not read: /categories/*/color, "
+                              "/images/*/capture, /images/*/lamp_highlight_in_view, "
+                              "/annotations/*/bbox_unclipped\n";
+  EXPECT_NE(r.err.find(warning), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("warning:"), r.err.rfind("warning:")) << r.err;  // once per file
+
+  // A known field of the wrong type is still an error naming it.
+  j["annotations"][1]["bbox"] = "60 80 40 40";
+  std::ofstream(foreign) << j.dump(2);
+  r = projmark("eval --cascade " + kCascade.string() + " --coco " + foreign.string() + " -o " +
+               ev.string() + " --overlays none");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("foreign.json: /annotations/1/bbox"), std::string::npos) << r.err;
+}
+
 TEST(EvalE2E, BadInputExitsTwoNamingFileAndJsonPath) {
   fs::path ann = writeDataset();
   std::string text = slurp(ann);

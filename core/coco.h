@@ -1,21 +1,27 @@
-// COCO ground truth and COCO results (detections), read with errors that name
-// the file and the JSON path.
+// COCO ground truth and COCO results (detections): the typed records, the
+// reader and the writer side by side, so that what the generator writes and
+// what eval reads cannot drift apart.
 //
-// Ground truth (projmark's generator writes exactly this; any ordinary COCO
-// instances file also reads):
+// Ground truth (the generator writes exactly these fields):
+//   info:          description, version, contributor (strings; informational)
 //   images[]:      id, file_name (relative to the JSON's directory or to an
-//                  image root), width, height, attributes {key: number|string}
+//                  image root), width, height, attributes {key: number|string|
+//                  boolean}
 //   annotations[]: id, image_id, category_id, bbox [x, y, w, h] (pixels, (0,0)
 //                  the top-left corner of the top-left pixel), area, iscrowd,
 //                  segmentation (optional: polygons, or a run-length mask
 //                  {counts, size: [h, w]} with counts a list (uncompressed) or
 //                  pycocotools' compressed string), attributes {exposure:
-//                  underexposed|normal|overexposed|excluded, ...}
+//                  underexposed|normal|overexposed|excluded, other scalars}
 //   categories[]:  id, name
 // Missing attributes.exposure means "normal". iscrowd = 1 is read as
 // "excluded" (a region that counts neither way, as COCO's own evaluation does).
-// Standard COCO fields projmark does not use (licenses, coco_url, ...) are
-// accepted and ignored; any other unknown field is an error, so typos surface.
+//
+// COCO is an interchange format: as pycocotools does, the reader ignores
+// fields it does not know, at every level, and lists the non-standard ones in
+// CocoDataset::ignoredFields (for a warning). Fields it does know must have
+// the right type, and required ones must be there: errors name the file, the
+// JSON path and what was expected (InputError).
 //
 // Results: [{image_id, category_id, bbox, score}, ...].
 #pragma once
@@ -27,32 +33,51 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
-#include "eval/box.h"
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/box.h"
+#include "core/exposure_class.h"
 
 namespace projmark {
 
 class JsonDocument;
 
-enum class MarkerExposure { Underexposed, Normal, Overexposed, Excluded };
+// An attribute value with its JSON type (an integer stays an integer, 40.0 a
+// real), so that writing what was read gives the same text.
+class AttributeValue {
+ public:
+  using Value = std::variant<std::int64_t, double, std::string, bool>;
 
-// "underexposed", "normal", "overexposed", "excluded".
-std::string_view markerExposureName(MarkerExposure c);
-std::optional<MarkerExposure> parseMarkerExposure(std::string_view name);
-// The three classes that count in the metrics, in the paper's order (Fig. 9).
-inline constexpr MarkerExposure kScoredExposureClasses[] = {
-    MarkerExposure::Underexposed, MarkerExposure::Normal, MarkerExposure::Overexposed};
+  AttributeValue() : AttributeValue(std::string()) {}
+  AttributeValue(Value v);
+  // nullopt for values that are not scalars (objects, arrays, null).
+  static std::optional<AttributeValue> fromJson(const nlohmann::json& j);
 
-// An image attribute: its text as written (numbers in shortest round-trip
-// form) and, for numbers, the value (for numeric ordering in tables/plots).
-struct AttributeValue {
-  std::string text;
-  std::optional<double> number;
-  bool operator==(const AttributeValue& o) const { return text == o.text; }
+  const Value& value() const { return value_; }
+  // As tables print it: numbers in shortest round-trip form (formatNumber),
+  // booleans as true/false.
+  const std::string& text() const { return text_; }
+  // The value of a number (for numeric ordering in tables and plots).
+  std::optional<double> number() const;
+
+  // Values are the same when they print the same (10 and 10.0 are one group).
+  bool operator==(const AttributeValue& o) const { return text_ == o.text_; }
+
+ private:
+  Value value_;
+  std::string text_;
 };
 // Numeric values before strings; numbers by value, strings by text.
 bool operator<(const AttributeValue& a, const AttributeValue& b);
+
+using Attributes = std::map<std::string, AttributeValue>;
+
+struct CocoInfo {
+  std::string description, version, contributor;  // empty: not written
+};
 
 struct CocoCategory {
   std::int64_t id = 0;
@@ -64,15 +89,18 @@ struct CocoImage {
   std::string fileName;
   int width = 0;
   int height = 0;
-  std::map<std::string, AttributeValue> attributes;
+  Attributes attributes;  // not written when empty
 };
 
 struct CocoAnnotation {
   std::int64_t id = 0;
   std::int64_t imageId = 0;
-  std::int64_t categoryId = 0;
+  std::int64_t categoryId = 1;
   Box bbox;
-  MarkerExposure exposure = MarkerExposure::Normal;
+  double area = 0;  // as the file says (informational; the box is authoritative)
+  bool crowd = false;
+  ExposureClass exposure = ExposureClass::Normal;  // attributes.exposure
+  Attributes attributes;                           // the others (marker_id, ...)
   // Polygon segmentation [[x0, y0, x1, y1, ...], ...] if the file has one: the
   // true marker outline for feature extraction. Empty -> use the box.
   std::vector<std::vector<double>> polygons;
@@ -92,9 +120,14 @@ std::vector<std::uint32_t> decodeCocoRleString(std::string_view s);
 struct CocoDataset {
   std::filesystem::path file;       // the annotations JSON
   std::filesystem::path imageRoot;  // file_name is relative to this
+  CocoInfo info;
   std::vector<CocoCategory> categories;
   std::vector<CocoImage> images;
   std::vector<CocoAnnotation> annotations;
+  // Fields the reader skipped that are not standard COCO ones, as JSON paths
+  // with "*" for the array index ("/images/*/lamp_highlight_in_view"), each
+  // once, in the order first met.
+  std::vector<std::string> ignoredFields;
 
   const CocoImage* findImage(std::int64_t id) const;
   // Annotations of one image, in file order.
@@ -113,6 +146,18 @@ struct CocoDataset {
 CocoDataset readCoco(const std::filesystem::path& file,
                      const std::optional<std::filesystem::path>& imageRoot = std::nullopt);
 CocoDataset parseCoco(const JsonDocument& doc, const std::filesystem::path& imageRoot);
+
+// How the writer spells boxes and areas: as integers (boxes on the pixel
+// grid, areas counting pixels: the generator's frame sets) or as real numbers
+// (boxes scaled into crops: its positives file).
+enum class CocoGeometry { Integers, Reals };
+
+// COCO ground-truth JSON text: keys sorted, two-space indent, a final newline.
+// Every annotation carries attributes.exposure; info fields, image attributes
+// and segmentations only when present.
+std::string cocoJson(const CocoDataset& d, CocoGeometry geometry);
+// cocoJson, written atomically (core/atomic_file.h).
+void writeCoco(const std::filesystem::path& path, const CocoDataset& d, CocoGeometry geometry);
 
 struct Detection {
   std::int64_t imageId = 0;
