@@ -103,15 +103,19 @@ std::vector<WorkItem> incompleteItems(const fs::path& dir, const std::vector<Wor
 
 namespace {
 
-// Image and marker attributes of an item record (scalars the generator wrote).
+// A value of an item record that the generator wrote as a scalar.
+AttributeValue scalarFromRecord(const nlohmann::json& j, const std::string& key) {
+  auto v = AttributeValue::fromJson(j);
+  if (!v)
+    throw std::runtime_error("item record: \"" + key + "\" is not a number, a string or a boolean");
+  return *v;
+}
+
+// Image attributes of an item record.
 Attributes attributesFromRecord(const nlohmann::json& j) {
   Attributes out;
-  for (const auto& item : j.items()) {
-    auto v = AttributeValue::fromJson(item.value());
-    if (!v)
-      throw std::runtime_error("item record: attribute \"" + item.key() + "\" is not a scalar");
-    out.emplace(item.key(), std::move(*v));
-  }
+  for (const auto& item : j.items())
+    out.emplace(item.key(), scalarFromRecord(item.value(), item.key()));
   return out;
 }
 
@@ -128,7 +132,7 @@ CocoAnnotation annotationFromRecord(const nlohmann::json& a, std::int64_t id,
   ann.exposure = parseExposureClass(a.at("exposure").get<std::string>(), "item record", "exposure");
   // Only specs with a rotation_deg range carry it (older datasets keep their bytes).
   if (a.contains("rotation_deg"))
-    ann.attributes.emplace("rotation_deg", *AttributeValue::fromJson(a.at("rotation_deg")));
+    ann.attributes.emplace("rotation_deg", scalarFromRecord(a.at("rotation_deg"), "rotation_deg"));
   return ann;
 }
 
@@ -152,7 +156,7 @@ CocoDataset cocoFromRecords(const std::vector<nlohmann::json>& records,
     d.images.push_back(std::move(im));
     for (const auto& a : f.at("annotations")) {
       CocoAnnotation ann = annotationFromRecord(a, ++annId, imageId);
-      ann.attributes.emplace("marker_id", *AttributeValue::fromJson(a.at("marker_id")));
+      ann.attributes.emplace("marker_id", scalarFromRecord(a.at("marker_id"), "marker_id"));
       // Records with the true mask: COCO RLE segmentation, area = mask pixels.
       if (a.contains("segmentation")) {
         const auto& seg = a.at("segmentation");
