@@ -3,13 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/math.h"
 #include "scenes/coded_marker.h"
 
 namespace projmark {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 // The shapes a distractor may take: every built-in shape but the dataset's
 // own (the same shape at another size is the marker at another scale, which
@@ -53,7 +51,7 @@ void drawCutMarker(const PanelDistractor& d, cv::Mat& panel) {
   const int y0 = static_cast<int>(std::floor(d.centerPx.y())) - n / 2;
   // The kept side of the cut: local points with p . dir <= offset, where
   // offset runs over the marker's extent along dir from -r (nothing) to +r.
-  const Eigen::Vector2d dir(std::cos(d.angleDeg * kDeg), std::sin(d.angleDeg * kDeg));
+  const Eigen::Vector2d dir(std::cos(d.angleDeg * kDegToRad), std::sin(d.angleDeg * kDegToRad));
   const double r = markerBoundingRadius(d.shape);
   const double offset = (2 * d.keep - 1) * r;
   for (int j = 0; j < n; ++j) {
@@ -73,7 +71,7 @@ void drawCutMarker(const PanelDistractor& d, cv::Mat& panel) {
 
 // Fringe fields and patches: a rotated rectangle, constant or modulated.
 void drawRectangle(const PanelDistractor& d, cv::Mat& panel) {
-  const double c = std::cos(d.angleDeg * kDeg), s = std::sin(d.angleDeg * kDeg);
+  const double c = std::cos(d.angleDeg * kDegToRad), s = std::sin(d.angleDeg * kDegToRad);
   const double reach = std::hypot(d.halfWidthPx, d.halfHeightPx);
   const int x0 = std::max(0, static_cast<int>(std::floor(d.centerPx.x() - reach)));
   const int x1 = std::min(panel.cols, static_cast<int>(std::ceil(d.centerPx.x() + reach)));

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "core/error.h"
+#include "core/math.h"
 #include "core/rng.h"
 #include "generator/stream_tags.h"
 #include "renderer/placement.h"
@@ -18,23 +19,6 @@ namespace projmark {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
-
-// Camera-style frame: columns x right, y down, z forward.
-Eigen::Matrix3d frameFromForward(const Eigen::Vector3d& forward, const Eigen::Vector3d& rightHint) {
-  Eigen::Vector3d z = forward.normalized();
-  Eigen::Vector3d x = rightHint - rightHint.dot(z) * z;
-  if (x.norm() < 1e-9) x = z.unitOrthogonal();
-  x.normalize();
-  Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d m;
-  m.col(0) = x;
-  m.col(1) = y;
-  m.col(2) = z;
-  return m;
-}
 
 struct PartAxes {
   int thin = 2, major = 0, minor = 1;  // indices of the bounding box axes
@@ -81,7 +65,7 @@ Target findTarget(const LoadedPart& part, Rng& rng, bool back) {
     auto hit = part.geometry->intersect(r);
     if (!hit) continue;
     // Facing the viewing side within 45 degrees: a usable view.
-    if (-hit->geometricNormal.dot(dir) < std::cos(45 * kDeg)) continue;
+    if (-hit->geometricNormal.dot(dir) < std::cos(45 * kDegToRad)) continue;
     return {hit->position, hit->geometricNormal, true};
   }
   return {};
@@ -100,7 +84,7 @@ bool markerSiteOk(const ProjectorModel& proj, const CameraModel& cam, const Scen
   for (auto [dx, dy] : {std::pair{1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
     auto h = geo.intersect(panelRay(proj, q + Eigen::Vector2d(dx * radiusPx, dy * radiusPx)));
     if (!h || h->part != h0->part) return false;
-    if (h->geometricNormal.dot(n0) < std::cos(10 * kDeg)) return false;
+    if (h->geometricNormal.dot(n0) < std::cos(10 * kDegToRad)) return false;
     Eigen::Vector3d d = h->position - h0->position;
     if (std::abs(d.dot(n0)) > 0.02 * d.norm() + 2e-4) return false;
   }
@@ -248,7 +232,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   minor[ax.minor] = 1;
   const double distance = v.distanceMm.sample(poseRng) * 1e-3;
   const double baseline = v.projectorBaselineMm.sample(poseRng) * 1e-3;
-  Eigen::Matrix3d camR = frameFromForward(-t.normal, major);
+  Eigen::Matrix3d camR = worldFromForward(-t.normal, major);
   Eigen::Vector3d camPos = t.point - distance * camR.col(2);
   cam.worldFromCamera = Transform::Identity();
   cam.worldFromCamera.linear() = camR;
@@ -262,7 +246,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   proj.contrastRatio = spec.projector.contrastRatio;
   proj.apertureRadiusM = spec.projector.apertureRadiusMm * 1e-3;
   Eigen::Vector3d projPos = camPos + baseline * camR.col(0);
-  Eigen::Matrix3d projR = frameFromForward(t.point - projPos, camR.col(0));
+  Eigen::Matrix3d projR = worldFromForward(t.point - projPos, camR.col(0));
   proj.worldFromProjector = Transform::Identity();
   proj.worldFromProjector.linear() = projR;
   proj.worldFromProjector.translation() = projPos;
@@ -308,7 +292,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
     AreaLamp l;
     l.worldFromLamp = Transform::Identity();
     const Eigen::Vector3d along = std::cos(phi) * major + std::sin(phi) * minor;
-    l.worldFromLamp.linear() = frameFromForward(mirror - pos, along);
+    l.worldFromLamp.linear() = worldFromForward(mirror - pos, along);
     l.worldFromLamp.translation() = pos;
     l.widthM = length;
     l.heightM = width;
@@ -422,7 +406,8 @@ void addDistractors(const DatasetSpec& spec, const BaseFrame& base, const Camera
   DistractorRegion region;
   region.centerPx = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
   const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() * 2 *
-                                  std::tan(0.5 * proj.horizontalFovDeg * kDeg) / proj.panelWidth;
+                                  std::tan(0.5 * proj.horizontalFovDeg * kDegToRad) /
+                                  proj.panelWidth;
   const double camDistance = (base.target - cam.worldFromCamera.translation()).norm();
   region.halfWidthPx = 0.5 * camDistance * cam.sensorWidthMm / cam.focalLengthMm / metresPerPanelPx;
   region.halfHeightPx =
@@ -467,7 +452,7 @@ void addDistractors(const DatasetSpec& spec, const BaseFrame& base, const Camera
       const Eigen::Vector3d any =
           std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
       const Eigen::Vector3d u = n.cross(any).normalized(), w = n.cross(u);
-      led.worldFromLamp.linear() = frameFromForward(n, std::cos(phi) * u + std::sin(phi) * w);
+      led.worldFromLamp.linear() = worldFromForward(n, std::cos(phi) * u + std::sin(phi) * w);
       led.worldFromLamp.translation() = pos;
       led.widthM = led.heightM = size;
       led.radiance = radiance * base.lSat;
@@ -589,7 +574,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
       ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
       ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
       const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
-                                      2 * std::tan(0.5 * proj.horizontalFovDeg * kDeg) /
+                                      2 * std::tan(0.5 * proj.horizontalFovDeg * kDegToRad) /
                                       proj.panelWidth;
       ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
       for (const PlacedMarker& pm : placeMarkers(r.scene, geo, 0, ps)) sites.push_back(pm.panelPx);

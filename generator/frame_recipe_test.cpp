@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/json_reader.h"
+#include "core/math.h"
 #include "renderer/projection.h"
 
 namespace projmark {
@@ -28,7 +29,7 @@ DatasetSpec recipeSpec(const std::string& extra) {
 }
 
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * kRadToDeg;
 }
 
 TEST(FrameRecipe, SameItemAndSeedGiveTheSameRecipeAndAnotherSeedAnother) {

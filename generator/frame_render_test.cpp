@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/json_reader.h"
+#include "core/math.h"
 
 namespace projmark {
 namespace {
@@ -169,7 +170,7 @@ DatasetSpec rotationSpec(const std::string& rotation) {
 
 // Fraction of its tight box a square rotated by t covers: 1 / (|cos t| + |sin t|)^2.
 double squareFill(double deg) {
-  double t = deg * 3.14159265358979323846 / 180.0;
+  double t = deg * kDegToRad;
   double k = std::abs(std::cos(t)) + std::abs(std::sin(t));
   return 1.0 / (k * k);
 }
@@ -308,7 +309,6 @@ DatasetSpec lampSpec(int lamps, double lengthMm, double widthMm) {
 // parallel to the surface at height c and centred above the point: pi x the
 // sum of four corner view factors (the standard parallel-rectangle formula).
 double rectangleIrradianceFactor(double a, double b, double c) {
-  const double kPi = 3.14159265358979323846;
   const double x = a / c, y = b / c;
   const double sx = std::sqrt(1 + x * x), sy = std::sqrt(1 + y * y);
   const double corner = (x / sx * std::atan(y / sx) + y / sy * std::atan(x / sy)) / (2 * kPi);
@@ -333,8 +333,7 @@ TEST(Frame, LampAtTheSpecularAngleReflectsItsRadiance) {
   // lamp_radiance is in units of the zeiss preset's saturation radiance.
   const double lamp = SensorModel(sensorPreset("zeiss")).saturationRadiance();
   const double w = 0.8, f0 = 0.6, albedo = 0.35;
-  const double diffuse =
-      (1 - w) * albedo / 3.14159265358979323846 * rectangleIrradianceFactor(0.8, 0.8, 1.0) * lamp;
+  const double diffuse = (1 - w) * albedo / kPi * rectangleIrradianceFactor(0.8, 0.8, 1.0) * lamp;
   const double expected = w * f0 * lamp + diffuse;
   EXPECT_NEAR(gain / expected, 1.0, 0.12) << "gain " << gain << " expected " << expected;
 }
@@ -410,7 +409,7 @@ TEST(Frame, ValidationRecordsCarryTheTrueMaskOfEveryMarker) {
     EXPECT_EQ(a.at("pixels").get<int>(), cv::countNonZero(mask));
     const cv::Rect box = cv::boundingRect(mask);
     EXPECT_EQ(a.at("bbox"), nlohmann::json({box.x, box.y, box.width, box.height}));
-    EXPECT_NEAR(double(l.region.pixels) / box.area(), 3.14159265358979 / 4, 0.06)
+    EXPECT_NEAR(double(l.region.pixels) / box.area(), kPi / 4, 0.06)
         << "marker " << l.region.id << " box " << box;
   }
 }
@@ -735,7 +734,7 @@ TEST(Frame, SpotLampReflectsAsAMarkerSizedSquareOrBar) {
   EXPECT_NEAR(b.cx, 60, 2.0);
   EXPECT_NEAR(b.cy, 60, 2.0);
   // Half-maximum area of the square seen through the disc: between the two.
-  const double diameter = std::sqrt(4 * b.pixels / 3.14159265358979323846);
+  const double diameter = std::sqrt(4 * b.pixels / kPi);
   std::printf("spot: half-max diameter %.1f px; lamp image %.1f px, defocus disc %.1f px\n",
               diameter, sidePx, discPx);
   // (The half-maximum level sits on a noisy peak, and the GGX lobe rounds

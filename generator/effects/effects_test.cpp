@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "core/math.h"
 #include "core/rng.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry.h"
@@ -24,7 +25,7 @@ const std::filesystem::path kSourceDir = PROJMARK_SOURCE_DIR;
 const std::filesystem::path kOutputDir = PROJMARK_TEST_OUTPUT_DIR;
 
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * kRadToDeg;
 }
 
 Eigen::Vector3d cameraAxis(const Scene& s) {
@@ -371,7 +372,7 @@ Scene closeUpScene(double tiltFromNormalDeg = 4.0) {
   c.focusDistanceM = 0.57;
   // Slightly off the projector axis (so the projector lens is not mirrored
   // straight into the camera), looking at the plate centre, image y down.
-  const double a = tiltFromNormalDeg * M_PI / 180;
+  const double a = tiltFromNormalDeg * kDegToRad;
   const Eigen::Vector3d position(0.57 * std::sin(a), 0, 0.57 * std::cos(a));
   const Eigen::Vector3d z = -position.normalized();
   const Eigen::Vector3d y(0, -1, 0);
@@ -447,7 +448,7 @@ double gridPeakRatio(const cv::Mat& dn, double periodPx) {
 
 // One projector pixel on the plate over one camera pixel footprint.
 double gridPeriodPx(const Scene& s) {
-  const double projectorPixelM = 2 * std::tan(20 * M_PI / 180) * 1.0 / 1920;
+  const double projectorPixelM = 2 * std::tan(20 * kDegToRad) * 1.0 / 1920;
   const double cameraPixelM = 16.891 / 1632 * 0.57 / 64;
   return projectorPixelM / cameraPixelM;
 }
@@ -598,8 +599,8 @@ TEST(EffectsRender, MinimalHasNoTiltSaturationOrGridAndFullCanHaveAll) {
   v.overexposureFactor = 1;
   const Frame under = renderWithEffects(full, v, scene);
   // The scene's 12 deg about the y axis, then 20 deg about the camera's x axis.
-  const double combined = std::acos(std::cos(12 * M_PI / 180) * std::cos(20 * M_PI / 180));
-  EXPECT_NEAR(angleDeg(cameraAxis(under.scene), Eigen::Vector3d(0, 0, -1)), combined * 180 / M_PI,
+  const double combined = std::acos(std::cos(12 * kDegToRad) * std::cos(20 * kDegToRad));
+  EXPECT_NEAR(angleDeg(cameraAxis(under.scene), Eigen::Vector3d(0, 0, -1)), combined * kRadToDeg,
               0.01);
   const double ratio = gridPeakRatio(under.dn, period);
   EXPECT_GT(ratio, 5.0);

@@ -14,14 +14,13 @@
 
 #include <Eigen/Geometry>
 
+#include "core/math.h"
 #include "generator/effects/effect_table.h"
 #include "renderer/scene_geometry.h"
 #include "scenes/scene.h"
 
 namespace projmark {
 namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // Turns the camera about the world point `pivot` by `rotation` (world frame).
 void rotateCameraAbout(CameraModel& camera, const Eigen::Vector3d& pivot,
@@ -55,9 +54,9 @@ void apply(const EffectValues& v, Scene& scene, SensorParams&, const SceneGeomet
   CameraModel& cam = scene.camera;
   const Eigen::Vector3d pivot = cameraLookPoint(cam, geometry).position;
   const Eigen::Vector3d axis = cam.worldFromCamera.linear().col(2).normalized();
-  rotateCameraAbout(cam, pivot, Eigen::AngleAxisd(roll * kDeg, axis).toRotationMatrix());
+  rotateCameraAbout(cam, pivot, Eigen::AngleAxisd(roll * kDegToRad, axis).toRotationMatrix());
   const Eigen::Vector3d xAxis = cam.worldFromCamera.linear().col(0).normalized();
-  rotateCameraAbout(cam, pivot, Eigen::AngleAxisd(tilt * kDeg, xAxis).toRotationMatrix());
+  rotateCameraAbout(cam, pivot, Eigen::AngleAxisd(tilt * kDegToRad, xAxis).toRotationMatrix());
 }
 
 // Turns the camera about the point it looks at until its axis is the
