@@ -101,10 +101,14 @@ TEST(TrainCli, CreatesamplesWritesTheVecLayout) {
   EXPECT_EQ(i32(4), 18 * 18);                                   // vecSize
   EXPECT_EQ(i32(8), 0);                                         // int16 min, max
   EXPECT_EQ(bytes.size(), 12u + 240u * (1u + 2u * 18u * 18u));  // a zero byte + int16 per pixel
-  // The first sample is the first box of the first image, resized bilinearly.
+  // The first sample is the first box of the first image, resized as
+  // opencv_createsamples does: INTER_AREA for a box at least the window in
+  // both dimensions, INTER_LINEAR_EXACT otherwise.
   auto info = readInfoFile(inputs().dir / "info.dat");
   cv::Mat img = cv::imread(info[0].image.string(), cv::IMREAD_GRAYSCALE), expect;
-  cv::resize(img(info[0].boxes[0]), expect, {18, 18}, 0, 0, cv::INTER_LINEAR);
+  const cv::Rect b0 = info[0].boxes[0];
+  cv::resize(img(b0), expect, {18, 18}, 0, 0,
+             b0.width >= 18 && b0.height >= 18 ? cv::INTER_AREA : cv::INTER_LINEAR_EXACT);
   EXPECT_EQ(bytes[12], '\0');
   for (int k = 0; k < 18 * 18; ++k) {
     ASSERT_EQ(static_cast<unsigned char>(bytes[13 + 2 * k]), expect.data[k]) << k;
