@@ -204,6 +204,39 @@ TEST(TrainCli, ResumesAfterAKillBetweenStages) {
   EXPECT_EQ(slurp(killed / "cascade.xml"), slurp(whole / "cascade.xml"));
 }
 
+// -featureType LBP: an LBP cascade OpenCV loads, which detects markers in an
+// unseen scene; a rerun resumes after its stages and rewrites the same bytes;
+// --neg-sampling traincascade trains from the tool's window stream.
+TEST(TrainCli, TrainsAnLbpCascadeOpenCvLoads) {
+  makeVec();
+  for (const char* sampling : {"dense", "traincascade"}) {
+    const fs::path data = kOut / (std::string("lbp_") + sampling);
+    fs::remove_all(data);
+    const std::string args =
+        trainArgs(data, 4) + " -featureType LBP --neg-sampling " + std::string(sampling);
+    CmdResult r = projmark(args);
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("LBP 18x18"), std::string::npos) << r.out;
+    const std::string xml = slurp(data / "cascade.xml");
+    EXPECT_NE(xml.find("<featureType>LBP</featureType>"), std::string::npos);
+    cv::CascadeClassifier c((data / "cascade.xml").string());
+    ASSERT_FALSE(c.empty());
+    trainer::DrawnScene scene =
+        trainer::drawScene(trainer::DrawnShape::Square, {200, 150}, 4, 14, 30, 21, 998);
+    std::vector<cv::Rect> found;
+    c.detectMultiScale(scene.image, found, 1.1, 3, 0, {18, 18});
+    EXPECT_GE(trainer::scoreDetections(scene.markers, found, 0.25).truePositives, 2) << sampling;
+    const std::string params = slurp(data / "params.xml");
+    EXPECT_NE(params.find("<featureType>LBP</featureType>"), std::string::npos);
+    EXPECT_EQ(params.find("traincascade") != std::string::npos,
+              std::string(sampling) == "traincascade");
+    r = projmark(args);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("resuming after"), std::string::npos) << r.out;
+    EXPECT_EQ(slurp(data / "cascade.xml"), xml);
+  }
+}
+
 TEST(TrainCli, OutOfNegativesIsAClearStop) {
   makeVec();
   const fs::path data = kOut / "noneg";
@@ -230,10 +263,30 @@ TEST(TrainCli, FlagErrorsExitWithTwo) {
                (kOut / "missing.vec").string() + " -bg z");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("missing.vec"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z -featureType HOG");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("-featureType HOG: not built"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z -featureType LBP -baseFormatSave");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("Haar cascades only"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z --neg-sampling random");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("expected one of dense, traincascade"), std::string::npos) << r.err;
   r = projmark("train --help");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("-maxFalseAlarmRate R"), std::string::npos);
   EXPECT_NE(r.out.find("[default 0.5]"), std::string::npos);
+  EXPECT_NE(r.out.find("(HAAR|LBP|HOG)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--neg-sampling VALUE"), std::string::npos) << r.out;
+  r = projmark("createsamples --help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* flag : {"-img VALUE", "-bgcolor N", "-bgthresh N", "-inv ", "-randinv",
+                           "-maxidev N", "-maxxangle R", "-maxyangle R", "-maxzangle R",
+                           "-maxscale R", "-rngseed N", "-show", "-o VALUE"})
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+  r = projmark("createsamples -img x.png");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("nothing to do"), std::string::npos) << r.err;
 }
 
 }  // namespace

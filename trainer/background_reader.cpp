@@ -55,6 +55,34 @@ bool BackgroundWindowReader::nextImage() {
   return false;
 }
 
+std::uint64_t BackgroundWindowReader::windowsInImage(cv::Size size, cv::Size win, cv::Point off) {
+  if (size.width < win.width + off.x || size.height < win.height + off.y) return 0;
+  float scale =
+      std::max((static_cast<float>(win.width) + off.x) / static_cast<float>(size.width),
+               (static_cast<float>(win.height) + off.y) / static_cast<float>(size.height));
+  cv::Size level(static_cast<int>(scale * size.width + 0.5f),
+                 static_cast<int>(scale * size.height + 0.5f));
+  const int stepX = std::max(1, static_cast<int>(0.5f * win.width));
+  const int stepY = std::max(1, static_cast<int>(0.5f * win.height));
+  auto steps = [](int from, int step, int side, int extent) {
+    // Positions from, from + step, ... while the previous one passed the
+    // (int)(p + 1.5 side) < extent test.
+    std::uint64_t n = 1;
+    for (int p = from; static_cast<int>(p + 1.5f * side) < extent; p += step) ++n;
+    return n;
+  };
+  std::uint64_t n = 0;
+  while (true) {
+    if (level.width >= win.width + off.x && level.height >= win.height + off.y)
+      n += steps(off.x, stepX, win.width, level.width) *
+           steps(off.y, stepY, win.height, level.height);
+    scale *= 1.41421356237309504880f;
+    if (scale > 1.f) break;
+    level = cv::Size(static_cast<int>(scale * size.width), static_cast<int>(scale * size.height));
+  }
+  return n;
+}
+
 bool BackgroundWindowReader::next(cv::Mat& out) {
   if (level_.empty() && !nextImage()) return false;
   // A level that cannot hold the window at the grid's origin (float rounding

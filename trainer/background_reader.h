@@ -43,6 +43,9 @@ class BackgroundWindowReader {
   // Loads the next image without taking a window from it (createsamples'
   // test-sample mode uses whole images); false if none fits.
   bool nextImage();
+  // How many windows next() takes from an image of `size` at grid offset
+  // `offset` (0 if it cannot hold one).
+  static std::uint64_t windowsInImage(cv::Size size, cv::Size window, cv::Point offset);
 
  private:
   void resizeTo(cv::Size size);

@@ -446,24 +446,23 @@ double stageScore(const Stage& stage, const std::vector<CompiledFeature>& featur
   return score;
 }
 
-Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
-                 const StageParams& params, StageTrace* trace,
-                 const std::function<void(const StageProgress&)>& progress,
-                 FeatureMatrix* workspace) {
-  const int n = samples.size();
-  const int numPos = samples.countLabel(1), numNeg = n - numPos;
-  if (numPos == 0 || numNeg == 0)
-    throw std::invalid_argument("trainStage: needs both positive and negative samples");
-  const auto tPre = std::chrono::steady_clock::now();
-  FeatureMatrix local;
-  FeatureMatrix& matrix = workspace ? *workspace : local;
-  matrix.compute(samples, features, params.bufferBytes);
-  if (trace)
-    trace->precalcSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - tPre).count();
+namespace {
 
+// The boosting of one stage over any weak tree learner: weights, targets,
+// trimming, leaf updates per boost type, the stage threshold and the stop.
+using BuildTree =
+    std::function<bool(const std::vector<int>& active, const std::vector<double>& wz,
+                       const std::vector<double>& w, WeakTree& tree, std::vector<int>& leafOf)>;
+
+Stage boostStage(const std::vector<int>& labels, const StageParams& params, StageTrace* trace,
+                 const std::function<void(const StageProgress&)>& progress, const BuildTree& build,
+                 const char* kind) {
+  const int n = static_cast<int>(labels.size());
+  int numPos = 0;
+  for (int l : labels) numPos += l > 0;
+  const int numNeg = n - numPos;
   std::vector<double> y(n), w(n, 1.0 / n), wz(n), F(n, 0.0);
-  for (int i = 0; i < n; ++i) y[i] = samples.label(i);
+  for (int i = 0; i < n; ++i) y[i] = labels[i];
   const bool logit = params.boost == BoostType::Logit;
   auto logitTargets = [&] {
     // LogitBoost: p = 1/(1+exp(-2F)), weights p(1-p), working response
@@ -481,14 +480,13 @@ Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& f
     for (int i = 0; i < n; ++i) wz[i] = w[i] * y[i];
 
   Stage stage;
-  TreeBuilder builder(samples, features, matrix, params, wz, w);
   std::vector<int> leafOf;
   std::vector<double> posScores;
   while (static_cast<int>(stage.weak.size()) < params.maxWeakCount) {
     std::vector<int> active = trimmed(w, params.weightTrimRate);
     if (active.empty()) break;
     WeakTree tree;
-    if (!builder.build(active, tree, leafOf)) break;  // nothing separates the samples any more
+    if (!build(active, wz, w, tree, leafOf)) break;  // nothing separates the samples any more
     if (trace) {
       double err = 0, tot = 0;
       for (int i = 0; i < n; ++i) {
@@ -558,9 +556,186 @@ Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& f
     if (pr.falseAlarm <= params.maxFalseAlarm) break;
   }
   if (stage.weak.empty())
-    throw std::runtime_error(
-        "trainStage: no Haar feature separates the positives from the negatives");
+    throw std::runtime_error("trainStage: no " + std::string(kind) +
+                             " feature separates the positives from the negatives");
   return stage;
+}
+
+// Categorical trees on a CodeMatrix.
+class CategoricalTreeBuilder {
+ public:
+  CategoricalTreeBuilder(const CodeMatrix& m, const StageParams& p, const std::vector<double>& wz,
+                         const std::vector<double>& w)
+      : m_(m), p_(p), wz_(wz), w_(w) {}
+
+  bool build(const std::vector<int>& active, WeakTree& tree, std::vector<int>& leafOf) {
+    tree = {};
+    if (!grow(active, 0, tree, true)) return false;
+    leafOf.assign(m_.samples, 0);
+    for (int i = 0; i < m_.samples; ++i) {
+      int node = 0;
+      while (true) {
+        const TreeNode& n = tree.nodes[node];
+        const int next = inSubset(tree.subsets[node], m_.row(n.feature)[i]) ? n.left : n.right;
+        if (next <= 0) {
+          leafOf[i] = -next;
+          break;
+        }
+        node = next;
+      }
+    }
+    return true;
+  }
+
+ private:
+  struct CatSplit {
+    double gain = 0;
+    int feature = -1;
+    CodeSubset subset{};
+  };
+
+  CatSplit findSplit(const std::vector<int>& idx) const {
+    double S = 0, W = 0;
+    for (int i : idx) {
+      S += wz_[i];
+      W += w_[i];
+    }
+    if (!(W > 0)) return {};
+    const double base = S * S / W;
+    const double minGain = 1e-6 * (std::abs(base) + W), minSide = W * 1e-6;
+    auto better = [](const CatSplit& a, const CatSplit& b) {
+      if (a.feature < 0) return b;
+      if (b.feature < 0) return a;
+      if (a.gain != b.gain) return a.gain > b.gain ? a : b;
+      return a.feature < b.feature ? a : b;
+    };
+    return tbb::parallel_reduce(
+        tbb::blocked_range<int>(0, m_.features, 64), CatSplit{},
+        [&](const tbb::blocked_range<int>& r, CatSplit best) {
+          std::array<double, kBins> hs, hw;
+          std::array<int, kBins> order;
+          for (int f = r.begin(); f != r.end(); ++f) {
+            const std::uint8_t* row = m_.row(f);
+            hs.fill(0);
+            hw.fill(0);
+            for (int i : idx) {
+              hs[row[i]] += wz_[i];
+              hw[row[i]] += w_[i];
+            }
+            int used = 0;
+            for (int c = 0; c < kBins; ++c)
+              if (hw[c] > 0) order[used++] = c;
+            if (used < 2) continue;
+            std::sort(order.begin(), order.begin() + used, [&](int a, int b) {
+              const double ma = hs[a] / hw[a], mb = hs[b] / hw[b];
+              return ma != mb ? ma < mb : a < b;
+            });
+            double sl = 0, wl = 0, bestGain = -1;
+            int bestK = -1;
+            for (int k = 0; k + 1 < used; ++k) {
+              sl += hs[order[k]];
+              wl += hw[order[k]];
+              const double wr = W - wl, sr = S - sl;
+              if (wl <= minSide || wr <= minSide) continue;
+              const double gain = sl * sl / wl + sr * sr / wr - base;
+              if (gain > bestGain) {
+                bestGain = gain;
+                bestK = k;
+              }
+            }
+            if (bestK < 0 || bestGain <= minGain || (best.feature >= 0 && bestGain <= best.gain))
+              continue;
+            CatSplit c;
+            c.gain = bestGain;
+            c.feature = f;
+            for (int k = 0; k <= bestK; ++k)
+              c.subset[order[k] >> 5] = static_cast<int>(
+                  static_cast<unsigned>(c.subset[order[k] >> 5]) | (1u << (order[k] & 31)));
+            best = c;
+          }
+          return best;
+        },
+        better);
+  }
+
+  int grow(const std::vector<int>& idx, int depth, WeakTree& tree, bool root) {
+    CatSplit s;
+    if (depth < p_.maxDepth && static_cast<int>(idx.size()) >= p_.minSplitSamples)
+      s = findSplit(idx);
+    if (s.feature < 0) {
+      if (root) return 0;
+      double S = 0, W = 0;
+      for (int i : idx) {
+        S += wz_[i];
+        W += w_[i];
+      }
+      tree.leaves.push_back(leafValue(p_.boost, S, W));
+      return -static_cast<int>(tree.leaves.size() - 1);
+    }
+    const int self = static_cast<int>(tree.nodes.size());
+    tree.nodes.push_back({0, 0, s.feature, 0.f});
+    tree.subsets.push_back(s.subset);
+    std::vector<int> left, right;
+    const std::uint8_t* row = m_.row(s.feature);
+    for (int i : idx) (inSubset(s.subset, row[i]) ? left : right).push_back(i);
+    const int l = grow(left, depth + 1, tree, false);
+    const int r = grow(right, depth + 1, tree, false);
+    tree.nodes[self].left = l;
+    tree.nodes[self].right = r;
+    return root ? 1 : self;
+  }
+
+  const CodeMatrix& m_;
+  const StageParams& p_;
+  const std::vector<double>& wz_;
+  const std::vector<double>& w_;
+};
+
+}  // namespace
+
+Stage trainCategoricalStage(const CodeMatrix& codes, const std::vector<int>& labels,
+                            const StageParams& params, StageTrace* trace,
+                            const std::function<void(const StageProgress&)>& progress) {
+  if (static_cast<int>(labels.size()) != codes.samples)
+    throw std::invalid_argument("trainCategoricalStage: one label per sample");
+  int numPos = 0;
+  for (int l : labels) numPos += l > 0;
+  if (numPos == 0 || numPos == codes.samples)
+    throw std::invalid_argument("trainCategoricalStage: needs both positive and negative samples");
+  if (trace) trace->precalcSeconds = 0;  // the caller computed the codes
+  return boostStage(
+      labels, params, trace, progress,
+      [&](const std::vector<int>& active, const std::vector<double>& wz,
+          const std::vector<double>& w, WeakTree& tree, std::vector<int>& leafOf) {
+        return CategoricalTreeBuilder(codes, params, wz, w).build(active, tree, leafOf);
+      },
+      "LBP");
+}
+
+Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& features,
+                 const StageParams& params, StageTrace* trace,
+                 const std::function<void(const StageProgress&)>& progress,
+                 FeatureMatrix* workspace) {
+  const int n = samples.size();
+  const int numPos = samples.countLabel(1), numNeg = n - numPos;
+  if (numPos == 0 || numNeg == 0)
+    throw std::invalid_argument("trainStage: needs both positive and negative samples");
+  const auto tPre = std::chrono::steady_clock::now();
+  FeatureMatrix local;
+  FeatureMatrix& matrix = workspace ? *workspace : local;
+  matrix.compute(samples, features, params.bufferBytes);
+  if (trace)
+    trace->precalcSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tPre).count();
+  std::vector<int> labels(n);
+  for (int i = 0; i < n; ++i) labels[i] = samples.label(i);
+  return boostStage(
+      labels, params, trace, progress,
+      [&](const std::vector<int>& active, const std::vector<double>& wz,
+          const std::vector<double>& w, WeakTree& tree, std::vector<int>& leafOf) {
+        return TreeBuilder(samples, features, matrix, params, wz, w).build(active, tree, leafOf);
+      },
+      "Haar");
 }
 
 }  // namespace projmark::trainer

@@ -32,6 +32,7 @@
 // accuracy is lost to the bins on the feature that was picked.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -56,9 +57,18 @@ struct TreeNode {
   float threshold = 0;
 };
 
+// Categorical (LBP) trees: node k goes left if the sample's code c has bit
+// c % 32 of subsets[k][c / 32] set (cv::CascadeClassifier's subset layout);
+// ordered (Haar) trees leave `subsets` empty and compare thresholds.
+using CodeSubset = std::array<int, 8>;
+inline bool inSubset(const CodeSubset& s, int code) {
+  return (static_cast<unsigned>(s[code >> 5]) >> (code & 31)) & 1u;
+}
+
 struct WeakTree {
   std::vector<TreeNode> nodes;
   std::vector<float> leaves;
+  std::vector<CodeSubset> subsets;  // one per node for categorical trees
 };
 
 struct Stage {
@@ -124,6 +134,25 @@ Stage trainStage(const SampleSet& samples, const std::vector<CompiledFeature>& f
                  const StageParams& params, StageTrace* trace = nullptr,
                  const std::function<void(const StageProgress&)>& progress = {},
                  FeatureMatrix* workspace = nullptr);
+
+// The codes of every categorical feature on every sample, feature-major.
+struct CodeMatrix {
+  int features = 0, samples = 0;
+  std::vector<std::uint8_t> codes;
+  const std::uint8_t* row(int f) const {
+    return codes.data() + static_cast<std::size_t>(f) * samples;
+  }
+};
+
+// Trains one stage on categorical features with 256 values (LBP codes;
+// labels +1/-1): the same boosting as trainStage, with trees whose nodes split
+// the codes into two subsets. A node's best subset for one feature is found
+// exactly: codes sorted by their weighted mean target, the best of the 255
+// prefix splits (Breiman et al. 1984, optimal for two classes and for least
+// squares); codes no sample of the node has go right.
+Stage trainCategoricalStage(const CodeMatrix& codes, const std::vector<int>& labels,
+                            const StageParams& params, StageTrace* trace = nullptr,
+                            const std::function<void(const StageProgress&)>& progress = {});
 
 // The stage's sum of leaf values for sample i (double, as the detector sums).
 double stageScore(const Stage& stage, const std::vector<CompiledFeature>& features,

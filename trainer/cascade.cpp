@@ -7,12 +7,74 @@
 #include <locale>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace projmark::trainer {
+
+std::string_view featureTypeName(FeatureType t) {
+  return t == FeatureType::Lbp ? "LBP" : "HAAR";
+}
+
+FeatureType parseFeatureType(std::string_view s) {
+  if (s == "HAAR") return FeatureType::Haar;
+  if (s == "LBP") return FeatureType::Lbp;
+  throw std::invalid_argument("expected HAAR or LBP, got '" + std::string(s) + "'");
+}
+
+int featureCount(const CascadeParams& p) {
+  return static_cast<int>(p.featureType == FeatureType::Lbp
+                              ? enumerateLbpFeatures(p.window).size()
+                              : enumerateHaarFeatures(p.window, p.mode).size());
+}
+
+LbpCascadeEvaluator::LbpCascadeEvaluator(const std::vector<Stage>& stages,
+                                         const std::vector<LbpFeature>& features, int stride) {
+  for (const Stage& s : stages) {
+    for (const WeakTree& t : s.weak) {
+      treeNode_.push_back(static_cast<int>(nodes_.size()));
+      treeLeaf_.push_back(static_cast<int>(leaves_.size()));
+      for (std::size_t k = 0; k < t.nodes.size(); ++k)
+        nodes_.push_back({compileLbp(features.at(t.nodes[k].feature), stride), t.subsets.at(k),
+                          t.nodes[k].left, t.nodes[k].right});
+      leaves_.insert(leaves_.end(), t.leaves.begin(), t.leaves.end());
+    }
+    stageEnd_.push_back(static_cast<int>(treeNode_.size()));
+    stageThreshold_.push_back(s.threshold);
+  }
+}
+
+bool LbpCascadeEvaluator::accepts(const int* sum) const {
+  int tree = 0;
+  for (std::size_t s = 0; s < stageEnd_.size(); ++s) {
+    double score = 0;
+    for (; tree < stageEnd_[s]; ++tree) {
+      const Node* base = &nodes_[treeNode_[tree]];
+      int idx = 0;
+      while (true) {
+        const Node& n = base[idx];
+        idx = inSubset(n.subset, n.feature.eval(sum)) ? n.left : n.right;
+        if (idx <= 0) break;
+      }
+      score += leaves_[treeLeaf_[tree] - idx];
+    }
+    if (score < stageThreshold_[s]) return false;
+  }
+  return true;
+}
+
+std::string_view negSamplingName(NegSampling n) {
+  return n == NegSampling::Traincascade ? "traincascade" : "dense";
+}
+
+NegSampling parseNegSampling(std::string_view s) {
+  if (s == "dense") return NegSampling::Dense;
+  if (s == "traincascade") return NegSampling::Traincascade;
+  throw std::invalid_argument("expected dense or traincascade, got '" + std::string(s) + "'");
+}
 
 CascadeEvaluator::CascadeEvaluator(const std::vector<Stage>& stages,
                                    const std::vector<HaarFeature>& features, int stride) {
@@ -55,8 +117,7 @@ namespace {
 void writeStageParams(cv::FileStorage& fs, const CascadeParams& p) {
   fs << "stageType"
      << "BOOST";
-  fs << "featureType"
-     << "HAAR";
+  fs << "featureType" << std::string(featureTypeName(p.featureType));
   fs << "height" << p.window.height;
   fs << "width" << p.window.width;
   fs << "stageParams"
@@ -69,9 +130,14 @@ void writeStageParams(cv::FileStorage& fs, const CascadeParams& p) {
   fs << "maxWeakCount" << p.stage.maxWeakCount << "}";
   fs << "featureParams"
      << "{";
-  fs << "maxCatCount" << 0;
-  fs << "featSize" << 1;
-  fs << "mode" << std::string(haarModeName(p.mode)) << "}";
+  if (p.featureType == FeatureType::Lbp) {
+    fs << "maxCatCount" << 256;
+    fs << "featSize" << 1 << "}";
+  } else {
+    fs << "maxCatCount" << 0;
+    fs << "featSize" << 1;
+    fs << "mode" << std::string(haarModeName(p.mode)) << "}";
+  }
 }
 
 void writeStageBody(cv::FileStorage& fs, const Stage& s,
@@ -84,8 +150,14 @@ void writeStageBody(cv::FileStorage& fs, const Stage& s,
     fs << "{"
        << "internalNodes"
        << "[:";
-    for (const TreeNode& n : t.nodes)
-      fs << n.left << n.right << (remap ? remap->at(n.feature) : n.feature) << n.threshold;
+    for (std::size_t k = 0; k < t.nodes.size(); ++k) {
+      const TreeNode& n = t.nodes[k];
+      fs << n.left << n.right << (remap ? remap->at(n.feature) : n.feature);
+      if (t.subsets.empty())
+        fs << n.threshold;
+      else
+        for (int word : t.subsets[k]) fs << word;
+    }
     fs << "]"
        << "leafValues"
        << "[:";
@@ -103,7 +175,10 @@ cv::FileStorage openForWriting() {
 }  // namespace
 
 std::string cascadeXml(const Cascade& c) {
-  const auto all = enumerateHaarFeatures(c.params.window, c.params.mode);
+  const bool lbp = c.params.featureType == FeatureType::Lbp;
+  const auto all =
+      lbp ? std::vector<HaarFeature>{} : enumerateHaarFeatures(c.params.window, c.params.mode);
+  const auto allLbp = lbp ? enumerateLbpFeatures(c.params.window) : std::vector<LbpFeature>{};
   std::set<int> used;
   for (const Stage& s : c.stages)
     for (const WeakTree& t : s.weak)
@@ -127,6 +202,14 @@ std::string cascadeXml(const Cascade& c) {
   fs << "features"
      << "[";
   for (int f : used) {
+    if (lbp) {
+      const LbpFeature& l = allLbp.at(f);
+      fs << "{"
+         << "rect"
+         << "[:" << l.x << l.y << l.bw << l.bh << "]"
+         << "}";
+      continue;
+    }
     const HaarFeature& h = all.at(f);
     fs << "{"
        << "rects"
@@ -167,6 +250,8 @@ void writeHaarChild(std::ostringstream& o, const char* side, int child, const We
 }  // namespace
 
 std::string haarCascadeXml(const Cascade& c) {
+  if (c.params.featureType != FeatureType::Haar)
+    throw std::invalid_argument("the opencv_haartraining format holds Haar cascades only");
   const auto all = enumerateHaarFeatures(c.params.window, c.params.mode);
   std::ostringstream o;
   o << "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
@@ -219,6 +304,9 @@ std::string paramsXml(const CascadeParams& p) {
   fs << "negStride" << p.projmark.negStride;
   fs << "numPos" << p.projmark.numPos;
   fs << "numNeg" << p.projmark.numNeg;
+  // Only when not the default, so params.xml of dense runs keep their bytes.
+  if (p.projmark.negSampling != NegSampling::Dense)
+    fs << "negSampling" << std::string(negSamplingName(p.projmark.negSampling));
   fs << "minSplitSamples" << p.stage.minSplitSamples << "}";
   fs << "}";
   return fs.releaseAndGetString();
@@ -297,14 +385,19 @@ CascadeParams readParams(const std::filesystem::path& file) try {
   CascadeParams out;
   if (text(file, p["stageType"], "/params/stageType") != "BOOST")
     bad(file, "/params/stageType", "expected BOOST");
-  if (text(file, p["featureType"], "/params/featureType") != "HAAR")
-    bad(file, "/params/featureType", "expected HAAR");
+  try {
+    out.featureType = parseFeatureType(text(file, p["featureType"], "/params/featureType"));
+  } catch (const std::invalid_argument& e) {
+    bad(file, "/params/featureType", e.what());
+  }
   out.window.height = static_cast<int>(number(file, p["height"], "/params/height"));
   out.window.width = static_cast<int>(number(file, p["width"], "/params/width"));
   cv::FileNode sp = p["stageParams"];
   try {
     out.stage.boost = parseBoostType(text(file, sp["boostType"], "/params/stageParams/boostType"));
-    out.mode = parseHaarMode(text(file, p["featureParams"]["mode"], "/params/featureParams/mode"));
+    if (out.featureType == FeatureType::Haar)
+      out.mode =
+          parseHaarMode(text(file, p["featureParams"]["mode"], "/params/featureParams/mode"));
   } catch (const std::invalid_argument& e) {
     bad(file, "/params", e.what());
   }
@@ -336,6 +429,14 @@ CascadeParams readParams(const std::filesystem::path& file) try {
     out.projmark.numNeg = static_cast<int>(number(file, pm["numNeg"], "/params/projmark/numNeg"));
     out.stage.minSplitSamples =
         static_cast<int>(number(file, pm["minSplitSamples"], "/params/projmark/minSplitSamples"));
+    if (!pm["negSampling"].empty()) {
+      try {
+        out.projmark.negSampling =
+            parseNegSampling(text(file, pm["negSampling"], "/params/projmark/negSampling"));
+      } catch (const std::invalid_argument& e) {
+        bad(file, "/params/projmark/negSampling", e.what());
+      }
+    }
   }
   return out;
 } catch (const cv::Exception& e) {
@@ -344,7 +445,9 @@ CascadeParams readParams(const std::filesystem::path& file) try {
   bad(file, "", std::string("unexpected node structure: ") + e.what());
 }
 
-Stage readStage(const std::filesystem::path& file, int index, int numFeatures) try {
+Stage readStage(const std::filesystem::path& file, int index, int numFeatures,
+                bool categorical) try {
+  const std::size_t perNode = categorical ? 11 : 4;
   cv::FileStorage fs = openForReading(file);
   const std::string root = "stage" + std::to_string(index);
   cv::FileNode s = fs[root];
@@ -357,18 +460,33 @@ Stage readStage(const std::filesystem::path& file, int index, int numFeatures) t
   for (int k = 0; k < static_cast<int>(weak.size()); ++k) {
     const std::string where = "/" + root + "/weakClassifiers/" + std::to_string(k);
     cv::FileNode in = weak[k]["internalNodes"], lv = weak[k]["leafValues"];
-    if (!in.isSeq() || in.size() % 4 != 0 || in.size() == 0 || !lv.isSeq())
-      bad(file, where, "expected internalNodes (4 numbers per node) and leafValues");
+    if (!in.isSeq() || in.size() % perNode != 0 || in.size() == 0 || !lv.isSeq())
+      bad(file, where,
+          "expected internalNodes (" + std::to_string(perNode) +
+              " numbers per node) and leafValues");
     WeakTree t;
     for (std::size_t j = 0; j < lv.size(); ++j)
       t.leaves.push_back(static_cast<float>(lv[static_cast<int>(j)]));
-    const int nn = static_cast<int>(in.size() / 4);
+    const int nn = static_cast<int>(in.size() / perNode);
     for (int j = 0; j < nn; ++j) {
+      const int b = static_cast<int>(perNode) * j;
       TreeNode n;
-      n.left = static_cast<int>(in[4 * j]);
-      n.right = static_cast<int>(in[4 * j + 1]);
-      n.feature = static_cast<int>(in[4 * j + 2]);
-      n.threshold = static_cast<float>(in[4 * j + 3]);
+      n.left = static_cast<int>(in[b]);
+      n.right = static_cast<int>(in[b + 1]);
+      n.feature = static_cast<int>(in[b + 2]);
+      if (categorical) {
+        CodeSubset sub{};
+        for (int k = 0; k < 8; ++k) {
+          const cv::FileNode word = in[b + 3 + k];
+          const double v = word.isInt() || word.isReal() ? static_cast<double>(word) : 0.5;
+          if (!std::isfinite(v) || v != std::floor(v) || v < -2147483648.0 || v > 2147483647.0)
+            bad(file, where + "/internalNodes", "expected 32-bit integer subset words");
+          sub[k] = static_cast<int>(v);
+        }
+        t.subsets.push_back(sub);
+      } else {
+        n.threshold = static_cast<float>(in[b + 3]);
+      }
       auto okChild = [&](int c) { return c > 0 ? c < nn : -c < static_cast<int>(t.leaves.size()); };
       if (n.feature < 0 || n.feature >= numFeatures || !okChild(n.left) || !okChild(n.right))
         bad(file, where + "/internalNodes",
@@ -392,7 +510,8 @@ std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeP
     return std::abs(x - y) <= 1e-6 * std::max(1.0, std::abs(x));
   };
   check(a.window == b.window, "w/h");
-  check(a.mode == b.mode, "mode");
+  check(a.featureType == b.featureType, "featureType");
+  check(a.featureType == FeatureType::Lbp || a.mode == b.mode, "mode");
   check(a.stage.boost == b.stage.boost, "bt");
   check(close(a.stage.minHitRate, b.stage.minHitRate), "minHitRate");
   check(close(a.stage.maxFalseAlarm, b.stage.maxFalseAlarm), "maxFalseAlarmRate");
@@ -407,6 +526,7 @@ std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeP
   check(a.projmark.negStride == b.projmark.negStride, "--neg-stride");
   check(a.projmark.numPos == b.projmark.numPos, "numPos");
   check(a.projmark.numNeg == b.projmark.numNeg, "numNeg");
+  check(a.projmark.negSampling == b.projmark.negSampling, "--neg-sampling");
   return d;
 }
 

@@ -2,14 +2,17 @@
 // arithmetic: variance check, float feature values, stage sums in double,
 // "score < stageThreshold" rejects), and its files in OpenCV's formats:
 //
-//   cascade.xml  opencv_storage/cascade: stageType BOOST, featureType HAAR,
+//   cascade.xml  opencv_storage/cascade: stageType BOOST, featureType HAAR or LBP,
 //                height, width, stageParams, featureParams, stageNum, stages
 //                (maxWeakCount, stageThreshold, weakClassifiers with
 //                internalNodes "left right featureIdx threshold" and
 //                leafValues), features (rects "x y w h weight", tilted). Only
 //                the features the stages use are written, renumbered.
 //                Loadable by cv::CascadeClassifier(file) and ::read(FileNode).
-//   cascade.xml with -baseFormatSave: the old opencv_haartraining format,
+//                LBP: featureParams maxCatCount 256, internalNodes "left right
+//                featureIdx s0 .. s7" (the 256-bit subset as eight int32),
+//                features (rect "x y w h": one block of the 3 x 3 grid).
+//   cascade.xml with -baseFormatSave (Haar only): the old opencv_haartraining format,
 //                <NAME type_id="opencv-haar-classifier"> with size, stages
 //                (trees of nodes: feature rects/tilted, threshold,
 //                left_val|left_node, right_val|right_node; stage_threshold,
@@ -26,12 +29,29 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "trainer/boost.h"
 #include "trainer/haar_features.h"
+#include "trainer/lbp_features.h"
 
 namespace projmark::trainer {
+
+// -featureType: Haar (ordered features, threshold nodes) or LBP (categorical
+// codes, subset nodes; trainer/lbp_features.h).
+enum class FeatureType { Haar, Lbp };
+std::string_view featureTypeName(FeatureType t);   // "HAAR", "LBP"
+FeatureType parseFeatureType(std::string_view s);  // throws std::invalid_argument
+
+// How negatives are drawn from the backgrounds (trainer/mining.h):
+//   Dense         every window of a 1/negScaleFactor pyramid at negStride, a
+//                 uniform random sample of those the cascade accepts
+//   Traincascade  opencv_traincascade's reader: sqrt(2) pyramid, half-window
+//                 grid, windows taken in order (SequentialNegatives)
+enum class NegSampling { Dense, Traincascade };
+std::string_view negSamplingName(NegSampling n);   // "dense", "traincascade"
+NegSampling parseNegSampling(std::string_view s);  // throws std::invalid_argument
 
 // Options of ours that change the result; recorded in params.xml so that a
 // resumed run continues exactly the run it resumes.
@@ -43,19 +63,26 @@ struct ProjmarkOptions {
   int negStride = 1;
   int numPos = 2000;
   int numNeg = 1000;
+  NegSampling negSampling = NegSampling::Dense;
 };
 
 struct CascadeParams {
   cv::Size window{24, 24};
-  HaarMode mode = HaarMode::Basic;
+  FeatureType featureType = FeatureType::Haar;
+  HaarMode mode = HaarMode::Basic;  // Haar only
   StageParams stage;
   ProjmarkOptions projmark;
 };
 
 struct Cascade {
   CascadeParams params;
-  std::vector<Stage> stages;  // feature indices into enumerateHaarFeatures(window, mode)
+  // Feature indices into enumerateHaarFeatures(window, mode), or
+  // enumerateLbpFeatures(window) for LBP.
+  std::vector<Stage> stages;
 };
+
+// How many features the window (and mode) enumerate for the feature type.
+int featureCount(const CascadeParams& params);
 
 // The cascade compiled for integral tables of a given row stride.
 class CascadeEvaluator {
@@ -80,6 +107,27 @@ class CascadeEvaluator {
   std::vector<float> stageThreshold_;
 };
 
+// The same for LBP cascades: the detector's LBP stage sums on an integral sum
+// table (no variance normalisation, no window skipped).
+class LbpCascadeEvaluator {
+ public:
+  LbpCascadeEvaluator(const std::vector<Stage>& stages, const std::vector<LbpFeature>& features,
+                      int stride);
+  bool accepts(const int* sum) const;
+
+ private:
+  struct Node {
+    CompiledLbp feature;
+    CodeSubset subset;
+    int left, right;
+  };
+  std::vector<Node> nodes_;
+  std::vector<float> leaves_;
+  std::vector<int> treeNode_, treeLeaf_;
+  std::vector<int> stageEnd_;
+  std::vector<float> stageThreshold_;
+};
+
 enum class CascadeFormat { Current, Haar };
 
 std::string cascadeXml(const Cascade& cascade);
@@ -94,7 +142,9 @@ void writeStage(const std::filesystem::path& file, const Stage& stage, int index
 
 // Readers for resuming; InputError names the file and node on bad content.
 CascadeParams readParams(const std::filesystem::path& file);
-Stage readStage(const std::filesystem::path& file, int index, int numFeatures);
+// `categorical`: LBP nodes ("left right featureIdx" + 8 subset words).
+Stage readStage(const std::filesystem::path& file, int index, int numFeatures,
+                bool categorical = false);
 
 // Fields of `a` and `b` that differ (empty if none; numStages is not part of it).
 std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeParams& b);

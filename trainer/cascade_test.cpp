@@ -215,6 +215,57 @@ TEST(Cascade, ResumeAfterAStopBetweenStagesGivesTheSameCascade) {
   EXPECT_EQ(cascadeXml({p, resumed.stages}), cascadeXml({p, smallCascade().stages}));
 }
 
+// --neg-sampling traincascade: stage 0 takes the reader's first windows (the
+// flat ones skipped), later stages continue the stream, a resumed run takes
+// the earlier stages' windows again and so trains the same cascade.
+TEST(Cascade, TraincascadeNegativesFollowTheReadersStreamAndResume) {
+  CascadeParams p = smallParams({16, 16}, HaarMode::All);
+  p.projmark.negSampling = NegSampling::Traincascade;
+  const auto& bgs = smallSet().backgrounds;
+  SequentialNegatives stream(bgs, {16, 16});
+  const auto features = enumerateHaarFeatures({16, 16}, HaarMode::All);
+  MinedNegatives first = stream.take({}, features, 500, 1u << 30);
+  ASSERT_EQ(first.windows.size(), 500u);
+  BackgroundWindowReader reader(bgs, {16, 16}, BackgroundWindowReader::Order::Sequential);
+  cv::Mat w;
+  std::size_t k = 0;
+  std::uint64_t flat = 0;
+  while (k < 500 && reader.next(w)) {
+    cv::Scalar mean, sd;
+    cv::meanStdDev(w(cv::Rect(1, 1, 14, 14)), mean, sd);
+    if (sd[0] <= 10.0) {  // the detector's variance check (inner rectangle)
+      ++flat;
+      continue;
+    }
+    ASSERT_EQ(cv::norm(w, first.windows[k], cv::NORM_INF), 0) << k;
+    ++k;
+  }
+  EXPECT_EQ(first.flat, flat);
+  EXPECT_EQ(first.scanned, 500u);
+
+  TrainOptions o;
+  o.numStages = 20;
+  o.maxNewStages = 3;
+  TrainResult whole = trainCascade(smallSet().positives, bgs, p, o);
+  ASSERT_EQ(whole.stages.size(), 3u) << whole.message;
+  EXPECT_EQ(whole.reports[0].negWindowsScanned, 500u);
+  EXPECT_GT(whole.reports[2].negWindowsScanned, whole.reports[1].negWindowsScanned);
+  o.maxNewStages = 1;
+  TrainResult resumed =
+      trainCascade(smallSet().positives, bgs, p, o, {whole.stages[0], whole.stages[1]});
+  ASSERT_EQ(resumed.stages.size(), 3u);
+  EXPECT_EQ(cascadeXml({p, resumed.stages}), cascadeXml({p, whole.stages}));
+  // And it is not the dense sampler's cascade (same flags otherwise).
+  EXPECT_NE(cascadeXml({p, whole.stages}), cascadeXml({p, smallCascade().stages}));
+  // params.xml records the choice; a dense params.xml does not name it.
+  EXPECT_NE(paramsXml(p).find("<negSampling>traincascade</negSampling>"), std::string::npos);
+  auto dir = outDir("negsampling");
+  writeParams(dir / "params.xml", p);
+  EXPECT_EQ(readParams(dir / "params.xml").projmark.negSampling, NegSampling::Traincascade);
+  EXPECT_EQ(paramsXml(smallParams({16, 16}, HaarMode::Basic)).find("negSampling"),
+            std::string::npos);
+}
+
 TEST(Cascade, OutOfNegativesStopsWithTheAcceptanceRatio) {
   CascadeParams p = smallParams({16, 16}, HaarMode::Basic);
   p.projmark.numNeg = 5000;  // far more than two small backgrounds hold

@@ -48,10 +48,11 @@ std::vector<FlagSpec> trainFlags() {
       {"-featureType",
        FlagType::String,
        "HAAR",
-       "feature type (LBP and HOG are not implemented)",
+       "Haar-like features, or multi-block LBP codes with 256-way subset splits (HOG is "
+       "refused: cv::CascadeClassifier in OpenCV 4 loads only HAAR and LBP cascades)",
        0,
        0,
-       {"HAAR"}},
+       {"HAAR", "LBP", "HOG"}},
       {"-w", FlagType::Int, "24", "window width in pixels", 3, 256},
       {"-h", FlagType::Int, "24", "window height in pixels", 3, 256},
       {"-bt",
@@ -68,7 +69,13 @@ std::vector<FlagSpec> trainFlags() {
       {"-weightTrimRate", FlagType::Double, "0.95", "weight trimming (1 = none)", 0, 1},
       {"-maxDepth", FlagType::Int, "1", "depth of each weak tree", 1, 16},
       {"-maxWeakCount", FlagType::Int, "100", "weak classifiers per stage at most", 1, 100000},
-      {"-mode", FlagType::String, "BASIC", "Haar feature set", 0, 0, {"BASIC", "CORE", "ALL"}},
+      {"-mode",
+       FlagType::String,
+       "BASIC",
+       "Haar feature set (LBP ignores it)",
+       0,
+       0,
+       {"BASIC", "CORE", "ALL"}},
       {"--dataset", FlagType::String, "",
        "a `projmark generate` directory: uses DIR/positives.vec or DIR/train/positives.vec and "
        "DIR/bg.txt or "
@@ -83,6 +90,15 @@ std::vector<FlagSpec> trainFlags() {
        256},
       {"--neg-scale-factor", FlagType::Double, "1.1", "pyramid scale step when mining negatives",
        1.01, 4},
+      {"--neg-sampling",
+       FlagType::String,
+       "dense",
+       "negatives: every window of a --neg-scale-factor pyramid at --neg-stride, sampled at "
+       "random (dense), or opencv_traincascade's reader: sqrt(2) pyramid, half-window grid, "
+       "windows in order (traincascade; ignores --neg-stride/--neg-scale-factor)",
+       0,
+       0,
+       {"dense", "traincascade"}},
       {"--quiet", FlagType::Switch, "", "print only the final message"},
   };
 }
@@ -100,10 +116,21 @@ std::filesystem::path firstExisting(const std::filesystem::path& dir,
 
 int trainCommand(int argc, char** argv) {
   trainer::Flags flags(
-      argv[0], "Trains a Viola-Jones Haar cascade, with opencv_traincascade's flags and defaults.",
+      argv[0],
+      "Trains a Viola-Jones cascade of Haar or LBP features, with opencv_traincascade's flags and "
+      "defaults.",
       trainFlags());
   if (auto code = flags.parse(argc, argv)) return *code;
   const bool quiet = flags.on("--quiet");
+  if (flags.text("-featureType") == "HOG")
+    throw InputError(
+        "-featureType HOG: not built: cv::CascadeClassifier in OpenCV 4 loads only HAAR and LBP "
+        "cascades, so a HOG cascade could not be used; use HAAR or LBP");
+  const trainer::FeatureType featureType = trainer::parseFeatureType(flags.text("-featureType"));
+  if (featureType == trainer::FeatureType::Lbp && flags.on("-baseFormatSave"))
+    throw InputError(
+        "-baseFormatSave: the opencv_haartraining format holds Haar cascades only; drop it for "
+        "-featureType LBP");
   const trainer::CascadeFormat format =
       flags.on("-baseFormatSave") ? trainer::CascadeFormat::Haar : trainer::CascadeFormat::Current;
 
@@ -121,6 +148,7 @@ int trainCommand(int argc, char** argv) {
 
   trainer::CascadeParams p;
   p.window = cv::Size(static_cast<int>(flags.integer("-w")), static_cast<int>(flags.integer("-h")));
+  p.featureType = featureType;
   p.mode = trainer::parseHaarMode(flags.text("-mode"));
   p.stage.boost = trainer::parseBoostType(flags.text("-bt"));
   p.stage.minHitRate = flags.real("-minHitRate");
@@ -138,6 +166,7 @@ int trainCommand(int argc, char** argv) {
   p.projmark.negScaleFactor = flags.real("--neg-scale-factor");
   p.projmark.numPos = static_cast<int>(flags.integer("-numPos"));
   p.projmark.numNeg = static_cast<int>(flags.integer("-numNeg"));
+  p.projmark.negSampling = trainer::parseNegSampling(flags.text("--neg-sampling"));
   // Refused before the .vec is read or features are enumerated (core/limits.h):
   // features grow as side^4, samples as numPos + numNeg.
   checkLimit(Limit::WindowSide, p.window.width, "", "-w", "detection window width");
@@ -168,7 +197,7 @@ int trainCommand(int argc, char** argv) {
       "; backgrounds: " + std::to_string(backgrounds.size()) + " from " + bgPath.string());
 
   // Resume: the same parameters, then every consecutive stageN.xml.
-  const int numFeatures = static_cast<int>(trainer::enumerateHaarFeatures(p.window, p.mode).size());
+  const int numFeatures = trainer::featureCount(p);
   std::vector<trainer::Stage> done;
   if (std::filesystem::exists(dir / "params.xml")) {
     auto diff = trainer::paramDifferences(trainer::readParams(dir / "params.xml"), p);
@@ -183,7 +212,8 @@ int trainCommand(int argc, char** argv) {
       const int k = static_cast<int>(done.size());
       const auto f = dir / ("stage" + std::to_string(k) + ".xml");
       if (!std::filesystem::exists(f)) break;
-      done.push_back(trainer::readStage(f, k, numFeatures));
+      done.push_back(
+          trainer::readStage(f, k, numFeatures, featureType == trainer::FeatureType::Lbp));
     }
     if (!done.empty())
       log("resuming after " + std::to_string(done.size()) + " finished stages in " + dir.string());

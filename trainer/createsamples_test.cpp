@@ -255,6 +255,11 @@ TEST(BackgroundReader, TraincascadeOrderLevelsAndGrid) {
   // Level 1: scale 0.4714 -> (int)(47.14) x (int)(28.28) = 47 x 28: x 0, 10, 20; y 0 only.
   EXPECT_EQ(seen[2], std::make_pair(0, cv::Size(47, 28)));
   EXPECT_EQ(seen[4], std::make_pair(0, cv::Size(47, 28)));
+  // windowsInImage counts one image's pass: 2 + 3 windows on levels 0 and 1, ...
+  int pass0 = 0;
+  while (pass0 < static_cast<int>(seen.size()) && seen[pass0].first == 0) ++pass0;
+  EXPECT_EQ(BackgroundWindowReader::windowsInImage({100, 60}, {20, 20}, {0, 0}),
+            static_cast<std::uint64_t>(pass0));
   // The window cut at level 0, x = 10 is the INTER_LINEAR_EXACT level's pixels.
   BackgroundWindowReader r2(imgs, {20, 20}, BackgroundWindowReader::Order::Sequential);
   r2.next(w);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <queue>
 #include <tuple>
 
@@ -37,12 +38,50 @@ cv::Mat levelImage(const cv::Mat& img, cv::Size size) {
   return out;
 }
 
-}  // namespace
+// One pyramid level as the Haar detector sees it: the variance check skips
+// flat windows (-1), then the cascade rejects (0) or accepts (1).
+class HaarLevel {
+ public:
+  HaarLevel(const cv::Mat& img, const std::vector<Stage>& stages,
+            const std::vector<HaarFeature>& features, cv::Size window)
+      : window_(window) {
+    cv::integral(img, sum_, sq_, tilted_, CV_32S, CV_64F);
+    stride_ = static_cast<int>(sum_.step1());
+    eval_.emplace(stages, features, stride_);
+  }
+  int operator()(int x, int y) const {
+    const int* s = sum_.ptr<int>(y) + x;
+    WindowNorm nf = windowNormAt(s, sq_.ptr<double>(y) + x, stride_, window_);
+    if (!nf.passes) return -1;
+    return eval_->accepts(s, tilted_.ptr<int>(y) + x, nf.factor) ? 1 : 0;
+  }
 
-MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
-                             const std::vector<Stage>& stages,
-                             const std::vector<HaarFeature>& features, int count,
-                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex) {
+ private:
+  cv::Size window_;
+  cv::Mat sum_, sq_, tilted_;
+  int stride_ = 0;
+  std::optional<CascadeEvaluator> eval_;
+};
+
+// The LBP detector skips no window.
+class LbpLevel {
+ public:
+  LbpLevel(const cv::Mat& img, const std::vector<Stage>& stages,
+           const std::vector<LbpFeature>& features) {
+    cv::integral(img, sum_, CV_32S);
+    eval_.emplace(stages, features, static_cast<int>(sum_.step1()));
+  }
+  int operator()(int x, int y) const { return eval_->accepts(sum_.ptr<int>(y) + x) ? 1 : 0; }
+
+ private:
+  cv::Mat sum_;
+  std::optional<LbpCascadeEvaluator> eval_;
+};
+
+template <class MakeLevel>
+MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size window, int count,
+                         double scaleFactor, int stride, std::uint64_t seed, int stageIndex,
+                         const MakeLevel& makeLevel) {
   std::vector<Level> levels;
   for (int i = 0; i < static_cast<int>(backgrounds.size()); ++i) {
     const cv::Mat& b = backgrounds[i];
@@ -61,23 +100,19 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
   tbb::parallel_for(std::size_t{0}, levels.size(), [&](std::size_t li) {
     const Level& L = levels[li];
     cv::Mat img = levelImage(backgrounds[L.image], L.size);
-    cv::Mat sum, sq, tilted;
-    cv::integral(img, sum, sq, tilted, CV_32S, CV_64F);
-    const int strideS = static_cast<int>(sum.step1());
-    CascadeEvaluator eval(stages, features, strideS);
+    const auto test = makeLevel(img);
     // A max-heap of the `count` smallest keys seen on this level.
     std::priority_queue<Candidate> heap;
     std::uint64_t sc = 0, acc = 0, fl = 0;
     for (int y = 0; y + window.height <= img.rows; y += stride)
       for (int x = 0; x + window.width <= img.cols; x += stride) {
-        const int* s = sum.ptr<int>(y) + x;
-        WindowNorm nf = windowNormAt(s, sq.ptr<double>(y) + x, strideS, window);
-        if (!nf.passes) {
+        const int verdict = test(x, y);
+        if (verdict < 0) {
           ++fl;
           continue;
         }
         ++sc;
-        if (!eval.accepts(s, tilted.ptr<int>(y) + x, nf.factor)) continue;
+        if (verdict == 0) continue;
         ++acc;
         Candidate c{
             hashKey({seed, 0x6E6567ull, static_cast<std::uint64_t>(stageIndex),
@@ -130,6 +165,121 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
   return result;
 }
 
+// The detector's verdict on one window-sized image (-1 flat, 0, 1).
+struct HaarWindowTest {
+  CascadeEvaluator eval;
+  cv::Size window;
+  int operator()(const cv::Mat& w) const {
+    IntegralImages ii = computeIntegrals(w);
+    WindowNorm nf = windowNorm(ii, window);
+    if (!nf.passes) return -1;
+    return eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor) ? 1 : 0;
+  }
+};
+
+struct LbpWindowTest {
+  LbpCascadeEvaluator eval;
+  int operator()(const cv::Mat& w) const {
+    cv::Mat sum;
+    cv::integral(w, sum, CV_32S);
+    return eval.accepts(sum.ptr<int>()) ? 1 : 0;
+  }
+};
+
+}  // namespace
+
+MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
+                             const std::vector<Stage>& stages,
+                             const std::vector<HaarFeature>& features, int count,
+                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex) {
+  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex,
+                   [&](const cv::Mat& img) { return HaarLevel(img, stages, features, window); });
+}
+
+MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
+                             const std::vector<Stage>& stages,
+                             const std::vector<LbpFeature>& features, int count, double scaleFactor,
+                             int stride, std::uint64_t seed, int stageIndex) {
+  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex,
+                   [&](const cv::Mat& img) { return LbpLevel(img, stages, features); });
+}
+
+SequentialNegatives::SequentialNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window)
+    : reader_(backgrounds, window, BackgroundWindowReader::Order::Sequential), window_(window) {
+  // One pass at offset (0, 0) per image, times the w*h offsets the reader
+  // cycles through: after that many windows without an acceptance, every
+  // window there is has been refused.
+  std::uint64_t pass = 0;
+  for (const cv::Mat& b : backgrounds)
+    pass += BackgroundWindowReader::windowsInImage(b.size(), window, {0, 0});
+  cycle_ = pass * static_cast<std::uint64_t>(window.area());
+}
+
+MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
+                                         const std::vector<HaarFeature>& features, int count,
+                                         std::uint64_t maxScanned) {
+  const HaarWindowTest test{CascadeEvaluator(stages, features, window_.width + 1), window_};
+  return takeWith(test, count, maxScanned);
+}
+
+MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
+                                         const std::vector<LbpFeature>& features, int count,
+                                         std::uint64_t maxScanned) {
+  const LbpWindowTest test{LbpCascadeEvaluator(stages, features, window_.width + 1)};
+  return takeWith(test, count, maxScanned);
+}
+
+template <class Test>
+MinedNegatives SequentialNegatives::takeWith(const Test& test, int count,
+                                             std::uint64_t maxScanned) {
+  MinedNegatives out;
+  constexpr int kBlock = 2048;
+  std::uint64_t sinceAccepted = 0;
+  std::vector<cv::Mat> block;
+  std::vector<signed char> verdict;  // -1 flat, 0 refused, 1 accepted
+  while (static_cast<int>(out.windows.size()) < count && out.scanned < maxScanned && !exhausted_) {
+    block.clear();
+    while (static_cast<int>(block.size()) < kBlock && !pending_.empty()) {
+      block.push_back(std::move(pending_.front()));
+      pending_.pop_front();
+    }
+    cv::Mat w;
+    while (static_cast<int>(block.size()) < kBlock && reader_.next(w)) block.push_back(w.clone());
+    if (block.empty()) {
+      exhausted_ = true;  // no image holds a window
+      break;
+    }
+    verdict.assign(block.size(), 0);
+    tbb::parallel_for(std::size_t{0}, block.size(), [&](std::size_t k) {
+      verdict[k] = static_cast<signed char>(test(block[k]));
+    });
+    std::size_t k = 0;
+    for (; k < block.size(); ++k) {
+      if (static_cast<int>(out.windows.size()) >= count || out.scanned >= maxScanned) break;
+      if (verdict[k] < 0) {
+        ++out.flat;
+        ++sinceAccepted;
+        continue;
+      }
+      ++out.scanned;
+      if (verdict[k] == 0) {
+        if (++sinceAccepted > cycle_) {
+          exhausted_ = true;
+          ++k;
+          break;
+        }
+        continue;
+      }
+      ++out.accepted;
+      sinceAccepted = 0;
+      out.windows.push_back(block[k]);
+    }
+    // Windows read ahead but not consumed go back to the front of the stream.
+    for (std::size_t j = block.size(); j > k; --j) pending_.push_front(std::move(block[j - 1]));
+  }
+  return out;
+}
+
 PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
                               const std::vector<HaarFeature>& features, int count) {
   PickedPositives out;
@@ -148,6 +298,26 @@ PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vecto
       pass[i - start] =
           nf.passes && eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor);
     });
+    for (int i = start; i < end; ++i) {
+      out.consumed = i + 1;
+      if (pass[i - start]) out.indices.push_back(i);
+      if (static_cast<int>(out.indices.size()) == count) return out;
+    }
+  }
+  return out;
+}
+
+PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
+                              const std::vector<LbpFeature>& features, int count) {
+  PickedPositives out;
+  if (pool.empty() || count <= 0) return out;
+  const LbpWindowTest test{LbpCascadeEvaluator(stages, features, pool[0].cols + 1)};
+  constexpr int kBlock = 512;
+  std::vector<char> pass;
+  for (int start = 0; start < static_cast<int>(pool.size()); start += kBlock) {
+    const int end = std::min<int>(static_cast<int>(pool.size()), start + kBlock);
+    pass.assign(end - start, 0);
+    tbb::parallel_for(start, end, [&](int i) { pass[i - start] = test(pool[i]) > 0; });
     for (int i = start; i < end; ++i) {
       out.consumed = i + 1;
       if (pass[i - start]) out.indices.push_back(i);

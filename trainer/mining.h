@@ -18,12 +18,15 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "trainer/background_reader.h"
 #include "trainer/boost.h"
 #include "trainer/haar_features.h"
+#include "trainer/lbp_features.h"
 
 namespace projmark::trainer {
 
@@ -41,6 +44,41 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
                              const std::vector<Stage>& stages,
                              const std::vector<HaarFeature>& features, int count,
                              double scaleFactor, int stride, std::uint64_t seed, int stageIndex);
+// The same for an LBP cascade (no window is flat for the LBP detector).
+MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
+                             const std::vector<Stage>& stages,
+                             const std::vector<LbpFeature>& features, int count, double scaleFactor,
+                             int stride, std::uint64_t seed, int stageIndex);
+
+// opencv_traincascade's negatives (--neg-sampling traincascade): the windows
+// of its background reader (BackgroundWindowReader, Sequential: sqrt(2)
+// pyramid levels resized with INTER_LINEAR_EXACT, half-window grid, the
+// offset moving after each pass over the list) in order, taking each one the
+// cascade so far accepts until `count` are taken. The stream continues from
+// stage to stage, as traincascade's reader does within one run. Windows the
+// detector's variance check skips are counted as flat and not taken (they
+// can never be detections); the acceptance ratio is over the others, as for
+// mineNegatives. Windows are evaluated in parallel blocks and taken in stream
+// order, so the result does not depend on the thread count.
+class SequentialNegatives {
+ public:
+  SequentialNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window);
+  // Stops early (fewer than `count`) when `maxScanned` windows were scanned
+  // or when every window of every offset was seen once without one accepted.
+  MinedNegatives take(const std::vector<Stage>& stages, const std::vector<HaarFeature>& features,
+                      int count, std::uint64_t maxScanned);
+  MinedNegatives take(const std::vector<Stage>& stages, const std::vector<LbpFeature>& features,
+                      int count, std::uint64_t maxScanned);
+
+ private:
+  template <class Test>
+  MinedNegatives takeWith(const Test& test, int count, std::uint64_t maxScanned);
+  BackgroundWindowReader reader_;
+  cv::Size window_;
+  std::uint64_t cycle_ = 0;      // windows in all w*h passes of the list
+  std::deque<cv::Mat> pending_;  // read ahead by the last block, not yet consumed
+  bool exhausted_ = false;
+};
 
 // Indices of the first `count` samples of `pool` (in order) that pass the
 // detector's variance check and every stage; `consumed` = how many samples
@@ -51,6 +89,8 @@ struct PickedPositives {
 };
 PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
                               const std::vector<HaarFeature>& features, int count);
+PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
+                              const std::vector<LbpFeature>& features, int count);
 
 // Each sample followed by `copies` rotations about its centre by angles
 // uniform in [-maxDeg, maxDeg] (keyed by seed and sample index; borders

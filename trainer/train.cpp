@@ -1,9 +1,14 @@
 #include "trainer/train.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <sstream>
+
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "trainer/mining.h"
@@ -39,6 +44,30 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// Every LBP feature's code on every window (feature-major), one byte each,
+// within the precalculation buffers as for Haar features.
+CodeMatrix lbpCodeMatrix(const std::vector<const cv::Mat*>& windows,
+                         const std::vector<CompiledLbp>& features, std::size_t bufferBytes) {
+  CodeMatrix m;
+  m.features = static_cast<int>(features.size());
+  m.samples = static_cast<int>(windows.size());
+  const std::size_t need = static_cast<std::size_t>(m.features) * m.samples;
+  if (need > bufferBytes)
+    throw LimitError("the LBP code matrix needs " + std::to_string((need >> 20) + 1) + " MB (" +
+                     std::to_string(m.features) + " features x " + std::to_string(m.samples) +
+                     " samples) but the buffers allow " + std::to_string(bufferBytes >> 20) +
+                     " MB: raise -precalcValBufSize/-precalcIdxBufSize or lower -numPos/-numNeg");
+  m.codes.resize(need);
+  tbb::parallel_for(0, m.samples, [&](int i) {
+    cv::Mat sum;
+    cv::integral(*windows[i], sum, CV_32S);
+    const int* p = sum.ptr<int>();
+    for (int f = 0; f < m.features; ++f)
+      m.codes[static_cast<std::size_t>(f) * m.samples + i] = features[f].eval(p);
+  });
+  return m;
+}
+
 }  // namespace
 
 TrainResult trainCascade(const std::vector<cv::Mat>& positives,
@@ -53,18 +82,24 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   for (const cv::Mat& p : positives)
     if (p.type() != CV_8UC1 || p.size() != win)
       throw std::invalid_argument("trainCascade: positives must be CV_8UC1 of the window size");
-  const std::vector<HaarFeature> features = enumerateHaarFeatures(win, params.mode);
+  const bool lbp = params.featureType == FeatureType::Lbp;
+  const std::vector<HaarFeature> features =
+      lbp ? std::vector<HaarFeature>{} : enumerateHaarFeatures(win, params.mode);
   std::vector<CompiledFeature> compiled;
   compiled.reserve(features.size());
   for (const HaarFeature& f : features) compiled.push_back(compileFeature(f, win.width + 1));
+  const std::vector<LbpFeature> lbpFeatures =
+      lbp ? enumerateLbpFeatures(win) : std::vector<LbpFeature>{};
+  std::vector<CompiledLbp> compiledLbp;
+  for (const LbpFeature& f : lbpFeatures) compiledLbp.push_back(compileLbp(f, win.width + 1));
   const std::vector<cv::Mat> pool =
       augmentWithRotations(positives, pm.rotateDeg, pm.rotateCopies, pm.seed);
   if (static_cast<int>(pool.size()) < pm.numPos)
     throw InputError("there are " + std::to_string(pool.size()) +
                      " positive samples (after rotation augmentation) but -numPos is " +
                      std::to_string(pm.numPos) + ": lower -numPos or supply more samples");
-  log("features: " + std::to_string(features.size()) + " (" +
-      std::string(haarModeName(params.mode)) + " " + std::to_string(win.width) + "x" +
+  log("features: " + std::to_string(lbp ? lbpFeatures.size() : features.size()) + " (" +
+      std::string(lbp ? "LBP" : haarModeName(params.mode)) + " " + std::to_string(win.width) + "x" +
       std::to_string(win.height) + "), positive pool " + std::to_string(pool.size()) +
       ", backgrounds " + std::to_string(backgrounds.size()));
 
@@ -76,13 +111,32 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   const int first = static_cast<int>(result.stages.size());
   int last = options.numStages;
   if (options.maxNewStages >= 0) last = std::min(last, first + options.maxNewStages);
+  // traincascade's reader: a stream that runs on from stage to stage. A
+  // resumed run first takes the earlier stages' negatives again (with the
+  // cascades they were taken with), so it continues the same stream.
+  std::optional<SequentialNegatives> stream;
+  // Scanning more than numNeg / target windows cannot change the outcome:
+  // the acceptance ratio is then at or below the false alarm target.
+  const auto maxScanned = static_cast<std::uint64_t>(
+      std::min(1e15, std::ceil(pm.numNeg / std::max(requiredLeafFar, 1e-15)) + 1));
+  if (pm.negSampling == NegSampling::Traincascade) {
+    stream.emplace(backgrounds, win);
+    for (int s = 0; s < first; ++s) {
+      const std::vector<Stage> before(result.stages.begin(), result.stages.begin() + s);
+      if (lbp)
+        stream->take(before, lbpFeatures, pm.numNeg, maxScanned);
+      else
+        stream->take(before, features, pm.numNeg, maxScanned);
+    }
+  }
   for (int s = first; s < last; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     StageReport rep;
     rep.index = s;
     log("===== TRAINING " + std::to_string(s) + "-stage =====");
 
-    PickedPositives pos = pickPositives(pool, result.stages, features, pm.numPos);
+    PickedPositives pos = lbp ? pickPositives(pool, result.stages, lbpFeatures, pm.numPos)
+                              : pickPositives(pool, result.stages, features, pm.numPos);
     rep.positives = static_cast<int>(pos.indices.size());
     rep.positivesConsumed = pos.consumed;
     if (rep.positives < pm.numPos) {
@@ -100,8 +154,17 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     log("POS count : consumed   " + std::to_string(rep.positives) + " : " +
         std::to_string(rep.positivesConsumed));
 
-    MinedNegatives neg = mineNegatives(backgrounds, win, result.stages, features, pm.numNeg,
-                                       pm.negScaleFactor, pm.negStride, pm.seed, s);
+    MinedNegatives neg;
+    if (stream && lbp)
+      neg = stream->take(result.stages, lbpFeatures, pm.numNeg, maxScanned);
+    else if (stream)
+      neg = stream->take(result.stages, features, pm.numNeg, maxScanned);
+    else if (lbp)
+      neg = mineNegatives(backgrounds, win, result.stages, lbpFeatures, pm.numNeg,
+                          pm.negScaleFactor, pm.negStride, pm.seed, s);
+    else
+      neg = mineNegatives(backgrounds, win, result.stages, features, pm.numNeg, pm.negScaleFactor,
+                          pm.negStride, pm.seed, s);
     rep.negatives = static_cast<int>(neg.windows.size());
     rep.negWindowsScanned = neg.scanned;
     rep.negWindowsAccepted = neg.accepted;
@@ -145,17 +208,34 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
       return result;
     }
 
-    SampleSet samples(win);
-    for (int i : pos.indices) samples.add(pool[i], 1);
-    for (const cv::Mat& w : neg.windows) samples.add(w, -1);
-    const auto t1 = std::chrono::steady_clock::now();
+    auto t1 = std::chrono::steady_clock::now();
     StageTrace trace;
-    Stage stage = trainStage(
-        samples, compiled, params.stage, &trace,
-        [&](const StageProgress& p) {
-          if (cb.weak) cb.weak(s, p);
-        },
-        &workspace);
+    auto progress = [&](const StageProgress& p) {
+      if (cb.weak) cb.weak(s, p);
+    };
+    Stage stage;
+    if (lbp) {
+      std::vector<const cv::Mat*> windows;
+      std::vector<int> labels;
+      for (int i : pos.indices) {
+        windows.push_back(&pool[i]);
+        labels.push_back(1);
+      }
+      for (const cv::Mat& w : neg.windows) {
+        windows.push_back(&w);
+        labels.push_back(-1);
+      }
+      const CodeMatrix codes = lbpCodeMatrix(windows, compiledLbp, params.stage.bufferBytes);
+      const double precalc = secondsSince(t1);
+      stage = trainCategoricalStage(codes, labels, params.stage, &trace, progress);
+      trace.precalcSeconds = precalc;
+    } else {
+      SampleSet samples(win);
+      for (int i : pos.indices) samples.add(pool[i], 1);
+      for (const cv::Mat& w : neg.windows) samples.add(w, -1);
+      t1 = std::chrono::steady_clock::now();
+      stage = trainStage(samples, compiled, params.stage, &trace, progress, &workspace);
+    }
     rep.boostSeconds = secondsSince(t1);
     rep.precalcSeconds = trace.precalcSeconds;
     rep.weakCount = static_cast<int>(stage.weak.size());
