@@ -13,7 +13,11 @@
 //
 //   bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N]
 //               [--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]
+//               [--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]
 //
+// --feature-type LBP trains multi-block LBP features instead (the precalc
+// figure and --compare-thresholds are Haar's and are skipped); --neg-sampling
+// as `projmark train`'s.
 // --out DIR writes DIR/cascade.xml (for `projmark eval`); --bg takes the
 // background list from another dataset; --compare-thresholds trains stage 0
 // twice on the same samples, with thresholds refined exactly and with the
@@ -136,6 +140,7 @@ int main(int argc, char** argv) {
   std::string dataset;
   std::string bgList, outDir;
   bool compareThresholds = false, precalcOnly = false;
+  std::string featureType = "HAAR", negSampling = "dense";
   int stages = -1, threads = 0, numBackgrounds = 40;
   for (int i = 1; i < argc; ++i) {
     auto next = [&](const char* name) {
@@ -161,10 +166,15 @@ int main(int argc, char** argv) {
       compareThresholds = true;
     else if (!std::strcmp(argv[i], "--precalc-only"))
       precalcOnly = true;
+    else if (!std::strcmp(argv[i], "--feature-type"))
+      featureType = next("--feature-type");
+    else if (!std::strcmp(argv[i], "--neg-sampling"))
+      negSampling = next("--neg-sampling");
     else {
       std::fprintf(stderr,
                    "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
-                   "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]\n");
+                   "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only] "
+                   "[--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]\n");
       return 2;
     }
   }
@@ -178,6 +188,14 @@ int main(int argc, char** argv) {
   p.stage.minHitRate = 0.995;
   p.projmark.numPos = 1000;
   p.projmark.numNeg = 1000;
+  try {
+    p.featureType = parseFeatureType(featureType);
+    p.projmark.negSampling = parseNegSampling(negSampling);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  const bool lbp = p.featureType == FeatureType::Lbp;
   TrainOptions o;
   o.numStages = 17;
   o.maxNewStages = stages;
@@ -197,11 +215,13 @@ int main(int argc, char** argv) {
   }
   const double loadSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("data: %s, %zu positives, %zu backgrounds (%.1f s to load/draw)\n",
-              dataset.empty() ? "drawn squares" : dataset.c_str(), pos.size(), bgs.size(),
-              loadSeconds);
+  std::printf(
+      "data: %s, %zu positives, %zu backgrounds (%.1f s to load/draw); %s features, %s "
+      "negatives\n",
+      dataset.empty() ? "drawn squares" : dataset.c_str(), pos.size(), bgs.size(), loadSeconds,
+      featureType.c_str(), negSampling.c_str());
 
-  if (compareThresholds) {
+  if (compareThresholds && !lbp) {
     // Stage 0's samples: the first 1000 positives, 1000 background crops.
     SampleSet set(p.window);
     for (int i = 0; i < 1000 && i < static_cast<int>(pos.size()); ++i) set.add(pos[i], 1);
@@ -228,8 +248,10 @@ int main(int argc, char** argv) {
       std::printf("  %2zu | %.5f / %.5f | %.4f / %.4f\n", k + 1, exact.weightedError[k],
                   binned.weightedError[k], exact.trainingError[k], binned.trainingError[k]);
   }
-  benchPrecalc(pos, bgs);
-  std::printf("peak RSS after the precalc figure: %.0f MiB\n", peakRssMiB());
+  if (!lbp) {
+    benchPrecalc(pos, bgs);
+    std::printf("peak RSS after the precalc figure: %.0f MiB\n", peakRssMiB());
+  }
   if (precalcOnly) return 0;
 
   TrainCallbacks cb;
@@ -276,7 +298,8 @@ int main(int argc, char** argv) {
   std::printf(
       "wall %.2f s training, %.2f s per weak classifier overall, peak RSS %.0f MiB, CPU %.1f s\n",
       trainSeconds, weak ? trainSeconds / weak : 0.0, peakRssMiB(), cpuSeconds());
-  if (weakTotal > 0)
+  // The reference figures are Haar ALL's; an LBP run prints its own times only.
+  if (weakTotal > 0 && !lbp)
     std::printf(
         "vs opencv_traincascade's reference (6 s per weak classifier, 3.1 GB): %.3f s per weak "
         "classifier in boosting = %.1fx faster; precalc %.2f s per stage of %d+%d windows; peak "
@@ -284,7 +307,10 @@ int main(int argc, char** argv) {
         boostNoPrecalc / weakTotal, 6.0 / (boostNoPrecalc / weakTotal),
         precalcTotal / r.reports.size(), p.projmark.numPos, p.projmark.numNeg, peakRssMiB(),
         peakRssMiB() / (3.1 * 1024));
-  if (weakRounds > 0) {
+  if (weakRounds > 0 && lbp)
+    std::printf("one boosting round (%d rounds): wall %.3f s, CPU %.3f s\n", weakRounds,
+                weakWall / weakRounds, weakCpu / weakRounds);
+  if (weakRounds > 0 && !lbp) {
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
     std::printf(
         "one boosting round (2nd and later weak classifiers of a stage, %d rounds): wall %.3f s, "
@@ -305,19 +331,25 @@ int main(int argc, char** argv) {
     writeCascade(xml, {p, r.stages});
     cv::CascadeClassifier det(xml.string());
     fs::remove(xml);
-    DetectionScore total;
+    // minCover 0.4 asks for boxes tighter than the training window (its
+    // cover is 0.36); 0.25 accepts boxes up to 1.2x its side (LBP's run larger).
+    DetectionScore total, loose;
     for (int k = 0; k < 20; ++k) {
       DrawnScene sc = drawScene(DrawnShape::Square, {640, 480}, 6, 16, 60, 3, k);
       std::vector<cv::Rect> found;
       det.detectMultiScale(sc.image, found, 1.1, 3, 0, {24, 24});
-      DetectionScore s = scoreDetections(sc.markers, found);
-      total.truePositives += s.truePositives;
-      total.falsePositives += s.falsePositives;
-      total.falseNegatives += s.falseNegatives;
+      for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
+        DetectionScore s = scoreDetections(sc.markers, found, cover);
+        score->truePositives += s.truePositives;
+        score->falsePositives += s.falsePositives;
+        score->falseNegatives += s.falseNegatives;
+      }
     }
-    std::printf("drawn test scenes: recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
-                total.recall(), total.precision(), total.truePositives, total.falsePositives,
-                total.falseNegatives);
+    for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}})
+      std::printf(
+          "drawn test scenes (minCover %.2f): recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
+          cover, score->recall(), score->precision(), score->truePositives, score->falsePositives,
+          score->falseNegatives);
   }
   return 0;
 }
