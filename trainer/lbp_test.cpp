@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -94,17 +95,26 @@ const LbpSet& lbpSet() {
   return s;
 }
 
-TEST(LbpCascade, XmlLoadsInOpenCvAndDecidesLikeOurEvaluator) {
-  const CascadeParams p = lbpParams({18, 18});
+class LbpCascadeXml : public ::testing::TestWithParam<int> {};
+
+// Stumps, and depth-2 trees (internal node indices and one subset per node).
+TEST_P(LbpCascadeXml, LoadsInOpenCvAndDecidesLikeOurEvaluator) {
+  CascadeParams p = lbpParams({18, 18});
+  p.stage.maxDepth = GetParam();
   TrainOptions o;
   o.numStages = 20;
   o.maxNewStages = 3;
   TrainResult r = trainCascade(lbpSet().positives, lbpSet().backgrounds, p, o);
   ASSERT_EQ(r.stages.size(), 3u) << r.message;
+  std::size_t maxNodes = 0;
   for (const Stage& s : r.stages)
-    for (const WeakTree& t : s.weak) ASSERT_EQ(t.subsets.size(), t.nodes.size());
+    for (const WeakTree& t : s.weak) {
+      ASSERT_EQ(t.subsets.size(), t.nodes.size());
+      maxNodes = std::max(maxNodes, t.nodes.size());
+    }
+  EXPECT_EQ(maxNodes > 1, GetParam() > 1);
   const Cascade c{p, r.stages};
-  auto dir = outDir("lbp_xml");
+  auto dir = outDir("lbp_xml_depth" + std::to_string(GetParam()));
   writeCascade(dir / "cascade.xml", c);
   const std::string xml = cascadeXml(c);
   EXPECT_NE(xml.find("<featureType>LBP</featureType>"), std::string::npos);
@@ -153,6 +163,8 @@ TEST(LbpCascade, XmlLoadsInOpenCvAndDecidesLikeOurEvaluator) {
   EXPECT_EQ(paramDifferences(haar, p), std::vector<std::string>{"featureType"});
   EXPECT_THROW(haarCascadeXml(c), std::invalid_argument);
 }
+
+INSTANTIATE_TEST_SUITE_P(Depth, LbpCascadeXml, ::testing::Values(1, 2));
 
 // A categorical stump learns an XOR-like rule no threshold on the code can:
 // the positives have codes {3, 200}, the negatives {100, 250}.
