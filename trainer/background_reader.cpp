@@ -84,6 +84,14 @@ std::uint64_t BackgroundWindowReader::windowsInImage(cv::Size size, cv::Size win
 }
 
 bool BackgroundWindowReader::next(cv::Mat& out) {
+  cv::Mat level;
+  cv::Point at;
+  if (!nextAt(level, at)) return false;
+  level(cv::Rect(at, win_)).copyTo(out);
+  return true;
+}
+
+bool BackgroundWindowReader::nextAt(cv::Mat& level, cv::Point& at) {
   if (level_.empty() && !nextImage()) return false;
   // A level that cannot hold the window at the grid's origin (float rounding
   // of the first scale) is passed over.
@@ -96,7 +104,8 @@ bool BackgroundWindowReader::next(cv::Mat& out) {
       return false;
     }
   }
-  level_(cv::Rect(point_, win_)).copyTo(out);
+  level = level_;
+  at = point_;
   lastImage_ = image_;
   lastLevel_ = level_.size();
   const int stepX = std::max(1, static_cast<int>(0.5f * win_.width));

@@ -35,6 +35,9 @@ class BackgroundWindowReader {
   // The next window (CV_8UC1 of the window size, a copy); false if no image
   // can hold a window.
   bool next(cv::Mat& out);
+  // The same window without a copy: `level` shares the level's pixels (it
+  // stays valid after the reader moves on), the window is at `at`.
+  bool nextAt(cv::Mat& level, cv::Point& at);
   // The image the last window came from and its level size.
   int image() const { return lastImage_; }
   cv::Size levelSize() const { return lastLevel_; }

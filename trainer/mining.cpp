@@ -165,24 +165,13 @@ MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size windo
   return result;
 }
 
-// The detector's verdict on one window-sized image (-1 flat, 0, 1).
-struct HaarWindowTest {
-  CascadeEvaluator eval;
-  cv::Size window;
-  int operator()(const cv::Mat& w) const {
-    IntegralImages ii = computeIntegrals(w);
-    WindowNorm nf = windowNorm(ii, window);
-    if (!nf.passes) return -1;
-    return eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor) ? 1 : 0;
-  }
-};
-
+// The LBP detector's verdict on one window-sized image.
 struct LbpWindowTest {
   LbpCascadeEvaluator eval;
-  int operator()(const cv::Mat& w) const {
+  bool operator()(const cv::Mat& w) const {
     cv::Mat sum;
     cv::integral(w, sum, CV_32S);
-    return eval.accepts(sum.ptr<int>()) ? 1 : 0;
+    return eval.accepts(sum.ptr<int>());
   }
 };
 
@@ -218,24 +207,24 @@ SequentialNegatives::SequentialNegatives(const std::vector<cv::Mat>& backgrounds
 MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
                                          const std::vector<HaarFeature>& features, int count,
                                          std::uint64_t maxScanned) {
-  const HaarWindowTest test{CascadeEvaluator(stages, features, window_.width + 1), window_};
-  return takeWith(test, count, maxScanned);
+  return takeWith([&](const cv::Mat& level) { return HaarLevel(level, stages, features, window_); },
+                  count, maxScanned);
 }
 
 MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
                                          const std::vector<LbpFeature>& features, int count,
                                          std::uint64_t maxScanned) {
-  const LbpWindowTest test{LbpCascadeEvaluator(stages, features, window_.width + 1)};
-  return takeWith(test, count, maxScanned);
+  return takeWith([&](const cv::Mat& level) { return LbpLevel(level, stages, features); }, count,
+                  maxScanned);
 }
 
-template <class Test>
-MinedNegatives SequentialNegatives::takeWith(const Test& test, int count,
+template <class MakeLevel>
+MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int count,
                                              std::uint64_t maxScanned) {
   MinedNegatives out;
-  constexpr int kBlock = 2048;
+  constexpr int kBlock = 4096;
   std::uint64_t sinceAccepted = 0;
-  std::vector<cv::Mat> block;
+  std::vector<Item> block;
   std::vector<signed char> verdict;  // -1 flat, 0 refused, 1 accepted
   while (static_cast<int>(out.windows.size()) < count && out.scanned < maxScanned && !exhausted_) {
     block.clear();
@@ -243,16 +232,24 @@ MinedNegatives SequentialNegatives::takeWith(const Test& test, int count,
       block.push_back(std::move(pending_.front()));
       pending_.pop_front();
     }
-    cv::Mat w;
-    while (static_cast<int>(block.size()) < kBlock && reader_.next(w)) block.push_back(w.clone());
+    Item it;
+    while (static_cast<int>(block.size()) < kBlock && reader_.nextAt(it.level, it.at))
+      block.push_back(it);
     if (block.empty()) {
       exhausted_ = true;  // no image holds a window
       break;
     }
+    // Runs of windows on one level share that level's integral images.
     verdict.assign(block.size(), 0);
-    tbb::parallel_for(std::size_t{0}, block.size(), [&](std::size_t k) {
-      verdict[k] = static_cast<signed char>(test(block[k]));
-    });
+    for (std::size_t start = 0; start < block.size();) {
+      std::size_t end = start + 1;
+      while (end < block.size() && block[end].level.data == block[start].level.data) ++end;
+      const auto test = makeLevel(block[start].level);
+      tbb::parallel_for(start, end, [&](std::size_t k) {
+        verdict[k] = static_cast<signed char>(test(block[k].at.x, block[k].at.y));
+      });
+      start = end;
+    }
     std::size_t k = 0;
     for (; k < block.size(); ++k) {
       if (static_cast<int>(out.windows.size()) >= count || out.scanned >= maxScanned) break;
@@ -272,7 +269,7 @@ MinedNegatives SequentialNegatives::takeWith(const Test& test, int count,
       }
       ++out.accepted;
       sinceAccepted = 0;
-      out.windows.push_back(block[k]);
+      out.windows.push_back(block[k].level(cv::Rect(block[k].at, window_)).clone());
     }
     // Windows read ahead but not consumed go back to the front of the stream.
     for (std::size_t j = block.size(); j > k; --j) pending_.push_front(std::move(block[j - 1]));
@@ -317,7 +314,7 @@ PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vecto
   for (int start = 0; start < static_cast<int>(pool.size()); start += kBlock) {
     const int end = std::min<int>(static_cast<int>(pool.size()), start + kBlock);
     pass.assign(end - start, 0);
-    tbb::parallel_for(start, end, [&](int i) { pass[i - start] = test(pool[i]) > 0; });
+    tbb::parallel_for(start, end, [&](int i) { pass[i - start] = test(pool[i]); });
     for (int i = start; i < end; ++i) {
       out.consumed = i + 1;
       if (pass[i - start]) out.indices.push_back(i);

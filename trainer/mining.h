@@ -58,8 +58,9 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
 // stage to stage, as traincascade's reader does within one run. Windows the
 // detector's variance check skips are counted as flat and not taken (they
 // can never be detections); the acceptance ratio is over the others, as for
-// mineNegatives. Windows are evaluated in parallel blocks and taken in stream
-// order, so the result does not depend on the thread count.
+// mineNegatives. Windows are evaluated in place on their level's integral
+// images, in parallel blocks, and taken in stream order, so the result does
+// not depend on the thread count.
 class SequentialNegatives {
  public:
   SequentialNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window);
@@ -71,12 +72,16 @@ class SequentialNegatives {
                       int count, std::uint64_t maxScanned);
 
  private:
-  template <class Test>
-  MinedNegatives takeWith(const Test& test, int count, std::uint64_t maxScanned);
+  template <class MakeLevel>
+  MinedNegatives takeWith(const MakeLevel& makeLevel, int count, std::uint64_t maxScanned);
+  struct Item {
+    cv::Mat level;  // shares the pyramid level's pixels
+    cv::Point at;
+  };
   BackgroundWindowReader reader_;
   cv::Size window_;
   std::uint64_t cycle_ = 0;      // windows in all w*h passes of the list
-  std::deque<cv::Mat> pending_;  // read ahead by the last block, not yet consumed
+  std::deque<Item> pending_;  // read ahead by the last block, not yet consumed
   bool exhausted_ = false;
 };
 
