@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<opencv_storage>
+<params>
+  <stageType>BOOST</stageType>
+  <featureType>LBP</featureType>
+  <height>18</height>
+  <width>18</width>
+  <stageParams>
+    <boostType>GAB</boostType>
+    <minHitRate>9.9500000476837158e-01</minHitRate>
+    <maxFalseAlarm>5.0000000000000000e-01</maxFalseAlarm>
+    <weightTrimRate>9.4999999999999996e-01</weightTrimRate>
+    <maxDepth>1</maxDepth>
+    <maxWeakCount>100</maxWeakCount></stageParams>
+  <featureParams>
+    <maxCatCount>256</maxCatCount>
+    <featSize>1</featSize></featureParams>
+  <projmark>
+    <seed>"0"</seed>
+    <rotateDeg>0.</rotateDeg>
+    <rotateCopies>1</rotateCopies>
+    <negScaleFactor>1.1000000000000001e+00</negScaleFactor>
+    <negStride>1</negStride>
+    <numPos>200</numPos>
+    <numNeg>300</numNeg>
+    <minSplitSamples>10</minSplitSamples></projmark></params>
+</opencv_storage>
