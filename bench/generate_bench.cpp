@@ -5,7 +5,7 @@
 // went (setup / render / sensor+labels / crop+encode+write / merge), the
 // generator's ray rate (every ray its renders traced) and, in the same run
 // and on the same threads, raw Embree's rate on the generator's own rays:
-// while it runs, a ray recorder (renderer/render.h) keeps the rays of every
+// while it runs, a ray recorder (bench/ray_recorder.h) keeps the rays of every
 // `stride`-th pixel of every render, in the Embree scene that render traced
 // (its part, and its lamps); afterwards those rays are re-cast with no
 // shading, best of 3, as bench_render does: one at a time (rtcIntersect1 /
@@ -21,14 +21,14 @@
 //                  [--stride N] [--max-recorded M] [--rr]
 //                  [--in-flight K] [--min-spp N] [--tolerance X]
 //                  [--noise-study N] [--sampler sobol|independent]
-//   --rr renders with Russian roulette (a benchmark override through the ray
-//   recorder; the renderer's default is off) for before/after ray budgets.
+//   --rr renders with Russian roulette (FrameOptions::russianRoulette; the
+//   renderer's default is off) to compare ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 //   --in-flight K items side by side (GenerateOptions::itemsInFlight; 0 =
-//   the default, 1 = one item at a time as before session 5).
+//   the default, 1 = one item at a time).
 //   --min-spp / --tolerance override the spec's adaptive sampling (0 = off).
 //   --sampler sobol|independent overrides the renders' RenderSettings::sampler
-//   (through the ray recorder) for before/after figures.
+//   (FrameOptions::sampler) to compare the two.
 //   --noise-study N renders the first N frames of each set twice with
 //   independent render seeds and prints how the Monte Carlo noise of the
 //   spec's spp compares with the sensor's noise at each frame's exposure
@@ -44,10 +44,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "bench/ray_recorder.h"
 #include "bench/ray_replay.h"
 #include "core/cli.h"
 #include "core/json_reader.h"
@@ -63,11 +65,11 @@ double since(std::chrono::steady_clock::time_point t) {
 
 // Raw Embree on the recorded rays: every (render, tile) list is one task,
 // rays cast in the order the integrator cast them. Best of 3.
-double replayRaysPerSecond(const projmark::RayRecorder& rec, int threads, std::size_t* rays,
+double replayRaysPerSecond(const projmark::bench::RayRecorder& rec, int threads, std::size_t* rays,
                            double* hitFraction, bool asTraced) {
   std::vector<std::pair<RTCScene, const std::vector<projmark::RecordedRay>*>> lists;
   *rays = 0;
-  for (const auto& log : rec.logs)
+  for (const auto& log : rec.logs())
     for (const auto& t : log.perTile)
       if (!t.empty()) {
         lists.emplace_back(log.scene->embree(), &t);
@@ -138,23 +140,16 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
 }
 
 int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int minSpp,
-                  double tolerance, int sampler) {
+                  double tolerance, std::optional<projmark::Sampler> sampler) {
   using namespace projmark;
   DatasetSpec spec = s;
   spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
   const std::vector<WorkItem> plan = buildPlan(spec);
   PartCache parts;
-  // --sampler reaches the frames' renders through a ray recorder's
-  // override; it records no rays (cap 0).
-  RayRecorder recorder;
-  recorder.maxRays = 0;
-  recorder.sampler = sampler;
-  installRayRecorder(&recorder);
   std::printf(
       "noise study: %d frames per set, 2 renders each at %d spp, sampler %s; blocks of 8x8 px; "
       "predicted spp for min_spp %d, tolerance %.2f\n",
-      frames, spec.spp,
-      sampler >= 0 ? samplerName(Sampler(sampler)) : "as the renders set it (default sobol)",
+      frames, spec.spp, sampler ? samplerName(*sampler) : "as the renders set it (default sobol)",
       minSpp, tolerance);
   for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
     NoiseStudy st;
@@ -164,6 +159,7 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
       ++n;
       FrameOptions fa, fb;
       fa.threads = fb.threads = threads;
+      fa.sampler = fb.sampler = sampler;
       fa.fullWindow = fb.fullWindow = true;  // every window pixel at the spec's spp
       fb.renderSeedSalt = 0x5EED2;
       const RenderedFrame a = renderItemFrame(spec, w, 1, parts, fa);
@@ -186,7 +182,6 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
         pct(0.5), pct(0.9), pct(0.99), v.back(), below(0.25), below(0.5),
         st.predictedSamples / st.fixedSamples);
   }
-  installRayRecorder(nullptr);
   return 0;
 }
 
@@ -230,9 +225,7 @@ int main(int argc, char** argv) {
                  "cap on recorded rays; renders past it are not recorded")
       ->check(CLI::Range(0.0, 1e12))
       ->capture_default_str();
-  app.add_flag("--rr", rr,
-               "render with Russian roulette (through the ray recorder; the renderer's default "
-               "is off)");
+  app.add_flag("--rr", rr, "render with Russian roulette (the renderer's default is off)");
   app.add_option("--in-flight", inFlight,
                  "items side by side (GenerateOptions::itemsInFlight; 0 = the default, 1 = one "
                  "at a time)")
@@ -255,8 +248,9 @@ int main(int argc, char** argv) {
                  "renders' own, sobol)")
       ->check(CLI::IsMember({"sobol", "independent"}));
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
-  // RayRecorder::sampler: -1 the renders' own (RenderSettings default).
-  const int sampler = samplerName.empty() ? -1 : int(projmark::samplerFromName(samplerName));
+  // Empty: the renders' own (RenderSettings default).
+  std::optional<projmark::Sampler> sampler;
+  if (!samplerName.empty()) sampler = projmark::samplerFromName(samplerName);
   projmark::DatasetSpec s = projmark::loadDatasetSpec(spec);
   s.positives.count = static_cast<int>(s.positives.count * scale);
   s.negatives.count = static_cast<int>(s.negatives.count * scale);
@@ -280,17 +274,14 @@ int main(int argc, char** argv) {
   o.progress = bar.callback();
   // Recording costs a little (a push_back per recorded ray, ~1/stride of
   // them); the rates below include it.
-  projmark::RayRecorder recorder;
-  recorder.pixelStride = stride;
-  recorder.maxRays = static_cast<std::size_t>(maxRecorded);
-  if (rr) recorder.russianRoulette = 1;
-  recorder.sampler = sampler;
-  projmark::installRayRecorder(&recorder);
+  projmark::bench::RayRecorder recorder(stride, static_cast<std::size_t>(maxRecorded));
+  o.frame.rayObserver = &recorder;
+  if (rr) o.frame.russianRoulette = true;
+  o.frame.sampler = sampler;
   auto t0 = std::chrono::steady_clock::now();
   projmark::GenerateReport r = projmark::generateDataset(s, out, o);
   bar.finish();
   const double secs = since(t0);
-  projmark::installRayRecorder(nullptr);
   double hitFraction = 0;
   std::size_t replayed = 0;
   const double single = replayRaysPerSecond(recorder, o.threads, &replayed, &hitFraction, false);
@@ -340,14 +331,14 @@ int main(int argc, char** argv) {
       "renderer's per-pixel streams, %.2f): replay of %.2f M recorded generator rays (every "
       "%d-th pixel of %zu renders, %zu renders past the %.3g-ray cap not recorded; %.0f%% hit), "
       "same threads, best of 3\n",
-      raw * 1e-6, single * 1e-6, streams * 1e-6, replayed * 1e-6, stride, recorder.logs.size(),
-      recorder.skipped, maxRecorded, 100 * hitFraction);
+      raw * 1e-6, single * 1e-6, streams * 1e-6, replayed * 1e-6, stride, recorder.logs().size(),
+      recorder.skipped(), maxRecorded, 100 * hitFraction);
   std::printf("ratio generator / raw Embree = %.1f%% (whole run), %.1f%% (render stage)\n",
               100 * t.embreeRays / secs / raw,
               renderWall > 0 ? 100 * t.embreeRays / renderWall / raw : 0.0);
   std::printf("russian roulette %s\n", rr ? "on (--rr)" : "as the renders set it (default off)");
-  std::printf("sampler %s\n", sampler >= 0 ? projmark::samplerName(projmark::Sampler(sampler))
-                                           : "as the renders set it (default sobol)");
-  projmark::bench::printRayBudget(recorder.stats);
+  std::printf("sampler %s\n",
+              sampler ? projmark::samplerName(*sampler) : "as the renders set it (default sobol)");
+  projmark::bench::printRayBudget(recorder.stats());
   return 0;
 }

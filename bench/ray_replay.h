@@ -10,6 +10,7 @@
 
 #include <embree3/rtcore.h>
 
+#include "renderer/ray_observer.h"
 #include "renderer/render.h"
 #include "renderer/scene_geometry_impl.h"
 

@@ -1,5 +1,5 @@
 // bench_render: the integrator's ray throughput against raw Embree casting of
-// the same rays, in one run (issue 2's benchmark).
+// the same rays, in one run.
 //
 //   bench_render [SCENE.json] [--spp 16] [--threads 0] [--stride 8] [--rr]
 //                [--repeats 3] [--scale 1] [--one-lamp]
@@ -52,6 +52,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,7 @@
 #include <tbb/task_arena.h>
 #include <opencv2/core.hpp>
 
+#include "bench/ray_recorder.h"
 #include "bench/ray_replay.h"
 #include "core/cli.h"
 #include "generator/sensor_radiance_noise.h"
@@ -276,21 +278,21 @@ int main(int argc, char** argv) {
                                                     : projmark::AdaptiveCriterion::SampleVariance;
   if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
   if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare);
-  projmark::RayLog log;
-  log.pixelStride = stride;
-  rs.rayLog = &log;
+  projmark::bench::RayRecorder recorder(stride, std::numeric_limits<std::size_t>::max());
   // Warm-up (page faults, TBB start) on a throw-away render without logging.
   {
     projmark::Scene small = scene;
     small.camera.width = 64;
     small.camera.height = 64;
     projmark::RenderSettings w = rs;
-    w.rayLog = nullptr;
     w.spp = 1;
     projmark::render(small, geometry, w);
   }
-  // The logged render: the rays the replays re-cast.
+  // The recorded render: the rays the replays re-cast.
+  rs.observer = &recorder;
   projmark::RenderResult r = projmark::render(scene, geometry, rs);
+  rs.observer = nullptr;
+  const projmark::RayLog& log = recorder.logs().front();
   std::size_t recorded = 0, recordedShadow = 0;
   for (const auto& t : log.perTile) {
     recorded += t.size();
@@ -315,8 +317,7 @@ int main(int argc, char** argv) {
     wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count();
   };
   // Rounds: raw one at a time, raw as traced, then the integrator (without
-  // logging, which costs a little); the best of each over the rounds.
-  rs.rayLog = nullptr;
+  // the observer, which costs a little); the best of each over the rounds.
   double best = 1e30, bestCpu = 1e30, streamBest = 1e30, streamCpu = 1e30;
   double integratorBest = 1e30, integratorCpu = 1e30;
   std::vector<double> integratorRuns;
@@ -340,9 +341,8 @@ int main(int argc, char** argv) {
   double integratorRays = double(r2.stats.intersectRays + r2.stats.shadowRays);
   const projmark::RenderStats budget = r2.stats;
   double integratorRate = integratorRays / integratorBest;
-  // For reference: the same rays in the parts' scene alone (no lamp quads),
-  // what session 2's baseline traced. Not the baseline: rays that met a lamp
-  // pass through here.
+  // For reference: the same rays in the parts' scene alone (no lamp quads).
+  // Not the baseline: rays that met a lamp pass through here.
   double partsBest = 0;
   if (log.scene->hasLamps()) {
     partsBest = 1e30;

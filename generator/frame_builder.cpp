@@ -395,7 +395,7 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
 double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
                                const SensorParams& sensor, double nominalExposureS,
                                const Eigen::Vector3d& target, const SceneGeometry& geo,
-                               std::uint64_t seed, int threads) {
+                               std::uint64_t seed, const FrameOptions& options) {
   Scene probe = scene;
   probe.lamps.clear();
   probe.dome = DomeLight{};
@@ -417,7 +417,8 @@ double calibrateProjectorPower(const DatasetSpec& spec, const Scene& scene,
   rs.spp = 4;
   rs.maxDepth = 1;
   rs.seed = seed;
-  rs.threads = threads;
+  rs.threads = options.threads;
+  options.applyTo(rs);
   rs.aovs = false;  // only projectorLight is read
   RenderResult r = render(probe, geo, rs);
   double k = cv::mean(r.projectorLight)[0];  // radiance per watt
@@ -625,7 +626,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
   proj.powerW =
       values.projectorPowerScale *
       calibrateProjectorPower(spec, scene, sensor, base.nominalExposureS, base.target, geo,
-                              hashKey({seed, setKey, idx, kTagProbe}), options.threads);
+                              hashKey({seed, setKey, idx, kTagProbe}), options);
 
   nlohmann::json parameters = base.parameters;
   // Positives render only the window around their grid, and its pixels
@@ -684,6 +685,7 @@ RenderedFrame renderItemFrame(const DatasetSpec& spec, const WorkItem& item, std
                 : hashKey({seed, setKey, idx, kTagRender, options.renderSeedSalt});
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   rs.threads = options.threads;
+  options.applyTo(rs);
   // The AOVs feed the labels (and the positive crops, the masks and the
   // class windows, which exist only with labels): a frame without markers
   // (the negatives) has no reader of them, and its radiance is the same

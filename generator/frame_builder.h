@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -120,6 +121,17 @@ struct FrameOptions {
   // markers the frame's evidence already makes excluded or overexposed,
   // whose class the grid cannot change. The classes are the same either way.
   bool zoomEveryMarker = false;
+  // Benchmarks only: every render of the frame (power probe, frame, class
+  // windows) reports to this observer (renderer/ray_observer.h) and takes
+  // these settings where set; applyTo() puts them on a render's settings.
+  RayObserver* rayObserver = nullptr;
+  std::optional<bool> russianRoulette;
+  std::optional<Sampler> sampler;
+  void applyTo(RenderSettings& rs) const {
+    rs.observer = rayObserver;
+    if (russianRoulette) rs.russianRoulette = *russianRoulette;
+    if (sampler) rs.sampler = *sampler;
+  }
 };
 
 // Renders the frame of a work item (positives, negatives, validation, test).

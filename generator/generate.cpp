@@ -63,7 +63,7 @@ GenerateReport generateDataset(const DatasetSpec& spec, const std::filesystem::p
   report.itemsInFlight = inFlight;
 
   PartCache parts;
-  FrameOptions fo;
+  FrameOptions fo = options.frame;
   fo.threads = threads;
 
   // Shared state of the workers, under `mutex`. Progress goes to the set of

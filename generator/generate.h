@@ -32,6 +32,7 @@ struct GenerateOptions {
   int pauseAfterItems = 0;
   double pauseSeconds = 0;
   ProgressCallback progress;
+  FrameOptions frame;  // every frame's (its threads: `threads`)
 };
 
 // One set's share of a run (items run, not skipped ones).

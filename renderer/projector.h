@@ -1,28 +1,28 @@
 // The projector as a pixelated area light: an LCD panel behind a thin lens.
 //
-// | name (scene JSON)  | type       | unit | default     | meaning |
-// |--------------------|------------|------|-------------|-------------------------------------------|
-// | pose               | pose       | m    | identity    | worldFromProjector; looks along +z,
-// panel | |                    |            |      |             | x right, y down | | panel_px |
-// [int, int] | px   | [1920,1200] | panel resolution W x H                    | | fill_factor |
-// number     | -    | 0.85        | lit area fraction of a pixel, (0, 1]; the | | |            | |
-// | lit part is a centred square of side      | |                    |            |      | |
-// sqrt(fill_factor) pixels, the rest (the   | |                    |            |      | | grid
-// between pixels) emits nothing        | | contrast_ratio     | number     | -    | 2000        |
-// >= 1; black level b = 1 / contrast_ratio  | | aperture_radius_m  | number     | m    | 0.005 |
-// lens aperture radius; 0 = pinhole         | | focus_distance_m   | number     | m    | 1.0 |
-// distance (along +z) of the sharp plane    | | fov_deg            | number     | deg  | 40 | full
-// horizontal field of view of the panel| | lens_shift         | [num, num] | -    | [0, 0]      |
-// principal point offset as a fraction of   | |                    |            |      | | W and H:
-// cx = W (0.5 + sx), cy = H (0.5 + | |                    |            |      |             | sy);
-// sy = 0.5 throws the image above the  | |                    |            |      |             |
-// optical axis                              | | power_w            | number     | W    | 1.0 |
-// in-band radiant flux leaving the lens for | |                    |            |      | | a
-// full-white panel                        | | color              | string     | -    | "white" |
-// white or blue (metadata for the camera    | |                    |            |      | | band;
-// power_w is already in-band)         | | pattern            | object     | -    | full white  |
-// panel image, markers or grid (see         | |                    |            |      | |
-// docs/scene-format.md)                     |
+// clang-format off
+// | name (scene JSON) | type       | unit | default     | meaning                                      |
+// |-------------------|------------|------|-------------|----------------------------------------------|
+// | pose              | pose       | m    | identity    | worldFromProjector; looks along +z, panel x  |
+// |                   |            |      |             | right, y down                                |
+// | panel_px          | [int, int] | px   | [1920,1200] | panel resolution W x H                       |
+// | fill_factor       | number     | -    | 0.85        | lit area fraction of a pixel, (0, 1]: a      |
+// |                   |            |      |             | centred square of side sqrt(fill_factor) px; |
+// |                   |            |      |             | the grid between pixels emits nothing        |
+// | contrast_ratio    | number     | -    | 2000        | >= 1; black level b = 1 / contrast_ratio     |
+// | aperture_radius_m | number     | m    | 0.005       | lens aperture radius; 0 = pinhole            |
+// | focus_distance_m  | number     | m    | 1.0         | distance (along +z) of the sharp plane       |
+// | fov_deg           | number     | deg  | 40          | full horizontal field of view of the panel   |
+// | lens_shift        | [num, num] | -    | [0, 0]      | principal point offset as a fraction of W    |
+// |                   |            |      |             | and H: cx = W (0.5 + sx), cy = H (0.5 + sy); |
+// |                   |            |      |             | sy = 0.5 throws the image above the axis     |
+// | power_w           | number     | W    | 1.0         | in-band radiant flux leaving the lens for a  |
+// |                   |            |      |             | full-white panel                             |
+// | color             | string     | -    | "white"     | white or blue (metadata for the camera band; |
+// |                   |            |      |             | power_w is already in-band)                  |
+// | pattern           | object     | -    | full white  | panel image, markers or grid                 |
+// |                   |            |      |             | (docs/scene-format.md)                       |
+// clang-format on
 //
 // Radiometry. Panel pixel (i, j) with value v in [0, 1] transmits
 // t = b + (1 - b) v of its share of the flux, P / (W H). Its chief ray
@@ -44,18 +44,27 @@
 // with theta_a the angle of a -> x to +z, so the aperture-integrated
 // irradiance equals the pinhole value for points on the focus plane and
 // blurs the panel by a disc of diameter 2 R |z - z_f| / z_f elsewhere.
+//
+// As a Light (renderer/light.h): next-event estimation samples the lens
+// uniformly in area (solid-angle pdf r^2 / (pi R^2 cos_a); a pinhole is a
+// point light, weight 1), and rays that meet the lens from the front collect
+// L(a -> x) with the power heuristic against that pdf.
 #pragma once
 
 #include <cmath>
 
 #include <Eigen/Core>
 
+#include "renderer/bsdf.h"
+#include "renderer/light.h"
 #include "scenes/scene.h"
 
 namespace projmark {
 
 class ProjectorLight {
  public:
+  static constexpr LightKind kKind = LightKind::Projector;
+
   explicit ProjectorLight(const ProjectorModel& model);
 
   const ProjectorModel& model() const { return *model_; }
@@ -90,6 +99,78 @@ class ProjectorLight {
   // Ray-aperture intersection for paths that hit the lens from the front:
   // true with the distance t along (o, d) (d unit) if the ray meets the disc.
   bool intersectAperture(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& t) const;
+
+  // The marker id of panel pixel panelPx (inside the panel), -1 without an id map.
+  int markerId(const Eigen::Vector2d& panelPx) const {
+    return model_->markerIds.empty()
+               ? -1
+               : model_->markerIds.at<int>(int(panelPx.y()), int(panelPx.x()));
+  }
+  bool insidePanel(const Eigen::Vector2d& px) const {
+    return px.x() >= 0 && px.y() >= 0 && px.x() < model_->panelWidth &&
+           px.y() < model_->panelHeight;
+  }
+
+  // Light interface (renderer/light.h).
+  bool sampledByNextEvent() const { return true; }
+  bool reachableByRays() const { return apertureRadius() > 0; }
+  LightSample sample(const Eigen::Vector3d& xo, double u1, double u2) const {
+    if (apertureRadius() > 0) {
+      const Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
+      return towardPoint(lensPoint(disc.x(), disc.y()), xo);
+    }
+    return towardPoint(position(), xo);
+  }
+  LightPoint arriving(const LightSample& s, const Eigen::Vector3d& x) const {
+    const Emission e = emission(s.a, x);
+    LightPoint lp;
+    lp.dist = s.dist;
+    lp.dist2 = s.dist2;
+    lp.cosLight = e.cosTheta;
+    lp.value = e.intensity;
+    lp.blackLevelOnly = e.blackOnly;
+    lp.panelPx = e.panelPx;
+    return lp;
+  }
+  // I cos f / r^2 times the power heuristic's weight against pdfBsdf with
+  // p_l = r^2 / s (s = pi R^2 cos_a): w / r^2 = r^2 / (r^4 + (pdfBsdf s)^2);
+  // a pinhole: w = 1. `pick` is 1: every projector gets a sample.
+  double estimate(const LightPoint& lp, const LightSample& s, double beta, double cosSurface,
+                  double f, double pdfBsdf, double) const {
+    const double r = apertureRadius();
+    double wOverDist2;
+    if (r > 0) {
+      const double sArea = kPi * r * r * lp.cosLight;
+      const double pbs = pdfBsdf * sArea;
+      wOverDist2 = s.dist2 / (s.dist2 * s.dist2 + pbs * pbs);
+    } else {
+      wOverDist2 = 1.0 / s.dist2;
+    }
+    return beta * lp.value * cosSurface * f * wOverDist2;
+  }
+  // The lens, from the front.
+  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tMax,
+                 LightPoint& out) const {
+    double t;
+    if (!intersectAperture(o, d, t) || !(t < tMax)) return false;
+    const Emission e = emission(o + t * d, o);
+    out = LightPoint{};
+    out.dist = t;
+    out.dist2 = t * t;
+    out.cosLight = e.cosTheta;
+    out.value = e.intensity;
+    out.blackLevelOnly = e.blackOnly;
+    out.panelPx = e.panelPx;
+    return true;
+  }
+  double emitted(const LightPoint& lp) const {
+    const double r2 = apertureRadius() * apertureRadius();
+    return lp.value / (kPi * r2 * lp.cosLight);
+  }
+  double pdf(const LightPoint& lp, double pick) const {
+    const double r2 = apertureRadius() * apertureRadius();
+    return pick * lp.dist * lp.dist / (kPi * r2 * lp.cosLight);
+  }
 
  private:
   const ProjectorModel* model_;
@@ -153,5 +234,7 @@ inline bool ProjectorLight::intersectAperture(const Eigen::Vector3d& oWorld,
   Eigen::Vector3d h = o + t * d;
   return h.x() * h.x() + h.y() * h.y() <= r * r;
 }
+
+static_assert(Light<ProjectorLight>);
 
 }  // namespace projmark

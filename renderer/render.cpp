@@ -1,13 +1,13 @@
-// The integrator: unidirectional path tracing from a thin-lens camera with
-// next-event estimation to every projector aperture and area lamp (or to one
-// lamp picked by intensity, RenderSettings::lampSampling), combined with
+// The integrator: unidirectional path tracing from a thin-lens camera. At
+// each vertex the emission of what the ray met, next-event estimation to
+// the lights (renderer/light.h: every projector aperture and area lamp, or
+// one lamp picked by intensity, RenderSettings::lampSampling), combined with
 // BSDF sampling by the power heuristic (the dome is reached by BSDF
-// sampling only), optional Russian roulette. Lamps are quads (two
-// triangles) in the flat traced Embree scene (renderer/trace_scene.h): they
-// occlude, and camera and BSDF-sampled rays that meet one collect its
-// radiance with the MIS weight against its NEE pdf. A pixel's camera rays
-// are intersected as one coherent stream; the rest of each path is traced
-// one ray at a time.
+// sampling only), then a BSDF sample, optional Russian roulette. Lamps are
+// quads (two triangles) in the flat traced Embree scene
+// (renderer/trace_scene.h): they occlude. A pixel's camera rays are
+// intersected as one coherent stream, its shadow rays as deferred streams
+// (ShadowQueue); the rest of each path is traced one ray at a time.
 // Fixed samples per pixel, or per-pixel adaptive counts that stop where the
 // Monte Carlo error is below the sensor's noise (AdaptiveSampling, render.h);
 // every random number comes from a stream keyed by
@@ -35,10 +35,12 @@
 #include "renderer/area_lamp.h"
 #include "renderer/distortion.h"
 #include "renderer/dome_light.h"
+#include "renderer/light.h"
 #include "renderer/material_conductor.h"
 #include "renderer/material_diffuse_specular.h"
 #include "renderer/material_lambertian.h"
 #include "renderer/projector.h"
+#include "renderer/ray_observer.h"
 #include "renderer/sampler.h"
 #include "renderer/scene_geometry_impl.h"
 #include "renderer/trace_scene.h"
@@ -63,11 +65,6 @@ Bsdf makeBsdf(const Material& m) {
       m);
 }
 
-double powerHeuristic(double a, double b) {
-  double a2 = a * a, b2 = b * b;
-  return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0;
-}
-
 // A path's random numbers: SplitMix64 (one mix per draw) from a key hashed
 // once per pixel and mixed with the sample index. Core's Rng mixes twice per
 // draw and hashes its four-word key per construction; per camera sample that
@@ -77,7 +74,7 @@ double powerHeuristic(double a, double b) {
 // (renderer/sampler.h), this sample's point of each pair; everything else,
 // and every pair at depth >= 1, from the stream. Without one
 // (Sampler::Independent) pair() draws two numbers from the stream, in the
-// order the integrator always drew them.
+// order the integrator draws them.
 class PathRng {
  public:
   PathRng() = default;
@@ -105,24 +102,6 @@ class PathRng {
 
 // Lamps one-sample NEE chooses among (more: every lamp gets a ray).
 constexpr int kMaxSelectedLamps = 16;
-
-// How likely one-sample NEE picks a lamp from surface point x (normal ng):
-// its radiance x area over the squared distance to its centre (clamped at
-// the area, so a point next to a lamp does not take all), 0 only where the
-// lamp cannot light x at all: x behind its emitting plane, or every corner
-// below x's tangent plane. Positive wherever the lamp can contribute, so
-// the selection stays unbiased.
-double lampSelectionWeight(const AreaLampEmitter& lamp, const Eigen::Vector3d& x,
-                           const Eigen::Vector3d& ng) {
-  if (!(lamp.radiance() > 0)) return 0;
-  const Eigen::Vector3d c = lamp.point(0.5, 0.5);
-  if ((x - c).dot(lamp.normal()) <= 0) return 0;
-  bool above = false;
-  for (double s : {0.0, 1.0})
-    for (double t : {0.0, 1.0}) above = above || (lamp.point(s, t) - x).dot(ng) > 0;
-  if (!above) return 0;
-  return lamp.radiance() * lamp.area() / std::max((c - x).squaredNorm(), lamp.area());
-}
 
 struct PixelResult {
   double radiance = 0, projector = 0;
@@ -209,10 +188,11 @@ class Integrator {
     for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
     oneLampSample_ = settings.lampSampling == LampSampling::OneByIntensity && lamps_.size() > 1 &&
                      lamps_.size() <= std::size_t(kMaxSelectedLamps);
-    bounceCanSeeEmission_ = dome_.active();
-    for (const auto& l : lamps_) bounceCanSeeEmission_ = bounceCanSeeEmission_ || l.radiance() > 0;
+    bounceCanSeeEmission_ = dome_.reachableByRays();
+    for (const auto& l : lamps_)
+      bounceCanSeeEmission_ = bounceCanSeeEmission_ || l.reachableByRays();
     for (const auto& p : projectors_)
-      bounceCanSeeEmission_ = bounceCanSeeEmission_ || p.apertureRadius() > 0;
+      bounceCanSeeEmission_ = bounceCanSeeEmission_ || p.reachableByRays();
     const CameraModel& c = scene.camera;
     fx_ = c.fxPx();
     fy_ = c.fyPx();
@@ -274,8 +254,9 @@ class Integrator {
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
     // One-sample lamp selection: each lamp's selection probability at the
-    // current (after NEE: the previous) vertex.
-    // Zeroed only when used: clearing it on every path was ~5% of trace().
+    // current (after next-event estimation: the previous) vertex.
+    // Zeroed only when used (one-sample selection): clearing it on every
+    // path costs a noticeable share of the tracing.
     double selectP[kMaxSelectedLamps];
     PixelResult out;
   };
@@ -291,267 +272,43 @@ class Integrator {
   }
 
   // Vertex `depth` of path p: `hit` is where p's ray (p.o, p.d) ends
-  // (`found`: whether it meets a surface at all); collects its emission,
-  // queues its next-event rays and samples the ray the path goes on along.
-  // Returns whether the path goes on. Per vertex, not one loop per path:
-  // renderTile shades the camera hits (depth 0) of a pixel's batch one
-  // after another, then follows each path further, which is where batched
-  // work per depth can go (on its own this order measured no faster:
-  // bench_render plate, session 10).
-  bool vertex(Path& p, int depth, const SurfaceHit& hit, bool found, PathRng& rng,
-              std::vector<RecordedRay>* log, RenderStats& stats, ShadowQueue& shadows,
-              RayCall call) const {
-    Eigen::Vector3d& o = p.o;
-    Eigen::Vector3d& d = p.d;
-    double& beta = p.beta;
-    double& prevPdf = p.prevPdf;
-    double* selectP = p.selectP;
-    PixelResult& out = p.out;
+  // (`found`: whether it meets a surface at all). The emission of what the
+  // ray met, then at a surface next-event estimation toward the lights and
+  // a BSDF sample for the ray the path goes on along. Returns whether the
+  // path goes on. Per vertex, not one loop per path: renderTile shades the
+  // camera hits (depth 0) of a pixel's batch one after another, then follows
+  // each path further. Flattened: every call below it is inlined, the
+  // lights' and the BSDFs' small ones too, which GCC would otherwise leave
+  // out of line in a function this large.
+  [[gnu::flatten]] bool vertex(Path& p, int depth, const SurfaceHit& hit, bool found, PathRng& rng,
+                               std::vector<RecordedRay>* log, RenderStats& stats,
+                               ShadowQueue& shadows, RayCall call) const {
     DepthRays& ds = stats.byDepth[std::min(depth, kStatDepths - 1)];
     ++stats.intersectRays;
     ++ds.intersect;
     ds.escaped += !found;
-    ds.lowThroughput += beta < 0.1;
-    if (log) log->push_back(record(o.cast<float>(), d.cast<float>(), 0.0f, kInfinity, false, call));
-    double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
+    ds.lowThroughput += p.beta < 0.1;
+    if (log)
+      log->push_back(record(p.o.cast<float>(), p.d.cast<float>(), 0.0f, kInfinity, false, call));
 
-    // The projector lenses the ray meets before the surface.
-    bool absorbed = false;
-    for (const auto& proj : projectors_) {
-      double t;
-      if (proj.intersectAperture(o, d, t) && t < tHit) {
-        Eigen::Vector3d a = o + t * d;
-        ProjectorLight::Emission e = proj.emission(a, o);
-        if (e.intensity > 0) {
-          double r2 = proj.apertureRadius() * proj.apertureRadius();
-          double le = e.intensity / (kPi * r2 * e.cosTheta);
-          double w = depth > 0 ? powerHeuristic(prevPdf, t * t / (kPi * r2 * e.cosTheta)) : 1.0;
-          out.radiance += beta * le * w;
-          out.projector += beta * le * w;
-        }
-        absorbed = true;
-        tHit = t;
-      }
-    }
-    if (absorbed) return false;
-    // A lamp: its radiance from the front (NEE covers it too, hence MIS
-    // after a BSDF sample), nothing from the housing behind; either way
-    // the path ends.
-    if (found && hit.lamp >= 0) {
-      const AreaLampEmitter& lamp = lamps_[hit.lamp];
-      const double cosL = -d.dot(lamp.normal());
-      if (cosL > 0 && lamp.radiance() > 0) {
-        double w = 1.0;
-        // selectP: the previous vertex's chance of picking this lamp for
-        // NEE (1 when every lamp gets a ray, 0 when it could not be picked
-        // there: then BSDF sampling is the only way and w = 1).
-        const double sel = oneLampSample_ ? selectP[hit.lamp] : 1.0;
-        if (depth > 0 && settings_.lampNextEvent && sel > 0)
-          w = powerHeuristic(prevPdf, sel * tHit * tHit / (lamp.area() * cosL));
-        out.radiance += beta * lamp.radiance() * w;
-      }
-      return false;
-    }
-    if (!found) {
-      out.radiance += beta * dome_.radiance(d);
-      return false;
-    }
+    if (collectEmission(p, depth, hit, found)) return false;
     if (depth >= settings_.maxDepth) return false;
 
-    Eigen::Vector3d x = o + double(hit.t) * d;
-    Eigen::Vector3d ng = hit.ng.cast<double>(), ns = hit.ns.cast<double>();
-    double eps = kRayEpsilon * (1.0 + x.cwiseAbs().maxCoeff());
-    Eigen::Vector3d xo = x + eps * ng;
-
-    // The first projectors' lens points and the unit directions to them
-    // come before the shading frame and the BSDF view, which they do not
-    // need: their chain (disc point, division, transform, square root,
-    // division) then runs beside the frame's and the view's instead of
-    // after them. The same values and the same draws in the same order
-    // (nothing between here and the projector loop draws).
-    // A point on a light (lens or lamp) and the unit direction from xo to it.
-    struct LightSample {
-      Eigen::Vector3d a, wi;
-      double dist2, dist;
-    };
-    auto toward = [&](const Eigen::Vector3d& a, LightSample& ls) {
-      ls.a = a;
-      ls.wi = a - xo;
-      ls.dist2 = ls.wi.squaredNorm();
-      ls.dist = std::sqrt(ls.dist2);
-      ls.wi *= 1.0 / ls.dist;
-    };
-    auto lensSample = [&](std::size_t k, LightSample& ls) {
-      const ProjectorLight& proj = projectors_[k];
-      const auto [u1, u2] = rng.pair(depth, sample_pair::kProjector + std::uint32_t(k));
-      if (proj.apertureRadius() > 0) {
-        const Eigen::Vector2d disc = sampleUnitDisc(u1, u2);
-        toward(proj.lensPoint(disc.x(), disc.y()), ls);
-      } else {
-        toward(proj.position(), ls);
-      }
-    };
-    constexpr std::size_t kEarlyLights = 4;
-    LightSample early[kEarlyLights];
-    const std::size_t earlyLenses = std::min(projectors_.size(), kEarlyLights);
-    for (std::size_t k = 0; k < earlyLenses; ++k) lensSample(k, early[k]);
-    // Likewise the first lamps' points when every lamp gets a ray, and only
-    // when no projector's point is drawn later (the points keep their order:
-    // projectors, then the lamps that emit; a black-level roulette number,
-    // RenderSettings::blackLevelRayRate, is drawn after them, independent
-    // of them). One-sample selection draws its choice first, so it samples
-    // its lamp in place.
-    auto lampSample = [&](std::size_t k, LightSample& ls) {
-      const auto [u1, u2] = rng.pair(depth, sample_pair::kLamp + std::uint32_t(k));
-      toward(lamps_[k].point(u1, u2), ls);
-    };
-    LightSample earlyLamp[kEarlyLights];
-    const std::size_t earlyLamps =
-        settings_.lampNextEvent && !oneLampSample_ && projectors_.size() <= kEarlyLights
-            ? std::min(lamps_.size(), kEarlyLights)
-            : 0;
-    for (std::size_t k = 0; k < earlyLamps; ++k)
-      if (lamps_[k].radiance() > 0) lampSample(k, earlyLamp[k]);
-
-    ShadingFrame frame(ns);
-    Eigen::Vector3d woL = frame.toLocal(-d);
-    if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
-    const Bsdf& bsdf = bsdfs_[hit.part];
-    // wo's terms, shared by the light samples' evaluations and the BSDF sample.
-    const BsdfView view = std::visit([&](const auto& b) { return b.view(woL); }, bsdf);
-
-    // Next-event estimation: projectors.
-    for (const auto& proj : projectors_) {
-      const std::size_t k = std::size_t(&proj - projectors_.data());
-      LightSample later;
-      if (k >= earlyLenses) lensSample(k, later);
-      const LightSample& ls = k < earlyLenses ? early[k] : later;
-      const double r = proj.apertureRadius();
-      const Eigen::Vector3d& a = ls.a;
-      const Eigen::Vector3d& wi = ls.wi;
-      const double dist2 = ls.dist2, dist = ls.dist;
-      if (wi.dot(ng) <= 0) continue;
-      ProjectorLight::Emission e = proj.emission(a, x);
-      if (e.intensity <= 0) continue;
-      // Black-level light only (RenderSettings::blackLevelRayRate): traced
-      // with probability q, then carrying 1 / q of its contribution.
-      double survival = 1.0;
-      const double blackRate = settings_.blackLevelRayRate;
-      if (e.blackOnly && blackRate < 1.0) {
-        if (rng.uniform() >= blackRate) {
-          ++stats.blackLevelSkipped;
-          continue;
-        }
-        survival = blackRate;
-      }
-      Eigen::Vector3d wiL = frame.toLocal(wi);
-      if (wiL.z() <= 0) continue;
-      double pb;
-      double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
-      if (f <= 0) continue;
-      // I cos f / r^2 times the power heuristic's weight against the BSDF
-      // pdf pb, with the aperture's solid-angle pdf pl = r^2 / s (s = pi R^2
-      // cos_a): w / r^2 = pl^2 / (pl^2 + pb^2) / r^2 = r^2 / (r^4 + pb^2 s^2),
-      // one division (a pinhole, R = 0: w = 1).
-      double wOverDist2;
-      if (r > 0) {
-        const double sArea = kPi * r * r * e.cosTheta;
-        const double pbs = pb * sArea;
-        wOverDist2 = dist2 / (dist2 * dist2 + pbs * pbs);
-      } else {
-        wOverDist2 = 1.0 / dist2;
-      }
-      Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
-      float tfar = float(dist) * (1.0f - 1e-5f);
-      ++stats.shadowRays;
-      ++ds.projectorShadow;
-      const int light = depth == 0 ? int(k) : -1;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), light));
-      const double c = beta * e.intensity * wiL.z() * f * wOverDist2 / survival;
-      shadows.push(sof, sdf, tfar, c, c, &ds.projectorOccluded, light);
-    }
-    // Next-event estimation: lamps. Every lamp gets a ray, or (one-sample
-    // selection) one lamp picked with probability selectP[k] gets one and
-    // its estimate is divided by selectP[k].
-    auto lampNee = [&](const AreaLampEmitter& lamp, double selectP) {
-      const std::size_t k = std::size_t(&lamp - lamps_.data());
-      LightSample later;
-      if (k >= earlyLamps) lampSample(k, later);
-      const LightSample& ls = k < earlyLamps ? earlyLamp[k] : later;
-      const Eigen::Vector3d& wi = ls.wi;
-      const double dist2 = ls.dist2, dist = ls.dist;
-      double cosL = -wi.dot(lamp.normal());
-      if (cosL <= 0 || wi.dot(ng) <= 0) return;
-      Eigen::Vector3d wiL = frame.toLocal(wi);
-      if (wiL.z() <= 0) return;
-      double pb;
-      double f = std::visit([&](const auto& b) { return b.evalPdf(view, wiL, pb); }, bsdf);
-      if (f <= 0) return;
-      // L f cos / pl times the power heuristic's pl^2 / (pl^2 + pb^2), with
-      // pl = P r^2 / (A cos_l) (P: the selection probability) the lamp
-      // sample's solid-angle pdf: pl / (pl^2 + pb^2) = t s / (t^2 + (pb s)^2)
-      // with t = P r^2, s = A cos_l: one division.
-      const double t = selectP * dist2, sArea = lamp.area() * cosL, pbs = pb * sArea;
-      const double wOverPl = t * sArea / (t * t + pbs * pbs);
-      Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
-      float tfar = float(dist) * (1.0f - 1e-5f);
-      ++stats.shadowRays;
-      ++ds.lampShadow;
-      const int light = depth == 0 ? int(projectors_.size() + k) : -1;
-      if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), light));
-      shadows.push(sof, sdf, tfar, beta * lamp.radiance() * f * wiL.z() * wOverPl, 0.0,
-                   &ds.lampOccluded, light);
-    };
-    if (settings_.lampNextEvent && !lamps_.empty()) {
-      if (oneLampSample_) {
-        double sum = 0;
-        for (std::size_t k = 0; k < lamps_.size(); ++k) {
-          selectP[k] = lampSelectionWeight(lamps_[k], xo, ng);
-          sum += selectP[k];
-        }
-        for (std::size_t k = 0; k < lamps_.size(); ++k) selectP[k] = sum > 0 ? selectP[k] / sum : 0;
-        if (sum > 0) {
-          const double u = rng.uniform();
-          std::size_t k = 0;
-          for (double c = selectP[0]; k + 1 < lamps_.size() && (u >= c || selectP[k] <= 0);)
-            c += selectP[++k];
-          if (selectP[k] > 0) lampNee(lamps_[k], selectP[k]);
-        }
-      } else {
-        for (const auto& lamp : lamps_)
-          if (lamp.radiance() > 0) lampNee(lamp, 1.0);
-      }
-    }
+    Surface v;
+    v.x = p.o + double(hit.t) * p.d;
+    v.ng = hit.ng.cast<double>();
+    const double eps = kRayEpsilon * (1.0 + v.x.cwiseAbs().maxCoeff());
+    v.xo = v.x + eps * v.ng;
+    EarlySamples early;
+    drawEarlySamples(v, depth, rng, early);
+    const Shading sh(hit.ns.cast<double>(), p.d, bsdfs_[hit.part]);
+    nextEventEstimation(p, v, sh, early, depth, rng, log, stats, ds, shadows);
 
     // The last vertex's BSDF ray only collects emission: none can reach
-    // it when the dome is black, no lamp emits and the projectors are
-    // pinholes (their apertures cannot be hit).
+    // it when no light can be met by a ray (black dome, no emitting lamp,
+    // pinhole projectors).
     if (depth + 1 >= settings_.maxDepth && !bounceCanSeeEmission_) return false;
-    // Continue the path by sampling the BSDF.
-    // Not a structured binding: the lambda below captures u1 and u2, which
-    // clang 14 (the fuzz build's compiler) cannot do with bindings.
-    const std::array<double, 2> ub = rng.pair(depth, sample_pair::kBsdf);
-    const double u1 = ub[0], u2 = ub[1];
-    double u3 = rng.uniform();
-    BsdfSample bs;
-    bool ok = std::visit([&](const auto& b) { return b.sample(view, u1, u2, u3, bs); }, bsdf);
-    if (!ok || !(bs.weight > 0)) return false;
-    Eigen::Vector3d wi = frame.toWorld(bs.wi);
-    if (wi.dot(ng) <= 0) return false;  // below the geometric surface
-    beta *= bs.weight;
-    // Russian roulette from the second bounce on (RenderSettings): survive
-    // with probability q = min(1, beta), then carry beta / q.
-    if (depth >= 1 && settings_.russianRoulette && beta < 1.0) {
-      if (rng.uniform() >= beta) {
-        ++stats.rouletteStops;
-        return false;
-      }
-      beta = 1.0;
-    }
-    prevPdf = bs.pdf;
-    o = xo;
-    d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
-    return true;
+    return sampleBsdf(p, v, sh, depth, rng, stats);
   }
 
   // Follows path p from vertex 1 on (vertex() shaded its camera hit), one
@@ -568,8 +325,8 @@ class Integrator {
   // The chief ray through the pixel centre and the lens centre: AOVs.
   // Its rays count (and are logged) like the paths' rays: the benchmark's
   // integrator rate includes them.
-  // (One ray at a time: a tile row's chief rays and their projector rays
-  // as two coherent streams measured no faster on bench_render plate.json.)
+  // One ray at a time: coherent streams of a tile row's chief rays and
+  // their projector rays are no faster.
   void aovs(int px, int py, RenderResult& r, std::vector<RecordedRay>* log,
             RenderStats& stats) const {
     Eigen::Vector2d xy = normalized(px, py);
@@ -597,10 +354,7 @@ class Integrator {
       double dist = wi.norm();
       wi /= dist;
       ProjectorLight::Emission e = proj.emission(a, x);
-      const ProjectorModel& m = proj.model();
-      bool inPanel = e.cosTheta > 0 && e.panelPx.x() >= 0 && e.panelPx.y() >= 0 &&
-                     e.panelPx.x() < m.panelWidth && e.panelPx.y() < m.panelHeight;
-      if (!inPanel || wi.dot(ng) <= 0) continue;
+      if (!(e.cosTheta > 0 && proj.insidePanel(e.panelPx)) || wi.dot(ng) <= 0) continue;
       const Eigen::Vector3f sof = xo.cast<float>(), sdf = wi.cast<float>();
       const float tfar = float(dist) * (1.0f - 1e-5f);
       ++stats.shadowRays;
@@ -609,13 +363,232 @@ class Integrator {
       if (geo_.occluded(sof, sdf, 0.0f, tfar)) continue;
       if (k == 0)
         r.projectorPx.at<cv::Vec2f>(py, px) = {float(e.panelPx.x()), float(e.panelPx.y())};
-      if (id < 0 && !m.markerIds.empty())
-        id = m.markerIds.at<int>(int(e.panelPx.y()), int(e.panelPx.x()));
+      if (id < 0) id = proj.markerId(e.panelPx);
     }
     r.markerId.at<int>(py, px) = id;
   }
 
  private:
+  // The surface point a vertex shades: x, its geometric normal, and xo, x
+  // lifted off the surface along ng (the origin of the vertex's rays).
+  struct Surface {
+    Eigen::Vector3d x, ng, xo;
+  };
+  // The BSDF at a vertex in the shading frame, with wo's terms shared by the
+  // light samples' evaluations and the BSDF sample.
+  struct Shading {
+    ShadingFrame frame;
+    const Bsdf& bsdf;
+    BsdfView view;
+    Shading(const Eigen::Vector3d& ns, const Eigen::Vector3d& d, const Bsdf& b)
+        : frame(ns), bsdf(b) {
+      Eigen::Vector3d woL = frame.toLocal(-d);
+      if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
+      view = std::visit([&](const auto& m) { return m.view(woL); }, bsdf);
+    }
+  };
+
+  // Light samples drawn before the shading frame and the BSDF view, which
+  // they do not need: their chains (disc point, division, transform, square
+  // root, division) then run beside the frame's. The first kEarlyLights
+  // projectors, and the first emitting lamps when every lamp gets a sample
+  // and no projector's sample is drawn later, so the draws keep their order
+  // (projectors, then lamps; a black-level roulette number comes after
+  // them). One-sample selection draws its choice first and samples its lamp
+  // in place.
+  static constexpr std::size_t kEarlyLights = 4;
+  struct EarlySamples {
+    LightSample projector[kEarlyLights], lamp[kEarlyLights];
+    std::size_t projectors = 0, lamps = 0;
+  };
+
+  // The sample of light `light` from its pair of numbers at this vertex.
+  template <Light L>
+  static LightSample drawSample(const L& light, std::uint32_t pair, const Surface& v, int depth,
+                                PathRng& rng) {
+    const auto [u1, u2] = rng.pair(depth, pair);
+    return light.sample(v.xo, u1, u2);
+  }
+  static std::uint32_t projectorPair(std::size_t k) {
+    return sample_pair::kProjector + std::uint32_t(k);
+  }
+  static std::uint32_t lampPair(std::size_t k) { return sample_pair::kLamp + std::uint32_t(k); }
+
+  void drawEarlySamples(const Surface& v, int depth, PathRng& rng, EarlySamples& e) const {
+    e.projectors = std::min(projectors_.size(), kEarlyLights);
+    for (std::size_t k = 0; k < e.projectors; ++k)
+      e.projector[k] = drawSample(projectors_[k], projectorPair(k), v, depth, rng);
+    e.lamps = settings_.lampNextEvent && !oneLampSample_ && projectors_.size() <= kEarlyLights
+                  ? std::min(lamps_.size(), kEarlyLights)
+                  : 0;
+    for (std::size_t k = 0; k < e.lamps; ++k)
+      if (lamps_[k].sampledByNextEvent())
+        e.lamp[k] = drawSample(lamps_[k], lampPair(k), v, depth, rng);
+  }
+
+  // The emission of what p's ray meets, MIS-weighted where next-event
+  // estimation could have sampled it; true when the path ends there: at a
+  // projector lens in front of the surface (it absorbs), a lamp (its front
+  // emits, its back is the black housing), or the dome when the ray meets
+  // nothing.
+  bool collectEmission(Path& p, int depth, const SurfaceHit& hit, bool found) const {
+    double tHit = found ? hit.t : std::numeric_limits<double>::infinity();
+    bool absorbed = false;
+    for (const auto& proj : projectors_) {
+      LightPoint lp;
+      if (proj.intersect(p.o, p.d, tHit, lp)) {
+        addEmission(p, proj, lp, depth, 1.0);
+        absorbed = true;
+        tHit = lp.dist;
+      }
+    }
+    if (absorbed) return true;
+    if (found && hit.lamp >= 0) {
+      // The previous vertex's chance of having picked this lamp (0 without
+      // lamp next-event estimation: BSDF sampling alone reaches it).
+      const double pick = !settings_.lampNextEvent ? 0.0
+                          : oneLampSample_         ? p.selectP[hit.lamp]
+                                                   : 1.0;
+      const AreaLampEmitter& lamp = lamps_[hit.lamp];
+      addEmission(p, lamp, lamp.hitAt(p.d, tHit), depth, pick);
+      return true;
+    }
+    if (!found) {
+      LightPoint lp;
+      if (dome_.intersect(p.o, p.d, tHit, lp)) addEmission(p, dome_, lp, depth, 0.0);
+      return true;
+    }
+    return false;
+  }
+
+  // Light `light`'s emission lp reaching p, weighted by the power heuristic
+  // against next-event estimation's pdf (pick: its chance of sampling the
+  // light at the previous vertex; 0 or the camera ray: weight 1).
+  template <Light L>
+  static void addEmission(Path& p, const L& light, const LightPoint& lp, int depth, double pick) {
+    if (!(lp.value > 0)) return;
+    const double le = light.emitted(lp);
+    const double w = depth > 0 && pick > 0 ? powerHeuristic(p.prevPdf, light.pdf(lp, pick)) : 1.0;
+    p.out.radiance += p.beta * le * w;
+    if constexpr (L::kKind == LightKind::Projector) p.out.projector += p.beta * le * w;
+  }
+
+  // Next-event estimation: a sample of every projector, and of every
+  // emitting lamp or (one-sample selection) of one lamp picked with
+  // probability selectP[k], whose estimate carries 1 / selectP[k].
+  void nextEventEstimation(Path& p, const Surface& v, const Shading& sh, const EarlySamples& early,
+                           int depth, PathRng& rng, std::vector<RecordedRay>* log,
+                           RenderStats& stats, DepthRays& ds, ShadowQueue& shadows) const {
+    LightSample later;
+    for (std::size_t k = 0; k < projectors_.size(); ++k) {
+      if (k >= early.projectors)
+        later = drawSample(projectors_[k], projectorPair(k), v, depth, rng);
+      const LightSample& s = k < early.projectors ? early.projector[k] : later;
+      shadowRay(p, projectors_[k], int(k), s, 1.0, v, sh, depth, rng, log, stats, ds, shadows);
+    }
+    if (!settings_.lampNextEvent || lamps_.empty()) return;
+    if (!oneLampSample_) {
+      for (std::size_t k = 0; k < lamps_.size(); ++k)
+        if (lamps_[k].sampledByNextEvent())
+          lampShadowRay(p, k, 1.0, v, sh, early, depth, rng, log, stats, ds, shadows);
+      return;
+    }
+    double* selectP = p.selectP;
+    double sum = 0;
+    for (std::size_t k = 0; k < lamps_.size(); ++k) {
+      selectP[k] = lamps_[k].selectionWeight(v.xo, v.ng);
+      sum += selectP[k];
+    }
+    for (std::size_t k = 0; k < lamps_.size(); ++k) selectP[k] = sum > 0 ? selectP[k] / sum : 0;
+    if (!(sum > 0)) return;
+    const double u = rng.uniform();
+    std::size_t k = 0;
+    for (double c = selectP[0]; k + 1 < lamps_.size() && (u >= c || selectP[k] <= 0);)
+      c += selectP[++k];
+    if (selectP[k] > 0)
+      lampShadowRay(p, k, selectP[k], v, sh, early, depth, rng, log, stats, ds, shadows);
+  }
+  void lampShadowRay(Path& p, std::size_t k, double pick, const Surface& v, const Shading& sh,
+                     const EarlySamples& early, int depth, PathRng& rng,
+                     std::vector<RecordedRay>* log, RenderStats& stats, DepthRays& ds,
+                     ShadowQueue& shadows) const {
+    LightSample later;
+    if (k >= early.lamps) later = drawSample(lamps_[k], lampPair(k), v, depth, rng);
+    const LightSample& s = k < early.lamps ? early.lamp[k] : later;
+    const int stream = int(projectors_.size() + k);
+    shadowRay(p, lamps_[k], stream, s, pick, v, sh, depth, rng, log, stats, ds, shadows);
+  }
+
+  // One light sample's MIS-weighted contribution, queued behind its shadow
+  // ray: to the light's coherent stream `stream` from a camera hit, else to
+  // the incoherent one.
+  template <Light L>
+  void shadowRay(Path& p, const L& light, int stream, const LightSample& s, double pick,
+                 const Surface& v, const Shading& sh, int depth, PathRng& rng,
+                 std::vector<RecordedRay>* log, RenderStats& stats, DepthRays& ds,
+                 ShadowQueue& shadows) const {
+    if (s.wi.dot(v.ng) <= 0) return;
+    const LightPoint lp = light.arriving(s, v.x);
+    if (lp.value <= 0) return;
+    // Black-level light only (RenderSettings::blackLevelRayRate): traced
+    // with probability q, then carrying 1 / q of its contribution.
+    double survival = 1.0;
+    const double blackRate = settings_.blackLevelRayRate;
+    if (lp.blackLevelOnly && blackRate < 1.0) {
+      if (rng.uniform() >= blackRate) {
+        ++stats.blackLevelSkipped;
+        return;
+      }
+      survival = blackRate;
+    }
+    const Eigen::Vector3d wiL = sh.frame.toLocal(s.wi);
+    if (wiL.z() <= 0) return;
+    double pb;
+    const double f =
+        std::visit([&](const auto& b) { return b.evalPdf(sh.view, wiL, pb); }, sh.bsdf);
+    if (f <= 0) return;
+    const double c = light.estimate(lp, s, p.beta, wiL.z(), f, pb, pick) / survival;
+    const Eigen::Vector3f sof = v.xo.cast<float>(), sdf = s.wi.cast<float>();
+    const float tfar = float(s.dist) * (1.0f - 1e-5f);
+    constexpr bool projector = L::kKind == LightKind::Projector;
+    ++stats.shadowRays;
+    ++(projector ? ds.projectorShadow : ds.lampShadow);
+    const int queue = depth == 0 ? stream : -1;
+    if (log) log->push_back(record(sof, sdf, 0.0f, tfar, true, shadowCall(depth), queue));
+    shadows.push(sof, sdf, tfar, c, projector ? c : 0.0,
+                 projector ? &ds.projectorOccluded : &ds.lampOccluded, queue);
+  }
+
+  // Continues p by sampling the BSDF; false when the path ends (no sample,
+  // below the geometric surface, Russian roulette).
+  bool sampleBsdf(Path& p, const Surface& v, const Shading& sh, int depth, PathRng& rng,
+                  RenderStats& stats) const {
+    // Not a structured binding: the lambda below captures u1 and u2, which
+    // clang 14 (the fuzz build's compiler) cannot do with bindings.
+    const std::array<double, 2> ub = rng.pair(depth, sample_pair::kBsdf);
+    const double u1 = ub[0], u2 = ub[1];
+    double u3 = rng.uniform();
+    BsdfSample bs;
+    bool ok = std::visit([&](const auto& b) { return b.sample(sh.view, u1, u2, u3, bs); }, sh.bsdf);
+    if (!ok || !(bs.weight > 0)) return false;
+    Eigen::Vector3d wi = sh.frame.toWorld(bs.wi);
+    if (wi.dot(v.ng) <= 0) return false;  // below the geometric surface
+    p.beta *= bs.weight;
+    // Russian roulette from the second bounce on (RenderSettings): survive
+    // with probability q = min(1, beta), then carry beta / q.
+    if (depth >= 1 && settings_.russianRoulette && p.beta < 1.0) {
+      if (rng.uniform() >= p.beta) {
+        ++stats.rouletteStops;
+        return false;
+      }
+      p.beta = 1.0;
+    }
+    p.prevPdf = bs.pdf;
+    p.o = v.xo;
+    p.d = wi * (1.0 / std::sqrt(wi.squaredNorm()));
+    return true;
+  }
+
   static RecordedRay record(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float tnear,
                             float tfar, bool shadow, RayCall call = RayCall::Single,
                             int stream = 0) {
@@ -714,7 +687,7 @@ struct TileJob {
   int w, h, tilesX, spp;
   std::uint64_t imageKey;  // hash of (seed, imageIndex)
   AdaptiveSampling adaptive;
-  Sampler sampler = Sampler::Sobol;  // the used settings' (renderInto: after any recorder override)
+  Sampler sampler = Sampler::Sobol;    // RenderSettings::sampler
   const cv::Mat* sampleCap = nullptr;  // RenderSettings::sampleCap, nullptr if empty
   bool aovs = true;                    // RenderSettings::aovs
 };
@@ -917,8 +890,6 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   }
 }
 
-std::atomic<RayRecorder*> g_recorder{nullptr};
-
 }  // namespace
 
 RenderResult render(const Scene& scene, const RenderSettings& settings) {
@@ -955,44 +926,24 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   r.normal.setTo(cv::Scalar::all(0));
   r.stats = RenderStats{};
 
-  RayRecorder* installed = settings.rayLog ? nullptr : g_recorder.load();
-  RenderSettings overridden;
-  const RenderSettings* used = &settings;
-  if (installed && (installed->russianRoulette >= 0 || installed->sampler >= 0)) {
-    overridden = settings;
-    if (installed->russianRoulette >= 0)
-      overridden.russianRoulette = installed->russianRoulette == 1;
-    if (installed->sampler >= 0) overridden.sampler = Sampler(installed->sampler);
-    used = &overridden;
-  }
   int threads = resolveThreads(settings.threads);
   tbb::task_arena arena(threads);
   bool builtBvh = false;  // false: SceneGeometry's cache had these lamps
   const std::shared_ptr<const TraceScene> traced = geometry.traceScene(scene.lamps, &builtBvh);
-  Integrator integrator(scene, *traced, *used);  // may build a table in parallel
+  Integrator integrator(scene, *traced, settings);  // may build a table in parallel
   const int tilesX = (w + kTileSize - 1) / kTileSize, tilesY = (h + kTileSize - 1) / kTileSize;
   const int tiles = tilesX * tilesY;
 
-  // The benchmark's own log, or one for an installed recorder.
-  RayRecorder* recorder = installed;
-  RayRecorder* counter = recorder;  // adds this render's stats even past the cap
-  if (recorder) {
-    std::lock_guard lock(recorder->mutex);
-    if (recorder->rays >= recorder->maxRays) {
-      ++recorder->skipped;
-      recorder = nullptr;
+  // An observer's record of every recordStride()-th pixel's rays.
+  RayLog observed;
+  RayLog* rayLog = nullptr;
+  if (settings.observer) {
+    if (const int stride = settings.observer->recordStride(); stride > 0) {
+      observed.pixelStride = stride;
+      observed.perTile.assign(tiles, {});
+      rayLog = &observed;
     }
-  }
-  RayLog recorderLog;
-  RayLog* rayLog = settings.rayLog;
-  if (recorder) {
-    recorderLog.pixelStride = recorder->pixelStride;
-    rayLog = &recorderLog;
-  }
-  if (rayLog) {
-    rayLog->perTile.assign(tiles, {});
-    rayLog->pixelStride = std::max(1, rayLog->pixelStride);
-    rayLog->scene = traced;
+    observed.scene = traced;
   }
   TileJob job{&integrator,
               &r,
@@ -1003,7 +954,7 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
               settings.spp,
               hashKey({settings.seed, settings.imageIndex}),
               settings.adaptive,
-              used->sampler,
+              settings.sampler,
               settings.sampleCap.empty() ? nullptr : &settings.sampleCap,
               settings.aovs};
   std::atomic<std::uint64_t> done{0};
@@ -1024,15 +975,7 @@ void renderInto(const Scene& scene, const SceneGeometry& geometry, const RenderS
   for (const RenderStats& t : tileStats) r.stats.add(t);
   r.stats.bvhBuildSeconds = builtBvh ? traced->buildSeconds() : 0.0;
   r.stats.bvhBuilds = builtBvh ? 1 : 0;
-  if (counter) {
-    std::lock_guard lock(counter->mutex);
-    counter->stats.add(r.stats);
-  }
-  if (recorder) {
-    std::lock_guard lock(recorder->mutex);
-    for (const auto& t : recorderLog.perTile) recorder->rays += t.size();
-    recorder->logs.push_back(std::move(recorderLog));
-  }
+  if (settings.observer) settings.observer->rendered(r.stats, std::move(observed));
 }
 
 void RenderStats::add(const RenderStats& o) {
@@ -1055,10 +998,6 @@ void RenderStats::add(const RenderStats& o) {
     a.lampShadow += b.lampShadow;
     a.lampOccluded += b.lampOccluded;
   }
-}
-
-void installRayRecorder(RayRecorder* recorder) {
-  g_recorder.store(recorder);
 }
 
 }  // namespace projmark

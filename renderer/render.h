@@ -2,8 +2,6 @@
 #pragma once
 
 #include <cstdint>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -14,35 +12,7 @@
 
 namespace projmark {
 
-// Benchmark hook: the rays the integrator casts for every `pixelStride`-th
-// pixel, in the order it casts them (Embree-ready floats), one list per tile.
-// How the integrator traced a ray, so that a replay can trace it the same
-// way: alone, or in one of the pixel's streams (renderer/render.cpp).
-enum class RayCall : std::uint8_t {
-  Single,                  // rtcIntersect1 / rtcOccluded1
-  CameraStream,            // the pixel's camera rays, rtcIntersect1M coherent, 16 at a time
-  CoherentShadowStream,    // the pixel's shadow rays from camera hits, rtcOccluded1M coherent
-  IncoherentShadowStream,  // the pixel's other shadow rays, rtcOccluded1M incoherent
-};
-struct RecordedRay {
-  float org[3];
-  float dir[3];  // unit
-  float tnear, tfar;
-  bool shadow;  // occlusion (true) or nearest hit (false)
-  RayCall call = RayCall::Single;
-  // CoherentShadowStream: which of the pixel's coherent shadow streams (the
-  // integrator keeps one per light: projectors, then lamps; 255 and up share).
-  std::uint8_t stream = 0;
-  std::uint32_t pixel = 0;  // the pixel's index (y w + x): streams group by it
-};
-class TraceScene;  // renderer/trace_scene.h
-struct RayLog {
-  int pixelStride = 64;
-  std::vector<std::vector<RecordedRay>> perTile;  // filled by render()
-  // The Embree scene the rays were traced in (parts, and lamps if any), kept
-  // alive for the replay; set by render().
-  std::shared_ptr<const TraceScene> scene;
-};
+class RayObserver;  // renderer/ray_observer.h
 
 // Where a render's rays went, per path vertex depth (0 = the camera ray and
 // the lights sampled at its hit); depths past the last slot are added to it.
@@ -72,34 +42,10 @@ struct RenderStats {
   void add(const RenderStats& o);  // sums every count and the BVH builds (not seconds)
 };
 
-// Benchmark hook for renders whose settings the caller does not control (the
-// generator's): while installed, every render() without settings.rayLog
-// records every pixelStride-th pixel's rays and appends its RayLog here.
-struct RayRecorder {
-  int pixelStride = 64;
-  std::size_t maxRays = std::size_t(1) << 24;  // renders after this many are not recorded
-  std::mutex mutex;
-  std::vector<RayLog> logs;
-  std::size_t rays = 0;     // recorded so far
-  std::size_t skipped = 0;  // renders not recorded (cap reached)
-  RenderStats stats;        // every render's ray counts, recorded or not
-  // Benchmark override of RenderSettings::russianRoulette for the renders
-  // it sees (before/after figures): -1 keeps the settings', 0 off, 1 on.
-  int russianRoulette = -1;
-  // Benchmark override of RenderSettings::sampler (before/after figures):
-  // -1 keeps the settings', else a Sampler value.
-  int sampler = -1;
-};
-// nullptr uninstalls. Not thread-safe against concurrent renders: install
-// before and uninstall after them.
-void installRayRecorder(RayRecorder* recorder);
-
-// How next-event estimation reaches the area lamps at a path vertex. Every is
-// the default: on a door with three similar lamps (bench_render
-// bench/scenes/door_three_lamps.json --spp 2 --compare lamps) one-sample
-// selection cast 29% fewer rays but had 3.3x the
-// pixel variance, 0.38x the efficiency; it can pay with many lamps of which
-// few matter at a point.
+// How next-event estimation reaches the area lamps at a path vertex. Every
+// is the default: with a few similar lamps one-sample selection saves rays
+// but costs more in variance (docs/scene-format.md); it can pay with many
+// lamps of which few matter at a point.
 enum class LampSampling {
   Every,           // one shadow ray to every emitting lamp
   OneByIntensity,  // one lamp, picked with probability proportional to its
@@ -107,44 +53,22 @@ enum class LampSampling {
                    // unbiased, 1 ray instead of one per lamp
 };
 
-// Per-pixel adaptive sample count (off by default).
+// Per-pixel adaptive sample count (off by default): once a pixel's Monte
+// Carlo standard error is well below the sensor's own noise sigma(L), more
+// samples change nothing the sensor can show, so the pixel stops. Sample k
+// of a pixel uses the same random stream whether or not the pixel stops
+// later, so a pixel that stops at n samples has the bytes of the spp = n
+// render. Stopping on an estimated variance is biased toward runs of
+// samples that agree; docs/scene-format.md "Adaptive sampling" gives the
+// bias and why minSpp 4 is the least to use.
 //
-// Why: the rendered radiance becomes a sensor image whose own noise (photon
-// shot noise, read noise, quantisation) has a variance sigma^2(L) per pixel.
-// Once a pixel's Monte Carlo standard error is well below sigma, further
-// samples change nothing the sensor can show, so the pixel stops there.
-// Sample k of a pixel uses the same random stream whether or not the pixel
-// stops later, and the per-sample values are summed in sample order, so a
-// pixel that never stops has the fixed-spp render's bytes and one that stops
-// at n samples has the bytes of the spp = n render.
-//
-// Bias: stopping on an estimated variance favours runs of samples that
-// happen to agree. A pixel whose samples take two values (a camera pixel
-// over a projector pixel and its dark grid, a marker edge) and whose first
-// minSpp samples all fell on the same side has s = 0 and stops there: with
-// a lit fraction p of 0.85 (plate.json's fill factor), 0.85^4 = 52% of such
-// pixels stop at 4 samples, 1 / 0.85 = 1.18x too bright, +6.9% on average
-// (p + 3/4 p (1 - p) (p^3 - (1 - p)^3) for minSpp 4, spp 16). Measured on
-// plate.json at 16 spp with a ZEISS-like sensor (bench_render --compare
-// adaptive, docs/scene-format.md "Adaptive sampling"): image mean +2.3%
-// (minSpp 2, 47% of the samples), +1.5% (minSpp 4, 63%), +0.58% (minSpp 8,
-// 78%), +0.69% (minSpp 4, tolerance 0.25, 87%); +0.55% at minSpp 4 with
-// fill factor 1. So minSpp 4 is the least to use, 8 where the projector
-// grid's contrast matters (the exposure-class labels).
-//
-// Why the sample variance alone is not enough with Sampler::Sobol: the
-// scrambled net's error falls faster than s / sqrt(n) says (its samples are
-// stratified, not independent), so that criterion stops no more pixels than
-// with independent samples. AdaptiveCriterion::NetHalves sees the
-// stratification: the first and second halves of a pixel's n = 2^k samples
-// are each a net, and their difference estimates the error. One pixel's
-// (A - B)^2 has one degree of freedom, so the estimate is pooled over
-// aligned 4 x 4 pixel blocks, which stop together. A and B are
-// exchangeable, so A - B is uncorrelated with A + B (independent for
-// Gaussian noise): stopping on it does not favour one side, unlike s^2,
-// which is small exactly when a pixel's first samples all fell on one side.
+// SampleVariance stops a pixel on s^2 / n. With Sampler::Sobol the scrambled
+// net's error falls faster than s / sqrt(n) says, so NetHalves compares the
+// two halves of a pixel's n = 2^k samples (each a net), pooled over aligned
+// 4 x 4 blocks that stop together; A - B is uncorrelated with A + B, so
+// stopping on it does not favour one side.
 enum class AdaptiveCriterion {
-  SampleVariance,  // per pixel: s^2 / n <= tolerance^2 sigma^2(mean) (session 5)
+  SampleVariance,  // per pixel: s^2 / n <= tolerance^2 sigma^2(mean)
   NetHalves,       // per 4 x 4 block: (A - B)^2 / 4 against tolerance^2 sigma^2
 };
 
@@ -170,26 +94,22 @@ struct AdaptiveSampling {
 };
 
 struct RenderSettings {
-  int spp = 16;                  // samples per pixel (camera paths); with adaptive: the most
-  std::uint64_t seed = 0;        // with imageIndex keys every random stream
-  std::uint64_t imageIndex = 0;  // a second key so dataset frames differ with one seed
-  int threads = 0;               // 0 = all hardware threads
-  int maxDepth = 4;              // path vertices after the camera (1 = direct light only)
-  ProgressCallback progress;     // called with done/total tiles ("render")
-  RayLog* rayLog = nullptr;      // benchmark only
+  int spp = 16;                     // samples per pixel (camera paths); with adaptive: the most
+  std::uint64_t seed = 0;           // with imageIndex keys every random stream
+  std::uint64_t imageIndex = 0;     // a second key so dataset frames differ with one seed
+  int threads = 0;                  // 0 = all hardware threads
+  int maxDepth = 4;                 // path vertices after the camera (1 = direct light only)
+  ProgressCallback progress;        // called with done/total tiles ("render")
+  RayObserver* observer = nullptr;  // sees the render's rays (renderer/ray_observer.h)
   // false: lamps are reached by BSDF-sampled rays only (no next-event
   // estimation, no MIS), the unbiased reference the MIS test compares with.
   bool lampNextEvent = true;
   // Russian roulette on the path throughput from the second bounce on: at a
   // vertex of depth >= 1 the path goes on with probability min(1, beta)
-  // (beta: the product of the BSDF weights so far) and its throughput is
-  // divided by that probability, so the estimate stays unbiased. Off by
-  // default: on the project's open sheet-metal scenes few paths get past
-  // the first bounce (the generator's: 0.06 of 3.45 rays per camera sample
-  // are cast at depth >= 2), and on door_inside.json (4 spp, maxDepth 4) it
-  // cut 9% of the rays but raised the pixel variance by 9%: variance x time
-  // 0.93x as efficient (bench_render --rr-efficiency). It pays in closed,
-  // bright cavities (RussianRoulette test: 31% fewer rays).
+  // (beta: the product of the BSDF weights so far) and carries beta / that
+  // probability (unbiased). Off by default: on open sheet-metal scenes few
+  // paths get past the first bounce, so it saves few rays and adds variance;
+  // it pays in closed, bright cavities.
   bool russianRoulette = false;
   // Russian roulette on projector next-event rays that carry only the
   // projector's black level (its panel pixel is 0: 1 / contrast ratio of
@@ -204,7 +124,7 @@ struct RenderSettings {
   // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's
   // aperture point, each lamp's point, the BSDF sample's first two numbers)
   // come from: a per-pixel Owen-scrambled Sobol' (0,2)-sequence (default),
-  // or the path's independent stream as before session 6 (renderer/sampler.h).
+  // or the path's independent stream (renderer/sampler.h).
   Sampler sampler = Sampler::Sobol;
   // Per-pixel cap on the camera samples: empty (every pixel up to spp), or
   // CV_8UC1 of the camera's size, where v > 0 gives the pixel at most
@@ -221,7 +141,7 @@ struct RenderSettings {
   // projectorPx NaN, depth +inf, normal 0). For renders whose AOVs nobody
   // reads (the generator's negatives and power probe): radiance and
   // projectorLight are the same bytes either way (the chief ray uses no
-  // random numbers), ~3 % fewer rays on a negative frame.
+  // random numbers).
   bool aovs = true;
 };
 

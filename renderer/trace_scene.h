@@ -4,15 +4,14 @@
 // scene.
 //
 // Why flat: an instance level (a top-level scene holding an instance of the
-// parts' scene beside the lamp quads) made every ray 1.5-1.9x slower in raw
-// Embree on plate.json (session 3). Here the parts' RTCGeometry objects (and
-// so their vertex and index buffers: no copy) are attached to a new scene
-// beside the lamp quads, and its BVH is built once per lamp set
-// (SceneGeometry::traceScene caches the last few); the generator renders
-// ~150 frames of one part with other lamps each time, so that build is
-// measured in buildSeconds() and by bench_render (door: see
-// docs/scene-format.md). Lamps are opaque from both sides (the back is the
-// housing) and emit from their +z side (renderer/area_lamp.h).
+// parts' scene beside the lamp quads) makes every ray markedly slower in raw
+// Embree. Here the parts' RTCGeometry objects (and so their vertex and index
+// buffers: no copy) are attached to a new scene beside the lamp quads, and
+// its BVH is built once per lamp set (SceneGeometry::traceScene caches the
+// last few: the generator renders many frames of one part with other lamps
+// each time); buildSeconds() reports the build. Lamps are opaque from both
+// sides (the back is the housing) and emit from their +z side
+// (renderer/area_lamp.h).
 //
 // The benchmarks replay recorded rays against embree(): the very scene the
 // integrator traced.
