@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "renderer/image_output.h"
 #include "renderer/microfacet.h"
+#include "renderer/ray_observer.h"
 #include "renderer/scene_geometry.h"
 #include "renderer/test_scenes.h"
 
@@ -365,6 +366,47 @@ TEST(Determinism, SameSeedSameBytesOnOneAndTwoThreads) {
   rs.imageIndex = 1;
   RenderResult d = render(s, rs);
   EXPECT_FALSE(sameBytes(a.radiance, d.radiance));
+}
+
+// An observer sees every render's ray counts and, when it asks, the rays of
+// every n-th pixel; the images are the same bytes with it as without.
+class CountingObserver final : public RayObserver {
+ public:
+  explicit CountingObserver(int stride) : stride_(stride) {}
+  int recordStride() override { return stride_; }
+  void rendered(const RenderStats& stats, RayLog&& log) override {
+    ++renders;
+    rays += stats.intersectRays + stats.shadowRays;
+    for (const auto& t : log.perTile) recorded += t.size();
+    hasScene = log.scene != nullptr;
+  }
+  int renders = 0;
+  std::uint64_t rays = 0, recorded = 0;
+  bool hasScene = false;
+
+ private:
+  int stride_;
+};
+
+TEST(Determinism, RayObserverSeesTheRaysAndChangesNoByte) {
+  Scene s = determinismScene();
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.seed = 42;
+  const RenderResult plain = render(s, rs);
+  CountingObserver all(1), none(0);
+  rs.observer = &all;
+  const RenderResult seen = render(s, rs);
+  expectSameImages(plain, seen);
+  EXPECT_EQ(all.renders, 1);
+  EXPECT_EQ(all.rays, seen.stats.intersectRays + seen.stats.shadowRays);
+  EXPECT_EQ(all.recorded, all.rays);  // stride 1: every pixel's rays
+  EXPECT_TRUE(all.hasScene);
+  rs.observer = &none;
+  const RenderResult counted = render(s, rs);
+  expectSameImages(plain, counted);
+  EXPECT_EQ(none.rays, all.rays);
+  EXPECT_EQ(none.recorded, 0u);
 }
 
 TEST(Determinism, RenderIntoReusesItsBuffersAndGivesRendersBytes) {
