@@ -20,7 +20,8 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
 // Projector power that puts a white panel pixel at the target to
 // marker_level x saturation radiance at the nominal exposure, measured with
 // an 8 x 8 probe at the image point of the target, direct light only.
-double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& geo, int threads) {
+double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& geo,
+                               const FrameOptions& options) {
   Scene probe = recipe.scene;
   probe.lamps.clear();
   probe.dome = DomeLight{};
@@ -42,7 +43,8 @@ double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& g
   rs.spp = 4;
   rs.maxDepth = 1;
   rs.seed = recipe.probeSeed;
-  rs.threads = threads;
+  rs.threads = options.threads;
+  options.applyTo(rs);
   rs.aovs = false;  // only projectorLight is read
   RenderResult r = render(probe, geo, rs);
   double k = cv::mean(r.projectorLight)[0];  // radiance per watt
@@ -158,8 +160,8 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
   const auto tProbe = std::chrono::steady_clock::now();
   Scene scene = recipe.scene;
   ProjectorModel& proj = scene.projectors[0];
-  proj.powerW = values.projectorPowerScale.value_or(1.0) *
-                calibrateProjectorPower(recipe, geo, options.threads);
+  proj.powerW =
+      values.projectorPowerScale.value_or(1.0) * calibrateProjectorPower(recipe, geo, options);
   CameraModel& cam = scene.camera;
   if (recipe.window.area() > 0) cam = cameraWindow(cam, recipe.window);
   SensorParams sensor = recipe.sensor;
@@ -169,6 +171,7 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
 
   RenderSettings rs = recipe.render;
   rs.threads = options.threads;
+  options.applyTo(rs);
   out.sensorNoise = sensorRadianceNoise(sensor, sensorNoiseSwitches(fx));
   if (rs.adaptive.minSpp > 0) {
     // Against the sensor this frame is exposed with; the class windows below

@@ -7,6 +7,7 @@
 // effect's power scale then move it from there (paper: 100/250/400 ms).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -45,6 +46,17 @@ struct RenderedFrame {
 struct FrameOptions {
   int threads = 0;
   LabelThresholds thresholds;
+  // Benchmarks only: every render of the frame (power probe, frame, class
+  // windows) reports to this observer (renderer/ray_observer.h) and takes
+  // these settings where set; applyTo() puts them on a render's settings.
+  RayObserver* rayObserver = nullptr;
+  std::optional<bool> russianRoulette;
+  std::optional<Sampler> sampler;
+  void applyTo(RenderSettings& rs) const {
+    rs.observer = rayObserver;
+    if (russianRoulette) rs.russianRoulette = *russianRoulette;
+    if (sampler) rs.sampler = *sampler;
+  }
 };
 
 // Renders, exposes and labels a recipe's frame.
