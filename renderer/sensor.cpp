@@ -13,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "scenes/scene.h"
 
 namespace projmark {
 namespace {
@@ -56,6 +57,13 @@ void SensorParams::validate() const {
   nonNegative("black_offset_dn", blackOffsetDn);
   if (blackOffsetDn > adcMax()) badParam("black_offset_dn", "expected <= 2^adc_bits - 1");
   if (outputBits != 8 && outputBits != 16) badParam("output_bits", "expected 8 or 16");
+  if (!(vignettingExponent >= 0 && vignettingExponent <= 16))
+    badParam("vignetting_exponent", "expected a number in [0, 16]");
+  if (!(prnuSigma >= 0 && prnuSigma <= 0.5))
+    badParam("prnu_sigma", "expected a number in [0, 0.5]");
+  nonNegative("dsnu_e_per_s", dsnuEPerS);
+  unit("hot_pixel_fraction", hotPixelFraction);
+  nonNegative("hot_pixel_dark_current_e_per_s", hotPixelDarkCurrentEPerS);
 }
 
 SensorParams sensorPreset(const std::string& name) {
@@ -146,6 +154,18 @@ SensorParams SensorModel::paramsFromJson(const JsonReader& r) {
     if (bits != 8 && bits != 16) r.failAt("output_bits", "expected 8 or 16");
     p.outputBits = static_cast<int>(bits);
   }
+  p.cos4Falloff = r.boolean("cos4_falloff", p.cos4Falloff);
+  p.vignettingExponent =
+      r.number("vignetting_exponent", p.vignettingExponent, {.min = 0.0, .max = 16.0});
+  p.prnuSigma = r.number("prnu_sigma", p.prnuSigma, {.min = 0.0, .max = 0.5});
+  p.dsnuEPerS = r.number("dsnu_e_per_s", p.dsnuEPerS, nonNegative);
+  p.hotPixelFraction = r.number("hot_pixel_fraction", p.hotPixelFraction, unit);
+  p.hotPixelDarkCurrentEPerS =
+      r.number("hot_pixel_dark_current_e_per_s", p.hotPixelDarkCurrentEPerS, nonNegative);
+  // Integers up to 2^53: exact in the JSON number a spec carries.
+  p.fixedPatternSeed = static_cast<std::uint64_t>(
+      r.integer("fixed_pattern_seed", static_cast<std::int64_t>(p.fixedPatternSeed),
+                {.min = 0.0, .max = 9007199254740992.0}));
   r.finish();
   p.validate();
   return p;
@@ -172,7 +192,59 @@ double SensorModel::saturationRadiance() const {
   return k > 0 ? p_.fullWellE / k : std::numeric_limits<double>::infinity();
 }
 
+SensorImageGeometry fullFrameGeometry(const SensorParams& p) {
+  SensorImageGeometry g;
+  g.fxPx = g.fyPx = p.focalLengthMm / (p.pixelPitchUm * 1e-3);
+  g.cxPx = 0.5 * (p.width - 1);
+  g.cyPx = 0.5 * (p.height - 1);
+  return g;
+}
+
+SensorImageGeometry sensorImageGeometry(const CameraModel& camera, cv::Point origin) {
+  SensorImageGeometry g;
+  g.origin = origin;
+  g.fxPx = camera.fxPx();
+  g.fyPx = camera.fyPx();
+  g.cxPx = camera.cxPx();
+  g.cyPx = camera.cyPx();
+  return g;
+}
+
+cv::Mat SensorModel::relativeIllumination(cv::Size size, const SensorImageGeometry& g) const {
+  cv::Mat ri(size, CV_64FC1, cv::Scalar(1.0));
+  if (!p_.hasVignetting()) return ri;
+  if (!(g.fxPx > 0) || !(g.fyPx > 0))
+    throw std::invalid_argument(
+        "SensorModel::relativeIllumination: focal length in px must be > 0");
+  // cos^n(theta) = (1 + tan^2 theta)^(-n/2).
+  const double halfPower = -0.5 * ((p_.cos4Falloff ? 4.0 : 0.0) + p_.vignettingExponent);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height, 32),
+                    [&](const tbb::blocked_range<int>& r) {
+                      for (int y = r.begin(); y != r.end(); ++y) {
+                        const double v = (y - g.cyPx) / g.fyPx;
+                        double* out = ri.ptr<double>(y);
+                        for (int x = 0; x < size.width; ++x) {
+                          const double u = (x - g.cxPx) / g.fxPx;
+                          out[x] = std::pow(1.0 + u * u + v * v, halfPower);
+                        }
+                      }
+                    });
+  return ri;
+}
+
 cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance) const {
+  return meanElectrons(radiance, fullFrameGeometry(p_));
+}
+
+cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance,
+                                   const SensorImageGeometry& geometry) const {
+  cv::Mat e = cameraEquation(radiance);
+  if (p_.hasVignetting()) e = e.mul(relativeIllumination(e.size(), geometry));
+  if (p_.prnuSigma > 0) e = e.mul(fixedPattern(e.size(), geometry.origin).gain);
+  return e;
+}
+
+cv::Mat SensorModel::cameraEquation(const cv::Mat& radiance) const {
   if (radiance.empty() || radiance.channels() != 1)
     throw std::invalid_argument("SensorModel::meanElectrons: expected a 1-channel radiance image");
   const double k = electronsPerRadiance();
@@ -206,7 +278,23 @@ cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance) const {
 
 cv::Mat SensorModel::expose(const cv::Mat& radiance, std::uint64_t seed,
                             const SensorNoiseSwitches& sw) const {
-  cv::Mat charge = sampleCharge(meanElectrons(radiance), seed, sw);
+  return expose(radiance, seed, sw, fullFrameGeometry(p_));
+}
+
+cv::Mat SensorModel::expose(const cv::Mat& radiance, std::uint64_t seed,
+                            const SensorNoiseSwitches& sw,
+                            const SensorImageGeometry& geometry) const {
+  cv::Mat charge;
+  if (!p_.hasFixedPattern()) {
+    charge = sampleCharge(meanElectrons(radiance, geometry), seed, sw);
+  } else {
+    // One pattern for both stages (gain and dark current).
+    const FixedPattern fp = fixedPattern(radiance.size(), geometry.origin);
+    cv::Mat e = cameraEquation(radiance);
+    if (p_.hasVignetting()) e = e.mul(relativeIllumination(e.size(), geometry));
+    if (!fp.gain.empty()) e = e.mul(fp.gain);
+    charge = sampleCharge(e, seed, sw, fp.darkCurrentEPerS);
+  }
   bloom(charge);
   return readOut(charge, seed, sw);
 }
@@ -214,6 +302,12 @@ cv::Mat SensorModel::expose(const cv::Mat& radiance, std::uint64_t seed,
 cv::Mat SensorModel::exposeToOutput(const cv::Mat& radiance, std::uint64_t seed,
                                     const SensorNoiseSwitches& sw) const {
   return toOutput(expose(radiance, seed, sw));
+}
+
+cv::Mat SensorModel::exposeToOutput(const cv::Mat& radiance, std::uint64_t seed,
+                                    const SensorNoiseSwitches& sw,
+                                    const SensorImageGeometry& geometry) const {
+  return toOutput(expose(radiance, seed, sw, geometry));
 }
 
 cv::Mat SensorModel::toOutput(const cv::Mat& dn) const {

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/json_reader.h"
 #include "core/rng.h"
+#include "scenes/scene.h"
 
 namespace projmark {
 namespace {
@@ -264,6 +265,246 @@ TEST(Sensor, SampleChargeMatchesPerPixelPoisson) {
   }
 }
 
+// A radiance image from 0 to 2x the saturation radiance (blooming on) with
+// a few negative pixels, the same on every machine (core/rng.h).
+cv::Mat legacyRadiance(const SensorModel& model) {
+  const SensorParams& p = model.params();
+  cv::Mat radiance(p.height, p.width, CV_32FC1);
+  Rng rng{0x1e6ac7ull};
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+      radiance.at<float>(y, x) =
+          static_cast<float>(rng.uniform(-0.05, 2.0) * model.saturationRadiance());
+  return radiance;
+}
+
+std::uint64_t imageHash(const cv::Mat& dn) {
+  std::uint64_t h =
+      hashKey({static_cast<std::uint64_t>(dn.rows), static_cast<std::uint64_t>(dn.cols)});
+  for (int y = 0; y < dn.rows; ++y)
+    for (int x = 0; x < dn.cols; ++x) h = hashKey({h, dn.at<std::uint16_t>(y, x)});
+  return h;
+}
+
+// With every fixed-pattern and vignetting parameter at its default (off),
+// expose() gives the bytes of the sensor before those stages existed: the
+// hashes were taken with that code (commit 6d35ab0) on these images.
+TEST(Sensor, DefectsOffGiveTheBytesOfTheSensorWithoutThem) {
+  struct Expected {
+    std::string preset;
+    std::uint64_t noisy, mean;  // expose(radiance, 7) with noise on and off
+  };
+  const std::vector<Expected> expected = {
+      {"zeiss", 0xbf62ad1df64a9769ull, 0xbed5a2edf1c722a4ull},
+      {"dslr", 0xaffb7db48a29c4a0ull, 0x60730ff4c646116full},
+      {"smartphone", 0x2a894e1e76dd8aceull, 0x6df91673979a7b2eull}};
+  for (const Expected& x : expected) {
+    SensorParams p = smallSensor(x.preset, 97, 61);
+    p.fixedPatternSeed = 12345;  // unused while the pattern is off
+    const SensorModel model(p);
+    const cv::Mat radiance = legacyRadiance(model);
+    EXPECT_EQ(imageHash(model.expose(radiance, 7)), x.noisy) << x.preset;
+    EXPECT_EQ(imageHash(model.expose(radiance, 7, SensorNoiseSwitches::none())), x.mean)
+        << x.preset;
+    // A window's geometry changes nothing either.
+    SensorImageGeometry g = fullFrameGeometry(p);
+    g.origin = {300, 200};
+    g.cxPx = -250;
+    EXPECT_EQ(imageHash(model.expose(radiance, 7, {}, g)), x.noisy) << x.preset;
+  }
+}
+
+// The zeiss preset's field of view on 1/10 of its pixels (10x the pitch):
+// the corners' chief rays are ~32 deg off axis.
+SensorParams zeissTenth() {
+  SensorParams p = sensorPreset("zeiss");
+  p.width = 490;
+  p.height = 326;
+  p.pixelPitchUm *= 10;
+  p.exposureTimeS = 1e-3;  // the signal below the full well
+  return p;
+}
+
+TEST(Sensor, VignettingIsCos4OfTheChiefRayAngle) {
+  for (double extra : {0.0, 2.5}) {
+    SensorParams p = zeissTenth();
+    p.cos4Falloff = true;
+    p.vignettingExponent = extra;
+    const SensorModel model(p);
+    const SensorImageGeometry g = fullFrameGeometry(p);
+    const double fPx = p.focalLengthMm / (p.pixelPitchUm * 1e-3);
+    EXPECT_DOUBLE_EQ(g.fxPx, fPx);
+    const float radiance = 0.5f * static_cast<float>(model.saturationRadiance());
+    const cv::Mat flat(p.height, p.width, CV_32FC1, cv::Scalar(radiance));
+    const cv::Mat e = model.meanElectrons(flat, g);
+    const double onAxis = radiance * model.electronsPerRadiance();
+    // Corners, centre and an edge midpoint against cos^(4+e) of the angle
+    // between the optical axis and the ray from the pixel to the lens centre.
+    const std::vector<cv::Point> pixels = {{0, 0},
+                                           {p.width - 1, 0},
+                                           {0, p.height - 1},
+                                           {p.width - 1, p.height - 1},
+                                           {p.width / 2, p.height / 2},
+                                           {p.width / 2, 0}};
+    for (const cv::Point& px : pixels) {
+      const double xMm = (px.x - 0.5 * (p.width - 1)) * p.pixelPitchUm * 1e-3;
+      const double yMm = (px.y - 0.5 * (p.height - 1)) * p.pixelPitchUm * 1e-3;
+      const double theta = std::atan(std::hypot(xMm, yMm) / p.focalLengthMm);
+      const double expected = onAxis * std::pow(std::cos(theta), 4 + extra);
+      EXPECT_NEAR(e.at<double>(px), expected, 1e-6 * expected) << px << " extra " << extra;
+    }
+    const double cornerTheta =
+        std::atan(std::hypot(0.5 * (p.width - 1), 0.5 * (p.height - 1)) / fPx);
+    std::cout << "corner chief-ray angle " << cornerTheta * 180 / M_PI
+              << " deg, relative illumination " << e.at<double>(0, 0) / onAxis << " (cos^"
+              << 4 + extra << ")\n";
+    // A window at `origin` whose principal point is the full frame's, in its
+    // own pixels, sees the crop of the full map; a camera gives the same map.
+    const cv::Rect w(300, 40, 150, 200);
+    SensorImageGeometry gw = g;
+    gw.origin = w.tl();
+    gw.cxPx -= w.x;
+    gw.cyPx -= w.y;
+    const cv::Mat crop = model.relativeIllumination(w.size(), gw);
+    EXPECT_EQ(cv::norm(crop, model.relativeIllumination(flat.size(), g)(w), cv::NORM_INF), 0.0);
+    CameraModel cam;
+    cam.width = p.width;
+    cam.height = p.height;
+    cam.sensorWidthMm = p.sensorWidthMm();
+    cam.sensorHeightMm = p.sensorHeightMm();
+    cam.focalLengthMm = p.focalLengthMm;
+    EXPECT_LT(cv::norm(model.relativeIllumination(flat.size(), sensorImageGeometry(cam)),
+                       model.relativeIllumination(flat.size(), g), cv::NORM_INF),
+              1e-12);
+  }
+}
+
+TEST(Sensor, PrnuIsTheSensorsOwnPattern) {
+  SensorParams p = smallSensor("zeiss", 256, 256);
+  p.prnuSigma = 0.01;
+  p.fixedPatternSeed = 77;
+  const SensorModel model(p);
+  // ~8000 photo-electrons per pixel: PRNU (80 e- rms) against shot noise
+  // (89 e- rms).
+  const double mu = 8000;
+  const cv::Mat flat(p.height, p.width, CV_32FC1, cv::Scalar(mu / model.electronsPerRadiance()));
+  const double dark = p.darkCurrentEPerS * p.exposureTimeS;
+  const double muExact =
+      static_cast<float>(mu / model.electronsPerRadiance()) * model.electronsPerRadiance();
+  // Noise off: the image is the pattern (quantised); std / mean = prnu_sigma.
+  cv::Mat dn = model.expose(flat, 1, SensorNoiseSwitches::none());
+  cv::Mat signal;
+  dn.convertTo(signal, CV_64F, p.gainEPerDn, -p.blackOffsetDn * p.gainEPerDn - dark);
+  auto [mean, var] = meanVariance(signal);
+  // Rounding to DN adds gain^2 / 12 e-^2.
+  const double ratio = std::sqrt(var - p.gainEPerDn * p.gainEPerDn / 12.0) / mean;
+  std::cout << "PRNU: spatial std / mean " << ratio << " (prnu_sigma " << p.prnuSigma << "), mean "
+            << mean << " e- (" << muExact << ")\n";
+  // The std of a 65536-pixel sample: relative standard error 1/sqrt(2N) = 0.28%.
+  EXPECT_NEAR(ratio, p.prnuSigma, 4 * p.prnuSigma / std::sqrt(2.0 * flat.total()));
+  EXPECT_NEAR(mean, muExact, 4 * p.prnuSigma * muExact / std::sqrt(double(flat.total())) + 0.1);
+
+  // Two frames with different noise seeds share the pattern: their
+  // correlation is pattern variance / (pattern + temporal variance); with
+  // another fixed_pattern_seed it is 0.
+  auto correlation = [](const cv::Mat& a, const cv::Mat& b) {
+    cv::Mat da, db;
+    a.convertTo(da, CV_64F);
+    b.convertTo(db, CV_64F);
+    da -= cv::mean(da)[0];
+    db -= cv::mean(db)[0];
+    return da.dot(db) / std::sqrt(da.dot(da) * db.dot(db));
+  };
+  const cv::Mat f1 = model.expose(flat, 1), f2 = model.expose(flat, 2);
+  SensorParams other = p;
+  other.fixedPatternSeed = 78;
+  const cv::Mat g2 = SensorModel(other).expose(flat, 2);
+  const double pattern = std::pow(p.prnuSigma * muExact, 2);
+  const double temporal =
+      muExact + dark + p.readNoiseE * p.readNoiseE + p.gainEPerDn * p.gainEPerDn / 12.0;
+  const double expected = pattern / (pattern + temporal);
+  const double same = correlation(f1, f2), different = correlation(f1, g2);
+  std::cout << "PRNU: frame correlation, same sensor " << same << " (expected " << expected
+            << "), other fixed_pattern_seed " << different << "\n";
+  // Standard error of a correlation over 65536 pixels: < 0.004.
+  EXPECT_NEAR(same, expected, 0.02);
+  EXPECT_NEAR(different, 0.0, 0.02);
+  // The pattern of a window is the crop of the full frame's.
+  const FixedPattern full = model.fixedPattern(flat.size(), {0, 0});
+  const FixedPattern win = model.fixedPattern({64, 32}, {100, 50});
+  EXPECT_EQ(cv::norm(win.gain, full.gain(cv::Rect(100, 50, 64, 32)), cv::NORM_INF), 0.0);
+  EXPECT_TRUE(full.darkCurrentEPerS.empty());
+}
+
+TEST(Sensor, DarkFramesShowDsnuAndHotPixels) {
+  SensorParams p = smallSensor("zeiss", 256, 256);
+  p.exposureTimeS = 1.0;
+  p.darkCurrentEPerS = 50;
+  p.dsnuEPerS = 10;
+  p.hotPixelFraction = 0.002;
+  p.hotPixelDarkCurrentEPerS = 3000;
+  p.fixedPatternSeed = 5;
+  const SensorModel model(p);
+  const cv::Mat dark(p.height, p.width, CV_32FC1, cv::Scalar(0.0f));
+  const FixedPattern fp = model.fixedPattern(dark.size(), {0, 0});
+  ASSERT_FALSE(fp.darkCurrentEPerS.empty());
+  EXPECT_TRUE(fp.gain.empty());
+  // Hot pixels: binomial count (n = 65536, p = 0.002: 131 +- 11).
+  const double n = static_cast<double>(dark.total());
+  const double expectedHot = n * p.hotPixelFraction;
+  const double sdHot = std::sqrt(n * p.hotPixelFraction * (1 - p.hotPixelFraction));
+  std::cout << "hot pixels " << fp.hotPixels << " (binomial " << expectedHot << " +- " << sdHot
+            << ")\n";
+  EXPECT_NEAR(static_cast<double>(fp.hotPixels), expectedHot, 4 * sdHot);
+  // DSNU: the other pixels' dark currents have mean dark_current and rms
+  // dsnu (the clip at 0 is 5 sigma away).
+  const cv::Mat hot = fp.darkCurrentEPerS == p.hotPixelDarkCurrentEPerS;
+  EXPECT_EQ(cv::countNonZero(hot), fp.hotPixels);
+  cv::Scalar m, sd;
+  cv::meanStdDev(fp.darkCurrentEPerS, m, sd, ~hot);
+  std::cout << "DSNU: dark current " << m[0] << " +- " << sd[0] << " e-/s (model "
+            << p.darkCurrentEPerS << " +- " << p.dsnuEPerS << ")\n";
+  const double nCold = n - fp.hotPixels;
+  EXPECT_NEAR(m[0], p.darkCurrentEPerS, 4 * p.dsnuEPerS / std::sqrt(nCold));
+  EXPECT_NEAR(sd[0], p.dsnuEPerS, 4 * p.dsnuEPerS / std::sqrt(2 * nCold));
+
+  // Dark frames: each pixel's mean over K frames (different noise seeds) is
+  // offset + its dark current x t / gain; the residuals are the temporal
+  // noise of a K-frame mean, (dark charge + read noise^2 + rounding) / K.
+  constexpr int kFrames = 48;
+  cv::Mat sum(dark.size(), CV_64FC1, cv::Scalar(0.0));
+  for (int k = 0; k < kFrames; ++k) {
+    cv::Mat dn;
+    model.expose(dark, 1000 + k).convertTo(dn, CV_64F);
+    sum += dn;
+  }
+  const cv::Mat average = sum / kFrames;
+  double residual2 = 0, predicted2 = 0, bias = 0;
+  for (int y = 0; y < dark.rows; ++y)
+    for (int x = 0; x < dark.cols; ++x) {
+      const double q = fp.darkCurrentEPerS.at<double>(y, x) * p.exposureTimeS;
+      const double model_dn = p.blackOffsetDn + q / p.gainEPerDn;
+      const double r = average.at<double>(y, x) - model_dn;
+      bias += r;
+      residual2 += r * r;
+      predicted2 +=
+          ((q + p.readNoiseE * p.readNoiseE) / (p.gainEPerDn * p.gainEPerDn) + 1.0 / 12) / kFrames;
+    }
+  const double rms = std::sqrt(residual2 / n), predictedRms = std::sqrt(predicted2 / n);
+  std::cout << "dark frames: per-pixel mean - model: bias " << bias / n << " DN, rms " << rms
+            << " DN (temporal noise of a " << kFrames << "-frame mean " << predictedRms << ")\n";
+  EXPECT_NEAR(bias / n, 0.0, 4 * predictedRms / std::sqrt(n));
+  EXPECT_NEAR(rms, predictedRms, 0.05 * predictedRms);
+  // The spatial spread of the frames is the pattern's (3.7 DN rms), far above
+  // that residual.
+  EXPECT_GT(p.dsnuEPerS * p.exposureTimeS / p.gainEPerDn, 5 * predictedRms);
+  // Noise off, every hot pixel is exactly the hot charge.
+  const cv::Mat mean = model.expose(dark, 1, SensorNoiseSwitches::none());
+  const double hotDn = std::floor(p.hotPixelDarkCurrentEPerS * p.exposureTimeS / p.gainEPerDn +
+                                  p.blackOffsetDn + 0.5);
+  EXPECT_EQ(cv::countNonZero(mean == hotDn), fp.hotPixels);
+}
+
 TEST(Sensor, OutputDepth) {
   SensorParams p = smallSensor("zeiss", 4, 1);
   cv::Mat dn = (cv::Mat_<std::uint16_t>(1, 4) << 0, 15, 16, 4095);
@@ -329,6 +570,31 @@ TEST(Sensor, FromJsonOverridesAndRejectsUnknownFields) {
   expectError(R"({"preset": "webcam"})", "/preset");
   expectError(R"({"quantum_efficiency": 1.5})", "/quantum_efficiency");
   expectError(R"({"black_offset_dn": 5000})", "/black_offset_dn");
+  expectError(R"({"prnu_sigma": 0.7})", "/prnu_sigma");
+  expectError(R"({"vignetting_exponent": -1})", "/vignetting_exponent");
+  expectError(R"({"hot_pixel_fraction": 1.5})", "/hot_pixel_fraction");
+  expectError(R"({"dsnu_e_per_s": -2})", "/dsnu_e_per_s");
+  expectError(R"({"fixed_pattern_seed": -1})", "/fixed_pattern_seed");
+  expectError(R"({"cos4_falloff": 1})", "/cos4_falloff");
+
+  auto defects = JsonDocument::parse(
+      R"({"cos4_falloff": true, "vignetting_exponent": 1.5, "prnu_sigma": 0.008,
+          "dsnu_e_per_s": 3, "hot_pixel_fraction": 1e-4, "hot_pixel_dark_current_e_per_s": 900,
+          "fixed_pattern_seed": 4242})",
+      "cam.json");
+  const SensorParams d = SensorModel::paramsFromJson(defects.root());
+  EXPECT_TRUE(d.cos4Falloff);
+  EXPECT_EQ(d.vignettingExponent, 1.5);
+  EXPECT_EQ(d.prnuSigma, 0.008);
+  EXPECT_EQ(d.dsnuEPerS, 3.0);
+  EXPECT_EQ(d.hotPixelFraction, 1e-4);
+  EXPECT_EQ(d.hotPixelDarkCurrentEPerS, 900.0);
+  EXPECT_EQ(d.fixedPatternSeed, 4242u);
+  // The presets leave all of it off.
+  for (const auto& name : sensorPresetNames()) {
+    const SensorParams s = sensorPreset(name);
+    EXPECT_FALSE(s.hasVignetting() || s.hasFixedPattern()) << name;
+  }
 }
 
 }  // namespace
