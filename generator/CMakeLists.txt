@@ -6,6 +6,7 @@ projmark_module(generator
   SOURCES effects/effects.cpp effects/intensity.cpp effects/blur.cpp effects/noise.cpp
           effects/perspective.cpp effects/overexposure.cpp effects/uneven_illumination.cpp
           effects/pixelation.cpp effects/edge_distortion.cpp
+          effects/camera_defects.cpp
           dataset_spec.cpp labels.cpp work_plan.cpp dataset_writer.cpp
           frame_recipe.cpp frame_render.cpp item_record.cpp sensor_radiance_noise.cpp
           generate.cpp cli_generate.cpp cli_render.cpp

@@ -88,7 +88,8 @@ int renderCommand(int argc, char** argv) {
   std::filesystem::path png = std::filesystem::path(out).replace_extension(".png");
   if (sensor) {
     SensorNoiseSwitches noise = effects ? sensorNoiseSwitches(*effects) : SensorNoiseSwitches{};
-    writeSensorPng(png, sensor->exposeToOutput(r.radiance, settings.seed, noise));
+    writeSensorPng(png, sensor->exposeToOutput(r.radiance, settings.seed, noise,
+                                               sensorImageGeometry(scene.camera)));
   } else {
     writePng(png, previewImage(r.radiance));
   }

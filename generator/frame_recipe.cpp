@@ -146,12 +146,15 @@ double maxPanelHalfExtent(const MarkerSpec& marker, double lo, double hi) {
 
 // The effects a set uses: positives follow the spec's preset (the paper's
 // synthetic training sets); negatives, validation and test stand in for
-// real photographs and so have every effect on, with the spec's ranges.
+// real photographs and so have every paper effect on, with the spec's
+// ranges, and the spec's camera defects switch.
 EffectSwitches effectsFor(const DatasetSpec& spec, SetKind set) {
   if (set == SetKind::Positives) return spec.effects;
   EffectSwitches e = effectPreset("full");
   e.ranges = spec.effects.ranges;
   e.preset = spec.effects.preset;
+  // The camera's own defects are the spec's camera in every set.
+  e.cameraDefects = spec.effects.cameraDefects;
   return e;
 }
 
@@ -410,6 +413,12 @@ void drawPanel(FrameRecipe& r, int onlyId, bool clear) {
 
 }  // namespace
 
+std::uint64_t fixedPatternSeed(std::uint64_t seed, const std::string& sensorName) {
+  std::uint64_t name = 0;
+  for (unsigned char c : sensorName) name = hashKey({name, c});
+  return hashKey({seed, kTagFixedPattern, name});
+}
+
 double round4(double v) {
   return std::round(v * 1e4) / 1e4;
 }
@@ -472,6 +481,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   // markers are drawn; an empty panel skips them here).
   r.scene = std::move(base.scene);
   r.sensor = base.sensor;
+  r.sensor.fixedPatternSeed = fixedPatternSeed(seed, set.sensorName);
   r.nominalExposureS = base.nominalExposureS;
   r.target = base.target;
   ProjectorModel& proj = r.scene.projectors[0];

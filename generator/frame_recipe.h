@@ -84,7 +84,7 @@ struct FrameRecipe {
   // power is relative (the intensity effect's scale): renderFrame calibrates
   // it to watts with a probe render. The camera is the whole frame's.
   Scene scene;
-  SensorParams sensor;             // effects applied, sized to the whole frame
+  SensorParams sensor;  // effects applied, sized to the whole frame, fixed-pattern seed set
   double nominalExposureS = 0.25;  // the sensor preset's, for the power calibration
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // where the camera looks
   MarkerSpec marker;                                 // the spec's marker (sites add their rotation)
@@ -144,6 +144,10 @@ std::uint64_t gridSensorSeed(const FrameRecipe& recipe, int id);
 // Restricts a camera to the pixel window `w` of its image (same field of
 // view per pixel): fewer pixels to render, identical rays.
 CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w);
+
+// The fixed-pattern seed of a dataset's sensor preset: one camera per
+// sensor name, the same in every frame of the dataset.
+std::uint64_t fixedPatternSeed(std::uint64_t seed, const std::string& sensorName);
 
 // Rounded to 4 decimals, as every figure in a record.
 double round4(double v);

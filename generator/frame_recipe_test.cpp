@@ -49,6 +49,67 @@ TEST(FrameRecipe, SameItemAndSeedGiveTheSameRecipeAndAnotherSeedAnother) {
   EXPECT_NE(a.render.seed, c.render.seed);
 }
 
+// Camera defects on: one camera per sensor preset (the fixed-pattern seed
+// of the dataset seed and the sensor name, in every frame), the draw in the
+// sensor, and every other decision of the recipe as with them off.
+TEST(FrameRecipe, CameraDefectsAreOneCameraPerSensorAndChangeNothingElse) {
+  const DatasetSpec off = recipeSpec("");
+  const DatasetSpec on = recipeSpec(R"(, "effects": {"preset": "full", "camera_defects": true})");
+  PartCache parts;
+  EXPECT_NE(fixedPatternSeed(7, "zeiss"), fixedPatternSeed(7, "dslr"));
+  EXPECT_NE(fixedPatternSeed(7, "zeiss"), fixedPatternSeed(8, "zeiss"));
+  for (const WorkItem& item :
+       {WorkItem{SetKind::Positives, 0, 0}, WorkItem{SetKind::Positives, 1, 1},
+        WorkItem{SetKind::Negatives, 2, 2}}) {
+    const FrameRecipe a = planFrame(off, item, 7, parts), b = planFrame(on, item, 7, parts);
+    EXPECT_EQ(b.sensor.fixedPatternSeed, fixedPatternSeed(7, b.sensorName));
+    EXPECT_EQ(a.sensor.fixedPatternSeed, b.sensor.fixedPatternSeed);
+    EXPECT_FALSE(a.sensor.hasVignetting() || a.sensor.hasFixedPattern());
+    EXPECT_TRUE(b.sensor.cos4Falloff && b.sensor.prnuSigma > 0);
+    EXPECT_EQ(a.parameters, b.parameters);
+    EXPECT_TRUE(a.scene.camera.worldFromCamera.isApprox(b.scene.camera.worldFromCamera, 0));
+    ASSERT_EQ(a.sites.size(), b.sites.size());
+    for (std::size_t i = 0; i < a.sites.size(); ++i)
+      EXPECT_EQ(a.sites[i].panelPx, b.sites[i].panelPx);
+    EXPECT_EQ(a.render.seed, b.render.seed);
+    EXPECT_EQ(a.sensorSeed, b.sensorSeed);
+    EXPECT_EQ(a.window, b.window);
+    nlohmann::json va = nlohmann::json::parse(a.values.toJson()),
+                   vb = nlohmann::json::parse(b.values.toJson());
+    for (const char* key : {"vignetting_exponent", "prnu_sigma", "dsnu_e_per_s",
+                            "hot_pixel_fraction", "hot_pixel_dark_current_e_per_s"})
+      vb.erase(key);
+    EXPECT_EQ(va, vb);
+  }
+}
+
+// A positive's window (cameraWindow) is exposed with its own camera and its
+// full-frame origin: its relative illumination and fixed pattern are the
+// crops of the whole frame's.
+TEST(FrameRecipe, AWindowSeesTheFramesVignettingAndFixedPattern) {
+  const DatasetSpec spec = recipeSpec(R"(, "effects": {"preset": "full", "camera_defects": true})");
+  PartCache parts;
+  const FrameRecipe r = planFrame(spec, WorkItem{SetKind::Positives, 0, 0}, 7, parts);
+  ASSERT_GT(r.window.area(), 0);
+  const CameraModel& full = r.scene.camera;
+  const CameraModel win = cameraWindow(full, r.window);
+  SensorParams sp = r.sensor;
+  sp.width = full.width;
+  sp.height = full.height;
+  const SensorModel model(sp);
+  const cv::Size frame(full.width, full.height);
+  const cv::Mat riFull = model.relativeIllumination(frame, sensorImageGeometry(full));
+  const cv::Mat riWin =
+      model.relativeIllumination(r.window.size(), sensorImageGeometry(win, r.window.tl()));
+  EXPECT_LT(cv::norm(riWin, riFull(r.window), cv::NORM_INF), 1e-12);
+  // The frame's corners are darker than its centre.
+  EXPECT_LT(riFull.at<double>(0, 0), 0.9 * riFull.at<double>(frame.height / 2, frame.width / 2));
+  const FixedPattern fpFull = model.fixedPattern(frame, {0, 0});
+  const FixedPattern fpWin = model.fixedPattern(r.window.size(), r.window.tl());
+  EXPECT_EQ(cv::norm(fpWin.gain, fpFull.gain(r.window), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(fpWin.darkCurrentEPerS, fpFull.darkCurrentEPerS(r.window), cv::NORM_INF), 0.0);
+}
+
 // Positives: every site's marker lands on the plate where the camera of the
 // recipe's scene (tilt and roll applied) sees it, inside its crop rectangle,
 // and the window holds every crop; the context outside the crops is capped.

@@ -124,8 +124,10 @@ void labelGridAtSensorResolution(const FrameRecipe& recipe, const Scene& scene,
     zsp.height = w.height;
     SensorModel zm(zsp);
     LabelInputs zin = in;
-    zin.dn = zm.expose(z.radiance, gridSensorSeed(recipe, l.region.id),
-                       sensorNoiseSwitches(recipe.effects));
+    // The window's full-resolution camera and its place on the sensor.
+    zin.dn =
+        zm.expose(z.radiance, gridSensorSeed(recipe, l.region.id),
+                  sensorNoiseSwitches(recipe.effects), sensorImageGeometry(zoom.camera, w.tl()));
     zin.radiance = z.radiance;
     zin.projectorLight = z.projectorLight;
     zin.markerId = z.markerId;
@@ -202,7 +204,8 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
     seconds = 0;
     const auto tLabels = std::chrono::steady_clock::now();
     SensorModel model(sensor);
-    out.dn = model.expose(out.aov.radiance, recipe.sensorSeed, sensorNoiseSwitches(fx));
+    out.dn = model.expose(out.aov.radiance, recipe.sensorSeed, sensorNoiseSwitches(fx),
+                          sensorImageGeometry(cam, recipe.window.tl()));
     out.output = model.toOutput(out.dn);
     in = labelInputs(out.aov, out.aov.radiance, out.dn, sensor, proj.fillFactor);
     if (recipe.markersWanted > 0) out.labels = labelMarkers(in, options.thresholds);

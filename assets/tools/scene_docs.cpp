@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
       cv::Mat grey;
       if (scene.sensor) {
         grey = projmark::SensorModel::fromJson(*scene.sensor)
-                   .exposeToOutput(r.radiance, settings.seed);
+                   .exposeToOutput(r.radiance, settings.seed, {},
+                                   projmark::sensorImageGeometry(scene.camera));
         if (grey.depth() == CV_16U) grey.convertTo(grey, CV_8U, 1.0 / 257.0);
       } else {
         grey = projmark::previewImage(r.radiance);

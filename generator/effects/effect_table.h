@@ -40,6 +40,9 @@ struct EffectDefinition {
   void (*apply)(const EffectValues&, Scene&, SensorParams&, const SceneGeometry*);
   // Removes the effect (it is switched off).
   void (*remove)(Scene&, SensorParams&, const SceneGeometry*);
+  // In no preset (not one of the paper's effects): drawn from its own
+  // stream, its keys in a record only when set.
+  bool optIn = false;
 };
 
 // One per file, in kAllEffects order.
@@ -51,6 +54,7 @@ const EffectDefinition& overexposureEffect();
 const EffectDefinition& unevenIlluminationEffect();
 const EffectDefinition& pixelationEffect();
 const EffectDefinition& edgeDistortionEffect();
+const EffectDefinition& cameraDefectsEffect();
 
 const EffectDefinition& effectDefinition(Effect e);
 

@@ -20,11 +20,13 @@
 namespace projmark {
 namespace {
 
+constexpr std::uint64_t kOptInStreamTag = 0x4F5054494Eull;  // "OPTIN"
+
 const std::array<const EffectDefinition*, kEffectCount>& definitions() {
   static const std::array<const EffectDefinition*, kEffectCount> defs = {
-      &intensityEffect(),   &blurEffect(),          &noiseEffect(),
-      &perspectiveEffect(), &overexposureEffect(),  &unevenIlluminationEffect(),
-      &pixelationEffect(),  &edgeDistortionEffect()};
+      &intensityEffect(),   &blurEffect(),           &noiseEffect(),
+      &perspectiveEffect(), &overexposureEffect(),   &unevenIlluminationEffect(),
+      &pixelationEffect(),  &edgeDistortionEffect(), &cameraDefectsEffect()};
   return defs;
 }
 
@@ -46,6 +48,8 @@ bool EffectSwitches::*switchMember(Effect e) {
       return &EffectSwitches::pixelation;
     case Effect::EdgeDistortion:
       return &EffectSwitches::edgeDistortion;
+    case Effect::CameraDefects:
+      return &EffectSwitches::cameraDefects;
   }
   return &EffectSwitches::intensity;  // unreachable: every enumerator is listed
 }
@@ -118,6 +122,7 @@ EffectSwitches effectPreset(const std::string& name) {
   e.perspective = level >= 1;
   e.overexposure = level >= 2;
   e.unevenIllumination = e.pixelation = e.edgeDistortion = level >= 3;
+  e.cameraDefects = false;  // not one of the paper's effects
   return e;
 }
 
@@ -201,6 +206,7 @@ std::string EffectValues::toJson() const {
   for (const EffectDefinition* d : definitions())
     for (const EffectParameter& p : d->parameters) {
       const std::optional<double>& v = this->*p.value;
+      if (d->optIn && !v) continue;
       j[p.key] = v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
     }
   return j.dump();
@@ -208,14 +214,19 @@ std::string EffectValues::toJson() const {
 
 EffectValues sampleEffectValues(const EffectSwitches& e, Rng& rng) {
   EffectValues v;
+  // The opt-in effects' stream: keyed by the value rng would draw next, which
+  // a copy draws, so rng's own sequence is untouched.
+  Rng ahead = rng;
+  Rng own{hashKey({ahead.nextU64(), kOptInStreamTag})};
   // Every range is drawn whether or not its effect is on, in table order, so
   // that switching one effect off leaves the draws of the others unchanged
   // (ablations compare like with like).
   for (const EffectDefinition* d : definitions()) {
     const bool on = e.enabled(d->effect);
+    Rng& stream = d->optIn ? own : rng;
     for (const EffectParameter& p : d->parameters) {
-      double x = (e.ranges.*p.range).sample(rng);
-      if (p.randomSign) x *= rng.uniform() < 0.5 ? -1.0 : 1.0;
+      double x = (e.ranges.*p.range).sample(stream);
+      if (p.randomSign) x *= stream.uniform() < 0.5 ? -1.0 : 1.0;
       if (on) v.*p.value = x;
     }
   }

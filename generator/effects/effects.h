@@ -6,6 +6,9 @@
 //   extended = reduced + overexposure
 //   full     = extended + uneven illumination, pixelation, edge distortion
 //
+// Camera defects (vignetting, fixed-pattern noise, hot pixels) are not the
+// paper's: in no preset, on only when a spec asks for them.
+//
 // One effect, one file (generator/effects/<name>.cpp): each opens with the
 // table of its parameters (JSON key, unit, default range, allowed interval,
 // what a value does, what "off" does) and holds the code that puts a drawn
@@ -29,7 +32,8 @@
 //   3. settings.maxDepth = effectMaxDepth(switches, settings.maxDepth)
 //   4. render(scene, settings)
 //   5. {radiance, exposure} = applyRadianceEffects(switches, values, radiance, sensor)
-//   6. SensorModel(sensor with that exposure).expose(radiance, seed, sensorNoiseSwitches(switches))
+//   6. SensorModel(sensor with that exposure).expose(radiance, seed,
+//        sensorNoiseSwitches(switches), sensorImageGeometry(camera, window origin))
 //
 // JSON ("effects" in a scene or dataset spec): either a preset name, or
 //
@@ -37,6 +41,7 @@
 // |-----------------------|------|------------------|---------------------------------------|
 // | preset                | str  | "full"           | minimal, reduced, extended or full    |
 // | intensity ... edge_distortion | bool | from preset | one switch per effect            |
+// | camera_defects        | bool | false            | in no preset                          |
 // | ranges                | obj  | the tables       | {"tilt_deg": [0, 15], ...} [min, max] |
 #pragma once
 
@@ -66,16 +71,17 @@ enum class Effect {
   Overexposure,
   UnevenIllumination,
   Pixelation,
-  EdgeDistortion
+  EdgeDistortion,
+  CameraDefects
 };
-inline constexpr std::size_t kEffectCount = 8;
+inline constexpr std::size_t kEffectCount = 9;
 inline constexpr std::array<Effect, kEffectCount> kAllEffects = {
-    Effect::Intensity,   Effect::Blur,          Effect::Noise,
-    Effect::Perspective, Effect::Overexposure,  Effect::UnevenIllumination,
-    Effect::Pixelation,  Effect::EdgeDistortion};
+    Effect::Intensity,   Effect::Blur,           Effect::Noise,
+    Effect::Perspective, Effect::Overexposure,   Effect::UnevenIllumination,
+    Effect::Pixelation,  Effect::EdgeDistortion, Effect::CameraDefects};
 
 // "intensity", "blur", "noise", "perspective", "overexposure",
-// "uneven_illumination", "pixelation", "edge_distortion".
+// "uneven_illumination", "pixelation", "edge_distortion", "camera_defects".
 const char* effectName(Effect e);
 Effect effectFromName(const std::string& name);  // throws InputError
 
@@ -90,21 +96,26 @@ struct ValueRange {
 // Parameter ranges used when an effect is on; the JSON keys, units and
 // allowed intervals are in each effect's table.
 struct EffectRanges {
-  ValueRange exposureMs{100, 400};            // intensity
-  ValueRange projectorPowerScale{0.5, 1.5};   // intensity
-  ValueRange cameraFocusErrorMm{0, 60};       // blur
-  ValueRange projectorFocusErrorMm{0, 60};    // blur
-  ValueRange tiltDeg{0, 30};                  // perspective
-  ValueRange inPlaneRotationDeg{0, 360};      // perspective
-  ValueRange overexposureFactor{1, 4};        // overexposure
-  ValueRange strayLightFraction{0, 0.03};     // overexposure
-  ValueRange glareSigmaPx{8, 40};             // overexposure
-  ValueRange lampPowerScale{0.5, 2};          // uneven illumination
-  ValueRange ambientGradient{0, 0.8};         // uneven illumination
-  ValueRange specularWeight{0.1, 0.6};        // uneven illumination
-  ValueRange projectorFillFactor{0.55, 0.9};  // pixelation
-  ValueRange roughness{0.05, 0.4};            // edge distortion
-  ValueRange projectorLensBlurPx{0.3, 1.5};   // edge distortion
+  ValueRange exposureMs{100, 400};                 // intensity
+  ValueRange projectorPowerScale{0.5, 1.5};        // intensity
+  ValueRange cameraFocusErrorMm{0, 60};            // blur
+  ValueRange projectorFocusErrorMm{0, 60};         // blur
+  ValueRange tiltDeg{0, 30};                       // perspective
+  ValueRange inPlaneRotationDeg{0, 360};           // perspective
+  ValueRange overexposureFactor{1, 4};             // overexposure
+  ValueRange strayLightFraction{0, 0.03};          // overexposure
+  ValueRange glareSigmaPx{8, 40};                  // overexposure
+  ValueRange lampPowerScale{0.5, 2};               // uneven illumination
+  ValueRange ambientGradient{0, 0.8};              // uneven illumination
+  ValueRange specularWeight{0.1, 0.6};             // uneven illumination
+  ValueRange projectorFillFactor{0.55, 0.9};       // pixelation
+  ValueRange roughness{0.05, 0.4};                 // edge distortion
+  ValueRange projectorLensBlurPx{0.3, 1.5};        // edge distortion
+  ValueRange vignettingExponent{0, 2};             // camera defects
+  ValueRange prnuSigma{0.005, 0.01};               // camera defects
+  ValueRange dsnuEPerS{0, 5};                      // camera defects
+  ValueRange hotPixelFraction{0, 2e-4};            // camera defects
+  ValueRange hotPixelDarkCurrentEPerS{200, 2000};  // camera defects
 };
 
 struct EffectSwitches {
@@ -116,6 +127,7 @@ struct EffectSwitches {
   bool unevenIllumination = true;
   bool pixelation = true;
   bool edgeDistortion = true;
+  bool cameraDefects = false;  // in no preset
   EffectRanges ranges;
   std::string preset = "full";  // the preset it started from (for metadata)
 
@@ -150,24 +162,33 @@ std::string effectParameterMarkdown();
 // One draw of every effect parameter for one image. Unset: keep the scene's
 // value (every field of a switched-off effect).
 struct EffectValues {
-  std::optional<double> exposureMs;             // intensity: replaces the exposure time
-  std::optional<double> projectorPowerScale;    // intensity: x projector power
-  std::optional<double> cameraFocusErrorMm;     // blur: + camera focus distance
-  std::optional<double> projectorFocusErrorMm;  // blur: + projector focus distance
-  std::optional<double> tiltDeg;                // perspective: camera tilt about its target
-  std::optional<double> rollDeg;                // perspective: camera roll about its axis
-  std::optional<double> overexposureFactor;     // overexposure: x exposure time
-  std::optional<double> strayLightFraction;     // overexposure: veiling glare share
-  std::optional<double> glareSigmaPx;           // overexposure: glare PSF width
-  std::optional<double> lampPowerScale;         // uneven: x lamp radiance
-  std::optional<double> ambientGradient;        // uneven: replaces the dome gradient
-  std::optional<double> specularWeight;         // uneven: replaces the specular weight
-  std::optional<double> projectorFillFactor;    // pixelation: replaces the fill factor
-  std::optional<double> roughness;              // edge distortion: replaces the roughness
-  std::optional<double> projectorLensBlurPx;    // edge distortion: panel PSF sigma
-  // Every key in table order; null for an unset field.
+  std::optional<double> exposureMs;                // intensity: replaces the exposure time
+  std::optional<double> projectorPowerScale;       // intensity: x projector power
+  std::optional<double> cameraFocusErrorMm;        // blur: + camera focus distance
+  std::optional<double> projectorFocusErrorMm;     // blur: + projector focus distance
+  std::optional<double> tiltDeg;                   // perspective: camera tilt about its target
+  std::optional<double> rollDeg;                   // perspective: camera roll about its axis
+  std::optional<double> overexposureFactor;        // overexposure: x exposure time
+  std::optional<double> strayLightFraction;        // overexposure: veiling glare share
+  std::optional<double> glareSigmaPx;              // overexposure: glare PSF width
+  std::optional<double> lampPowerScale;            // uneven: x lamp radiance
+  std::optional<double> ambientGradient;           // uneven: replaces the dome gradient
+  std::optional<double> specularWeight;            // uneven: replaces the specular weight
+  std::optional<double> projectorFillFactor;       // pixelation: replaces the fill factor
+  std::optional<double> roughness;                 // edge distortion: replaces the roughness
+  std::optional<double> projectorLensBlurPx;       // edge distortion: panel PSF sigma
+  std::optional<double> vignettingExponent;        // camera defects: cos^4 x cos^e fall-off
+  std::optional<double> prnuSigma;                 // camera defects: replaces the PRNU
+  std::optional<double> dsnuEPerS;                 // camera defects: replaces the DSNU
+  std::optional<double> hotPixelFraction;          // camera defects: replaces the hot share
+  std::optional<double> hotPixelDarkCurrentEPerS;  // camera defects: hot dark current
+  // Every key in table order, null for an unset field; an effect in no
+  // preset (camera defects) lists its keys only when they are set.
   std::string toJson() const;
 };
+// The paper's effects draw from `rng`; an effect in no preset draws from its
+// own stream, keyed by rng's next value (rng does not advance for it), so
+// switching it on changes no other draw.
 EffectValues sampleEffectValues(const EffectSwitches& e, Rng& rng);
 
 // Puts a draw into a scene and sensor (call on a fresh copy: scales

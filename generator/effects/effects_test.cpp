@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -46,7 +47,11 @@ TEST(Effects, PresetsFollowFig4) {
                reduced.edgeDistortion);
   EXPECT_TRUE(extended.perspective && extended.overexposure);
   EXPECT_FALSE(extended.unevenIllumination || extended.pixelation || extended.edgeDistortion);
-  for (Effect e : kAllEffects) EXPECT_TRUE(full.enabled(e)) << effectName(e);
+  for (Effect e : kAllEffects)
+    if (e != Effect::CameraDefects) EXPECT_TRUE(full.enabled(e)) << effectName(e);
+  // Camera defects are not the paper's: in no preset.
+  for (const EffectSwitches* e : {&minimal, &reduced, &extended, &full})
+    EXPECT_FALSE(e->cameraDefects) << e->preset;
   EXPECT_THROW(effectPreset("maximal"), InputError);
 }
 
@@ -145,6 +150,54 @@ TEST(Effects, SamplingKeepsOffEffectsAtTheirOffValues) {
   const EffectValues v = sampleEffectValues(noIntensity, rng);
   EXPECT_FALSE(v.exposureMs);  // keep the sensor's
   EXPECT_FALSE(v.projectorPowerScale);
+}
+
+// Switching camera defects on draws its parameters from a stream of its
+// own: every other value and the caller's stream stay as they were, and a
+// record without it has none of its keys (existing datasets keep their
+// bytes). On, the draw goes into the sensor; off removes a scene sensor's
+// own defects.
+TEST(Effects, CameraDefectsDrawFromTheirOwnStream) {
+  const EffectSwitches full = effectPreset("full");
+  EffectSwitches defects = full;
+  defects.cameraDefects = true;
+  auto doc = JsonDocument::parse(R"({"preset": "full", "camera_defects": true})", "spec.json");
+  EXPECT_TRUE(parseEffects(doc.root()).cameraDefects);
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    Rng a{seed, 3}, b{seed, 3};
+    const EffectValues off = sampleEffectValues(full, a), on = sampleEffectValues(defects, b);
+    EXPECT_EQ(a.nextU64(), b.nextU64()) << "the caller's stream moved";
+    nlohmann::json jOff = nlohmann::json::parse(off.toJson()),
+                   jOn = nlohmann::json::parse(on.toJson());
+    for (const char* key : {"vignetting_exponent", "prnu_sigma", "dsnu_e_per_s",
+                            "hot_pixel_fraction", "hot_pixel_dark_current_e_per_s"}) {
+      EXPECT_FALSE(jOff.contains(key)) << key;
+      ASSERT_TRUE(jOn.contains(key)) << key;
+      jOn.erase(key);
+    }
+    EXPECT_EQ(jOn, jOff);
+    ASSERT_TRUE(on.vignettingExponent && on.prnuSigma && on.dsnuEPerS && on.hotPixelFraction &&
+                on.hotPixelDarkCurrentEPerS);
+    EXPECT_TRUE(defects.ranges.vignettingExponent.contains(*on.vignettingExponent));
+    EXPECT_TRUE(defects.ranges.prnuSigma.contains(*on.prnuSigma));
+    EXPECT_TRUE(defects.ranges.dsnuEPerS.contains(*on.dsnuEPerS));
+    EXPECT_TRUE(defects.ranges.hotPixelFraction.contains(*on.hotPixelFraction));
+    EXPECT_TRUE(defects.ranges.hotPixelDarkCurrentEPerS.contains(*on.hotPixelDarkCurrentEPerS));
+    if (seed == 0) {
+      Scene scene;
+      SensorParams sensor = sensorPreset("zeiss");
+      applyEffects(defects, on, scene, sensor);
+      EXPECT_TRUE(sensor.cos4Falloff);
+      EXPECT_EQ(sensor.vignettingExponent, *on.vignettingExponent);
+      EXPECT_EQ(sensor.prnuSigma, *on.prnuSigma);
+      EXPECT_EQ(sensor.dsnuEPerS, *on.dsnuEPerS);
+      EXPECT_EQ(sensor.hotPixelFraction, *on.hotPixelFraction);
+      EXPECT_EQ(sensor.hotPixelDarkCurrentEPerS, *on.hotPixelDarkCurrentEPerS);
+      // Off: the scene sensor's own defects are removed.
+      applyEffects(full, off, scene, sensor);
+      EXPECT_FALSE(sensor.hasVignetting() || sensor.hasFixedPattern());
+    }
+  }
 }
 
 TEST(Effects, NoiseOffGivesTheMean) {
