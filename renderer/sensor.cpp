@@ -238,9 +238,16 @@ cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance) const {
 
 cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance,
                                    const SensorImageGeometry& geometry) const {
+  const cv::Mat gain =
+      p_.prnuSigma > 0 ? fixedPattern(radiance.size(), geometry.origin).gain : cv::Mat();
+  return meanElectrons(radiance, geometry, gain);
+}
+
+cv::Mat SensorModel::meanElectrons(const cv::Mat& radiance, const SensorImageGeometry& geometry,
+                                   const cv::Mat& gain) const {
   cv::Mat e = cameraEquation(radiance);
   if (p_.hasVignetting()) e = e.mul(relativeIllumination(e.size(), geometry));
-  if (p_.prnuSigma > 0) e = e.mul(fixedPattern(e.size(), geometry.origin).gain);
+  if (!gain.empty()) e = e.mul(gain);
   return e;
 }
 
@@ -284,17 +291,10 @@ cv::Mat SensorModel::expose(const cv::Mat& radiance, std::uint64_t seed,
 cv::Mat SensorModel::expose(const cv::Mat& radiance, std::uint64_t seed,
                             const SensorNoiseSwitches& sw,
                             const SensorImageGeometry& geometry) const {
-  cv::Mat charge;
-  if (!p_.hasFixedPattern()) {
-    charge = sampleCharge(meanElectrons(radiance, geometry), seed, sw);
-  } else {
-    // One pattern for both stages (gain and dark current).
-    const FixedPattern fp = fixedPattern(radiance.size(), geometry.origin);
-    cv::Mat e = cameraEquation(radiance);
-    if (p_.hasVignetting()) e = e.mul(relativeIllumination(e.size(), geometry));
-    if (!fp.gain.empty()) e = e.mul(fp.gain);
-    charge = sampleCharge(e, seed, sw, fp.darkCurrentEPerS);
-  }
+  // One pattern for both stages (gain and dark current); empty when off.
+  const FixedPattern fp = fixedPattern(radiance.size(), geometry.origin);
+  cv::Mat charge =
+      sampleCharge(meanElectrons(radiance, geometry, fp.gain), seed, sw, fp.darkCurrentEPerS);
   bloom(charge);
   return readOut(charge, seed, sw);
 }

@@ -228,6 +228,9 @@ class SensorModel {
  private:
   // Radiance -> mean photo-electrons on axis (the camera equation alone).
   cv::Mat cameraEquation(const cv::Mat& radiance) const;
+  // The camera equation x relative illumination x gain (empty: 1).
+  cv::Mat meanElectrons(const cv::Mat& radiance, const SensorImageGeometry& geometry,
+                        const cv::Mat& gain) const;
   cv::Mat sampleChargeWithDarkMap(const cv::Mat& meanElectrons, std::uint64_t seed,
                                   const SensorNoiseSwitches& sw,
                                   const cv::Mat& darkCurrentEPerS) const;
