@@ -468,6 +468,124 @@ void addDistractors(const DatasetSpec& spec, const BaseFrame& base, const Camera
   }
   if (leds > 0) r.parameters["leds"] = ledJson;
 }
+
+// The marker sites of a frame where the recipe's camera (effects applied)
+// sees them, with their rotations; none for a set without markers.
+void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& base,
+                const SceneGeometry& geo, Rng& rng, FrameRecipe& r) {
+  const ProjectorModel& proj = r.scene.projectors[0];
+  const CameraModel& cam = r.scene.camera;
+  const SetKind kind = r.item.set;
+  const double radius = markerBoundingRadius(spec.marker);
+  std::vector<Eigen::Vector2d> sites;
+  if (set.markers > 0) {
+    const double spacing = 3.0 * spec.marker.sizePx;
+    auto qt = projectToPanel(proj, base.target);
+    Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
+    if (kind == SetKind::Positives) {
+      // A compact grid around the target, cropped afterwards. The pitch is
+      // grid_spacing x the marker's longest panel extent at the worst
+      // rotation of the range, so the crops (primitive_to_background x that
+      // extent wide) keep a gap to every neighbour (docs/dataset-spec.md).
+      const double pitch =
+          spec.positives.gridSpacing * 2 *
+          maxPanelHalfExtent(spec.marker, set.rotationRange[0], set.rotationRange[1]);
+      int cols = static_cast<int>(std::ceil(std::sqrt(set.markers * 1.5)));
+      int rows = (set.markers + cols - 1) / cols;
+      for (int y = 0; y < rows; ++y)
+        for (int k = 0; k < cols && y * cols + k < set.markers; ++k) {
+          Eigen::Vector2d q =
+              c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * pitch, (y - 0.5 * (rows - 1)) * pitch);
+          // Sub-pixel jitter: every phase of the panel grid occurs.
+          q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, 2)) sites.push_back(q);
+        }
+    } else {
+      // Region-specific projection (renderer/placement.h): places on the
+      // part where the marker's footprint is flat, lit and visible from the
+      // camera, in the pose's seeded order, at least 3 marker sizes apart.
+      MarkerPlacementSpec ps;
+      ps.marker = spec.marker;
+      ps.count = set.markers;
+      ps.allowFewer = true;
+      ps.seed = set.poseKey;
+      ps.footprintScale = 1.2;
+      ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
+      ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
+      const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
+                                      2 * std::tan(0.5 * proj.horizontalFovDeg * kDegToRad) /
+                                      proj.panelWidth;
+      ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
+      for (const PlacedMarker& pm : placeMarkers(r.scene, geo, 0, ps)) sites.push_back(pm.panelPx);
+    }
+    // In-plane rotation per marker, from its own stream keyed by the pose, so
+    // every exposure and tilt of a validation/test pose shows the same
+    // markers, and a [0, 0] range leaves every other draw untouched.
+    // markerBoundingRadius holds the marker at any rotation, so the site
+    // checks above stay valid.
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      MarkerSite s;
+      s.panelPx = sites[i];
+      s.rotationDeg = set.rotationRange[0];
+      if (set.rotationRange[1] > set.rotationRange[0]) {
+        Rng rotRng{set.poseKey, kTagRotation, static_cast<std::uint64_t>(i)};
+        s.rotationDeg = rotRng.uniform(set.rotationRange[0], set.rotationRange[1]);
+      }
+      MarkerSpec m = spec.marker;
+      m.rotationDeg += s.rotationDeg;
+      s.halfExtentPx = maxPanelHalfExtent(m, 0, 0);
+      r.sites.push_back(s);
+    }
+  }
+}
+
+// Positives render only the window around their grid, and its pixels
+// outside every marker's crop rectangle at kWindowContextSpp.
+void positiveWindow(const DatasetSpec& spec, const SceneGeometry& geo, FrameRecipe& r) {
+  const ProjectorModel& proj = r.scene.projectors[0];
+  const CameraModel& cam = r.scene.camera;
+  if (r.item.set != SetKind::Positives || r.sites.empty()) return;
+  {
+    cv::Rect win;
+    bool first = true;
+    for (const MarkerSite& s : r.sites) {
+      auto h = geo.intersect(panelRay(proj, s.panelPx));
+      if (!h) continue;
+      auto px = projectToImage(cam, h->position);
+      if (!px) continue;
+      // The crop is primitive_to_background x the marker box's longer side,
+      // centred on the box: the marker's own extent at its rotation, not its
+      // bounding radius (1.41x larger for a square), sizes it; 5 px of margin
+      // hold the box's rounding and the change of scale across the marker.
+      double extent = 2 * s.halfExtentPx * cameraPxPerPanelPx(proj, cam, geo, s.panelPx);
+      double half = 0.5 * spec.primitiveToBackground * extent *
+                        std::max(spec.sampleSize.width, spec.sampleSize.height) /
+                        std::min(spec.sampleSize.width, spec.sampleSize.height) +
+                    5;
+      cv::Rect c(static_cast<int>(std::floor(px->x() - half)),
+                 static_cast<int>(std::floor(px->y() - half)),
+                 static_cast<int>(std::ceil(2 * half)) + 1,
+                 static_cast<int>(std::ceil(2 * half)) + 1);
+      win = first ? c : (win | c);
+      first = false;
+      r.cropRects.push_back(c);
+    }
+    win &= cv::Rect(0, 0, cam.width, cam.height);
+    if (win.area() > 0) {
+      r.window = win;
+      r.parameters["window"] = {win.x, win.y, win.width, win.height};
+      // Not with overexposure off: applyRadianceEffects then sets the
+      // exposure from the window's peak radiance, which a noisier context
+      // would raise.
+      if (r.effects.overexposure && spec.spp > kWindowContextSpp) {
+        r.windowCap = cv::Mat(win.size(), CV_8UC1, cv::Scalar(kWindowContextSpp));
+        for (const cv::Rect& c : r.cropRects)
+          r.windowCap((c - win.tl()) & cv::Rect(0, 0, win.width, win.height)).setTo(0);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::uint64_t fixedPatternSeed(std::uint64_t seed, const std::string& sensorName) {
@@ -546,68 +664,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   proj.clearPanel();  // blank for the placement, then drawn
   const CameraModel& cam = r.scene.camera;
 
-  // Marker sites where this camera sees them.
-  const double radius = markerBoundingRadius(spec.marker);
-  std::vector<Eigen::Vector2d> sites;
-  if (set.markers > 0) {
-    const double spacing = 3.0 * spec.marker.sizePx;
-    auto qt = projectToPanel(proj, base.target);
-    Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
-    if (item.set == SetKind::Positives) {
-      // A compact grid around the target, cropped afterwards. The pitch is
-      // grid_spacing x the marker's longest panel extent at the worst
-      // rotation of the range, so the crops (primitive_to_background x that
-      // extent wide) keep a gap to every neighbour (docs/dataset-spec.md).
-      const double pitch =
-          spec.positives.gridSpacing * 2 *
-          maxPanelHalfExtent(spec.marker, set.rotationRange[0], set.rotationRange[1]);
-      int cols = static_cast<int>(std::ceil(std::sqrt(set.markers * 1.5)));
-      int rows = (set.markers + cols - 1) / cols;
-      for (int y = 0; y < rows; ++y)
-        for (int k = 0; k < cols && y * cols + k < set.markers; ++k) {
-          Eigen::Vector2d q =
-              c + Eigen::Vector2d((k - 0.5 * (cols - 1)) * pitch, (y - 0.5 * (rows - 1)) * pitch);
-          // Sub-pixel jitter: every phase of the panel grid occurs.
-          q += Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
-          if (markerSiteOk(proj, cam, geo, q, radius * 1.2, 2)) sites.push_back(q);
-        }
-    } else {
-      // Region-specific projection (renderer/placement.h): places on the
-      // part where the marker's footprint is flat, lit and visible from the
-      // camera, in the pose's seeded order, at least 3 marker sizes apart.
-      MarkerPlacementSpec ps;
-      ps.marker = spec.marker;
-      ps.count = set.markers;
-      ps.allowFewer = true;
-      ps.seed = set.poseKey;
-      ps.footprintScale = 1.2;
-      ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
-      ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
-      const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
-                                      2 * std::tan(0.5 * proj.horizontalFovDeg * kDegToRad) /
-                                      proj.panelWidth;
-      ps.minSpacingM = 0.9 * spacing * metresPerPanelPx;
-      for (const PlacedMarker& pm : placeMarkers(r.scene, geo, 0, ps)) sites.push_back(pm.panelPx);
-    }
-    // In-plane rotation per marker, from its own stream keyed by the pose, so
-    // every exposure and tilt of a validation/test pose shows the same
-    // markers, and a [0, 0] range leaves every other draw untouched.
-    // markerBoundingRadius holds the marker at any rotation, so the site
-    // checks above stay valid.
-    for (std::size_t i = 0; i < sites.size(); ++i) {
-      MarkerSite s;
-      s.panelPx = sites[i];
-      s.rotationDeg = set.rotationRange[0];
-      if (set.rotationRange[1] > set.rotationRange[0]) {
-        Rng rotRng{set.poseKey, kTagRotation, static_cast<std::uint64_t>(i)};
-        s.rotationDeg = rotRng.uniform(set.rotationRange[0], set.rotationRange[1]);
-      }
-      MarkerSpec m = spec.marker;
-      m.rotationDeg += s.rotationDeg;
-      s.halfExtentPx = maxPanelHalfExtent(m, 0, 0);
-      r.sites.push_back(s);
-    }
-  }
+  placeSites(spec, set, base, geo, rng, r);
 
   // Hard negatives: the projector's blank light. A flat panel lights the part
   // as a marker would (edges, holes, highlights) with no marker in it. Its
@@ -641,47 +698,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   }
   drawPanel(r, -1, false);  // still blank from the placement
 
-  // Positives render only the window around their grid, and its pixels
-  // outside every marker's crop rectangle at kWindowContextSpp.
-  if (item.set == SetKind::Positives && !r.sites.empty()) {
-    cv::Rect win;
-    bool first = true;
-    for (const MarkerSite& s : r.sites) {
-      auto h = geo.intersect(panelRay(proj, s.panelPx));
-      if (!h) continue;
-      auto px = projectToImage(cam, h->position);
-      if (!px) continue;
-      // The crop is primitive_to_background x the marker box's longer side,
-      // centred on the box: the marker's own extent at its rotation, not its
-      // bounding radius (1.41x larger for a square), sizes it; 5 px of margin
-      // hold the box's rounding and the change of scale across the marker.
-      double extent = 2 * s.halfExtentPx * cameraPxPerPanelPx(proj, cam, geo, s.panelPx);
-      double half = 0.5 * spec.primitiveToBackground * extent *
-                        std::max(spec.sampleSize.width, spec.sampleSize.height) /
-                        std::min(spec.sampleSize.width, spec.sampleSize.height) +
-                    5;
-      cv::Rect c(static_cast<int>(std::floor(px->x() - half)),
-                 static_cast<int>(std::floor(px->y() - half)),
-                 static_cast<int>(std::ceil(2 * half)) + 1,
-                 static_cast<int>(std::ceil(2 * half)) + 1);
-      win = first ? c : (win | c);
-      first = false;
-      r.cropRects.push_back(c);
-    }
-    win &= cv::Rect(0, 0, cam.width, cam.height);
-    if (win.area() > 0) {
-      r.window = win;
-      r.parameters["window"] = {win.x, win.y, win.width, win.height};
-      // Not with overexposure off: applyRadianceEffects then sets the
-      // exposure from the window's peak radiance, which a noisier context
-      // would raise.
-      if (r.effects.overexposure && spec.spp > kWindowContextSpp) {
-        r.windowCap = cv::Mat(win.size(), CV_8UC1, cv::Scalar(kWindowContextSpp));
-        for (const cv::Rect& c : r.cropRects)
-          r.windowCap((c - win.tl()) & cv::Rect(0, 0, win.width, win.height)).setTo(0);
-      }
-    }
-  }
+  positiveWindow(spec, geo, r);
 
   RenderSettings& rs = r.render;
   rs.spp = spec.spp;
