@@ -18,3 +18,10 @@ target_compile_definitions(bench_generate PRIVATE PROJMARK_SOURCE_DIR="${PROJECT
 # reliability: generate + train repeatedly for SOAK_SECONDS; RSS flat, bytes identical.
 add_executable(bench_soak soak.cpp)
 target_link_libraries(bench_soak PRIVATE projmark_generator projmark_trainer)
+
+# transfer: per shape's Full set, generate + train the paper's configuration,
+# false positives per megapixel on marker-free photographs (--photos DIR) and
+# recall/precision per exposure class on the dataset's own test set.
+add_executable(bench_transfer transfer_bench.cpp)
+target_link_libraries(bench_transfer PRIVATE projmark_generator projmark_trainer projmark_eval TBB::tbb)
+target_compile_definitions(bench_transfer PRIVATE PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

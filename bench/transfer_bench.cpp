@@ -1,0 +1,554 @@
+// bench_transfer: whether a cascade trained only on projmark's rendered data
+// transfers. For each shape's Full set (scenes/datasets/SHAPE_full.json), in
+// one run:
+//   1. generates the dataset into OUT/SHAPE (seed 1, as `projmark generate`;
+//      resumable: a complete dataset there is reused, a partial one finished);
+//   2. trains the paper's configuration on OUT/SHAPE/train/positives.vec and
+//      train/bg.txt (-numPos 900 -numNeg 1000 -numStages 17 -w 24 -h 24
+//      -featureType HAAR -mode ALL -minHitRate 0.995 -maxFalseAlarmRate 0.5,
+//      the other flags at `projmark train`'s defaults) and records per stage
+//      the weak classifiers, hit rate, false-alarm rate reached and the
+//      backgrounds' acceptance ratio, the stages reached and why it stopped;
+//   3. runs the cascade (cv::CascadeClassifier::detectMultiScale, scale 1.1,
+//      3 neighbours, min size 24x24) on every image of --photos DIR, a folder
+//      of photographs with no marker in them: every detection is a false
+//      positive; reports detections per megapixel and the images with any;
+//   4. scores the cascade on the dataset's own test set (OUT/SHAPE/test,
+//      the paper's containment rule, eval/matching.h): recall, precision and
+//      recall per exposure class.
+// The photographs are never used for training: the run stops (exit 2) if any
+// of them appears in train/bg.txt or train/info.dat.
+// Prints the machine, then one Markdown table with the issue's goals beside
+// the figures, and writes into OUT: transfer.md (the table and the per-stage
+// tables), transfer.csv (one row per shape), transfer_stages.csv,
+// transfer_photos.csv (detections per photograph) and SHAPE-cascade.xml.
+//
+//   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
+//                  [--threads T] [--quick]
+//
+// --quick is a smoke run of the whole pipeline: the first shape only, 200
+// positive and 200 negative crops, 4 whole negative frames, one pose of each
+// test session at its first tilt, no validation set; 180 positives and 200
+// negatives per stage, 6 stages. Its default --out is out/bench/transfer-quick.
+//
+// Photographs used while developing (the real photographs, not the drawings,
+// logos, renders, paintings or synthetic test images, that Debian's opencv-doc
+// ships; ela_modified.jpg, a retouched copy of ela_original.jpg, left out):
+//   apt-get install -y opencv-doc; mkdir -p /work/photos; cd
+//   /usr/share/doc/opencv-doc/examples/data && cp aero1.jpg aero3.jpg
+//   aloeL.jpg aloeR.jpg apple.jpg baboon.jpg board.jpg building.jpg
+//   butterfly.jpg ela_original.jpg fruits.jpg home.jpg left.jpg right.jpg
+//   leuvenA.jpg leuvenB.jpg licenseplate_motion.jpg messi5.jpg orange.jpg
+//   pca_test1.jpg squirrel_cls.jpg stuff.jpg text_defocus.jpg text_motion.jpg
+//   basketball1.png basketball2.png box.png box_in_scene.png chicky_512.png
+//   graf1.png graf3.png rubberwhale1.png rubberwhale2.png smarties.png
+//   sudoku.png left0[1-9].jpg left1[1-4].jpg right0[1-9].jpg right1[1-4].jpg
+//   /work/photos/
+// (61 images, 20.9 MPix; 26 of them the stereo calibration chessboards.)
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "core/atomic_file.h"
+#include "core/cli.h"
+#include "core/error.h"
+#include "core/vec_file.h"
+#include "eval/coco.h"
+#include "eval/detector.h"
+#include "eval/matching.h"
+#include "eval/metrics.h"
+#include "generator/generate.h"
+#include "trainer/train.h"
+
+namespace fs = std::filesystem;
+using namespace projmark;
+
+namespace {
+
+// The issue's goals for a Full set trained with the paper's configuration.
+constexpr int kGoalStages = 17;
+constexpr int kGoalHardStages = 10;        // the first stages whose FA must stay high
+constexpr double kGoalStageFa = 0.3;       // at least, in each of them
+constexpr double kGoalFpPerMpix = 1.0;     // at most, on the photographs
+constexpr double kGoalRecall = 0.95;       // at least, and precision alike
+constexpr double kGoalClassRecall = 0.90;  // at least, in every exposure class
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+std::string cpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      auto p = line.find(':');
+      if (p != std::string::npos) return line.substr(line.find_first_not_of(' ', p + 1));
+    }
+  return "unknown CPU";
+}
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string cell(const std::optional<double>& v, const char* f = "%.3f") {
+  return v ? fmt(f, *v) : "–";
+}
+
+std::string csvCell(const std::optional<double>& v) {
+  return v ? fmt("%.6g", *v) : "";
+}
+
+struct PhotoResult {
+  fs::path file;
+  int width = 0, height = 0;
+  int detections = 0;
+};
+
+struct ShapeResult {
+  std::string shape;
+  double generateSeconds = 0, trainSeconds = 0;
+  int itemsRun = 0, itemsSkipped = 0;
+  int positives = 0, backgrounds = 0;
+  std::vector<trainer::StageReport> stages;
+  trainer::StopReason reason = trainer::StopReason::Completed;
+  std::string stopMessage;
+  // Photographs (nullopt: no cascade to run).
+  std::optional<double> fpPerMpix;
+  int photosWithFp = 0, photoCount = 0;
+  std::int64_t photoDetections = 0;
+  double photoMpix = 0;
+  std::vector<PhotoResult> photos;
+  // Test set.
+  std::optional<Metrics> metrics;
+
+  std::optional<double> stageFa(int k) const {
+    if (k < static_cast<int>(stages.size())) return stages[k].falseAlarm;
+    return std::nullopt;
+  }
+  std::optional<double> recall() const {
+    return metrics ? metrics->overall.recall() : std::nullopt;
+  }
+  std::optional<double> precision() const {
+    return metrics ? metrics->overall.precision() : std::nullopt;
+  }
+  std::optional<double> classRecall(MarkerExposure c) const {
+    if (!metrics) return std::nullopt;
+    auto it = metrics->byExposure.find(c);
+    return it == metrics->byExposure.end() ? std::nullopt : it->second.recall();
+  }
+};
+
+bool isImageFile(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e == ".jpg" || e == ".jpeg" || e == ".png" || e == ".bmp" || e == ".tif" || e == ".tiff" ||
+         e == ".pgm" || e == ".ppm" || e == ".webp";
+}
+
+std::vector<fs::path> listPhotos(const fs::path& dir) {
+  if (!fs::is_directory(dir))
+    throwInputError(dir.string(), "--photos", "expected a folder of marker-free photographs");
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && isImageFile(e.path())) out.push_back(fs::canonical(e.path()));
+  std::sort(out.begin(), out.end());
+  if (out.empty())
+    throwInputError(dir.string(), "--photos",
+                    "expected image files (.jpg, .png, .bmp, .tif, .pgm, .ppm, .webp), found none");
+  return out;
+}
+
+// Whether `p` is `dir` or lies below it (both canonical).
+bool below(const fs::path& p, const fs::path& dir) {
+  auto [d, q] = std::mismatch(dir.begin(), dir.end(), p.begin(), p.end());
+  return d == dir.end();
+}
+
+// The benchmark must never train on the photographs it measures on.
+void assertPhotosNotInTraining(const fs::path& list, const std::vector<fs::path>& trainingImages,
+                               const std::set<fs::path>& photos, const fs::path& photoDir) {
+  for (const fs::path& img : trainingImages) {
+    std::error_code ec;
+    const fs::path c = fs::weakly_canonical(img, ec);
+    if (photos.count(c) || below(c, photoDir))
+      throwInputError(list.string(), "",
+                      "training image '" + img.string() + "' is one of the --photos (" +
+                          photoDir.string() +
+                          "): the photographs are for measuring only, never for training");
+  }
+}
+
+void reduceForQuickRun(DatasetSpec& s) {
+  s.positives.count = 200;
+  s.negatives.count = 200;
+  s.negatives.fullFrames = std::min(s.negatives.fullFrames, 4);
+  s.validation.clear();
+  for (FrameSession& t : s.test) {
+    t.poses = 1;
+    t.tiltDeg.resize(1);
+  }
+}
+
+trainer::CascadeParams paperParams(bool quick) {
+  trainer::CascadeParams p;
+  p.window = cv::Size(24, 24);
+  p.mode = trainer::HaarMode::All;
+  p.stage.boost = trainer::BoostType::Gentle;
+  p.stage.minHitRate = 0.995;
+  p.stage.maxFalseAlarm = 0.5;
+  p.stage.weightTrimRate = 0.95;
+  p.stage.maxDepth = 1;
+  p.stage.maxWeakCount = 100;
+  p.stage.bufferBytes = std::size_t{2048} << 20;  // -precalcValBufSize + -precalcIdxBufSize
+  p.projmark.numPos = quick ? 180 : 900;
+  p.projmark.numNeg = quick ? 200 : 1000;
+  return p;
+}
+
+ShapeResult runShape(const std::string& shape, const fs::path& out,
+                     const std::vector<fs::path>& photos, const fs::path& photoDir, int threads,
+                     bool quick) {
+  ShapeResult r;
+  r.shape = shape;
+  const fs::path specFile =
+      fs::path(PROJMARK_SOURCE_DIR) / "scenes" / "datasets" / (shape + "_full.json");
+  if (!fs::exists(specFile))
+    throwInputError(
+        specFile.string(), "--shapes",
+        "no Full set for shape '" + shape + "' (expected scenes/datasets/" + shape + "_full.json)");
+  DatasetSpec spec = loadDatasetSpec(specFile);
+  if (quick) reduceForQuickRun(spec);
+  const fs::path dataDir = out / shape;
+
+  std::printf("== %s: generate %s into %s\n", shape.c_str(), specFile.string().c_str(),
+              dataDir.string().c_str());
+  std::fflush(stdout);
+  {
+    GenerateOptions o;
+    o.seed = 1;
+    o.threads = threads;
+    ProgressBar bar(false);
+    o.progress = bar.callback();
+    const auto t0 = std::chrono::steady_clock::now();
+    GenerateReport g = generateDataset(spec, dataDir, o);
+    bar.finish();
+    r.generateSeconds = since(t0);
+    r.itemsRun = g.itemsRun;
+    r.itemsSkipped = g.itemsSkipped;
+    if (!g.merged)
+      throw std::runtime_error(dataDir.string() + ": the dataset is not complete after generating");
+    std::printf("%d items generated, %d reused, %.1f s\n", g.itemsRun, g.itemsSkipped,
+                r.generateSeconds);
+  }
+
+  const fs::path bgList = dataDir / "train" / "bg.txt";
+  const fs::path infoList = dataDir / "train" / "info.dat";
+  const std::set<fs::path> photoSet(photos.begin(), photos.end());
+  const std::vector<fs::path> bgPaths = readBackgroundList(bgList);
+  assertPhotosNotInTraining(bgList, bgPaths, photoSet, photoDir);
+  std::vector<fs::path> infoPaths;
+  for (const InfoEntry& e : readInfoFile(infoList)) infoPaths.push_back(e.image);
+  assertPhotosNotInTraining(infoList, infoPaths, photoSet, photoDir);
+
+  const trainer::CascadeParams params = paperParams(quick);
+  const std::vector<cv::Mat> positives =
+      readVecFile(dataDir / "train" / "positives.vec", params.window.width, params.window.height);
+  std::vector<cv::Mat> backgrounds;
+  for (const fs::path& p : bgPaths) {
+    cv::Mat img = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throwInputError(bgList.string(), "", "cannot read '" + p.string() + "'");
+    backgrounds.push_back(img);
+  }
+  r.positives = static_cast<int>(positives.size());
+  r.backgrounds = static_cast<int>(backgrounds.size());
+  trainer::TrainOptions topt;
+  topt.numStages = quick ? 6 : kGoalStages;
+  std::printf(
+      "== %s: train %d stages, ALL, 24x24, %d pos / %d neg per stage, minHitRate 0.995, "
+      "maxFalseAlarmRate 0.5 (%d positives, %d background images)\n",
+      shape.c_str(), topt.numStages, params.projmark.numPos, params.projmark.numNeg, r.positives,
+      r.backgrounds);
+  std::printf("stage | weak | hit rate | false alarm | acceptance ratio | s\n");
+  std::fflush(stdout);
+  trainer::TrainCallbacks cb;
+  cb.stageDone = [&](const trainer::StageReport& s, const std::vector<trainer::Stage>&) {
+    std::printf("%5d | %4d | %8.4f | %11.4g | %16.4g | %.1f\n", s.index, s.weakCount, s.hitRate,
+                s.falseAlarm, s.acceptanceRatio, s.seconds);
+    std::fflush(stdout);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  trainer::TrainResult tr = trainer::trainCascade(positives, backgrounds, params, topt, {}, cb);
+  r.trainSeconds = since(t0);
+  r.stages = tr.reports;
+  r.reason = tr.reason;
+  r.stopMessage = tr.message;
+  std::printf("%zu stages in %.1f s, %s: %s\n", tr.stages.size(), r.trainSeconds,
+              std::string(trainer::stopReasonName(tr.reason)).c_str(), tr.message.c_str());
+  if (tr.stages.empty()) {
+    std::printf("no stage trained: nothing to detect with\n");
+    return r;
+  }
+  const fs::path cascadeXml = out / (shape + "-cascade.xml");
+  trainer::writeCascade(cascadeXml, {params, tr.stages});
+
+  // The photographs: detectMultiScale exactly as the issue measured it.
+  cv::CascadeClassifier cc;
+  if (!cc.load(cascadeXml.string()))
+    throw std::runtime_error(cascadeXml.string() + ": OpenCV cannot load the cascade just written");
+  std::int64_t pixels = 0;
+  for (const fs::path& p : photos) {
+    const cv::Mat grey = loadGrey8(p);
+    std::vector<cv::Rect> found;
+    cc.detectMultiScale(grey, found, 1.1, 3, 0, cv::Size(24, 24));
+    r.photos.push_back({p, grey.cols, grey.rows, static_cast<int>(found.size())});
+    pixels += std::int64_t(grey.cols) * grey.rows;
+    r.photoDetections += static_cast<std::int64_t>(found.size());
+    r.photosWithFp += found.empty() ? 0 : 1;
+  }
+  r.photoCount = static_cast<int>(photos.size());
+  r.photoMpix = pixels * 1e-6;
+  r.fpPerMpix = r.photoDetections / r.photoMpix;
+  std::printf("photographs: %lld detections in %d of %d images, %.2f MPix: %.2f FP/MPix\n",
+              static_cast<long long>(r.photoDetections), r.photosWithFp, r.photoCount, r.photoMpix,
+              *r.fpPerMpix);
+
+  // projmark's own test set, as `projmark eval` scores it.
+  const CocoDataset test = readCoco(dataDir / "test" / "annotations.json");
+  DetectorOptions dopt;
+  dopt.scaleFactor = 1.1;
+  dopt.minNeighbors = 3;
+  dopt.minSize = cv::Size(24, 24);
+  CascadeDetector detector(cascadeXml, dopt);
+  const std::int64_t category = test.categories.empty() ? 1 : test.categories.front().id;
+  const std::vector<Detection> dets = detectDataset(detector, test, category);
+  r.metrics = accumulate(matchDataset(test, dets, ContainmentRule{}));
+  const Counts& c = r.metrics->overall;
+  std::printf("test set: %lld images, TP %lld FP %lld FN %lld, recall %s, precision %s\n",
+              static_cast<long long>(r.metrics->images), static_cast<long long>(c.tp),
+              static_cast<long long>(c.fp), static_cast<long long>(c.fn), cell(c.recall()).c_str(),
+              cell(c.precision()).c_str());
+  std::fflush(stdout);
+  return r;
+}
+
+std::string joinFirstStages(const ShapeResult& r, bool weak) {
+  std::string s;
+  const int n = std::min<int>(kGoalHardStages, static_cast<int>(r.stages.size()));
+  for (int k = 0; k < n; ++k) {
+    if (k) s += " / ";
+    s += weak ? std::to_string(r.stages[k].weakCount) : fmt("%.3g", r.stages[k].falseAlarm);
+  }
+  if (static_cast<int>(r.stages.size()) > kGoalHardStages) s += " / …";
+  return s.empty() ? "–" : s;
+}
+
+// The goals this row misses, in words ("" if it meets them all).
+std::string missedGoals(const ShapeResult& r) {
+  std::vector<std::string> miss;
+  if (static_cast<int>(r.stages.size()) < kGoalStages)
+    miss.push_back(std::to_string(r.stages.size()) + " of " + std::to_string(kGoalStages) +
+                   " stages");
+  int low = 0;
+  for (int k = 0; k < kGoalHardStages; ++k)
+    if (!r.stageFa(k) || *r.stageFa(k) < kGoalStageFa) ++low;
+  if (low)
+    miss.push_back(std::to_string(low) + " of the first " + std::to_string(kGoalHardStages) +
+                   " stages below FA " + fmt("%.1f", kGoalStageFa) + " or not trained");
+  if (!r.fpPerMpix || *r.fpPerMpix > kGoalFpPerMpix)
+    miss.push_back("FP/MPix " + cell(r.fpPerMpix, "%.2f") + " > " + fmt("%.0f", kGoalFpPerMpix));
+  if (!r.recall() || *r.recall() < kGoalRecall)
+    miss.push_back("recall " + cell(r.recall()) + " < " + fmt("%.2f", kGoalRecall));
+  if (!r.precision() || *r.precision() < kGoalRecall)
+    miss.push_back("precision " + cell(r.precision()) + " < " + fmt("%.2f", kGoalRecall));
+  for (MarkerExposure e : kScoredExposureClasses) {
+    auto v = r.classRecall(e);
+    if (!v || *v < kGoalClassRecall)
+      miss.push_back(std::string(markerExposureName(e)) + " recall " + cell(v) + " < " +
+                     fmt("%.2f", kGoalClassRecall));
+  }
+  std::string s;
+  for (const auto& m : miss) s += (s.empty() ? "" : "; ") + m;
+  return s;
+}
+
+std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
+  std::ostringstream md;
+  md << "| shape | stages | stop | FA of stages 0–9 | weak classifiers per stage | FP/MPix | "
+        "photos with FP | recall | precision | underexposed | normal | overexposed |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const ShapeResult& r : rows) {
+    md << "| " << r.shape << " | " << r.stages.size() << " | " << trainer::stopReasonName(r.reason)
+       << " | " << joinFirstStages(r, false) << " | " << joinFirstStages(r, true) << " | "
+       << cell(r.fpPerMpix, "%.2f") << " | "
+       << (r.fpPerMpix ? std::to_string(r.photosWithFp) + " of " + std::to_string(r.photoCount)
+                       : "–")
+       << " | " << cell(r.recall()) << " | " << cell(r.precision());
+    for (MarkerExposure e : kScoredExposureClasses) md << " | " << cell(r.classRecall(e));
+    md << " |\n";
+  }
+  md << "| **goal** | " << kGoalStages << " | Completed | each ≥ " << fmt("%.1f", kGoalStageFa)
+     << " | – | ≤ " << fmt("%.0f", kGoalFpPerMpix) << " | – | ≥ " << fmt("%.2f", kGoalRecall)
+     << " | ≥ " << fmt("%.2f", kGoalRecall);
+  for (int i = 0; i < 3; ++i) md << " | ≥ " << fmt("%.2f", kGoalClassRecall);
+  md << " |\n\n";
+  if (quick)
+    md << "Smoke run (--quick: 200/200 crops, 6 stages); the goals are for the full run.\n\n";
+  for (const ShapeResult& r : rows) {
+    const std::string miss = missedGoals(r);
+    md << "- " << r.shape << ": " << (miss.empty() ? "meets every goal" : "misses " + miss)
+       << ". Stopped: " << r.stopMessage << "\n";
+  }
+  for (const ShapeResult& r : rows) {
+    md << "\n"
+       << r.shape << " (" << r.positives << " positives, " << r.backgrounds
+       << " background images; trained in " << fmt("%.0f", r.trainSeconds) << " s):\n\n"
+       << "| stage | weak | hit rate | false alarm | acceptance ratio | negatives | s |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    for (const auto& s : r.stages)
+      md << "| " << s.index << " | " << s.weakCount << " | " << fmt("%.4f", s.hitRate) << " | "
+         << fmt("%.4g", s.falseAlarm) << " | " << fmt("%.4g", s.acceptanceRatio) << " | "
+         << s.negatives << " | " << fmt("%.1f", s.seconds) << " |\n";
+  }
+  return md.str();
+}
+
+std::string summaryCsv(const std::vector<ShapeResult>& rows) {
+  std::ostringstream c;
+  c << "shape,stages,stop_reason,weak_total,";
+  for (int k = 0; k < kGoalHardStages; ++k) c << "fa_stage" << k << ",";
+  c << "photos,photo_mpix,photo_detections,fp_per_mpix,photos_with_fp,test_images,tp,fp,fn,"
+       "recall,precision,recall_underexposed,recall_normal,recall_overexposed,generate_s,"
+       "train_s\n";
+  for (const ShapeResult& r : rows) {
+    int weak = 0;
+    for (const auto& s : r.stages) weak += s.weakCount;
+    c << r.shape << "," << r.stages.size() << "," << trainer::stopReasonName(r.reason) << ","
+      << weak << ",";
+    for (int k = 0; k < kGoalHardStages; ++k) c << csvCell(r.stageFa(k)) << ",";
+    c << r.photoCount << "," << fmt("%.6g", r.photoMpix) << "," << r.photoDetections << ","
+      << csvCell(r.fpPerMpix) << "," << r.photosWithFp << ",";
+    if (r.metrics)
+      c << r.metrics->images << "," << r.metrics->overall.tp << "," << r.metrics->overall.fp << ","
+        << r.metrics->overall.fn << ",";
+    else
+      c << ",,,,";
+    c << csvCell(r.recall()) << "," << csvCell(r.precision());
+    for (MarkerExposure e : kScoredExposureClasses) c << "," << csvCell(r.classRecall(e));
+    c << "," << fmt("%.1f", r.generateSeconds) << "," << fmt("%.1f", r.trainSeconds) << "\n";
+  }
+  return c.str();
+}
+
+std::string stagesCsv(const std::vector<ShapeResult>& rows) {
+  std::ostringstream c;
+  c << "shape,stage,weak,hit_rate,false_alarm,acceptance_ratio,positives,negatives,"
+       "neg_windows_scanned,neg_windows_accepted,seconds\n";
+  for (const ShapeResult& r : rows)
+    for (const auto& s : r.stages)
+      c << r.shape << "," << s.index << "," << s.weakCount << "," << fmt("%.6g", s.hitRate) << ","
+        << fmt("%.6g", s.falseAlarm) << "," << fmt("%.6g", s.acceptanceRatio) << "," << s.positives
+        << "," << s.negatives << "," << s.negWindowsScanned << "," << s.negWindowsAccepted << ","
+        << fmt("%.2f", s.seconds) << "\n";
+  return c.str();
+}
+
+std::string photosCsv(const std::vector<ShapeResult>& rows) {
+  std::ostringstream c;
+  c << "shape,photo,width,height,detections\n";
+  for (const ShapeResult& r : rows)
+    for (const PhotoResult& p : r.photos)
+      c << r.shape << "," << p.file.filename().string() << "," << p.width << "," << p.height << ","
+        << p.detections << "\n";
+  return c.str();
+}
+
+std::vector<std::string> splitShapes(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app(
+      "Transfer benchmark: per shape's Full set, generate, train the paper's configuration, "
+      "count false positives on marker-free photographs and score projmark's test set.");
+  std::string shapesText = "square,circle,cross", photosDir, out;
+  int threads = 0;
+  bool quick = false;
+  app.add_option("--shapes", shapesText, "comma-separated shapes (scenes/datasets/SHAPE_full.json)")
+      ->capture_default_str();
+  app.add_option("--photos", photosDir,
+                 "folder of photographs with no marker in them (measured on, never trained on)")
+      ->required();
+  app.add_option("--out", out,
+                 "datasets (OUT/SHAPE, reused if complete), cascades and tables (default "
+                 "out/bench/transfer, with --quick out/bench/transfer-quick)");
+  app.add_option("--threads", threads, "threads for generating and training, 0 = all")
+      ->capture_default_str();
+  app.add_flag("--quick", quick,
+               "smoke run: the first shape, 200/200 crops, a reduced test set, 6 stages");
+  if (auto code = parseCommandLine(app, argc, argv)) return *code;
+  if (out.empty()) out = quick ? "out/bench/transfer-quick" : "out/bench/transfer";
+  std::vector<std::string> shapes = splitShapes(shapesText);
+  if (shapes.empty()) throwInputError("", "--shapes", "expected at least one shape");
+  if (quick) shapes.resize(1);
+  const int nThreads = resolveThreads(threads);
+  tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism,
+                                  static_cast<std::size_t>(nThreads));
+
+  std::printf("machine: %s, %u cores\n", cpuModel().c_str(),
+              std::max(1u, std::thread::hardware_concurrency()));
+  const fs::path photoDir = fs::canonical(fs::absolute(photosDir));
+  const std::vector<fs::path> photos = listPhotos(photoDir);
+  std::printf("photographs: %zu images in %s\n", photos.size(), photoDir.string().c_str());
+  fs::create_directories(out);
+
+  std::vector<ShapeResult> rows;
+  for (const std::string& shape : shapes)
+    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick));
+
+  const std::string md = markdown(rows, quick);
+  std::printf("\n%s", md.c_str());
+  writeFileAtomic(fs::path(out) / "transfer.md", md);
+  writeFileAtomic(fs::path(out) / "transfer.csv", summaryCsv(rows));
+  writeFileAtomic(fs::path(out) / "transfer_stages.csv", stagesCsv(rows));
+  writeFileAtomic(fs::path(out) / "transfer_photos.csv", photosCsv(rows));
+  std::printf("\nwrote %s/transfer.md, transfer.csv, transfer_stages.csv, transfer_photos.csv\n",
+              out.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitFailure;
+  }
+}
