@@ -130,6 +130,9 @@ struct ShapeResult {
   std::vector<trainer::StageReport> stages;
   trainer::StopReason reason = trainer::StopReason::Completed;
   std::string stopMessage;
+  // The backgrounds' acceptance ratio at the last mining: before the stage
+  // that was not trained when training stopped early.
+  double lastAcceptanceRatio = 1;
   // Photographs (nullopt: no cascade to run).
   std::optional<double> fpPerMpix;
   int photosWithFp = 0, photoCount = 0;
@@ -164,8 +167,6 @@ bool isImageFile(const fs::path& p) {
 }
 
 std::vector<fs::path> listPhotos(const fs::path& dir) {
-  if (!fs::is_directory(dir))
-    throwInputError(dir.string(), "--photos", "expected a folder of marker-free photographs");
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file() && isImageFile(e.path())) out.push_back(fs::canonical(e.path()));
@@ -289,6 +290,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   std::printf("stage | weak | hit rate | false alarm | acceptance ratio | s\n");
   std::fflush(stdout);
   trainer::TrainCallbacks cb;
+  cb.log = [](const std::string& line) { std::printf("  %s\n", line.c_str()); };
   cb.stageDone = [&](const trainer::StageReport& s, const std::vector<trainer::Stage>&) {
     std::printf("%5d | %4d | %8.4f | %11.4g | %16.4g | %.1f\n", s.index, s.weakCount, s.hitRate,
                 s.falseAlarm, s.acceptanceRatio, s.seconds);
@@ -300,6 +302,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   r.stages = tr.reports;
   r.reason = tr.reason;
   r.stopMessage = tr.message;
+  r.lastAcceptanceRatio = tr.lastAcceptanceRatio;
   std::printf("%zu stages in %.1f s, %s: %s\n", tr.stages.size(), r.trainSeconds,
               std::string(trainer::stopReasonName(tr.reason)).c_str(), tr.message.c_str());
   if (tr.stages.empty()) {
@@ -426,13 +429,16 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
       md << "| " << s.index << " | " << s.weakCount << " | " << fmt("%.4f", s.hitRate) << " | "
          << fmt("%.4g", s.falseAlarm) << " | " << fmt("%.4g", s.acceptanceRatio) << " | "
          << s.negatives << " | " << fmt("%.1f", s.seconds) << " |\n";
+    if (r.reason != trainer::StopReason::Completed)
+      md << "| " << r.stages.size() << " | not trained (" << trainer::stopReasonName(r.reason)
+         << ") | – | – | " << fmt("%.4g", r.lastAcceptanceRatio) << " | – | – |\n";
   }
   return md.str();
 }
 
 std::string summaryCsv(const std::vector<ShapeResult>& rows) {
   std::ostringstream c;
-  c << "shape,stages,stop_reason,weak_total,";
+  c << "shape,stages,stop_reason,last_acceptance_ratio,weak_total,";
   for (int k = 0; k < kGoalHardStages; ++k) c << "fa_stage" << k << ",";
   c << "photos,photo_mpix,photo_detections,fp_per_mpix,photos_with_fp,test_images,tp,fp,fn,"
        "recall,precision,recall_underexposed,recall_normal,recall_overexposed,generate_s,"
@@ -441,7 +447,7 @@ std::string summaryCsv(const std::vector<ShapeResult>& rows) {
     int weak = 0;
     for (const auto& s : r.stages) weak += s.weakCount;
     c << r.shape << "," << r.stages.size() << "," << trainer::stopReasonName(r.reason) << ","
-      << weak << ",";
+      << fmt("%.6g", r.lastAcceptanceRatio) << "," << weak << ",";
     for (int k = 0; k < kGoalHardStages; ++k) c << csvCell(r.stageFa(k)) << ",";
     c << r.photoCount << "," << fmt("%.6g", r.photoMpix) << "," << r.photoDetections << ","
       << csvCell(r.fpPerMpix) << "," << r.photosWithFp << ",";
@@ -509,6 +515,7 @@ int run(int argc, char** argv) {
   app.add_flag("--quick", quick,
                "smoke run: the first shape, 200/200 crops, a reduced test set, 6 stages");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run, followed in a log file
   if (out.empty()) out = quick ? "out/bench/transfer-quick" : "out/bench/transfer";
   std::vector<std::string> shapes = splitShapes(shapesText);
   if (shapes.empty()) throwInputError("", "--shapes", "expected at least one shape");
@@ -519,7 +526,9 @@ int run(int argc, char** argv) {
 
   std::printf("machine: %s, %u cores\n", cpuModel().c_str(),
               std::max(1u, std::thread::hardware_concurrency()));
-  const fs::path photoDir = fs::canonical(fs::absolute(photosDir));
+  if (!fs::is_directory(photosDir))
+    throwInputError(photosDir, "--photos", "expected a folder of marker-free photographs");
+  const fs::path photoDir = fs::canonical(photosDir);
   const std::vector<fs::path> photos = listPhotos(photoDir);
   std::printf("photographs: %zu images in %s\n", photos.size(), photoDir.string().c_str());
   fs::create_directories(out);
