@@ -29,7 +29,8 @@
 // --quick is a smoke run of the whole pipeline: the first shape only, 200
 // positive and 200 negative crops, 4 whole negative frames, one pose of each
 // test session at its first tilt, no validation set; 180 positives and 200
-// negatives per stage, 6 stages. Its default --out is out/bench/transfer-quick.
+// negatives per stage, the first 6 of the 17 stages (the false alarm target
+// still that of 17). Its default --out is out/bench/transfer-quick.
 //
 // Photographs used while developing (the real photographs, not the drawings,
 // logos, renders, paintings or synthetic test images, that Debian's opencv-doc
@@ -281,12 +282,15 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   r.positives = static_cast<int>(positives.size());
   r.backgrounds = static_cast<int>(backgrounds.size());
   trainer::TrainOptions topt;
-  topt.numStages = quick ? 6 : kGoalStages;
+  topt.numStages = kGoalStages;
+  // The smoke run stops after 6 stages but keeps the 17-stage false alarm
+  // target, so that it stops early where the full run would.
+  if (quick) topt.maxNewStages = 6;
   std::printf(
-      "== %s: train %d stages, ALL, 24x24, %d pos / %d neg per stage, minHitRate 0.995, "
+      "== %s: train %d stages%s, ALL, 24x24, %d pos / %d neg per stage, minHitRate 0.995, "
       "maxFalseAlarmRate 0.5 (%d positives, %d background images)\n",
-      shape.c_str(), topt.numStages, params.projmark.numPos, params.projmark.numNeg, r.positives,
-      r.backgrounds);
+      shape.c_str(), topt.numStages, quick ? " (the first 6)" : "", params.projmark.numPos,
+      params.projmark.numNeg, r.positives, r.backgrounds);
   std::printf("stage | weak | hit rate | false alarm | acceptance ratio | s\n");
   std::fflush(stdout);
   trainer::TrainCallbacks cb;
@@ -413,7 +417,8 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
   for (int i = 0; i < 3; ++i) md << " | ≥ " << fmt("%.2f", kGoalClassRecall);
   md << " |\n\n";
   if (quick)
-    md << "Smoke run (--quick: 200/200 crops, 6 stages); the goals are for the full run.\n\n";
+    md << "Smoke run (--quick: 200/200 crops, at most 6 stages); the goals are for the full "
+          "run.\n\n";
   for (const ShapeResult& r : rows) {
     const std::string miss = missedGoals(r);
     md << "- " << r.shape << ": " << (miss.empty() ? "meets every goal" : "misses " + miss)
