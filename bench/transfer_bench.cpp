@@ -4,9 +4,13 @@
 //   1. generates the dataset into OUT/SHAPE (seed 1, as `projmark generate`;
 //      resumable: a complete dataset there is reused, a partial one finished);
 //   2. trains the paper's configuration on OUT/SHAPE/train/positives.vec and
-//      train/bg.txt (-numPos 900 -numNeg 1000 -numStages 17 -w 24 -h 24
-//      -featureType HAAR -mode ALL -minHitRate 0.995 -maxFalseAlarmRate 0.5,
-//      the other flags at `projmark train`'s defaults) and records per stage
+//      train/bg.txt (-numStages 17 -w 24 -h 24 -featureType HAAR -mode ALL
+//      -minHitRate 0.995 and, from the paper's Table 2 "Full" row of the
+//      shape, -maxFalseAlarmRate and -numNeg, with -numPos 90 % of its
+//      positives so that the ones the stages drop are in the .vec: square
+//      0.5, 900 / 1000; circle 0.4, 450 / 500; cross 0.5, 450 / 1000; coded
+//      0.4, 900 / 1000; the other flags at `projmark train`'s defaults) and
+//      records per stage
 //      the weak classifiers, hit rate, false-alarm rate reached and the
 //      backgrounds' acceptance ratio, the stages reached and why it stopped;
 //   3. runs the cascade (cv::CascadeClassifier::detectMultiScale, scale 1.1,
@@ -128,6 +132,8 @@ struct ShapeResult {
   double generateSeconds = 0, trainSeconds = 0;
   int itemsRun = 0, itemsSkipped = 0;
   int positives = 0, backgrounds = 0;
+  double maxFalseAlarm = 0;  // the training configuration
+  int numPos = 0, numNeg = 0;
   std::vector<trainer::StageReport> stages;
   trainer::StopReason reason = trainer::StopReason::Completed;
   std::string stopMessage;
@@ -209,19 +215,39 @@ void reduceForQuickRun(DatasetSpec& s) {
   }
 }
 
-trainer::CascadeParams paperParams(bool quick) {
+// Table 2's "Full" row per shape: stage max. FAR, # pos, # neg.
+struct TableTwoRow {
+  const char* shape;
+  double maxFalseAlarm;
+  int positives, negatives;
+};
+constexpr TableTwoRow kTableTwoFull[] = {
+    {"square", 0.5, 1000, 1000},
+    {"circle", 0.4, 500, 500},
+    {"cross", 0.5, 500, 1000},
+    {"coded", 0.4, 1000, 1000},
+};
+
+trainer::CascadeParams paperParams(const std::string& shape, bool quick) {
+  const TableTwoRow* row = nullptr;
+  for (const TableTwoRow& t : kTableTwoFull)
+    if (shape == t.shape) row = &t;
+  if (!row)
+    throwInputError("", "--shapes",
+                    "no Table 2 training row for shape '" + shape +
+                        "' (expected square, circle, cross or coded)");
   trainer::CascadeParams p;
   p.window = cv::Size(24, 24);
   p.mode = trainer::HaarMode::All;
   p.stage.boost = trainer::BoostType::Gentle;
   p.stage.minHitRate = 0.995;
-  p.stage.maxFalseAlarm = 0.5;
+  p.stage.maxFalseAlarm = row->maxFalseAlarm;
   p.stage.weightTrimRate = 0.95;
   p.stage.maxDepth = 1;
   p.stage.maxWeakCount = 100;
   p.stage.bufferBytes = std::size_t{2048} << 20;  // -precalcValBufSize + -precalcIdxBufSize
-  p.projmark.numPos = quick ? 180 : 900;
-  p.projmark.numNeg = quick ? 200 : 1000;
+  p.projmark.numPos = quick ? 180 : row->positives * 9 / 10;
+  p.projmark.numNeg = quick ? 200 : row->negatives;
   return p;
 }
 
@@ -236,6 +262,10 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
     throwInputError(
         specFile.string(), "--shapes",
         "no Full set for shape '" + shape + "' (expected scenes/datasets/" + shape + "_full.json)");
+  const trainer::CascadeParams params = paperParams(shape, quick);
+  r.maxFalseAlarm = params.stage.maxFalseAlarm;
+  r.numPos = params.projmark.numPos;
+  r.numNeg = params.projmark.numNeg;
   DatasetSpec spec = loadDatasetSpec(specFile);
   if (quick) reduceForQuickRun(spec);
   const fs::path dataDir = out / shape;
@@ -270,7 +300,6 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   for (const InfoEntry& e : readInfoFile(infoList)) infoPaths.push_back(e.image);
   assertPhotosNotInTraining(infoList, infoPaths, photoSet, photoDir);
 
-  const trainer::CascadeParams params = paperParams(quick);
   const std::vector<cv::Mat> positives =
       readVecFile(dataDir / "train" / "positives.vec", params.window.width, params.window.height);
   std::vector<cv::Mat> backgrounds;
@@ -288,9 +317,9 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   if (quick) topt.maxNewStages = 6;
   std::printf(
       "== %s: train %d stages%s, ALL, 24x24, %d pos / %d neg per stage, minHitRate 0.995, "
-      "maxFalseAlarmRate 0.5 (%d positives, %d background images)\n",
+      "maxFalseAlarmRate %.2g (%d positives, %d background images)\n",
       shape.c_str(), topt.numStages, quick ? " (the first 6)" : "", params.projmark.numPos,
-      params.projmark.numNeg, r.positives, r.backgrounds);
+      params.projmark.numNeg, params.stage.maxFalseAlarm, r.positives, r.backgrounds);
   std::printf("stage | weak | hit rate | false alarm | acceptance ratio | s\n");
   std::fflush(stdout);
   trainer::TrainCallbacks cb;
@@ -398,11 +427,13 @@ std::string missedGoals(const ShapeResult& r) {
 
 std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
   std::ostringstream md;
-  md << "| shape | stages | stop | FA of stages 0–9 | weak classifiers per stage | FP/MPix | "
+  md << "| shape | max FA, pos / neg | stages | stop | FA of stages 0–9 | weak classifiers per "
+        "stage | FP/MPix | "
         "photos with FP | recall | precision | underexposed | normal | overexposed |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const ShapeResult& r : rows) {
-    md << "| " << r.shape << " | " << r.stages.size() << " | " << trainer::stopReasonName(r.reason)
+    md << "| " << r.shape << " | " << fmt("%.2g", r.maxFalseAlarm) << ", " << r.numPos << " / "
+       << r.numNeg << " | " << r.stages.size() << " | " << trainer::stopReasonName(r.reason)
        << " | " << joinFirstStages(r, false) << " | " << joinFirstStages(r, true) << " | "
        << cell(r.fpPerMpix, "%.2f") << " | "
        << (r.fpPerMpix ? std::to_string(r.photosWithFp) + " of " + std::to_string(r.photoCount)
@@ -411,9 +442,9 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
     for (MarkerExposure e : kScoredExposureClasses) md << " | " << cell(r.classRecall(e));
     md << " |\n";
   }
-  md << "| **goal** | " << kGoalStages << " | Completed | each ≥ " << fmt("%.1f", kGoalStageFa)
-     << " | – | ≤ " << fmt("%.0f", kGoalFpPerMpix) << " | – | ≥ " << fmt("%.2f", kGoalRecall)
-     << " | ≥ " << fmt("%.2f", kGoalRecall);
+  md << "| **goal** | Table 2 | " << kGoalStages << " | Completed | each ≥ "
+     << fmt("%.1f", kGoalStageFa) << " | – | ≤ " << fmt("%.0f", kGoalFpPerMpix) << " | – | ≥ "
+     << fmt("%.2f", kGoalRecall) << " | ≥ " << fmt("%.2f", kGoalRecall);
   for (int i = 0; i < 3; ++i) md << " | ≥ " << fmt("%.2f", kGoalClassRecall);
   md << " |\n\n";
   if (quick)
@@ -443,7 +474,7 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
 
 std::string summaryCsv(const std::vector<ShapeResult>& rows) {
   std::ostringstream c;
-  c << "shape,stages,stop_reason,last_acceptance_ratio,weak_total,";
+  c << "shape,max_false_alarm,num_pos,num_neg,stages,stop_reason,last_acceptance_ratio,weak_total,";
   for (int k = 0; k < kGoalHardStages; ++k) c << "fa_stage" << k << ",";
   c << "photos,photo_mpix,photo_detections,fp_per_mpix,photos_with_fp,test_images,tp,fp,fn,"
        "recall,precision,recall_underexposed,recall_normal,recall_overexposed,generate_s,"
@@ -451,7 +482,8 @@ std::string summaryCsv(const std::vector<ShapeResult>& rows) {
   for (const ShapeResult& r : rows) {
     int weak = 0;
     for (const auto& s : r.stages) weak += s.weakCount;
-    c << r.shape << "," << r.stages.size() << "," << trainer::stopReasonName(r.reason) << ","
+    c << r.shape << "," << r.maxFalseAlarm << "," << r.numPos << "," << r.numNeg << ","
+      << r.stages.size() << "," << trainer::stopReasonName(r.reason) << ","
       << fmt("%.6g", r.lastAcceptanceRatio) << "," << weak << ",";
     for (int k = 0; k < kGoalHardStages; ++k) c << csvCell(r.stageFa(k)) << ",";
     c << r.photoCount << "," << fmt("%.6g", r.photoMpix) << "," << r.photoDetections << ","
