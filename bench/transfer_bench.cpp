@@ -10,9 +10,9 @@
 //      positives so that the ones the stages drop are in the .vec: square
 //      0.5, 900 / 1000; circle 0.4, 450 / 500; cross 0.5, 450 / 1000; coded
 //      0.4, 900 / 1000; the other flags at `projmark train`'s defaults) and
-//      records per stage
-//      the weak classifiers, hit rate, false-alarm rate reached and the
-//      backgrounds' acceptance ratio, the stages reached and why it stopped;
+//      records per stage the weak classifiers, hit rate, false-alarm rate
+//      reached and the backgrounds' acceptance ratio, the stages reached and
+//      why it stopped;
 //   3. runs the cascade (cv::CascadeClassifier::detectMultiScale, scale 1.1,
 //      3 neighbours, min size 24x24) on every image of --photos DIR, a folder
 //      of photographs with no marker in them: every detection is a false
