@@ -442,7 +442,8 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
     for (MarkerExposure e : kScoredExposureClasses) md << " | " << cell(r.classRecall(e));
     md << " |\n";
   }
-  md << "| **goal** | Table 2 | " << kGoalStages << " | Completed | each ≥ "
+  md << "| **goal** | Table 2 | " << kGoalStages << " | "
+     << trainer::stopReasonName(trainer::StopReason::Completed) << " | each ≥ "
      << fmt("%.1f", kGoalStageFa) << " | – | ≤ " << fmt("%.0f", kGoalFpPerMpix) << " | – | ≥ "
      << fmt("%.2f", kGoalRecall) << " | ≥ " << fmt("%.2f", kGoalRecall);
   for (int i = 0; i < 3; ++i) md << " | ≥ " << fmt("%.2f", kGoalClassRecall);
@@ -452,7 +453,8 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
           "run.\n\n";
   for (const ShapeResult& r : rows) {
     const std::string miss = missedGoals(r);
-    md << "- " << r.shape << ": " << (miss.empty() ? "meets every goal" : "misses " + miss)
+    md << "- " << r.shape << ": "
+       << (miss.empty() ? "meets every goal" : "misses the goals: " + miss)
        << ". Stopped: " << r.stopMessage << "\n";
   }
   for (const ShapeResult& r : rows) {
