@@ -25,7 +25,9 @@
 // Prints the machine, then one Markdown table with the issue's goals beside
 // the figures, and writes into OUT: transfer.md (the table and the per-stage
 // tables), transfer.csv (one row per shape), transfer_stages.csv,
-// transfer_photos.csv (detections per photograph) and SHAPE-cascade.xml.
+// transfer_photos.csv (detections per photograph) and SHAPE-cascade.xml
+// (with --quick: SHAPE-quick for the dataset, transfer-quick* for the files,
+// so a smoke run never meets a full run's dataset).
 //
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
 //                  [--threads T] [--quick]
@@ -34,7 +36,7 @@
 // positive and 200 negative crops, 4 whole negative frames, one pose of each
 // test session at its first tilt, no validation set; 180 positives and 200
 // negatives per stage, the first 6 of the 17 stages (the false alarm target
-// still that of 17). Its default --out is out/bench/transfer-quick.
+// still that of 17).
 //
 // Photographs used while developing (the real photographs, not the drawings,
 // logos, renders, paintings or synthetic test images, that Debian's opencv-doc
@@ -268,7 +270,8 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   r.numNeg = params.projmark.numNeg;
   DatasetSpec spec = loadDatasetSpec(specFile);
   if (quick) reduceForQuickRun(spec);
-  const fs::path dataDir = out / shape;
+  const std::string tag = quick ? shape + "-quick" : shape;
+  const fs::path dataDir = out / tag;
 
   std::printf("== %s: generate %s into %s\n", shape.c_str(), specFile.string().c_str(),
               dataDir.string().c_str());
@@ -342,7 +345,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
     std::printf("no stage trained: nothing to detect with\n");
     return r;
   }
-  const fs::path cascadeXml = out / (shape + "-cascade.xml");
+  const fs::path cascadeXml = out / (tag + "-cascade.xml");
   trainer::writeCascade(cascadeXml, {params, tr.stages});
 
   // The photographs: detectMultiScale exactly as the issue measured it.
@@ -538,7 +541,7 @@ int run(int argc, char** argv) {
   CLI::App app(
       "Transfer benchmark: per shape's Full set, generate, train the paper's configuration, "
       "count false positives on marker-free photographs and score projmark's test set.");
-  std::string shapesText = "square,circle,cross", photosDir, out;
+  std::string shapesText = "square,circle,cross", photosDir, out = "out/bench/transfer";
   int threads = 0;
   bool quick = false;
   app.add_option("--shapes", shapesText, "comma-separated shapes (scenes/datasets/SHAPE_full.json)")
@@ -547,15 +550,15 @@ int run(int argc, char** argv) {
                  "folder of photographs with no marker in them (measured on, never trained on)")
       ->required();
   app.add_option("--out", out,
-                 "datasets (OUT/SHAPE, reused if complete), cascades and tables (default "
-                 "out/bench/transfer, with --quick out/bench/transfer-quick)");
+                 "datasets (OUT/SHAPE, reused if complete; OUT/SHAPE-quick with --quick), "
+                 "cascades and tables")
+      ->capture_default_str();
   app.add_option("--threads", threads, "threads for generating and training, 0 = all")
       ->capture_default_str();
   app.add_flag("--quick", quick,
-               "smoke run: the first shape, 200/200 crops, a reduced test set, 6 stages");
+               "smoke run: the first shape, 200/200 crops, a reduced test set, at most 6 stages");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run, followed in a log file
-  if (out.empty()) out = quick ? "out/bench/transfer-quick" : "out/bench/transfer";
   std::vector<std::string> shapes = splitShapes(shapesText);
   if (shapes.empty()) throwInputError("", "--shapes", "expected at least one shape");
   if (quick) shapes.resize(1);
@@ -578,12 +581,13 @@ int run(int argc, char** argv) {
 
   const std::string md = markdown(rows, quick);
   std::printf("\n%s", md.c_str());
-  writeFileAtomic(fs::path(out) / "transfer.md", md);
-  writeFileAtomic(fs::path(out) / "transfer.csv", summaryCsv(rows));
-  writeFileAtomic(fs::path(out) / "transfer_stages.csv", stagesCsv(rows));
-  writeFileAtomic(fs::path(out) / "transfer_photos.csv", photosCsv(rows));
-  std::printf("\nwrote %s/transfer.md, transfer.csv, transfer_stages.csv, transfer_photos.csv\n",
-              out.c_str());
+  const std::string name = quick ? "transfer-quick" : "transfer";
+  const fs::path dir(out);
+  writeFileAtomic(dir / (name + ".md"), md);
+  writeFileAtomic(dir / (name + ".csv"), summaryCsv(rows));
+  writeFileAtomic(dir / (name + "_stages.csv"), stagesCsv(rows));
+  writeFileAtomic(dir / (name + "_photos.csv"), photosCsv(rows));
+  std::printf("\nwrote %s/%s.md, .csv, _stages.csv, _photos.csv\n", out.c_str(), name.c_str());
   return kExitOk;
 }
 
