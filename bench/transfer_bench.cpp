@@ -74,7 +74,7 @@
 #include "core/cli.h"
 #include "core/error.h"
 #include "core/vec_file.h"
-#include "eval/coco.h"
+#include "core/coco.h"
 #include "eval/detector.h"
 #include "eval/matching.h"
 #include "eval/metrics.h"
@@ -161,7 +161,7 @@ struct ShapeResult {
   std::optional<double> precision() const {
     return metrics ? metrics->overall.precision() : std::nullopt;
   }
-  std::optional<double> classRecall(MarkerExposure c) const {
+  std::optional<double> classRecall(ExposureClass c) const {
     if (!metrics) return std::nullopt;
     auto it = metrics->byExposure.find(c);
     return it == metrics->byExposure.end() ? std::nullopt : it->second.recall();
@@ -417,10 +417,10 @@ std::string missedGoals(const ShapeResult& r) {
     miss.push_back("recall " + cell(r.recall()) + " < " + fmt("%.2f", kGoalRecall));
   if (!r.precision() || *r.precision() < kGoalRecall)
     miss.push_back("precision " + cell(r.precision()) + " < " + fmt("%.2f", kGoalRecall));
-  for (MarkerExposure e : kScoredExposureClasses) {
+  for (ExposureClass e : kScoredExposureClasses) {
     auto v = r.classRecall(e);
     if (!v || *v < kGoalClassRecall)
-      miss.push_back(std::string(markerExposureName(e)) + " recall " + cell(v) + " < " +
+      miss.push_back(std::string(exposureClassName(e)) + " recall " + cell(v) + " < " +
                      fmt("%.2f", kGoalClassRecall));
   }
   std::string s;
@@ -442,7 +442,7 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
        << (r.fpPerMpix ? std::to_string(r.photosWithFp) + " of " + std::to_string(r.photoCount)
                        : "–")
        << " | " << cell(r.recall()) << " | " << cell(r.precision());
-    for (MarkerExposure e : kScoredExposureClasses) md << " | " << cell(r.classRecall(e));
+    for (ExposureClass e : kScoredExposureClasses) md << " | " << cell(r.classRecall(e));
     md << " |\n";
   }
   md << "| **goal** | Table 2 | " << kGoalStages << " | "
@@ -499,7 +499,7 @@ std::string summaryCsv(const std::vector<ShapeResult>& rows) {
     else
       c << ",,,,";
     c << csvCell(r.recall()) << "," << csvCell(r.precision());
-    for (MarkerExposure e : kScoredExposureClasses) c << "," << csvCell(r.classRecall(e));
+    for (ExposureClass e : kScoredExposureClasses) c << "," << csvCell(r.classRecall(e));
     c << "," << fmt("%.1f", r.generateSeconds) << "," << fmt("%.1f", r.trainSeconds) << "\n";
   }
   return c.str();
