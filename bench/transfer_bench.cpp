@@ -30,7 +30,11 @@
 // so a smoke run never meets a full run's dataset).
 //
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
-//                  [--threads T] [--quick]
+//                  [--threads T] [--quick] [--variant NAME]
+//
+// --variant NAME measures scenes/datasets/SHAPE_full_NAME.json instead (e.g.
+// clutter: distractors and varied positives), into OUT/SHAPE_NAME and
+// transfer-NAME.md.
 //
 // --quick is a smoke run of the whole pipeline: the first shape only, 200
 // positive and 200 negative crops, 4 whole negative frames, one pose of each
@@ -72,9 +76,9 @@
 
 #include "core/atomic_file.h"
 #include "core/cli.h"
+#include "core/coco.h"
 #include "core/error.h"
 #include "core/vec_file.h"
-#include "core/coco.h"
 #include "eval/detector.h"
 #include "eval/matching.h"
 #include "eval/metrics.h"
@@ -255,22 +259,24 @@ trainer::CascadeParams paperParams(const std::string& shape, bool quick) {
 
 ShapeResult runShape(const std::string& shape, const fs::path& out,
                      const std::vector<fs::path>& photos, const fs::path& photoDir, int threads,
-                     bool quick) {
+                     bool quick, const std::string& variant) {
   ShapeResult r;
   r.shape = shape;
+  const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
   const fs::path specFile =
-      fs::path(PROJMARK_SOURCE_DIR) / "scenes" / "datasets" / (shape + "_full.json");
+      fs::path(PROJMARK_SOURCE_DIR) / "scenes" / "datasets" / (stem + ".json");
   if (!fs::exists(specFile))
     throwInputError(
-        specFile.string(), "--shapes",
-        "no Full set for shape '" + shape + "' (expected scenes/datasets/" + shape + "_full.json)");
+        specFile.string(), variant.empty() ? "--shapes" : "--variant",
+        "no Full set for shape '" + shape + "' (expected scenes/datasets/" + stem + ".json)");
   const trainer::CascadeParams params = paperParams(shape, quick);
   r.maxFalseAlarm = params.stage.maxFalseAlarm;
   r.numPos = params.projmark.numPos;
   r.numNeg = params.projmark.numNeg;
   DatasetSpec spec = loadDatasetSpec(specFile);
   if (quick) reduceForQuickRun(spec);
-  const std::string tag = quick ? shape + "-quick" : shape;
+  const std::string named = variant.empty() ? shape : shape + "_" + variant;
+  const std::string tag = quick ? named + "-quick" : named;
   const fs::path dataDir = out / tag;
 
   std::printf("== %s: generate %s into %s\n", shape.c_str(), specFile.string().c_str(),
@@ -544,6 +550,7 @@ int run(int argc, char** argv) {
   std::string shapesText = "square,circle,cross", photosDir, out = "out/bench/transfer";
   int threads = 0;
   bool quick = false;
+  std::string variant;
   app.add_option("--shapes", shapesText, "comma-separated shapes (scenes/datasets/SHAPE_full.json)")
       ->capture_default_str();
   app.add_option("--photos", photosDir,
@@ -557,6 +564,9 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--quick", quick,
                "smoke run: the first shape, 200/200 crops, a reduced test set, at most 6 stages");
+  app.add_option("--variant", variant,
+                 "a variant of the Full sets: scenes/datasets/SHAPE_full_VARIANT.json into "
+                 "OUT/SHAPE_VARIANT (e.g. clutter)");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run, followed in a log file
   std::vector<std::string> shapes = splitShapes(shapesText);
@@ -577,11 +587,12 @@ int run(int argc, char** argv) {
 
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
-    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick));
+    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick, variant));
 
   const std::string md = markdown(rows, quick);
   std::printf("\n%s", md.c_str());
-  const std::string name = quick ? "transfer-quick" : "transfer";
+  const std::string name =
+      std::string(quick ? "transfer-quick" : "transfer") + (variant.empty() ? "" : "-" + variant);
   const fs::path dir(out);
   writeFileAtomic(dir / (name + ".md"), md);
   writeFileAtomic(dir / (name + ".csv"), summaryCsv(rows));
