@@ -118,9 +118,9 @@ TEST(Frame, ExposureClassesComeOutAsConstructed) {
 // The full-resolution grid window (generator/frame_render.cpp) is skipped for a
 // marker the frame's evidence makes excluded or overexposed: the window only
 // replaces the grid evidence, which those rules do not read. Against
-// FrameOptions::zoomEveryMarker (every marker windowed, as before session
-// 12): the same image and the same boxes and classes, and the windowed
-// markers' grid evidence is the same numbers.
+// FrameRecipe::gridWindowForEveryMarker (every marker windowed): the same
+// image and the same boxes and classes, and the windowed markers' grid
+// evidence is the same numbers.
 TEST(Frame, GridWindowSkipsOnlyMarkersWhoseClassItCannotChange) {
   DatasetSpec spec = tinySpec(R"(, "validation": [{"part": "plate", "poses": 1,
       "exposure_ms": [250, 4000], "tilt_deg": [0], "markers_per_frame": 6, "resolution_scale": 0.15}])");
@@ -861,8 +861,8 @@ TEST(Frame, AdaptiveSamplingKeepsBoxesAndClassesAndAddsLittleNoise) {
       traced / fixed, rms, worstFrame);
   // Where a pixel stops at n samples with se_n <= 0.25 sigma, its mean
   // differs from the 16-sample mean by sqrt(1 - n/16) se_n <= 0.18 sigma;
-  // most pixels stop well below the bound or never. Session 5 (independent
-  // samples, variance criterion 8 / 0.25) measured 0.13 overall, 0.18 in the
+  // most pixels stop well below the bound or never. With independent
+  // samples and the variance criterion (8 / 0.25): 0.13 overall, 0.18 in the
   // worst frame; min_spp 4 / tolerance 0.5 gave 0.51 and 2.4 there (pixels
   // whose first 4 samples agreed by chance, e.g. all on a lit projector
   // pixel, stopped with a wrong mean): this test fails there.
