@@ -1,8 +1,9 @@
 # Benchmarks: `bench_*` executables, not tests. Run them on a quiet machine.
 
-# trainer: the paper's training configuration (ALL, 17 stages, 1000/1000, 24x24).
+# trainer: the paper's training configuration (ALL, 17 stages, 1000/1000, 24x24);
+# eval scores the cascade on a dataset's test frames.
 add_executable(bench_train train_bench.cpp)
-target_link_libraries(bench_train PRIVATE projmark_trainer)
+target_link_libraries(bench_train PRIVATE projmark_trainer projmark_eval)
 
 # renderer: integrator rays/s vs raw Embree rtcIntersect1/rtcOccluded1 of the
 # same rays on scenes/plate.json at 1632x1088, 16 spp.

@@ -14,10 +14,19 @@
 //   bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N]
 //               [--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]
 //               [--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]
+//               [--compare-features] [--num-pos N] [--num-neg N] [--num-stages N]
+//               [--test-coco FILE]
 //
 // --feature-type LBP trains multi-block LBP features instead (the precalc
 // figure and --compare-thresholds are Haar's and are skipped); --neg-sampling
-// as `projmark train`'s.
+// as `projmark train`'s. --compare-features trains HAAR and then LBP on the
+// same data, each in its own child process (so each has its own peak RSS),
+// and prints one row per feature type (wall, CPU, peak RSS, recall,
+// precision) and the LBP / HAAR ratios. --num-pos/--num-neg/--num-stages
+// replace the paper's 1000/1000/17 (e.g. the demo's 150/300/8 for a brief
+// run). Recall and precision: on 20 unseen drawn scenes for drawn data; for
+// --dataset DIR on DIR/test/annotations.json (or --test-coco FILE) with
+// `projmark eval`'s defaults (containment rule, detectMultiScale(1.1, 3)).
 // --out DIR writes DIR/cascade.xml (for `projmark eval`); --bg takes the
 // background list from another dataset; --compare-thresholds trains stage 0
 // twice on the same samples, with thresholds refined exactly and with the
@@ -28,8 +37,10 @@
 // DIR/train/bg.txt or DIR/bg.txt). --stages limits how many stages this run
 // trains (the false alarm target still derives from 17), for a brief run.
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <tbb/global_control.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +55,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/objdetect.hpp>
 
+#include "core/coco.h"
+#include "core/error.h"
 #include "core/vec_file.h"
+#include "eval/detector.h"
+#include "eval/metrics.h"
 #include "trainer/drawn_markers.h"
 #include "trainer/train.h"
 
@@ -134,14 +149,40 @@ double cpuSeconds() {
          u.ru_stime.tv_usec * 1e-6;
 }
 
+struct Args {
+  std::string dataset, bgList, outDir, testCoco;
+  bool compareThresholds = false, precalcOnly = false, compareFeatures = false;
+  std::string featureType = "HAAR", negSampling = "dense";
+  int stages = -1, threads = 0, numBackgrounds = 40;
+  int numPos = 1000, numNeg = 1000, numStages = 17;
+};
+
+// What one training run reports to --compare-features (a plain struct: it
+// crosses a pipe from the child process).
+struct RunSummary {
+  double wallSeconds = 0, cpuSeconds = 0, peakMiB = 0;
+  int stages = 0, weak = 0;
+  int scores = 0;            // valid entries of score[]
+  double cover[2] = {0, 0};  // drawn: the minCover of score[k]; rendered: 0
+  int tp[2] = {0, 0}, fp[2] = {0, 0}, fn[2] = {0, 0};
+};
+
+double ratio(int a, int b) {
+  return a + b ? double(a) / (a + b) : 0.0;
+}
+
+int runOne(const Args& a, RunSummary& summary);
+int compareFeatures(Args a);
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dataset;
-  std::string bgList, outDir;
-  bool compareThresholds = false, precalcOnly = false;
-  std::string featureType = "HAAR", negSampling = "dense";
-  int stages = -1, threads = 0, numBackgrounds = 40;
+  Args a;
+  std::string& dataset = a.dataset;
+  std::string &bgList = a.bgList, &outDir = a.outDir;
+  bool &compareThresholds = a.compareThresholds, &precalcOnly = a.precalcOnly;
+  std::string &featureType = a.featureType, &negSampling = a.negSampling;
+  int &stages = a.stages, &threads = a.threads, &numBackgrounds = a.numBackgrounds;
   for (int i = 1; i < argc; ++i) {
     auto next = [&](const char* name) {
       if (i + 1 >= argc) {
@@ -170,14 +211,122 @@ int main(int argc, char** argv) {
       featureType = next("--feature-type");
     else if (!std::strcmp(argv[i], "--neg-sampling"))
       negSampling = next("--neg-sampling");
+    else if (!std::strcmp(argv[i], "--compare-features"))
+      a.compareFeatures = true;
+    else if (!std::strcmp(argv[i], "--num-pos"))
+      a.numPos = std::stoi(next("--num-pos"));
+    else if (!std::strcmp(argv[i], "--num-neg"))
+      a.numNeg = std::stoi(next("--num-neg"));
+    else if (!std::strcmp(argv[i], "--num-stages"))
+      a.numStages = std::stoi(next("--num-stages"));
+    else if (!std::strcmp(argv[i], "--test-coco"))
+      a.testCoco = next("--test-coco");
     else {
       std::fprintf(stderr,
                    "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
                    "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only] "
-                   "[--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]\n");
+                   "[--feature-type HAAR|LBP] [--neg-sampling dense|traincascade] "
+                   "[--compare-features] [--num-pos N] [--num-neg N] [--num-stages N] "
+                   "[--test-coco FILE]\n");
       return 2;
     }
   }
+  if (a.numPos < 1 || a.numNeg < 1 || a.numStages < 1) {
+    std::fprintf(stderr, "error: --num-pos, --num-neg and --num-stages must be >= 1\n");
+    return 2;
+  }
+  if (a.compareFeatures) return compareFeatures(a);
+  RunSummary summary;
+  return runOne(a, summary);
+}
+
+namespace {
+
+// Trains HAAR, then LBP, each in a child process of its own: both see the
+// same data (drawn or read the same way), and VmHWM is each run's own peak.
+int compareFeatures(Args a) {
+  if (!a.outDir.empty()) {
+    std::fprintf(stderr, "error: --compare-features writes no cascade; drop --out\n");
+    return 2;
+  }
+  std::fflush(stdout);
+  const char* types[2] = {"HAAR", "LBP"};
+  RunSummary rows[2];
+  for (int k = 0; k < 2; ++k) {
+    int fd[2];
+    if (pipe(fd) != 0) {
+      std::perror("pipe");
+      return 1;
+    }
+    const pid_t pid = fork();
+    if (pid < 0) {
+      std::perror("fork");
+      return 1;
+    }
+    if (pid == 0) {
+      close(fd[0]);
+      Args c = a;
+      c.featureType = types[k];
+      c.compareThresholds = false;
+      c.precalcOnly = false;
+      std::printf("== %s\n", types[k]);
+      RunSummary s;
+      const int rc = runOne(c, s);
+      std::fflush(stdout);
+      if (rc == 0 && write(fd[1], &s, sizeof s) != static_cast<ssize_t>(sizeof s)) _exit(1);
+      close(fd[1]);
+      _exit(rc);
+    }
+    close(fd[1]);
+    const ssize_t got = read(fd[0], &rows[k], sizeof rows[k]);
+    close(fd[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (got != static_cast<ssize_t>(sizeof rows[k]) || !WIFEXITED(status) ||
+        WEXITSTATUS(status) != 0) {
+      std::fprintf(stderr, "error: the %s run failed\n", types[k]);
+      return 1;
+    }
+  }
+  std::printf(
+      "\ncompare-features (%s, %s negatives, numPos %d, numNeg %d, numStages %d):\n"
+      "| features | stages | weak | wall s | CPU s | peak RSS MiB | recall | precision | TP FP FN "
+      "|\n|---|---:|---:|---:|---:|---:|---:|---:|---|\n",
+      a.dataset.empty() ? "drawn squares" : a.dataset.c_str(), a.negSampling.c_str(), a.numPos,
+      a.numNeg, a.numStages);
+  for (int k = 0; k < 2; ++k) {
+    const RunSummary& r = rows[k];
+    for (int j = 0; j < std::max(1, r.scores); ++j) {
+      std::string label = types[k];
+      if (r.cover[j] > 0) label += " (minCover " + formatNumber(r.cover[j]) + ")";
+      std::printf("| %s | %d | %d | %.1f | %.1f | %.0f | %.3f | %.3f | %d %d %d |\n", label.c_str(),
+                  r.stages, r.weak, r.wallSeconds, r.cpuSeconds, r.peakMiB, ratio(r.tp[j], r.fn[j]),
+                  ratio(r.tp[j], r.fp[j]), r.tp[j], r.fp[j], r.fn[j]);
+    }
+  }
+  const RunSummary &h = rows[0], &l = rows[1];
+  std::printf("LBP / HAAR: wall %.3f, CPU %.3f, peak RSS %.3f, weak classifiers %.3f\n",
+              h.wallSeconds > 0 ? l.wallSeconds / h.wallSeconds : 0.0,
+              h.cpuSeconds > 0 ? l.cpuSeconds / h.cpuSeconds : 0.0,
+              h.peakMiB > 0 ? l.peakMiB / h.peakMiB : 0.0, h.weak ? double(l.weak) / h.weak : 0.0);
+  return 0;
+}
+
+// Recall and precision of `xml` on a COCO test set, as `projmark eval`
+// scores by default (containment rule, detectMultiScale(1.1, 3)).
+Counts scoreOnCoco(const fs::path& xml, const fs::path& coco) {
+  CocoDataset d = readCoco(coco);
+  CascadeDetector det(xml, DetectorOptions{});
+  const std::int64_t category = d.categories.empty() ? 1 : d.categories.front().id;
+  std::vector<Detection> found = detectDataset(det, d, category);
+  return accumulate(matchDataset(d, found, ContainmentRule{})).overall;
+}
+
+int runOne(const Args& a, RunSummary& summary) {
+  const std::string &dataset = a.dataset, &bgList = a.bgList, &outDir = a.outDir;
+  const bool compareThresholds = a.compareThresholds, precalcOnly = a.precalcOnly;
+  const std::string &featureType = a.featureType, &negSampling = a.negSampling;
+  const int stages = a.stages, threads = a.threads, numBackgrounds = a.numBackgrounds;
   std::optional<tbb::global_control> limit;
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -186,8 +335,8 @@ int main(int argc, char** argv) {
   p.mode = HaarMode::All;
   p.stage.maxFalseAlarm = 0.5;
   p.stage.minHitRate = 0.995;
-  p.projmark.numPos = 1000;
-  p.projmark.numNeg = 1000;
+  p.projmark.numPos = a.numPos;
+  p.projmark.numNeg = a.numNeg;
   try {
     p.featureType = parseFeatureType(featureType);
     p.projmark.negSampling = parseNegSampling(negSampling);
@@ -197,7 +346,7 @@ int main(int argc, char** argv) {
   }
   const bool lbp = p.featureType == FeatureType::Lbp;
   TrainOptions o;
-  o.numStages = 17;
+  o.numStages = a.numStages;
   o.maxNewStages = stages;
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -288,11 +437,17 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   };
   const auto t1 = std::chrono::steady_clock::now();
+  const double cpu1 = cpuSeconds();
   TrainResult r = trainCascade(pos, bgs, p, o, {}, cb);
   const double trainSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   int weak = 0;
   for (const Stage& s : r.stages) weak += static_cast<int>(s.weak.size());
+  summary.wallSeconds = trainSeconds;
+  summary.cpuSeconds = cpuSeconds() - cpu1;
+  summary.peakMiB = peakRssMiB();
+  summary.stages = static_cast<int>(r.stages.size());
+  summary.weak = weak;
   std::printf("result: %zu stages, %d weak classifiers, %s: %s\n", r.stages.size(), weak,
               std::string(stopReasonName(r.reason)).c_str(), r.message.c_str());
   std::printf(
@@ -345,11 +500,46 @@ int main(int argc, char** argv) {
         score->falseNegatives += s.falseNegatives;
       }
     }
-    for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}})
+    int k = 0;
+    for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
       std::printf(
           "drawn test scenes (minCover %.2f): recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
           cover, score->recall(), score->precision(), score->truePositives, score->falsePositives,
           score->falseNegatives);
+      summary.cover[k] = cover;
+      summary.tp[k] = score->truePositives;
+      summary.fp[k] = score->falsePositives;
+      summary.fn[k] = score->falseNegatives;
+      summary.scores = ++k;
+    }
+  }
+  const fs::path testCoco = !a.testCoco.empty() ? fs::path(a.testCoco)
+                            : !dataset.empty()  ? fs::path(dataset) / "test/annotations.json"
+                                                : fs::path();
+  if (!testCoco.empty() && fs::exists(testCoco) && !r.stages.empty()) {
+    const fs::path xml =
+        fs::temp_directory_path() / ("bench_train_" + std::to_string(::getpid()) + ".xml");
+    writeCascade(xml, {p, r.stages});
+    Counts c;
+    try {
+      c = scoreOnCoco(xml, testCoco);
+    } catch (const InputError& e) {
+      fs::remove(xml);
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+    fs::remove(xml);
+    std::printf(
+        "%s (projmark eval's containment rule, detectMultiScale(1.1, 3)): recall %.3f, "
+        "precision %.3f (TP %lld FP %lld FN %lld)\n",
+        testCoco.c_str(), c.recall().value_or(0), c.precision().value_or(0),
+        static_cast<long long>(c.tp), static_cast<long long>(c.fp), static_cast<long long>(c.fn));
+    summary.scores = 1;
+    summary.tp[0] = static_cast<int>(c.tp);
+    summary.fp[0] = static_cast<int>(c.fp);
+    summary.fn[0] = static_cast<int>(c.fn);
   }
   return 0;
 }
+
+}  // namespace

@@ -135,8 +135,18 @@ CocoImage readImage(const JsonReader& im, IgnoredFields& ignored) {
   if (auto attrs = im.optionalObject("attributes"))
     for (const auto& item : attrs->json().items())
       img.attributes[item.key()] = readAttributeValue(attrs->member(item.key()));
-  ignored.note(im, "/images/*", {"id", "file_name", "width", "height", "attributes"},
-               {"license", "coco_url", "flickr_url", "date_captured"});
+  // Other tools' per-image metadata: scalars become attributes (`attributes`
+  // wins a name both have); objects, arrays and null stay ignored.
+  const Keys known = {"id", "file_name", "width", "height", "attributes"};
+  const Keys standard = {"license", "coco_url", "flickr_url", "date_captured"};
+  for (const auto& item : im.json().items()) {
+    if (listed(known, item.key()) || listed(standard, item.key())) continue;
+    auto v = AttributeValue::fromJson(item.value());
+    if (v && !img.attributes.count(item.key()))
+      img.topLevelAttributes[item.key()] = *v;
+    else
+      ignored.add("/images/*/" + item.key());
+  }
   return img;
 }
 
@@ -265,6 +275,12 @@ std::string formatNumber(double v) {
   char buf[64];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, res.ptr);
+}
+
+const AttributeValue* CocoImage::attribute(const std::string& key) const {
+  if (auto it = attributes.find(key); it != attributes.end()) return &it->second;
+  if (auto it = topLevelAttributes.find(key); it != topLevelAttributes.end()) return &it->second;
+  return nullptr;
 }
 
 const CocoImage* CocoDataset::findImage(std::int64_t id) const {

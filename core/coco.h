@@ -7,6 +7,12 @@
 //   images[]:      id, file_name (relative to the JSON's directory or to an
 //                  image root), width, height, attributes {key: number|string|
 //                  boolean}
+// Other tools put per-image metadata beside the standard fields instead
+// ({"id": 1, ..., "lamp_highlight_in_view": true, "exposure_ms": 250}): the
+// reader keeps such top-level scalars in CocoImage::topLevelAttributes, and
+// CocoImage::attribute() finds them when `attributes` has no entry of that
+// name, so eval's per-attribute tables use both. The writer writes only
+// `attributes` (projmark's own files never have the top-level kind).
 //   annotations[]: id, image_id, category_id, bbox [x, y, w, h] (pixels, (0,0)
 //                  the top-left corner of the top-left pixel), area, iscrowd,
 //                  segmentation (optional: polygons, or a run-length mask
@@ -19,7 +25,8 @@
 //
 // COCO is an interchange format: as pycocotools does, the reader ignores
 // fields it does not know, at every level, and lists the non-standard ones in
-// CocoDataset::ignoredFields (for a warning). Fields it does know must have
+// CocoDataset::ignoredFields (for a warning; per-image top-level scalars are
+// read as attributes, above, and not listed). Fields it does know must have
 // the right type, and required ones must be there: errors name the file, the
 // JSON path and what was expected (InputError).
 //
@@ -90,6 +97,12 @@ struct CocoImage {
   int width = 0;
   int height = 0;
   Attributes attributes;  // not written when empty
+  // Scalar fields beside the standard ones (numbers, strings, booleans) that
+  // `attributes` does not also name; read, not written.
+  Attributes topLevelAttributes;
+
+  // `attributes[key]`, else `topLevelAttributes[key]`, else nullptr.
+  const AttributeValue* attribute(const std::string& key) const;
 };
 
 struct CocoAnnotation {

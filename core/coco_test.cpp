@@ -237,11 +237,82 @@ TEST(Coco, ForeignFileWithExtraFieldsReads) {
   EXPECT_EQ(d.annotations[1].exposure, ExposureClass::Excluded);  // iscrowd 1
   EXPECT_EQ(d.info.description, "from another tool");
   EXPECT_EQ(d.info.version, "");  // not a string: informational, skipped
+  // Top-level per-image scalars are attributes; the standard "license" is not.
+  EXPECT_EQ(d.images[0].topLevelAttributes.at("lamp_highlight_in_view").text(), "true");
+  EXPECT_EQ(d.images[1].topLevelAttributes.at("lamp_highlight_in_view").text(), "false");
+  EXPECT_EQ(d.images[0].topLevelAttributes.count("license"), 0u);
+  EXPECT_EQ(d.images[0].attribute("lamp_highlight_in_view")->text(), "true");
+  EXPECT_EQ(d.images[0].attribute("tilt_deg")->text(), "20");
+  EXPECT_EQ(d.images[1].attribute("tilt_deg"), nullptr);
   EXPECT_EQ(d.ignoredFields,
             (std::vector<std::string>{
-                "/categories/*/color", "/images/*/capture", "/images/*/lamp_highlight_in_view",
-                "/annotations/*/attributes/track", "/annotations/*/segmentation/origin",
-                "/annotations/*/bbox_unclipped", "/videos"}));
+                "/categories/*/color", "/images/*/capture", "/annotations/*/attributes/track",
+                "/annotations/*/segmentation/origin", "/annotations/*/bbox_unclipped", "/videos"}));
+}
+
+// Per-image metadata as other tools write it: numbers, strings and booleans
+// beside the standard fields are attributes with their JSON types; an
+// `attributes` entry of the same name wins (the top-level one is then
+// ignored, and listed); objects, arrays and null are ignored.
+TEST(Coco, TopLevelImageScalarsAreAttributes) {
+  const char* text = R"({
+    "images": [
+      {"id": 1, "file_name": "a.png", "width": 4, "height": 4, "exposure_ms": 250,
+       "gain_db": 1.5, "sensor": "cam2", "lamp_highlight_in_view": true,
+       "tilt_deg": 5, "attributes": {"tilt_deg": 10}, "roi": [0, 0, 2, 2], "note": null,
+       "date_captured": "2024-01-01", "coco_url": "http://x/a.png"},
+      {"id": 2, "file_name": "b.png", "width": 4, "height": 4, "exposure_ms": 100.0}],
+    "annotations": []})";
+  CocoDataset d = parseCoco(JsonDocument::parse(text, "meta.json"), ".");
+  const CocoImage& a = d.images.at(0);
+  EXPECT_EQ(a.topLevelAttributes.at("exposure_ms").value(),
+            AttributeValue::Value(std::int64_t{250}));
+  EXPECT_EQ(a.topLevelAttributes.at("gain_db").value(), AttributeValue::Value(1.5));
+  EXPECT_EQ(a.topLevelAttributes.at("sensor").value(), AttributeValue::Value(std::string("cam2")));
+  EXPECT_EQ(a.topLevelAttributes.at("lamp_highlight_in_view").value(), AttributeValue::Value(true));
+  EXPECT_EQ(a.topLevelAttributes.size(), 4u);  // not tilt_deg, roi, note, date_captured, coco_url
+  EXPECT_EQ(a.attribute("tilt_deg")->text(), "10");
+  EXPECT_EQ(d.images.at(1).attribute("exposure_ms")->value(), AttributeValue::Value(100.0));
+  EXPECT_EQ(d.ignoredFields,
+            (std::vector<std::string>{"/images/*/note", "/images/*/roi", "/images/*/tilt_deg"}));
+  // The writer keeps projmark's layout: only `attributes`.
+  const std::string out = cocoJson(d, CocoGeometry::Integers);
+  EXPECT_EQ(out.find("exposure_ms"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"tilt_deg\": 10"), std::string::npos) << out;
+}
+
+// Segmentations as other tools write them, read into the typed record: a
+// polygon list (two parts), an uncompressed RLE and a compressed one of the
+// same mask, and a crowd region with a compressed RLE. The mask is 3 x 4
+// (h x w) with pixels 5, 6 and 8..11 set in column-major order ((row, col) =
+// (2, 1), (0, 2), (2, 2) and column 3): runs [5, 2, 1, 4], 12 pixels, which
+// pycocotools' rleToString encodes as "5212" (each run < 16, no sign bit; the
+// fourth is written as 4 - 2 = 2 against the second).
+TEST(Coco, ForeignSegmentationsAndCrowdsRead) {
+  const char* text = R"({
+    "images": [{"id": 1, "file_name": "a.png", "width": 4, "height": 3}],
+    "annotations": [
+      {"id": 1, "image_id": 1, "bbox": [1, 0, 2, 3],
+       "segmentation": [[1, 1, 2, 1, 2, 3, 1, 3], [2, 0, 3, 0, 3, 1]]},
+      {"id": 2, "image_id": 1, "bbox": [1, 0, 3, 3], "iscrowd": 0,
+       "segmentation": {"counts": [5, 2, 1, 4], "size": [3, 4]}},
+      {"id": 3, "image_id": 1, "bbox": [1, 0, 3, 3],
+       "segmentation": {"counts": "5212", "size": [3, 4]}},
+      {"id": 4, "image_id": 1, "bbox": [0, 0, 4, 3], "iscrowd": 1, "area": 12,
+       "segmentation": {"counts": "0<", "size": [3, 4]}}]})";
+  CocoDataset d = parseCoco(JsonDocument::parse(text, "seg.json"), ".");
+  ASSERT_EQ(d.annotations.size(), 4u);
+  EXPECT_EQ(d.annotations[0].polygons,
+            (std::vector<std::vector<double>>{{1, 1, 2, 1, 2, 3, 1, 3}, {2, 0, 3, 0, 3, 1}}));
+  EXPECT_EQ(d.annotations[1].rleCounts, (std::vector<std::uint32_t>{5, 2, 1, 4}));
+  EXPECT_EQ(d.annotations[2].rleCounts, d.annotations[1].rleCounts);
+  EXPECT_EQ(d.annotations[2].rleSize, (std::array<int, 2>{3, 4}));
+  EXPECT_FALSE(d.annotations[2].crowd);
+  // "0<": a 0-run of 0, then '<' = 12 (a crowd covering all 12 pixels).
+  EXPECT_EQ(d.annotations[3].rleCounts, (std::vector<std::uint32_t>{0, 12}));
+  EXPECT_TRUE(d.annotations[3].crowd);
+  EXPECT_EQ(d.annotations[3].exposure, ExposureClass::Excluded);
+  EXPECT_TRUE(d.ignoredFields.empty());
 }
 
 TEST(Coco, ForeignFileStillNeedsRequiredFieldsOfTheRightType) {

@@ -70,6 +70,7 @@ MatchResult matchImage(const std::vector<TruthMarker>& truth,
       for (std::size_t m = 0; m < truth.size(); ++m) {
         double v = iou(p, truth[m].box);
         if (truth[m].excluded()) {
+          if (truth[m].crowd) v = p.area() > 0 ? intersectionArea(p, truth[m].box) / p.area() : 0;
           bestExcluded = std::max(bestExcluded, v);
         } else if (r.markerMatchedBy[m] < 0) {
           if (v > best) best = v, bestMarker = static_cast<int>(m);

@@ -29,7 +29,10 @@
 // highest IoU >= threshold (ties: lower marker index); otherwise "duplicate"
 // if its IoU with an already matched marker is >= threshold, ignored if its
 // IoU with an excluded marker is >= threshold, "partial" if it overlaps a
-// scored marker below the threshold, else "background".
+// scored marker below the threshold, else "background". For a crowd region
+// (iscrowd 1) the overlap is, as in COCO's evaluation, the intersection over
+// the proposal's area: any proposal mostly inside a crowd is ignored, however
+// many there are and however large the crowd.
 //
 // Matching order (both rules): score descending, then smaller proposal area,
 // then y, x, and input index — deterministic, and among duplicate proposals
@@ -49,6 +52,7 @@ namespace projmark {
 struct TruthMarker {
   Box box;
   ExposureClass exposure = ExposureClass::Normal;
+  bool crowd = false;  // iscrowd 1 (then also excluded)
   bool excluded() const { return exposure == ExposureClass::Excluded; }
 };
 

@@ -138,3 +138,41 @@ TEST(Matching, ResultDoesNotDependOnProposalOrder) {
 
 }  // namespace
 }  // namespace projmark
+
+namespace projmark {
+namespace {
+
+// COCO's rule for iscrowd regions under IoU matching: the overlap is the
+// intersection over the proposal's area (inside a 200x200 crowd, a 40x40
+// proposal has IoU 1600 / 40000 = 0.04 but overlap 1).
+TEST(Matching, IouRuleIgnoresProposalsInsideACrowdRegion) {
+  TruthMarker crowd{{0, 0, 200, 200}, ExposureClass::Excluded, true};
+  TruthMarker scored{{300, 0, 40, 40}};
+  std::vector<Detection> p = {
+      {1, 1, {20, 20, 40, 40}, 1.0},    // inside: 1600 / 1600 -> ignored
+      {1, 1, {100, 100, 40, 40}, 1.0},  // inside as well: a crowd absorbs any number
+      {1, 1, {180, 50, 40, 40}, 1.0},   // 20 x 40 inside: 800 / 1600 = 0.5 -> ignored
+      {1, 1, {190, 50, 40, 40}, 1.0},   // 10 x 40 inside: 0.25 -> background
+      {1, 1, {300, 0, 40, 40}, 1.0}};   // the scored marker -> TP
+  MatchResult r = matchImage({crowd, scored}, p, IouRule{0.5});
+  EXPECT_EQ(r.tp, 1);
+  EXPECT_EQ(r.fp, 1);
+  EXPECT_EQ(r.fn, 0);
+  EXPECT_EQ(r.ignored, 3);
+  EXPECT_EQ(r.proposals[3].outcome, ProposalOutcome::Background);
+  // An excluded marker that is not a crowd keeps the plain IoU: 0.04 < 0.5.
+  TruthMarker excluded{{0, 0, 200, 200}, ExposureClass::Excluded, false};
+  r = matchImage({excluded, scored}, p, IouRule{0.5});
+  EXPECT_EQ(r.ignored, 0);
+  EXPECT_EQ(r.fp, 4);
+  // The containment rule ignores what touches the region shrunk by its slack
+  // (max(1, 0.05 x 200) = 10 px: x 10..190), so the proposal at x 190..230 is
+  // background there too.
+  r = matchImage({crowd, scored}, p, ContainmentRule{});
+  EXPECT_EQ(r.ignored, 3);
+  EXPECT_EQ(r.fp, 1);
+  EXPECT_EQ(r.tp, 1);
+}
+
+}  // namespace
+}  // namespace projmark

@@ -42,7 +42,8 @@ std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
     ImageEvaluation ev;
     ev.image = &image;
     ev.annotations = truth.annotationsOf(image.id);
-    for (const CocoAnnotation* a : ev.annotations) ev.truth.push_back({a->bbox, a->exposure});
+    for (const CocoAnnotation* a : ev.annotations)
+      ev.truth.push_back({a->bbox, a->exposure, a->crowd});
     auto it = byImage.find(image.id);
     if (it != byImage.end()) ev.proposals = it->second;
 
@@ -82,8 +83,10 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   Metrics m;
   for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
   std::set<std::string> keys;
-  for (const ImageEvaluation& ev : images)
+  for (const ImageEvaluation& ev : images) {
     for (const auto& [k, v] : ev.image->attributes) keys.insert(k);
+    for (const auto& [k, v] : ev.image->topLevelAttributes) keys.insert(k);
+  }
   std::map<std::string, std::map<AttributeValue, GroupRow>> groups;
 
   for (const ImageEvaluation& ev : images) {
@@ -120,10 +123,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
         ++m.byExposure[e].fn;
     }
     for (const std::string& key : keys) {
-      auto it = ev.image->attributes.find(key);
-      AttributeValue v = it != ev.image->attributes.end()
-                             ? it->second
-                             : AttributeValue(std::string(kMissingAttribute));
+      const AttributeValue* a = ev.image->attribute(key);
+      AttributeValue v = a ? *a : AttributeValue(std::string(kMissingAttribute));
       GroupRow& row = groups[key][v];
       row.value = v;
       ++row.images;

@@ -1,6 +1,7 @@
 // Recall, precision and F1 from matched images: overall, per exposure class of
 // the labeled markers, and per value of every image attribute (tilt_deg,
-// exposure_ms, part, sensor, ...). Pure functions of in-memory data.
+// exposure_ms, part, sensor, ...: CocoImage::attribute, so also other tools'
+// top-level per-image scalars). Pure functions of in-memory data.
 //
 // Per exposure class only recall is defined: TP and FN belong to a marker and
 // so to its class, but a false positive on the background has no marker and

@@ -184,8 +184,8 @@ TEST(EvalE2E, DetectOnPlainImageFiles) {
 }
 
 // COCO from other tools: fields projmark does not know, at every level, are
-// skipped with one warning line (as pycocotools skips them); the scores are
-// those of the plain file.
+// skipped with one warning line (as pycocotools skips them), per-image
+// top-level scalars become attributes; the scores are those of the plain file.
 TEST(EvalE2E, CocoWithForeignFieldsScoresAsThePlainFile) {
   fs::path ann = writeDataset();
   nlohmann::json j = loadJson(ann);
@@ -212,10 +212,15 @@ TEST(EvalE2E, CocoWithForeignFieldsScoresAsThePlainFile) {
   expectKnownAnswers(loadJson(ev / "metrics.json"));
   const std::string warning = "warning: " + foreign.string() +
                               ": ignored fields projmark does not read: /categories/*/color, "
-                              "/images/*/capture, /images/*/lamp_highlight_in_view, "
-                              "/annotations/*/bbox_unclipped\n";
+                              "/images/*/capture, /annotations/*/bbox_unclipped\n";
   EXPECT_NE(r.err.find(warning), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("warning:"), r.err.rfind("warning:")) << r.err;  // once per file
+  nlohmann::json lamp = loadJson(ev / "metrics.json")["by_attribute"]["lamp_highlight_in_view"];
+  ASSERT_EQ(lamp.size(), 2u) << lamp;
+  EXPECT_EQ(lamp[0]["value"], "false");  // images 1 and 3: TP 2, FP 1
+  EXPECT_EQ(lamp[0]["images"], 2);
+  EXPECT_EQ(lamp[1]["value"], "true");  // image 2: TP 1, FN 1
+  EXPECT_EQ(lamp[1]["fn"], 1);
 
   // A known field of the wrong type is still an error naming it.
   j["annotations"][1]["bbox"] = "60 80 40 40";
@@ -224,6 +229,147 @@ TEST(EvalE2E, CocoWithForeignFieldsScoresAsThePlainFile) {
                ev.string() + " --overlays none");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("foreign.json: /annotations/1/bbox"), std::string::npos) << r.err;
+}
+
+// pycocotools' rleToString, written out here independently of the reader:
+// 5 bits per character plus a continuation bit, offset 48, counts after the
+// second written as the difference to the count two before.
+std::string cocoRleString(const std::vector<long>& counts) {
+  std::string s;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    long x = counts[i] - (i > 2 ? counts[i - 2] : 0);
+    for (bool more = true; more;) {
+      long c = x & 0x1f;
+      x >>= 5;
+      more = (c & 0x10) ? x != -1 : x != 0;
+      if (more) c |= 0x20;
+      s += static_cast<char>(c + 48);
+    }
+  }
+  return s;
+}
+
+// Column-major runs (0 first) of a filled box in a W x H mask.
+std::vector<long> boxRuns(int x, int y, int w, int h, int W, int H) {
+  std::vector<long> runs = {static_cast<long>(x) * H + y};
+  for (int c = 0; c < w; ++c) {
+    runs.push_back(h);
+    runs.push_back(c + 1 < w ? H - h : (H - y - h) + static_cast<long>(W - x - w) * H);
+  }
+  return runs;
+}
+
+// The e2e set as another tool would write it: per-image metadata at the top
+// level of each image (no `attributes`, except image 3's sensor, which wins
+// over its top-level one), polygon and RLE segmentations, the excluded
+// square as an `iscrowd: 1` region with a compressed RLE, no
+// attributes.exposure (so every marker is "normal"), extras at every level.
+// The cascade's detections are those of the plain set (image 1: TP 2; image 2:
+// TP 1, FN 1, one detection on the crowd; image 3: FP 1), so by hand:
+//   overall TP 3, FP 1, FN 1, ignored 1 (the crowd), excluded markers 1;
+//   normal TP 3, FN 1;
+//   lamp_highlight_in_view false (images 1, 3): TP 2, FP 1, FN 0, precision 2/3;
+//                          true  (image 2):     TP 1, FP 0, FN 1, recall 1/2;
+//   sensor dslr (image 2): TP 1, FN 1; zeiss (images 1 top-level, 3 attributes):
+//          TP 2, FP 1 (no "cam9" row: image 3's top-level value is shadowed);
+//   exposure_ms 100 (image 1): TP 2; 250 (image 2): TP 1, FN 1; (none) (image 3): FP 1.
+TEST(EvalE2E, CocoFromAnotherToolScoresAsComputedByHand) {
+  fs::path ann = writeDataset();
+  const std::vector<long> crowdRuns = boxRuns(250, 150, 32, 32, 360, 240);
+  long total = 0;
+  for (long r : crowdRuns) total += r;
+  ASSERT_EQ(total, 360 * 240);
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "info": {"year": 2025, "version": 2, "description": "another tool"},
+    "licenses": [{"id": 1, "name": "CC-BY", "url": ""}],
+    "categories": [{"id": 1, "name": "square", "supercategory": "marker"}],
+    "images": [
+      {"id": 1, "file_name": "test/000001.png", "width": 360, "height": 240, "license": 1,
+       "sensor": "zeiss", "lamp_highlight_in_view": false, "exposure_ms": 100,
+       "capture": {"iso": 100}},
+      {"id": 2, "file_name": "test/000002.png", "width": 360, "height": 240,
+       "sensor": "dslr", "lamp_highlight_in_view": true, "exposure_ms": 250,
+       "date_captured": "2025-01-02 10:00:00"},
+      {"id": 3, "file_name": "test/000003.png", "width": 360, "height": 240,
+       "sensor": "cam9", "lamp_highlight_in_view": false, "attributes": {"sensor": "zeiss"}}],
+    "annotations": [
+      {"id": 1, "image_id": 1, "category_id": 1, "bbox": [60, 80, 40, 40], "area": 1600,
+       "iscrowd": 0, "segmentation": [[60, 80, 100, 80, 100, 120, 60, 120]],
+       "bbox_unclipped": [60, 80, 40, 40]},
+      {"id": 2, "image_id": 1, "category_id": 1, "bbox": [230, 60, 30, 30], "area": 900,
+       "iscrowd": 0, "segmentation": [[230, 60, 260, 60, 260, 90], [230, 60, 260, 90, 230, 90]]},
+      {"id": 3, "image_id": 2, "category_id": 1, "bbox": [50, 50, 36, 36], "area": 1296,
+       "iscrowd": 0, "score": 1.0},
+      {"id": 4, "image_id": 2, "category_id": 1, "bbox": [150, 60, 30, 30], "area": 900,
+       "iscrowd": 0, "attributes": {"occluded": false}},
+      {"id": 5, "image_id": 2, "category_id": 1, "bbox": [250, 150, 32, 32], "area": 1024,
+       "iscrowd": 1}]
+  })");
+  j["annotations"][2]["segmentation"] = {{"counts", boxRuns(50, 50, 36, 36, 360, 240)},
+                                         {"size", {240, 360}}};
+  j["annotations"][4]["segmentation"] = {{"counts", cocoRleString(crowdRuns)},
+                                         {"size", {240, 360}}};
+  const fs::path other = ann.parent_path() / "other_tool.json";
+  std::ofstream(other) << j.dump(1);
+
+  fs::path ev = kOut / "eval_other_tool";
+  fs::remove_all(ev);
+  CmdResult r = projmark("eval --cascade " + kCascade.string() + " --coco " + other.string() +
+                         " -o " + ev.string() + " --overlays none --no-plots");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + other.string() +
+                       ": ignored fields projmark does not read: /images/*/capture, "
+                       "/images/*/sensor, /annotations/*/bbox_unclipped\n"),
+            std::string::npos)
+      << r.err;
+  nlohmann::json m = loadJson(ev / "metrics.json");
+  EXPECT_EQ(m["overall"]["tp"], 3);
+  EXPECT_EQ(m["overall"]["fp"], 1);
+  EXPECT_EQ(m["overall"]["fn"], 1);
+  EXPECT_EQ(m["overall"]["ignored"], 1);
+  EXPECT_EQ(m["excluded_markers"], 1);
+  EXPECT_EQ(m["by_exposure"][1]["exposure"], "normal");
+  EXPECT_EQ(m["by_exposure"][1]["tp"], 3);
+  EXPECT_EQ(m["by_exposure"][1]["fn"], 1);
+  EXPECT_EQ(m["by_exposure"][0]["markers"], 0);
+
+  auto row = [&](const char* key, std::size_t i) { return m["by_attribute"][key][i]; };
+  ASSERT_EQ(m["by_attribute"]["lamp_highlight_in_view"].size(), 2u) << m["by_attribute"];
+  EXPECT_EQ(row("lamp_highlight_in_view", 0)["value"], "false");
+  EXPECT_EQ(row("lamp_highlight_in_view", 0)["images"], 2);
+  EXPECT_EQ(row("lamp_highlight_in_view", 0)["tp"], 2);
+  EXPECT_EQ(row("lamp_highlight_in_view", 0)["fp"], 1);
+  EXPECT_EQ(row("lamp_highlight_in_view", 0)["fn"], 0);
+  EXPECT_DOUBLE_EQ(row("lamp_highlight_in_view", 0)["precision"].get<double>(), 2.0 / 3.0);
+  EXPECT_EQ(row("lamp_highlight_in_view", 1)["value"], "true");
+  EXPECT_EQ(row("lamp_highlight_in_view", 1)["tp"], 1);
+  EXPECT_EQ(row("lamp_highlight_in_view", 1)["fp"], 0);
+  EXPECT_EQ(row("lamp_highlight_in_view", 1)["fn"], 1);
+  EXPECT_DOUBLE_EQ(row("lamp_highlight_in_view", 1)["recall"].get<double>(), 0.5);
+
+  ASSERT_EQ(m["by_attribute"]["sensor"].size(), 2u) << m["by_attribute"]["sensor"];
+  EXPECT_EQ(row("sensor", 0)["value"], "dslr");
+  EXPECT_EQ(row("sensor", 0)["tp"], 1);
+  EXPECT_EQ(row("sensor", 0)["fn"], 1);
+  EXPECT_EQ(row("sensor", 1)["value"], "zeiss");
+  EXPECT_EQ(row("sensor", 1)["images"], 2);
+  EXPECT_EQ(row("sensor", 1)["tp"], 2);
+  EXPECT_EQ(row("sensor", 1)["fp"], 1);
+
+  ASSERT_EQ(m["by_attribute"]["exposure_ms"].size(), 3u) << m["by_attribute"]["exposure_ms"];
+  EXPECT_EQ(row("exposure_ms", 0)["value"], 100);
+  EXPECT_EQ(row("exposure_ms", 0)["tp"], 2);
+  EXPECT_EQ(row("exposure_ms", 1)["value"], 250);
+  EXPECT_EQ(row("exposure_ms", 1)["fn"], 1);
+  EXPECT_EQ(row("exposure_ms", 2)["value"], "(none)");
+  EXPECT_EQ(row("exposure_ms", 2)["fp"], 1);
+  // Standard COCO image fields are not attributes.
+  EXPECT_FALSE(m["by_attribute"].contains("license"));
+  EXPECT_FALSE(m["by_attribute"].contains("date_captured"));
+  const std::string md = slurp(ev / "metrics.md");
+  EXPECT_NE(md.find("## By lamp_highlight_in_view"), std::string::npos) << md;
+  EXPECT_NE(slurp(ev / "metrics.csv").find("\nlamp_highlight_in_view,true,1,1,0,1,1,0.5,1,"),
+            std::string::npos);
 }
 
 TEST(EvalE2E, BadInputExitsTwoNamingFileAndJsonPath) {
