@@ -265,7 +265,7 @@ int compareFeatures(Args a) {
     }
     if (pid == 0) {
       close(fd[0]);
-      Args c = a;
+      Args c = a;  // keeps compareFeatures: no precalc figure in the rows' peak RSS
       c.featureType = types[k];
       c.compareThresholds = false;
       c.precalcOnly = false;
@@ -397,7 +397,9 @@ int runOne(const Args& a, RunSummary& summary) {
       std::printf("  %2zu | %.5f / %.5f | %.4f / %.4f\n", k + 1, exact.weightedError[k],
                   binned.weightedError[k], exact.trainingError[k], binned.trainingError[k]);
   }
-  if (!lbp) {
+  // Not in --compare-features: its 1,500 x 261,600 matrix would be the HAAR
+  // row's peak RSS instead of the training's.
+  if (!lbp && !a.compareFeatures) {
     benchPrecalc(pos, bgs);
     std::printf("peak RSS after the precalc figure: %.0f MiB\n", peakRssMiB());
   }
