@@ -14,14 +14,8 @@
 // incomplete step with the same signature is rerun in place and resumes.
 #include "eval/experiment.h"
 
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <set>
@@ -30,6 +24,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/sha256.h"
+#include "core/subprocess.h"
 
 namespace projmark {
 namespace {
@@ -49,43 +44,6 @@ fs::path outOf(const std::string& id) {
 
 std::string generateId(const std::string& what) {
   return "generate_" + what;
-}
-
-int runSubprocess(const fs::path& exe, const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> full = {"projmark"};
-  full.insert(full.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : full) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-      close(fd);
-    }
-    execv(exe.c_str(), argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error("waitpid failed");
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
-std::string tailOf(const fs::path& file, std::size_t lines) {
-  std::ifstream in(file);
-  std::vector<std::string> all;
-  std::string line;
-  while (std::getline(in, line)) all.push_back(line);
-  std::string out;
-  for (std::size_t i = all.size() > lines ? all.size() - lines : 0; i < all.size(); ++i)
-    out += "  " + all[i] + "\n";
-  return out;
 }
 
 std::optional<nlohmann::json> readJsonIfAny(const fs::path& file) {
@@ -327,11 +285,11 @@ StepOutcome runExperimentStep(const ExperimentStep& s, const ExperimentRunOption
     for (const auto& a : s.args) l << ' ' << a;
     l << "\n";
   }
-  const int rc = runSubprocess(exe, s.args, log);
+  const int rc = runSubprocess(exe, "projmark", s.args, log);
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (rc != 0) {
     std::string msg = "step " + s.id + " failed with exit code " + std::to_string(rc) + "; log " +
-                      log.string() + ":\n" + tailOf(log, 8);
+                      log.string() + ":\n" + tailOfFile(log, 8);
     if (rc == kExitBadInput) throw InputError(msg);
     throw std::runtime_error(msg);
   }
