@@ -194,14 +194,25 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
 }
 
 SequentialNegatives::SequentialNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window)
-    : reader_(backgrounds, window, BackgroundWindowReader::Order::Sequential), window_(window) {
+    : backgrounds_(backgrounds),
+      reader_(backgrounds, window, BackgroundWindowReader::Order::Sequential),
+      window_(window),
+      cycle_(cycleOf(backgrounds, window)) {}
+
+std::uint64_t SequentialNegatives::cycleOf(const std::vector<cv::Mat>& backgrounds,
+                                           cv::Size window) {
   // One pass at offset (0, 0) per image, times the w*h offsets the reader
   // cycles through: after that many windows without an acceptance, every
   // window there is has been refused.
   std::uint64_t pass = 0;
   for (const cv::Mat& b : backgrounds)
     pass += BackgroundWindowReader::windowsInImage(b.size(), window, {0, 0});
-  cycle_ = pass * static_cast<std::uint64_t>(window.area());
+  return pass * static_cast<std::uint64_t>(window.area());
+}
+
+void SequentialNegatives::backgroundsAdded() {
+  cycle_ = cycleOf(backgrounds_, window_);
+  exhausted_ = false;
 }
 
 MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
@@ -253,13 +264,13 @@ MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int cou
     std::size_t k = 0;
     for (; k < block.size(); ++k) {
       if (static_cast<int>(out.windows.size()) >= count || out.scanned >= maxScanned) break;
-      if (verdict[k] < 0) {
-        ++out.flat;
-        ++sinceAccepted;
-        continue;
-      }
-      ++out.scanned;
-      if (verdict[k] == 0) {
+      if (verdict[k] <= 0) {
+        // A flat window counts towards a cycle without acceptance too: a list
+        // whose windows are all flat is exhausted, not read forever.
+        if (verdict[k] < 0)
+          ++out.flat;
+        else
+          ++out.scanned;
         if (++sinceAccepted > cycle_) {
           exhausted_ = true;
           ++k;
@@ -267,6 +278,7 @@ MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int cou
         }
         continue;
       }
+      ++out.scanned;
       ++out.accepted;
       sinceAccepted = 0;
       out.windows.push_back(block[k].level(cv::Rect(block[k].at, window_)).clone());

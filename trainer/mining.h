@@ -70,6 +70,11 @@ class SequentialNegatives {
                       int count, std::uint64_t maxScanned);
   MinedNegatives take(const std::vector<Stage>& stages, const std::vector<LbpFeature>& features,
                       int count, std::uint64_t maxScanned);
+  // The caller appended images to the `backgrounds` vector this stream was
+  // made with (hard-negative bootstrapping): the reader takes them at the end
+  // of its current pass over the list, and a stream that had refused every
+  // window there was runs again.
+  void backgroundsAdded();
 
  private:
   template <class MakeLevel>
@@ -78,9 +83,11 @@ class SequentialNegatives {
     cv::Mat level;  // shares the pyramid level's pixels
     cv::Point at;
   };
+  static std::uint64_t cycleOf(const std::vector<cv::Mat>& backgrounds, cv::Size window);
+  const std::vector<cv::Mat>& backgrounds_;
   BackgroundWindowReader reader_;
   cv::Size window_;
-  std::uint64_t cycle_ = 0;      // windows in all w*h passes of the list
+  std::uint64_t cycle_ = 0;   // windows in all w*h passes of the list
   std::deque<Item> pending_;  // read ahead by the last block, not yet consumed
   bool exhausted_ = false;
 };

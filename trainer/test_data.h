@@ -4,6 +4,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
 #include "trainer/drawn_markers.h"

@@ -89,6 +89,10 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
 
   TrainResult result;
   result.stages = std::move(done);
+  // The backgrounds, and after them the bootstrapping rounds' (the stream
+  // below reads this vector, so it sees them too).
+  std::vector<cv::Mat> bgs = backgrounds;
+  result.backgrounds = static_cast<int>(bgs.size());
   FeatureMatrix workspace;  // one buffer for every stage's feature matrix
   const double requiredLeafFar =
       std::pow(params.stage.maxFalseAlarm, options.numStages) / params.stage.maxDepth;
@@ -103,15 +107,77 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   // the acceptance ratio is then at or below the false alarm target.
   const auto maxScanned = static_cast<std::uint64_t>(
       std::min(1e15, std::ceil(pm.numNeg / std::max(requiredLeafFar, 1e-15)) + 1));
-  if (pm.negSampling == NegSampling::Traincascade) {
-    stream.emplace(backgrounds, win);
-    for (int s = 0; s < first; ++s) {
-      const std::vector<Stage> before(result.stages.begin(), result.stages.begin() + s);
-      if (lbp)
-        stream->take(before, lbpFeatures, pm.numNeg, maxScanned);
-      else
-        stream->take(before, features, pm.numNeg, maxScanned);
+  if (pm.negSampling == NegSampling::Traincascade) stream.emplace(bgs, win);
+  // `count` windows for stage s of the cascade `stages`, at most `budget`
+  // scanned (the stream's limit; dense mining scans everything).
+  auto mineOnce = [&](const std::vector<Stage>& stages, int s, int count,
+                      std::uint64_t budget) -> MinedNegatives {
+    if (stream && lbp) return stream->take(stages, lbpFeatures, count, budget);
+    if (stream) return stream->take(stages, features, count, budget);
+    if (lbp)
+      return mineNegatives(bgs, win, stages, lbpFeatures, count, pm.negScaleFactor, pm.negStride,
+                           pm.seed, s);
+    return mineNegatives(bgs, win, stages, features, count, pm.negScaleFactor, pm.negStride,
+                         pm.seed, s);
+  };
+  bool moreSupply = static_cast<bool>(cb.moreBackgrounds);
+  // The stage's negatives, with bootstrapping rounds while it runs short.
+  auto mine = [&](const std::vector<Stage>& stages, int s) -> MinedNegatives {
+    MinedNegatives neg = mineOnce(stages, s, pm.numNeg, maxScanned);
+    while (moreSupply && static_cast<int>(neg.windows.size()) < pm.numNeg &&
+           neg.scanned < maxScanned) {
+      const int round = static_cast<int>(result.rounds.size()) + 1;
+      std::vector<cv::Mat> more = cb.moreBackgrounds(round);
+      if (more.empty()) {
+        moreSupply = false;
+        log("more backgrounds: none for round " + std::to_string(round) + ", mining stays at " +
+            std::to_string(neg.windows.size()) + " windows");
+        break;
+      }
+      for (const cv::Mat& m : more)
+        if (m.empty() || m.type() != CV_8UC1)
+          throw std::invalid_argument(
+              "trainCascade: moreBackgrounds must return non-empty CV_8UC1 images");
+      BackgroundRound r;
+      r.round = round;
+      r.stage = s;
+      r.images = static_cast<int>(more.size());
+      r.negativesBefore = static_cast<int>(neg.windows.size());
+      r.acceptedBefore = neg.accepted;
+      r.scannedBefore = neg.scanned;
+      r.ratioBefore = neg.acceptanceRatio();
+      bgs.insert(bgs.end(), more.begin(), more.end());
+      if (stream) {
+        // The stream runs on into the new images for the windows still missing.
+        stream->backgroundsAdded();
+        MinedNegatives rest =
+            mineOnce(stages, s, pm.numNeg - r.negativesBefore, maxScanned - neg.scanned);
+        for (cv::Mat& w : rest.windows) neg.windows.push_back(std::move(w));
+        neg.scanned += rest.scanned;
+        neg.accepted += rest.accepted;
+        neg.flat += rest.flat;
+      } else {
+        neg = mineOnce(stages, s, pm.numNeg, maxScanned);
+      }
+      r.negativesAfter = static_cast<int>(neg.windows.size());
+      r.acceptedAfter = neg.accepted;
+      r.scannedAfter = neg.scanned;
+      r.ratioAfter = neg.acceptanceRatio();
+      log("more backgrounds round " + std::to_string(round) + " (stage " + std::to_string(s) +
+          "): +" + std::to_string(r.images) + " images (" + std::to_string(bgs.size()) +
+          " in all); accepted windows " + std::to_string(r.acceptedBefore) + " of " +
+          std::to_string(r.scannedBefore) + " -> " + std::to_string(r.acceptedAfter) + " of " +
+          std::to_string(r.scannedAfter) + ", acceptance ratio " + fmt(r.ratioBefore) + " -> " +
+          fmt(r.ratioAfter) + ", negatives " + std::to_string(r.negativesBefore) + " -> " +
+          std::to_string(r.negativesAfter) + " of " + std::to_string(pm.numNeg));
+      result.rounds.push_back(r);
+      result.backgrounds = static_cast<int>(bgs.size());
     }
+    return neg;
+  };
+  if (stream) {
+    for (int s = 0; s < first; ++s)
+      mine(std::vector<Stage>(result.stages.begin(), result.stages.begin() + s), s);
   }
   for (int s = first; s < last; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -138,17 +204,7 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     log("POS count : consumed   " + std::to_string(rep.positives) + " : " +
         std::to_string(rep.positivesConsumed));
 
-    MinedNegatives neg;
-    if (stream && lbp)
-      neg = stream->take(result.stages, lbpFeatures, pm.numNeg, maxScanned);
-    else if (stream)
-      neg = stream->take(result.stages, features, pm.numNeg, maxScanned);
-    else if (lbp)
-      neg = mineNegatives(backgrounds, win, result.stages, lbpFeatures, pm.numNeg,
-                          pm.negScaleFactor, pm.negStride, pm.seed, s);
-    else
-      neg = mineNegatives(backgrounds, win, result.stages, features, pm.numNeg, pm.negScaleFactor,
-                          pm.negStride, pm.seed, s);
+    MinedNegatives neg = mine(result.stages, s);
     rep.negatives = static_cast<int>(neg.windows.size());
     rep.negWindowsScanned = neg.scanned;
     rep.negWindowsAccepted = neg.accepted;
@@ -179,10 +235,13 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     if (rep.negatives < pm.numNeg) {
       result.reason = StopReason::OutOfNegatives;
       result.message =
-          "out of negatives at stage " + std::to_string(s) + ": the " +
-          std::to_string(backgrounds.size()) + " background images supply only " +
-          std::to_string(neg.accepted) + " windows that the " + std::to_string(s) +
-          "-stage cascade accepts, of " + std::to_string(neg.scanned) +
+          "out of negatives at stage " + std::to_string(s) + ": the " + std::to_string(bgs.size()) +
+          " background images" +
+          (result.rounds.empty() ? std::string()
+                                 : " (with " + std::to_string(result.rounds.size()) +
+                                       " rounds of more backgrounds)") +
+          " supply only " + std::to_string(neg.accepted) + " windows that the " +
+          std::to_string(s) + "-stage cascade accepts, of " + std::to_string(neg.scanned) +
           " scanned (acceptance ratio " + fmt(rep.acceptanceRatio) + "), but -numNeg is " +
           std::to_string(pm.numNeg) + ". Stopped with " + std::to_string(s) + " of " +
           std::to_string(options.numStages) +

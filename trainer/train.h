@@ -12,6 +12,16 @@
 //   OutOfNegatives       the backgrounds have fewer than numNeg windows the
 //                        cascade accepts (the message gives the ratio reached)
 //   OutOfPositives       fewer than numPos positives pass the cascade
+//
+// Hard-negative bootstrapping (Sung & Poggio 1998, Viola & Jones 2004): when
+// mining for a stage finds fewer than numNeg windows the cascade accepts and
+// has scanned fewer than numNeg / target windows (so more backgrounds could
+// still fill the stage, or show the target reached with enough windows seen),
+// TrainCallbacks::moreBackgrounds is asked for round 1, 2, ... of further
+// backgrounds. They are appended to the list for this and every later stage
+// and the stage's mining runs again; the rounds end when mining is satisfied
+// or the callback returns none, and then the stop rules above apply. Without
+// the callback training is what it was without bootstrapping, byte for byte.
 #pragma once
 
 #include <functional>
@@ -60,6 +70,22 @@ struct TrainCallbacks {
   std::function<void(int stage, const StageProgress&)> weak;
   // Called after each stage; the caller writes stageN.xml here.
   std::function<void(const StageReport&, const std::vector<Stage>&)> stageDone;
+  // Hard-negative bootstrapping: more marker-free CV_8UC1 backgrounds for
+  // round `round` (1, 2, ... over the whole training), or none to end the
+  // rounds. For the same round it must return the same images (a resumed run
+  // asks again), so that the same seed trains the same cascade. Empty: off.
+  std::function<std::vector<cv::Mat>(int round)> moreBackgrounds;
+};
+
+// One round of bootstrapping, as the stage's mining saw it before and after.
+struct BackgroundRound {
+  int round = 0;                                // 1, 2, ...
+  int stage = 0;                                // the stage whose mining ran short
+  int images = 0;                               // backgrounds the round added
+  int negativesBefore = 0, negativesAfter = 0;  // windows mined for the stage (numNeg at most)
+  std::uint64_t acceptedBefore = 0, acceptedAfter = 0;  // background windows the cascade accepts
+  std::uint64_t scannedBefore = 0, scannedAfter = 0;
+  double ratioBefore = 0, ratioAfter = 0;  // acceptance ratio
 };
 
 struct TrainOptions {
@@ -77,12 +103,15 @@ struct TrainResult {
   std::string message;  // why it stopped, with the numbers
   std::vector<StageReport> reports;
   double lastAcceptanceRatio = 1;
+  std::vector<BackgroundRound> rounds;  // bootstrapping rounds, in order
+  int backgrounds = 0;                  // background images at the end (with the rounds')
 };
 
 // `positives`: CV_8UC1 samples of the window size (rotation augmentation is
 // applied here from params.projmark); `backgrounds`: CV_8UC1 images without
 // markers. `done` holds stages already trained (resume); training continues
-// after them.
+// after them (a resumed run asks for the bootstrapping rounds again as it
+// mines, and so reaches the backgrounds the interrupted run had).
 TrainResult trainCascade(const std::vector<cv::Mat>& positives,
                          const std::vector<cv::Mat>& backgrounds, const CascadeParams& params,
                          const TrainOptions& options, std::vector<Stage> done = {},
