@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -247,6 +248,96 @@ TEST(TrainCli, OutOfNegativesIsAClearStop) {
   EXPECT_NE(r.err.find("acceptance ratio"), std::string::npos) << r.err;
 }
 
+// --more-negatives: a tiny rendered dataset whose two backgrounds (one frame
+// of 245x163 and its one crop) run out at stage 2; bootstrapping renders 8
+// negative frames per round from the spec (3 rounds) and trains a third stage.
+// Two runs from scratch write the same cascade.xml; a rerun reuses the rounds.
+TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
+  const fs::path dir = kOut / "more_negatives";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path spec = dir / "spec.json";
+  pmtest::writeText(spec, R"({
+  "name": "more-negatives-e2e",
+  "marker": {"shape": "square", "size_px": 26},
+  "effects": "full",
+  "spp": 1,
+  "vec_size": [16, 16],
+  "positives": {"count": 160, "part": "plate", "markers_per_frame": 12},
+  "negatives": {"count": 1, "full_frames": 1, "spare_frames": 0, "resolution_scale": 0.05,
+                "lit_fraction": 0.5},
+  "distractors": {"shapes": {"values": [2, 4]}, "partial_markers": {"values": [1, 2]},
+                  "patches": {"values": [2, 4]}}
+})");
+  CmdResult r = projmark("generate " + spec.string() + " -o " + (dir / "data").string() +
+                         " --seed 1 --threads 2 --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto args = [&](const std::string& data) {
+    return "train -data " + (dir / data).string() + " --dataset " + (dir / "data").string() +
+           " -numPos 140 -numNeg 200 -numStages 17 -w 16 -h 16 -mode ALL --seed 1";
+  };
+  const std::string more =
+      " --more-negatives " + spec.string() + " --more-negatives-frames 8 --more-negatives-rounds 3";
+  auto stages = [](const std::string& out) {
+    const auto at = out.find(" stages, ");
+    const auto open = out.rfind('(', at);
+    return at == std::string::npos ? -1 : std::stoi(out.substr(open + 1, at - open - 1));
+  };
+  r = projmark(args("plain"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const int without = stages(r.out);
+  EXPECT_NE(r.err.find("out of negatives at stage 2"), std::string::npos) << r.err;
+
+  r = projmark(args("a") + more);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const int with = stages(r.out);
+  std::printf("stages without --more-negatives %d, with %d\n", without, with);
+  EXPECT_EQ(without, 2);
+  EXPECT_GT(with, without);
+  for (int k = 1; k <= 3; ++k) {
+    EXPECT_NE(r.out.find("more negatives round " + std::to_string(k) + ": 8 frames rendered"),
+              std::string::npos)
+        << r.out;
+    EXPECT_TRUE(fs::exists(dir / "a" / "more-negatives" / ("round-" + std::to_string(k)) /
+                           "manifest.json"));
+  }
+  EXPECT_NE(r.out.find("more backgrounds round 1 (stage 2): +8 images"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("acceptance ratio"), std::string::npos);
+  // The plain run's first stages are the bootstrapped run's.
+  EXPECT_EQ(slurp(dir / "plain" / "stage1.xml"), slurp(dir / "a" / "stage1.xml"));
+
+  // Same seed, same rounds, same bytes (on another thread count too).
+  r = projmark(args("b") + more + " -numThreads 1 --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(dir / "b" / "cascade.xml"), slurp(dir / "a" / "cascade.xml"));
+  EXPECT_EQ(slurp(dir / "b" / "more-negatives" / "round-2" / "train" / "neg" / "f000003.png"),
+            slurp(dir / "a" / "more-negatives" / "round-2" / "train" / "neg" / "f000003.png"));
+  // A rerun resumes and reuses the rounds already rendered.
+  r = projmark(args("a") + more);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("more negatives round 1: 8 frames reused"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(dir / "b" / "cascade.xml"), slurp(dir / "a" / "cascade.xml"));
+
+  // Bad values exit with 2.
+  r = projmark(args("a") + " --more-negatives " + spec.string() + " --more-negatives-frames 9");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("rendered from another spec or --more-negatives-frames"), std::string::npos)
+      << r.err;
+  r = projmark(args("c") + " --more-negatives " + spec.string() + " --more-negatives-frames 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--more-negatives-frames: expected a value in [1, 100000]"),
+            std::string::npos)
+      << r.err;
+  r = projmark(args("c") + " --more-negatives-rounds 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("only with --more-negatives"), std::string::npos) << r.err;
+  r = projmark(args("c") + " --more-negatives " + (dir / "missing.json").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("missing.json: expected a dataset spec file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "c"));
+}
+
 TEST(TrainCli, FlagErrorsExitWithTwo) {
   CmdResult r = projmark("train -data x -vec y -bg z -numPoss 3");
   EXPECT_EQ(r.code, 2);
@@ -278,6 +369,9 @@ TEST(TrainCli, FlagErrorsExitWithTwo) {
   EXPECT_NE(r.out.find("[default 0.5]"), std::string::npos);
   EXPECT_NE(r.out.find("(HAAR|LBP|HOG)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--neg-sampling VALUE"), std::string::npos) << r.out;
+  for (const char* flag : {"--more-negatives VALUE", "--more-negatives-frames N",
+                           "--more-negatives-rounds N", "[default 8]", "[default 4]"})
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   r = projmark("createsamples --help");
   EXPECT_EQ(r.code, 0);
   for (const char* flag : {"-img VALUE", "-bgcolor N", "-bgthresh N", "-inv ", "-randinv",

@@ -9,10 +9,14 @@
 #include <filesystem>
 #include <iostream>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/rng.h"
+#include "core/subprocess.h"
 #include "core/vec_file.h"
 #include "trainer/flags.h"
 #include "trainer/train.h"
@@ -99,6 +103,14 @@ std::vector<FlagSpec> trainFlags() {
        0,
        0,
        {"dense", "traincascade"}},
+      {"--more-negatives", FlagType::String, "",
+       "hard-negative bootstrapping: when a stage runs short of negatives, render more negative "
+       "frames with `projmark generate` from this dataset spec (its negatives only) into "
+       "DATA/more-negatives/round-K and mine them too"},
+      {"--more-negatives-frames", FlagType::Int, "8",
+       "whole negative frames rendered per --more-negatives round", 1, 100000},
+      {"--more-negatives-rounds", FlagType::Int, "4",
+       "--more-negatives rounds at most over the whole training", 1, 1000},
       {"--quiet", FlagType::Switch, "", "print only the final message"},
   };
 }
@@ -112,6 +124,55 @@ std::filesystem::path firstExisting(const std::filesystem::path& dir,
   throw InputError("--dataset " + dir.string() + ": expected " + list);
 }
 
+// --more-negatives: the given dataset spec with its negatives only, every
+// planned frame written whole (full_frames; count 1 is the smallest the
+// generator accepts with full frames, its one crop is not used), the user's
+// photographs dropped (they would repeat every round) and relative file paths
+// made absolute, since the derived spec lives under -data.
+nlohmann::json moreNegativesSpec(const std::filesystem::path& file, int frames) {
+  nlohmann::json spec;
+  try {
+    spec = nlohmann::json::parse(readFile(file));
+  } catch (const nlohmann::json::exception& e) {
+    throwInputError(file.string(), "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!spec.is_object()) throwInputError(file.string(), "", "expected a dataset spec object");
+  const std::filesystem::path base = std::filesystem::absolute(file).parent_path();
+  auto absolute = [&](const std::string& p) {
+    const std::filesystem::path path(p);
+    return path.is_absolute() ? p : (base / path).lexically_normal().string();
+  };
+  if (!spec.contains("name")) spec["name"] = file.stem().string();
+  if (spec["name"].is_string()) spec["name"] = spec["name"].get<std::string>() + "-more-negatives";
+  for (const char* k : {"positives", "validation", "test"}) spec.erase(k);
+  if (spec.contains("marker") && spec["marker"].is_object() &&
+      spec["marker"].contains("template") && spec["marker"]["template"].is_string())
+    spec["marker"]["template"] = absolute(spec["marker"]["template"].get<std::string>());
+  if (!spec.contains("negatives")) spec["negatives"] = nlohmann::json::object();
+  nlohmann::json& n = spec["negatives"];
+  if (!n.is_object()) throwInputError(file.string(), "/negatives", "expected an object");
+  if (n.contains("parts") && n["parts"].is_array())
+    for (auto& part : n["parts"])
+      if (part.is_string()) {
+        const std::string v = part.get<std::string>();
+        // A name with a '/' or an extension is a glTF path relative to the spec.
+        if (v.find('/') != std::string::npos || std::filesystem::path(v).has_extension())
+          part = absolute(v);
+      }
+  n.erase("photos");
+  n["count"] = 1;
+  n["full_frames"] = frames;
+  n["spare_frames"] = 0;
+  return spec;
+}
+
+// Round K's generator seed: from the training seed and K only (53 bits, so
+// that every JSON reader keeps it exact).
+std::uint64_t moreNegativesSeed(std::uint64_t seed, int round) {
+  return hashKey({seed, 0x6D6F72656E6567ull, static_cast<std::uint64_t>(round)}) &
+         ((std::uint64_t{1} << 53) - 1);
+}
+
 }  // namespace
 
 int trainCommand(int argc, char** argv) {
@@ -122,6 +183,17 @@ int trainCommand(int argc, char** argv) {
       trainFlags());
   if (auto code = flags.parse(argc, argv)) return *code;
   const bool quiet = flags.on("--quiet");
+  if (!flags.given("--more-negatives")) {
+    for (const char* f : {"--more-negatives-frames", "--more-negatives-rounds"})
+      if (flags.given(f))
+        throw InputError(std::string(f) + ": only with --more-negatives SPEC.json");
+  } else if (!std::filesystem::is_regular_file(flags.text("--more-negatives"))) {
+    throw InputError("--more-negatives " + flags.text("--more-negatives") +
+                     ": expected a dataset spec file (docs/dataset-spec.md)");
+  } else {
+    // A spec that cannot be read is refused before anything is written.
+    moreNegativesSpec(flags.text("--more-negatives"), 1);
+  }
   if (flags.text("-featureType") == "HOG")
     throw InputError(
         "-featureType HOG: not built: cv::CascadeClassifier in OpenCV 4 loads only HAAR and LBP "
@@ -223,6 +295,74 @@ int trainCommand(int argc, char** argv) {
 
   trainer::TrainCallbacks cb;
   cb.log = log;
+  if (flags.given("--more-negatives")) {
+    const std::filesystem::path specFile = flags.text("--more-negatives");
+    const int frames = static_cast<int>(flags.integer("--more-negatives-frames"));
+    const int rounds = static_cast<int>(flags.integer("--more-negatives-rounds"));
+    const std::filesystem::path moreDir = dir / "more-negatives";
+    const std::filesystem::path derived = moreDir / "spec.json";
+    const std::string text = moreNegativesSpec(specFile, frames).dump(2) + "\n";
+    // The rounds already rendered here came from this spec and frame count, or
+    // the cascade would mix two bootstrappings.
+    if (std::filesystem::exists(derived) && readFile(derived) != text)
+      throwInputError(derived.string(), "",
+                      "this directory's --more-negatives rounds were rendered from another spec or "
+                      "--more-negatives-frames: use the same flags to resume, or a new -data "
+                      "directory");
+    std::filesystem::create_directories(moreDir);
+    if (!std::filesystem::exists(derived)) writeFileAtomic(derived, text);
+    const std::uint64_t seed = p.projmark.seed;
+    const std::string threads = std::to_string(flags.integer("-numThreads"));
+    cb.moreBackgrounds = [=](int round) -> std::vector<cv::Mat> {
+      if (round > rounds) {
+        log("more negatives: the " + std::to_string(rounds) +
+            " rounds of --more-negatives-rounds are used up");
+        return {};
+      }
+      const std::filesystem::path out = moreDir / ("round-" + std::to_string(round));
+      const std::filesystem::path roundLog = moreDir / ("round-" + std::to_string(round) + ".log");
+      const bool complete = std::filesystem::exists(out / "manifest.json");
+      const std::uint64_t roundSeed = moreNegativesSeed(seed, round);
+      const auto t0 = std::chrono::steady_clock::now();
+      // The same executable (not the file it names), as `projmark experiment`
+      // runs its steps: the trainer links no generator. generate resumes a
+      // round a killed run left half done and only checks a complete one.
+      const std::vector<std::string> args = {
+          "generate",   derived.string(), "-o",
+          out.string(), "--seed",         std::to_string(roundSeed),
+          "--threads",  threads,          "--quiet"};
+      const int rc = runSubprocess("/proc/self/exe", "projmark", args, roundLog);
+      if (rc != 0) {
+        const std::string msg = "--more-negatives round " + std::to_string(round) +
+                                ": projmark generate " + derived.string() + " exited with " +
+                                std::to_string(rc) + "; log " + roundLog.string() + ":\n" +
+                                tailOfFile(roundLog, 8);
+        if (rc == kExitBadInput) throw InputError(msg);
+        throw std::runtime_error(msg);
+      }
+      const auto list = readBackgroundList(out / "train" / "bg.txt");
+      if (static_cast<int>(list.size()) < frames)
+        throwInputError((out / "train" / "bg.txt").string(), "",
+                        "expected at least " + std::to_string(frames) + " whole frames, found " +
+                            std::to_string(list.size()) + " lines");
+      // bg.txt lists the crops first, then the whole frames.
+      std::vector<cv::Mat> images;
+      for (auto it = list.end() - frames; it != list.end(); ++it) {
+        cv::Mat img = cv::imread(it->string(), cv::IMREAD_GRAYSCALE);
+        if (img.empty())
+          throwInputError((out / "train" / "bg.txt").string(), "",
+                          "cannot read background image '" + it->string() + "'");
+        images.push_back(img);
+      }
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      log("more negatives round " + std::to_string(round) + ": " + std::to_string(frames) +
+          " frames " + (complete ? "reused from " : "rendered into ") + out.string() + " (seed " +
+          std::to_string(roundSeed) + ", " + std::to_string(images[0].cols) + "x" +
+          std::to_string(images[0].rows) + ", " + std::to_string(secs) + " s)");
+      return images;
+    };
+  }
   cb.weak = [&](int, const trainer::StageProgress& pr) {
     if (quiet) return;
     char line[96];
