@@ -338,9 +338,9 @@ int runOne(const Args& a, RunSummary& summary) {
   p.projmark.numPos = a.numPos;
   p.projmark.numNeg = a.numNeg;
   try {
-    p.featureType = parseFeatureType(featureType);
-    p.projmark.negSampling = parseNegSampling(negSampling);
-  } catch (const std::invalid_argument& e) {
+    p.featureType = parseFeatureType(featureType, "", "--feature-type");
+    p.projmark.negSampling = parseNegSampling(negSampling, "", "--neg-sampling");
+  } catch (const InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }

@@ -15,16 +15,6 @@
 
 namespace projmark::trainer {
 
-std::string_view featureTypeName(FeatureType t) {
-  return t == FeatureType::Lbp ? "LBP" : "HAAR";
-}
-
-FeatureType parseFeatureType(std::string_view s) {
-  if (s == "HAAR") return FeatureType::Haar;
-  if (s == "LBP") return FeatureType::Lbp;
-  throw std::invalid_argument("expected HAAR or LBP, got '" + std::string(s) + "'");
-}
-
 int featureCount(const CascadeParams& p) {
   return static_cast<int>(p.featureType == FeatureType::Lbp
                               ? enumerateLbpFeatures(p.window).size()
@@ -64,16 +54,6 @@ bool LbpCascadeEvaluator::accepts(const int* sum) const {
     if (score < stageThreshold_[s]) return false;
   }
   return true;
-}
-
-std::string_view negSamplingName(NegSampling n) {
-  return n == NegSampling::Traincascade ? "traincascade" : "dense";
-}
-
-NegSampling parseNegSampling(std::string_view s) {
-  if (s == "dense") return NegSampling::Dense;
-  if (s == "traincascade") return NegSampling::Traincascade;
-  throw std::invalid_argument("expected dense or traincascade, got '" + std::string(s) + "'");
 }
 
 CascadeEvaluator::CascadeEvaluator(const std::vector<Stage>& stages,
@@ -385,11 +365,8 @@ CascadeParams readParams(const std::filesystem::path& file) try {
   CascadeParams out;
   if (text(file, p["stageType"], "/params/stageType") != "BOOST")
     bad(file, "/params/stageType", "expected BOOST");
-  try {
-    out.featureType = parseFeatureType(text(file, p["featureType"], "/params/featureType"));
-  } catch (const std::invalid_argument& e) {
-    bad(file, "/params/featureType", e.what());
-  }
+  out.featureType = parseFeatureType(text(file, p["featureType"], "/params/featureType"),
+                                     file.string(), "/params/featureType");
   out.window.height = static_cast<int>(number(file, p["height"], "/params/height"));
   out.window.width = static_cast<int>(number(file, p["width"], "/params/width"));
   cv::FileNode sp = p["stageParams"];
@@ -427,12 +404,9 @@ CascadeParams readParams(const std::filesystem::path& file) try {
     out.stage.minSplitSamples =
         static_cast<int>(number(file, pm["minSplitSamples"], "/params/projmark/minSplitSamples"));
     if (!pm["negSampling"].empty()) {
-      try {
-        out.projmark.negSampling =
-            parseNegSampling(text(file, pm["negSampling"], "/params/projmark/negSampling"));
-      } catch (const std::invalid_argument& e) {
-        bad(file, "/params/projmark/negSampling", e.what());
-      }
+      out.projmark.negSampling =
+          parseNegSampling(text(file, pm["negSampling"], "/params/projmark/negSampling"),
+                           file.string(), "/params/projmark/negSampling");
     }
   }
   return out;

@@ -32,6 +32,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "trainer/boost.h"
 #include "trainer/haar_features.h"
 #include "trainer/lbp_features.h"
@@ -41,8 +42,16 @@ namespace projmark::trainer {
 // -featureType: Haar (ordered features, threshold nodes) or LBP (categorical
 // codes, subset nodes; trainer/lbp_features.h).
 enum class FeatureType { Haar, Lbp };
-std::string_view featureTypeName(FeatureType t);   // "HAAR", "LBP"
-FeatureType parseFeatureType(std::string_view s);  // throws std::invalid_argument
+inline constexpr EnumNames<FeatureType, 2> kFeatureTypeNames{
+    "feature type", {{{FeatureType::Haar, "HAAR"}, {FeatureType::Lbp, "LBP"}}}};
+inline std::string_view featureTypeName(FeatureType t) {
+  return kFeatureTypeNames.name(t);
+}
+// InputError naming `file` and `path` for another name.
+inline FeatureType parseFeatureType(std::string_view s, std::string_view file = {},
+                                    std::string_view path = {}) {
+  return kFeatureTypeNames.parse(s, file, path);
+}
 
 // How negatives are drawn from the backgrounds (trainer/mining.h):
 //   Dense         every window of a 1/negScaleFactor pyramid at negStride, a
@@ -50,8 +59,17 @@ FeatureType parseFeatureType(std::string_view s);  // throws std::invalid_argume
 //   Traincascade  opencv_traincascade's reader: sqrt(2) pyramid, half-window
 //                 grid, windows taken in order (SequentialNegatives)
 enum class NegSampling { Dense, Traincascade };
-std::string_view negSamplingName(NegSampling n);   // "dense", "traincascade"
-NegSampling parseNegSampling(std::string_view s);  // throws std::invalid_argument
+inline constexpr EnumNames<NegSampling, 2> kNegSamplingNames{
+    "negative sampling",
+    {{{NegSampling::Dense, "dense"}, {NegSampling::Traincascade, "traincascade"}}}};
+inline std::string_view negSamplingName(NegSampling n) {
+  return kNegSamplingNames.name(n);
+}
+// InputError naming `file` and `path` for another name.
+inline NegSampling parseNegSampling(std::string_view s, std::string_view file = {},
+                                    std::string_view path = {}) {
+  return kNegSamplingNames.parse(s, file, path);
+}
 
 // Options of ours that change the result; recorded in params.xml so that a
 // resumed run continues exactly the run it resumes.

@@ -198,7 +198,8 @@ int trainCommand(int argc, char** argv) {
     throw InputError(
         "-featureType HOG: not built: cv::CascadeClassifier in OpenCV 4 loads only HAAR and LBP "
         "cascades, so a HOG cascade could not be used; use HAAR or LBP");
-  const trainer::FeatureType featureType = trainer::parseFeatureType(flags.text("-featureType"));
+  const trainer::FeatureType featureType =
+      trainer::parseFeatureType(flags.text("-featureType"), "", "-featureType");
   if (featureType == trainer::FeatureType::Lbp && flags.on("-baseFormatSave"))
     throw InputError(
         "-baseFormatSave: the opencv_haartraining format holds Haar cascades only; drop it for "
@@ -238,7 +239,8 @@ int trainCommand(int argc, char** argv) {
   p.projmark.negScaleFactor = flags.real("--neg-scale-factor");
   p.projmark.numPos = static_cast<int>(flags.integer("-numPos"));
   p.projmark.numNeg = static_cast<int>(flags.integer("-numNeg"));
-  p.projmark.negSampling = trainer::parseNegSampling(flags.text("--neg-sampling"));
+  p.projmark.negSampling =
+      trainer::parseNegSampling(flags.text("--neg-sampling"), "", "--neg-sampling");
   // Refused before the .vec is read or features are enumerated (core/limits.h):
   // features grow as side^4, samples as numPos + numNeg.
   checkLimit(Limit::WindowSide, p.window.width, "", "-w", "detection window width");
