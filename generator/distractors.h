@@ -37,8 +37,9 @@
 // | led_size_mm            | dist   | mm            | range 2-6      | LED side                                    |
 // | led_radiance           | dist   | x L_sat       | range 1-20     | LED radiance (L_sat: docs/dataset-spec.md)  |
 // clang-format on
-// Projected distractors keep 2 marker bounding radii of clearance from every
-// labelled marker, so no label's ring sees them. Their draws come from their
+// Projected distractors keep 3 marker bounding radii of clearance (beyond
+// their own extent) from every labelled marker, LEDs 4, so no label's ring
+// sees them. Their draws come from their
 // own stream (validation/test: keyed by the pose, so every exposure and tilt
 // of a pose shows the same ones).
 #pragma once

@@ -55,12 +55,13 @@ double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& g
   return recipe.markerLevel * lSat / k;
 }
 
-// The inputs of the labels from a render and its exposure.
-LabelInputs labelInputs(const RenderResult& r, const cv::Mat& radiance, const cv::Mat& dn,
-                        const SensorParams& sensor, double fillFactor) {
+// The inputs of the labels from a render (its radiance after the radiance
+// effects) and its exposure.
+LabelInputs labelInputs(const RenderResult& r, const cv::Mat& dn, const SensorParams& sensor,
+                        double fillFactor) {
   LabelInputs in;
   in.dn = dn;
-  in.radiance = radiance;
+  in.radiance = r.radiance;
   in.projectorLight = r.projectorLight;
   in.markerId = r.markerId;
   in.projectorPx = r.projectorPx;
@@ -190,7 +191,7 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
   cv::Mat unglared;
   LabelInputs in;
   bool rerendered = false;
-  double seconds = secondsSince(tProbe);
+  out.renderSeconds = secondsSince(tProbe);  // the power probe
   for (bool capped = !recipe.windowCap.empty();;) {
     const auto tPass = std::chrono::steady_clock::now();
     rs.sampleCap = capped ? recipe.windowCap : cv::Mat();
@@ -202,14 +203,13 @@ RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
     out.aov.radiance = after.radiance;
     sensor.exposureTimeS = after.exposureTimeS;
     out.embreeRays += double(out.aov.stats.intersectRays + out.aov.stats.shadowRays);
-    out.renderSeconds += seconds + secondsSince(tPass);
-    seconds = 0;
+    out.renderSeconds += secondsSince(tPass);
     const auto tLabels = std::chrono::steady_clock::now();
     SensorModel model(sensor);
     out.dn = model.expose(out.aov.radiance, recipe.sensorSeed, sensorNoiseSwitches(fx),
                           sensorImageGeometry(cam, recipe.window.tl()));
     out.output = model.toOutput(out.dn);
-    in = labelInputs(out.aov, out.aov.radiance, out.dn, sensor, proj.fillFactor);
+    in = labelInputs(out.aov, out.dn, sensor, proj.fillFactor);
     if (recipe.markersWanted > 0) out.labels = labelMarkers(in, options.thresholds);
     out.sensorSeconds += secondsSince(tLabels);
     if (!capped) break;
