@@ -20,12 +20,7 @@
 namespace projmark::trainer {
 namespace {
 
-std::filesystem::path outDir(const std::string& name) {
-  auto d = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "trainer" / name;
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
+using testing::outDir;
 
 CascadeParams smallParams(cv::Size win, HaarMode mode) {
   CascadeParams p;
@@ -316,39 +311,17 @@ TEST(Cascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
   p.projmark.numNeg = 600;
   p.projmark.negStride = 1;
   p.projmark.negScaleFactor = 1.1;
-  auto pos = testing::drawnPositives(DrawnShape::Square, win, 440, 11);
-  auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {320, 240}, 40, 12);
-  TrainOptions o;
-  o.numStages = 14;
-  TrainResult r = trainCascade(pos, bgs, p, o);
+  const testing::DrawnDetection d = testing::detectUnseenDrawnSquares(p, outDir("detect"), 0.4);
+  const TrainResult& r = d.result;
+  const DetectionScore& total = d.total;
   std::printf("%s\n", r.message.c_str());
   ASSERT_GE(r.stages.size(), 6u) << r.message;
-  auto dir = outDir("detect");
-  writeCascade(dir / "cascade.xml", {p, r.stages});
-  cv::CascadeClassifier det((dir / "cascade.xml").string());
-  ASSERT_FALSE(det.empty());
-  DetectionScore total;
-  for (int k = 0; k < 12; ++k) {
-    DrawnScene sc = drawScene(DrawnShape::Square, {320, 240}, 3, 14, 40, 13, k);
-    std::vector<cv::Rect> found;
-    det.detectMultiScale(sc.image, found, 1.1, 3, 0, win);
-    DetectionScore s = scoreDetections(sc.markers, found);
-    total.truePositives += s.truePositives;
-    total.falsePositives += s.falsePositives;
-    total.falseNegatives += s.falseNegatives;
-    if (k < 2) {
-      cv::Mat overlay;
-      cv::cvtColor(sc.image, overlay, cv::COLOR_GRAY2BGR);
-      for (const cv::Rect& w : sc.windows) cv::rectangle(overlay, w, {0, 255, 0}, 1);
-      for (const cv::Rect& f : found) cv::rectangle(overlay, f, {0, 0, 255}, 1);
-      cv::imwrite((dir / ("scene" + std::to_string(k) + ".png")).string(), overlay);
-    }
-  }
+  ASSERT_TRUE(d.loaded);
   std::printf("drawn squares: %d stages, recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
               static_cast<int>(r.stages.size()), total.recall(), total.precision(),
               total.truePositives, total.falsePositives, total.falseNegatives);
-  // Measured (deterministic for the seeds here): 11 stages (then out of
-  // negatives), recall 0.944, precision 0.829 over 36 markers in 12 scenes.
+  // Measured (deterministic for the seeds here): 10 stages (then out of
+  // negatives), recall 0.944, precision 0.756 over 36 markers in 12 scenes.
   EXPECT_GE(total.recall(), 0.85);
   EXPECT_GE(total.precision(), 0.75);
 }

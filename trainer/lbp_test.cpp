@@ -23,12 +23,7 @@
 namespace projmark::trainer {
 namespace {
 
-std::filesystem::path outDir(const std::string& name) {
-  auto d = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "trainer" / name;
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
+using testing::outDir;
 
 TEST(LbpFeatures, EnumeratesGridsInTraincascadesOrder) {
   const auto f = enumerateLbpFeatures({24, 24});
@@ -202,32 +197,18 @@ TEST(LbpCascade, TrainedOnDrawnMarkersDetectsThemInUnseenScenes) {
   p.projmark.numNeg = 600;
   p.projmark.negStride = 1;
   p.projmark.negScaleFactor = 1.1;
-  auto pos = testing::drawnPositives(DrawnShape::Square, win, 440, 11);
-  auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {320, 240}, 40, 12);
-  TrainOptions o;
-  o.numStages = 14;
-  TrainResult r = trainCascade(pos, bgs, p, o);
+  // A box counts if it holds the marker and is at most 1.2x the side of the
+  // training window (cover 0.36 x 1/1.2^2 = 0.25). The multi-block codes of
+  // a marker hold over a range of window sizes, so LBP's grouped boxes run
+  // larger than Haar's (the Haar test's 0.4 asks for boxes tighter than the
+  // training window: LBP then scores recall 0.167 here).
+  const testing::DrawnDetection d =
+      testing::detectUnseenDrawnSquares(p, outDir("lbp_detect"), 0.25);
+  const TrainResult& r = d.result;
+  const DetectionScore& total = d.total;
   std::printf("%s\n", r.message.c_str());
   ASSERT_GE(r.stages.size(), 6u) << r.message;
-  auto dir = outDir("lbp_detect");
-  writeCascade(dir / "cascade.xml", {p, r.stages});
-  cv::CascadeClassifier det((dir / "cascade.xml").string());
-  ASSERT_FALSE(det.empty());
-  DetectionScore total;
-  for (int k = 0; k < 12; ++k) {
-    DrawnScene sc = drawScene(DrawnShape::Square, {320, 240}, 3, 14, 40, 13, k);
-    std::vector<cv::Rect> found;
-    det.detectMultiScale(sc.image, found, 1.1, 3, 0, win);
-    // A box counts if it holds the marker and is at most 1.2x the side of the
-    // training window (cover 0.36 x 1/1.2^2 = 0.25). The multi-block codes of
-    // a marker hold over a range of window sizes, so LBP's grouped boxes run
-    // larger than Haar's (the Haar test's 0.4 asks for boxes tighter than the
-    // training window: LBP then scores recall 0.167 here).
-    DetectionScore s = scoreDetections(sc.markers, found, 0.25);
-    total.truePositives += s.truePositives;
-    total.falsePositives += s.falsePositives;
-    total.falseNegatives += s.falseNegatives;
-  }
+  ASSERT_TRUE(d.loaded);
   std::printf("drawn squares, LBP: %d stages, recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
               static_cast<int>(r.stages.size()), total.recall(), total.precision(),
               total.truePositives, total.falsePositives, total.falseNegatives);
