@@ -5,7 +5,7 @@
 //                [--repeats 3] [--scale 1] [--one-lamp]
 //                [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
 //                [--tolerance 0.5] [--criterion variance|net_halves]
-//                [--sampler sobol|independent]
+//                [--sampler sobol|independent] [--noise-curve 4,16,64 [--csv F]]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -35,6 +35,15 @@
 // different seeds each, variance per pixel from their difference
 // (E[(a - b)^2] / 2), efficiency = 1 / (variance x tracing time), and both
 // means (unbiasedness check).
+//
+// --noise-curve 4,16,64 measures the Monte Carlo noise on the markers
+// against the samples per pixel, with the projector's footprint average
+// (RenderSettings::projectorFootprint) off and on: per spp two renders with
+// different seeds, relative noise = sqrt(mean over marker pixels (AOV
+// markerId >= 0) of (a - b)^2 / 2) / their mean radiance; the process's CPU
+// seconds per render; a least-squares fit noise = C spp^slope and
+// CPU s = a + b spp, and from them the CPU seconds to 1 % relative noise.
+// --csv writes the rows.
 //
 // --compare adaptive measures adaptive sampling (RenderSettings::adaptive)
 // against the fixed-spp render with a rough sensor noise floor: the scene's
@@ -120,6 +129,86 @@ int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometr
   }
   std::printf("efficiency %s / %s = %.3f (> 1: less variance per second)\n", names[1], names[0],
               eff[1] / eff[0]);
+  return 0;
+}
+
+// Marker noise against spp, footprint off and on (see the header).
+int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
+               projmark::RenderSettings rs, const std::vector<int>& spps, const std::string& csv) {
+  std::FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
+  if (!csv.empty() && !out) {
+    std::fprintf(stderr, "bench_render: cannot write %s\n", csv.c_str());
+    return 2;
+  }
+  if (out) std::fprintf(out, "footprint,spp,relative_noise,cpu_s_per_render,marker_mean\n");
+  std::printf("%-9s %6s %14s %12s %12s\n", "footprint", "spp", "marker noise", "CPU s", "mean");
+  double toOnePercent[2] = {0, 0}, slopes[2] = {0, 0}, means[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    rs.projectorFootprint = on == 1;
+    std::vector<double> lx, ly, sx, st;
+    for (int spp : spps) {
+      rs.spp = spp;
+      cv::Mat img[2], ids;
+      double cpu = 0;
+      for (int k = 0; k < 2; ++k) {
+        rs.seed = 1000 + k;
+        rs.aovs = k == 0;
+        const double c0 = cpuSeconds();
+        projmark::RenderResult r = projmark::render(scene, geometry, rs);
+        cpu += cpuSeconds() - c0;
+        img[k] = r.radiance;
+        if (k == 0) ids = r.markerId;
+      }
+      double d2 = 0, sum = 0;
+      long n = 0;
+      for (int y = 0; y < ids.rows; ++y)
+        for (int x = 0; x < ids.cols; ++x) {
+          if (ids.at<int>(y, x) < 0) continue;
+          const double a = img[0].at<float>(y, x), b = img[1].at<float>(y, x);
+          d2 += (a - b) * (a - b) / 2;
+          sum += (a + b) / 2;
+          ++n;
+        }
+      if (n == 0) {
+        std::fprintf(stderr, "bench_render: the scene shows no marker pixels (AOV markerId)\n");
+        return 2;
+      }
+      const double mean = sum / n, rel = std::sqrt(d2 / n) / mean;
+      means[on] = mean;
+      std::printf("%-9s %6d %14.5f %12.3f %12.6g\n", on ? "on" : "off", spp, rel, cpu / 2, mean);
+      if (out)
+        std::fprintf(out, "%s,%d,%.6g,%.6g,%.8g\n", on ? "on" : "off", spp, rel, cpu / 2, mean);
+      lx.push_back(std::log(double(spp)));
+      ly.push_back(std::log(rel));
+      sx.push_back(spp);
+      st.push_back(cpu / 2);
+    }
+    // Least squares: log noise = log C + slope log spp; CPU s = a + b spp.
+    auto fit = [](const std::vector<double>& x, const std::vector<double>& y, double& a,
+                  double& b) {
+      const double n = double(x.size());
+      double mx = 0, my = 0, sxy = 0, sxx = 0;
+      for (std::size_t i = 0; i < x.size(); ++i) mx += x[i] / n, my += y[i] / n;
+      for (std::size_t i = 0; i < x.size(); ++i)
+        sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx);
+      b = sxx > 0 ? sxy / sxx : 0;
+      a = my - b * mx;
+    };
+    double logC, slope, a, b;
+    fit(lx, ly, logC, slope);
+    fit(sx, st, a, b);
+    slopes[on] = slope;
+    // spp at 1 %: log 0.01 = log C + slope log spp.
+    const double sppAt1 = slope < 0 ? std::exp((std::log(0.01) - logC) / slope) : HUGE_VAL;
+    toOnePercent[on] = a + b * sppAt1;
+    std::printf(
+        "footprint %-3s: noise = %.4g spp^%.3f; %.4g CPU s per spp; 1 %% at %.4g spp, %.4g "
+        "CPU s\n",
+        on ? "on" : "off", std::exp(logC), slope, b, sppAt1, toOnePercent[on]);
+  }
+  std::printf("CPU s to 1 %% marker noise, off / on = %.4g; marker mean on / off = %.5f\n",
+              toOnePercent[0] / toOnePercent[1], means[1] / means[0]);
+  if (out) std::fclose(out);
   return 0;
 }
 
@@ -219,7 +308,8 @@ int main(int argc, char** argv) {
   bool rr = false, oneLamp = false;
   int minSpp = 4;
   double tolerance = 0.5;
-  std::string compare, sampler = "sobol", criterion = "variance";
+  std::string compare, sampler = "sobol", criterion = "variance", csv;
+  std::vector<int> noiseSpp;
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
@@ -253,6 +343,12 @@ int main(int argc, char** argv) {
                  "depth-0 dimension pairs: sobol (RenderSettings default) or independent")
       ->check(CLI::IsMember({"sobol", "independent"}))
       ->capture_default_str();
+  app.add_option("--noise-curve", noiseSpp,
+                 "marker noise and CPU time at these samples per pixel (comma-separated), the "
+                 "projector footprint off and on, fitted slopes and CPU s to 1 % noise")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  app.add_option("--csv", csv, "--noise-curve: also write the rows to this CSV file");
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
@@ -276,6 +372,7 @@ int main(int argc, char** argv) {
       oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
   rs.adaptive.criterion = criterion == "net_halves" ? projmark::AdaptiveCriterion::NetHalves
                                                     : projmark::AdaptiveCriterion::SampleVariance;
+  if (!noiseSpp.empty()) return noiseCurve(scene, geometry, rs, noiseSpp, csv);
   if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
   if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare);
   projmark::bench::RayRecorder recorder(stride, std::numeric_limits<std::size_t>::max());

@@ -49,6 +49,22 @@
 // uniformly in area (solid-angle pdf r^2 / (pi R^2 cos_a); a pinhole is a
 // point light, weight 1), and rays that meet the lens from the front collect
 // L(a -> x) with the power heuristic against that pdf.
+//
+// Camera hits (depth 0) take the panel's transmission averaged over the
+// camera pixel's footprint instead of at one point (emissionOverFootprint,
+// renderer/panel_footprint.h says why): the pixel's footprint on the
+// surface, carried onto the panel through the Jacobian of x -> panel
+// position at the sampled lens point, is a parallelogram over which the box
+// grid and the pattern are integrated in closed form. Its centre is the
+// pixel's, not the sample's (the sample's offset in the pixel is taken
+// back), so that averaging over the jittered samples does not blur the
+// pattern by a second pixel: the expectation over the pixel is the
+// point-sampled estimator's wherever the rest of the integrand (cosines,
+// distance, BSDF, visibility) is constant across the pixel, and close to
+// it where it varies smoothly (the test: renderer/projector_test.cpp
+// against 10^5 point samples per pixel). Footprints whose bounding box
+// covers more than kMaxFootprintCells panel pixels (grazing hits) fall back
+// to the point.
 #pragma once
 
 #include <cmath>
@@ -57,12 +73,25 @@
 
 #include "renderer/bsdf.h"
 #include "renderer/light.h"
+#include "renderer/panel_footprint.h"
 #include "scenes/scene.h"
 
 namespace projmark {
 
+// One camera pixel's footprint at a camera hit x: the displacement of the
+// hit on its tangent plane per pixel step in image x and y (world, m), and
+// the sample's position relative to the pixel's centre (pixels, each in
+// [-1/2, 1/2)).
+struct PixelFootprint {
+  Eigen::Vector3d dpdx, dpdy;
+  Eigen::Vector2d offset;
+};
+
 class ProjectorLight {
  public:
+  // Footprints covering more panel pixels than this are point-sampled.
+  static constexpr int kMaxFootprintCells = 64;
+
   static constexpr LightKind kKind = LightKind::Projector;
 
   explicit ProjectorLight(const ProjectorModel& model);
@@ -89,6 +118,15 @@ class ProjectorLight {
     bool blackOnly = false;
   };
   Emission emission(const Eigen::Vector3d& a, const Eigen::Vector3d& x) const;
+  // The same with the transmission averaged over the panel image of the
+  // camera pixel footprint `fp` at x (see the top of this file). `pointed`
+  // (if given) is set when the footprint was too large and the point was used.
+  Emission emissionOverFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                                 const PixelFootprint& fp, bool* pointed = nullptr) const;
+  // The panel parallelogram of `fp` at x from lens point a (both world).
+  PanelParallelogram panelFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                                    const PixelFootprint& fp) const;
+  const PanelGrid& panelGrid() const { return grid_; }
 
   // The panel transmission t / fill_factor at continuous panel coordinates
   // (0 in the grid between pixels and outside the panel).
@@ -123,6 +161,19 @@ class ProjectorLight {
   }
   LightPoint arriving(const LightSample& s, const Eigen::Vector3d& x) const {
     const Emission e = emission(s.a, x);
+    LightPoint lp;
+    lp.dist = s.dist;
+    lp.dist2 = s.dist2;
+    lp.cosLight = e.cosTheta;
+    lp.value = e.intensity;
+    lp.blackLevelOnly = e.blackOnly;
+    lp.panelPx = e.panelPx;
+    return lp;
+  }
+  // arriving() with the transmission averaged over camera pixel footprint fp.
+  LightPoint arrivingOverFootprint(const LightSample& s, const Eigen::Vector3d& x,
+                                   const PixelFootprint& fp, bool* pointed) const {
+    const Emission e = emissionOverFootprint(s.a, x, fp, pointed);
     LightPoint lp;
     lp.dist = s.dist;
     lp.dist2 = s.dist2;
@@ -176,6 +227,10 @@ class ProjectorLight {
   const ProjectorModel* model_;
   Transform worldFromProjector_, projectorFromWorld_;
   double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_, invFocus_;
+  PanelGrid grid_;
+
+  PanelParallelogram parallelogram(const Eigen::Vector3d& a, const Eigen::Vector3d& ax,
+                                   const Eigen::Vector2d& panelPx, const PixelFootprint& fp) const;
 };
 
 // Inline: the integrator calls these per path vertex and per ray.

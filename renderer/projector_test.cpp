@@ -5,9 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <cmath>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/math.h"
+#include "core/rng.h"
 #include "renderer/projection.h"
 #include "renderer/render.h"
 #include "renderer/test_scenes.h"
@@ -132,6 +138,115 @@ TEST(ProjectorIrradiance, GridBetweenPixelsIsDarkAndBlackLevelFollowsContrast) {
     for (int i = 0; i < n; ++i)
       sum += light.panelTransmission({7 + (i + 0.5) / n, 3 + (j + 0.5) / n});
   EXPECT_NEAR(sum / (double(n) * n), 1.0 / 500, 1e-5);
+}
+
+// The footprint-averaged panel (RenderSettings::projectorFootprint) against
+// the point-sampled panel at 2^17 samples per pixel: the same image within
+// 1 % on flat, tilted and curved surfaces, in and out of the projector's
+// focus, at fill factors 0.3 to 1. A camera pixel spans ~1.5 projector
+// pixels (the datasets' scale), seen from 20 degrees off the projector's
+// axis; the panel holds random black, white and grey pixels.
+struct FootprintCase {
+  const char* name;
+  enum { Flat, Tilted, Sphere } surface;
+  double fill, aperture, focus;
+};
+
+Scene footprintScene(const FootprintCase& c) {
+  Scene s;
+  const Eigen::Vector3d projPos(0, 0, 1.0);
+  Eigen::Vector3d target(0, 0, 0);
+  if (c.surface == FootprintCase::Sphere) {
+    const double radius = 0.05;
+    s.parts.push_back(
+        meshPart(makeSphereMesh(radius, 256, 512), Transform::Identity(), LambertianMaterial{0.8}));
+    // 30 degrees around the sphere from the projector's view.
+    target = radius * Eigen::Vector3d(std::sin(0.5), 0.1, std::cos(0.5)).normalized();
+  } else {
+    Transform plane = Transform::Identity();
+    if (c.surface == FootprintCase::Tilted)
+      plane.linear() =
+          Eigen::AngleAxisd(50 * kPi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    s.parts.push_back(meshPart(makeRectangleMesh(2, 2), plane, LambertianMaterial{0.8}));
+  }
+  ProjectorModel proj =
+      uniformProjector(lookAtTransform(projPos, Eigen::Vector3d::Zero()), 1.0, c.fill, c.aperture);
+  proj.focusDistanceM = c.focus;
+  proj.contrastRatio = 100;
+  Rng rng({11, std::uint64_t(c.fill * 1000)});
+  for (int y = 0; y < proj.panelHeight; ++y)
+    for (int x = 0; x < proj.panelWidth; ++x) {
+      const double u = rng.uniform();
+      proj.panel.at<float>(y, x) = u < 1.0 / 3 ? 0.0f : u < 2.0 / 3 ? 1.0f : float(rng.uniform());
+    }
+  s.projectors.push_back(proj);
+  // 1.5 projector pixels (0.38 mm each at 1 m) per camera pixel, 8 x 8.
+  const Eigen::Vector3d camPos = target + Eigen::Vector3d(0.34, 0.05, 0.94);
+  const double width = 8 * 1.5 * 2 * std::tan(20 * kPi / 180) / 1920 * (projPos - target).norm();
+  s.camera = pinholeCamera(camPos, target, 8, 8,
+                           2 * std::atan(0.5 * width / (camPos - target).norm()) * 180 / kPi);
+  return s;
+}
+
+void writeComparison(const std::string& name, const cv::Mat& ref, const cv::Mat& got) {
+  const std::filesystem::path dir = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "renderer";
+  std::filesystem::create_directories(dir);
+  double mx;
+  cv::minMaxLoc(ref, nullptr, &mx);
+  cv::Mat diff = 10 * cv::abs(got - ref) + 0, row;
+  cv::hconcat(std::vector<cv::Mat>{ref, got, diff}, row);
+  cv::Mat out;
+  row.convertTo(out, CV_8U, 255.0 / std::max(mx, 1e-12));
+  cv::resize(out, out, {}, 16, 16, cv::INTER_NEAREST);
+  cv::imwrite((dir / ("footprint_" + name + ".png")).string(), out);
+}
+
+TEST(ProjectorFootprint, MatchesThePointSampledPanelWithinOnePercent) {
+  const FootprintCase cases[] = {
+      {"flat_ff0.3_pinhole", FootprintCase::Flat, 0.3, 0, 1.0},
+      {"flat_ff1_pinhole", FootprintCase::Flat, 1.0, 0, 1.0},
+      {"tilted_ff0.6_focused", FootprintCase::Tilted, 0.6, 0.003, 1.0},
+      {"tilted_ff0.6_defocused", FootprintCase::Tilted, 0.6, 0.003, 0.8},
+      {"sphere_ff0.3_pinhole", FootprintCase::Sphere, 0.3, 0, 1.0},
+      {"sphere_ff0.85_defocused", FootprintCase::Sphere, 0.85, 0.003, 0.8},
+  };
+  for (const FootprintCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    const Scene s = footprintScene(c);
+    RenderSettings rs;
+    rs.maxDepth = 1;
+    rs.aovs = false;
+    rs.projectorFootprint = false;
+    // 2^17 samples, 2^19 through a defocusing aperture (whose four
+    // dimensions of pixel and lens converge slower): renders of the most
+    // one render may take (core/limits.h), averaged.
+    rs.spp = 1 << 16;
+    const int renders = c.aperture > 0 ? 8 : 2;
+    RenderResult ref = render(s, rs);
+    for (int k = 1; k < renders; ++k) {
+      rs.seed = std::uint64_t(k);
+      ref.radiance += render(s, rs).radiance;
+    }
+    ref.radiance *= 1.0 / renders;
+    rs.projectorFootprint = true;
+    rs.seed = 0;
+    rs.spp = c.aperture > 0 ? 4096 : 256;
+    const RenderResult got = render(s, rs);
+    EXPECT_EQ(got.stats.footprintPointed, 0u);
+    EXPECT_GT(got.stats.footprintSamples, 0u);
+    const double mean = cv::mean(ref.radiance)[0];
+    ASSERT_GT(mean, 0);
+    double worst = 0;
+    for (int y = 0; y < ref.radiance.rows; ++y)
+      for (int x = 0; x < ref.radiance.cols; ++x) {
+        const double r = ref.radiance.at<float>(y, x), g = got.radiance.at<float>(y, x);
+        worst = std::max(worst, std::abs(g - r) / std::max(r, mean));
+      }
+    EXPECT_LT(worst, 0.01);
+    EXPECT_NEAR(cv::mean(got.radiance)[0] / mean, 1.0, 0.002);
+    if (HasFailure()) writeComparison(c.name, ref.radiance, got.radiance);
+    std::printf("%s: worst pixel %.4f of max(pixel, mean)\n", c.name, worst);
+  }
 }
 
 }  // namespace

@@ -100,6 +100,12 @@ class PathRng {
   int inBatch_ = 0;
 };
 
+// A camera ray's change per pixel step (Integrator::cameraRay).
+struct CameraDifferential {
+  Eigen::Vector3d dddx, dddy;  // direction per pixel step in x and y, in the scale of the unit d
+  Eigen::Vector2d offset;      // the sample's position relative to the pixel centre, pixels
+};
+
 // Lamps one-sample NEE chooses among (more: every lamp gets a ray).
 constexpr int kMaxSelectedLamps = 16;
 
@@ -204,6 +210,7 @@ class Integrator {
     focus_ = c.focusDistanceM;
     camR_ = c.worldFromCamera.linear();
     camT_ = c.worldFromCamera.translation();
+    footprint_ = settings.projectorFootprint && !projectors_.empty();
     if (!c.distortion.isIdentity()) buildUndistortionTable();
   }
 
@@ -230,8 +237,10 @@ class Integrator {
   // lens points first) and its ray, unit direction. `sobol`: the pixel's
   // batch of Sobol' points holding sample s as point `inBatch` (nullptr with
   // Sampler::Independent: the stream's first four numbers).
+  // `diff`: the ray's pixel differential (set when footprint_).
   void cameraRay(int px, int py, std::uint64_t pixelKey, int s, SobolBatch* sobol, int inBatch,
-                 PathRng& rng, Eigen::Vector3d& o, Eigen::Vector3d& d) const {
+                 PathRng& rng, Eigen::Vector3d& o, Eigen::Vector3d& d,
+                 CameraDifferential& diff) const {
     rng = PathRng(mix64(pixelKey + std::uint64_t(s)), sobol, inBatch);
     const auto [ju, jv] = rng.pair(0, sample_pair::kPixelJitter);
     Eigen::Vector2d xy = normalized(px + ju - 0.5, py + jv - 0.5);
@@ -244,13 +253,44 @@ class Integrator {
     }
     o = camT_ + camR_ * orgCam;
     d = camR_ * dirCam;
-    d *= 1.0 / std::sqrt(d.squaredNorm());
+    const double invLen = 1.0 / std::sqrt(d.squaredNorm());
+    d *= invLen;
+    if (!footprint_) return;
+    // The ray's direction per pixel step at the fixed lens point, scaled
+    // like d (renderer/projector.h PixelFootprint): the image point moves
+    // by (1, 0) or (0, 1), the lens point stays.
+    const double u = px + ju - 0.5, v = py + jv - 0.5;
+    Eigen::Vector2d dx(invFx_, 0), dy(0, invFy_);
+    if (!table_.empty()) {
+      dx = normalized(u + 0.5, v) - normalized(u - 0.5, v);
+      dy = normalized(u, v + 0.5) - normalized(u, v - 0.5);
+    }
+    const double scale = (lensRadius_ > 0 ? focus_ : 1.0) * invLen;
+    diff.dddx = camR_ * Eigen::Vector3d(scale * dx.x(), scale * dx.y(), 0.0);
+    diff.dddy = camR_ * Eigen::Vector3d(scale * dy.x(), scale * dy.y(), 0.0);
+    diff.offset = {ju - 0.5, jv - 0.5};
+  }
+
+  // The camera pixel's footprint at the camera hit x = o + t d with
+  // geometric normal n (on the hit's plane: x moves by
+  // t (dd - d (n . dd) / (n . d)) per pixel step); false at grazing hits.
+  static bool footprintAt(const CameraDifferential& c, const Eigen::Vector3d& d, double t,
+                          const Eigen::Vector3d& n, PixelFootprint& fp) {
+    const double nd = n.dot(d);
+    if (!(std::abs(nd) > 1e-6)) return false;
+    const double inv = 1.0 / nd;
+    fp.dpdx = t * (c.dddx - d * (n.dot(c.dddx) * inv));
+    fp.dpdy = t * (c.dddy - d * (n.dot(c.dddy) * inv));
+    fp.offset = c.offset;
+    return true;
   }
 
   // A path between two vertices: the ray it goes on along and what it has
   // collected so far.
   struct Path {
     Eigen::Vector3d o, d;
+    // The camera ray's pixel differential (depth 0, when footprint_).
+    const CameraDifferential* camera = nullptr;
     double beta = 1.0;
     double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
     // One-sample lamp selection: each lamp's selection probability at the
@@ -262,9 +302,11 @@ class Integrator {
   };
 
   // A path from the camera ray (o, d).
-  void start(Path& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+  void start(Path& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+             const CameraDifferential* camera) const {
     p.o = o;
     p.d = d;
+    p.camera = footprint_ ? camera : nullptr;
     p.beta = 1.0;
     p.prevPdf = 0;
     p.out = {};
@@ -302,6 +344,11 @@ class Integrator {
     EarlySamples early;
     drawEarlySamples(v, depth, rng, early);
     const Shading sh(hit.ns.cast<double>(), p.d, bsdfs_[hit.part]);
+    // The camera pixel's footprint (renderer/projector.h): for the
+    // projectors' next-event estimates at the camera hit.
+    PixelFootprint fp;
+    v.footprint =
+        depth == 0 && p.camera && footprintAt(*p.camera, p.d, hit.t, v.ng, fp) ? &fp : nullptr;
     nextEventEstimation(p, v, sh, early, depth, rng, log, stats, ds, shadows);
 
     // The last vertex's BSDF ray only collects emission: none can reach
@@ -373,6 +420,7 @@ class Integrator {
   // lifted off the surface along ng (the origin of the vertex's rays).
   struct Surface {
     Eigen::Vector3d x, ng, xo;
+    const PixelFootprint* footprint = nullptr;  // the camera hit's pixel footprint, or nullptr
   };
   // The BSDF at a vertex in the shading frame, with wo's terms shared by the
   // light samples' evaluations and the BSDF sample.
@@ -528,7 +576,19 @@ class Integrator {
                  std::vector<RecordedRay>* log, RenderStats& stats, DepthRays& ds,
                  ShadowQueue& shadows) const {
     if (s.wi.dot(v.ng) <= 0) return;
-    const LightPoint lp = light.arriving(s, v.x);
+    LightPoint lp;
+    if constexpr (L::kKind == LightKind::Projector) {
+      if (v.footprint) {
+        bool pointed = false;
+        lp = light.arrivingOverFootprint(s, v.x, *v.footprint, &pointed);
+        ++stats.footprintSamples;
+        stats.footprintPointed += pointed;
+      } else {
+        lp = light.arriving(s, v.x);
+      }
+    } else {
+      lp = light.arriving(s, v.x);
+    }
     if (lp.value <= 0) return;
     // Black-level light only (RenderSettings::blackLevelRayRate): traced
     // with probability q, then carrying 1 / q of its contribution.
@@ -629,6 +689,7 @@ class Integrator {
   std::vector<Bsdf> bsdfs_;
   bool bounceCanSeeEmission_ = true;
   bool oneLampSample_ = false;
+  bool footprint_ = false;  // RenderSettings::projectorFootprint, with a projector
   double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;
   Eigen::Matrix3d camR_;
   Eigen::Vector3d camT_;
@@ -765,6 +826,7 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
   PathRng rngs[kCameraBatch];
   Eigen::Vector3d o[kCameraBatch], d[kCameraBatch];
   Eigen::Vector3f of[kCameraBatch], df[kCameraBatch];
+  CameraDifferential diffs[kCameraBatch];
   SurfaceHit hits[kCameraBatch];
   bool found[kCameraBatch], goesOn[kCameraBatch];
   Integrator::Path paths[kCameraBatch];
@@ -785,7 +847,8 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       const int k = std::min(kCameraBatch, m - b0);
       if (sobol) sobol->reset(pixelKey, std::uint32_t(p.n + b0), k);
       for (int i = 0; i < k; ++i) {
-        job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, sobol, i, rngs[i], o[i], d[i]);
+        job.integrator->cameraRay(x, y, pixelKey, p.n + b0 + i, sobol, i, rngs[i], o[i], d[i],
+                                  diffs[i]);
         of[i] = o[i].cast<float>();
         df[i] = d[i].cast<float>();
       }
@@ -795,7 +858,7 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       // additions and its shadow rays' order are those of tracing it alone.
       for (int i = 0; i < k; ++i) {
         shadows.setSample(b0 + i);
-        job.integrator->start(paths[i], o[i], d[i]);
+        job.integrator->start(paths[i], o[i], d[i], &diffs[i]);
         goesOn[i] = job.integrator->vertex(paths[i], 0, hits[i], found[i], rngs[i], pixelLog, stats,
                                            shadows, RayCall::CameraStream);
       }
@@ -985,6 +1048,8 @@ void RenderStats::add(const RenderStats& o) {
   aovRays += o.aovRays;
   rouletteStops += o.rouletteStops;
   blackLevelSkipped += o.blackLevelSkipped;
+  footprintSamples += o.footprintSamples;
+  footprintPointed += o.footprintPointed;
   bvhBuildSeconds += o.bvhBuildSeconds;
   bvhBuilds += o.bvhBuilds;
   for (int d = 0; d < kStatDepths; ++d) {

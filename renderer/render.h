@@ -36,6 +36,10 @@ struct RenderStats {
   std::uint64_t rouletteStops = 0;  // paths ended by Russian roulette
   // projector next-event rays not traced (RenderSettings::blackLevelRayRate)
   std::uint64_t blackLevelSkipped = 0;
+  // Projector next-event estimates at camera hits that averaged the panel
+  // over the pixel's footprint (RenderSettings::projectorFootprint), and of
+  // those the ones whose footprint was too large and took the point.
+  std::uint64_t footprintSamples = 0, footprintPointed = 0;
   double bvhBuildSeconds = 0;  // wall time of the traced scene's BVH build (TraceScene), if built
   int bvhBuilds = 0;  // renders that built their traced scene (lamps not in SceneGeometry's cache)
   DepthRays byDepth[kStatDepths];
@@ -120,6 +124,13 @@ struct RenderSettings {
   // projector). 1 traces every ray (the default here); in (0, 1].
   double blackLevelRayRate = 1.0;
   LampSampling lampSampling = LampSampling::Every;
+  // true: next-event estimates of the projectors at camera hits take the
+  // panel's transmission averaged over the camera pixel's footprint, in
+  // closed form (renderer/projector.h); the pixel grid and the pattern's
+  // edges add no Monte Carlo noise there. false: the panel at the point
+  // the sample hits (the unbiased reference the footprint tests compare
+  // with, and bench_render --compare footprint).
+  bool projectorFootprint = true;
   AdaptiveSampling adaptive;
   // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's
   // aperture point, each lamp's point, the BSDF sample's first two numbers)

@@ -359,6 +359,9 @@ double rmsDifference(const cv::Mat& a, const cv::Mat& b) {
 void expectLowerErrorThanIndependent(const Scene& scene, const char* name, double maxRatio) {
   RenderSettings rs;
   rs.maxDepth = 1;
+  // The panel point-sampled: the grid and the edge as discontinuous
+  // integrands, which the footprint average would integrate in closed form.
+  rs.projectorFootprint = false;
   rs.seed = 3;
   rs.spp = 1024;
   const cv::Mat reference = render(scene, rs).radiance;
@@ -436,6 +439,8 @@ void expectSameImages(const RenderResult& a, const RenderResult& b) {
 
 RenderSettings netHalvesSettings() {
   RenderSettings rs;
+  // Point-sampled grid pixels: the noisy pixels the criterion must keep going.
+  rs.projectorFootprint = false;
   rs.maxDepth = 2;
   rs.spp = 16;
   rs.seed = 21;

@@ -249,7 +249,7 @@ TEST(TrainCli, OutOfNegativesIsAClearStop) {
 }
 
 // --more-negatives: a tiny rendered dataset whose two backgrounds (one frame
-// of 245x163 and its one crop) run out at stage 2; bootstrapping renders 8
+// of 245x163 and its one crop) are used up at stage 2; bootstrapping renders 8
 // negative frames per round from the spec (3 rounds) and trains a third stage.
 // Two runs from scratch write the same cascade.xml; a rerun reuses the rounds.
 TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
@@ -286,7 +286,12 @@ TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
   r = projmark(args("plain"));
   ASSERT_EQ(r.code, 0) << r.err;
   const int without = stages(r.out);
-  EXPECT_NE(r.err.find("out of negatives at stage 2"), std::string::npos) << r.err;
+  // The two backgrounds are used up at stage 2: too few windows the
+  // cascade accepts, or none at all (the acceptance ratio 0 reads as the
+  // false-alarm target reached).
+  EXPECT_TRUE(r.err.find("out of negatives at stage 2") != std::string::npos ||
+              r.err.find("acceptance ratio 0 <=") != std::string::npos)
+      << r.err;
 
   r = projmark(args("a") + more);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
