@@ -106,6 +106,9 @@ struct NoiseStudy {
   double pixels = 0, sumRatio2 = 0;
   double markerPixels = 0, markerSumRatio2 = 0;
   std::vector<double> blockRatios;
+  // The RMS ratio over the marker pixels of each 8 x 8 block that holds at
+  // least 16 of them (a pixel's own pair is a one-degree-of-freedom estimate).
+  std::vector<double> markerBlockRatios;
   double predictedSamples = 0, fixedSamples = 0;
 };
 
@@ -116,7 +119,8 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
   constexpr int kBlock = 8;
   for (int by = 0; by + kBlock <= la.rows; by += kBlock)
     for (int bx = 0; bx + kBlock <= la.cols; bx += kBlock) {
-      double block = 0;
+      double block = 0, markerBlock = 0;
+      int markers = 0;
       for (int y = by; y < by + kBlock; ++y)
         for (int x = bx; x < bx + kBlock; ++x) {
           const double l1 = la.at<float>(y, x), l2 = lb.at<float>(y, x);
@@ -128,10 +132,13 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
           if (a.aov.markerId.at<int>(y, x) >= 0) {
             st.markerPixels += 1;
             st.markerSumRatio2 += r2;
+            markerBlock += r2;
+            ++markers;
           }
         }
       const double r = std::sqrt(block / (kBlock * kBlock));
       st.blockRatios.push_back(r);
+      if (markers >= 16) st.markerBlockRatios.push_back(std::sqrt(markerBlock / markers));
       double n = spp * (r / tolerance) * (r / tolerance);
       n = std::clamp(std::ceil(n / minSpp) * minSpp, double(minSpp), double(spp));
       st.predictedSamples += n * kBlock * kBlock;
@@ -183,6 +190,16 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
         st.markerPixels > 0 ? std::sqrt(st.markerSumRatio2 / st.markerPixels) : 0.0, pct(0.1),
         pct(0.5), pct(0.9), pct(0.99), v.back(), below(0.25), below(0.5),
         st.predictedSamples / st.fixedSamples);
+    std::vector<double>& m = st.markerBlockRatios;
+    if (m.empty()) continue;
+    std::sort(m.begin(), m.end());
+    const double mBelow =
+        100.0 * double(std::lower_bound(m.begin(), m.end(), 0.25) - m.begin()) / m.size();
+    std::printf(
+        "  %-10s marker blocks (>= 16 marker px of 8x8): %zu, se/sigma p50 %.3f p90 %.3f p99 %.3f "
+        "max %.3f; below 0.25: %.1f%%\n",
+        setName(set), m.size(), m[m.size() / 2], m[std::size_t(0.9 * (m.size() - 1))],
+        m[std::size_t(0.99 * (m.size() - 1))], m.back(), mBelow);
   }
   return 0;
 }
@@ -209,7 +226,7 @@ int main(int argc, char** argv) {
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
-  bool rr = false;
+  bool rr = false, pointPanel = false;
   std::string samplerName;  // empty: the renders' own (RenderSettings default)
   app.add_option("spec", spec,
                  "dataset spec JSON (its test set is dropped, validation set to 10 x scale poses "
@@ -240,6 +257,9 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", tolerance,
                  "overrides the spec's adaptive sampling tolerance (<= 0 = the spec's)")
       ->capture_default_str();
+  app.add_flag("--point-sampled-panel", pointPanel,
+               "the spec's projector_footprint off: the panel sampled at points (the "
+               "renderer's reference, with the pixel grid's Monte Carlo speckle)");
   app.add_option("--noise-study", noiseStudy,
                  "render the first N frames of each set twice with independent render seeds, "
                  "print Monte Carlo noise vs sensor noise, and exit (0 = off)")
@@ -254,6 +274,7 @@ int main(int argc, char** argv) {
   std::optional<projmark::Sampler> sampler;
   if (!samplerName.empty()) sampler = projmark::samplerFromName(samplerName);
   projmark::DatasetSpec s = projmark::loadDatasetSpec(spec);
+  if (pointPanel) s.projectorFootprint = false;
   s.positives.count = static_cast<int>(s.positives.count * scale);
   s.negatives.count = static_cast<int>(s.negatives.count * scale);
   s.test.clear();

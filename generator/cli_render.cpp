@@ -42,8 +42,13 @@ int renderCommand(int argc, char** argv) {
   app.add_option("--max-depth", settings.maxDepth, "surface interactions per path")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));
+  bool pointPanel = false;
+  app.add_flag("--point-sampled-panel", pointPanel,
+               "sample the projector panel at points instead of averaging it over each camera "
+               "pixel (RenderSettings::projectorFootprint off; the unbiased reference, noisier)");
   app.add_flag("-q,--quiet", quiet, "no progress output");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
+  settings.projectorFootprint = !pointPanel;
   checkLimit(Limit::SamplesPerPixel, settings.spp, "", "--spp");  // before loading anything
 
   std::filesystem::path out(outPath);
@@ -99,6 +104,7 @@ int renderCommand(int argc, char** argv) {
   side["seed"] = settings.seed;
   side["image_index"] = settings.imageIndex;
   side["max_depth"] = settings.maxDepth;
+  side["projector_footprint"] = settings.projectorFootprint;
   side["resolution"] = {scene.camera.width, scene.camera.height};
   side["png"] = sensor ? "sensor digital numbers" : "tone-mapped radiance preview (sRGB)";
   if (sensor) {

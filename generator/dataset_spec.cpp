@@ -229,6 +229,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   d.maxDepth = static_cast<int>(root.integer("max_depth", 3, {.min = 1, .max = 16}));
   d.blackLevelRayRate = root.number("black_level_ray_rate", d.blackLevelRayRate,
                                     {.min = 0, .max = 1, .exclusiveMin = true});
+  d.projectorFootprint = root.boolean("projector_footprint", d.projectorFootprint);
   if (auto a = root.optionalObject("adaptive")) {
     d.adaptive.minSpp =
         static_cast<int>(a->integer("min_spp", d.adaptive.minSpp, {.min = 0, .max = 4096}));

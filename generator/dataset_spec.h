@@ -17,6 +17,9 @@
 // | spp                     | int           | -    | 16           | samples per pixel (the most, adaptive)   |
 // | max_depth               | int           | -    | 3            | path vertices after the camera           |
 // | black_level_ray_rate    | number        | -    | 0.125        | share of black-level projector rays traced |
+// | projector_footprint     | bool          | -    | true         | panel averaged over each camera pixel    |
+// |                         |               |      |              | (renderer/projector.h); false: sampled   |
+// |                         |               |      |              | at points                                |
 // | adaptive                | object        | -    | see below    | adaptive sampling against sensor noise   |
 // | projector               | object        | -    | see below    | projector model and nominal brightness   |
 // | variation               | object        | -    | see below    | scene randomisation (all sets)           |
@@ -306,6 +309,7 @@ struct DatasetSpec {
   int spp = 16;
   int maxDepth = 3;
   double blackLevelRayRate = 0.125;  // RenderSettings::blackLevelRayRate
+  bool projectorFootprint = true;    // RenderSettings::projectorFootprint
   AdaptiveSpec adaptive;
   ProjectorSpec projector;
   Variation variation;

@@ -62,6 +62,15 @@ TEST(DatasetSpec, DefaultsAndFields) {
                          part + "\"}}")
                        .blackLevelRayRate,
                    1.0);
+  EXPECT_TRUE(d.projectorFootprint);
+  EXPECT_FALSE(parse(R"({"marker": "square", "projector_footprint": false, "positives":
+    {"count": 1, "part": ")" +
+                     part + "\"}}")
+                   .projectorFootprint);
+  const std::string e = errorOf(R"({"marker": "square", "projector_footprint": 1, "positives":
+    {"count": 1, "part": ")" + part +
+                                "\"}}");
+  EXPECT_NE(e.find("/projector_footprint"), std::string::npos) << e;
 }
 
 TEST(DatasetSpec, RotationRangeForPositivesAndSessions) {

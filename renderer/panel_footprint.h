@@ -18,10 +18,12 @@
 // and 0 elsewhere and outside the panel (b: the black level). Over a convex
 // parallelogram P the mean is
 //   T = sum_ij t_ij area(P ∩ square_ij) / area(P),
-// each area exact: P clipped to the square's column strip (once per column)
-// and then to its row band (Sutherland-Hodgman, at most 8 vertices), and
-// the shoelace formula.
+// each area exact: row by row, the band of the lit squares cuts P into at
+// most three slices whose sides are straight, and a slice's area between
+// two abscissae is a closed-form integral of ramps (panel_footprint.cpp).
 #pragma once
+
+#include <cmath>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -52,9 +54,13 @@ struct FootprintMean {
   int cells = 0;
 };
 
-// The bounding box's cell count of P on the panel (clamped to it), cheap:
-// callers compare it with their cap before meanOverParallelogram.
-int footprintCells(const PanelGrid& grid, const PanelParallelogram& p);
+// The area of P's bounding box grown by a pixel: a bound on the panel
+// pixels meanOverParallelogram visits, which callers cap. Inline and
+// cheap: it runs for every camera sample.
+inline double footprintSpan(const PanelParallelogram& p) {
+  return (std::abs(p.e1.x()) + std::abs(p.e2.x()) + 1.0) *
+         (std::abs(p.e1.y()) + std::abs(p.e2.y()) + 1.0);
+}
 
 // T over P; P must have a positive area.
 FootprintMean meanOverParallelogram(const PanelGrid& grid, const PanelParallelogram& p);

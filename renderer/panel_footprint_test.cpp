@@ -115,10 +115,10 @@ TEST(PanelFootprint, KnownMeans) {
   p.e1 = {2, 0};
   p.e2 = {0, 2};
   EXPECT_NEAR(meanOverParallelogram(g, p).transmission, 0.5, 1e-12);
-  // Wholly outside: nothing, no cells.
+  // Wholly outside: nothing, no cells visited.
   p.centre = {-5.0, 5.0};
   EXPECT_EQ(meanOverParallelogram(g, p).transmission, 0.0);
-  EXPECT_EQ(footprintCells(g, p), 0);
+  EXPECT_EQ(meanOverParallelogram(g, p).cells, 0);
 }
 
 TEST(PanelFootprint, BlackOnlyWhenEveryLitSquareIsZero) {

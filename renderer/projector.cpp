@@ -74,9 +74,8 @@ ProjectorLight::Emission ProjectorLight::emissionOverFootprint(const Eigen::Vect
   e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
   const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
   const double area = p.area();
-  const int cells = area > 0 && std::isfinite(area) ? footprintCells(grid_, p) : -1;
   double t;
-  if (cells < 0 || cells > kMaxFootprintCells) {
+  if (!(area > 0) || !(footprintSpan(p) <= kMaxFootprintCells)) {  // NaN and inf too
     if (pointed) *pointed = true;
     t = panelTransmission(e.panelPx, e.blackOnly);
   } else {

@@ -62,9 +62,9 @@
 // point-sampled estimator's wherever the rest of the integrand (cosines,
 // distance, BSDF, visibility) is constant across the pixel, and close to
 // it where it varies smoothly (the test: renderer/projector_test.cpp
-// against 10^5 point samples per pixel). Footprints whose bounding box
-// covers more than kMaxFootprintCells panel pixels (grazing hits) fall back
-// to the point.
+// against 10^5 point samples per pixel). Footprints whose bounding box,
+// grown by a pixel, spans more than kMaxFootprintCells panel pixels
+// (grazing hits) take the point.
 #pragma once
 
 #include <cmath>
