@@ -1,5 +1,6 @@
 #include "renderer/projector.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace projmark {
@@ -22,6 +23,31 @@ ProjectorLight::ProjectorLight(const ProjectorModel& m)
   grid_.blackLevel = black_;
   grid_.halfSide = halfSide_;
   grid_.invFill = invFill_;
+  if (m.panel.empty()) return;  // all white: never black-level only
+  blocksX_ = (m.panelWidth + kBlock - 1) / kBlock;
+  const int blocksY = (m.panelHeight + kBlock - 1) / kBlock;
+  litBlocks_.assign(std::size_t(blocksX_) * blocksY, 0);
+  for (int y = 0; y < m.panelHeight; ++y) {
+    const float* row = m.panel.ptr<float>(y);
+    std::uint8_t* blocks = &litBlocks_[std::size_t(y / kBlock) * blocksX_];
+    for (int x = 0; x < m.panelWidth; ++x)
+      if (row[x] > 0) blocks[x / kBlock] = 1;
+  }
+}
+
+bool ProjectorLight::patternUnder(const PanelParallelogram& p) const {
+  if (litBlocks_.empty()) return true;
+  const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x()));
+  const double hy = 0.5 * (std::abs(p.e1.y()) + std::abs(p.e2.y()));
+  const int blocksY = int(litBlocks_.size()) / blocksX_;
+  const int bx0 = std::max(0, int(std::floor(p.centre.x() - hx)) / kBlock);
+  const int bx1 = std::min(blocksX_ - 1, int(std::floor(p.centre.x() + hx)) / kBlock);
+  const int by0 = std::max(0, int(std::floor(p.centre.y() - hy)) / kBlock);
+  const int by1 = std::min(blocksY - 1, int(std::floor(p.centre.y() + hy)) / kBlock);
+  for (int by = by0; by <= by1; ++by)
+    for (int bx = bx0; bx <= bx1; ++bx)
+      if (litBlocks_[std::size_t(by) * blocksX_ + bx]) return true;
+  return false;
 }
 
 // The panel position of x seen from lens point a (projector frame) is
@@ -56,37 +82,6 @@ PanelParallelogram ProjectorLight::panelFootprint(const Eigen::Vector3d& aWorld,
   const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
   const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
   return parallelogram(a, ax, emission(aWorld, xWorld).panelPx, fp);
-}
-
-ProjectorLight::Emission ProjectorLight::emissionOverFootprint(const Eigen::Vector3d& aWorld,
-                                                               const Eigen::Vector3d& xWorld,
-                                                               const PixelFootprint& fp,
-                                                               bool* pointed) const {
-  Emission e;
-  const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
-  const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
-  if (ax.z() <= 0) return e;
-  const double invZ = 1.0 / ax.z();
-  e.cosTheta = ax.z() / ax.norm();
-  const double toFocus = (1.0 - a.z() * invFocus_) * invZ;
-  const double dx = a.x() * invFocus_ + ax.x() * toFocus;
-  const double dy = a.y() * invFocus_ + ax.y() * toFocus;
-  e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
-  const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
-  const double area = p.area();
-  double t;
-  if (!(area > 0) || !(footprintSpan(p) <= kMaxFootprintCells)) {  // NaN and inf too
-    if (pointed) *pointed = true;
-    t = panelTransmission(e.panelPx, e.blackOnly);
-  } else {
-    const FootprintMean m = meanOverParallelogram(grid_, p);
-    t = m.transmission;
-    e.blackOnly = m.blackOnly;
-  }
-  if (t <= 0) return e;
-  const double q = 1.0 + dx * dx + dy * dy;
-  e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
-  return e;
 }
 
 }  // namespace projmark

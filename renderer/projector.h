@@ -68,6 +68,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -120,9 +122,29 @@ class ProjectorLight {
   Emission emission(const Eigen::Vector3d& a, const Eigen::Vector3d& x) const;
   // The same with the transmission averaged over the panel image of the
   // camera pixel footprint `fp` at x (see the top of this file). `pointed`
-  // (if given) is set when the footprint was too large and the point was used.
+  // (if given) is set when the footprint was too large and the point was
+  // used. keepBlack() is called, before the integral, when no panel pixel
+  // near the footprint is lit (only the black level can arrive): false
+  // skips the sample (intensity 0, blackOnly set), so that a black-level
+  // roulette (RenderSettings::blackLevelRayRate) spares the integral too.
+  template <class KeepBlack>
   Emission emissionOverFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
-                                 const PixelFootprint& fp, bool* pointed = nullptr) const;
+                                 const PixelFootprint& fp, bool* pointed,
+                                 KeepBlack&& keepBlack) const;
+  Emission emissionOverFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                                 const PixelFootprint& fp, bool* pointed = nullptr) const {
+    return emissionOverFootprint(a, x, fp, pointed, [] { return true; });
+  }
+  // Whether a panel pixel with a value > 0 may lie under p (false: none
+  // does; checked on 8 x 8-pixel blocks around p's bounding box).
+  bool patternUnder(const PanelParallelogram& p) const;
+  // Whether p's bounding box meets the panel.
+  bool overlapsPanel(const PanelParallelogram& p) const {
+    const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x()));
+    const double hy = 0.5 * (std::abs(p.e1.y()) + std::abs(p.e2.y()));
+    return p.centre.x() + hx > 0 && p.centre.y() + hy > 0 &&
+           p.centre.x() - hx < model_->panelWidth && p.centre.y() - hy < model_->panelHeight;
+  }
   // The panel parallelogram of `fp` at x from lens point a (both world).
   PanelParallelogram panelFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
                                     const PixelFootprint& fp) const;
@@ -170,10 +192,13 @@ class ProjectorLight {
     lp.panelPx = e.panelPx;
     return lp;
   }
-  // arriving() with the transmission averaged over camera pixel footprint fp.
+  // arriving() with the transmission averaged over camera pixel footprint
+  // fp (keepBlack: emissionOverFootprint).
+  template <class KeepBlack>
   LightPoint arrivingOverFootprint(const LightSample& s, const Eigen::Vector3d& x,
-                                   const PixelFootprint& fp, bool* pointed) const {
-    const Emission e = emissionOverFootprint(s.a, x, fp, pointed);
+                                   const PixelFootprint& fp, bool* pointed,
+                                   KeepBlack&& keepBlack) const {
+    const Emission e = emissionOverFootprint(s.a, x, fp, pointed, keepBlack);
     LightPoint lp;
     lp.dist = s.dist;
     lp.dist2 = s.dist2;
@@ -228,6 +253,11 @@ class ProjectorLight {
   Transform worldFromProjector_, projectorFromWorld_;
   double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_, invFocus_;
   PanelGrid grid_;
+  // Whether each 8 x 8 block of panel pixels holds a value > 0 (empty: the
+  // panel is all white).
+  static constexpr int kBlock = 8;
+  std::vector<std::uint8_t> litBlocks_;
+  int blocksX_ = 0;
 
   PanelParallelogram parallelogram(const Eigen::Vector3d& a, const Eigen::Vector3d& ax,
                                    const Eigen::Vector2d& panelPx, const PixelFootprint& fp) const;
@@ -268,6 +298,44 @@ inline ProjectorLight::Emission ProjectorLight::emission(const Eigen::Vector3d& 
   double t = panelTransmission(e.panelPx, e.blackOnly);
   if (t <= 0) return e;
   // 1 / cos^3 of the chief ray = q^(3/2), q = 1 + dx^2 + dy^2.
+  const double q = 1.0 + dx * dx + dy * dy;
+  e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
+  return e;
+}
+
+template <class KeepBlack>
+ProjectorLight::Emission ProjectorLight::emissionOverFootprint(const Eigen::Vector3d& aWorld,
+                                                               const Eigen::Vector3d& xWorld,
+                                                               const PixelFootprint& fp,
+                                                               bool* pointed,
+                                                               KeepBlack&& keepBlack) const {
+  Emission e;
+  const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
+  const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
+  if (ax.z() <= 0) return e;
+  const double invZ = 1.0 / ax.z();
+  e.cosTheta = ax.z() / ax.norm();
+  const double toFocus = (1.0 - a.z() * invFocus_) * invZ;
+  const double dx = a.x() * invFocus_ + ax.x() * toFocus;
+  const double dy = a.y() * invFocus_ + ax.y() * toFocus;
+  e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
+  const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
+  const double area = p.area();
+  double t;
+  if (!(area > 0) || !(footprintSpan(p) <= kMaxFootprintCells)) {  // NaN and inf too
+    if (pointed) *pointed = true;
+    t = panelTransmission(e.panelPx, e.blackOnly);
+  } else {
+    if (!overlapsPanel(p)) return e;  // nothing arrives: no roulette
+    if (!patternUnder(p) && !keepBlack()) {
+      e.blackOnly = true;
+      return e;
+    }
+    const FootprintMean m = meanOverParallelogram(grid_, p);
+    t = m.transmission;
+    e.blackOnly = m.blackOnly;
+  }
+  if (t <= 0) return e;
   const double q = 1.0 + dx * dx + dy * dy;
   e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
   return e;

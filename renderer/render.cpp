@@ -576,13 +576,31 @@ class Integrator {
                  std::vector<RecordedRay>* log, RenderStats& stats, DepthRays& ds,
                  ShadowQueue& shadows) const {
     if (s.wi.dot(v.ng) <= 0) return;
+    // Black-level light only (RenderSettings::blackLevelRayRate): traced
+    // with probability q, then carrying 1 / q of its contribution. Decided
+    // once per sample: before the footprint's integral where the panel is
+    // black around it, else once the light is known.
+    double survival = 1.0;
+    const double blackRate = settings_.blackLevelRayRate;
+    bool decided = blackRate >= 1.0;
     LightPoint lp;
     if constexpr (L::kKind == LightKind::Projector) {
       if (v.footprint) {
-        bool pointed = false;
-        lp = light.arrivingOverFootprint(s, v.x, *v.footprint, &pointed);
+        bool pointed = false, skipped = false;
+        auto keepBlack = [&] {
+          if (decided) return true;
+          decided = true;
+          if (rng.uniform() >= blackRate) return !(skipped = true);
+          survival = blackRate;
+          return true;
+        };
+        lp = light.arrivingOverFootprint(s, v.x, *v.footprint, &pointed, keepBlack);
         ++stats.footprintSamples;
         stats.footprintPointed += pointed;
+        if (skipped) {
+          ++stats.blackLevelSkipped;
+          return;
+        }
       } else {
         lp = light.arriving(s, v.x);
       }
@@ -590,11 +608,7 @@ class Integrator {
       lp = light.arriving(s, v.x);
     }
     if (lp.value <= 0) return;
-    // Black-level light only (RenderSettings::blackLevelRayRate): traced
-    // with probability q, then carrying 1 / q of its contribution.
-    double survival = 1.0;
-    const double blackRate = settings_.blackLevelRayRate;
-    if (lp.blackLevelOnly && blackRate < 1.0) {
+    if (lp.blackLevelOnly && !decided) {
       if (rng.uniform() >= blackRate) {
         ++stats.blackLevelSkipped;
         return;
