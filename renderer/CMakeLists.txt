@@ -1,6 +1,6 @@
 projmark_module(renderer
   SOURCES distortion.cpp sensor.cpp sensor_noise.cpp sensor_blooming.cpp
-          mesh.cpp scene_geometry.cpp trace_scene.cpp projection.cpp projector.cpp render.cpp sampler.cpp image_output.cpp
+          mesh.cpp material_gltf.cpp scene_geometry.cpp trace_scene.cpp projection.cpp projector.cpp render.cpp sampler.cpp image_output.cpp
           placement.cpp
   DEPS projmark_core projmark_scenes projmark_opencv Eigen3::Eigen TBB::tbb embree
        OpenImageIO::OpenImageIO projmark_tinygltf

@@ -42,6 +42,16 @@ struct ShadingFrame {
     s = {1.0 + sign * n.x() * n.x() * a, sign * b, -sign * n.x()};
     t = {b, sign + n.y() * n.y() * a, -n.y()};
   }
+  // x along `tangent` projected onto the tangent plane (anisotropic
+  // materials); the frame above where it is (nearly) parallel to the normal.
+  ShadingFrame(const Eigen::Vector3d& normal, const Eigen::Vector3d& tangent)
+      : ShadingFrame(normal) {
+    const Eigen::Vector3d p = tangent - n * n.dot(tangent);
+    const double len2 = p.squaredNorm();
+    if (!(len2 > 1e-12 * tangent.squaredNorm())) return;
+    s = p * (1.0 / std::sqrt(len2));
+    t = n.cross(s);
+  }
   Eigen::Vector3d toLocal(const Eigen::Vector3d& v) const { return {v.dot(s), v.dot(t), v.dot(n)}; }
   Eigen::Vector3d toWorld(const Eigen::Vector3d& v) const {
     return v.x() * s + v.y() * t + v.z() * n;

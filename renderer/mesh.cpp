@@ -73,6 +73,31 @@ class Vec3Reader {
   std::size_t count_ = 0, stride_ = 12;
 };
 
+// Element `i` of a float VECn accessor (TEXCOORD_0, TANGENT).
+template <int N>
+std::vector<Eigen::Matrix<float, N, 1>> readFloats(const tinygltf::Model& model, int accessorIndex,
+                                                   const std::string& file, const char* what) {
+  if (accessorIndex < 0 || accessorIndex >= int(model.accessors.size()))
+    throwInputError(file, "", std::string("bad accessor for ") + what);
+  const auto& acc = model.accessors[accessorIndex];
+  const int type = N == 2 ? TINYGLTF_TYPE_VEC2 : N == 3 ? TINYGLTF_TYPE_VEC3 : TINYGLTF_TYPE_VEC4;
+  if (acc.type != type || acc.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+    throwInputError(file, "",
+                    std::string(what) + ": expected a float VEC" + std::to_string(N) + " accessor");
+  const auto& view = model.bufferViews.at(acc.bufferView);
+  const auto& buffer = model.buffers.at(view.buffer);
+  checkLimit(Limit::MeshVertices, static_cast<double>(acc.count), file, "",
+             std::string(what) + " accessor count");
+  const std::size_t size = N * sizeof(float), stride = view.byteStride ? view.byteStride : size;
+  if (view.byteOffset + acc.byteOffset + (acc.count ? (acc.count - 1) * stride + size : 0) >
+      buffer.data.size())
+    throwInputError(file, "", std::string(what) + ": accessor runs past its buffer");
+  const unsigned char* p = buffer.data.data() + view.byteOffset + acc.byteOffset;
+  std::vector<Eigen::Matrix<float, N, 1>> out(acc.count);
+  for (std::size_t i = 0; i < acc.count; ++i) std::memcpy(out[i].data(), p + i * stride, size);
+  return out;
+}
+
 std::vector<std::uint32_t> readIndices(const tinygltf::Model& model, int accessorIndex,
                                        const std::string& file) {
   const auto& acc = model.accessors.at(accessorIndex);
@@ -119,6 +144,43 @@ void computeNormals(TriangleMesh& m, std::size_t firstVertex, std::size_t firstI
   for (std::size_t v = firstVertex; v < m.positions.size(); ++v) {
     float len = m.normals[v].norm();
     m.normals[v] = len > 0 ? Eigen::Vector3f(m.normals[v] / len) : Eigen::Vector3f::UnitZ();
+  }
+}
+
+// Tangents along +u from the UVs of the triangles from firstIndex on
+// (Lengyel 2001), area-weighted, orthogonalised against the normals; w such
+// that the bitangent w n x t points along -v, up the image (glTF's normal
+// maps have +Y up and v = 0 at the image's top).
+void computeTangents(TriangleMesh& m, std::size_t firstVertex, std::size_t firstIndex) {
+  const std::size_t n = m.positions.size();
+  std::vector<Eigen::Vector3f> tu(n - firstVertex, Eigen::Vector3f::Zero()), tv = tu;
+  for (std::size_t i = firstIndex; i + 2 < m.indices.size(); i += 3) {
+    const std::uint32_t a = m.indices[i], b = m.indices[i + 1], c = m.indices[i + 2];
+    const Eigen::Vector3f e1 = m.positions[b] - m.positions[a],
+                          e2 = m.positions[c] - m.positions[a];
+    const Eigen::Vector2f d1 = m.uvs[b] - m.uvs[a], d2 = m.uvs[c] - m.uvs[a];
+    const float det = d1.x() * d2.y() - d2.x() * d1.y();
+    if (det == 0) continue;  // degenerate UVs: no direction
+    // Scaled by det (not divided): each triangle's weight is its area.
+    const float s = std::copysign(1.0f, det) * e1.cross(e2).norm() / std::abs(det);
+    const Eigen::Vector3f du = (e1 * d2.y() - e2 * d1.y()) * s;
+    const Eigen::Vector3f dv = (e2 * d1.x() - e1 * d2.x()) * s;
+    for (std::uint32_t v : {a, b, c}) {
+      tu[v - firstVertex] += du;
+      tv[v - firstVertex] += dv;
+    }
+  }
+  for (std::size_t v = firstVertex; v < n; ++v) {
+    const Eigen::Vector3f& nv = m.normals[v];
+    Eigen::Vector3f t = tu[v - firstVertex] - nv * nv.dot(tu[v - firstVertex]);
+    if (!(t.squaredNorm() > 0)) {
+      // Any direction in the tangent plane.
+      t = std::abs(nv.x()) < 0.9f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitY();
+      t -= nv * nv.dot(t);
+    }
+    t.normalize();
+    const float w = nv.cross(t).dot(tv[v - firstVertex]) > 0 ? -1.0f : 1.0f;
+    m.tangents[v] = {t.x(), t.y(), t.z(), w};
   }
 }
 
@@ -197,6 +259,30 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file) try {
         } else {
           computeNormals(mesh, base, firstIndex);
         }
+        auto uv = prim.attributes.find("TEXCOORD_0");
+        if (uv != prim.attributes.end()) {
+          const auto uvs = readFloats<2>(model, uv->second, name, "TEXCOORD_0");
+          if (uvs.size() != positions.size())
+            throwInputError(name, "", "TEXCOORD_0 and POSITION counts differ");
+          mesh.uvs.resize(base, Eigen::Vector2f::Zero());
+          mesh.uvs.insert(mesh.uvs.end(), uvs.begin(), uvs.end());
+          mesh.tangents.resize(mesh.positions.size(), Eigen::Vector4f(1, 0, 0, 1));
+          auto tan = prim.attributes.find("TANGENT");
+          if (tan != prim.attributes.end()) {
+            const auto t = readFloats<4>(model, tan->second, name, "TANGENT");
+            if (t.size() != positions.size())
+              throwInputError(name, "", "TANGENT and POSITION counts differ");
+            const Eigen::Matrix3d linear = world.topLeftCorner<3, 3>();
+            for (std::size_t i = 0; i < t.size(); ++i) {
+              Eigen::Vector3d d = linear * t[i].head<3>().cast<double>();
+              d = d.norm() > 0 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::UnitX();
+              const float w = (t[i].w() < 0 ? -1.0f : 1.0f) * (flip ? -1.0f : 1.0f);
+              mesh.tangents[base + i] = {float(d.x()), float(d.y()), float(d.z()), w};
+            }
+          } else {
+            computeTangents(mesh, base, firstIndex);
+          }
+        }
       }
     }
     for (int child : node.children) visit(child, world);
@@ -213,6 +299,10 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file) try {
     for (int n = 0; n < int(model.nodes.size()); ++n) visit(n, Eigen::Matrix4d::Identity());
   }
   if (mesh.indices.empty()) throwInputError(name, "", "glTF file contains no triangles");
+  if (!mesh.uvs.empty()) {  // primitives after the last one with UVs
+    mesh.uvs.resize(mesh.positions.size(), Eigen::Vector2f::Zero());
+    mesh.tangents.resize(mesh.positions.size(), Eigen::Vector4f(1, 0, 0, 1));
+  }
   return mesh;
 } catch (const std::out_of_range& e) {
   // model.*.at(i) with an index the file made up (found by fuzz/fuzz_gltf).
@@ -225,6 +315,9 @@ TriangleMesh makeRectangleMesh(double width, double height) {
   m.positions = {{-hw, -hh, 0}, {hw, -hh, 0}, {hw, hh, 0}, {-hw, hh, 0}};
   m.normals.assign(4, Eigen::Vector3f::UnitZ());
   m.indices = {0, 1, 2, 0, 2, 3};
+  // The image upright seen from +z: u along +x, v = 0 at the top (+y).
+  m.uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+  m.tangents.assign(4, Eigen::Vector4f(1, 0, 0, 1));
   return m;
 }
 
@@ -257,6 +350,7 @@ void transformMesh(TriangleMesh& mesh, const Eigen::Isometry3d& transform, doubl
   Eigen::Vector3f t = transform.translation().cast<float>();
   for (auto& p : mesh.positions) p = r * (p * static_cast<float>(scale)) + t;
   for (auto& n : mesh.normals) n = (r * n).normalized();
+  for (auto& t : mesh.tangents) t.head<3>() = (r * t.head<3>()).normalized();
 }
 
 }  // namespace projmark

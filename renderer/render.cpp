@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <variant>
 
 #include <tbb/blocked_range.h>
@@ -36,8 +37,10 @@
 #include "renderer/distortion.h"
 #include "renderer/dome_light.h"
 #include "renderer/light.h"
+#include "renderer/material_anisotropic_conductor.h"
 #include "renderer/material_conductor.h"
 #include "renderer/material_diffuse_specular.h"
+#include "renderer/material_gltf.h"
 #include "renderer/material_lambertian.h"
 #include "renderer/projector.h"
 #include "renderer/ray_observer.h"
@@ -52,15 +55,30 @@ namespace {
 constexpr int kTileSize = 16;
 constexpr int kCameraBatch = 16;  // camera rays intersected as one stream
 
-using Bsdf = std::variant<LambertianBsdf, ConductorBsdf, DiffuseSpecularBsdf>;
+using Bsdf = std::variant<LambertianBsdf, ConductorBsdf, DiffuseSpecularBsdf,
+                          AnisotropicConductorBsdf, GltfBsdf>;
 
-Bsdf makeBsdf(const Material& m) {
+// A part's BSDF where it is the same at every point; a glTF material's from
+// its factors (`surface`: the part's, required for GltfMaterialRef).
+Bsdf makeBsdf(const Material& m, const GltfSurface* surface) {
   return std::visit(
-      [](const auto& mat) -> Bsdf {
+      [&](const auto& mat) -> Bsdf {
         using T = std::decay_t<decltype(mat)>;
         if constexpr (std::is_same_v<T, LambertianMaterial>) return LambertianBsdf(mat);
         if constexpr (std::is_same_v<T, ConductorMaterial>) return ConductorBsdf(mat);
         if constexpr (std::is_same_v<T, DiffuseSpecularMaterial>) return DiffuseSpecularBsdf(mat);
+        if constexpr (std::is_same_v<T, AnisotropicConductorMaterial>)
+          return AnisotropicConductorBsdf(mat);
+        if constexpr (std::is_same_v<T, GltfMaterialRef>) {
+          const GltfPbrParams& p = surface->params();
+          GltfTexel t;
+          t.base = 0.2126 * p.baseColorFactor[0] + 0.7152 * p.baseColorFactor[1] +
+                   0.0722 * p.baseColorFactor[2];
+          t.metallic = p.metallicFactor;
+          t.roughness = p.roughnessFactor;
+          t.anisotropy = p.anisotropyStrength;
+          return GltfBsdf(t);
+        }
       },
       m);
 }
@@ -185,7 +203,22 @@ class Integrator {
     for (const auto& p : scene.projectors) projectors_.emplace_back(p);
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
-    for (const auto& part : scene.parts) bsdfs_.push_back(makeBsdf(part.material));
+    const SceneGeometry::Impl& parts = traced.parts();
+    for (std::size_t i = 0; i < scene.parts.size(); ++i) {
+      const Part& part = scene.parts[i];
+      const GltfSurface* surface = i < parts.surfaces.size() ? parts.surfaces[i].get() : nullptr;
+      bsdfs_.push_back(makeBsdf(part.material, surface));
+      PartShading ps;
+      if (const auto* a = std::get_if<AnisotropicConductorMaterial>(&part.material)) {
+        ps.kind = PartShading::Tangent;
+        ps.tangent = part.worldFromPart.linear() * a->tangent;
+      } else if (surface && !parts.meshes[i].uvs.empty()) {
+        ps.kind = PartShading::Textured;
+        ps.surface = surface;
+      }
+      partShading_.push_back(ps);
+    }
+    pixelAngle_ = 1.0 / scene.camera.fxPx();
     oneLampSample_ = settings.lampSampling == LampSampling::OneByIntensity && lamps_.size() > 1 &&
                      lamps_.size() <= std::size_t(kMaxSelectedLamps);
     bounceCanSeeEmission_ = dome_.reachableByRays();
@@ -252,7 +285,8 @@ class Integrator {
   struct Path {
     Eigen::Vector3d o, d;
     double beta = 1.0;
-    double prevPdf = 0;  // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
+    double prevPdf = 0;    // solid-angle pdf of the BSDF sample that made `d` (0 at the camera)
+    double travelled = 0;  // length of the path so far (m): the texture footprint's ray cone
     // One-sample lamp selection: each lamp's selection probability at the
     // current (after next-event estimation: the previous) vertex.
     // Zeroed only when used (one-sample selection): clearing it on every
@@ -267,6 +301,7 @@ class Integrator {
     p.d = d;
     p.beta = 1.0;
     p.prevPdf = 0;
+    p.travelled = 0;
     p.out = {};
     if (oneLampSample_) std::fill(p.selectP, p.selectP + kMaxSelectedLamps, 0.0);
   }
@@ -301,7 +336,9 @@ class Integrator {
     v.xo = v.x + eps * v.ng;
     EarlySamples early;
     drawEarlySamples(v, depth, rng, early);
-    const Shading sh(hit.ns.cast<double>(), p.d, bsdfs_[hit.part]);
+    p.travelled += double(hit.t);
+    std::optional<Bsdf> texel;
+    const Shading sh = shadingAt(hit, p, texel);
     nextEventEstimation(p, v, sh, early, depth, rng, log, stats, ds, shadows);
 
     // The last vertex's BSDF ray only collects emission: none can reach
@@ -380,13 +417,74 @@ class Integrator {
     ShadingFrame frame;
     const Bsdf& bsdf;
     BsdfView view;
-    Shading(const Eigen::Vector3d& ns, const Eigen::Vector3d& d, const Bsdf& b)
-        : frame(ns), bsdf(b) {
+    Shading(const ShadingFrame& f, const Eigen::Vector3d& d, const Bsdf& b) : frame(f), bsdf(b) {
       Eigen::Vector3d woL = frame.toLocal(-d);
       if (woL.z() <= 1e-9) woL.z() = 1e-9;  // shading normal bent away from the viewer
       view = std::visit([&](const auto& m) { return m.view(woL); }, bsdf);
     }
   };
+
+  // How a part's shading frame and BSDF are found at a hit: the part's BSDF
+  // in a frame about the shading normal (Plain), with its x axis along the
+  // part's tangent (Tangent: anisotropic), or from the glTF material's
+  // textures at the hit's UV (Textured).
+  struct PartShading {
+    enum Kind { Plain, Tangent, Textured } kind = Plain;
+    Eigen::Vector3d tangent = Eigen::Vector3d::UnitX();  // world
+    const GltfSurface* surface = nullptr;
+  };
+
+  // The shading frame and BSDF at hit `hit` of path p (p.d the ray that met
+  // it); a textured part's BSDF is built in `texel`.
+  Shading shadingAt(const SurfaceHit& hit, const Path& p, std::optional<Bsdf>& texel) const {
+    const PartShading& ps = partShading_[hit.part];
+    const Eigen::Vector3d ns = hit.ns.cast<double>();
+    if (ps.kind == PartShading::Plain) return Shading(ShadingFrame(ns), p.d, bsdfs_[hit.part]);
+    if (ps.kind == PartShading::Tangent)
+      return Shading(ShadingFrame(ns, ps.tangent), p.d, bsdfs_[hit.part]);
+    const TriangleMesh& m = geo_.parts().meshes[hit.part];
+    const std::uint32_t* tri = &m.indices[3 * std::size_t(hit.primitive)];
+    const double b1 = hit.u, b2 = hit.v, b0 = 1.0 - b1 - b2;
+    const Eigen::Vector2d uv0 = m.uvs[tri[0]].cast<double>(), uv1 = m.uvs[tri[1]].cast<double>(),
+                          uv2 = m.uvs[tri[2]].cast<double>();
+    const Eigen::Vector2d uv = b0 * uv0 + b1 * uv1 + b2 * uv2;
+    const Eigen::Vector4d tan4 = b0 * m.tangents[tri[0]].cast<double>() +
+                                 b1 * m.tangents[tri[1]].cast<double>() +
+                                 b2 * m.tangents[tri[2]].cast<double>();
+    // Footprint: a ray cone of the camera pixel's angle over the path's
+    // length, stretched by 1 / cos along the view direction projected onto
+    // the surface, mapped to UVs through the triangle's own UV map.
+    const Eigen::Vector3d ng = hit.ng.cast<double>();
+    const Eigen::Vector3d p0 = m.positions[tri[0]].cast<double>();
+    Eigen::Matrix<double, 3, 2> e;
+    e.col(0) = m.positions[tri[1]].cast<double>() - p0;
+    e.col(1) = m.positions[tri[2]].cast<double>() - p0;
+    Eigen::Matrix2d duvdb;
+    duvdb.col(0) = uv1 - uv0;
+    duvdb.col(1) = uv2 - uv0;
+    const Eigen::Matrix2d ete = e.transpose() * e;
+    Eigen::Vector2d duvA = Eigen::Vector2d::Zero(), duvB = Eigen::Vector2d::Zero();
+    if (std::abs(ete.determinant()) > 0) {
+      const Eigen::Matrix<double, 2, 3> toUv = duvdb * ete.inverse() * e.transpose();
+      const double cosv = std::max(std::abs(p.d.dot(ng)), 1e-3);
+      const double w = p.travelled * pixelAngle_;
+      Eigen::Vector3d a = ng.cross(p.d);
+      a = a.squaredNorm() > 1e-18 ? Eigen::Vector3d(a.normalized()) : ShadingFrame(ng).s;
+      const Eigen::Vector3d b = ng.cross(a);
+      duvA = toUv * (w * a);
+      duvB = toUv * ((w / cosv) * b);
+    }
+    const GltfTexel t = ps.surface->lookup(uv, duvA, duvB);
+    // Tangent frame of the normal map: +u and the bitangent up the image.
+    Eigen::Vector3d tu = tan4.head<3>() - ns * ns.dot(tan4.head<3>());
+    tu = tu.squaredNorm() > 1e-18 ? Eigen::Vector3d(tu.normalized()) : ShadingFrame(ns).s;
+    const Eigen::Vector3d bt = (tan4.w() < 0 ? -1.0 : 1.0) * ns.cross(tu);
+    Eigen::Vector3d n = perturbNormal(ns, tu, bt, t.normal);
+    if (n.dot(ng) <= 0) n = ns;  // a normal map tilting past the facet
+    texel.emplace(GltfBsdf(t));
+    return Shading(ShadingFrame(n, t.anisotropyDir.x() * tu + t.anisotropyDir.y() * bt), p.d,
+                   *texel);
+  }
 
   // Light samples drawn before the shading frame and the BSDF view, which
   // they do not need: their chains (disc point, division, transform, square
@@ -627,6 +725,8 @@ class Integrator {
   std::vector<ProjectorLight> projectors_;
   std::vector<AreaLampEmitter> lamps_;
   std::vector<Bsdf> bsdfs_;
+  std::vector<PartShading> partShading_;  // per part
+  double pixelAngle_ = 0;                 // rad, one camera pixel at the image centre
   bool bounceCanSeeEmission_ = true;
   bool oneLampSample_ = false;
   double fx_, fy_, invFx_, invFy_, cx_, cy_, lensRadius_, focus_;

@@ -73,6 +73,20 @@ SceneGeometry::Impl::Impl(const Scene& scene) {
           throw InputError("part \"" + part.name + "\": " + e.what());
         }
       }
+      std::shared_ptr<const GltfSurface> surface;
+      if (std::holds_alternative<GltfMaterialRef>(part.material)) {
+        const std::string what = "part \"" + part.name + "\": material \"gltf\": ";
+        if (part.gltf.empty()) throw InputError(what + "the part has no glTF file");
+        try {
+          surface = std::make_shared<GltfSurface>(loadGltfPbr(part.gltf));
+        } catch (const InputError& e) {
+          throw InputError(what + e.what());
+        }
+        if (surface->textured() && mesh.uvs.empty())
+          throw InputError(what + part.gltf.string() +
+                           ": the material has textures but the mesh has no TEXCOORD_0");
+      }
+      surfaces.push_back(std::move(surface));
       transformMesh(mesh, part.worldFromPart, part.scale);
       geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,

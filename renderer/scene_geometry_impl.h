@@ -9,6 +9,7 @@
 
 #include <embree3/rtcore.h>
 
+#include "renderer/material_gltf.h"
 #include "renderer/mesh.h"
 #include "renderer/scene_geometry.h"
 
@@ -25,7 +26,8 @@ struct SurfaceHit {
   Eigen::Vector3f ns = Eigen::Vector3f::Zero();  // unit, interpolated, flipped to ng's side
   unsigned part = 0;
   unsigned primitive = 0;
-  int lamp = -1;  // a TraceScene lamp hit: only t is set then (renderer/trace_scene.h)
+  float u = 0, v = 0;  // barycentric coordinates of vertices 1 and 2 of the triangle
+  int lamp = -1;       // a TraceScene lamp hit: only t is set then (renderer/trace_scene.h)
 };
 
 struct SceneGeometry::Impl {
@@ -40,6 +42,9 @@ struct SceneGeometry::Impl {
   // that a TraceScene can attach them to its own flat scene (no copy).
   std::vector<RTCGeometry> geometries;
   std::vector<TriangleMesh> meshes;  // world space, indexed by part (= geomID)
+  // Per part: its glTF material with opened textures when the scene gives
+  // it material {"type": "gltf"}, else null.
+  std::vector<std::shared_ptr<const GltfSurface>> surfaces;
   Eigen::AlignedBox3d bounds;
   std::size_t triangles = 0;
 
@@ -93,6 +98,8 @@ struct SceneGeometry::Impl {
     const TriangleMesh& m = meshes[rh.hit.geomID];
     const std::uint32_t* tri = &m.indices[3 * std::size_t(rh.hit.primID)];
     float u = rh.hit.u, v = rh.hit.v;
+    hit.u = u;
+    hit.v = v;
     Eigen::Vector3f ns =
         (1.0f - u - v) * m.normals[tri[0]] + u * m.normals[tri[1]] + v * m.normals[tri[2]];
     float len2 = ns.squaredNorm();

@@ -44,6 +44,8 @@ class TraceScene {
   static std::vector<float> lampVertices(const std::vector<AreaLamp>& lamps);
 
   RTCScene embree() const { return rtc_; }
+  // The parts' world-space meshes and glTF materials (shading at a hit).
+  const SceneGeometry::Impl& parts() const { return *parts_; }
   bool hasLamps() const { return lampGeom_ != RTC_INVALID_GEOMETRY_ID; }
   // Wall time of this scene's BVH build (0 without lamps: the parts' BVH is
   // reused as it is).

@@ -235,7 +235,8 @@ Transform parseTransform(const JsonReader& r) {
 }
 
 Material parseMaterial(const JsonReader& r) {
-  std::string type = r.choice("type", {"lambertian", "conductor", "diffuse_specular"});
+  std::string type = r.choice(
+      "type", {"lambertian", "conductor", "diffuse_specular", "anisotropic_conductor", "gltf"});
   Material m;
   if (type == "lambertian") {
     LambertianMaterial l;
@@ -246,6 +247,17 @@ Material parseMaterial(const JsonReader& r) {
     c.roughness = r.number("roughness", c.roughness, {.min = 0.001, .max = 1});
     c.f0 = r.number("f0", c.f0, {.min = 0, .max = 1});
     m = c;
+  } else if (type == "anisotropic_conductor") {
+    AnisotropicConductorMaterial a;
+    a.roughnessX = r.number("roughness_x", a.roughnessX, {.min = 0.001, .max = 1});
+    a.roughnessY = r.number("roughness_y", a.roughnessY, {.min = 0.001, .max = 1});
+    a.f0 = r.number("f0", a.f0, {.min = 0, .max = 1});
+    a.tangent = vec3(r.numbers("tangent", 3, std::vector<double>{1, 0, 0}));
+    if (!(a.tangent.norm() > 1e-9)) r.failAt("tangent", "expected a non-zero direction");
+    a.tangent.normalize();
+    m = a;
+  } else if (type == "gltf") {
+    m = GltfMaterialRef{};
   } else {
     DiffuseSpecularMaterial d;
     d.diffuseAlbedo = r.number("diffuse_albedo", d.diffuseAlbedo, {.min = 0, .max = 1});

@@ -125,7 +125,21 @@ struct DiffuseSpecularMaterial {
   double roughness = 0.2;       // GGX alpha in (0, 1]
   double f0 = 0.9;              // of the specular layer, [0, 1]
 };
-using Material = std::variant<LambertianMaterial, ConductorMaterial, DiffuseSpecularMaterial>;
+// Rolled or brushed sheet metal: anisotropic GGX conductor whose roughness
+// differs along the tangent (rolling/brushing direction) and across it.
+struct AnisotropicConductorMaterial {
+  double roughnessX = 0.1;  // GGX alpha along the tangent, (0, 1]
+  double roughnessY = 0.3;  // GGX alpha across it, (0, 1]
+  double f0 = 0.6;          // specular reflectance at normal incidence, [0, 1]
+  // Part coordinates; projected onto the tangent plane at each hit. Where it
+  // is parallel to the normal the frame's own tangent is used.
+  Eigen::Vector3d tangent = Eigen::Vector3d::UnitX();
+};
+// The material the part's glTF file carries (glTF 2.0 metallic-roughness
+// with its textures and KHR_materials_anisotropy: renderer/material_gltf.h).
+struct GltfMaterialRef {};
+using Material = std::variant<LambertianMaterial, ConductorMaterial, DiffuseSpecularMaterial,
+                              AnisotropicConductorMaterial, GltfMaterialRef>;
 
 struct Part {
   std::string name;

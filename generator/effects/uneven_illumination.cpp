@@ -35,8 +35,11 @@ double diffuseReflectance(const Material& m) {
         using T = std::decay_t<decltype(mat)>;
         if constexpr (std::is_same_v<T, LambertianMaterial>) {
           return mat.albedo;
-        } else if constexpr (std::is_same_v<T, ConductorMaterial>) {
+        } else if constexpr (std::is_same_v<T, ConductorMaterial> ||
+                             std::is_same_v<T, AnisotropicConductorMaterial>) {
           return mat.f0;
+        } else if constexpr (std::is_same_v<T, GltfMaterialRef>) {
+          return -1.0;  // textured: kept (its reflectance is per texel)
         } else {
           return mat.diffuseAlbedo;
         }
@@ -48,7 +51,8 @@ void remove(Scene& scene, SensorParams&, const SceneGeometry*) {
   scene.lamps.clear();
   scene.dome.gradient = 0;
   for (Part& part : scene.parts)
-    part.material = LambertianMaterial{std::clamp(diffuseReflectance(part.material), 0.0, 1.0)};
+    if (const double r = diffuseReflectance(part.material); r >= 0)
+      part.material = LambertianMaterial{std::clamp(r, 0.0, 1.0)};
 }
 
 }  // namespace
