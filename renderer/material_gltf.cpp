@@ -1,5 +1,8 @@
 #include "renderer/material_gltf.h"
 
+#include <atomic>
+#include <vector>
+
 #include <OpenImageIO/texture.h>
 
 #include "core/error.h"
@@ -16,17 +19,31 @@ bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, i
   return true;
 }
 
-// The renderer's own texture system (not OIIO's shared one, whose options
-// other code could change): untiled PNGs are MIP-mapped when first read.
-OIIO::TextureSystem& textureSystem() {
-  static OIIO::TextureSystem* ts = [] {
-    OIIO::TextureSystem* t = OIIO::TextureSystem::create(false);
-    t->attribute("automip", 1);
-    t->attribute("max_memory_MB", 512.0f);
-    return t;
-  }();
-  return *ts;
+// Every thread its own texture system and tile cache: one shared by the
+// render's threads made the textured plate 8.9x the untextured render's
+// time on two threads (OIIO's tile-cache locks and reference counts),
+// against 4.6x on one. Untiled PNGs are MIP-mapped when first read; each
+// thread holds its own copy (a 512 x 512 RGB tile set is ~1 MB).
+struct ThreadTextures {
+  OIIO::TextureSystem* ts = nullptr;
+  OIIO::TextureSystem::Perthread* info = nullptr;
+  // The handles of the surfaces (GltfSurface::id()) this thread has looked up.
+  std::vector<std::pair<std::uint64_t, std::array<OIIO::TextureSystem::TextureHandle*, 4>>> handles;
+  ThreadTextures() {
+    ts = OIIO::TextureSystem::create(false);
+    ts->attribute("automip", 1);
+    ts->attribute("max_memory_MB", 256.0f);
+    info = ts->get_perthread_info();
+  }
+  ~ThreadTextures() { OIIO::TextureSystem::destroy(ts); }
+};
+
+ThreadTextures& threadTextures() {
+  thread_local ThreadTextures t;
+  return t;
 }
+
+std::atomic<std::uint64_t> nextSurfaceId{1};
 
 }  // namespace
 
@@ -112,25 +129,39 @@ GltfPbrParams loadGltfPbr(const std::filesystem::path& file) try {
   throwInputError(file.string(), "", std::string("index out of range: ") + e.what());
 }
 
-struct GltfSurface::Handles {
-  OIIO::TextureSystem::TextureHandle *base = nullptr, *mr = nullptr, *normal = nullptr,
-                                     *aniso = nullptr;
-};
+namespace {
 
-GltfSurface::GltfSurface(const GltfPbrParams& params) : p_(params), h_(new Handles) {
-  OIIO::TextureSystem& ts = textureSystem();
-  auto open = [&](const std::filesystem::path& f) -> OIIO::TextureSystem::TextureHandle* {
-    if (f.empty()) return nullptr;
-    if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
-    OIIO::TextureSystem::TextureHandle* h = ts.get_texture_handle(OIIO::ustring(f.string()));
-    const OIIO::ImageSpec* spec = h ? ts.imagespec(h, nullptr) : nullptr;
-    if (!spec) throwInputError(f.string(), "", "cannot read the texture: " + ts.geterror());
-    return h;
-  };
-  h_->base = open(p_.baseColorTexture);
-  h_->mr = open(p_.metallicRoughnessTexture);
-  h_->normal = open(p_.normalTexture);
-  h_->aniso = open(p_.anisotropyTexture);
+// This thread's handles of textures 0-3 (base colour, metallic-roughness,
+// normal, anisotropy) of a surface; null for a texture it has not.
+// `check`: InputError naming the file when one cannot be read.
+const std::array<OIIO::TextureSystem::TextureHandle*, 4>& handlesOf(std::uint64_t id,
+                                                                    const GltfPbrParams& p,
+                                                                    bool check) {
+  ThreadTextures& t = threadTextures();
+  for (const auto& [key, h] : t.handles)
+    if (key == id) return h;
+  std::array<OIIO::TextureSystem::TextureHandle*, 4> h{};
+  const std::filesystem::path* files[4] = {&p.baseColorTexture, &p.metallicRoughnessTexture,
+                                           &p.normalTexture, &p.anisotropyTexture};
+  for (int k = 0; k < 4; ++k) {
+    const std::filesystem::path& f = *files[k];
+    if (f.empty()) continue;
+    if (check && !std::filesystem::exists(f))
+      throwInputError(f.string(), "", "texture file does not exist");
+    h[std::size_t(k)] = t.ts->get_texture_handle(OIIO::ustring(f.string()));
+    const OIIO::ImageSpec* spec =
+        h[std::size_t(k)] ? t.ts->imagespec(h[std::size_t(k)], t.info) : nullptr;
+    if (check && !spec)
+      throwInputError(f.string(), "", "cannot read the texture: " + t.ts->geterror());
+  }
+  t.handles.emplace_back(id, h);
+  return t.handles.back().second;
+}
+
+}  // namespace
+
+GltfSurface::GltfSurface(const GltfPbrParams& params) : p_(params), id_(nextSurfaceId++) {
+  handlesOf(id_, p_, true);  // every file readable, or an InputError now
 }
 
 GltfSurface::~GltfSurface() = default;
@@ -139,16 +170,21 @@ namespace {
 
 void lookupRaw(OIIO::TextureSystem::TextureHandle* h, const Eigen::Vector2d& uv,
                const Eigen::Vector2d& a, const Eigen::Vector2d& b, int channels, float* out) {
-  OIIO::TextureSystem& ts = textureSystem();
+  ThreadTextures& t = threadTextures();
+  OIIO::TextureSystem& ts = *t.ts;
   OIIO::TextureOpt opt;
   opt.swrap = opt.twrap = OIIO::TextureOpt::WrapPeriodic;
-  opt.mipmode = OIIO::TextureOpt::MipModeAniso;
+  // Trilinear, not anisotropic: on the textured plate (four textures per
+  // hit) aniso's extra probes made the render 5.7x the untextured one's time
+  // on one thread against trilinear's 4.6x; the level follows the
+  // footprint's longer axis, so grazing views blur across it.
+  opt.mipmode = OIIO::TextureOpt::MipModeTrilinear;
   // Bilinear: OIIO's bicubic is a smoothing B-spline even when magnifying.
   opt.interpmode = OIIO::TextureOpt::InterpBilinear;
   opt.fill = 0.0f;
   // OIIO's t runs down the image like glTF's v.
-  if (!ts.texture(h, ts.get_perthread_info(), opt, float(uv.x()), float(uv.y()), float(a.x()),
-                  float(a.y()), float(b.x()), float(b.y()), channels, out))
+  if (!ts.texture(h, t.info, opt, float(uv.x()), float(uv.y()), float(a.x()), float(a.y()),
+                  float(b.x()), float(b.y()), channels, out))
     for (int c = 0; c < channels; ++c) out[c] = 0;
 }
 
@@ -158,10 +194,11 @@ std::array<float, 4> GltfSurface::filtered(const std::filesystem::path& file,
                                            const Eigen::Vector2d& uv, const Eigen::Vector2d& duvA,
                                            const Eigen::Vector2d& duvB, int channels) const {
   std::array<float, 4> out{0, 0, 0, 0};
-  OIIO::TextureSystem::TextureHandle* h = file == p_.baseColorTexture           ? h_->base
-                                          : file == p_.metallicRoughnessTexture ? h_->mr
-                                          : file == p_.normalTexture            ? h_->normal
-                                          : file == p_.anisotropyTexture        ? h_->aniso
+  const auto& hs = handlesOf(id_, p_, false);
+  OIIO::TextureSystem::TextureHandle* h = file == p_.baseColorTexture           ? hs[0]
+                                          : file == p_.metallicRoughnessTexture ? hs[1]
+                                          : file == p_.normalTexture            ? hs[2]
+                                          : file == p_.anisotropyTexture        ? hs[3]
                                                                                 : nullptr;
   if (h) lookupRaw(h, uv, duvA, duvB, std::min(channels, 4), out.data());
   return out;
@@ -171,22 +208,23 @@ GltfTexel GltfSurface::lookup(const Eigen::Vector2d& uv, const Eigen::Vector2d& 
                               const Eigen::Vector2d& duvB) const {
   GltfTexel t;
   float v[3];
+  const auto& h = handlesOf(id_, p_, false);
   std::array<double, 3> rgb = p_.baseColorFactor;
-  if (h_->base) {
-    lookupRaw(h_->base, uv, duvA, duvB, 3, v);
+  if (h[0]) {
+    lookupRaw(h[0], uv, duvA, duvB, 3, v);
     for (int c = 0; c < 3; ++c)
       rgb[std::size_t(c)] *= srgbToLinear(std::clamp(double(v[c]), 0.0, 1.0));
   }
   t.base = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
   t.metallic = p_.metallicFactor;
   t.roughness = p_.roughnessFactor;
-  if (h_->mr) {
-    lookupRaw(h_->mr, uv, duvA, duvB, 3, v);
+  if (h[1]) {
+    lookupRaw(h[1], uv, duvA, duvB, 3, v);
     t.roughness *= std::clamp(double(v[1]), 0.0, 1.0);
     t.metallic *= std::clamp(double(v[2]), 0.0, 1.0);
   }
-  if (h_->normal) {
-    lookupRaw(h_->normal, uv, duvA, duvB, 3, v);
+  if (h[2]) {
+    lookupRaw(h[2], uv, duvA, duvB, 3, v);
     Eigen::Vector3d n((2.0 * v[0] - 1.0) * p_.normalScale, (2.0 * v[1] - 1.0) * p_.normalScale,
                       2.0 * v[2] - 1.0);
     const double len2 = n.squaredNorm();
@@ -194,8 +232,8 @@ GltfTexel GltfSurface::lookup(const Eigen::Vector2d& uv, const Eigen::Vector2d& 
   }
   Eigen::Vector2d dir(1, 0);
   t.anisotropy = p_.anisotropyStrength;
-  if (h_->aniso) {
-    lookupRaw(h_->aniso, uv, duvA, duvB, 3, v);
+  if (h[3]) {
+    lookupRaw(h[3], uv, duvA, duvB, 3, v);
     const Eigen::Vector2d d(2.0 * v[0] - 1.0, 2.0 * v[1] - 1.0);
     if (d.squaredNorm() > 0) dir = d.normalized();
     t.anisotropy *= std::clamp(double(v[2]), 0.0, 1.0);

@@ -3,8 +3,9 @@
 // evaluated per hit from the mesh's TEXCOORD_0 and TANGENT. The renderer is
 // monochrome: colours enter as their luminance Y = 0.2126 R + 0.7152 G +
 // 0.0722 B (linear). Textures are read and filtered by OpenImageIO's
-// TextureSystem (MIP-mapped on load, anisotropic filtering over the footprint
-// the integrator passes: a ray cone, distance x camera pixel angle / cos).
+// TextureSystem (MIP-mapped on load, trilinear filtering over the footprint
+// the integrator passes: a ray cone, path length x camera pixel angle, / cos
+// along the view direction).
 //
 // | glTF field                                    | unit | default | use                     |
 // |-----------------------------------------------|------|---------|-------------------------|
@@ -29,6 +30,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -71,7 +73,8 @@ inline double srgbToLinear(double c) {
   return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
 }
 
-// A part's material with its opened textures; thread-safe lookups.
+// A part's material with its opened textures; thread-safe lookups (each
+// thread opens the files in a texture system of its own on first use).
 class GltfSurface {
  public:
   // InputError naming the texture file when one cannot be opened.
@@ -90,9 +93,8 @@ class GltfSurface {
                                 int channels) const;
 
  private:
-  struct Handles;
   GltfPbrParams p_;
-  std::unique_ptr<Handles> h_;
+  std::uint64_t id_;  // unique per surface: the key of each thread's texture handles
 };
 
 // The tangent-space normal n (unit) in the frame (normal, tangent,
