@@ -2,8 +2,9 @@
 # make_assets program that regenerates the committed assets, and the tests
 # that check the committed files.
 projmark_module(assets
-  SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/tinygltf_impl.cpp
-  DEPS projmark_core projmark_tinygltf Eigen3::Eigen
+  SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/sheet_textures.cpp
+          tools/tinygltf_impl.cpp
+  DEPS projmark_core projmark_tinygltf Eigen3::Eigen projmark_opencv
   TESTS assets_test.cpp
   TEST_DEPS projmark_scenes projmark_opencv)
 

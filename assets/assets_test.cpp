@@ -14,6 +14,7 @@
 #include "assets/tools/gltf_writer.h"
 #include "assets/tools/parts.h"
 #include "assets/tools/sheet_mesh.h"
+#include "assets/tools/sheet_textures.h"
 #include "core/atomic_file.h"
 #include "core/math.h"
 #include "scenes/marker.h"
@@ -217,6 +218,132 @@ TEST(Assets, CommittedFilesEqualTheGeneratorOutput) {
           << name << " differs from make_assets' output: rerun make_assets and commit";
     }
   }
+}
+
+// The committed textured plate is make_assets --textured's output: the
+// glTF and buffer byte for byte, the images texel for texel (PNG bytes
+// depend on the zlib build).
+TEST(Assets, CommittedTexturedPlateEqualsTheGeneratorOutput) {
+  const std::filesystem::path out =
+      std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "assets_textured";
+  PartAsset plate = makePlate();
+  plate.name = "plate_textured";
+  const SheetTextureSpec spec;
+  writeTexturedPartGltf(plate, makeSheetTextures(spec), spec, out);
+  for (const char* ext : {".gltf", ".bin"}) {
+    const std::string name = std::string("plate_textured") + ext;
+    EXPECT_TRUE(readFile(out / name) == readFile(kAssets / "parts" / name))
+        << name << " differs from make_assets --textured's output: rerun it and commit";
+  }
+  std::uintmax_t bytes = 0;
+  for (const char* map : {"basecolor", "metalrough", "normal", "anisotropy"}) {
+    const std::string name = std::string("plate_textured_") + map + ".png";
+    const cv::Mat a = cv::imread((out / name).string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat b = cv::imread((kAssets / "parts" / name).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(b.empty()) << name;
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << ": rerun make_assets --textured";
+    bytes += std::filesystem::file_size(kAssets / "parts" / name);
+  }
+  EXPECT_LT(bytes, 1u << 20) << "textures of the committed plate";
+}
+
+SheetTextureSpec bareSpec() {
+  SheetTextureSpec s;
+  s.sizePx = 256;
+  s.scratches = s.dustSpots = s.oilSpots = s.fingerprints = s.spotWelds = 0;
+  return s;
+}
+
+// Channel c of an 8-bit RGB image as doubles in [0, 1].
+cv::Mat channel(const cv::Mat& rgb, int c) {
+  cv::Mat out;
+  cv::extractChannel(rgb, out, c);
+  out.convertTo(out, CV_64F, 1.0 / 255);
+  return out;
+}
+
+TEST(SheetTextures, SeededAndTileable) {
+  const SheetTextureSpec spec;
+  const SheetTextures a = makeSheetTextures(spec), b = makeSheetTextures(spec);
+  EXPECT_EQ(cv::norm(a.normal, b.normal, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(a.metallicRoughness, b.metallicRoughness, cv::NORM_INF), 0.0);
+  SheetTextureSpec other = spec;
+  other.seed = 2;
+  EXPECT_GT(cv::norm(a.normal, makeSheetTextures(other).normal, cv::NORM_L1), 0.0);
+  // Across the wrap the orange peel's normals are as continuous as between
+  // neighbours: the mean step from the last column to the first is that of
+  // two adjacent columns (within 50%), likewise rows. (The streaks are
+  // nearly constant along a row: one wrap step is one random number, no
+  // statistic.)
+  const int n = spec.sizePx;
+  for (int c : {0, 1}) {
+    const cv::Mat m = channel(a.normal, c);
+    double inner = 0, innerRows = 0;
+    const double wrapCols = cv::norm(m.col(n - 1), m.col(0), cv::NORM_L1);
+    const double wrapRows = cv::norm(m.row(n - 1), m.row(0), cv::NORM_L1);
+    for (int k = 0; k + 1 < n; ++k) {
+      inner += cv::norm(m.col(k), m.col(k + 1), cv::NORM_L1) / (n - 1);
+      innerRows += cv::norm(m.row(k), m.row(k + 1), cv::NORM_L1) / (n - 1);
+    }
+    EXPECT_LT(wrapCols, 1.5 * inner + 1.0) << c;
+    EXPECT_LT(wrapRows, 1.5 * innerRows + 1.0) << c;
+  }
+}
+
+// Orange peel alone: the rms tilt of the normal map is orange_peel_slope.
+TEST(SheetTextures, OrangePeelHasItsRmsSlope) {
+  for (double slope : {0.01, 0.03}) {
+    SheetTextureSpec s = bareSpec();
+    s.orangePeelSlope = slope;
+    const SheetTextures t = makeSheetTextures(s);
+    const cv::Mat nx = channel(t.normal, 0) * 2 - 1, ny = channel(t.normal, 1) * 2 - 1;
+    const double rms = std::sqrt(cv::mean(nx.mul(nx) + ny.mul(ny))[0]);
+    // sin(tilt) ~ tilt; 8-bit steps of 2/255 add quantisation noise.
+    EXPECT_NEAR(rms, slope, 0.15 * slope + 0.003) << slope;
+  }
+}
+
+// Each feature shows where it should: brushing streaks vary across the
+// rolling direction (rows), not along it; dust is dielectric; welds are
+// dark; spangle cells are flat patches of their own roughness.
+TEST(SheetTextures, FeaturesAppearWhenOnAndNotWhenOff) {
+  const SheetTextures bare = makeSheetTextures(bareSpec());
+  cv::Mat rough = channel(bare.metallicRoughness, 1);
+  cv::Mat colMean, rowMean;
+  cv::reduce(rough, rowMean, 1, cv::REDUCE_AVG);  // one value per row
+  cv::reduce(rough, colMean, 0, cv::REDUCE_AVG);  // one value per column
+  cv::Scalar m, sdRows, sdCols;
+  cv::meanStdDev(rowMean, m, sdRows);
+  cv::meanStdDev(colMean, m, sdCols);
+  EXPECT_GT(sdRows[0], 5 * sdCols[0]) << "streaks run along u";
+  double lo, hi;
+  cv::minMaxLoc(channel(bare.metallicRoughness, 2), &lo, &hi);
+  EXPECT_EQ(lo, 1.0) << "no dust: metal everywhere";
+
+  SheetTextureSpec dust = bareSpec();
+  dust.dustSpots = 30;
+  cv::minMaxLoc(channel(makeSheetTextures(dust).metallicRoughness, 2), &lo, &hi);
+  EXPECT_EQ(lo, 0.0) << "dust specks are dielectric";
+
+  SheetTextureSpec weld = bareSpec();
+  weld.spotWelds = 1;
+  cv::minMaxLoc(channel(bare.baseColor, 0), &lo, &hi);
+  double weldLo;
+  cv::minMaxLoc(channel(makeSheetTextures(weld).baseColor, 0), &weldLo, &hi);
+  EXPECT_LT(weldLo, lo - 0.1) << "a weld nugget is darker than bare steel";
+
+  SheetTextureSpec spangle = bareSpec();
+  spangle.spangleMm = 10;
+  spangle.brushStreaks = 0;
+  const cv::Mat r = channel(makeSheetTextures(spangle).metallicRoughness, 1);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(r, mean, sd);
+  EXPECT_GT(sd[0], 0.03) << "cells differ";
+  // Within a cell (most neighbouring texels) the roughness is the same.
+  int same = 0;
+  for (int y = 0; y < r.rows; ++y)
+    for (int x = 0; x + 1 < r.cols; ++x) same += r.at<double>(y, x) == r.at<double>(y, x + 1);
+  EXPECT_GT(same, 0.8 * r.rows * (r.cols - 1));
 }
 
 TEST(Assets, MarkerPngsMatchTheRasterizer) {

@@ -5,7 +5,7 @@
 //                [--repeats 3] [--scale 1] [--one-lamp]
 //                [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
 //                [--tolerance 0.5] [--criterion variance|net_halves]
-//                [--sampler sobol|independent]
+//                [--sampler sobol|independent] [--against OTHER.json]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -123,6 +123,32 @@ int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometr
   return 0;
 }
 
+// --against OTHER.json: the render time of the scene and of OTHER (e.g.
+// scenes/plate.json against scenes/plate_textured.json: the cost of the
+// glTF material's texture lookups), interleaved rounds, best of `repeats`.
+int compareScenes(const projmark::Scene& a, const projmark::SceneGeometry& ga,
+                  const std::string& otherPath, const projmark::RenderSettings& rs, int repeats) {
+  projmark::Scene b = projmark::loadScene(otherPath);
+  b.camera.width = a.camera.width;  // --scale applies to both
+  b.camera.height = a.camera.height;
+  b.camera.principalOffsetPx = a.camera.principalOffsetPx;
+  const projmark::SceneGeometry gb(b);
+  double best[2] = {1e300, 1e300}, rays[2] = {0, 0}, mean[2] = {0, 0};
+  for (int rep = 0; rep < repeats; ++rep)
+    for (int k = 0; k < 2; ++k) {
+      const projmark::RenderResult r = projmark::render(k ? b : a, k ? gb : ga, rs);
+      best[k] = std::min(best[k], r.stats.seconds);
+      rays[k] = double(r.stats.intersectRays + r.stats.shadowRays);
+      mean[k] = cv::mean(r.radiance)[0];
+    }
+  for (int k = 0; k < 2; ++k)
+    std::printf("%s: best of %d %.3f s, %.2f M rays, %.2f M rays/s, mean radiance %.5g\n",
+                k ? otherPath.c_str() : "scene", repeats, best[k], rays[k] * 1e-6,
+                rays[k] / best[k] * 1e-6, mean[k]);
+  std::printf("time %s / scene = %.3f\n", otherPath.c_str(), best[1] / best[0]);
+  return 0;
+}
+
 // Adaptive sampling against fixed spp (see the header).
 int compareAdaptive(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
                     projmark::RenderSettings rs, int minSpp, double tolerance) {
@@ -219,7 +245,7 @@ int main(int argc, char** argv) {
   bool rr = false, oneLamp = false;
   int minSpp = 4;
   double tolerance = 0.5;
-  std::string compare, sampler = "sobol", criterion = "variance";
+  std::string compare, sampler = "sobol", criterion = "variance", against;
   app.add_option("scene", scenePath, "scene JSON")->capture_default_str();
   app.add_option("--spp", spp, "samples per pixel")->capture_default_str();
   app.add_option("--threads", threads, "threads, 0 = all")->capture_default_str();
@@ -253,6 +279,9 @@ int main(int argc, char** argv) {
                  "depth-0 dimension pairs: sobol (RenderSettings default) or independent")
       ->check(CLI::IsMember({"sobol", "independent"}))
       ->capture_default_str();
+  app.add_option("--against", against,
+                 "render time of the scene against that of this other scene JSON, interleaved, "
+                 "best of --repeats");
   if (auto code = projmark::parseCommandLine(app, argc, argv)) return *code;
 
   projmark::Scene scene = projmark::loadScene(scenePath);
@@ -278,6 +307,7 @@ int main(int argc, char** argv) {
                                                     : projmark::AdaptiveCriterion::SampleVariance;
   if (compare == "adaptive") return compareAdaptive(scene, geometry, rs, minSpp, tolerance);
   if (!compare.empty()) return compareEfficiency(scene, geometry, rs, compare);
+  if (!against.empty()) return compareScenes(scene, geometry, against, rs, repeats);
   projmark::bench::RayRecorder recorder(stride, std::numeric_limits<std::size_t>::max());
   // Warm-up (page faults, TBB start) on a throw-away render without logging.
   {

@@ -48,6 +48,41 @@ int addVec3Accessor(tinygltf::Model& model, const std::vector<Eigen::Vector3f>& 
   return static_cast<int>(model.accessors.size() - 1);
 }
 
+int addVec2Accessor(tinygltf::Model& model, const std::vector<Eigen::Vector2f>& v) {
+  std::vector<float> flat;
+  flat.reserve(v.size() * 2);
+  for (const auto& p : v) flat.insert(flat.end(), {p.x(), p.y()});
+  tinygltf::Accessor a;
+  a.bufferView =
+      addView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
+  a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+  a.type = TINYGLTF_TYPE_VEC2;
+  a.count = v.size();
+  model.accessors.push_back(a);
+  return static_cast<int>(model.accessors.size() - 1);
+}
+
+// A texture of image file `uri` (repeat, trilinear): its index; -1 for none.
+int addTexture(tinygltf::Model& model, const std::string& uri) {
+  if (uri.empty()) return -1;
+  if (model.samplers.empty()) {
+    tinygltf::Sampler s;
+    s.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+    s.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    s.wrapS = s.wrapT = TINYGLTF_TEXTURE_WRAP_REPEAT;
+    model.samplers.push_back(s);
+  }
+  tinygltf::Image img;
+  img.uri = uri;
+  img.mimeType = "image/png";
+  model.images.push_back(img);
+  tinygltf::Texture t;
+  t.sampler = 0;
+  t.source = static_cast<int>(model.images.size() - 1);
+  model.textures.push_back(t);
+  return static_cast<int>(model.textures.size() - 1);
+}
+
 }  // namespace
 
 std::filesystem::path writePartGltf(const PartAsset& part, const std::filesystem::path& dir) {
@@ -64,6 +99,22 @@ std::filesystem::path writePartGltf(const PartAsset& part, const std::filesystem
   mat.pbrMetallicRoughness.metallicFactor = part.material.metallic;
   mat.pbrMetallicRoughness.roughnessFactor = part.material.roughness;
   mat.doubleSided = false;
+  const SheetMaterial& sm = part.material;
+  mat.pbrMetallicRoughness.baseColorTexture.index = addTexture(model, sm.baseColorImage);
+  mat.pbrMetallicRoughness.metallicRoughnessTexture.index =
+      addTexture(model, sm.metallicRoughnessImage);
+  mat.normalTexture.index = addTexture(model, sm.normalImage);
+  if (const int a = addTexture(model, sm.anisotropyImage); a >= 0 || sm.anisotropyStrength > 0) {
+    tinygltf::Value::Object ext;
+    ext["anisotropyStrength"] = tinygltf::Value(sm.anisotropyStrength);
+    if (a >= 0) {
+      tinygltf::Value::Object tex;
+      tex["index"] = tinygltf::Value(a);
+      ext["anisotropyTexture"] = tinygltf::Value(tex);
+    }
+    mat.extensions["KHR_materials_anisotropy"] = tinygltf::Value(ext);
+    model.extensionsUsed.push_back("KHR_materials_anisotropy");
+  }
   model.materials.push_back(mat);
 
   tinygltf::Scene scene;
@@ -74,6 +125,13 @@ std::filesystem::path writePartGltf(const PartAsset& part, const std::filesystem
     prim.material = 0;
     prim.attributes["POSITION"] = addVec3Accessor(model, nm.mesh.positions, true);
     prim.attributes["NORMAL"] = addVec3Accessor(model, nm.mesh.normals, false);
+    if (sm.uvTileM > 0) {
+      std::vector<Eigen::Vector2f> uvs;
+      uvs.reserve(nm.mesh.positions.size());
+      for (const auto& p : nm.mesh.positions)
+        uvs.emplace_back(float(p.x() / sm.uvTileM), float(-p.y() / sm.uvTileM));
+      prim.attributes["TEXCOORD_0"] = addVec2Accessor(model, uvs);
+    }
     tinygltf::Accessor idx;
     idx.bufferView = addView(model, nm.mesh.indices.data(), nm.mesh.indices.size() * 4,
                              TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);

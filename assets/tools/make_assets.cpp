@@ -2,6 +2,10 @@
 // assets/markers/*.png) from the part and marker definitions in code.
 //
 //   make_assets [--out DIR] [--roughness R] [--metallic M]
+//   make_assets --textured DIR [--seed S] [--spangle-mm MM]
+// The second form writes the plate with procedural sheet-metal textures
+// (assets/tools/sheet_textures.h) as DIR/plate_textured.gltf + images
+// (the build does this into build/assets/textured/).
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -12,6 +16,7 @@
 
 #include "assets/tools/gltf_writer.h"
 #include "assets/tools/parts.h"
+#include "assets/tools/sheet_textures.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "scenes/coded_marker.h"
@@ -45,8 +50,25 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--marker-size", markerSizePx, "marker PNG size (px)")
       ->check(CLI::Range(8.0, 2048.0));
+  std::filesystem::path textured;
+  projmark::assets::SheetTextureSpec tex;
+  app.add_option("--textured", textured, "write the textured plate into DIR instead");
+  app.add_option("--seed", tex.seed, "seed of the procedural textures");
+  app.add_option("--size-px", tex.sizePx, "texture side (texels)")->check(CLI::Range(64, 4096));
+  app.add_option("--texel-mm", tex.texelMm, "texel size on the part (mm)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--spangle-mm", tex.spangleMm, "galvanised spangle cell size (mm, 0: none)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
+    if (!textured.empty()) {
+      projmark::assets::PartAsset plate = projmark::assets::makePlate(material);
+      plate.name = "plate_textured";
+      const auto file = projmark::assets::writeTexturedPartGltf(
+          plate, projmark::assets::makeSheetTextures(tex), tex, textured);
+      std::cout << "wrote " << file.string() << "\n";
+      return 0;
+    }
     for (const auto& part : projmark::assets::makeAllParts(material)) {
       auto file = projmark::assets::writePartGltf(part, out / "parts");
       std::size_t tris = 0;

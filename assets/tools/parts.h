@@ -27,6 +27,14 @@ struct SheetMaterial {
   double roughness = 0.35;                   // glTF roughnessFactor in [0, 1]
   double metallic = 0.85;                    // glTF metallicFactor: < 1 keeps a diffuse part
   double baseColor[3] = {0.62, 0.63, 0.65};  // linear
+  // Textured (assets/tools/sheet_textures.h): the images' file names beside
+  // the .gltf (empty: none; the factors then multiply them, glTF rules), the
+  // period (m) of the planar UV map u = x / tile, v = -y / tile in part
+  // coordinates (0: no TEXCOORD_0) and KHR_materials_anisotropy's strength
+  // (0 with no anisotropy image: extension not written).
+  std::string baseColorImage, metallicRoughnessImage, normalImage, anisotropyImage;
+  double uvTileM = 0;
+  double anisotropyStrength = 0;
 };
 
 struct NamedMesh {

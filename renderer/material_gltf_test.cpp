@@ -1,0 +1,224 @@
+// glTF materials: the asset writer's textured parts round-trip through
+// tinygltf and the renderer's loader, OpenImageIO's filtered lookups
+// conserve the texel mean, and a flat normal map leaves the render as it is.
+#include "renderer/material_gltf.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include <tiny_gltf.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "assets/tools/parts.h"
+#include "assets/tools/sheet_textures.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "renderer/mesh.h"
+#include "renderer/render.h"
+#include "renderer/test_scenes.h"
+
+namespace projmark {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path outDir(const std::string& name) {
+  const fs::path d = fs::path(PROJMARK_TEST_OUTPUT_DIR) / "gltf_material" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+assets::SheetTextureSpec smallSpec() {
+  assets::SheetTextureSpec s;
+  s.sizePx = 128;
+  s.texelMm = 1.0;
+  s.spangleMm = 8;
+  return s;
+}
+
+TEST(GltfMaterial, TexturedPartRoundTripsThroughTheWriterAndLoaders) {
+  const fs::path dir = outDir("roundtrip");
+  const assets::SheetTextureSpec spec = smallSpec();
+  const assets::SheetTextures tex = assets::makeSheetTextures(spec);
+  assets::PartAsset plate = assets::makePlate();
+  plate.name = "plate_tex";
+  const fs::path file = assets::writeTexturedPartGltf(plate, tex, spec, dir);
+
+  // A plain tinygltf load: no errors or warnings, the extension declared.
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadASCIIFromFile(&model, &err, &warn, file.string())) << err;
+  EXPECT_TRUE(warn.empty()) << warn;
+  ASSERT_EQ(model.extensionsUsed.size(), 1u);
+  EXPECT_EQ(model.extensionsUsed[0], "KHR_materials_anisotropy");
+  EXPECT_EQ(model.images.size(), 4u);
+
+  const GltfPbrParams p = loadGltfPbr(file);
+  EXPECT_EQ(p.baseColorTexture, dir / "plate_tex_basecolor.png");
+  EXPECT_EQ(p.metallicRoughnessTexture, dir / "plate_tex_metalrough.png");
+  EXPECT_EQ(p.normalTexture, dir / "plate_tex_normal.png");
+  EXPECT_EQ(p.anisotropyTexture, dir / "plate_tex_anisotropy.png");
+  EXPECT_EQ(p.metallicFactor, 1.0);
+  EXPECT_EQ(p.roughnessFactor, 1.0);
+  EXPECT_EQ(p.anisotropyStrength, 1.0);
+  // The images are the generator's, texel for texel.
+  cv::Mat back = cv::imread(p.normalTexture.string(), cv::IMREAD_COLOR);
+  cv::cvtColor(back, back, cv::COLOR_BGR2RGB);
+  EXPECT_EQ(cv::norm(back, tex.normal, cv::NORM_INF), 0.0);
+
+  // UVs: the planar map u = x / tile, v = -y / tile; tangents along +u (+x),
+  // the bitangent up the image (+y) on the front face.
+  const TriangleMesh m = loadGltfMesh(file);
+  ASSERT_EQ(m.uvs.size(), m.positions.size());
+  ASSERT_EQ(m.tangents.size(), m.positions.size());
+  int front = 0;
+  for (std::size_t i = 0; i < m.positions.size(); ++i) {
+    EXPECT_NEAR(m.uvs[i].x(), m.positions[i].x() / spec.tileM(), 1e-5);
+    EXPECT_NEAR(m.uvs[i].y(), -m.positions[i].y() / spec.tileM(), 1e-5);
+    if (m.normals[i].z() > 0.99f) {
+      ++front;
+      EXPECT_NEAR(m.tangents[i].x(), 1.0f, 1e-4) << i;
+      const Eigen::Vector3f b = m.tangents[i].w() * m.normals[i].cross(m.tangents[i].head<3>());
+      EXPECT_NEAR(b.y(), 1.0f, 1e-4) << i;
+    }
+  }
+  EXPECT_GT(front, 100);
+}
+
+TEST(GltfMaterial, MissingTextureIsAnInputErrorNamingTheFile) {
+  GltfPbrParams p;
+  p.normalTexture = "/nonexistent/normal.png";
+  try {
+    GltfSurface s(p);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/normal.png"), std::string::npos) << e.what();
+  }
+}
+
+// Filtering conserves the mean: a lookup whose footprint covers the whole
+// tile returns the texel mean; lookups of a quarter-tile footprint at
+// random points average to it; a point lookup at a texel centre returns
+// the texel. OIIO builds the MIP levels in the file's own type: a 16-bit
+// PNG keeps the mean to 1e-4, an 8-bit one rounds at each of its log2(256)
+// = 8 levels (at most 0.5 / 255 each).
+TEST(GltfMaterial, TextureFilteringConservesTheMean) {
+  const fs::path dir = outDir("filter");
+  const int n = 256;
+  for (const bool deep : {true, false}) {
+    cv::Mat img(n, n, CV_16UC3);
+    Rng rng({42});
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const auto v = std::uint16_t(rng.below(65536));
+        // Structure at every scale: noise plus a coarse gradient.
+        img.at<cv::Vec3w>(y, x) = {v, std::uint16_t((x * 65535) / (n - 1)),
+                                   std::uint16_t(v / 2 + 16384)};
+      }
+    if (!deep) img.convertTo(img, CV_8UC3, 1.0 / 257);
+    const double full = deep ? 65535.0 : 255.0;
+    const fs::path file = dir / (deep ? "t16.png" : "t8.png");
+    ASSERT_TRUE(cv::imwrite(file.string(), img));  // written B, G, R: read back R, G, B
+    cv::Mat rgb;
+    cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB);
+    rgb.convertTo(rgb, CV_64FC3, 1.0 / full);
+    const cv::Scalar mean = cv::mean(rgb);
+    const double tol = deep ? 1e-4 : 8 * 0.5 / 255;
+    GltfPbrParams p;
+    p.baseColorTexture = file;
+    const GltfSurface s(p);
+    const auto wide = s.filtered(file, {0.3, 0.7}, {1, 0}, {0, 1}, 3);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(wide[std::size_t(c)], mean[c], tol) << c << " " << deep;
+    double sum[3] = {0, 0, 0};
+    const int k = 4000;
+    for (int i = 0; i < k; ++i) {
+      const auto v = s.filtered(file, {rng.uniform(), rng.uniform()}, {0.25, 0}, {0, 0.25}, 3);
+      for (int c = 0; c < 3; ++c) sum[c] += v[std::size_t(c)];
+    }
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c] / k, mean[c], tol + 3e-3) << c << " " << deep;
+    for (int i = 0; i < 50; ++i) {
+      const int x = int(rng.below(n)), y = int(rng.below(n));
+      const auto v = s.filtered(file, {(x + 0.5) / n, (y + 0.5) / n}, {1e-6, 0}, {0, 1e-6}, 3);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(v[std::size_t(c)], rgb.at<cv::Vec3d>(y, x)[c], 1e-3) << x << " " << y;
+    }
+  }
+}
+
+// A 0.2 x 0.2 m textured square under a projector and a lamp.
+Scene litSquare(const fs::path& gltf) {
+  Scene s;
+  Part part;
+  part.name = "square";
+  part.gltf = gltf;
+  part.material = GltfMaterialRef{};
+  s.parts.push_back(part);
+  s.camera = testing::pinholeCamera({0.05, 0.03, 0.5}, {0, 0, 0}, 96, 96, 24);
+  s.projectors.push_back(
+      testing::uniformProjector(testing::lookAtTransform({0, 0, 0.8}, {0, 0, 0}), 1.0, 1.0, 0.0));
+  s.dome.radiance = 0.05;
+  return s;
+}
+
+// Writes a 0.2 m square sheet with the given normal map (RGB, one colour) and
+// a rough metal base; returns the .gltf.
+fs::path squareWithNormal(const fs::path& dir, const cv::Vec3w& normal, bool withNormalMap) {
+  assets::PartAsset part = assets::makePlate();
+  part.name = "square";
+  assets::SheetTextures t;
+  const int n = 64;
+  t.baseColor = cv::Mat(n, n, CV_8UC3, cv::Scalar(200, 200, 200));
+  t.metallicRoughness = cv::Mat(n, n, CV_8UC3, cv::Scalar(0, 100, 255));
+  t.normal = cv::Mat(n, n, CV_16UC3, cv::Scalar(normal[0], normal[1], normal[2]));
+  t.anisotropy = cv::Mat(n, n, CV_8UC3, cv::Scalar(128, 255, 0));
+  assets::SheetTextureSpec spec;
+  spec.sizePx = n;
+  spec.texelMm = 2;
+  const fs::path file = assets::writeTexturedPartGltf(part, t, spec, dir);
+  if (!withNormalMap) {
+    // The same material without its normalTexture.
+    tinygltf::TinyGLTF io;
+    tinygltf::Model model;
+    std::string err, warn;
+    EXPECT_TRUE(io.LoadASCIIFromFile(&model, &err, &warn, file.string())) << err;
+    model.materials[0].normalTexture = tinygltf::NormalTextureInfo();
+    EXPECT_TRUE(io.WriteGltfSceneToFile(&model, file.string(), false, false, true, false));
+  }
+  return file;
+}
+
+TEST(GltfMaterial, FlatNormalMapLeavesTheRenderUnchanged) {
+  RenderSettings rs;
+  rs.spp = 16;
+  rs.threads = 2;
+  const RenderResult none = render(litSquare(squareWithNormal(outDir("none"), {}, false)), rs);
+  const RenderResult flat =
+      render(litSquare(squareWithNormal(outDir("flat"), {32768, 32768, 65535}, true)), rs);
+  // 10 degrees about the bitangent: the glTF encoding of (sin 10, 0, cos 10).
+  const RenderResult tilted =
+      render(litSquare(squareWithNormal(outDir("tilted"), {38457, 32768, 65037}, true)), rs);
+  ASSERT_GT(cv::mean(none.radiance)[0], 0);
+  // Compared in 8 x 8 pixel blocks: a changed normal changes the paths'
+  // directions, so per pixel the Monte Carlo noise differs.
+  auto blockDiff = [&](const cv::Mat& a) {
+    cv::Mat ba, bn;
+    cv::resize(a, ba, {12, 12}, 0, 0, cv::INTER_AREA);
+    cv::resize(none.radiance, bn, {12, 12}, 0, 0, cv::INTER_AREA);
+    return cv::norm(ba, bn, cv::NORM_L1) / cv::norm(bn, cv::NORM_L1);
+  };
+  const double dFlat = blockDiff(flat.radiance), dTilted = blockDiff(tilted.radiance);
+  std::cout << "block difference: flat " << dFlat << ", tilted " << dTilted << "\n";
+  // A 16-bit PNG (glTF allows it): 32768 is 0.5 + 1 / 131070, a tilt of
+  // 0.002 deg (8-bit 128 would tilt it by 0.3 deg).
+  EXPECT_LT(dFlat, 2e-3);
+  EXPECT_GT(dTilted, 0.2);
+}
+
+}  // namespace
+}  // namespace projmark
