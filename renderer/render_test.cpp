@@ -16,6 +16,7 @@
 #include "core/math.h"
 #include "renderer/image_output.h"
 #include "renderer/microfacet.h"
+#include "renderer/microfacet_anisotropic.h"
 #include "renderer/ray_observer.h"
 #include "renderer/scene_geometry.h"
 #include "renderer/test_scenes.h"
@@ -123,6 +124,59 @@ TEST(WhiteFurnace, RoughConductorReturnsItsDirectionalAlbedo) {
       EXPECT_GT(albedo, 0.98);
     }
   }
+}
+
+// Oriented-roughness white furnace: a flat anisotropic conductor (F0 = 1)
+// under a uniform dome, seen at 75 deg, returns its single-scattering
+// directional albedo for the view in its tangent frame (a direct
+// quadrature), which depends on the tangent's direction; with equal alphas
+// it is the isotropic conductor's.
+TEST(WhiteFurnace, AnisotropicConductorReturnsItsOrientedAlbedo) {
+  const double th = radians(75.0), ph = radians(20.0);
+  const Eigen::Vector3d view(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
+                             std::cos(th));  // towards the camera, world
+  auto quadrature = [](auto eval, const Eigen::Vector3d& wo) {
+    const int nt = 1500, np = 256;
+    double a = 0;
+    for (int i = 0; i < nt; ++i) {
+      const double t = (i + 0.5) / nt * 0.5 * kPi;
+      for (int j = 0; j < np; ++j) {
+        const double p = (j + 0.5) / np * 2 * kPi;
+        const Eigen::Vector3d wi(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p),
+                                 std::cos(t));
+        a += eval(wo, wi) * std::cos(t) * std::sin(t) * (0.5 * kPi / nt) * (2 * kPi / np);
+      }
+    }
+    return a;
+  };
+  auto renderPlate = [&](const Material& m) {
+    Scene s;
+    s.dome.radiance = 1.0;
+    s.parts.push_back(meshPart(makeRectangleMesh(4, 4), Transform::Identity(), m));
+    s.camera = pinholeCamera(2.0 * view, {0, 0, 0}, 16, 16, 1);
+    RenderSettings rs;
+    rs.spp = 256;
+    return cv::mean(render(s, rs).radiance)[0];
+  };
+  const double ax = 0.03, ay = 0.7;
+  const AnisoGgxLobe lobe(ax, ay, 1.0);
+  auto eval = [&](const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) {
+    return lobe.eval(wo, wi);
+  };
+  // Tangent +x: the view's local coordinates are its world ones; tangent +y:
+  // s = y, t = n x s = -x.
+  const double alongX = quadrature(eval, view);
+  const double alongY = quadrature(eval, Eigen::Vector3d(view.y(), -view.x(), view.z()));
+  ASSERT_GT(std::abs(alongX - alongY), 0.02) << "the orientation must matter in this view";
+  const double rx = renderPlate(AnisotropicConductorMaterial{ax, ay, 1.0, {1, 0, 0}});
+  const double ry = renderPlate(AnisotropicConductorMaterial{ax, ay, 1.0, {0, 1, 0}});
+  EXPECT_NEAR(rx / alongX, 1.0, 0.01) << "quadrature " << alongX;
+  EXPECT_NEAR(ry / alongY, 1.0, 0.01) << "quadrature " << alongY;
+  EXPECT_LE(rx, 1.0);
+  EXPECT_LE(ry, 1.0);
+  const double iso = renderPlate(ConductorMaterial{0.2, 1.0});
+  const double anisoEqual = renderPlate(AnisotropicConductorMaterial{0.2, 0.2, 1.0, {1, 1, 0}});
+  EXPECT_NEAR(anisoEqual / iso, 1.0, 0.01);
 }
 
 // Zoomed camera on a plane lit by a white panel with fill factor 0.8: the

@@ -61,6 +61,37 @@ TEST(SceneParser, DefaultsAndLookAtFrame) {
   EXPECT_DOUBLE_EQ(m->f0, 0.6);
 }
 
+TEST(SceneParser, AnisotropicAndGltfMaterials) {
+  Scene s = parseScene(JsonDocument::parse(R"({"camera": {}, "parts": [
+    {"gltf": "a.gltf", "material": {"type": "anisotropic_conductor", "roughness_x": 0.05,
+                                    "roughness_y": 0.4, "f0": 0.7, "tangent": [0, 2, 0]}},
+    {"gltf": "b.gltf", "material": {"type": "anisotropic_conductor"}},
+    {"gltf": "c.gltf", "material": {"type": "gltf"}}]})",
+                                           "t.json")
+                           .root());
+  const auto* a = std::get_if<AnisotropicConductorMaterial>(&s.parts[0].material);
+  ASSERT_NE(a, nullptr);
+  EXPECT_DOUBLE_EQ(a->roughnessX, 0.05);
+  EXPECT_DOUBLE_EQ(a->roughnessY, 0.4);
+  EXPECT_DOUBLE_EQ(a->f0, 0.7);
+  EXPECT_EQ(a->tangent, Eigen::Vector3d(0, 1, 0));  // normalised
+  const auto* d = std::get_if<AnisotropicConductorMaterial>(&s.parts[1].material);
+  ASSERT_NE(d, nullptr);
+  EXPECT_DOUBLE_EQ(d->roughnessX, 0.1);
+  EXPECT_DOUBLE_EQ(d->roughnessY, 0.3);
+  EXPECT_EQ(d->tangent, Eigen::Vector3d(1, 0, 0));
+  EXPECT_TRUE(std::holds_alternative<GltfMaterialRef>(s.parts[2].material));
+  std::string e = errorOf(R"({"camera": {}, "parts": [{"gltf": "a", "material":
+      {"type": "anisotropic_conductor", "tangent": [0, 0, 0]}}]})");
+  EXPECT_NE(e.find("/parts/0/material/tangent"), std::string::npos) << e;
+  e = errorOf(R"({"camera": {}, "parts": [{"gltf": "a", "material":
+      {"type": "anisotropic_conductor", "roughness_y": 0}}]})");
+  EXPECT_NE(e.find("/parts/0/material/roughness_y"), std::string::npos) << e;
+  e = errorOf(R"({"camera": {}, "parts": [{"gltf": "a", "material":
+      {"type": "gltf", "roughness": 0.2}}]})");
+  EXPECT_NE(e.find("roughness"), std::string::npos) << e;
+}
+
 TEST(SceneParser, ErrorsNameFileFieldAndExpectation) {
   EXPECT_EQ(errorOf(kMinimal), "");
   std::string e = errorOf(R"({"camera": {"focal_lenght_mm": 16}, "parts": []})");
