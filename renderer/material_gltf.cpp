@@ -1,8 +1,15 @@
 #include "renderer/material_gltf.h"
 
 #include <atomic>
+#include <cstdio>
+#include <functional>
+#include <sstream>
 #include <vector>
 
+#include <unistd.h>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/texture.h>
 
 #include "core/error.h"
@@ -22,17 +29,20 @@ bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, i
 // Every thread its own texture system and tile cache: one shared by the
 // render's threads made the textured plate 8.9x the untextured render's
 // time on two threads (OIIO's tile-cache locks and reference counts),
-// against 4.6x on one. Untiled PNGs are MIP-mapped when first read; each
-// thread holds its own copy (a 512 x 512 RGB tile set is ~1 MB).
+// against 4.6x on one. Each thread caches its own tiles.
 struct ThreadTextures {
   OIIO::TextureSystem* ts = nullptr;
   OIIO::TextureSystem::Perthread* info = nullptr;
-  // The handles of the surfaces (GltfSurface::id()) this thread has looked up.
-  std::vector<std::pair<std::uint64_t, std::array<OIIO::TextureSystem::TextureHandle*, 4>>> handles;
+  // The handle of each surface's combined texture (GltfSurface::id_) this
+  // thread has looked up.
+  std::vector<std::pair<std::uint64_t, OIIO::TextureSystem::TextureHandle*>> handles;
   ThreadTextures() {
     ts = OIIO::TextureSystem::create(false);
-    ts->attribute("automip", 1);
     ts->attribute("max_memory_MB", 256.0f);
+    // All 11 channels in one tile: above OIIO's default of 6 each lookup's
+    // channels came from tiles of their own and 97% of lookups missed the
+    // per-thread micro-cache (7.8% now; the render took half the time).
+    ts->attribute("max_tile_channels", GltfSurface::kChannels);
     info = ts->get_perthread_info();
   }
   ~ThreadTextures() { OIIO::TextureSystem::destroy(ts); }
@@ -131,112 +141,189 @@ GltfPbrParams loadGltfPbr(const std::filesystem::path& file) try {
 
 namespace {
 
-// This thread's handles of textures 0-3 (base colour, metallic-roughness,
-// normal, anisotropy) of a surface; null for a texture it has not.
-// `check`: InputError naming the file when one cannot be read.
-const std::array<OIIO::TextureSystem::TextureHandle*, 4>& handlesOf(std::uint64_t id,
-                                                                    const GltfPbrParams& p,
-                                                                    bool check) {
-  ThreadTextures& t = threadTextures();
-  for (const auto& [key, h] : t.handles)
-    if (key == id) return h;
-  std::array<OIIO::TextureSystem::TextureHandle*, 4> h{};
+// Channels of the combined texture: base colour (linear RGB), roughness,
+// metallic, normal (RGB as stored), anisotropy (RGB as stored).
+enum Channel {
+  kBaseR,
+  kBaseG,
+  kBaseB,
+  kRough,
+  kMetal,
+  kNormX,
+  kNormY,
+  kNormZ,
+  kAnisoX,
+  kAnisoY,
+  kAnisoS
+};
+// Where a material has no texture: the value that leaves its factor as it is.
+constexpr float kNeutral[GltfSurface::kChannels] = {1, 1, 1, 1, 1, 0.5f, 0.5f, 1, 1, 0.5f, 1};
+
+OIIO::ImageBuf readImage(const std::filesystem::path& f) {
+  if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
+  OIIO::ImageBuf b(f.string());
+  if (!b.read(0, 0, true, OIIO::TypeDesc::FLOAT))
+    throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
+  return b;
+}
+
+// The combined texture's file in the cache directory: named by a hash of
+// the sources' paths, sizes and modification times.
+std::filesystem::path combinedPath(const GltfPbrParams& p) {
+  std::ostringstream key;
+  key << "projmark-gltf-texture-v1";
+  for (const std::filesystem::path* f :
+       {&p.baseColorTexture, &p.metallicRoughnessTexture, &p.normalTexture, &p.anisotropyTexture}) {
+    key << '|' << f->string();
+    if (!f->empty() && std::filesystem::exists(*f))
+      key << ':' << std::filesystem::file_size(*f) << ':'
+          << std::filesystem::last_write_time(*f).time_since_epoch().count();
+  }
+  char name[32];
+  std::snprintf(name, sizeof name, "%016zx.tif", std::hash<std::string>{}(key.str()));
+  return std::filesystem::temp_directory_path() / "projmark-textures" / name;
+}
+
+// Builds the combined texture (see material_gltf.h) unless the cache has it.
+void buildCombined(const GltfPbrParams& p, const std::filesystem::path& out) {
+  if (std::filesystem::exists(out)) return;
   const std::filesystem::path* files[4] = {&p.baseColorTexture, &p.metallicRoughnessTexture,
                                            &p.normalTexture, &p.anisotropyTexture};
+  OIIO::ImageBuf img[4];
+  int w = 0, h = 0;
   for (int k = 0; k < 4; ++k) {
-    const std::filesystem::path& f = *files[k];
-    if (f.empty()) continue;
-    if (check && !std::filesystem::exists(f))
-      throwInputError(f.string(), "", "texture file does not exist");
-    h[std::size_t(k)] = t.ts->get_texture_handle(OIIO::ustring(f.string()));
-    const OIIO::ImageSpec* spec =
-        h[std::size_t(k)] ? t.ts->imagespec(h[std::size_t(k)], t.info) : nullptr;
-    if (check && !spec)
-      throwInputError(f.string(), "", "cannot read the texture: " + t.ts->geterror());
+    if (files[k]->empty()) continue;
+    img[k] = readImage(*files[k]);
+    w = std::max(w, img[k].spec().width);
+    h = std::max(h, img[k].spec().height);
   }
-  t.handles.emplace_back(id, h);
-  return t.handles.back().second;
+  std::vector<float> data(std::size_t(w) * h * GltfSurface::kChannels);
+  std::vector<float> px;
+  for (int k = 0; k < 4; ++k) {
+    const int first = k == 0 ? kBaseR : k == 1 ? kRough : k == 2 ? kNormX : kAnisoX;
+    const int count = k == 1 ? 2 : 3;
+    if (files[k]->empty()) {
+      for (std::size_t i = 0; i < std::size_t(w) * h; ++i)
+        for (int c = 0; c < count; ++c)
+          data[i * GltfSurface::kChannels + first + c] = kNeutral[first + c];
+      continue;
+    }
+    OIIO::ImageBuf src = img[k];
+    if (src.spec().width != w || src.spec().height != h) {
+      src = OIIO::ImageBufAlgo::resize(img[k], "", 0.0f,
+                                       OIIO::ROI(0, w, 0, h, 0, 1, 0, img[k].nchannels()));
+      if (src.has_error())
+        throwInputError(files[k]->string(), "", "cannot resize: " + src.geterror());
+    }
+    const int nch = src.nchannels();
+    px.resize(std::size_t(w) * h * nch);
+    src.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, nch), OIIO::TypeDesc::FLOAT, px.data());
+    for (std::size_t i = 0; i < std::size_t(w) * h; ++i) {
+      const float* in = &px[i * nch];
+      float* o = &data[i * GltfSurface::kChannels];
+      if (k == 0) {
+        for (int c = 0; c < 3; ++c)
+          o[kBaseR + c] =
+              float(srgbToLinear(std::clamp(double(in[std::min(c, nch - 1)]), 0.0, 1.0)));
+      } else if (k == 1) {  // glTF: G roughness, B metallic
+        o[kRough] = in[std::min(1, nch - 1)];
+        o[kMetal] = in[std::min(2, nch - 1)];
+      } else {
+        for (int c = 0; c < 3; ++c) o[first + c] = in[std::min(c, nch - 1)];
+      }
+    }
+  }
+  OIIO::ImageSpec spec(w, h, GltfSurface::kChannels, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageBuf combined(spec, data.data());
+  OIIO::ImageSpec config;
+  config.tile_width = config.tile_height = 64;
+  config.tile_depth = 1;
+  config.set_format(OIIO::TypeDesc::UINT16);
+  config.attribute("maketx:filtername", "box");
+  config.attribute("maketx:fileformatname", "tiff");
+  config.attribute("maketx:constant_color_detect", 0);
+  config.attribute("maketx:monochrome_detect", 0);
+  config.attribute("maketx:opaque_detect", 0);
+  std::filesystem::create_directories(out.parent_path());
+  // Written beside, then renamed: another process may build the same file.
+  static std::atomic<int> serial{0};
+  const std::filesystem::path tmp =
+      out.string() + "." + std::to_string(getpid()) + "." + std::to_string(serial++) + ".tif";
+  std::ostringstream log;
+  if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, combined, tmp.string(),
+                                        config, &log)) {
+    std::filesystem::remove(tmp);
+    throwInputError(out.string(), "",
+                    "cannot write the combined texture: " + log.str() + OIIO::geterror());
+  }
+  std::filesystem::rename(tmp, out);
 }
 
 }  // namespace
 
 GltfSurface::GltfSurface(const GltfPbrParams& params) : p_(params), id_(nextSurfaceId++) {
-  handlesOf(id_, p_, true);  // every file readable, or an InputError now
+  if (!p_.hasTextures()) return;
+  combined_ = combinedPath(p_);
+  buildCombined(p_, combined_);
+  ThreadTextures& t = threadTextures();
+  OIIO::TextureSystem::TextureHandle* h =
+      t.ts->get_texture_handle(OIIO::ustring(combined_.string()));
+  if (!h || !t.ts->imagespec(h, t.info))
+    throwInputError(combined_.string(), "",
+                    "cannot read the combined texture: " + t.ts->geterror());
 }
 
 GltfSurface::~GltfSurface() = default;
 
-namespace {
-
-void lookupRaw(OIIO::TextureSystem::TextureHandle* h, const Eigen::Vector2d& uv,
-               const Eigen::Vector2d& a, const Eigen::Vector2d& b, int channels, float* out) {
+std::array<float, GltfSurface::kChannels> GltfSurface::filteredChannels(
+    const Eigen::Vector2d& uv, const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+  std::array<float, kChannels> out;
+  std::copy(std::begin(kNeutral), std::end(kNeutral), out.begin());
+  if (combined_.empty()) return out;
   ThreadTextures& t = threadTextures();
-  OIIO::TextureSystem& ts = *t.ts;
+  OIIO::TextureSystem::TextureHandle* h = nullptr;
+  for (const auto& [key, handle] : t.handles)
+    if (key == id_) h = handle;
+  if (!h) {
+    h = t.ts->get_texture_handle(OIIO::ustring(combined_.string()));
+    t.handles.emplace_back(id_, h);
+  }
   OIIO::TextureOpt opt;
   opt.swrap = opt.twrap = OIIO::TextureOpt::WrapPeriodic;
-  // Trilinear, not anisotropic: on the textured plate (four textures per
-  // hit) aniso's extra probes made the render 5.7x the untextured one's time
-  // on one thread against trilinear's 4.6x; the level follows the
-  // footprint's longer axis, so grazing views blur across it.
+  // Trilinear, not anisotropic: aniso's extra probes made the textured
+  // plate's render 24% slower (measured with the four images as separate
+  // textures); the level follows the footprint's longer axis, so grazing
+  // views blur across it.
   opt.mipmode = OIIO::TextureOpt::MipModeTrilinear;
   // Bilinear: OIIO's bicubic is a smoothing B-spline even when magnifying.
   opt.interpmode = OIIO::TextureOpt::InterpBilinear;
-  opt.fill = 0.0f;
   // OIIO's t runs down the image like glTF's v.
-  if (!ts.texture(h, t.info, opt, float(uv.x()), float(uv.y()), float(a.x()), float(a.y()),
-                  float(b.x()), float(b.y()), channels, out))
-    for (int c = 0; c < channels; ++c) out[c] = 0;
-}
-
-}  // namespace
-
-std::array<float, 4> GltfSurface::filtered(const std::filesystem::path& file,
-                                           const Eigen::Vector2d& uv, const Eigen::Vector2d& duvA,
-                                           const Eigen::Vector2d& duvB, int channels) const {
-  std::array<float, 4> out{0, 0, 0, 0};
-  const auto& hs = handlesOf(id_, p_, false);
-  OIIO::TextureSystem::TextureHandle* h = file == p_.baseColorTexture           ? hs[0]
-                                          : file == p_.metallicRoughnessTexture ? hs[1]
-                                          : file == p_.normalTexture            ? hs[2]
-                                          : file == p_.anisotropyTexture        ? hs[3]
-                                                                                : nullptr;
-  if (h) lookupRaw(h, uv, duvA, duvB, std::min(channels, 4), out.data());
+  if (!t.ts->texture(h, t.info, opt, float(uv.x()), float(uv.y()), float(a.x()), float(a.y()),
+                     float(b.x()), float(b.y()), kChannels, out.data()))
+    std::copy(std::begin(kNeutral), std::end(kNeutral), out.begin());
   return out;
 }
 
 GltfTexel GltfSurface::lookup(const Eigen::Vector2d& uv, const Eigen::Vector2d& duvA,
                               const Eigen::Vector2d& duvB) const {
+  const std::array<float, kChannels> v = filteredChannels(uv, duvA, duvB);
   GltfTexel t;
-  float v[3];
-  const auto& h = handlesOf(id_, p_, false);
-  std::array<double, 3> rgb = p_.baseColorFactor;
-  if (h[0]) {
-    lookupRaw(h[0], uv, duvA, duvB, 3, v);
-    for (int c = 0; c < 3; ++c)
-      rgb[std::size_t(c)] *= srgbToLinear(std::clamp(double(v[c]), 0.0, 1.0));
-  }
-  t.base = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
-  t.metallic = p_.metallicFactor;
-  t.roughness = p_.roughnessFactor;
-  if (h[1]) {
-    lookupRaw(h[1], uv, duvA, duvB, 3, v);
-    t.roughness *= std::clamp(double(v[1]), 0.0, 1.0);
-    t.metallic *= std::clamp(double(v[2]), 0.0, 1.0);
-  }
-  if (h[2]) {
-    lookupRaw(h[2], uv, duvA, duvB, 3, v);
-    Eigen::Vector3d n((2.0 * v[0] - 1.0) * p_.normalScale, (2.0 * v[1] - 1.0) * p_.normalScale,
-                      2.0 * v[2] - 1.0);
+  const auto& f = p_.baseColorFactor;
+  t.base = 0.2126 * f[0] * v[kBaseR] + 0.7152 * f[1] * v[kBaseG] + 0.0722 * f[2] * v[kBaseB];
+  t.metallic = p_.metallicFactor * std::clamp(double(v[kMetal]), 0.0, 1.0);
+  t.roughness = p_.roughnessFactor * std::clamp(double(v[kRough]), 0.0, 1.0);
+  if (!p_.normalTexture.empty()) {
+    Eigen::Vector3d n((2.0 * v[kNormX] - 1.0) * p_.normalScale,
+                      (2.0 * v[kNormY] - 1.0) * p_.normalScale, 2.0 * v[kNormZ] - 1.0);
     const double len2 = n.squaredNorm();
     if (n.z() > 0 && len2 > 0) t.normal = n / std::sqrt(len2);
   }
   Eigen::Vector2d dir(1, 0);
   t.anisotropy = p_.anisotropyStrength;
-  if (h[3]) {
-    lookupRaw(h[3], uv, duvA, duvB, 3, v);
-    const Eigen::Vector2d d(2.0 * v[0] - 1.0, 2.0 * v[1] - 1.0);
+  if (!p_.anisotropyTexture.empty()) {
+    const Eigen::Vector2d d(2.0 * v[kAnisoX] - 1.0, 2.0 * v[kAnisoY] - 1.0);
     if (d.squaredNorm() > 0) dir = d.normalized();
-    t.anisotropy *= std::clamp(double(v[2]), 0.0, 1.0);
+    t.anisotropy *= std::clamp(double(v[kAnisoS]), 0.0, 1.0);
   }
   const double c = std::cos(p_.anisotropyRotation), s = std::sin(p_.anisotropyRotation);
   t.anisotropyDir = {c * dir.x() - s * dir.y(), s * dir.x() + c * dir.y()};

@@ -3,7 +3,7 @@
 // evaluated per hit from the mesh's TEXCOORD_0 and TANGENT. The renderer is
 // monochrome: colours enter as their luminance Y = 0.2126 R + 0.7152 G +
 // 0.0722 B (linear). Textures are read and filtered by OpenImageIO's
-// TextureSystem (MIP-mapped on load, trilinear filtering over the footprint
+// TextureSystem (one combined MIP-mapped texture, below; trilinear filtering over the footprint
 // the integrator passes: a ray cone, path length x camera pixel angle, / cos
 // along the view direction).
 //
@@ -73,11 +73,24 @@ inline double srgbToLinear(double c) {
   return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
 }
 
-// A part's material with its opened textures; thread-safe lookups (each
-// thread opens the files in a texture system of its own on first use).
+// A part's material with its textures. The four images are combined into
+// one tiled, MIP-mapped (box filter) 16-bit texture of 11 channels: base
+// colour as linear RGB (decoded from sRGB per texel, so filtering averages
+// light, not code values), roughness, metallic, normal RGB and anisotropy
+// RGB as stored; images of different sizes are resized to the largest.
+// Why one: a hit then costs one lookup instead of four, and OIIO's
+// per-thread micro-cache keeps its tiles between a pixel's samples (four
+// files alternating missed it on almost every lookup). On scenes/plate.json
+// against plate_textured.json (bench_render --against) the textured render
+// took 12x the untextured one's time with four shared-cache textures, 3.8x
+// now. The combined file is written once to
+// TMPDIR/projmark-textures/HASH.tif (hash of the sources' paths, sizes and
+// modification times) and reused. Lookups are thread-safe (each thread
+// has a texture system of its own).
 class GltfSurface {
  public:
-  // InputError naming the texture file when one cannot be opened.
+  static constexpr int kChannels = 11;
+  // InputError naming the texture file when one cannot be read.
   explicit GltfSurface(const GltfPbrParams& params);
   ~GltfSurface();
   const GltfPbrParams& params() const { return p_; }
@@ -86,15 +99,17 @@ class GltfSurface {
   // texture coordinates (glTF UVs: repeat wrap).
   GltfTexel lookup(const Eigen::Vector2d& uv, const Eigen::Vector2d& duvA,
                    const Eigen::Vector2d& duvB) const;
-  // One filtered lookup of `channels` (<= 4) channels of texture `file`
-  // (one of the material's): the raw values in [0, 1]. For tests.
-  std::array<float, 4> filtered(const std::filesystem::path& file, const Eigen::Vector2d& uv,
-                                const Eigen::Vector2d& duvA, const Eigen::Vector2d& duvB,
-                                int channels) const;
+  // The combined texture's filtered channels (base R, G, B linear,
+  // roughness, metallic, normal R, G, B, anisotropy R, G, B; neutral values
+  // where the material has no texture), factors not applied.
+  std::array<float, kChannels> filteredChannels(const Eigen::Vector2d& uv,
+                                                const Eigen::Vector2d& duvA,
+                                                const Eigen::Vector2d& duvB) const;
 
  private:
   GltfPbrParams p_;
-  std::uint64_t id_;  // unique per surface: the key of each thread's texture handles
+  std::uint64_t id_;                // unique per surface: the key of each thread's texture handle
+  std::filesystem::path combined_;  // empty without textures
 };
 
 // The tangent-space normal n (unit) in the frame (normal, tangent,

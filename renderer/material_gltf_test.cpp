@@ -105,9 +105,10 @@ TEST(GltfMaterial, MissingTextureIsAnInputErrorNamingTheFile) {
 // Filtering conserves the mean: a lookup whose footprint covers the whole
 // tile returns the texel mean; lookups of a quarter-tile footprint at
 // random points average to it; a point lookup at a texel centre returns
-// the texel. OIIO builds the MIP levels in the file's own type: a 16-bit
-// PNG keeps the mean to 1e-4, an 8-bit one rounds at each of its log2(256)
-// = 8 levels (at most 0.5 / 255 each).
+// the texel. Base colour is decoded from sRGB per texel before the MIP
+// levels are built (box filter), so the means are of linear values; the
+// combined texture holds 16 bits (steps of 1.5e-5, each of its 8 levels
+// rounds once).
 TEST(GltfMaterial, TextureFilteringConservesTheMean) {
   const fs::path dir = outDir("filter");
   const int n = 256;
@@ -125,28 +126,48 @@ TEST(GltfMaterial, TextureFilteringConservesTheMean) {
     const double full = deep ? 65535.0 : 255.0;
     const fs::path file = dir / (deep ? "t16.png" : "t8.png");
     ASSERT_TRUE(cv::imwrite(file.string(), img));  // written B, G, R: read back R, G, B
-    cv::Mat rgb;
+    cv::Mat rgb, lin;
     cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB);
     rgb.convertTo(rgb, CV_64FC3, 1.0 / full);
-    const cv::Scalar mean = cv::mean(rgb);
-    const double tol = deep ? 1e-4 : 8 * 0.5 / 255;
+    lin = rgb.clone();
+    lin.forEach<cv::Vec3d>([](cv::Vec3d& p, const int*) {
+      for (int c = 0; c < 3; ++c) p[c] = srgbToLinear(p[c]);
+    });
+    // The image as base colour (linear channels 0-2) and as metallic-
+    // roughness (raw G, B in channels 3, 4).
     GltfPbrParams p;
     p.baseColorTexture = file;
+    p.metallicRoughnessTexture = file;
     const GltfSurface s(p);
-    const auto wide = s.filtered(file, {0.3, 0.7}, {1, 0}, {0, 1}, 3);
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(wide[std::size_t(c)], mean[c], tol) << c << " " << deep;
-    double sum[3] = {0, 0, 0};
-    const int k = 4000;
-    for (int i = 0; i < k; ++i) {
-      const auto v = s.filtered(file, {rng.uniform(), rng.uniform()}, {0.25, 0}, {0, 0.25}, 3);
-      for (int c = 0; c < 3; ++c) sum[c] += v[std::size_t(c)];
+    const cv::Scalar meanLin = cv::mean(lin), meanRaw = cv::mean(rgb);
+    auto expectMeans = [&](const std::array<float, GltfSurface::kChannels>& v, double tol) {
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(v[std::size_t(c)], meanLin[c], tol) << c << deep;
+      EXPECT_NEAR(v[3], meanRaw[1], tol) << deep;
+      EXPECT_NEAR(v[4], meanRaw[2], tol) << deep;
+      // No normal map: the neutral 0.5 in 16 bits (never decoded).
+      EXPECT_NEAR(v[5], 0.5, 1e-4);
+    };
+    expectMeans(s.filteredChannels({0.3, 0.7}, {1, 0}, {0, 1}), 1e-4);
+    // Quarter-tile footprints on a regular 64 x 64 grid of points: the
+    // filter's weights at every phase sum to one, so their mean is the mean.
+    std::array<double, GltfSurface::kChannels> sum{};
+    const int g = 64;
+    for (int i = 0; i < g * g; ++i) {
+      const auto v =
+          s.filteredChannels({(i % g + 0.5) / g, (i / g + 0.5) / g}, {0.25, 0}, {0, 0.25});
+      for (int c = 0; c < GltfSurface::kChannels; ++c)
+        sum[std::size_t(c)] += v[std::size_t(c)] / (g * g);
     }
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c] / k, mean[c], tol + 3e-3) << c << " " << deep;
+    std::array<float, GltfSurface::kChannels> avg;
+    for (int c = 0; c < GltfSurface::kChannels; ++c)
+      avg[std::size_t(c)] = float(sum[std::size_t(c)]);
+    expectMeans(avg, 2e-4);
     for (int i = 0; i < 50; ++i) {
       const int x = int(rng.below(n)), y = int(rng.below(n));
-      const auto v = s.filtered(file, {(x + 0.5) / n, (y + 0.5) / n}, {1e-6, 0}, {0, 1e-6}, 3);
+      const auto v = s.filteredChannels({(x + 0.5) / n, (y + 0.5) / n}, {1e-6, 0}, {0, 1e-6});
       for (int c = 0; c < 3; ++c)
-        EXPECT_NEAR(v[std::size_t(c)], rgb.at<cv::Vec3d>(y, x)[c], 1e-3) << x << " " << y;
+        EXPECT_NEAR(v[std::size_t(c)], lin.at<cv::Vec3d>(y, x)[c], 1e-4) << x << " " << y;
+      EXPECT_NEAR(v[3], rgb.at<cv::Vec3d>(y, x)[1], 1e-4) << x << " " << y;
     }
   }
 }
