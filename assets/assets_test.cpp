@@ -220,31 +220,35 @@ TEST(Assets, CommittedFilesEqualTheGeneratorOutput) {
   }
 }
 
-// The committed textured plate is make_assets --textured's output: the
+// The committed textured parts are make_assets --textured's output: the
 // glTF and buffer byte for byte, the images texel for texel (PNG bytes
-// depend on the zlib build).
-TEST(Assets, CommittedTexturedPlateEqualsTheGeneratorOutput) {
+// depend on the zlib build); seeds 1, 2, 3 in makeAllParts' order.
+TEST(Assets, CommittedTexturedPartsEqualTheGeneratorOutput) {
   const std::filesystem::path out =
       std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "assets_textured";
-  PartAsset plate = makePlate();
-  plate.name = "plate_textured";
-  const SheetTextureSpec spec;
-  writeTexturedPartGltf(plate, makeSheetTextures(spec), spec, out);
-  for (const char* ext : {".gltf", ".bin"}) {
-    const std::string name = std::string("plate_textured") + ext;
-    EXPECT_TRUE(readFile(out / name) == readFile(kAssets / "parts" / name))
-        << name << " differs from make_assets --textured's output: rerun it and commit";
-  }
+  std::uint64_t seed = 1;
   std::uintmax_t bytes = 0;
-  for (const char* map : {"basecolor", "metalrough", "normal", "anisotropy"}) {
-    const std::string name = std::string("plate_textured_") + map + ".png";
-    const cv::Mat a = cv::imread((out / name).string(), cv::IMREAD_UNCHANGED);
-    const cv::Mat b = cv::imread((kAssets / "parts" / name).string(), cv::IMREAD_UNCHANGED);
-    ASSERT_FALSE(b.empty()) << name;
-    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << ": rerun make_assets --textured";
-    bytes += std::filesystem::file_size(kAssets / "parts" / name);
+  for (PartAsset part : makeAllParts()) {
+    part.name += "_textured";
+    SheetTextureSpec spec;
+    spec.seed = seed++;
+    writeTexturedPartGltf(part, makeSheetTextures(spec), spec, out);
+    for (const char* ext : {".gltf", ".bin"}) {
+      const std::string name = part.name + ext;
+      EXPECT_TRUE(readFile(out / name) == readFile(kAssets / "parts" / name))
+          << name << " differs from make_assets --textured's output: rerun it and commit";
+      bytes += std::filesystem::file_size(kAssets / "parts" / name);
+    }
+    for (const char* map : {"basecolor", "metalrough", "normal", "anisotropy"}) {
+      const std::string name = part.name + "_" + map + ".png";
+      const cv::Mat a = cv::imread((out / name).string(), cv::IMREAD_UNCHANGED);
+      const cv::Mat b = cv::imread((kAssets / "parts" / name).string(), cv::IMREAD_UNCHANGED);
+      ASSERT_FALSE(b.empty()) << name;
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << name << ": rerun make_assets --textured";
+      bytes += std::filesystem::file_size(kAssets / "parts" / name);
+    }
   }
-  EXPECT_LT(bytes, 1u << 20) << "textures of the committed plate";
+  EXPECT_LT(bytes, 4u << 20) << "the textured parts in all";
 }
 
 SheetTextureSpec bareSpec() {

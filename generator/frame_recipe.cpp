@@ -11,6 +11,7 @@
 #include "core/math.h"
 #include "core/rng.h"
 #include "generator/stream_tags.h"
+#include "renderer/material_gltf.h"
 #include "renderer/placement.h"
 #include "renderer/projection.h"
 
@@ -267,7 +268,9 @@ BaseFrame buildBaseFrame(const DatasetSpec& spec, const LoadedPart& part,
   Scene& s = b.scene;
   s.camera = cam;
   s.parts = part.scene.parts;
-  s.parts[0].material = mat;
+  // A textured part keeps its glTF material (PartCache::get); the sampled
+  // roughness and f0 are for the untextured ones.
+  if (!std::holds_alternative<GltfMaterialRef>(s.parts[0].material)) s.parts[0].material = mat;
   s.projectors.push_back(proj);
   // Light levels in units of the saturation radiance at the nominal
   // exposure, so "bright lamp" means the same for every sensor.
@@ -608,6 +611,10 @@ const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) 
   Part part;
   part.name = name;
   part.gltf = gltf;
+  // A part whose glTF material has textures (assets/parts/*_textured.gltf)
+  // renders with it: its geometry then holds the opened textures.
+  if (std::filesystem::exists(gltf))
+    if (const auto m = findGltfPbr(gltf); m && m->hasTextures()) part.material = GltfMaterialRef{};
   p->scene.parts.push_back(part);
   p->geometry = std::make_unique<SceneGeometry>(p->scene);
   p->bounds = p->geometry->bounds();

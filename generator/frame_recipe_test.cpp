@@ -15,9 +15,11 @@
 namespace projmark {
 namespace {
 
-DatasetSpec recipeSpec(const std::string& extra) {
+DatasetSpec recipeSpec(const std::string& extra, const std::string& positivePart = "plate") {
   std::string text = R"({"name": "recipe", "marker": {"shape": "square", "size_px": 26}, "spp": 8,
-    "positives": {"count": 6, "part": "plate", "markers_per_frame": 6, "resolution_scale": 0.3},
+    "positives": {"count": 6, "part": ")" +
+                     positivePart +
+                     R"(", "markers_per_frame": 6, "resolution_scale": 0.3},
     "negatives": {"count": 10, "parts": ["plate", "door_inside"], "lit_fraction": 1,
                   "lit_level": {"range": [0.5, 0.6]}},
     "validation": [{"part": "door_inside", "poses": 1, "exposure_ms": [100, 400],
@@ -48,6 +50,21 @@ TEST(FrameRecipe, SameItemAndSeedGiveTheSameRecipeAndAnotherSeedAnother) {
   const FrameRecipe c = planFrame(spec, item, 8, parts);
   EXPECT_NE(a.parameters, c.parameters);
   EXPECT_NE(a.render.seed, c.render.seed);
+}
+
+// A textured part (assets/parts/*_textured.gltf) renders with its glTF
+// material; every other decision of the recipe is the untextured part's
+// (same mesh, same random draws).
+TEST(FrameRecipe, TexturedPartKeepsItsGltfMaterialAndTheRecipe) {
+  const DatasetSpec plain = recipeSpec(""), textured = recipeSpec("", "plate_textured");
+  PartCache parts;
+  const WorkItem item{SetKind::Positives, 2, 0};
+  const FrameRecipe a = planFrame(plain, item, 7, parts), b = planFrame(textured, item, 7, parts);
+  EXPECT_TRUE(std::holds_alternative<DiffuseSpecularMaterial>(a.scene.parts[0].material));
+  EXPECT_TRUE(std::holds_alternative<GltfMaterialRef>(b.scene.parts[0].material));
+  EXPECT_TRUE(a.scene.camera.worldFromCamera.isApprox(b.scene.camera.worldFromCamera, 1e-12));
+  ASSERT_EQ(a.sites.size(), b.sites.size());
+  EXPECT_EQ(a.render.seed, b.render.seed);
 }
 
 // Camera defects on: one camera per sensor preset (the fixed-pattern seed

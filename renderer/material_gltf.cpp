@@ -57,7 +57,15 @@ std::atomic<std::uint64_t> nextSurfaceId{1};
 
 }  // namespace
 
-GltfPbrParams loadGltfPbr(const std::filesystem::path& file) try {
+GltfPbrParams loadGltfPbr(const std::filesystem::path& file) {
+  std::optional<GltfPbrParams> p = findGltfPbr(file);
+  if (!p)
+    throwInputError(file.string(), "/materials",
+                    "material \"gltf\": the file's primitives have no material");
+  return *p;
+}
+
+std::optional<GltfPbrParams> findGltfPbr(const std::filesystem::path& file) try {
   const std::string name = file.string();
   if (!std::filesystem::exists(file)) throwInputError(name, "", "glTF file does not exist");
   tinygltf::TinyGLTF loader;
@@ -76,9 +84,7 @@ GltfPbrParams loadGltfPbr(const std::filesystem::path& file) try {
       }
     if (index >= 0) break;
   }
-  if (index < 0 || index >= int(model.materials.size()))
-    throwInputError(name, "/materials",
-                    "material \"gltf\": the file's primitives have no material");
+  if (index < 0 || index >= int(model.materials.size())) return std::nullopt;
   const tinygltf::Material& m = model.materials[std::size_t(index)];
   const std::string where = "/materials/" + std::to_string(index);
   const std::filesystem::path dir = file.parent_path();

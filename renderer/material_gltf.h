@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "renderer/microfacet_anisotropic.h"
@@ -58,6 +59,8 @@ struct GltfPbrParams {
 // naming the file when it has none, uses an embedded (data: or bufferView)
 // image or a texture coordinate set other than 0.
 GltfPbrParams loadGltfPbr(const std::filesystem::path& file);
+// The same, nullopt when no primitive has a material.
+std::optional<GltfPbrParams> findGltfPbr(const std::filesystem::path& file);
 
 // The material's values at one surface point.
 struct GltfTexel {

@@ -70,6 +70,12 @@ Bsdf makeBsdf(const Material& m, const GltfSurface* surface) {
         if constexpr (std::is_same_v<T, AnisotropicConductorMaterial>)
           return AnisotropicConductorBsdf(mat);
         if constexpr (std::is_same_v<T, GltfMaterialRef>) {
+          // SceneGeometry loads it for every part whose material is "gltf"
+          // when it is built: a geometry built for other materials has none.
+          if (!surface)
+            throw InputError(
+                "material \"gltf\": the scene geometry was built without the part's glTF "
+                "material (build it from a scene whose part has material \"gltf\")");
           const GltfPbrParams& p = surface->params();
           GltfTexel t;
           t.base = 0.2126 * p.baseColorFactor[0] + 0.7152 * p.baseColorFactor[1] +

@@ -3,9 +3,9 @@
 //
 //   make_assets [--out DIR] [--roughness R] [--metallic M]
 //   make_assets --textured DIR [--seed S] [--spangle-mm MM]
-// The second form writes the plate with procedural sheet-metal textures
-// (assets/tools/sheet_textures.h) as DIR/plate_textured.gltf + images
-// (the build does this into build/assets/textured/).
+// The second form writes every part with procedural sheet-metal textures
+// (assets/tools/sheet_textures.h) as DIR/NAME_textured.gltf + .bin + images
+// (committed in assets/parts: make_assets --textured assets/parts).
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(8.0, 2048.0));
   std::filesystem::path textured;
   projmark::assets::SheetTextureSpec tex;
-  app.add_option("--textured", textured, "write the textured plate into DIR instead");
+  app.add_option("--textured", textured, "write the textured parts into DIR instead");
   app.add_option("--seed", tex.seed, "seed of the procedural textures");
   app.add_option("--size-px", tex.sizePx, "texture side (texels)")->check(CLI::Range(64, 4096));
   app.add_option("--texel-mm", tex.texelMm, "texel size on the part (mm)")
@@ -62,11 +62,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (!textured.empty()) {
-      projmark::assets::PartAsset plate = projmark::assets::makePlate(material);
-      plate.name = "plate_textured";
-      const auto file = projmark::assets::writeTexturedPartGltf(
-          plate, projmark::assets::makeSheetTextures(tex), tex, textured);
-      std::cout << "wrote " << file.string() << "\n";
+      // Each part its own textures: seeds seed, seed + 1, seed + 2.
+      std::uint64_t seed = tex.seed;
+      for (auto part : projmark::assets::makeAllParts(material)) {
+        part.name += "_textured";
+        projmark::assets::SheetTextureSpec t = tex;
+        t.seed = seed++;
+        const auto file = projmark::assets::writeTexturedPartGltf(
+            part, projmark::assets::makeSheetTextures(t), t, textured);
+        std::cout << "wrote " << file.string() << "\n";
+      }
       return 0;
     }
     for (const auto& part : projmark::assets::makeAllParts(material)) {
