@@ -148,7 +148,8 @@ struct ProjectorSpec {
 // | name              | type   | unit | default      | meaning                                        |
 // |-------------------|--------|------|--------------|------------------------------------------------|
 // | count             | int    | -    | 0            | number of positive samples                     |
-// | part              | string | -    | "plate"      | part name (assets/parts/NAME.gltf) or path     |
+// | part              | string | -    | "plate"      | part name (assets/parts/NAME.gltf) or path;    |
+// |                   |        |      |              | NAME_textured: its glTF material (dataset-spec.md) |
 // | sensor            | string | -    | "zeiss"      | renderer/sensor.h preset                       |
 // | markers_per_frame | int    | -    | 12           | markers rendered per frame and cropped         |
 // | resolution_scale  | number | -    | 0.5          | camera pixels / sensor pixels, same FOV        |
