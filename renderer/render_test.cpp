@@ -142,8 +142,7 @@ TEST(WhiteFurnace, AnisotropicConductorReturnsItsOrientedAlbedo) {
       const double t = (i + 0.5) / nt * 0.5 * kPi;
       for (int j = 0; j < np; ++j) {
         const double p = (j + 0.5) / np * 2 * kPi;
-        const Eigen::Vector3d wi(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p),
-                                 std::cos(t));
+        const Eigen::Vector3d wi(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t));
         a += eval(wo, wi) * std::cos(t) * std::sin(t) * (0.5 * kPi / nt) * (2 * kPi / np);
       }
     }
