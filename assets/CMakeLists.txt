@@ -1,10 +1,11 @@
-# The part generator (sheet meshes, glTF writer) as a library, the
+# The part and cell generators (sheet meshes, cell pieces, glTF writers) as a library, the
 # make_assets program that regenerates the committed assets, and the tests
 # that check the committed files.
 projmark_module(assets
-  SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/tinygltf_impl.cpp
+  SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/cell_pieces.cpp
+    tools/tinygltf_impl.cpp
   DEPS projmark_core projmark_tinygltf Eigen3::Eigen
-  TESTS assets_test.cpp
+  TESTS assets_test.cpp cell_pieces_test.cpp
   TEST_DEPS projmark_scenes projmark_opencv)
 
 add_executable(make_assets tools/make_assets.cpp)

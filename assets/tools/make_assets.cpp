@@ -1,5 +1,6 @@
 // make_assets: regenerates the committed assets (assets/parts/*.gltf + .bin,
-// assets/markers/*.png) from the part and marker definitions in code.
+// assets/cell/*.gltf + .bin, assets/markers/*.png) from the part, cell and
+// marker definitions in code.
 //
 //   make_assets [--out DIR] [--roughness R] [--metallic M]
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "assets/tools/cell_pieces.h"
 #include "assets/tools/gltf_writer.h"
 #include "assets/tools/parts.h"
 #include "core/atomic_file.h"
@@ -52,6 +54,12 @@ int main(int argc, char** argv) {
       std::size_t tris = 0;
       for (const auto& m : part.meshes) tris += m.mesh.indices.size() / 3;
       std::cout << "wrote " << file.string() << " (" << tris << " triangles)\n";
+    }
+    std::filesystem::create_directories(out / "cell");
+    for (const auto& piece : projmark::assets::makeCellPieces()) {
+      auto file = projmark::assets::writeCellGltf(piece, out / "cell");
+      std::cout << "wrote " << file.string() << " (" << piece.mesh.indices.size() / 3
+                << " triangles)\n";
     }
     projmark::MarkerSpec m;
     m.sizePx = markerSizePx;
