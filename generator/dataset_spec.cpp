@@ -295,7 +295,19 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     checkLimit(Limit::DatasetItems, static_cast<double>(count), p->file(), p->path() + "/count");
     s.count = static_cast<int>(count);
     s.part = p->string("part", "plate");
-    if (s.count > 0) s.partPath = resolvePartPath(*p, "part", s.part);
+    if (auto parts = p->optionalArray("parts")) {
+      if (p->has("part")) p->failAt("parts", "expected either part or parts, not both");
+      if (parts->size() == 0) parts->fail("expected a non-empty array of part names");
+      for (std::size_t i = 0; i < parts->size(); ++i) {
+        s.parts.push_back((*parts)[i].asString());
+        if (s.count > 0)
+          s.partPaths.push_back(resolvePartPath(*parts, std::to_string(i), s.parts.back()));
+      }
+      s.part = s.parts.front();
+      if (s.count > 0) s.partPath = s.partPaths.front();
+    } else if (s.count > 0) {
+      s.partPath = resolvePartPath(*p, "part", s.part);
+    }
     s.sensor = parseSensorName(*p, "sensor");
     s.markersPerFrame =
         static_cast<int>(p->integer("markers_per_frame", 12, {.min = 1, .max = 400}));
@@ -376,6 +388,69 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.ledSizeMm = parseDistribution(*x, "led_size_mm", s.ledSizeMm, {.min = 0.1, .max = 100});
     s.ledRadiance = parseDistribution(*x, "led_radiance", s.ledRadiance, kNonNegative);
     x->finish();
+  }
+
+  if (auto c = root.optionalObject("cell")) {
+    CellSpec& s = d.cell;
+    s.enabled = true;
+    if (auto sets = c->optionalArray("sets")) {
+      if (sets->size() == 0) sets->fail("expected a non-empty array of set names");
+      s.positives = s.negatives = s.validation = s.test = false;
+      for (std::size_t i = 0; i < sets->size(); ++i) {
+        const std::string n = (*sets)[i].asString();
+        bool* flag = n == "positives"    ? &s.positives
+                     : n == "negatives"  ? &s.negatives
+                     : n == "validation" ? &s.validation
+                     : n == "test"       ? &s.test
+                                         : nullptr;
+        if (!flag)
+          sets->failAt(std::to_string(i),
+                       "expected one of \"positives\", \"negatives\", "
+                       "\"validation\", \"test\", got \"" +
+                           n + "\"");
+        *flag = true;
+      }
+    }
+    s.fraction = c->number("fraction", 1, {.min = 0, .max = 1});
+    s.yawDeg = parseDistribution(*c, "yaw_deg", s.yawDeg, {.min = -180, .max = 180});
+    s.backdropMm = parseDistribution(*c, "backdrop_mm", s.backdropMm, {.min = 50, .max = 20000});
+    s.sideWallMm = parseDistribution(*c, "side_wall_mm", s.sideWallMm, {.min = 50, .max = 20000});
+    s.fixtureDropMm =
+        parseDistribution(*c, "fixture_drop_mm", s.fixtureDropMm, {.min = 10, .max = 900});
+    s.clamps = parseDistribution(*c, "clamps", s.clamps, {.min = 0, .max = 16});
+    s.cables = parseDistribution(*c, "cables", s.cables, {.min = 0, .max = 16});
+    s.neighbours = parseDistribution(*c, "neighbours", s.neighbours, {.min = 0, .max = 2});
+    if (auto parts = c->optionalArray("neighbour_parts")) {
+      if (parts->size() == 0) parts->fail("expected a non-empty array of part names");
+      s.neighbourParts.clear();
+      for (std::size_t i = 0; i < parts->size(); ++i) {
+        s.neighbourParts.push_back((*parts)[i].asString());
+        s.neighbourPaths.push_back(
+            resolvePartPath(*parts, std::to_string(i), s.neighbourParts.back()));
+      }
+    } else {
+      for (const auto& p : s.neighbourParts)
+        s.neighbourPaths.push_back(resolvePartPath(*c, "neighbour_parts", p));
+    }
+    s.neighbourGapMm =
+        parseDistribution(*c, "neighbour_gap_mm", s.neighbourGapMm, {.min = 0, .max = 5000});
+    s.robot = c->number("robot", 1, {.min = 0, .max = 1});
+    s.ceilingLights =
+        parseDistribution(*c, "ceiling_lights", s.ceilingLights, {.min = 0, .max = 8});
+    s.ceilingHeightMm =
+        parseDistribution(*c, "ceiling_height_mm", s.ceilingHeightMm, {.min = 1500, .max = 10000});
+    s.ceilingLightRadiance =
+        parseDistribution(*c, "ceiling_light_radiance", s.ceilingLightRadiance, kNonNegative);
+    s.windows = parseDistribution(*c, "windows", s.windows, {.min = 0, .max = 1});
+    s.windowRadiance = parseDistribution(*c, "window_radiance", s.windowRadiance, kNonNegative);
+    s.wallAlbedo = parseDistribution(*c, "wall_albedo", s.wallAlbedo, {.min = 0, .max = 1});
+    s.floorAlbedo = parseDistribution(*c, "floor_albedo", s.floorAlbedo, {.min = 0, .max = 1});
+    c->finish();
+    s.assetDir = builtinAssetDir() / "cell";
+    std::error_code ec;
+    if (!fs::is_regular_file(s.assetDir / "floor.gltf", ec))
+      c->fail("the cell's pieces are missing: expected " + (s.assetDir / "floor.gltf").string() +
+              " (make_assets writes them; PROJMARK_ASSET_DIR moves the asset folder)");
   }
 
   d.validation = parseSessions(root, "validation");

@@ -24,6 +24,8 @@
 // | negatives               | object        | -    | see below    | marker-free training crops               |
 // | distractors             | object        | -    | none         | marker-like clutter in negatives and     |
 // |                         |               |      |              | validation/test (generator/distractors.h)|
+// | cell                    | object        | -    | none         | the robot cell around the part           |
+// |                         |               |      |              | (generator/cell.h)                       |
 // | validation, test        | [session]     | -    | []           | full frames with several markers         |
 // clang-format on
 #pragma once
@@ -161,6 +163,11 @@ struct PositiveSet {
   int count = 0;
   std::string part = "plate";
   std::filesystem::path partPath;
+  // parts | [string] | - | none | instead of part: parts (and views,
+  //       |          |   |      | NAME_inside) one of which is drawn per frame,
+  //       |          |   |      | uniformly, from its own stream
+  std::vector<std::string> parts;
+  std::vector<std::filesystem::path> partPaths;
   std::string sensor = "zeiss";
   int markersPerFrame = 12;
   double resolutionScale = 0.5;
@@ -296,6 +303,34 @@ struct DistractorSpec {
   }
 };
 
+// "cell": the robot inspection cell around the part (generator/cell.h has
+// the table). Absent: no cell, same bytes as before it existed.
+struct CellSpec {
+  bool enabled = false;
+  // The sets whose frames may be shown in the cell.
+  bool positives = false, negatives = true, validation = true, test = true;
+  double fraction = 1;
+  Distribution yawDeg = Distribution::uniform(-20, 20);
+  Distribution backdropMm = Distribution::uniform(400, 2000);
+  Distribution sideWallMm = Distribution::uniform(800, 2500);
+  Distribution fixtureDropMm = Distribution::uniform(50, 250);
+  Distribution clamps = Distribution::choice({2, 3, 4});
+  Distribution cables = Distribution::choice({0, 1, 2});
+  Distribution neighbours = Distribution::choice({0, 1});
+  std::vector<std::string> neighbourParts = {"door", "bpillar", "plate"};
+  std::vector<std::filesystem::path> neighbourPaths;
+  Distribution neighbourGapMm = Distribution::uniform(50, 400);
+  double robot = 1;
+  Distribution ceilingLights = Distribution::choice({1, 2, 3});
+  Distribution ceilingHeightMm = Distribution::uniform(2500, 3500);
+  Distribution ceilingLightRadiance = Distribution::uniform(5, 40);
+  Distribution windows = Distribution::choice({0, 1});
+  Distribution windowRadiance = Distribution::uniform(2, 20);
+  Distribution wallAlbedo = Distribution::uniform(0.3, 0.8);
+  Distribution floorAlbedo = Distribution::uniform(0.1, 0.4);
+  std::filesystem::path assetDir;  // holds NAME.gltf for every piece (assets/cell)
+};
+
 struct DatasetSpec {
   std::string name;
   MarkerSpec marker;
@@ -312,6 +347,7 @@ struct DatasetSpec {
   PositiveSet positives;
   NegativeSet negatives;
   DistractorSpec distractors;
+  CellSpec cell;
   std::vector<FrameSession> validation;
   std::vector<FrameSession> test;
   nlohmann::json source;   // the spec as written (for the manifest)

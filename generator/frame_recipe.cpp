@@ -10,7 +10,9 @@
 #include "core/error.h"
 #include "core/math.h"
 #include "core/rng.h"
+#include "generator/cell.h"
 #include "generator/stream_tags.h"
+#include "renderer/mesh.h"
 #include "renderer/placement.h"
 #include "renderer/projection.h"
 
@@ -79,7 +81,8 @@ bool markerSiteOk(const ProjectorModel& proj, const CameraModel& cam, const Scen
       !insidePanel(proj, q - Eigen::Vector2d(radiusPx, radiusPx)))
     return false;
   auto h0 = geo.intersect(panelRay(proj, q));
-  if (!h0) return false;
+  // On the part itself (index 0), not on the cell around it.
+  if (!h0 || h0->part != 0) return false;
   const Eigen::Vector3d n0 = h0->geometricNormal;
   for (auto [dx, dy] : {std::pair{1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
     auto h = geo.intersect(panelRay(proj, q + Eigen::Vector2d(dx * radiusPx, dy * radiusPx)));
@@ -161,6 +164,14 @@ SetChoice chooseForSet(const DatasetSpec& spec, const WorkItem& item, std::uint6
     case SetKind::Positives:
       c.partName = spec.positives.part;
       c.partPath = spec.positives.partPath;
+      if (!spec.positives.parts.empty()) {
+        // One of the listed parts per frame, from its own stream (the
+        // frame's other draws stay those of a single part).
+        Rng partRng{seed, setKey, static_cast<std::uint64_t>(item.index), kTagPart};
+        const std::size_t k = partRng.below(spec.positives.parts.size());
+        c.partName = spec.positives.parts[k];
+        c.partPath = spec.positives.partPaths[k];
+      }
       c.sensorName = spec.positives.sensor;
       c.scale = spec.positives.resolutionScale;
       c.markers = spec.positives.markersPerFrame;
@@ -510,6 +521,8 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
       ps.allowFewer = true;
       ps.seed = set.poseKey;
       ps.footprintScale = 1.2;
+      // On the part, not on the cell's pieces around it.
+      if (r.sceneGeometry) ps.parts = {r.scene.parts[0].name};
       ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
       ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
       const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
@@ -614,6 +627,13 @@ const LoadedPart& PartCache::get(const std::string& name, const fs::path& gltf) 
   return *parts_.emplace(key, std::move(p)).first->second;
 }
 
+std::shared_ptr<const TriangleMesh> PartCache::mesh(const fs::path& gltf) {
+  std::lock_guard lock(mutex_);
+  auto& m = meshes_[gltf.string()];
+  if (!m) m = std::make_shared<const TriangleMesh>(loadGltfMesh(gltf));
+  return m;
+}
+
 CameraModel cameraWindow(const CameraModel& full, const cv::Rect& w) {
   CameraModel c = full;
   c.width = w.width;
@@ -664,7 +684,18 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   proj.clearPanel();  // blank for the placement, then drawn
   const CameraModel& cam = r.scene.camera;
 
-  placeSites(spec, set, base, geo, rng, r);
+  // The cell around the part, after the effects (the frame's camera and
+  // projector are those without it), from its own stream keyed by the pose:
+  // a spec without a cell draws nothing and changes no byte.
+  nlohmann::json cellRecord;
+  if (cellAppliesTo(spec.cell, item.set)) {
+    Rng cellRng(hashKey({set.poseKey, kTagCell}));
+    cellRecord = addCell(spec.cell, *r.part, base.lSat, r.scene, parts, cellRng);
+    if (!cellRecord.is_null()) r.sceneGeometry = std::make_shared<const SceneGeometry>(r.scene);
+  }
+  const SceneGeometry& frameGeo = r.geometry();
+
+  placeSites(spec, set, base, frameGeo, rng, r);
 
   // Hard negatives: the projector's blank light. A flat panel lights the part
   // as a marker would (edges, holes, highlights) with no marker in it. Its
@@ -675,6 +706,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
       r.litLevel = spec.negatives.litLevel.sample(litRng);
   }
   r.parameters = base.parameters;
+  if (!cellRecord.is_null()) r.parameters["cell"] = cellRecord;
   // Positives: the frame's marker level and lit surround, from their own
   // stream (absent fields draw nothing).
   r.markerLevel = spec.projector.markerLevel;
@@ -694,11 +726,11 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   if (item.set != SetKind::Positives && spec.distractors.any()) {
     Rng clutterRng{item.set == SetKind::Negatives ? hashKey({seed, setKey, idx}) : set.poseKey,
                    kTagClutter};
-    addDistractors(spec, base, cam, geo, r, clutterRng);
+    addDistractors(spec, base, cam, frameGeo, r, clutterRng);
   }
   drawPanel(r, -1, false);  // still blank from the placement
 
-  positiveWindow(spec, geo, r);
+  positiveWindow(spec, frameGeo, r);
 
   RenderSettings& rs = r.render;
   rs.spp = spec.spp;

@@ -56,10 +56,14 @@ struct LoadedPart {
 class PartCache {
  public:
   const LoadedPart& get(const std::string& name, const std::filesystem::path& gltf);
+  // The triangles of a glTF file, loaded once: the cell's pieces and the
+  // parts it puts into a frame's scene (generator/cell.h).
+  std::shared_ptr<const TriangleMesh> mesh(const std::filesystem::path& gltf);
 
  private:
   std::mutex mutex_;
   std::map<std::string, std::unique_ptr<LoadedPart>> parts_;
+  std::map<std::string, std::shared_ptr<const TriangleMesh>> meshes_;
 };
 
 // A marker on the panel.
@@ -75,9 +79,13 @@ struct FrameRecipe {
   std::uint64_t seed = 0;
   std::string partName, sensorName;
   const LoadedPart* part = nullptr;  // owned by the PartCache
-  double resolutionScale = 0.25;     // of the sensor preset's pixels
-  int markersWanted = 0;             // the set's markers per frame
-  bool rotated = false;              // the set's rotation range is not [0, 0]
+  // The frame's own geometry when its scene holds more than the part (the
+  // cell, generator/cell.h), built from scene.parts; null: the part's.
+  std::shared_ptr<const SceneGeometry> sceneGeometry;
+  const SceneGeometry& geometry() const { return sceneGeometry ? *sceneGeometry : *part->geometry; }
+  double resolutionScale = 0.25;  // of the sensor preset's pixels
+  int markersWanted = 0;          // the set's markers per frame
+  bool rotated = false;           // the set's rotation range is not [0, 0]
 
   EffectSwitches effects;  // the set's switches
   EffectValues values;     // the frame's draw (set factors included)

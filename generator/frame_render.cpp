@@ -86,7 +86,7 @@ void labelGridAtSensorResolution(const FrameRecipe& recipe, const Scene& scene,
                                  const FrameOptions& options, RenderedFrame& out) {
   const double scale = recipe.resolutionScale;
   const double k = 1.0 / scale;
-  const SceneGeometry& geo = *recipe.part->geometry;
+  const SceneGeometry& geo = recipe.geometry();
   // Veiling glare spreads light over 8-40 frame pixels, far wider than a
   // window, so a window cannot blur itself: it gets the frame's glare
   // term, recovered from the frame before and after the effect
@@ -149,7 +149,7 @@ void labelGridAtSensorResolution(const FrameRecipe& recipe, const Scene& scene,
 
 RenderedFrame renderFrame(const DatasetSpec& spec, const FrameRecipe& recipe,
                           const FrameOptions& options) {
-  const SceneGeometry& geo = *recipe.part->geometry;
+  const SceneGeometry& geo = recipe.geometry();
   const EffectSwitches& fx = recipe.effects;
   const EffectValues& values = recipe.values;
   const SetKind set = recipe.item.set;
