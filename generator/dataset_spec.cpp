@@ -230,6 +230,8 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   d.blackLevelRayRate = root.number("black_level_ray_rate", d.blackLevelRayRate,
                                     {.min = 0, .max = 1, .exclusiveMin = true});
   d.projectorFootprint = root.boolean("projector_footprint", d.projectorFootprint);
+  d.lampSampling =
+      kLampSamplingNames.parse(root.choice("lamp_sampling", kLampSamplingNames.names(), "every"));
   if (auto a = root.optionalObject("adaptive")) {
     d.adaptive.minSpp =
         static_cast<int>(a->integer("min_spp", d.adaptive.minSpp, {.min = 0, .max = 4096}));

@@ -17,6 +17,8 @@
 // | spp                     | int           | -    | 16           | samples per pixel (the most, adaptive)   |
 // | max_depth               | int           | -    | 3            | path vertices after the camera           |
 // | black_level_ray_rate    | number        | -    | 0.125        | share of black-level projector rays traced |
+// | lamp_sampling           | string        | -    | "every"      | every lamp at each vertex, or            |
+// |                         |               |      |              | "one_by_intensity" (renderer/render.h)   |
 // | projector_footprint     | bool          | -    | true         | panel averaged over each camera pixel    |
 // |                         |               |      |              | (renderer/projector.h); false: sampled   |
 // |                         |               |      |              | at points                                |
@@ -344,8 +346,9 @@ struct DatasetSpec {
   cv::Size vecSize{24, 24};
   int spp = 16;
   int maxDepth = 3;
-  double blackLevelRayRate = 0.125;  // RenderSettings::blackLevelRayRate
-  bool projectorFootprint = true;    // RenderSettings::projectorFootprint
+  double blackLevelRayRate = 0.125;                 // RenderSettings::blackLevelRayRate
+  bool projectorFootprint = true;                   // RenderSettings::projectorFootprint
+  LampSampling lampSampling = LampSampling::Every;  // RenderSettings::lampSampling
   AdaptiveSpec adaptive;
   ProjectorSpec projector;
   Variation variation;

@@ -71,6 +71,17 @@ TEST(DatasetSpec, DefaultsAndFields) {
     {"count": 1, "part": ")" + part +
                                 "\"}}");
   EXPECT_NE(e.find("/projector_footprint"), std::string::npos) << e;
+  EXPECT_EQ(d.lampSampling, LampSampling::Every);
+  EXPECT_EQ(parse(R"({"marker": "square", "lamp_sampling": "one_by_intensity", "positives":
+    {"count": 1, "part": ")" +
+                  part + "\"}}")
+                .lampSampling,
+            LampSampling::OneByIntensity);
+  const std::string l = errorOf(R"({"marker": "square", "lamp_sampling": "some", "positives":
+    {"count": 1, "part": ")" + part +
+                                "\"}}");
+  EXPECT_NE(l.find("/lamp_sampling"), std::string::npos) << l;
+  EXPECT_NE(l.find("one_by_intensity"), std::string::npos) << l;
 }
 
 TEST(DatasetSpec, RotationRangeForPositivesAndSessions) {

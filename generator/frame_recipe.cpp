@@ -744,6 +744,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   rs.maxDepth = effectMaxDepth(r.effects, spec.maxDepth);
   rs.blackLevelRayRate = spec.blackLevelRayRate;
   rs.projectorFootprint = spec.projectorFootprint;
+  rs.lampSampling = spec.lampSampling;
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   // The AOVs feed the labels (and the positive crops, the masks and the
   // class windows, which exist only with labels): a frame without markers

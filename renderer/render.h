@@ -6,6 +6,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/enum_names.h"
 #include "core/progress.h"
 #include "renderer/sampler.h"
 #include "scenes/scene.h"
@@ -56,6 +57,9 @@ enum class LampSampling {
                    // radiance x area / distance^2 (renderer/render.cpp);
                    // unbiased, 1 ray instead of one per lamp
 };
+inline constexpr EnumNames<LampSampling, 2> kLampSamplingNames{
+    "lamp sampling",
+    {{{LampSampling::Every, "every"}, {LampSampling::OneByIntensity, "one_by_intensity"}}}};
 
 // Per-pixel adaptive sample count (off by default): once a pixel's Monte
 // Carlo standard error is well below the sensor's own noise sigma(L), more
