@@ -127,13 +127,14 @@ class ProjectorLight {
   // near the footprint is lit (only the black level can arrive): false
   // skips the sample (intensity 0, blackOnly set), so that a black-level
   // roulette (RenderSettings::blackLevelRayRate) spares the integral too.
+  // keepBlack: nullptr without a roulette.
   template <class KeepBlack>
   Emission emissionOverFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
                                  const PixelFootprint& fp, bool* pointed,
-                                 KeepBlack&& keepBlack) const;
+                                 KeepBlack* keepBlack) const;
   Emission emissionOverFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
                                  const PixelFootprint& fp, bool* pointed = nullptr) const {
-    return emissionOverFootprint(a, x, fp, pointed, [] { return true; });
+    return emissionOverFootprint(a, x, fp, pointed, static_cast<bool (*)()>(nullptr));
   }
   // Whether a panel pixel with a value > 0 may lie under p (false: none
   // does; checked on 8 x 8-pixel blocks around p's bounding box).
@@ -182,31 +183,15 @@ class ProjectorLight {
     return towardPoint(position(), xo);
   }
   LightPoint arriving(const LightSample& s, const Eigen::Vector3d& x) const {
-    const Emission e = emission(s.a, x);
-    LightPoint lp;
-    lp.dist = s.dist;
-    lp.dist2 = s.dist2;
-    lp.cosLight = e.cosTheta;
-    lp.value = e.intensity;
-    lp.blackLevelOnly = e.blackOnly;
-    lp.panelPx = e.panelPx;
-    return lp;
+    return lightPoint(emission(s.a, x), s.dist, s.dist2);
   }
   // arriving() with the transmission averaged over camera pixel footprint
   // fp (keepBlack: emissionOverFootprint).
   template <class KeepBlack>
   LightPoint arrivingOverFootprint(const LightSample& s, const Eigen::Vector3d& x,
                                    const PixelFootprint& fp, bool* pointed,
-                                   KeepBlack&& keepBlack) const {
-    const Emission e = emissionOverFootprint(s.a, x, fp, pointed, keepBlack);
-    LightPoint lp;
-    lp.dist = s.dist;
-    lp.dist2 = s.dist2;
-    lp.cosLight = e.cosTheta;
-    lp.value = e.intensity;
-    lp.blackLevelOnly = e.blackOnly;
-    lp.panelPx = e.panelPx;
-    return lp;
+                                   KeepBlack* keepBlack) const {
+    return lightPoint(emissionOverFootprint(s.a, x, fp, pointed, keepBlack), s.dist, s.dist2);
   }
   // I cos f / r^2 times the power heuristic's weight against pdfBsdf with
   // p_l = r^2 / s (s = pi R^2 cos_a): w / r^2 = r^2 / (r^4 + (pdfBsdf s)^2);
@@ -229,14 +214,7 @@ class ProjectorLight {
                  LightPoint& out) const {
     double t;
     if (!intersectAperture(o, d, t) || !(t < tMax)) return false;
-    const Emission e = emission(o + t * d, o);
-    out = LightPoint{};
-    out.dist = t;
-    out.dist2 = t * t;
-    out.cosLight = e.cosTheta;
-    out.value = e.intensity;
-    out.blackLevelOnly = e.blackOnly;
-    out.panelPx = e.panelPx;
+    out = lightPoint(emission(o + t * d, o), t, t * t);
     return true;
   }
   double emitted(const LightPoint& lp) const {
@@ -259,6 +237,16 @@ class ProjectorLight {
   std::vector<std::uint8_t> litBlocks_;
   int blocksX_ = 0;
 
+  static LightPoint lightPoint(const Emission& e, double dist, double dist2) {
+    LightPoint lp;
+    lp.dist = dist;
+    lp.dist2 = dist2;
+    lp.cosLight = e.cosTheta;
+    lp.value = e.intensity;
+    lp.blackLevelOnly = e.blackOnly;
+    lp.panelPx = e.panelPx;
+    return lp;
+  }
   PanelParallelogram parallelogram(const Eigen::Vector3d& a, const Eigen::Vector3d& ax,
                                    const Eigen::Vector2d& panelPx, const PixelFootprint& fp) const;
 };
@@ -303,12 +291,13 @@ inline ProjectorLight::Emission ProjectorLight::emission(const Eigen::Vector3d& 
   return e;
 }
 
+// Out of line: the integrator's vertex() is flattened, and with this body
+// inlined into it the plate renders 5 % slower (projmark render
+// scenes/plate.json --spp 16 --threads 1, A B twice).
 template <class KeepBlack>
-ProjectorLight::Emission ProjectorLight::emissionOverFootprint(const Eigen::Vector3d& aWorld,
-                                                               const Eigen::Vector3d& xWorld,
-                                                               const PixelFootprint& fp,
-                                                               bool* pointed,
-                                                               KeepBlack&& keepBlack) const {
+[[gnu::noinline]] ProjectorLight::Emission ProjectorLight::emissionOverFootprint(
+    const Eigen::Vector3d& aWorld, const Eigen::Vector3d& xWorld, const PixelFootprint& fp,
+    bool* pointed, KeepBlack* keepBlack) const {
   Emission e;
   const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
   const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
@@ -327,7 +316,7 @@ ProjectorLight::Emission ProjectorLight::emissionOverFootprint(const Eigen::Vect
     t = panelTransmission(e.panelPx, e.blackOnly);
   } else {
     if (!overlapsPanel(p)) return e;  // nothing arrives: no roulette
-    if (!patternUnder(p) && !keepBlack()) {
+    if (keepBlack && !patternUnder(p) && !(*keepBlack)()) {
       e.blackOnly = true;
       return e;
     }

@@ -698,7 +698,8 @@ class Integrator {
           survival = blackRate;
           return true;
         };
-        lp = light.arrivingOverFootprint(s, v.x, *v.footprint, &pointed, keepBlack);
+        lp = light.arrivingOverFootprint(s, v.x, *v.footprint, &pointed,
+                                         decided ? nullptr : &keepBlack);
         ++stats.footprintSamples;
         stats.footprintPointed += pointed;
         if (skipped) {

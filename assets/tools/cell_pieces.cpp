@@ -1,5 +1,7 @@
 #include "assets/tools/cell_pieces.h"
 
+#include "assets/tools/gltf_model.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -236,46 +238,6 @@ std::vector<CellPiece> makeCellPieces() {
   return out;
 }
 
-namespace {
-
-int addView(tinygltf::Model& model, const void* data, std::size_t bytes, int target) {
-  auto& buf = model.buffers[0].data;
-  while (buf.size() % 4) buf.push_back(0);
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = buf.size();
-  view.byteLength = bytes;
-  view.target = target;
-  const auto* p = static_cast<const unsigned char*>(data);
-  buf.insert(buf.end(), p, p + bytes);
-  model.bufferViews.push_back(view);
-  return static_cast<int>(model.bufferViews.size() - 1);
-}
-
-int addAccessor(tinygltf::Model& model, const std::vector<Eigen::Vector3f>& v, bool bounds) {
-  std::vector<float> flat;
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
-  for (const auto& p : v) {
-    flat.insert(flat.end(), {p.x(), p.y(), p.z()});
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  tinygltf::Accessor a;
-  a.bufferView =
-      addView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
-  a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  a.type = TINYGLTF_TYPE_VEC3;
-  a.count = v.size();
-  if (bounds) {
-    a.minValues = {lo.x(), lo.y(), lo.z()};
-    a.maxValues = {hi.x(), hi.y(), hi.z()};
-  }
-  model.accessors.push_back(a);
-  return static_cast<int>(model.accessors.size() - 1);
-}
-
-}  // namespace
-
 std::filesystem::path writeCellGltf(const CellPiece& piece, const std::filesystem::path& dir) {
   tinygltf::Model model;
   model.asset.version = "2.0";
@@ -293,16 +255,9 @@ std::filesystem::path writeCellGltf(const CellPiece& piece, const std::filesyste
   tinygltf::Primitive prim;
   prim.mode = TINYGLTF_MODE_TRIANGLES;
   prim.material = 0;
-  prim.attributes["POSITION"] = addAccessor(model, piece.mesh.positions, true);
-  prim.attributes["NORMAL"] = addAccessor(model, piece.mesh.normals, false);
-  tinygltf::Accessor idx;
-  idx.bufferView = addView(model, piece.mesh.indices.data(), piece.mesh.indices.size() * 4,
-                           TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-  idx.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-  idx.type = TINYGLTF_TYPE_SCALAR;
-  idx.count = piece.mesh.indices.size();
-  model.accessors.push_back(idx);
-  prim.indices = static_cast<int>(model.accessors.size() - 1);
+  prim.attributes["POSITION"] = addVec3Accessor(model, piece.mesh.positions, true);
+  prim.attributes["NORMAL"] = addVec3Accessor(model, piece.mesh.normals, false);
+  prim.indices = addIndexAccessor(model, piece.mesh.indices);
   tinygltf::Mesh mesh;
   mesh.name = piece.name;
   mesh.primitives.push_back(prim);
@@ -317,21 +272,7 @@ std::filesystem::path writeCellGltf(const CellPiece& piece, const std::filesyste
   model.scenes.push_back(scene);
   model.defaultScene = 0;
 
-  // As writePartGltf: both files into a scratch directory, then into place.
-  const std::filesystem::path scratch = temporaryPathFor(dir / (piece.name + ".scratch"));
-  std::filesystem::create_directories(scratch);
-  const std::filesystem::path tmp = scratch / (piece.name + ".gltf");
-  tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToFile(&model, tmp.string(), false, false, true, false)) {
-    std::filesystem::remove_all(scratch);
-    throw std::runtime_error("cannot write " + tmp.string());
-  }
-  const std::string gltfText = readFile(tmp);
-  const std::string binBytes = readFile(scratch / (piece.name + ".bin"));
-  std::filesystem::remove_all(scratch);
-  writeFileAtomic(dir / (piece.name + ".bin"), binBytes);
-  writeFileAtomic(dir / (piece.name + ".gltf"), gltfText);
-  return dir / (piece.name + ".gltf");
+  return writeModelAtomic(model, dir, piece.name);
 }
 
 }  // namespace projmark::assets

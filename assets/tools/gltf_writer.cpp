@@ -1,5 +1,7 @@
 #include "assets/tools/gltf_writer.h"
 
+#include "assets/tools/gltf_model.h"
+
 #include <cstring>
 #include <stdexcept>
 
@@ -8,10 +10,8 @@
 #include "core/atomic_file.h"
 
 namespace projmark::assets {
-namespace {
 
-// Appends raw bytes to the buffer (4-byte aligned) and returns a view index.
-int addView(tinygltf::Model& model, const void* data, std::size_t bytes, int target) {
+int addBufferView(tinygltf::Model& model, const void* data, std::size_t bytes, int target) {
   auto& buf = model.buffers[0].data;
   while (buf.size() % 4) buf.push_back(0);
   tinygltf::BufferView view;
@@ -36,7 +36,7 @@ int addVec3Accessor(tinygltf::Model& model, const std::vector<Eigen::Vector3f>& 
   }
   tinygltf::Accessor a;
   a.bufferView =
-      addView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
+      addBufferView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
   a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
   a.type = TINYGLTF_TYPE_VEC3;
   a.count = v.size();
@@ -54,13 +54,47 @@ int addVec2Accessor(tinygltf::Model& model, const std::vector<Eigen::Vector2f>& 
   for (const auto& p : v) flat.insert(flat.end(), {p.x(), p.y()});
   tinygltf::Accessor a;
   a.bufferView =
-      addView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
+      addBufferView(model, flat.data(), flat.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
   a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
   a.type = TINYGLTF_TYPE_VEC2;
   a.count = v.size();
   model.accessors.push_back(a);
   return static_cast<int>(model.accessors.size() - 1);
 }
+
+int addIndexAccessor(tinygltf::Model& model, const std::vector<std::uint32_t>& indices) {
+  tinygltf::Accessor idx;
+  idx.bufferView = addBufferView(model, indices.data(), indices.size() * 4,
+                                 TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  idx.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+  idx.type = TINYGLTF_TYPE_SCALAR;
+  idx.count = indices.size();
+  model.accessors.push_back(idx);
+  return static_cast<int>(model.accessors.size() - 1);
+}
+
+std::filesystem::path writeModelAtomic(tinygltf::Model& model, const std::filesystem::path& dir,
+                                       const std::string& name) {
+  // tinygltf writes the .bin beside the .gltf; write both into a scratch
+  // directory, then move them into place atomically.
+  std::filesystem::path scratch = temporaryPathFor(dir / (name + ".scratch"));
+  std::filesystem::create_directories(scratch);
+  std::filesystem::path tmpGltf = scratch / (name + ".gltf");
+  tinygltf::TinyGLTF writer;
+  bool ok = writer.WriteGltfSceneToFile(&model, tmpGltf.string(), false, false, true, false);
+  if (!ok) {
+    std::filesystem::remove_all(scratch);
+    throw std::runtime_error("cannot write " + tmpGltf.string());
+  }
+  std::string gltfText = readFile(tmpGltf);
+  std::string binBytes = readFile(scratch / (name + ".bin"));
+  std::filesystem::remove_all(scratch);
+  writeFileAtomic(dir / (name + ".bin"), binBytes);
+  writeFileAtomic(dir / (name + ".gltf"), gltfText);
+  return dir / (name + ".gltf");
+}
+
+namespace {
 
 // A texture of image file `uri` (repeat, trilinear): its index; -1 for none.
 int addTexture(tinygltf::Model& model, const std::string& uri) {
@@ -132,14 +166,7 @@ std::filesystem::path writePartGltf(const PartAsset& part, const std::filesystem
         uvs.emplace_back(float(p.x() / sm.uvTileM), float(-p.y() / sm.uvTileM));
       prim.attributes["TEXCOORD_0"] = addVec2Accessor(model, uvs);
     }
-    tinygltf::Accessor idx;
-    idx.bufferView = addView(model, nm.mesh.indices.data(), nm.mesh.indices.size() * 4,
-                             TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-    idx.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-    idx.type = TINYGLTF_TYPE_SCALAR;
-    idx.count = nm.mesh.indices.size();
-    model.accessors.push_back(idx);
-    prim.indices = static_cast<int>(model.accessors.size() - 1);
+    prim.indices = addIndexAccessor(model, nm.mesh.indices);
 
     tinygltf::Mesh mesh;
     mesh.name = nm.name;
@@ -154,23 +181,7 @@ std::filesystem::path writePartGltf(const PartAsset& part, const std::filesystem
   model.scenes.push_back(scene);
   model.defaultScene = 0;
 
-  // tinygltf writes the .bin beside the .gltf; write both into a scratch
-  // directory, then move them into place atomically.
-  std::filesystem::path scratch = temporaryPathFor(dir / (part.name + ".scratch"));
-  std::filesystem::create_directories(scratch);
-  std::filesystem::path tmpGltf = scratch / (part.name + ".gltf");
-  tinygltf::TinyGLTF writer;
-  bool ok = writer.WriteGltfSceneToFile(&model, tmpGltf.string(), false, false, true, false);
-  if (!ok) {
-    std::filesystem::remove_all(scratch);
-    throw std::runtime_error("cannot write " + tmpGltf.string());
-  }
-  std::string gltfText = readFile(tmpGltf);
-  std::string binBytes = readFile(scratch / (part.name + ".bin"));
-  std::filesystem::remove_all(scratch);
-  writeFileAtomic(dir / (part.name + ".bin"), binBytes);
-  writeFileAtomic(dir / (part.name + ".gltf"), gltfText);
-  return dir / (part.name + ".gltf");
+  return writeModelAtomic(model, dir, part.name);
 }
 
 }  // namespace projmark::assets
