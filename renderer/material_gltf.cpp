@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdio>
 #include <functional>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -30,6 +31,21 @@ bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, i
 // render's threads made the textured plate 8.9x the untextured render's
 // time on two threads (OIIO's tile-cache locks and reference counts),
 // against 4.6x on one. Each thread caches its own tiles.
+//
+// They are never destroyed: OpenImageIO 2.4's TextureSystem::destroy frees
+// the object with the wrong size (AddressSanitizer: new-delete-type-mismatch
+// inside libOpenImageIO). A thread that ends hands its texture system to the
+// next thread that starts (the pool below, never freed, so the few left at
+// exit stay reachable), so their number is the most threads alive at once.
+std::mutex& poolMutex() {
+  static std::mutex m;
+  return m;
+}
+std::vector<OIIO::TextureSystem*>& pool() {
+  static auto* p = new std::vector<OIIO::TextureSystem*>;  // never freed: see above
+  return *p;
+}
+
 struct ThreadTextures {
   OIIO::TextureSystem* ts = nullptr;
   OIIO::TextureSystem::Perthread* info = nullptr;
@@ -37,15 +53,27 @@ struct ThreadTextures {
   // thread has looked up.
   std::vector<std::pair<std::uint64_t, OIIO::TextureSystem::TextureHandle*>> handles;
   ThreadTextures() {
-    ts = OIIO::TextureSystem::create(false);
-    ts->attribute("max_memory_MB", 256.0f);
-    // All 11 channels in one tile: above OIIO's default of 6 each lookup's
-    // channels came from tiles of their own and 97% of lookups missed the
-    // per-thread micro-cache (7.8% now; the render took half the time).
-    ts->attribute("max_tile_channels", GltfSurface::kChannels);
+    {
+      std::lock_guard<std::mutex> lock(poolMutex());
+      if (!pool().empty()) {
+        ts = pool().back();
+        pool().pop_back();
+      }
+    }
+    if (!ts) {
+      ts = OIIO::TextureSystem::create(false);
+      ts->attribute("max_memory_MB", 256.0f);
+      // All 11 channels in one tile: above OIIO's default of 6 each lookup's
+      // channels came from tiles of their own and 97% of lookups missed the
+      // per-thread micro-cache (7.8% now; the render took half the time).
+      ts->attribute("max_tile_channels", GltfSurface::kChannels);
+    }
     info = ts->get_perthread_info();
   }
-  ~ThreadTextures() { OIIO::TextureSystem::destroy(ts); }
+  ~ThreadTextures() {
+    std::lock_guard<std::mutex> lock(poolMutex());
+    pool().push_back(ts);
+  }
 };
 
 ThreadTextures& threadTextures() {
