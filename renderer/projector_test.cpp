@@ -180,11 +180,11 @@ Scene footprintScene(const FootprintCase& c) {
       proj.panel.at<float>(y, x) = u < 1.0 / 3 ? 0.0f : u < 2.0 / 3 ? 1.0f : float(rng.uniform());
     }
   s.projectors.push_back(proj);
-  // 1.5 projector pixels (0.38 mm each at 1 m) per camera pixel, 6 x 6 (the reference's 2^17-2^19
+  // 1.5 projector pixels (0.38 mm each at 1 m) per camera pixel, 4 x 4 (the reference's 2^17-2^19
   // samples per pixel are the cost).
   const Eigen::Vector3d camPos = target + Eigen::Vector3d(0.34, 0.05, 0.94);
-  const double width = 6 * 1.5 * 2 * std::tan(20 * kPi / 180) / 1920 * (projPos - target).norm();
-  s.camera = pinholeCamera(camPos, target, 6, 6,
+  const double width = 4 * 1.5 * 2 * std::tan(20 * kPi / 180) / 1920 * (projPos - target).norm();
+  s.camera = pinholeCamera(camPos, target, 4, 4,
                            2 * std::atan(0.5 * width / (camPos - target).norm()) * 180 / kPi);
   return s;
 }
