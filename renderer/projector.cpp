@@ -76,12 +76,4 @@ PanelParallelogram ProjectorLight::parallelogram(const Eigen::Vector3d& a,
   return p;
 }
 
-PanelParallelogram ProjectorLight::panelFootprint(const Eigen::Vector3d& aWorld,
-                                                  const Eigen::Vector3d& xWorld,
-                                                  const PixelFootprint& fp) const {
-  const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
-  const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
-  return parallelogram(a, ax, emission(aWorld, xWorld).panelPx, fp);
-}
-
 }  // namespace projmark

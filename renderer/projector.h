@@ -146,9 +146,6 @@ class ProjectorLight {
     return p.centre.x() + hx > 0 && p.centre.y() + hy > 0 &&
            p.centre.x() - hx < model_->panelWidth && p.centre.y() - hy < model_->panelHeight;
   }
-  // The panel parallelogram of `fp` at x from lens point a (both world).
-  PanelParallelogram panelFootprint(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
-                                    const PixelFootprint& fp) const;
   const PanelGrid& panelGrid() const { return grid_; }
 
   // The panel transmission t / fill_factor at continuous panel coordinates
