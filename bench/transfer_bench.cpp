@@ -25,7 +25,9 @@
 // Prints the machine, then one Markdown table with the goals beside
 // the figures, and writes into OUT: transfer.md (the table and the per-stage
 // tables), transfer.csv (one row per shape), transfer_stages.csv,
-// transfer_photos.csv (detections per photograph) and SHAPE-cascade.xml
+// transfer_photos.csv (detections per photograph), transfer_acceptance.csv
+// (the windows the first k stages accept on the rendered backgrounds and on
+// the photographs, k = 0 .. stages) and SHAPE-cascade.xml
 // (with --quick: SHAPE-quick for the dataset, transfer-quick* for the files,
 // so a smoke run never meets a full run's dataset).
 //
@@ -83,6 +85,7 @@
 #include "eval/matching.h"
 #include "eval/metrics.h"
 #include "generator/generate.h"
+#include "trainer/mining.h"
 #include "trainer/train.h"
 
 namespace fs = std::filesystem;
@@ -133,6 +136,16 @@ struct PhotoResult {
   int detections = 0;
 };
 
+// The first k stages' acceptance on the rendered backgrounds and on the
+// photographs, windows as the trainer mines them (its pyramid and stride, the
+// detector's variance check): how much easier the rendered negatives are
+// than the world, stage by stage.
+struct AcceptancePrefix {
+  int stages = 0;
+  double rendered = 0, photos = 0;
+  double renderedFlat = 0, photosFlat = 0;  // share of windows the variance check skips
+};
+
 struct ShapeResult {
   std::string shape;
   double generateSeconds = 0, trainSeconds = 0;
@@ -152,6 +165,7 @@ struct ShapeResult {
   std::int64_t photoDetections = 0;
   double photoMpix = 0;
   std::vector<PhotoResult> photos;
+  std::vector<AcceptancePrefix> acceptance;  // k = 0 .. stages trained
   // Test set.
   std::optional<Metrics> metrics;
 
@@ -375,6 +389,35 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
               static_cast<long long>(r.photoDetections), r.photosWithFp, r.photoCount, r.photoMpix,
               *r.fpPerMpix);
 
+  // Stage by stage: the windows the cascade's first k stages accept, on the
+  // rendered backgrounds and on the photographs (measured, never trained on).
+  {
+    std::vector<cv::Mat> photoMats;
+    for (const fs::path& p : photos) photoMats.push_back(loadGrey8(p));
+    const std::vector<trainer::HaarFeature> features =
+        trainer::enumerateHaarFeatures(params.window, params.mode);
+    const auto flatShare = [](const trainer::MinedNegatives& m) {
+      const double all = static_cast<double>(m.scanned + m.flat);
+      return all > 0 ? static_cast<double>(m.flat) / all : 0.0;
+    };
+    for (std::size_t k = 0; k <= tr.stages.size(); ++k) {
+      const std::vector<trainer::Stage> prefix(tr.stages.begin(), tr.stages.begin() + k);
+      const int stage = static_cast<int>(k);
+      const auto mine = [&](const std::vector<cv::Mat>& images) {
+        return trainer::mineNegatives(images, params.window, prefix, features, 0,
+                                      params.projmark.negScaleFactor, params.projmark.negStride, 1,
+                                      stage);
+      };
+      const trainer::MinedNegatives rendered = mine(backgrounds), real = mine(photoMats);
+      r.acceptance.push_back({stage, rendered.acceptanceRatio(), real.acceptanceRatio(),
+                              flatShare(rendered), flatShare(real)});
+    }
+    std::printf("acceptance of the first k stages, rendered backgrounds / photographs:");
+    for (const AcceptancePrefix& a : r.acceptance)
+      std::printf(" %d: %.3g / %.3g", a.stages, a.rendered, a.photos);
+    std::printf("\n");
+  }
+
   // projmark's own test set, as `projmark eval` scores it.
   const CocoDataset test = readCoco(dataDir / "test" / "annotations.json");
   DetectorOptions dopt;
@@ -479,6 +522,16 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
     if (r.reason != trainer::StopReason::Completed)
       md << "| " << r.stages.size() << " | not trained (" << trainer::stopReasonName(r.reason)
          << ") | – | – | " << fmt("%.4g", r.lastAcceptanceRatio) << " | – | – |\n";
+    if (r.acceptance.empty()) continue;
+    md << "\nWindows the first k stages accept (the trainer's pyramid and stride; flat: "
+          "skipped by the detector's variance check, share of all windows):\n\n"
+       << "| k | rendered backgrounds | photographs | photographs / rendered |\n"
+       << "|---|---|---|---|\n";
+    for (const AcceptancePrefix& a : r.acceptance)
+      md << "| " << a.stages << " | " << fmt("%.4g", a.rendered) << " | " << fmt("%.4g", a.photos)
+         << " | " << (a.rendered > 0 ? fmt("%.3g", a.photos / a.rendered) : "–") << " |\n";
+    md << "| flat | " << fmt("%.3f", r.acceptance.front().renderedFlat) << " | "
+       << fmt("%.3f", r.acceptance.front().photosFlat) << " | – |\n";
   }
   return md.str();
 }
@@ -521,6 +574,17 @@ std::string stagesCsv(const std::vector<ShapeResult>& rows) {
         << fmt("%.6g", s.falseAlarm) << "," << fmt("%.6g", s.acceptanceRatio) << "," << s.positives
         << "," << s.negatives << "," << s.negWindowsScanned << "," << s.negWindowsAccepted << ","
         << fmt("%.2f", s.seconds) << "\n";
+  return c.str();
+}
+
+std::string acceptanceCsv(const std::vector<ShapeResult>& rows) {
+  std::ostringstream c;
+  c << "shape,stages,rendered_acceptance,photo_acceptance,rendered_flat,photo_flat\n";
+  for (const ShapeResult& r : rows)
+    for (const AcceptancePrefix& a : r.acceptance)
+      c << r.shape << "," << a.stages << "," << fmt("%.6g", a.rendered) << ","
+        << fmt("%.6g", a.photos) << "," << fmt("%.6g", a.renderedFlat) << ","
+        << fmt("%.6g", a.photosFlat) << "\n";
   return c.str();
 }
 
@@ -598,7 +662,9 @@ int run(int argc, char** argv) {
   writeFileAtomic(dir / (name + ".csv"), summaryCsv(rows));
   writeFileAtomic(dir / (name + "_stages.csv"), stagesCsv(rows));
   writeFileAtomic(dir / (name + "_photos.csv"), photosCsv(rows));
-  std::printf("\nwrote %s/%s.md, .csv, _stages.csv, _photos.csv\n", out.c_str(), name.c_str());
+  writeFileAtomic(dir / (name + "_acceptance.csv"), acceptanceCsv(rows));
+  std::printf("\nwrote %s/%s.md, .csv, _stages.csv, _photos.csv, _acceptance.csv\n", out.c_str(),
+              name.c_str());
   return kExitOk;
 }
 
