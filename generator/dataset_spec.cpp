@@ -97,6 +97,33 @@ std::filesystem::path builtinAssetDir() {
   return PROJMARK_SOURCE_ASSET_DIR;
 }
 
+namespace {
+
+// "sets": the set names an object applies to (absent: the struct's defaults).
+template <class Spec>
+void parseSetNames(const JsonReader& obj, Spec& s) {
+  auto sets = obj.optionalArray("sets");
+  if (!sets) return;
+  if (sets->size() == 0) sets->fail("expected a non-empty array of set names");
+  s.positives = s.negatives = s.validation = s.test = false;
+  for (std::size_t i = 0; i < sets->size(); ++i) {
+    const std::string n = (*sets)[i].asString();
+    bool* flag = n == "positives"    ? &s.positives
+                 : n == "negatives"  ? &s.negatives
+                 : n == "validation" ? &s.validation
+                 : n == "test"       ? &s.test
+                                     : nullptr;
+    if (!flag)
+      sets->failAt(std::to_string(i),
+                   "expected one of \"positives\", \"negatives\", "
+                   "\"validation\", \"test\", got \"" +
+                       n + "\"");
+    *flag = true;
+  }
+}
+
+}  // namespace
+
 std::filesystem::path resolvePartPath(const JsonReader& r, const std::string& key,
                                       const std::string& value) {
   if (value.empty()) r.failAt(key, "expected a part name or glTF path, got an empty string");
@@ -396,24 +423,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   if (auto c = root.optionalObject("cell")) {
     CellSpec& s = d.cell;
     s.enabled = true;
-    if (auto sets = c->optionalArray("sets")) {
-      if (sets->size() == 0) sets->fail("expected a non-empty array of set names");
-      s.positives = s.negatives = s.validation = s.test = false;
-      for (std::size_t i = 0; i < sets->size(); ++i) {
-        const std::string n = (*sets)[i].asString();
-        bool* flag = n == "positives"    ? &s.positives
-                     : n == "negatives"  ? &s.negatives
-                     : n == "validation" ? &s.validation
-                     : n == "test"       ? &s.test
-                                         : nullptr;
-        if (!flag)
-          sets->failAt(std::to_string(i),
-                       "expected one of \"positives\", \"negatives\", "
-                       "\"validation\", \"test\", got \"" +
-                           n + "\"");
-        *flag = true;
-      }
-    }
+    parseSetNames(*c, s);
     s.fraction = c->number("fraction", 1, {.min = 0, .max = 1});
     s.yawDeg = parseDistribution(*c, "yaw_deg", s.yawDeg, {.min = -180, .max = 180});
     s.backdropMm = parseDistribution(*c, "backdrop_mm", s.backdropMm, {.min = 50, .max = 20000});
@@ -454,6 +464,23 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     if (!fs::is_regular_file(s.assetDir / "floor.gltf", ec))
       c->fail("the cell's pieces are missing: expected " + (s.assetDir / "floor.gltf").string() +
               " (make_assets writes them; PROJMARK_ASSET_DIR moves the asset folder)");
+  }
+
+  if (auto c = root.optionalObject("clutter")) {
+    ClutterSpec& s = d.clutter;
+    s.enabled = true;
+    parseSetNames(*c, s);
+    s.objects = parseDistribution(*c, "objects", s.objects, {.min = 0, .max = 200});
+    s.sizeMm = parseDistribution(*c, "size_mm", s.sizeMm, {.min = 1, .max = 2000});
+    s.aspect = parseDistribution(*c, "aspect", s.aspect, {.min = 0.01, .max = 1});
+    s.labelFraction = c->number("label_fraction", s.labelFraction, {.min = 0, .max = 1});
+    s.cylinderFraction = c->number("cylinder_fraction", s.cylinderFraction, {.min = 0, .max = 1});
+    if (s.labelFraction + s.cylinderFraction > 1)
+      c->failAt("cylinder_fraction", "expected label_fraction + cylinder_fraction <= 1, got " +
+                                         std::to_string(s.labelFraction + s.cylinderFraction));
+    s.albedo = parseDistribution(*c, "albedo", s.albedo, {.min = 0, .max = 1});
+    s.metalFraction = c->number("metal_fraction", s.metalFraction, {.min = 0, .max = 1});
+    c->finish();
   }
 
   d.validation = parseSessions(root, "validation");

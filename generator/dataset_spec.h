@@ -31,6 +31,8 @@
 // |                         |               |      |              | validation/test (generator/distractors.h)|
 // | cell                    | object        | -    | none         | the robot cell around the part           |
 // |                         |               |      |              | (generator/cell.h)                       |
+// | clutter                 | object        | -    | none         | objects on the surfaces in view          |
+// |                         |               |      |              | (generator/clutter.h)                    |
 // | validation, test        | [session]     | -    | []           | full frames with several markers         |
 // clang-format on
 #pragma once
@@ -309,6 +311,21 @@ struct DistractorSpec {
   }
 };
 
+// "clutter": objects on the surfaces the camera sees (generator/clutter.h
+// has the table). Absent: none, same bytes as before it existed.
+struct ClutterSpec {
+  bool enabled = false;
+  // The sets whose frames get clutter.
+  bool positives = false, negatives = true, validation = true, test = true;
+  Distribution objects = Distribution::fixed(0);
+  Distribution sizeMm = Distribution::uniform(8, 120);
+  Distribution aspect = Distribution::uniform(0.15, 1);
+  double labelFraction = 0.3;
+  double cylinderFraction = 0.3;
+  Distribution albedo = Distribution::uniform(0.03, 0.9);
+  double metalFraction = 0.25;
+};
+
 // "cell": the robot inspection cell around the part (generator/cell.h has
 // the table). Absent: no cell, same bytes as before it existed.
 struct CellSpec {
@@ -356,6 +373,7 @@ struct DatasetSpec {
   NegativeSet negatives;
   DistractorSpec distractors;
   CellSpec cell;
+  ClutterSpec clutter;
   std::vector<FrameSession> validation;
   std::vector<FrameSession> test;
   nlohmann::json source;   // the spec as written (for the manifest)

@@ -11,6 +11,7 @@
 #include "core/math.h"
 #include "core/rng.h"
 #include "generator/cell.h"
+#include "generator/clutter.h"
 #include "generator/stream_tags.h"
 #include "renderer/material_gltf.h"
 #include "renderer/mesh.h"
@@ -414,6 +415,30 @@ void drawPanel(FrameRecipe& r, int onlyId, bool clear) {
   applyPanelEffects(r.effects, r.values, proj);
 }
 
+// The frame's clutter (generator/clutter.h): the labelled markers' places in
+// the image to keep clear of, the objects into the scene, the frame's own
+// geometry rebuilt with them.
+void addObjects(const DatasetSpec& spec, const CameraModel& cam, const SceneGeometry& geo,
+                PartCache& parts, FrameRecipe& r, Rng& rng) {
+  const ProjectorModel& proj = r.scene.projectors[0];
+  std::vector<ClutterKeepClear> keep;
+  for (const MarkerSite& s : r.sites) {
+    auto hit = geo.intersect(panelRay(proj, s.panelPx));
+    if (!hit) continue;
+    auto px = projectToImage(cam, hit->position);
+    if (!px) continue;
+    keep.push_back(
+        {*px, std::sqrt(2.0) * s.halfExtentPx * cameraPxPerPanelPx(proj, cam, geo, s.panelPx)});
+  }
+  const std::size_t before = r.scene.parts.size();
+  nlohmann::json record = addClutter(spec.clutter, geo, keep, r.scene, rng);
+  r.parameters["clutter"] = record;
+  if (r.scene.parts.size() == before) return;
+  // One geometry holds the part (its cached mesh), the cell and the objects.
+  if (!r.scene.parts[0].mesh) r.scene.parts[0].mesh = parts.mesh(r.scene.parts[0].gltf);
+  r.sceneGeometry = std::make_shared<const SceneGeometry>(r.scene);
+}
+
 // The frame's distractors: projected ones into r.distractors, LEDs into the
 // scene's lamps, both listed in the record.
 void addDistractors(const DatasetSpec& spec, const BaseFrame& base, const CameraModel& cam,
@@ -735,9 +760,16 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
                    kTagClutter};
     addDistractors(spec, base, cam, frameGeo, r, clutterRng);
   }
+  // Objects on the surfaces in view, after the markers are placed (they
+  // keep clear of them), from their own stream keyed as the distractors'.
+  if (clutterAppliesTo(spec.clutter, item.set)) {
+    Rng objectRng{item.set == SetKind::Negatives ? hashKey({seed, setKey, idx}) : set.poseKey,
+                  kTagObjects};
+    addObjects(spec, cam, frameGeo, parts, r, objectRng);
+  }
   drawPanel(r, -1, false);  // still blank from the placement
 
-  positiveWindow(spec, frameGeo, r);
+  positiveWindow(spec, r.geometry(), r);
 
   RenderSettings& rs = r.render;
   rs.spp = spec.spp;

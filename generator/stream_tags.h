@@ -20,6 +20,7 @@ inline constexpr std::uint64_t kTagFixedPattern = 0x46504Eull;  // "FPN"
 inline constexpr std::uint64_t kTagClutter = 0x434C5554ull;     // "CLUT"
 inline constexpr std::uint64_t kTagLevel = 0x4C45564Cull;       // "LEVL"
 inline constexpr std::uint64_t kTagCell = 0x43454C4Cull;        // "CELL"
+inline constexpr std::uint64_t kTagObjects = 0x4F424A53ull;     // "OBJS"
 inline constexpr std::uint64_t kTagPart = 0x50415254ull;        // "PART"
 
 }  // namespace projmark

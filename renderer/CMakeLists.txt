@@ -5,7 +5,7 @@ projmark_module(renderer
   DEPS projmark_core projmark_scenes projmark_opencv Eigen3::Eigen TBB::tbb embree
        OpenImageIO::OpenImageIO projmark_tinygltf
        projmark_assets  # the one tinygltf implementation (assets/tools/tinygltf_impl.cpp)
-  TESTS area_lamp_test.cpp panel_footprint_test.cpp bsdf_test.cpp material_gltf_test.cpp light_test.cpp distortion_test.cpp projector_test.cpp render_test.cpp sampler_test.cpp sensor_test.cpp placement_test.cpp
+  TESTS area_lamp_test.cpp mesh_test.cpp panel_footprint_test.cpp bsdf_test.cpp material_gltf_test.cpp light_test.cpp distortion_test.cpp projector_test.cpp render_test.cpp sampler_test.cpp sensor_test.cpp placement_test.cpp
   TEST_DEPS opencv_calib3d)
 # The instruction set is chosen for the whole project (PROJMARK_ISA,
 # cmake/ProjmarkIsa.cmake), never per library: see there why.

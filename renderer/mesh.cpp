@@ -321,6 +321,71 @@ TriangleMesh makeRectangleMesh(double width, double height) {
   return m;
 }
 
+namespace {
+
+// Appends a planar convex polygon (corners counter-clockwise seen from the
+// side `normal` points to) as a triangle fan with its own vertices.
+void addFace(TriangleMesh& m, const std::vector<Eigen::Vector3f>& corners,
+             const Eigen::Vector3f& normal) {
+  const auto base = static_cast<std::uint32_t>(m.positions.size());
+  for (const Eigen::Vector3f& c : corners) {
+    m.positions.push_back(c);
+    m.normals.push_back(normal);
+  }
+  for (std::uint32_t k = 1; k + 1 < corners.size(); ++k)
+    m.indices.insert(m.indices.end(), {base, base + k, base + k + 1});
+}
+
+}  // namespace
+
+TriangleMesh makeBoxMesh(double sx, double sy, double sz) {
+  TriangleMesh m;
+  const Eigen::Vector3f h(float(0.5 * sx), float(0.5 * sy), float(0.5 * sz));
+  // Each face: its outward axis a (sign s), with u, v spanning it so that
+  // u x v = s e_a (counter-clockwise seen from outside).
+  for (int a = 0; a < 3; ++a)
+    for (float s : {-1.0f, 1.0f}) {
+      Eigen::Vector3f n = Eigen::Vector3f::Zero();
+      n[a] = s;
+      Eigen::Vector3f u = Eigen::Vector3f::Zero(), v = Eigen::Vector3f::Zero();
+      u[(a + 1) % 3] = h[(a + 1) % 3];
+      v[(a + 2) % 3] = h[(a + 2) % 3];
+      if (s < 0) std::swap(u, v);
+      const Eigen::Vector3f c = n.cwiseProduct(h);
+      addFace(m, {c - u - v, c + u - v, c + u + v, c - u + v}, n);
+    }
+  return m;
+}
+
+TriangleMesh makeCylinderMesh(double radius, double height, int segments) {
+  TriangleMesh m;
+  const float r = float(radius), hz = float(0.5 * height);
+  std::vector<Eigen::Vector3f> top, bottom;
+  for (int j = 0; j < segments; ++j) {
+    const double phi = 2.0 * kPi * j / segments;
+    const float c = float(std::cos(phi)), s = float(std::sin(phi));
+    top.emplace_back(r * c, r * s, hz);
+    bottom.emplace_back(r * c, r * s, -hz);
+  }
+  addFace(m, top, Eigen::Vector3f::UnitZ());
+  addFace(m, {bottom.rbegin(), bottom.rend()}, -Eigen::Vector3f::UnitZ());
+  // The mantle: smooth normals, one quad per segment.
+  for (int j = 0; j <= segments; ++j) {
+    const double phi = 2.0 * kPi * j / segments;
+    const Eigen::Vector3f n(float(std::cos(phi)), float(std::sin(phi)), 0);
+    m.positions.push_back(Eigen::Vector3f(r * n.x(), r * n.y(), -hz));
+    m.normals.push_back(n);
+    m.positions.push_back(Eigen::Vector3f(r * n.x(), r * n.y(), hz));
+    m.normals.push_back(n);
+  }
+  const auto first = static_cast<std::uint32_t>(m.positions.size() - 2 * (segments + 1));
+  for (int j = 0; j < segments; ++j) {
+    const std::uint32_t a = first + 2 * j, b = a + 1, c = a + 2, d = a + 3;
+    m.indices.insert(m.indices.end(), {a, c, d, a, d, b});
+  }
+  return m;
+}
+
 TriangleMesh makeSphereMesh(double radius, int rings, int segments) {
   TriangleMesh m;
   for (int i = 0; i <= rings; ++i) {

@@ -37,6 +37,11 @@ TriangleMesh loadGltfMesh(const std::filesystem::path& file);
 // sphere centred at the origin with outward normals.
 TriangleMesh makeRectangleMesh(double width, double height);
 TriangleMesh makeSphereMesh(double radius, int rings = 64, int segments = 128);
+// A closed box of sides sx, sy, sz centred at the origin, and a closed
+// cylinder of `radius` along z from -height/2 to +height/2: flat faces with
+// their own vertices (sharp edges), outward normals.
+TriangleMesh makeBoxMesh(double sx, double sy, double sz);
+TriangleMesh makeCylinderMesh(double radius, double height, int segments = 24);
 
 // Applies scale then pose to positions, normals and tangents.
 void transformMesh(TriangleMesh& mesh, const Eigen::Isometry3d& transform, double scale = 1.0);
