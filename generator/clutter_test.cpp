@@ -6,6 +6,8 @@
 // that name the field.
 #include "generator/clutter.h"
 
+#include <set>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -106,6 +108,58 @@ TEST(Clutter, ObjectsStandWhereTheRecordSaysAndChangeTheFrameThere) {
   const RenderedFrame again = frameOf(on, w, parts);
   EXPECT_EQ(cv::norm(again.output, b.output, cv::NORM_INF), 0);
   EXPECT_EQ(again.parameters, b.parameters);
+}
+
+// Labels with print: the same objects in the same places as without it, an
+// ink part on each printed label, and the labels' faces no longer plain.
+TEST(Clutter, PrintedLabelsCarryContrastingInk) {
+  PartCache parts;
+  const std::string labels =
+      R"(, "clutter": {"objects": 12, "label_fraction": 1, "cylinder_fraction": 0,
+                       "size_mm": {"range": [60, 120]}, "aspect": {"range": [0.6, 1]},
+                       "print_fraction": )";
+  const DatasetSpec plain = clutterSpec(labels + "0}"), printed = clutterSpec(labels + "1}");
+  const WorkItem w{SetKind::Negatives, 0, 1};
+  const FrameRecipe a = planFrame(plain, w, 5, parts), b = planFrame(printed, w, 5, parts);
+  const nlohmann::json &ra = a.parameters.at("clutter"), &rb = b.parameters.at("clutter");
+  ASSERT_EQ(ra.size(), rb.size());
+  ASSERT_GE(ra.size(), 6u);
+  std::set<std::string> kinds;
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    nlohmann::json e = rb[i];
+    ASSERT_TRUE(e.contains("print")) << e.dump();
+    kinds.insert(e["print"]["kind"].get<std::string>());
+    EXPECT_GT(e["print"]["marks"].get<int>(), 0);
+    // Ink that contrasts with its label.
+    const double label = e["material"]["albedo"], ink = e["print"]["albedo"];
+    EXPECT_GT(std::abs(label - ink), label > 0.45 ? 0.35 : 0.15) << e.dump();
+    e.erase("print");
+    EXPECT_EQ(e, ra[i]) << "object " << i << " moved";
+  }
+  EXPECT_GE(kinds.size(), 3u);
+  EXPECT_EQ(b.scene.parts.size(), a.scene.parts.size() + ra.size());
+  // Where the camera sees a label's centre, the printed frame has more
+  // contrast around it than the plain one.
+  const RenderedFrame fa = renderFrame(plain, a, {}), fb = renderFrame(printed, b, {});
+  writeDebug("printed_labels", fb.output);
+  int compared = 0, busier = 0;
+  for (const auto& e : ra) {
+    const Eigen::Vector3d p(e["position_m"][0], e["position_m"][1], e["position_m"][2]);
+    auto px = projectToImage(a.scene.camera, p);
+    if (!px) continue;
+    const cv::Rect box =
+        cv::Rect(static_cast<int>(px->x()) - 4, static_cast<int>(px->y()) - 4, 9, 9) &
+        cv::Rect(0, 0, fa.output.cols, fa.output.rows);
+    if (box.area() < 81) continue;
+    cv::Scalar ma, sa, mb, sb;
+    cv::meanStdDev(fa.output(box), ma, sa);
+    cv::meanStdDev(fb.output(box), mb, sb);
+    if (ma[0] == 0 && mb[0] == 0) continue;  // in the dark
+    ++compared;
+    busier += sb[0] > sa[0];
+  }
+  EXPECT_GE(compared, 4);
+  EXPECT_GE(busier, compared * 2 / 3) << busier << " of " << compared;
 }
 
 TEST(Clutter, ValidationObjectsKeepClearOfEveryLabel) {

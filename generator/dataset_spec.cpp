@@ -480,6 +480,7 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
                                          std::to_string(s.labelFraction + s.cylinderFraction));
     s.albedo = parseDistribution(*c, "albedo", s.albedo, {.min = 0, .max = 1});
     s.metalFraction = c->number("metal_fraction", s.metalFraction, {.min = 0, .max = 1});
+    s.printFraction = c->number("print_fraction", s.printFraction, {.min = 0, .max = 1});
     c->finish();
   }
 

@@ -324,6 +324,7 @@ struct ClutterSpec {
   double cylinderFraction = 0.3;
   Distribution albedo = Distribution::uniform(0.03, 0.9);
   double metalFraction = 0.25;
+  double printFraction = 0.5;
 };
 
 // "cell": the robot inspection cell around the part (generator/cell.h has

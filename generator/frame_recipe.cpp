@@ -427,8 +427,9 @@ void addObjects(const DatasetSpec& spec, const CameraModel& cam, const SceneGeom
     if (!hit) continue;
     auto px = projectToImage(cam, hit->position);
     if (!px) continue;
+    const double radius = std::sqrt(2.0) * s.halfExtentPx;  // panel px
     keep.push_back(
-        {*px, std::sqrt(2.0) * s.halfExtentPx * cameraPxPerPanelPx(proj, cam, geo, s.panelPx)});
+        {*px, radius * cameraPxPerPanelPx(proj, cam, geo, s.panelPx), s.panelPx, radius});
   }
   const std::size_t before = r.scene.parts.size();
   nlohmann::json record = addClutter(spec.clutter, geo, keep, r.scene, rng);
