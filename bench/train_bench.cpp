@@ -15,7 +15,7 @@
 //               [--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only]
 //               [--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]
 //               [--compare-features] [--num-pos N] [--num-neg N] [--num-stages N]
-//               [--test-coco FILE]
+//               [--test-coco FILE] [--write-drawn DIR] [--score-cascade XML]
 //
 // --feature-type LBP trains multi-block LBP features instead (the precalc
 // figure and --compare-thresholds are Haar's and are skipped); --neg-sampling
@@ -31,6 +31,10 @@
 // background list from another dataset; --compare-thresholds trains stage 0
 // twice on the same samples, with thresholds refined exactly and with the
 // 256-bin boundaries, and prints the training error per weak classifier.
+// --write-drawn DIR writes the drawn training data as files (DIR/positives.vec,
+// DIR/bg/NNN.png, DIR/bg.txt, paths relative to DIR) for another trainer (e.g.
+// opencv_traincascade run in DIR) and exits; --score-cascade XML scores any
+// cascade on the drawn test scenes exactly as a drawn run scores its own.
 //
 // Data: drawn markers (trainer/drawn_markers.h) by default; --dataset takes a
 // `projmark generate` directory (DIR/train/positives.vec or DIR/positives.vec,
@@ -150,7 +154,7 @@ double cpuSeconds() {
 }
 
 struct Args {
-  std::string dataset, bgList, outDir, testCoco;
+  std::string dataset, bgList, outDir, testCoco, writeDrawn, scoreCascade;
   bool compareThresholds = false, precalcOnly = false, compareFeatures = false;
   std::string featureType = "HAAR", negSampling = "dense";
   int stages = -1, threads = 0, numBackgrounds = 40;
@@ -173,6 +177,16 @@ double ratio(int a, int b) {
 
 int runOne(const Args& a, RunSummary& summary);
 int compareFeatures(Args a);
+int writeDrawn(const Args& a);
+int scoreCascadeFile(const std::string& xml, RunSummary& summary);
+
+// The drawn training data: 1,100 positives (room for the stages' rejections
+// at numPos 1000) and `backgrounds` cluttered 816 x 544 frames.
+void drawTrainingData(int backgrounds, std::vector<cv::Mat>& pos, std::vector<cv::Mat>& bgs) {
+  for (int i = 0; i < 1100; ++i) pos.push_back(drawPositive(DrawnShape::Square, {24, 24}, 1, i));
+  for (int i = 0; i < backgrounds; ++i)
+    bgs.push_back(drawBackground(DrawnShape::Square, {816, 544}, 2, i));
+}
 
 }  // namespace
 
@@ -221,19 +235,28 @@ int main(int argc, char** argv) {
       a.numStages = std::stoi(next("--num-stages"));
     else if (!std::strcmp(argv[i], "--test-coco"))
       a.testCoco = next("--test-coco");
+    else if (!std::strcmp(argv[i], "--write-drawn"))
+      a.writeDrawn = next("--write-drawn");
+    else if (!std::strcmp(argv[i], "--score-cascade"))
+      a.scoreCascade = next("--score-cascade");
     else {
       std::fprintf(stderr,
                    "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
                    "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only] "
                    "[--feature-type HAAR|LBP] [--neg-sampling dense|traincascade] "
                    "[--compare-features] [--num-pos N] [--num-neg N] [--num-stages N] "
-                   "[--test-coco FILE]\n");
+                   "[--test-coco FILE] [--write-drawn DIR] [--score-cascade XML]\n");
       return 2;
     }
   }
   if (a.numPos < 1 || a.numNeg < 1 || a.numStages < 1) {
     std::fprintf(stderr, "error: --num-pos, --num-neg and --num-stages must be >= 1\n");
     return 2;
+  }
+  if (!a.writeDrawn.empty()) return writeDrawn(a);
+  if (!a.scoreCascade.empty()) {
+    RunSummary summary;
+    return scoreCascadeFile(a.scoreCascade, summary);
   }
   if (a.compareFeatures) return compareFeatures(a);
   RunSummary summary;
@@ -322,6 +345,71 @@ Counts scoreOnCoco(const fs::path& xml, const fs::path& coco) {
   return accumulate(matchDataset(d, found, ContainmentRule{})).overall;
 }
 
+// Recall / precision on the 20 unseen drawn test scenes (120 markers) through
+// cv::CascadeClassifier, at minCover 0.4 and 0.25.
+void scoreDrawn(cv::CascadeClassifier& det, RunSummary& summary) {
+  // minCover 0.4 asks for boxes tighter than the training window (its
+  // cover is 0.36); 0.25 accepts boxes up to 1.2x its side (LBP's run larger).
+  DetectionScore total, loose;
+  for (int k = 0; k < 20; ++k) {
+    DrawnScene sc = drawScene(DrawnShape::Square, {640, 480}, 6, 16, 60, 3, k);
+    std::vector<cv::Rect> found;
+    det.detectMultiScale(sc.image, found, 1.1, 3, 0, {24, 24});
+    for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
+      DetectionScore s = scoreDetections(sc.markers, found, cover);
+      score->truePositives += s.truePositives;
+      score->falsePositives += s.falsePositives;
+      score->falseNegatives += s.falseNegatives;
+    }
+  }
+  int k = 0;
+  for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
+    std::printf(
+        "drawn test scenes (minCover %.2f): recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
+        cover, score->recall(), score->precision(), score->truePositives, score->falsePositives,
+        score->falseNegatives);
+    summary.cover[k] = cover;
+    summary.tp[k] = score->truePositives;
+    summary.fp[k] = score->falsePositives;
+    summary.fn[k] = score->falseNegatives;
+    summary.scores = ++k;
+  }
+}
+
+int scoreCascadeFile(const std::string& xml, RunSummary& summary) {
+  cv::CascadeClassifier det;
+  if (!fs::exists(xml) || !det.load(xml)) {
+    std::fprintf(stderr, "error: --score-cascade %s: not a cascade cv::CascadeClassifier loads\n",
+                 xml.c_str());
+    return 2;
+  }
+  std::printf("cascade: %s\n", xml.c_str());
+  scoreDrawn(det, summary);
+  return 0;
+}
+
+int writeDrawn(const Args& a) {
+  std::vector<cv::Mat> pos, bgs;
+  drawTrainingData(a.numBackgrounds, pos, bgs);
+  const fs::path dir = a.writeDrawn;
+  fs::create_directories(dir / "bg");
+  writeVecFile(dir / "positives.vec", pos);
+  std::vector<fs::path> images;
+  for (std::size_t i = 0; i < bgs.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%03zu.png", i);
+    images.push_back(dir / "bg" / name);
+    if (!cv::imwrite(images.back().string(), bgs[i])) {
+      std::fprintf(stderr, "error: --write-drawn: cannot write %s\n", images.back().c_str());
+      return 1;
+    }
+  }
+  writeBackgroundList(dir / "bg.txt", images);
+  std::printf("wrote %s: positives.vec (%zu drawn positives, 24x24), bg.txt (%zu backgrounds)\n",
+              dir.c_str(), pos.size(), bgs.size());
+  return 0;
+}
+
 int runOne(const Args& a, RunSummary& summary) {
   const std::string &dataset = a.dataset, &bgList = a.bgList, &outDir = a.outDir;
   const bool compareThresholds = a.compareThresholds, precalcOnly = a.precalcOnly;
@@ -358,9 +446,7 @@ int runOne(const Args& a, RunSummary& summary) {
     for (const auto& f : readBackgroundList(list))
       bgs.push_back(cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
   } else {
-    for (int i = 0; i < 1100; ++i) pos.push_back(drawPositive(DrawnShape::Square, {24, 24}, 1, i));
-    for (int i = 0; i < numBackgrounds; ++i)
-      bgs.push_back(drawBackground(DrawnShape::Square, {816, 544}, 2, i));
+    drawTrainingData(numBackgrounds, pos, bgs);
   }
   const double loadSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -482,38 +568,12 @@ int runOne(const Args& a, RunSummary& summary) {
   }
 
   if (dataset.empty() && !r.stages.empty()) {
-    // Recall / precision on unseen drawn scenes through cv::CascadeClassifier.
     const fs::path xml =
         fs::temp_directory_path() / ("bench_train_" + std::to_string(::getpid()) + ".xml");
     writeCascade(xml, {p, r.stages});
     cv::CascadeClassifier det(xml.string());
     fs::remove(xml);
-    // minCover 0.4 asks for boxes tighter than the training window (its
-    // cover is 0.36); 0.25 accepts boxes up to 1.2x its side (LBP's run larger).
-    DetectionScore total, loose;
-    for (int k = 0; k < 20; ++k) {
-      DrawnScene sc = drawScene(DrawnShape::Square, {640, 480}, 6, 16, 60, 3, k);
-      std::vector<cv::Rect> found;
-      det.detectMultiScale(sc.image, found, 1.1, 3, 0, {24, 24});
-      for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
-        DetectionScore s = scoreDetections(sc.markers, found, cover);
-        score->truePositives += s.truePositives;
-        score->falsePositives += s.falsePositives;
-        score->falseNegatives += s.falseNegatives;
-      }
-    }
-    int k = 0;
-    for (auto [score, cover] : {std::pair{&total, 0.4}, std::pair{&loose, 0.25}}) {
-      std::printf(
-          "drawn test scenes (minCover %.2f): recall %.3f, precision %.3f (TP %d FP %d FN %d)\n",
-          cover, score->recall(), score->precision(), score->truePositives, score->falsePositives,
-          score->falseNegatives);
-      summary.cover[k] = cover;
-      summary.tp[k] = score->truePositives;
-      summary.fp[k] = score->falsePositives;
-      summary.fn[k] = score->falseNegatives;
-      summary.scores = ++k;
-    }
+    scoreDrawn(det, summary);
   }
   const fs::path testCoco = !a.testCoco.empty() ? fs::path(a.testCoco)
                             : !dataset.empty()  ? fs::path(dataset) / "test/annotations.json"
