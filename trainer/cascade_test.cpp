@@ -210,9 +210,10 @@ TEST(Cascade, ResumeAfterAStopBetweenStagesGivesTheSameCascade) {
   EXPECT_EQ(cascadeXml({p, resumed.stages}), cascadeXml({p, smallCascade().stages}));
 }
 
-// --neg-sampling traincascade: stage 0 takes the reader's first windows (the
-// flat ones skipped), later stages continue the stream, a resumed run takes
-// the earlier stages' windows again and so trains the same cascade.
+// --neg-sampling traincascade: stage 0 takes the reader's first windows, the
+// low-variance ones too (traincascade's reader has no variance check), later
+// stages continue the stream, a resumed run takes the earlier stages' windows
+// again and so trains the same cascade.
 TEST(Cascade, TraincascadeNegativesFollowTheReadersStreamAndResume) {
   CascadeParams p = smallParams({16, 16}, HaarMode::All);
   p.projmark.negSampling = NegSampling::Traincascade;
@@ -223,19 +224,16 @@ TEST(Cascade, TraincascadeNegativesFollowTheReadersStreamAndResume) {
   ASSERT_EQ(first.windows.size(), 500u);
   BackgroundWindowReader reader(bgs, {16, 16}, BackgroundWindowReader::Order::Sequential);
   cv::Mat w;
-  std::size_t k = 0;
-  std::uint64_t flat = 0;
-  while (k < 500 && reader.next(w)) {
+  int lowVariance = 0;
+  for (std::size_t k = 0; k < 500; ++k) {
+    ASSERT_TRUE(reader.next(w));
     cv::Scalar mean, sd;
     cv::meanStdDev(w(cv::Rect(1, 1, 14, 14)), mean, sd);
-    if (sd[0] <= 10.0) {  // the detector's variance check (inner rectangle)
-      ++flat;
-      continue;
-    }
+    lowVariance += sd[0] <= 10.0;  // the detector's variance check (inner rectangle)
     ASSERT_EQ(cv::norm(w, first.windows[k], cv::NORM_INF), 0) << k;
-    ++k;
   }
-  EXPECT_EQ(first.flat, flat);
+  EXPECT_GT(lowVariance, 0);  // the drawn clutter has them: taken, not skipped
+  EXPECT_EQ(first.flat, 0u);
   EXPECT_EQ(first.scanned, 500u);
 
   TrainOptions o;
@@ -259,6 +257,39 @@ TEST(Cascade, TraincascadeNegativesFollowTheReadersStreamAndResume) {
   EXPECT_EQ(readParams(dir / "params.xml").projmark.negSampling, NegSampling::Traincascade);
   EXPECT_EQ(paramsXml(smallParams({16, 16}, HaarMode::Basic)).find("negSampling"),
             std::string::npos);
+}
+
+// traincascade's test in fillPassedSamples: before each window, stop once
+// (accepted + 1) / consumed <= the false alarm target. A cascade that refuses
+// every window stops after ceil(1 / target) windows with none taken, a stage
+// that accepts everything never stops early, and a continued take counts the
+// earlier take's windows.
+TEST(Cascade, TraincascadeStreamStopsAtTheFalseAlarmTarget) {
+  const auto& bgs = smallSet().backgrounds;
+  const auto features = enumerateHaarFeatures({16, 16}, HaarMode::All);
+  Stage refuse;
+  refuse.weak.push_back({{{0, -1, 0, 0.f}}, {-1.f, -1.f}, {}});
+  refuse.threshold = 0.f;
+  const std::vector<Stage> none = {refuse};
+  StreamStop stop;
+  stop.ratio = 1.0 / 64;
+  SequentialNegatives stream(bgs, {16, 16});
+  MinedNegatives r = stream.take(none, features, 500, 1u << 30, stop);
+  EXPECT_EQ(r.windows.size(), 0u);
+  EXPECT_EQ(r.scanned, 64u);  // (0 + 1) / 64 <= 1/64: the 65th window is not read
+  // The same cascade without the test reads on (to maxScanned here).
+  SequentialNegatives unlimited(bgs, {16, 16});
+  EXPECT_EQ(unlimited.take(none, features, 500, 1000).scanned, 1000u);
+  // Accepting everything: (k + 1) / k never falls to the target.
+  SequentialNegatives all(bgs, {16, 16});
+  EXPECT_EQ(all.take({}, features, 300, 1u << 30, stop).windows.size(), 300u);
+  // A continued take: 10 accepted of 320 before, so (10 + 1) / n <= 1/32 at n = 352.
+  StreamStop more;
+  more.ratio = 1.0 / 32;
+  more.acceptedBefore = 10;
+  more.scannedBefore = 320;
+  SequentialNegatives cont(bgs, {16, 16});
+  EXPECT_EQ(cont.take(none, features, 500, 1u << 30, more).scanned, 32u);
 }
 
 TEST(Cascade, OutOfNegativesStopsWithTheAcceptanceRatio) {

@@ -109,6 +109,7 @@ WindowNorm windowNormAt(const int* sum, const double* sq, int stride, cv::Size w
   if (nf > 0.) {
     nf = std::sqrt(nf);
     out.factor = static_cast<float>(1. / nf);
+    out.sampleFactor = out.factor;
     out.passes = area * out.factor < 1e-1;
   }
   return out;

@@ -63,9 +63,12 @@ float haarRawValue(const HaarFeature& f, const IntegralImages& ii, int x0 = 0, i
 // The detector's normalisation of the window at (x0, y0) of size `window`:
 // returns 1/sqrt(area*sqsum - sum^2) over the inner rectangle (1, 1, w-2, h-2)
 // as a float, and `passes` = whether the detector would evaluate the window at
-// all (std deviation above 10 grey levels).
+// all (std deviation above 10 grey levels). `sampleFactor` is traincascade's
+// normalisation of a training sample: the same 1/sqrt, but 0 for a window
+// whose inner rectangle is constant (traincascade's feature values are 0 then).
 struct WindowNorm {
   float factor = 1.f;
+  float sampleFactor = 0.f;
   bool passes = false;
 };
 WindowNorm windowNorm(const IntegralImages& ii, cv::Size window, int x0 = 0, int y0 = 0);

@@ -39,12 +39,14 @@ cv::Mat levelImage(const cv::Mat& img, cv::Size size) {
 }
 
 // One pyramid level as the Haar detector sees it: the variance check skips
-// flat windows (-1), then the cascade rejects (0) or accepts (1).
+// flat windows (-1), then the cascade rejects (0) or accepts (1). With
+// skipFlat false every window is evaluated, normalised as traincascade
+// normalises a sample (its reader has no variance check).
 class HaarLevel {
  public:
   HaarLevel(const cv::Mat& img, const std::vector<Stage>& stages,
-            const std::vector<HaarFeature>& features, cv::Size window)
-      : window_(window) {
+            const std::vector<HaarFeature>& features, cv::Size window, bool skipFlat = true)
+      : window_(window), skipFlat_(skipFlat) {
     cv::integral(img, sum_, sq_, tilted_, CV_32S, CV_64F);
     stride_ = static_cast<int>(sum_.step1());
     eval_.emplace(stages, features, stride_);
@@ -52,12 +54,14 @@ class HaarLevel {
   int operator()(int x, int y) const {
     const int* s = sum_.ptr<int>(y) + x;
     WindowNorm nf = windowNormAt(s, sq_.ptr<double>(y) + x, stride_, window_);
+    if (!skipFlat_) return eval_->accepts(s, tilted_.ptr<int>(y) + x, nf.sampleFactor) ? 1 : 0;
     if (!nf.passes) return -1;
     return eval_->accepts(s, tilted_.ptr<int>(y) + x, nf.factor) ? 1 : 0;
   }
 
  private:
   cv::Size window_;
+  bool skipFlat_;
   cv::Mat sum_, sq_, tilted_;
   int stride_ = 0;
   std::optional<CascadeEvaluator> eval_;
@@ -217,27 +221,37 @@ void SequentialNegatives::backgroundsAdded() {
 
 MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
                                          const std::vector<HaarFeature>& features, int count,
-                                         std::uint64_t maxScanned) {
-  return takeWith([&](const cv::Mat& level) { return HaarLevel(level, stages, features, window_); },
-                  count, maxScanned);
+                                         std::uint64_t maxScanned, const StreamStop& stop) {
+  return takeWith(
+      [&](const cv::Mat& level) { return HaarLevel(level, stages, features, window_, false); },
+      count, maxScanned, stop);
 }
 
 MinedNegatives SequentialNegatives::take(const std::vector<Stage>& stages,
                                          const std::vector<LbpFeature>& features, int count,
-                                         std::uint64_t maxScanned) {
+                                         std::uint64_t maxScanned, const StreamStop& stop) {
   return takeWith([&](const cv::Mat& level) { return LbpLevel(level, stages, features); }, count,
-                  maxScanned);
+                  maxScanned, stop);
 }
 
 template <class MakeLevel>
 MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int count,
-                                             std::uint64_t maxScanned) {
+                                             std::uint64_t maxScanned, const StreamStop& stop) {
   MinedNegatives out;
+  // traincascade's test before each window: (accepted + 1) / consumed <= ratio.
+  auto ratioReached = [&] {
+    const std::uint64_t scanned = stop.scannedBefore + out.scanned;
+    return stop.ratio > 0 && scanned > 0 &&
+           static_cast<double>(stop.acceptedBefore + out.accepted + 1) /
+                   static_cast<double>(scanned) <=
+               stop.ratio;
+  };
   constexpr int kBlock = 4096;
   std::uint64_t sinceAccepted = 0;
   std::vector<Item> block;
   std::vector<signed char> verdict;  // -1 flat, 0 refused, 1 accepted
-  while (static_cast<int>(out.windows.size()) < count && out.scanned < maxScanned && !exhausted_) {
+  while (static_cast<int>(out.windows.size()) < count && out.scanned < maxScanned && !exhausted_ &&
+         !ratioReached()) {
     block.clear();
     while (static_cast<int>(block.size()) < kBlock && !pending_.empty()) {
       block.push_back(std::move(pending_.front()));
@@ -263,7 +277,9 @@ MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int cou
     }
     std::size_t k = 0;
     for (; k < block.size(); ++k) {
-      if (static_cast<int>(out.windows.size()) >= count || out.scanned >= maxScanned) break;
+      if (static_cast<int>(out.windows.size()) >= count || out.scanned >= maxScanned ||
+          ratioReached())
+        break;
       if (verdict[k] <= 0) {
         // A flat window counts towards a cycle without acceptance too: a list
         // whose windows are all flat is exhausted, not read forever.
@@ -290,7 +306,7 @@ MinedNegatives SequentialNegatives::takeWith(const MakeLevel& makeLevel, int cou
 }
 
 PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
-                              const std::vector<HaarFeature>& features, int count) {
+                              const std::vector<HaarFeature>& features, int count, bool skipFlat) {
   PickedPositives out;
   if (pool.empty() || count <= 0) return out;
   const cv::Size window = pool[0].size();
@@ -305,7 +321,8 @@ PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vecto
       IntegralImages ii = computeIntegrals(pool[i]);
       WindowNorm nf = windowNorm(ii, window);
       pass[i - start] =
-          nf.passes && eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor);
+          skipFlat ? nf.passes && eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.factor)
+                   : eval.accepts(ii.sum.ptr<int>(), ii.tilted.ptr<int>(), nf.sampleFactor);
     });
     for (int i = start; i < end; ++i) {
       out.consumed = i + 1;

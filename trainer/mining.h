@@ -55,21 +55,30 @@ MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size w
 // pyramid levels resized with INTER_LINEAR_EXACT, half-window grid, the
 // offset moving after each pass over the list) in order, taking each one the
 // cascade so far accepts until `count` are taken. The stream continues from
-// stage to stage, as traincascade's reader does within one run. Windows the
-// detector's variance check skips are counted as flat and not taken (they
-// can never be detections); the acceptance ratio is over the others, as for
-// mineNegatives. Windows are evaluated in place on their level's integral
-// images, in parallel blocks, and taken in stream order, so the result does
-// not depend on the thread count.
+// stage to stage, as traincascade's reader does within one run. Every window
+// is evaluated, low-variance ones too (normalised by WindowNorm::sampleFactor,
+// as traincascade normalises a sample: its reader has no variance check), and
+// every one counts in the acceptance ratio; `flat` stays 0. With a StreamStop
+// ratio, a take stops before the next window once (accepted + 1) / scanned <=
+// ratio, traincascade's test in fillPassedSamples. Windows are evaluated in
+// place on their level's integral images, in parallel blocks, and taken in
+// stream order, so the result does not depend on the thread count.
+struct StreamStop {
+  double ratio = 0;  // 0: off
+  // Counts of earlier takes for the same stage (a bootstrapping round
+  // continues the stage's take), included in the test.
+  std::uint64_t acceptedBefore = 0, scannedBefore = 0;
+};
 class SequentialNegatives {
  public:
   SequentialNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window);
-  // Stops early (fewer than `count`) when `maxScanned` windows were scanned
-  // or when every window of every offset was seen once without one accepted.
+  // Stops early (fewer than `count`) when `maxScanned` windows were scanned,
+  // when `stop` says so, or when every window of every offset was seen once
+  // without one accepted.
   MinedNegatives take(const std::vector<Stage>& stages, const std::vector<HaarFeature>& features,
-                      int count, std::uint64_t maxScanned);
+                      int count, std::uint64_t maxScanned, const StreamStop& stop = {});
   MinedNegatives take(const std::vector<Stage>& stages, const std::vector<LbpFeature>& features,
-                      int count, std::uint64_t maxScanned);
+                      int count, std::uint64_t maxScanned, const StreamStop& stop = {});
   // The caller appended images to the `backgrounds` vector this stream was
   // made with (hard-negative bootstrapping): the reader takes them at the end
   // of its current pass over the list, and a stream that had refused every
@@ -78,7 +87,8 @@ class SequentialNegatives {
 
  private:
   template <class MakeLevel>
-  MinedNegatives takeWith(const MakeLevel& makeLevel, int count, std::uint64_t maxScanned);
+  MinedNegatives takeWith(const MakeLevel& makeLevel, int count, std::uint64_t maxScanned,
+                          const StreamStop& stop);
   struct Item {
     cv::Mat level;  // shares the pyramid level's pixels
     cv::Point at;
@@ -94,13 +104,15 @@ class SequentialNegatives {
 
 // Indices of the first `count` samples of `pool` (in order) that pass the
 // detector's variance check and every stage; `consumed` = how many samples
-// were looked at to find them.
+// were looked at to find them. skipFlat false (--neg-sampling traincascade)
+// drops the variance check, as traincascade does.
 struct PickedPositives {
   std::vector<int> indices;
   int consumed = 0;
 };
 PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
-                              const std::vector<HaarFeature>& features, int count);
+                              const std::vector<HaarFeature>& features, int count,
+                              bool skipFlat = true);
 PickedPositives pickPositives(const std::vector<cv::Mat>& pool, const std::vector<Stage>& stages,
                               const std::vector<LbpFeature>& features, int count);
 

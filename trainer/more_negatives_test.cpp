@@ -59,14 +59,15 @@ std::string xml(const CascadeParams& p, const TrainResult& r) {
 }
 
 // cascade_test.cpp's small cascade (3 of 20 stages), in both samplings: the
-// SHA-256 of its cascade.xml as the trainer wrote it before bootstrapping
-// existed (a3e5851). A supply that is never needed is never asked and changes
-// nothing either.
+// SHA-256 of its cascade.xml as the trainer writes it without bootstrapping
+// (dense: the bytes of a3e5851, before bootstrapping existed; traincascade:
+// the stream that takes low-variance windows as traincascade does). A supply
+// that is never needed is never asked and changes nothing either.
 TEST(MoreNegatives, WithoutTheCallbackTheCascadeBytesAreUnchanged) {
   const std::pair<NegSampling, const char*> expected[] = {
       {NegSampling::Dense, "c706e99d3e6184ae572d9837fc9ee12b438f6d11fe0106d4c1e79520932bdd3b"},
       {NegSampling::Traincascade,
-       "da42b77e6c1d30ee0e8c30d64d16d9159da88bcb49fde5d6bc61f85380601567"}};
+       "b1bebf542e62148d1d7960529d2b1d9a224afa3630dbcb57b788812d72740904"}};
   for (const auto& [sampling, hash] : expected) {
     const CascadeParams p = smallParams(sampling);
     TrainOptions o;
@@ -134,13 +135,13 @@ TEST(MoreNegatives, RoundsLetADenseTrainingThatRanOutGoOn) {
   EXPECT_EQ(resumed.rounds.size(), fed.rounds.size());
 }
 
-// The traincascade stream on a background that is flat all over (every window
-// fails the detector's variance check) is exhausted before stage 0 has one
-// negative; rounds make it train, and a resumed run replays the stream with
-// the rounds to the same cascade.
+// The traincascade stream on a background smaller than the window (the
+// reader skips it) is exhausted before stage 0 has one negative; rounds make
+// it train, and a resumed run replays the stream with the rounds to the same
+// cascade.
 TEST(MoreNegatives, RoundsFeedTheTraincascadeStreamAndItsResume) {
   const CascadeParams p = smallParams(NegSampling::Traincascade);
-  const std::vector<cv::Mat> flat = {cv::Mat(150, 200, CV_8UC1, cv::Scalar(90))};
+  const std::vector<cv::Mat> flat = {cv::Mat(12, 12, CV_8UC1, cv::Scalar(90))};
   TrainOptions o;
   o.numStages = 12;
   o.maxNewStages = 3;

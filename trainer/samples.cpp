@@ -11,7 +11,8 @@ void SampleSet::add(const cv::Mat& image, int label) {
   IntegralImages ii = computeIntegrals(image);
   sum_.insert(sum_.end(), ii.sum.begin<int>(), ii.sum.end<int>());
   tilted_.insert(tilted_.end(), ii.tilted.begin<int>(), ii.tilted.end<int>());
-  norm_.push_back(windowNorm(ii, window_).factor);
+  // Equal to `factor` for every window that passes the variance check.
+  norm_.push_back(windowNorm(ii, window_).sampleFactor);
   labels_.push_back(static_cast<signed char>(label > 0 ? 1 : -1));
 }
 

@@ -110,10 +110,10 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   if (pm.negSampling == NegSampling::Traincascade) stream.emplace(bgs, win);
   // `count` windows for stage s of the cascade `stages`, at most `budget`
   // scanned (the stream's limit; dense mining scans everything).
-  auto mineOnce = [&](const std::vector<Stage>& stages, int s, int count,
-                      std::uint64_t budget) -> MinedNegatives {
-    if (stream && lbp) return stream->take(stages, lbpFeatures, count, budget);
-    if (stream) return stream->take(stages, features, count, budget);
+  auto mineOnce = [&](const std::vector<Stage>& stages, int s, int count, std::uint64_t budget,
+                      const StreamStop& stop) -> MinedNegatives {
+    if (stream && lbp) return stream->take(stages, lbpFeatures, count, budget, stop);
+    if (stream) return stream->take(stages, features, count, budget, stop);
     if (lbp)
       return mineNegatives(bgs, win, stages, lbpFeatures, count, pm.negScaleFactor, pm.negStride,
                            pm.seed, s);
@@ -123,9 +123,18 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
   bool moreSupply = static_cast<bool>(cb.moreBackgrounds);
   // The stage's negatives, with bootstrapping rounds while it runs short.
   auto mine = [&](const std::vector<Stage>& stages, int s) -> MinedNegatives {
-    MinedNegatives neg = mineOnce(stages, s, pm.numNeg, maxScanned);
-    while (moreSupply && static_cast<int>(neg.windows.size()) < pm.numNeg &&
-           neg.scanned < maxScanned) {
+    // The stream stops as traincascade's reader does, once the ratio is at the
+    // false alarm target (then no round can change the outcome either).
+    StreamStop stop;
+    if (stream) stop.ratio = requiredLeafFar;
+    auto settled = [&](const MinedNegatives& n) {
+      return n.scanned >= maxScanned ||
+             (stream && n.scanned > 0 &&
+              static_cast<double>(n.accepted + 1) / static_cast<double>(n.scanned) <=
+                  requiredLeafFar);
+    };
+    MinedNegatives neg = mineOnce(stages, s, pm.numNeg, maxScanned, stop);
+    while (moreSupply && static_cast<int>(neg.windows.size()) < pm.numNeg && !settled(neg)) {
       const int round = static_cast<int>(result.rounds.size()) + 1;
       std::vector<cv::Mat> more = cb.moreBackgrounds(round);
       if (more.empty()) {
@@ -150,14 +159,17 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
       if (stream) {
         // The stream runs on into the new images for the windows still missing.
         stream->backgroundsAdded();
+        StreamStop more = stop;
+        more.acceptedBefore = neg.accepted;
+        more.scannedBefore = neg.scanned;
         MinedNegatives rest =
-            mineOnce(stages, s, pm.numNeg - r.negativesBefore, maxScanned - neg.scanned);
+            mineOnce(stages, s, pm.numNeg - r.negativesBefore, maxScanned - neg.scanned, more);
         for (cv::Mat& w : rest.windows) neg.windows.push_back(std::move(w));
         neg.scanned += rest.scanned;
         neg.accepted += rest.accepted;
         neg.flat += rest.flat;
       } else {
-        neg = mineOnce(stages, s, pm.numNeg, maxScanned);
+        neg = mineOnce(stages, s, pm.numNeg, maxScanned, stop);
       }
       r.negativesAfter = static_cast<int>(neg.windows.size());
       r.acceptedAfter = neg.accepted;
@@ -186,7 +198,8 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     log("===== TRAINING " + std::to_string(s) + "-stage =====");
 
     PickedPositives pos = lbp ? pickPositives(pool, result.stages, lbpFeatures, pm.numPos)
-                              : pickPositives(pool, result.stages, features, pm.numPos);
+                              : pickPositives(pool, result.stages, features, pm.numPos,
+                                              pm.negSampling != NegSampling::Traincascade);
     rep.positives = static_cast<int>(pos.indices.size());
     rep.positivesConsumed = pos.consumed;
     if (rep.positives < pm.numPos) {
