@@ -16,6 +16,7 @@
 //               [--feature-type HAAR|LBP] [--neg-sampling dense|traincascade]
 //               [--compare-features] [--num-pos N] [--num-neg N] [--num-stages N]
 //               [--test-coco FILE] [--write-drawn DIR] [--score-cascade XML]
+//               [--exact-candidates K]
 //
 // --feature-type LBP trains multi-block LBP features instead (the precalc
 // figure and --compare-thresholds are Haar's and are skipped); --neg-sampling
@@ -35,6 +36,9 @@
 // DIR/bg/NNN.png, DIR/bg.txt, paths relative to DIR) for another trainer (e.g.
 // opencv_traincascade run in DIR) and exits; --score-cascade XML scores any
 // cascade on the drawn test scenes exactly as a drawn run scores its own.
+// --exact-candidates K re-scores the K features with the best 256-bin gains
+// exactly at every split and takes the best (StageParams::exactCandidates):
+// what the binned feature choice costs against traincascade's exact search.
 //
 // Data: drawn markers (trainer/drawn_markers.h) by default; --dataset takes a
 // `projmark generate` directory (DIR/train/positives.vec or DIR/positives.vec,
@@ -159,6 +163,7 @@ struct Args {
   std::string featureType = "HAAR", negSampling = "dense";
   int stages = -1, threads = 0, numBackgrounds = 40;
   int numPos = 1000, numNeg = 1000, numStages = 17;
+  int exactCandidates = 0;
 };
 
 // What one training run reports to --compare-features (a plain struct: it
@@ -239,13 +244,16 @@ int main(int argc, char** argv) {
       a.writeDrawn = next("--write-drawn");
     else if (!std::strcmp(argv[i], "--score-cascade"))
       a.scoreCascade = next("--score-cascade");
+    else if (!std::strcmp(argv[i], "--exact-candidates"))
+      a.exactCandidates = std::stoi(next("--exact-candidates"));
     else {
       std::fprintf(stderr,
                    "usage: bench_train [--dataset DIR] [--bg FILE] [--stages N] [--threads N] "
                    "[--backgrounds N] [--out DIR] [--compare-thresholds] [--precalc-only] "
                    "[--feature-type HAAR|LBP] [--neg-sampling dense|traincascade] "
                    "[--compare-features] [--num-pos N] [--num-neg N] [--num-stages N] "
-                   "[--test-coco FILE] [--write-drawn DIR] [--score-cascade XML]\n");
+                   "[--test-coco FILE] [--write-drawn DIR] [--score-cascade XML] "
+                   "[--exact-candidates K]\n");
       return 2;
     }
   }
@@ -423,6 +431,7 @@ int runOne(const Args& a, RunSummary& summary) {
   p.mode = HaarMode::All;
   p.stage.maxFalseAlarm = 0.5;
   p.stage.minHitRate = 0.995;
+  p.stage.exactCandidates = a.exactCandidates;
   p.projmark.numPos = a.numPos;
   p.projmark.numNeg = a.numNeg;
   try {

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -84,7 +86,7 @@ Split better(const Split& a, const Split& b) {
 // S_L^2/W_L + S_R^2/W_R (weighted least squares on targets z; with z = y it
 // is also the Gini criterion of a classification tree).
 Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::vector<double>& wz,
-                const std::vector<double>& w) {
+                const std::vector<double>& w, std::vector<float>* perFeature = nullptr) {
   double S = 0, W = 0;
   for (int i : idx) {
     S += wz[i];
@@ -169,11 +171,14 @@ Split findSplit(const FeatureMatrix& m, const std::vector<int>& idx, const std::
             const float gain = cs[b] * cs[b] / std::max(l, 1e-30f) + sr * sr / std::max(r, 1e-30f);
             g[b] = (l > 0.f && r > minSide) ? gain : -1.f;
           }
+          float top = -1.f;
           for (int b = 0; b < kBins - 1; ++b) {
             const double gain = static_cast<double>(g[b]) - base;
+            top = std::max(top, g[b]);
             if (g[b] >= 0.f && gain > minGain && (gain > best.gain || best.feature < 0))
               best = {gain, f, b};
           }
+          if (perFeature) (*perFeature)[f] = top;
         }
         return best;
       },
@@ -232,8 +237,30 @@ class TreeBuilder {
   // or -leaf). For the root, returns false if it cannot be split.
   int grow(const std::vector<int>& idx, int depth, WeakTree& tree, bool root) {
     Split s;
-    if (depth < p_.maxDepth && static_cast<int>(idx.size()) >= p_.minSplitSamples)
-      s = findSplit(m_, idx, wz_, w_);
+    std::optional<float> exactT;
+    if (depth < p_.maxDepth && static_cast<int>(idx.size()) >= p_.minSplitSamples) {
+      std::vector<float> perFeature;
+      if (p_.exactCandidates > 0) perFeature.assign(m_.features(), -1.f);
+      s = findSplit(m_, idx, wz_, w_, p_.exactCandidates > 0 ? &perFeature : nullptr);
+      if (s.feature >= 0 && p_.exactCandidates > 0) {
+        std::vector<int> order(perFeature.size());
+        std::iota(order.begin(), order.end(), 0);
+        const auto k = std::min<std::size_t>(p_.exactCandidates, order.size());
+        std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int a, int b) {
+          return perFeature[a] > perFeature[b] || (perFeature[a] == perFeature[b] && a < b);
+        });
+        double bestGain = -1;
+        for (std::size_t j = 0; j < k; ++j) {
+          double gain = -1;
+          const float t = exactThreshold(order[j], idx, &gain);
+          if (gain > bestGain || (gain == bestGain && order[j] < s.feature)) {
+            bestGain = gain;
+            s.feature = order[j];
+            exactT = t;
+          }
+        }
+      }
+    }
     if (s.feature < 0) {
       if (root) return 0;
       double S = 0, W = 0;
@@ -245,7 +272,9 @@ class TreeBuilder {
       return -static_cast<int>(tree.leaves.size() - 1);
     }
     const int self = static_cast<int>(tree.nodes.size());
-    const float t = p_.exactThresholds ? exactThreshold(s.feature, idx) : binThreshold(s);
+    const float t = exactT               ? *exactT
+                    : p_.exactThresholds ? exactThreshold(s.feature, idx)
+                                         : binThreshold(s);
     tree.nodes.push_back({0, 0, s.feature, t});
     std::vector<int> left, right;
     for (int i : idx) (samples_.value(features_[s.feature], i) < t ? left : right).push_back(i);
@@ -275,7 +304,7 @@ class TreeBuilder {
   // The best threshold of feature f over its exact sorted values on `idx`
   // (the same criterion as findSplit, in double). The bins' splits are among
   // the candidates, so this is never worse than the bin the search picked.
-  float exactThreshold(int f, const std::vector<int>& idx) const {
+  float exactThreshold(int f, const std::vector<int>& idx, double* bestGain = nullptr) const {
     std::vector<std::pair<float, int>> v;
     v.reserve(idx.size());
     double S = 0, W = 0;
@@ -300,6 +329,7 @@ class TreeBuilder {
         bestK = k;
       }
     }
+    if (bestGain) *bestGain = best;
     return midway(v[bestK].first, v[bestK + 1].first);
   }
 

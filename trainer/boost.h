@@ -96,6 +96,11 @@ struct StageParams {
   int maxWeakCount = 100;
   int minSplitSamples = 10;
   bool exactThresholds = true;
+  // > 0: re-score the features with the K best binned gains exactly (every
+  // cut between distinct values, as traincascade searches) and split on the
+  // best of them (lowest index on ties). 0: the binned choice. For measuring
+  // what the bins cost (bench_train --exact-candidates).
+  int exactCandidates = 0;
   std::size_t bufferBytes = std::size_t{2048} << 20;
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -61,6 +63,46 @@ INSTANTIATE_TEST_SUITE_P(All, BoostTypes,
                          ::testing::Values(BoostType::Gentle, BoostType::Discrete, BoostType::Real,
                                            BoostType::Logit),
                          [](const auto& info) { return std::string(boostTypeName(info.param)); });
+
+// StageParams::exactCandidates re-scores the best binned candidates exactly:
+// with every feature a candidate, the first stump is the exact optimum of
+// S_L^2/W_L + S_R^2/W_R over every cut between distinct values of every
+// feature (lowest index on ties), as traincascade's search finds it.
+TEST(Boost, ExactCandidatesFindTheExactBestStump) {
+  const Data& d = data();
+  const int n = d.samples.size();
+  int bestFeature = -1;
+  float bestThreshold = 0;
+  double best = -1;
+  for (int f = 0; f < static_cast<int>(d.features.size()); ++f) {
+    std::vector<std::pair<float, int>> v(n);
+    double S = 0;
+    for (int i = 0; i < n; ++i) {
+      v[i] = {d.samples.value(d.features[f], i), d.samples.label(i)};
+      S += v[i].second;
+    }
+    std::sort(v.begin(), v.end());
+    double L = 0;
+    for (int i = 0; i + 1 < n; ++i) {
+      L += v[i].second;
+      if (v[i].first == v[i + 1].first) continue;
+      const double q = L * L / (i + 1) + (S - L) * (S - L) / (n - i - 1);
+      if (q > best + 1e-12) {
+        best = q;
+        bestFeature = f;
+        bestThreshold = 0.5f * (v[i].first + v[i + 1].first);
+      }
+    }
+  }
+  StageParams p;
+  p.maxFalseAlarm = -1;
+  p.maxWeakCount = 1;
+  p.exactCandidates = static_cast<int>(d.features.size());
+  Stage s = trainStage(d.samples, d.features, p);
+  ASSERT_EQ(s.weak.size(), 1u);
+  EXPECT_EQ(s.weak[0].nodes[0].feature, bestFeature);
+  EXPECT_FLOAT_EQ(s.weak[0].nodes[0].threshold, bestThreshold);
+}
 
 TEST(Boost, GentleExponentialLossDecreases) {
   // Gentle AdaBoost takes Newton steps on the exponential loss: it falls
