@@ -56,8 +56,9 @@ inline FeatureType parseFeatureType(std::string_view s, std::string_view file = 
 // How negatives are drawn from the backgrounds (trainer/mining.h):
 //   Dense         every window of a 1/negScaleFactor pyramid at negStride, a
 //                 uniform random sample of those the cascade accepts
-//   Traincascade  opencv_traincascade's reader: sqrt(2) pyramid, half-window
-//                 grid, windows taken in order (SequentialNegatives)
+//   Traincascade  mined as opencv_traincascade mines: its reader (sqrt(2)
+//                 pyramid, half-window grid), windows taken in order with the
+//                 low-variance ones, its stop test (SequentialNegatives)
 enum class NegSampling { Dense, Traincascade };
 inline constexpr EnumNames<NegSampling, 2> kNegSamplingNames{
     "negative sampling",
