@@ -26,11 +26,11 @@ void writeDebug(const std::string& name, const cv::Mat& img) {
 
 DatasetSpec clutterSpec(const std::string& extra) {
   std::string text = R"({"name": "clutter", "marker": {"shape": "square", "size_px": 26}, "spp": 4,
-    "positives": {"count": 4, "part": "plate", "markers_per_frame": 4, "resolution_scale": 0.3},
-    "negatives": {"count": 20, "parts": ["door_inside"], "resolution_scale": 0.12,
+    "positives": {"count": 4, "part": "plate", "markers_per_frame": 4, "resolution_scale": 0.15},
+    "negatives": {"count": 20, "parts": ["door_inside"], "resolution_scale": 0.08,
                   "lit_fraction": 1, "lit_level": 0.3},
     "validation": [{"part": "door_outside", "poses": 2, "exposure_ms": [250], "tilt_deg": [0],
-                    "markers_per_frame": 8, "resolution_scale": 0.15}])" +
+                    "markers_per_frame": 8, "resolution_scale": 0.1}])" +
                      extra + "}";
   JsonDocument doc =
       JsonDocument::parse(text, std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/clutter.json");
