@@ -33,6 +33,13 @@
 //
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
 //                  [--threads T] [--quick] [--variant NAME]
+//                  [--more-negatives-rounds R [--more-negatives-frames N]]
+//
+// --more-negatives-rounds R bootstraps hard negatives as `projmark train
+// --more-negatives SPEC` does: when a stage's mining runs short, N (8) more
+// whole negative frames of the spec are rendered into
+// OUT/SHAPE-more-negatives/round-K (seeds from core/more_negatives.h,
+// reused when complete), at most R times over the training.
 //
 // --variant NAME measures scenes/datasets/SHAPE_full_NAME.json instead (e.g.
 // clutter: distractors and varied positives), into OUT/SHAPE_NAME and
@@ -80,6 +87,7 @@
 #include "core/cli.h"
 #include "core/coco.h"
 #include "core/error.h"
+#include "core/more_negatives.h"
 #include "core/vec_file.h"
 #include "eval/detector.h"
 #include "eval/matching.h"
@@ -166,6 +174,8 @@ struct ShapeResult {
   double photoMpix = 0;
   std::vector<PhotoResult> photos;
   std::vector<AcceptancePrefix> acceptance;  // k = 0 .. stages trained
+  int rounds = 0;                            // bootstrapping rounds used
+  double moreNegativesSeconds = 0;           // rendering them (part of trainSeconds)
   // Test set.
   std::optional<Metrics> metrics;
 
@@ -271,9 +281,18 @@ trainer::CascadeParams paperParams(const std::string& shape, bool quick) {
   return p;
 }
 
+// Hard-negative bootstrapping (--more-negatives-rounds): when a stage's
+// mining runs short, render `frames` more whole negative frames of the set's
+// spec (its negatives only, core/more_negatives.h) into
+// OUT/TAG-more-negatives/round-K, at most `rounds` times.
+struct Bootstrapping {
+  int rounds = 0;  // 0: off
+  int frames = 8;
+};
+
 ShapeResult runShape(const std::string& shape, const fs::path& out,
                      const std::vector<fs::path>& photos, const fs::path& photoDir, int threads,
-                     bool quick, const std::string& variant) {
+                     bool quick, const std::string& variant, const Bootstrapping& more) {
   ShapeResult r;
   r.shape = shape;
   const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
@@ -352,8 +371,38 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
                 s.falseAlarm, s.acceptanceRatio, s.seconds);
     std::fflush(stdout);
   };
+  if (more.rounds > 0) {
+    const fs::path moreDir = out / (tag + "-more-negatives");
+    const fs::path derivedFile = moreDir / "spec.json";
+    fs::create_directories(moreDir);
+    writeFileAtomic(derivedFile, moreNegativesSpec(specFile, more.frames).dump(2) + "\n");
+    const DatasetSpec derived = loadDatasetSpec(derivedFile);
+    cb.moreBackgrounds = [&, derived, moreDir](int round) -> std::vector<cv::Mat> {
+      if (round > more.rounds) return {};
+      const fs::path roundDir = moreDir / ("round-" + std::to_string(round));
+      GenerateOptions o;
+      o.seed = moreNegativesSeed(1, round);
+      o.threads = threads;
+      const auto t = std::chrono::steady_clock::now();
+      const GenerateReport g = generateDataset(derived, roundDir, o);
+      if (!g.merged) throw std::runtime_error(roundDir.string() + ": the round is not complete");
+      const std::vector<fs::path> list = readBackgroundList(roundDir / "train" / "bg.txt");
+      assertPhotosNotInTraining(roundDir / "train" / "bg.txt", list, photoSet, photoDir);
+      // bg.txt lists the one crop first, then the whole frames.
+      std::vector<cv::Mat> images;
+      for (auto it = list.end() - std::min<std::ptrdiff_t>(more.frames, list.size());
+           it != list.end(); ++it)
+        images.push_back(cv::imread(it->string(), cv::IMREAD_GRAYSCALE));
+      r.moreNegativesSeconds += since(t);
+      std::printf("  more negatives: round %d, %zu frames in %.1f s\n", round, images.size(),
+                  since(t));
+      return images;
+    };
+  }
   const auto t0 = std::chrono::steady_clock::now();
   trainer::TrainResult tr = trainer::trainCascade(positives, backgrounds, params, topt, {}, cb);
+  r.rounds = static_cast<int>(tr.rounds.size());
+  r.backgrounds = tr.backgrounds;
   r.trainSeconds = since(t0);
   r.stages = tr.reports;
   r.reason = tr.reason;
@@ -409,6 +458,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
                                       stage);
       };
       const trainer::MinedNegatives rendered = mine(backgrounds), real = mine(photoMats);
+      // (`backgrounds`: the set's own, without the bootstrapping rounds.)
       r.acceptance.push_back({stage, rendered.acceptanceRatio(), real.acceptanceRatio(),
                               flatShare(rendered), flatShare(real)});
     }
@@ -511,8 +561,11 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
   }
   for (const ShapeResult& r : rows) {
     md << "\n"
-       << r.shape << " (" << r.positives << " positives, " << r.backgrounds
-       << " background images; trained in " << fmt("%.0f", r.trainSeconds) << " s):\n\n"
+       << r.shape << " (" << r.positives << " positives, " << r.backgrounds << " background images"
+       << (r.rounds > 0 ? " with " + std::to_string(r.rounds) + " bootstrapping rounds (" +
+                              fmt("%.0f", r.moreNegativesSeconds) + " s rendering)"
+                        : std::string())
+       << "; trained in " << fmt("%.0f", r.trainSeconds) << " s):\n\n"
        << "| stage | weak | hit rate | false alarm | acceptance ratio | negatives | s |\n"
        << "|---|---|---|---|---|---|---|\n";
     for (const auto& s : r.stages)
@@ -628,6 +681,16 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--quick", quick,
                "smoke run: the first shape, 200/200 crops, a reduced test set, at most 6 stages");
+  Bootstrapping more;
+  app.add_option("--more-negatives-rounds", more.rounds,
+                 "hard-negative bootstrapping: when a stage runs short of negatives, render more "
+                 "whole negative frames of the spec, at most this many times (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--more-negatives-frames", more.frames,
+                 "whole negative frames per bootstrapping round")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   app.add_option("--variant", variant,
                  "a variant of the Full sets: scenes/datasets/SHAPE_full_VARIANT.json into "
                  "OUT/SHAPE_VARIANT (e.g. clutter)");
@@ -651,7 +714,7 @@ int run(int argc, char** argv) {
 
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
-    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick, variant));
+    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick, variant, more));
 
   const std::string md = markdown(rows, quick);
   std::printf("\n%s", md.c_str());

@@ -15,6 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/more_negatives.h"
 #include "core/rng.h"
 #include "core/subprocess.h"
 #include "core/vec_file.h"
@@ -122,55 +123,6 @@ std::filesystem::path firstExisting(const std::filesystem::path& dir,
   std::string list;
   for (const char* n : names) list += (list.empty() ? "" : " or ") + (dir / n).string();
   throw InputError("--dataset " + dir.string() + ": expected " + list);
-}
-
-// --more-negatives: the given dataset spec with its negatives only, every
-// planned frame written whole (full_frames; count 1 is the smallest the
-// generator accepts with full frames, its one crop is not used), the user's
-// photographs dropped (they would repeat every round) and relative file paths
-// made absolute, since the derived spec lives under -data.
-nlohmann::json moreNegativesSpec(const std::filesystem::path& file, int frames) {
-  nlohmann::json spec;
-  try {
-    spec = nlohmann::json::parse(readFile(file));
-  } catch (const nlohmann::json::exception& e) {
-    throwInputError(file.string(), "", std::string("not valid JSON: ") + e.what());
-  }
-  if (!spec.is_object()) throwInputError(file.string(), "", "expected a dataset spec object");
-  const std::filesystem::path base = std::filesystem::absolute(file).parent_path();
-  auto absolute = [&](const std::string& p) {
-    const std::filesystem::path path(p);
-    return path.is_absolute() ? p : (base / path).lexically_normal().string();
-  };
-  if (!spec.contains("name")) spec["name"] = file.stem().string();
-  if (spec["name"].is_string()) spec["name"] = spec["name"].get<std::string>() + "-more-negatives";
-  for (const char* k : {"positives", "validation", "test"}) spec.erase(k);
-  if (spec.contains("marker") && spec["marker"].is_object() &&
-      spec["marker"].contains("template") && spec["marker"]["template"].is_string())
-    spec["marker"]["template"] = absolute(spec["marker"]["template"].get<std::string>());
-  if (!spec.contains("negatives")) spec["negatives"] = nlohmann::json::object();
-  nlohmann::json& n = spec["negatives"];
-  if (!n.is_object()) throwInputError(file.string(), "/negatives", "expected an object");
-  if (n.contains("parts") && n["parts"].is_array())
-    for (auto& part : n["parts"])
-      if (part.is_string()) {
-        const std::string v = part.get<std::string>();
-        // A name with a '/' or an extension is a glTF path relative to the spec.
-        if (v.find('/') != std::string::npos || std::filesystem::path(v).has_extension())
-          part = absolute(v);
-      }
-  n.erase("photos");
-  n["count"] = 1;
-  n["full_frames"] = frames;
-  n["spare_frames"] = 0;
-  return spec;
-}
-
-// Round K's generator seed: from the training seed and K only (53 bits, so
-// that every JSON reader keeps it exact).
-std::uint64_t moreNegativesSeed(std::uint64_t seed, int round) {
-  return hashKey({seed, 0x6D6F72656E6567ull, static_cast<std::uint64_t>(round)}) &
-         ((std::uint64_t{1} << 53) - 1);
 }
 
 }  // namespace
