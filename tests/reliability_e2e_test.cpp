@@ -331,9 +331,15 @@ TEST(ReliabilityDiskFull, RealFullTmpfsLosesNothingAndRerunWithMoreSpaceComplete
   // Room for about a third of the dataset (tmpfs counts whole 4 KiB pages).
   ScopedTmpfs small;
   std::string why;
-  if (!small.mount(d / "small", std::max<std::size_t>(total / 3, 64 * 1024), &why))
+  if (!small.mount(d / "small", std::max<std::size_t>(total / 3, 64 * 1024), &why)) {
+    // Where the test must run (CI runs as root: .ci/test sets the variable),
+    // a refused mount is a failure, not a silent skip.
+    if (const char* need = std::getenv("PROJMARK_REQUIRE_TMPFS"); need && *need && *need != '0')
+      FAIL() << "cannot mount a tmpfs for the full-disk case (" << why
+             << ") and PROJMARK_REQUIRE_TMPFS is set";
     GTEST_SKIP() << "cannot mount a tmpfs for the full-disk case (" << why
                  << "); the injected-failure test above covers the same path";
+  }
   const fs::path out = d / "small" / "out";
   CommandResult cut = run("generate -q " + spec + " -o " + out.string() + " --seed 3 --threads 2");
   // A full disk is not bad input: exit code 1, one line naming the file that
