@@ -20,7 +20,8 @@
 //   bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
 //                  [--stride N] [--max-recorded M] [--rr]
 //                  [--in-flight K] [--min-spp N] [--tolerance X]
-//                  [--noise-study N] [--sampler sobol|independent]
+//                  [--noise-study N [--pinhole camera|projector|both]
+//                  [--max-depth D]] [--sampler sobol|independent]
 //   --rr renders with Russian roulette (FrameOptions::russianRoulette; the
 //   renderer's default is off) to compare ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
@@ -32,7 +33,11 @@
 //   --noise-study N renders the first N frames of each set twice with
 //   independent render seeds and prints how the Monte Carlo noise of the
 //   spec's spp compares with the sensor's noise at each frame's exposure
-//   (sensorRadianceNoise), then exits.
+//   (sensorRadianceNoise), then exits. --pinhole renders the camera, the
+//   projectors or both through pinholes (lens aperture 0: the exposure, the
+//   power calibration and the focus stay the frame's) and --max-depth D caps
+//   the path length (1: direct light only), so that runs with and without
+//   them split the noise into the lenses' defocus and the indirect light.
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -147,7 +152,8 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
 }
 
 int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int minSpp,
-                  double tolerance, std::optional<projmark::Sampler> sampler) {
+                  double tolerance, std::optional<projmark::Sampler> sampler,
+                  const std::string& pinhole, int maxDepth) {
   using namespace projmark;
   DatasetSpec spec = s;
   spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
@@ -155,9 +161,10 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
   PartCache parts;
   std::printf(
       "noise study: %d frames per set, 2 renders each at %d spp, sampler %s; blocks of 8x8 px; "
-      "predicted spp for min_spp %d, tolerance %.2f\n",
+      "predicted spp for min_spp %d, tolerance %.2f; pinhole %s, max depth %s\n",
       frames, spec.spp, sampler ? samplerName(*sampler) : "as the renders set it (default sobol)",
-      minSpp, tolerance);
+      minSpp, tolerance, pinhole.empty() ? "none" : pinhole.c_str(),
+      maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's");
   for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
     NoiseStudy st;
     int n = 0;
@@ -169,6 +176,11 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
       fo.sampler = sampler;
       FrameRecipe ra = planFrame(spec, w, 1, parts);
       ra.windowCap = cv::Mat();  // every window pixel at the spec's spp
+      // After the effects: the sensor keeps the camera's f-number.
+      if (pinhole == "camera" || pinhole == "both") ra.scene.camera.fNumber = 0;
+      if (pinhole == "projector" || pinhole == "both")
+        for (ProjectorModel& p : ra.scene.projectors) p.apertureRadiusM = 0;
+      if (maxDepth > 0) ra.render.maxDepth = std::min(ra.render.maxDepth, maxDepth);
       FrameRecipe rb = ra;
       reseedRender(rb, 0x5EED2);  // independent Monte Carlo noise, all else the same
       const RenderedFrame a = renderFrame(spec, ra, fo);
@@ -224,7 +236,8 @@ int main(int argc, char** argv) {
       "validation frames): wall time, time split and ray rate vs raw Embree.");
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
-  int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1;
+  int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1, maxDepth = 0;
+  std::string pinhole;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false, pointPanel = false;
   std::string samplerName;  // empty: the renders' own (RenderSettings default)
@@ -265,6 +278,15 @@ int main(int argc, char** argv) {
                  "print Monte Carlo noise vs sensor noise, and exit (0 = off)")
       ->check(CLI::Range(0, 1 << 20))
       ->capture_default_str();
+  app.add_option("--pinhole", pinhole,
+                 "--noise-study: render the camera, the projectors or both through pinholes "
+                 "(same exposure and focus)")
+      ->check(CLI::IsMember({"camera", "projector", "both"}));
+  app.add_option("--max-depth", maxDepth,
+                 "--noise-study: cap on the path vertices after the camera (1 = direct light "
+                 "only; 0 = the frame's)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   app.add_option("--sampler", samplerName,
                  "overrides the renders' depth-0 sampler: sobol or independent (default: the "
                  "renders' own, sobol)")
@@ -287,7 +309,7 @@ int main(int argc, char** argv) {
   if (noiseStudy > 0)
     return runNoiseStudy(s, noiseStudy, projmark::resolveThreads(threads),
                          s.adaptive.minSpp > 0 ? s.adaptive.minSpp : 4, s.adaptive.tolerance,
-                         sampler);
+                         sampler, pinhole, maxDepth);
   std::filesystem::remove_all(out);
   projmark::GenerateOptions o;
   o.seed = 1;
