@@ -20,6 +20,7 @@
 //   bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
 //                  [--stride N] [--max-recorded M] [--rr]
 //                  [--in-flight K] [--min-spp N] [--tolerance X]
+//                  [--projector-lens-points K]
 //                  [--noise-study N [--pinhole camera|projector|both]
 //                  [--max-depth D]] [--sampler sobol|independent]
 //   --rr renders with Russian roulette (FrameOptions::russianRoulette; the
@@ -161,10 +162,11 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
   PartCache parts;
   std::printf(
       "noise study: %d frames per set, 2 renders each at %d spp, sampler %s; blocks of 8x8 px; "
-      "predicted spp for min_spp %d, tolerance %.2f; pinhole %s, max depth %s\n",
+      "predicted spp for min_spp %d, tolerance %.2f; pinhole %s, max depth %s, projector lens "
+      "points %d\n",
       frames, spec.spp, sampler ? samplerName(*sampler) : "as the renders set it (default sobol)",
       minSpp, tolerance, pinhole.empty() ? "none" : pinhole.c_str(),
-      maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's");
+      maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's", spec.projectorLensPoints);
   for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
     NoiseStudy st;
     int n = 0;
@@ -237,6 +239,7 @@ int main(int argc, char** argv) {
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1, maxDepth = 0;
+  int lensPoints = 0;
   std::string pinhole;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false, pointPanel = false;
@@ -273,6 +276,11 @@ int main(int argc, char** argv) {
   app.add_flag("--point-sampled-panel", pointPanel,
                "the spec's projector_footprint off: the panel sampled at points (the "
                "renderer's reference, with the pixel grid's Monte Carlo speckle)");
+  app.add_option("--projector-lens-points", lensPoints,
+                 "overrides the spec's projector_lens_points (1: the sampled aperture point "
+                 "only; 0 = the spec's)")
+      ->check(CLI::Range(0, 32))
+      ->capture_default_str();
   app.add_option("--noise-study", noiseStudy,
                  "render the first N frames of each set twice with independent render seeds, "
                  "print Monte Carlo noise vs sensor noise, and exit (0 = off)")
@@ -297,6 +305,7 @@ int main(int argc, char** argv) {
   if (!samplerName.empty()) sampler = projmark::samplerFromName(samplerName);
   projmark::DatasetSpec s = projmark::loadDatasetSpec(spec);
   if (pointPanel) s.projectorFootprint = false;
+  if (lensPoints > 0) s.projectorLensPoints = lensPoints;
   s.positives.count = static_cast<int>(s.positives.count * scale);
   s.negatives.count = static_cast<int>(s.negatives.count * scale);
   s.test.clear();

@@ -6,7 +6,7 @@
 //                [--compare rr|lamps|sampler|adaptive] [--min-spp 4]
 //                [--tolerance 0.5] [--criterion variance|net_halves]
 //                [--sampler sobol|independent] [--noise-curve 4,16,64 [--csv F]]
-//                [--against OTHER.json]
+//                [--against OTHER.json] [--projector-lens-points 16]
 //
 // 1. Renders the scene (default scenes/plate.json at its 1632 x 1088) at the
 //    given spp and counts every rtcIntersect1 / rtcOccluded1 the integrator
@@ -39,7 +39,10 @@
 //
 // --noise-curve 4,16,64 measures the Monte Carlo noise on the markers
 // against the samples per pixel, with the projector's footprint average
-// (RenderSettings::projectorFootprint) off and on: per spp two renders with
+// (RenderSettings::projectorFootprint) off ("off"), on with the sampled
+// aperture point alone ("1 point", projectorLensPoints = 1) and on with the
+// aperture points of --projector-lens-points (default 16, "on"; renderer/
+// projector.h): per spp two renders with
 // different seeds, relative noise = sqrt(mean over marker pixels (AOV
 // markerId >= 0) of (a - b)^2 / 2) / their mean radiance; the process's CPU
 // seconds per render; a least-squares fit noise = C spp^slope and
@@ -133,7 +136,8 @@ int compareEfficiency(const projmark::Scene& scene, const projmark::SceneGeometr
   return 0;
 }
 
-// Marker noise against spp, footprint off and on (see the header).
+// Marker noise against spp: point-sampled panel, footprint with one aperture
+// point, footprint with rs's aperture points (see the header).
 int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geometry,
                projmark::RenderSettings rs, const std::vector<int>& spps, const std::string& csv) {
   std::FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
@@ -143,9 +147,12 @@ int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geom
   }
   if (out) std::fprintf(out, "footprint,spp,relative_noise,cpu_s_per_render,marker_mean\n");
   std::printf("%-9s %6s %14s %12s %12s\n", "footprint", "spp", "marker noise", "CPU s", "mean");
-  double toOnePercent[2] = {0, 0}, slopes[2] = {0, 0}, means[2] = {0, 0};
-  for (int on = 0; on < 2; ++on) {
-    rs.projectorFootprint = on == 1;
+  const char* names[3] = {"off", "1 point", "on"};
+  const int lensPoints = rs.projectorLensPoints;
+  double toOnePercent[3] = {0, 0, 0}, slopes[3] = {0, 0, 0}, means[3] = {0, 0, 0};
+  for (int on = 0; on < 3; ++on) {
+    rs.projectorFootprint = on > 0;
+    rs.projectorLensPoints = on == 2 ? lensPoints : 1;
     std::vector<double> lx, ly, sx, st;
     for (int spp : spps) {
       rs.spp = spp;
@@ -176,9 +183,8 @@ int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geom
       }
       const double mean = sum / n, rel = std::sqrt(d2 / n) / mean;
       means[on] = mean;
-      std::printf("%-9s %6d %14.5f %12.3f %12.6g\n", on ? "on" : "off", spp, rel, cpu / 2, mean);
-      if (out)
-        std::fprintf(out, "%s,%d,%.6g,%.6g,%.8g\n", on ? "on" : "off", spp, rel, cpu / 2, mean);
+      std::printf("%-9s %6d %14.5f %12.3f %12.6g\n", names[on], spp, rel, cpu / 2, mean);
+      if (out) std::fprintf(out, "%s,%d,%.6g,%.6g,%.8g\n", names[on], spp, rel, cpu / 2, mean);
       lx.push_back(std::log(double(spp)));
       ly.push_back(std::log(rel));
       sx.push_back(spp);
@@ -203,12 +209,15 @@ int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geom
     const double sppAt1 = slope < 0 ? std::exp((std::log(0.01) - logC) / slope) : HUGE_VAL;
     toOnePercent[on] = a + b * sppAt1;
     std::printf(
-        "footprint %-3s: noise = %.4g spp^%.3f; %.4g CPU s per spp; 1 %% at %.4g spp, %.4g "
+        "footprint %-7s: noise = %.4g spp^%.3f; %.4g CPU s per spp; 1 %% at %.4g spp, %.4g "
         "CPU s\n",
-        on ? "on" : "off", std::exp(logC), slope, b, sppAt1, toOnePercent[on]);
+        names[on], std::exp(logC), slope, b, sppAt1, toOnePercent[on]);
   }
-  std::printf("CPU s to 1 %% marker noise, off / on = %.4g; marker mean on / off = %.5f\n",
-              toOnePercent[0] / toOnePercent[1], means[1] / means[0]);
+  std::printf(
+      "CPU s to 1 %% marker noise, off / on = %.4g, 1 point / on = %.4g (on: %d aperture "
+      "points); marker mean on / off = %.5f, on / 1 point = %.5f\n",
+      toOnePercent[0] / toOnePercent[2], toOnePercent[1] / toOnePercent[2], lensPoints,
+      means[2] / means[0], means[2] / means[1]);
   if (out) std::fclose(out);
   return 0;
 }
@@ -372,10 +381,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--noise-curve", noiseSpp,
                  "marker noise and CPU time at these samples per pixel (comma-separated), the "
-                 "projector footprint off and on, fitted slopes and CPU s to 1 % noise")
+                 "projector footprint off, on with one aperture point and on, fitted slopes and "
+                 "CPU s to 1 % noise")
       ->delimiter(',')
       ->check(CLI::PositiveNumber);
   app.add_option("--csv", csv, "--noise-curve: also write the rows to this CSV file");
+  int lensPoints = 16;
+  app.add_option("--projector-lens-points", lensPoints,
+                 "RenderSettings::projectorLensPoints (--noise-curve: of its \"on\" rows)")
+      ->check(CLI::Range(1, 32))
+      ->capture_default_str();
   app.add_option("--against", against,
                  "render time of the scene against that of this other scene JSON, interleaved, "
                  "best of --repeats");
@@ -398,6 +413,7 @@ int main(int argc, char** argv) {
   rs.threads = threads;
   rs.russianRoulette = rr;
   rs.sampler = projmark::samplerFromName(sampler);
+  rs.projectorLensPoints = lensPoints;
   rs.lampSampling =
       oneLamp ? projmark::LampSampling::OneByIntensity : projmark::LampSampling::Every;
   rs.adaptive.criterion = criterion == "net_halves" ? projmark::AdaptiveCriterion::NetHalves

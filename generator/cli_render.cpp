@@ -46,6 +46,11 @@ int renderCommand(int argc, char** argv) {
   app.add_flag("--point-sampled-panel", pointPanel,
                "sample the projector panel at points instead of averaging it over each camera "
                "pixel (RenderSettings::projectorFootprint off; the unbiased reference, noisier)");
+  app.add_option("--projector-lens-points", settings.projectorLensPoints,
+                 "most projector aperture points per footprint estimate at a camera hit "
+                 "(RenderSettings::projectorLensPoints; 1: the sampled point only)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 32));
   app.add_flag("-q,--quiet", quiet, "no progress output");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   settings.projectorFootprint = !pointPanel;
@@ -105,6 +110,7 @@ int renderCommand(int argc, char** argv) {
   side["image_index"] = settings.imageIndex;
   side["max_depth"] = settings.maxDepth;
   side["projector_footprint"] = settings.projectorFootprint;
+  side["projector_lens_points"] = settings.projectorLensPoints;
   side["resolution"] = {scene.camera.width, scene.camera.height};
   side["png"] = sensor ? "sensor digital numbers" : "tone-mapped radiance preview (sRGB)";
   if (sensor) {

@@ -257,6 +257,8 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
   d.blackLevelRayRate = root.number("black_level_ray_rate", d.blackLevelRayRate,
                                     {.min = 0, .max = 1, .exclusiveMin = true});
   d.projectorFootprint = root.boolean("projector_footprint", d.projectorFootprint);
+  d.projectorLensPoints = static_cast<int>(
+      root.integer("projector_lens_points", d.projectorLensPoints, {.min = 1, .max = 32}));
   d.lampSampling =
       kLampSamplingNames.parse(root.choice("lamp_sampling", kLampSamplingNames.names(), "every"));
   if (auto a = root.optionalObject("adaptive")) {

@@ -22,6 +22,9 @@
 // | projector_footprint     | bool          | -    | true         | panel averaged over each camera pixel    |
 // |                         |               |      |              | (renderer/projector.h); false: sampled   |
 // |                         |               |      |              | at points                                |
+// | projector_lens_points   | int           | -    | 16           | most projector aperture points per       |
+// |                         |               |      |              | footprint estimate, [1, 32]; 1: the      |
+// |                         |               |      |              | sampled point only (renderer/projector.h)|
 // | adaptive                | object        | -    | see below    | adaptive sampling against sensor noise   |
 // | projector               | object        | -    | see below    | projector model and nominal brightness   |
 // | variation               | object        | -    | see below    | scene randomisation (all sets)           |
@@ -366,6 +369,7 @@ struct DatasetSpec {
   int maxDepth = 3;
   double blackLevelRayRate = 0.125;                 // RenderSettings::blackLevelRayRate
   bool projectorFootprint = true;                   // RenderSettings::projectorFootprint
+  int projectorLensPoints = 16;                     // RenderSettings::projectorLensPoints
   LampSampling lampSampling = LampSampling::Every;  // RenderSettings::lampSampling
   AdaptiveSpec adaptive;
   ProjectorSpec projector;

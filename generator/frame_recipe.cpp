@@ -777,6 +777,7 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   rs.maxDepth = effectMaxDepth(r.effects, spec.maxDepth);
   rs.blackLevelRayRate = spec.blackLevelRayRate;
   rs.projectorFootprint = spec.projectorFootprint;
+  rs.projectorLensPoints = spec.projectorLensPoints;
   rs.lampSampling = spec.lampSampling;
   rs.imageIndex = static_cast<std::uint64_t>(item.ordinal);
   // The AOVs feed the labels (and the positive crops, the masks and the

@@ -42,6 +42,9 @@ double calibrateProjectorPower(const FrameRecipe& recipe, const SceneGeometry& g
   RenderSettings rs;
   rs.spp = 4;
   rs.maxDepth = 1;
+  // A white panel's mean over 64 pixels needs no aperture points: the
+  // calibration keeps its bytes with every projector_lens_points.
+  rs.projectorLensPoints = 1;
   rs.seed = recipe.probeSeed;
   rs.threads = options.threads;
   options.applyTo(rs);

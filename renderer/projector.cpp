@@ -5,7 +5,7 @@
 
 namespace projmark {
 
-ProjectorLight::ProjectorLight(const ProjectorModel& m)
+ProjectorLight::ProjectorLight(const ProjectorModel& m, int lensPoints)
     : model_(&m),
       worldFromProjector_(m.worldFromProjector),
       projectorFromWorld_(m.worldFromProjector.inverse()),
@@ -16,7 +16,8 @@ ProjectorLight::ProjectorLight(const ProjectorModel& m)
       invFill_(1.0 / m.fillFactor),
       halfSide_(0.5 * std::sqrt(m.fillFactor)),
       fluxPerPixel_(m.powerW / (double(m.panelWidth) * double(m.panelHeight))),
-      invFocus_(1.0 / m.focusDistanceM) {
+      invFocus_(1.0 / m.focusDistanceM),
+      lensPoints_(std::clamp(lensPoints, 1, kMaxLensPoints)) {
   grid_.width = m.panelWidth;
   grid_.height = m.panelHeight;
   grid_.values = m.panel.empty() ? nullptr : &m.panel;

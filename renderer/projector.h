@@ -65,8 +65,38 @@
 // against 10^5 point samples per pixel). Footprints whose bounding box,
 // grown by a pixel, spans more than kMaxFootprintCells panel pixels
 // (grazing hits) take the point.
+//
+// The projector's defocus at camera hits (lensPoints > 1). Seen from lens
+// point a (projector frame, a_z = 0) the surface point x lands on the panel
+// at
+//   u(a) = focal x_xy / x_z + c + focal (1 / z_f - 1 / x_z) a_xy,
+// so over the uniform aperture the panel positions fill a disc of radius
+//   r = focal R |1 / z_f - 1 / x_z|   (panel px; focal: the lens-to-panel
+// distance in panel px),
+// and the estimator's expectation is the footprint mean convolved with
+// that disc. One sampled lens point leaves the disc's variation as noise
+// (most of the markers' noise in the datasets: docs/dataset-spec.md). The
+// panel lookup therefore takes the mean of the footprint integral over
+// K = min(lensPoints, ceil(2 pi r^2)) aperture points (about two per panel
+// pixel of the disc): M rings x N sectors, N ~ 2 M, in the disc's
+// equal-area coordinates (s, phi) = (|d|^2, angle / 2 pi) of the sampled
+// point d: ring i at s = (i + s_d) / M (i + 1 - s_d in odd rings), sector j
+// at phi_d + (j + i / M) / N. Each ring is uniform on its stratum and each
+// point on its ring, so the mean is unbiased, and the points move
+// continuously with d, so the sampler's stratification of d across a
+// pixel's samples still pays (a wrapped lattice, s_d + i / M mod 1, lost
+// it: 0.48 instead of 0.22 of the noise in the rendered test). The sampled
+// point alone still carries the
+// radiometry (its cos, distance and shadow ray): the panel term and the
+// rest of the integrand vary independently enough over a 5 mm aperture that
+// the product's mean stays within the test's tolerance
+// (ProjectorDefocus tests). A moment-matched parallelogram (the footprint
+// widened by the disc's covariance, one integral) was tried and is not
+// used: its sharp edges against the pixel grid put single points up to
+// 14 % off a constant panel at r = 0.5 px (fill factor 0.6).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -93,10 +123,15 @@ class ProjectorLight {
  public:
   // Footprints covering more panel pixels than this are point-sampled.
   static constexpr int kMaxFootprintCells = 64;
+  // The most aperture points one footprint estimate takes (above).
+  static constexpr int kMaxLensPoints = 32;
 
   static constexpr LightKind kKind = LightKind::Projector;
 
-  explicit ProjectorLight(const ProjectorModel& model);
+  // lensPoints: the most aperture points per footprint estimate (above;
+  // RenderSettings::projectorLensPoints), in [1, kMaxLensPoints]; 1: the
+  // sampled point only.
+  explicit ProjectorLight(const ProjectorModel& model, int lensPoints = 1);
 
   const ProjectorModel& model() const { return *model_; }
   double apertureRadius() const { return model_->apertureRadiusM; }
@@ -227,6 +262,7 @@ class ProjectorLight {
   const ProjectorModel* model_;
   Transform worldFromProjector_, projectorFromWorld_;
   double focal_, cx_, cy_, black_, invFill_, halfSide_, fluxPerPixel_, invFocus_;
+  int lensPoints_;
   PanelGrid grid_;
   // Whether each 8 x 8 block of panel pixels holds a value > 0 (empty: the
   // panel is all white).
@@ -246,6 +282,19 @@ class ProjectorLight {
   }
   PanelParallelogram parallelogram(const Eigen::Vector3d& a, const Eigen::Vector3d& ax,
                                    const Eigen::Vector2d& panelPx, const PixelFootprint& fp) const;
+  // The aperture points of a footprint estimate at x (projector frame) for
+  // the sampled lens point a: their count K (1: a alone).
+  int lensPointCount(const Eigen::Vector3d& x) const {
+    const double r = focal_ * model_->apertureRadiusM * std::abs(invFocus_ - 1.0 / x.z());
+    const double k = std::ceil(2.0 * kPi * r * r);
+    return k >= lensPoints_ ? lensPoints_ : k > 1 ? int(k) : 1;
+  }
+  // The transmission averaged over the footprints at K > 1 aperture points
+  // (above); false: keepBlack() declined (black level only, skipped).
+  template <class KeepBlack>
+  bool meanOverAperture(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                        const PixelFootprint& fp, int k, bool* pointed, KeepBlack* keepBlack,
+                        double& t, bool& blackOnly) const;
 };
 
 // Inline: the integrator calls these per path vertex and per ray.
@@ -297,7 +346,8 @@ template <class KeepBlack>
     bool* pointed, KeepBlack* keepBlack) const {
   Emission e;
   const Eigen::Vector3d a = projectorFromWorld_ * aWorld;
-  const Eigen::Vector3d ax = projectorFromWorld_ * xWorld - a;
+  const Eigen::Vector3d x = projectorFromWorld_ * xWorld;
+  const Eigen::Vector3d ax = x - a;
   if (ax.z() <= 0) return e;
   const double invZ = 1.0 / ax.z();
   e.cosTheta = ax.z() / ax.norm();
@@ -305,9 +355,17 @@ template <class KeepBlack>
   const double dx = a.x() * invFocus_ + ax.x() * toFocus;
   const double dy = a.y() * invFocus_ + ax.y() * toFocus;
   e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
+  const int points = lensPoints_ > 1 && model_->apertureRadiusM > 0 ? lensPointCount(x) : 1;
+  double t;
+  if (points > 1) {
+    if (!meanOverAperture(a, x, fp, points, pointed, keepBlack, t, e.blackOnly)) return e;
+    if (t <= 0) return e;
+    const double q = 1.0 + dx * dx + dy * dy;
+    e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
+    return e;
+  }
   const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
   const double area = p.area();
-  double t;
   if (!(area > 0) || !(footprintSpan(p) <= kMaxFootprintCells)) {  // NaN and inf too
     if (pointed) *pointed = true;
     t = panelTransmission(e.panelPx, e.blackOnly);
@@ -325,6 +383,68 @@ template <class KeepBlack>
   const double q = 1.0 + dx * dx + dy * dy;
   e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
   return e;
+}
+
+template <class KeepBlack>
+bool ProjectorLight::meanOverAperture(const Eigen::Vector3d& a, const Eigen::Vector3d& x,
+                                      const PixelFootprint& fp, int k, bool* pointed,
+                                      KeepBlack* keepBlack, double& t, bool& blackOnly) const {
+  // M rings x N sectors (projector.h), M N <= k.
+  const int m = std::max(1, int(std::sqrt(0.5 * k) + 0.5));
+  const int n = std::max(1, k / m);
+  const double radius = model_->apertureRadiusM, inv = 1.0 / radius;
+  const double s0 = (a.x() * a.x() + a.y() * a.y()) * inv * inv;
+  const double phi0 = std::atan2(a.y(), a.x()) * (0.5 / kPi);
+  PanelParallelogram ps[kMaxLensPoints];
+  Eigen::Vector2d us[kMaxLensPoints];
+  bool whole[kMaxLensPoints];  // the footprint's integral (else the point)
+  int count = 0;
+  bool pattern = false;
+  for (int i = 0; i < m; ++i) {
+    // Ring i: the equal-area stratum [i / m, (i + 1) / m] of |d|^2, mirrored
+    // in every other ring, so that the points move continuously with d.
+    const double s = (i + (i % 2 ? 1.0 - s0 : s0)) / m;
+    const double rho = radius * std::sqrt(std::min(1.0, s));
+    for (int j = 0; j < n; ++j, ++count) {
+      const double phi = 2.0 * kPi * (phi0 + (j + double(i) / m) / n);
+      const Eigen::Vector3d ak(rho * std::cos(phi), rho * std::sin(phi), a.z());
+      const Eigen::Vector3d axk = x - ak;
+      const double toFocus = (1.0 - ak.z() * invFocus_) / axk.z();
+      us[count] = {focal_ * (ak.x() * invFocus_ + axk.x() * toFocus) + cx_,
+                   focal_ * (ak.y() * invFocus_ + axk.y() * toFocus) + cy_};
+      ps[count] = parallelogram(ak, axk, us[count], fp);
+      whole[count] =
+          ps[count].area() > 0 && footprintSpan(ps[count]) <= kMaxFootprintCells;  // NaN too
+      pattern = pattern || !whole[count] || patternUnder(ps[count]);
+    }
+  }
+  if (keepBlack && !pattern && !(*keepBlack)()) {
+    blackOnly = true;
+    t = 0;
+    return false;
+  }
+  double sum = 0;
+  bool black = true, lit = false;
+  for (int c = 0; c < count; ++c) {
+    double tc;
+    bool bc = false;
+    if (!whole[c]) {
+      if (pointed) *pointed = true;
+      tc = panelTransmission(us[c], bc);
+    } else {
+      if (!overlapsPanel(ps[c])) continue;
+      const FootprintMean fm = meanOverParallelogram(grid_, ps[c]);
+      tc = fm.transmission;
+      bc = fm.blackOnly;
+    }
+    if (!(tc > 0)) continue;
+    sum += tc;
+    lit = true;
+    black = black && bc;
+  }
+  t = sum / count;
+  blackOnly = lit && black;
+  return true;
 }
 
 inline Eigen::Vector3d ProjectorLight::lensPoint(double dx, double dy) const {

@@ -250,5 +250,199 @@ TEST(ProjectorFootprint, MatchesThePointSampledPanelWithinOnePercent) {
   }
 }
 
+// The footprint estimate with K aperture points (ProjectorLight lensPoints,
+// renderer/projector.h) against the sampled point alone, at one surface
+// point x at z = 0.8 m whose defocus disc on the panel has radius `discPx`,
+// over n x n stratified sampled lens points: both estimators' means and
+// the spread of single estimates (the Monte Carlo noise of one sample).
+struct ApertureStats {
+  double mean1 = 0, meanK = 0, sd1 = 0, sdK = 0, seK = 0;
+};
+ApertureStats apertureStats(ProjectorModel& m, double discPx, const Eigen::Vector2d& at, int n) {
+  const double z = 0.8;
+  // r = focal R |1 / z_f - 1 / z|.
+  m.focusDistanceM = 1.0 / (1.0 / z - discPx / (m.focalPx() * m.apertureRadiusM));
+  const ProjectorLight one(m, 1), many(m, 16);
+  const double f = m.focalPx();
+  const Eigen::Vector3d x((at.x() - m.cxPx()) / f * z, (at.y() - m.cyPx()) / f * z, z);
+  PixelFootprint fp;
+  const double px = z / f;  // one panel pixel at z, m: a 1.4 x 1.3 px footprint, sheared
+  fp.dpdx = px * Eigen::Vector3d(1.4, 0.35, 0.3);
+  fp.dpdy = px * Eigen::Vector3d(-0.25, 1.3, -0.2);
+  fp.offset = {0.2, -0.1};
+  ApertureStats st;
+  // The reference: the sampled point alone on an n x n stratified grid
+  // (its estimate is continuous in the lens point: converged to ~1e-4).
+  double sq1 = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d d = sampleUnitDisc((i + 0.5) / n, (j + 0.5) / n);
+      bool pointed = false;
+      const double e1 =
+          one.emissionOverFootprint(one.lensPoint(d.x(), d.y()), x, fp, &pointed).intensity;
+      EXPECT_FALSE(pointed);
+      st.mean1 += e1, sq1 += e1 * e1;
+    }
+  const double nn = double(n) * n;
+  st.mean1 /= nn;
+  st.sd1 = std::sqrt(std::max(0.0, sq1 / nn - st.mean1 * st.mean1));
+  // K points at independent uniform lens points (the renderer's are
+  // scrambled Sobol' points).
+  Rng rng({17, std::uint64_t(discPx * 1000), std::uint64_t(at.x() * 100)});
+  double sqK = 0;
+  const int samples = 2048;
+  for (int k = 0; k < samples; ++k) {
+    const Eigen::Vector2d d = sampleUnitDisc(rng.uniform(), rng.uniform());
+    bool pointed = false;
+    const double eK =
+        many.emissionOverFootprint(many.lensPoint(d.x(), d.y()), x, fp, &pointed).intensity;
+    EXPECT_FALSE(pointed);
+    st.meanK += eK, sqK += eK * eK;
+  }
+  st.meanK /= samples;
+  st.sdK = std::sqrt(std::max(0.0, sqK / samples - st.meanK * st.meanK));
+  st.seK = st.sdK / std::sqrt(double(samples));
+  return st;
+}
+
+TEST(ProjectorDefocus, AperturePointsKeepTheMeanAndCutTheLensNoise) {
+  for (int kind = 0; kind < 3; ++kind) {
+    ProjectorModel m = uniformProjector(Transform::Identity(), 1.0, 0.6, 0.003);
+    m.contrastRatio = 100;
+    Rng rng({11, 600});
+    for (int y = 0; y < m.panelHeight; ++y)
+      for (int x = 0; x < m.panelWidth; ++x) {
+        float v = 1.0f;
+        if (kind == 1) {
+          const double u = rng.uniform();
+          v = u < 1.0 / 3 ? 0.0f : u < 2.0 / 3 ? 1.0f : float(rng.uniform());
+        } else if (kind == 2) {
+          v = ((x / 26) + (y / 26)) % 2 ? 1.0f : 0.0f;
+        }
+        m.panel.at<float>(y, x) = v;
+      }
+    for (double r : {0.5, 1.0, 2.0, 3.0}) {
+      double worst = 0, worstZ = 0, noise1 = 0, noiseK = 0;
+      for (int k = 0; k < 8; ++k) {
+        const Eigen::Vector2d at(936 + 1.37 * k, 624 + 0.53 * k);
+        const ApertureStats st = apertureStats(m, r, at, 128);
+        worst = std::max(worst, std::abs(st.meanK / st.mean1 - 1));
+        worstZ = std::max(worstZ, std::abs(st.meanK - st.mean1) / std::max(st.seK, 1e-300));
+        noise1 += st.sd1 * st.sd1, noiseK += st.sdK * st.sdK;
+      }
+      const double ratio = std::sqrt(noiseK / noise1);
+      SCOPED_TRACE("panel " + std::to_string(kind) + " disc " + std::to_string(r) + " px");
+      // 96 comparisons of unbiased estimates: |z| < 4.5 (measured <= 2.6).
+      EXPECT_LT(worstZ, 4.5);
+      EXPECT_LT(worst, 0.04);
+      // Measured 0.63 (constant), 0.41 (random), 0.57 (squares) at 0.5 px
+      // (2 points), 0.07-0.27 from 1 px on (6-15 points).
+      EXPECT_LT(ratio, r < 1 ? 0.75 : 0.4);
+      std::printf("panel %d, disc %.1f px: worst mean %.4f (z %.2f), noise K / 1 point %.3f\n",
+                  kind, r, worst, worstZ, ratio);
+    }
+  }
+}
+
+// Pinhole projectors and in-focus points (disc under 1 / sqrt(2 pi) px)
+// take the sampled point alone: the bytes of lensPoints = 1. A panel of
+// constant transmission (fill factor 1) keeps its value at any defocus.
+TEST(ProjectorDefocus, OnePointInFocusAndConstantPanelExact) {
+  PixelFootprint fp;
+  fp.dpdx = {0.0004, 0.0001, 0.0001};
+  fp.dpdy = {-0.0001, 0.0005, 0.0};
+  fp.offset = {0.3, -0.2};
+  for (double aperture : {0.0, 0.003}) {
+    ProjectorModel m = uniformProjector(Transform::Identity(), 1.0, 0.6, aperture);
+    Rng rng({5});
+    for (int y = 0; y < m.panelHeight; ++y)
+      for (int x = 0; x < m.panelWidth; ++x) m.panel.at<float>(y, x) = float(rng.uniform());
+    m.focusDistanceM = 0.8;
+    const ProjectorLight one(m, 1), many(m, 16);
+    for (int k = 0; k < 50; ++k) {
+      const Eigen::Vector2d d = sampleUnitDisc(rng.uniform(), rng.uniform());
+      // z 0.79-0.81: r <= 0.1 px.
+      const Eigen::Vector3d x(0.1 * rng.uniform() - 0.05, 0.1 * rng.uniform() - 0.05,
+                              0.79 + 0.02 * rng.uniform());
+      const auto e1 = one.emissionOverFootprint(one.lensPoint(d.x(), d.y()), x, fp);
+      const auto eK = many.emissionOverFootprint(many.lensPoint(d.x(), d.y()), x, fp);
+      EXPECT_EQ(e1.intensity, eK.intensity);
+      EXPECT_EQ(e1.blackOnly, eK.blackOnly);
+    }
+  }
+  ProjectorModel m = uniformProjector(Transform::Identity(), 0.6, 1.0, 0.005);
+  m.focusDistanceM = 0.5;
+  const ProjectorLight light(m, 16);
+  const double v = m.panel.at<float>(0, 0);  // 0.6 as stored
+  Rng rng({6});
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector2d d = sampleUnitDisc(rng.uniform(), rng.uniform());
+    const Eigen::Vector3d a = light.lensPoint(d.x(), d.y());
+    // z 0.7-0.9: discs of 3-6 px, 16 points.
+    const Eigen::Vector3d x(0.1 * rng.uniform() - 0.05, 0.1 * rng.uniform() - 0.05,
+                            0.7 + 0.2 * rng.uniform());
+    const auto e = light.emissionOverFootprint(a, x, fp);
+    // The transmission is the panel's; only the chief ray's cos^3 differs
+    // from the pinhole at the sampled point's chief ray.
+    const Eigen::Vector3d ax = x - a;
+    const double toFocus = (1.0 - a.z() / m.focusDistanceM) / ax.z();
+    const double dx = a.x() / m.focusDistanceM + ax.x() * toFocus;
+    const double dy = a.y() / m.focusDistanceM + ax.y() * toFocus;
+    const double q = 1 + dx * dx + dy * dy;
+    const double f = m.focalPx();
+    const double expected = m.powerW / (1920.0 * 1200.0) *
+                            (1.0 / m.contrastRatio + (1.0 - 1.0 / m.contrastRatio) * v) * f * f *
+                            q * std::sqrt(q);
+    EXPECT_NEAR(e.intensity / expected, 1.0, 1e-12);
+  }
+}
+
+// Rendered: a plate under 26-px squares (a binary checkerboard, fill factor
+// 0.85) from a projector 1 m away focused at 0.9 m (defocus disc 1.5 panel
+// px, 14 aperture points), seen by a pinhole camera at 1.5 projector pixels
+// per camera pixel. Two renders with different seeds at 16 spp give the
+// Monte Carlo noise per pixel; with 16 aperture points it is measured at
+// 0.22 of the sampled point's (0.068 with independent samples instead of
+// Sobol' points: the lens dimensions' stratification, which the sampled
+// point alone gets, is kept), and both images agree in the mean.
+TEST(ProjectorDefocus, RenderedNoiseOnADefocusedPlateDrops) {
+  Scene s;
+  s.parts.push_back(
+      meshPart(makeRectangleMesh(2, 2), Transform::Identity(), LambertianMaterial{0.8}));
+  ProjectorModel proj = uniformProjector(
+      lookAtTransform(Eigen::Vector3d(0, 0, 1.0), Eigen::Vector3d::Zero()), 1.0, 0.85, 0.005);
+  proj.focusDistanceM = 0.9;
+  for (int y = 0; y < proj.panelHeight; ++y)
+    for (int x = 0; x < proj.panelWidth; ++x)
+      proj.panel.at<float>(y, x) = ((x + 7) / 26 + (y + 3) / 26) % 2 ? 1.0f : 0.0f;
+  s.projectors.push_back(proj);
+  const Eigen::Vector3d target(0.002, 0.001, 0), camPos = target + Eigen::Vector3d(0.3, 0.05, 0.9);
+  const int n = 32;
+  const double width = n * 1.5 * 2 * std::tan(20 * kPi / 180) / 1920 * 1.0;
+  s.camera = pinholeCamera(camPos, target, n, n,
+                           2 * std::atan(0.5 * width / (camPos - target).norm()) * 180 / kPi);
+  double noise[2], mean[2];
+  for (int v = 0; v < 2; ++v) {
+    RenderSettings rs;
+    rs.maxDepth = 1;
+    rs.aovs = false;
+    rs.spp = 16;
+    rs.projectorLensPoints = v == 0 ? 1 : 16;
+    rs.seed = 1;
+    const cv::Mat a = render(s, rs).radiance;
+    rs.seed = 2;
+    const cv::Mat b = render(s, rs).radiance;
+    const cv::Mat d = a - b;
+    mean[v] = 0.5 * (cv::mean(a)[0] + cv::mean(b)[0]);
+    noise[v] = std::sqrt(cv::mean(d.mul(d))[0] / 2) / mean[v];
+  }
+  std::printf("relative noise at 16 spp: 1 aperture point %.4f, 16 points %.4f (ratio %.3f)\n",
+              noise[0], noise[1], noise[1] / noise[0]);
+  EXPECT_GT(noise[0], 0.01);  // the case has lens noise to remove
+  EXPECT_LT(noise[1] / noise[0], 0.35);
+  // Both unbiased: the means agree within their noise (1024 pixels).
+  EXPECT_NEAR(mean[1] / mean[0], 1.0, 3 * noise[0] / std::sqrt(double(n * n)) + 1e-3);
+}
+
 }  // namespace
 }  // namespace projmark

@@ -212,7 +212,8 @@ class Integrator {
  public:
   Integrator(const Scene& scene, const TraceScene& traced, const RenderSettings& settings)
       : scene_(scene), geo_(traced), settings_(settings), dome_(scene.dome) {
-    for (const auto& p : scene.projectors) projectors_.emplace_back(p);
+    for (const auto& p : scene.projectors)
+      projectors_.emplace_back(p, settings.projectorLensPoints);
     // Every lamp is geometry (it occludes); only bright ones are sampled.
     for (const auto& l : scene.lamps) lamps_.emplace_back(l);
     const SceneGeometry::Impl& parts = traced.parts();
@@ -831,6 +832,9 @@ void validate(const Scene& scene, const RenderSettings& s) {
   if (s.maxDepth < 0) throw InputError("max depth must be >= 0");
   if (!(s.blackLevelRayRate > 0 && s.blackLevelRayRate <= 1))
     throw InputError("black-level ray rate must be in (0, 1]");
+  if (s.projectorLensPoints < 1 || s.projectorLensPoints > ProjectorLight::kMaxLensPoints)
+    throw InputError("projector lens points must be in [1, " +
+                     std::to_string(ProjectorLight::kMaxLensPoints) + "]");
   const AdaptiveSampling& a = s.adaptive;
   if (a.minSpp < 0) throw InputError("adaptive sampling: minSpp must be >= 0 (0: off)");
   if (a.minSpp > 0 && a.criterion == AdaptiveCriterion::NetHalves &&

@@ -135,6 +135,13 @@ struct RenderSettings {
   // the sample hits (the unbiased reference the footprint tests compare
   // with, and bench_render --compare footprint).
   bool projectorFootprint = true;
+  // With projectorFootprint: the most aperture points per projector
+  // next-event estimate at a camera hit, in [1, 32]. The panel lookup is
+  // averaged over about two per panel pixel of the lens's defocus disc
+  // (renderer/projector.h), so that the defocus adds little noise; 1: the
+  // sampled aperture point only. The expectation is the same; pinhole and
+  // in-focus projectors take one.
+  int projectorLensPoints = 16;
   AdaptiveSampling adaptive;
   // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's
   // aperture point, each lamp's point, the BSDF sample's first two numbers)
