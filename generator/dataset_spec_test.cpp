@@ -71,6 +71,18 @@ TEST(DatasetSpec, DefaultsAndFields) {
     {"count": 1, "part": ")" + part +
                                 "\"}}");
   EXPECT_NE(e.find("/projector_footprint"), std::string::npos) << e;
+  EXPECT_EQ(d.projectorLensPoints, 16);
+  EXPECT_EQ(parse(R"({"marker": "square", "projector_lens_points": 1, "positives":
+    {"count": 1, "part": ")" +
+                  part + "\"}}")
+                .projectorLensPoints,
+            1);
+  for (const char* points : {"0", "33", "2.5"}) {
+    const std::string p =
+        errorOf(std::string(R"({"marker": "square", "projector_lens_points": )") + points +
+                R"(, "positives": {"count": 1, "part": ")" + part + "\"}}");
+    EXPECT_NE(p.find("/projector_lens_points"), std::string::npos) << p;
+  }
   EXPECT_EQ(d.lampSampling, LampSampling::Every);
   EXPECT_EQ(parse(R"({"marker": "square", "lamp_sampling": "one_by_intensity", "positives":
     {"count": 1, "part": ")" +

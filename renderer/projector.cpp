@@ -36,10 +36,10 @@ ProjectorLight::ProjectorLight(const ProjectorModel& m, int lensPoints)
   }
 }
 
-bool ProjectorLight::patternUnder(const PanelParallelogram& p) const {
+bool ProjectorLight::patternUnder(const PanelParallelogram& p, double grow) const {
   if (litBlocks_.empty()) return true;
-  const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x()));
-  const double hy = 0.5 * (std::abs(p.e1.y()) + std::abs(p.e2.y()));
+  const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x())) + grow;
+  const double hy = 0.5 * (std::abs(p.e1.y()) + std::abs(p.e2.y())) + grow;
   const int blocksY = int(litBlocks_.size()) / blocksX_;
   const int bx0 = std::max(0, int(std::floor(p.centre.x() - hx)) / kBlock);
   const int bx1 = std::min(blocksX_ - 1, int(std::floor(p.centre.x() + hx)) / kBlock);

@@ -172,8 +172,9 @@ class ProjectorLight {
     return emissionOverFootprint(a, x, fp, pointed, static_cast<bool (*)()>(nullptr));
   }
   // Whether a panel pixel with a value > 0 may lie under p (false: none
-  // does; checked on 8 x 8-pixel blocks around p's bounding box).
-  bool patternUnder(const PanelParallelogram& p) const;
+  // does; checked on 8 x 8-pixel blocks around p's bounding box, grown by
+  // `grow` panel px on every side).
+  bool patternUnder(const PanelParallelogram& p, double grow = 0) const;
   // Whether p's bounding box meets the panel.
   bool overlapsPanel(const PanelParallelogram& p) const {
     const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x()));
@@ -284,8 +285,9 @@ class ProjectorLight {
                                    const Eigen::Vector2d& panelPx, const PixelFootprint& fp) const;
   // The aperture points of a footprint estimate at x (projector frame) for
   // the sampled lens point a: their count K (1: a alone).
-  int lensPointCount(const Eigen::Vector3d& x) const {
-    const double r = focal_ * model_->apertureRadiusM * std::abs(invFocus_ - 1.0 / x.z());
+  // r: the disc's radius.
+  int lensPointCount(const Eigen::Vector3d& x, double& r) const {
+    r = focal_ * model_->apertureRadiusM * std::abs(invFocus_ - 1.0 / x.z());
     const double k = std::ceil(2.0 * kPi * r * r);
     return k >= lensPoints_ ? lensPoints_ : k > 1 ? int(k) : 1;
   }
@@ -355,7 +357,24 @@ template <class KeepBlack>
   const double dx = a.x() * invFocus_ + ax.x() * toFocus;
   const double dy = a.y() * invFocus_ + ax.y() * toFocus;
   e.panelPx = {focal_ * dx + cx_, focal_ * dy + cy_};
-  const int points = lensPoints_ > 1 && model_->apertureRadiusM > 0 ? lensPointCount(x) : 1;
+  double r = 0;
+  int points = lensPoints_ > 1 && model_->apertureRadiusM > 0 ? lensPointCount(x, r) : 1;
+  const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
+  if (points > 1) {
+    // Where the panel is black around x only the black level (1 / contrast
+    // of white) arrives, whose lens noise is not worth the integrals. Every
+    // aperture point's footprint lies within r (and the Jacobian's change
+    // over the aperture, well under a pixel) of the lens centre's; decided
+    // on that one, not on the sampled point's, so that the choice does not
+    // depend on the sample (unbiased). Grazing footprints (and NaN) take
+    // the point below.
+    const Eigen::Vector3d c(0, 0, a.z());
+    const Eigen::Vector3d cx = x - c;
+    const double toC = (1.0 - c.z() * invFocus_) / cx.z();
+    const PanelParallelogram p0 =
+        parallelogram(c, cx, {focal_ * cx.x() * toC + cx_, focal_ * cx.y() * toC + cy_}, fp);
+    if (!(footprintSpan(p0) <= kMaxFootprintCells) || !patternUnder(p0, r + 1.0)) points = 1;
+  }
   double t;
   if (points > 1) {
     if (!meanOverAperture(a, x, fp, points, pointed, keepBlack, t, e.blackOnly)) return e;
@@ -364,7 +383,6 @@ template <class KeepBlack>
     e.intensity = fluxPerPixel_ * t * focal_ * focal_ * (q * std::sqrt(q));
     return e;
   }
-  const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
   const double area = p.area();
   if (!(area > 0) || !(footprintSpan(p) <= kMaxFootprintCells)) {  // NaN and inf too
     if (pointed) *pointed = true;
