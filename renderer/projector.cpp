@@ -28,12 +28,39 @@ ProjectorLight::ProjectorLight(const ProjectorModel& m, int lensPoints)
   blocksX_ = (m.panelWidth + kBlock - 1) / kBlock;
   const int blocksY = (m.panelHeight + kBlock - 1) / kBlock;
   litBlocks_.assign(std::size_t(blocksX_) * blocksY, 0);
+  blockValues_.assign(std::size_t(blocksX_) * blocksY, -1.0f);
   for (int y = 0; y < m.panelHeight; ++y) {
     const float* row = m.panel.ptr<float>(y);
     std::uint8_t* blocks = &litBlocks_[std::size_t(y / kBlock) * blocksX_];
-    for (int x = 0; x < m.panelWidth; ++x)
+    float* values = &blockValues_[std::size_t(y / kBlock) * blocksX_];
+    for (int x = 0; x < m.panelWidth; ++x) {
       if (row[x] > 0) blocks[x / kBlock] = 1;
+      float& v = values[x / kBlock];
+      if (y % kBlock == 0 && x % kBlock == 0)
+        v = row[x];  // a block's first pixel
+      else if (v != row[x])
+        v = kMixedBlock;
+    }
   }
+}
+
+bool ProjectorLight::uniformUnder(const PanelParallelogram& p, double grow) const {
+  if (litBlocks_.empty()) return true;  // all white
+  const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x())) + grow;
+  const double hy = 0.5 * (std::abs(p.e1.y()) + std::abs(p.e2.y())) + grow;
+  const ProjectorModel& m = *model_;
+  // The panel's edge is an edge of the pattern.
+  if (!(p.centre.x() - hx >= 0 && p.centre.y() - hy >= 0 && p.centre.x() + hx < m.panelWidth &&
+        p.centre.y() + hy < m.panelHeight))
+    return false;
+  const int bx0 = int(p.centre.x() - hx) / kBlock, bx1 = int(p.centre.x() + hx) / kBlock;
+  const int by0 = int(p.centre.y() - hy) / kBlock, by1 = int(p.centre.y() + hy) / kBlock;
+  const float v = blockValues_[std::size_t(by0) * blocksX_ + bx0];
+  if (v == kMixedBlock) return false;
+  for (int by = by0; by <= by1; ++by)
+    for (int bx = bx0; bx <= bx1; ++bx)
+      if (blockValues_[std::size_t(by) * blocksX_ + bx] != v) return false;
+  return true;
 }
 
 bool ProjectorLight::patternUnder(const PanelParallelogram& p, double grow) const {

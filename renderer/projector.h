@@ -175,6 +175,9 @@ class ProjectorLight {
   // does; checked on 8 x 8-pixel blocks around p's bounding box, grown by
   // `grow` panel px on every side).
   bool patternUnder(const PanelParallelogram& p, double grow = 0) const;
+  // Whether every panel pixel around p (its bounding box grown by `grow`
+  // panel px, in 8 x 8 blocks, inside the panel) has the same value.
+  bool uniformUnder(const PanelParallelogram& p, double grow) const;
   // Whether p's bounding box meets the panel.
   bool overlapsPanel(const PanelParallelogram& p) const {
     const double hx = 0.5 * (std::abs(p.e1.x()) + std::abs(p.e2.x()));
@@ -269,6 +272,9 @@ class ProjectorLight {
   // panel is all white).
   static constexpr int kBlock = 8;
   std::vector<std::uint8_t> litBlocks_;
+  // Each block's value where all its pixels share it, else kMixedBlock.
+  static constexpr float kMixedBlock = -1.0f;
+  std::vector<float> blockValues_;
   int blocksX_ = 0;
 
   static LightPoint lightPoint(const Emission& e, double dist, double dist2) {
@@ -362,7 +368,9 @@ template <class KeepBlack>
   const PanelParallelogram p = parallelogram(a, ax, e.panelPx, fp);
   if (points > 1) {
     // Where the panel is black around x only the black level (1 / contrast
-    // of white) arrives, whose lens noise is not worth the integrals. Every
+    // of white) arrives, whose lens noise is not worth the integrals; where
+    // it is uniform (flat lit negatives, the inside of a marker) only the
+    // pixel grid's moire varies over the disc, which is left sampled. Every
     // aperture point's footprint lies within r (and the Jacobian's change
     // over the aperture, well under a pixel) of the lens centre's; decided
     // on that one, not on the sampled point's, so that the choice does not
@@ -373,7 +381,9 @@ template <class KeepBlack>
     const double toC = (1.0 - c.z() * invFocus_) / cx.z();
     const PanelParallelogram p0 =
         parallelogram(c, cx, {focal_ * cx.x() * toC + cx_, focal_ * cx.y() * toC + cy_}, fp);
-    if (!(footprintSpan(p0) <= kMaxFootprintCells) || !patternUnder(p0, r + 1.0)) points = 1;
+    if (!(footprintSpan(p0) <= kMaxFootprintCells) || !patternUnder(p0, r + 1.0) ||
+        uniformUnder(p0, r + 1.0))
+      points = 1;
   }
   double t;
   if (points > 1) {

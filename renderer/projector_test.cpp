@@ -335,9 +335,14 @@ TEST(ProjectorDefocus, AperturePointsKeepTheMeanAndCutTheLensNoise) {
       // 96 comparisons of unbiased estimates: |z| < 4.5 (measured <= 2.6).
       EXPECT_LT(worstZ, 4.5);
       EXPECT_LT(worst, 0.04);
-      // Measured 0.63 (constant), 0.41 (random), 0.57 (squares) at 0.5 px
-      // (2 points), 0.07-0.27 from 1 px on (6-15 points).
-      EXPECT_LT(ratio, r < 1 ? 0.75 : 0.4);
+      // A uniform panel takes one point (renderer/projector.h): the same
+      // spread (measured 0.996-1.002). Elsewhere measured 0.41 (random),
+      // 0.57 (squares) at 0.5 px (2 points), 0.07-0.19 from 1 px on (6-15
+      // points).
+      if (kind == 0)
+        EXPECT_NEAR(ratio, 1.0, 0.05);
+      else
+        EXPECT_LT(ratio, r < 1 ? 0.75 : 0.3);
       std::printf("panel %d, disc %.1f px: worst mean %.4f (z %.2f), noise K / 1 point %.3f\n",
                   kind, r, worst, worstZ, ratio);
     }
@@ -402,9 +407,9 @@ TEST(ProjectorDefocus, OnePointInFocusAndConstantPanelExact) {
 // px, 14 aperture points), seen by a pinhole camera at 1.5 projector pixels
 // per camera pixel. Two renders with different seeds at 16 spp give the
 // Monte Carlo noise per pixel; with 16 aperture points it is measured at
-// 0.22 of the sampled point's (0.068 with independent samples instead of
-// Sobol' points: the lens dimensions' stratification, which the sampled
-// point alone gets, is kept), and both images agree in the mean.
+// 0.36 of the sampled point's (the squares' uniform insides take one
+// point; 0.22 with aperture points everywhere), and both images agree in
+// the mean.
 TEST(ProjectorDefocus, RenderedNoiseOnADefocusedPlateDrops) {
   Scene s;
   s.parts.push_back(
@@ -439,7 +444,7 @@ TEST(ProjectorDefocus, RenderedNoiseOnADefocusedPlateDrops) {
   std::printf("relative noise at 16 spp: 1 aperture point %.4f, 16 points %.4f (ratio %.3f)\n",
               noise[0], noise[1], noise[1] / noise[0]);
   EXPECT_GT(noise[0], 0.01);  // the case has lens noise to remove
-  EXPECT_LT(noise[1] / noise[0], 0.35);
+  EXPECT_LT(noise[1] / noise[0], 0.45);
   // Both unbiased: the means agree within their noise (1024 pixels).
   EXPECT_NEAR(mean[1] / mean[0], 1.0, 3 * noise[0] / std::sqrt(double(n * n)) + 1e-3);
 }
