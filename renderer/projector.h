@@ -85,15 +85,16 @@
 // point on its ring, so the mean is unbiased, and the points move
 // continuously with d, so the sampler's stratification of d across a
 // pixel's samples still pays (a wrapped lattice, s_d + i / M mod 1, lost
-// it: 0.48 instead of 0.22 of the noise in the rendered test). The sampled
-// point alone still carries the
+// it: 0.48 instead of 0.22 of the noise in the rendered test with points
+// everywhere). Black or uniform panel around x takes one point
+// (emissionOverFootprint). The sampled point alone still carries the
 // radiometry (its cos, distance and shadow ray): the panel term and the
-// rest of the integrand vary independently enough over a 5 mm aperture that
-// the product's mean stays within the test's tolerance
-// (ProjectorDefocus tests). A moment-matched parallelogram (the footprint
-// widened by the disc's covariance, one integral) was tried and is not
-// used: its sharp edges against the pixel grid put single points up to
-// 14 % off a constant panel at r = 0.5 px (fill factor 0.6).
+// rest of the integrand vary independently enough over a 5 mm aperture
+// that the product's mean stays within the tests' tolerances
+// (ProjectorDefocus, ProjectorFootprint). A moment-matched parallelogram
+// (the footprint widened by the disc's covariance, one integral) was tried
+// and is not used: its sharp edges against the pixel grid put single
+// points up to 14 % off a constant panel at r = 0.5 px (fill factor 0.6).
 #pragma once
 
 #include <algorithm>

@@ -140,7 +140,7 @@ struct RenderSettings {
   // averaged over about two per panel pixel of the lens's defocus disc
   // (renderer/projector.h), so that the defocus adds little noise; 1: the
   // sampled aperture point only. The expectation is the same; pinhole and
-  // in-focus projectors take one.
+  // in-focus projectors, and black or uniform panel regions, take one.
   int projectorLensPoints = 16;
   AdaptiveSampling adaptive;
   // Where the depth-0 dimension pairs (pixel jitter, lens, each projector's
