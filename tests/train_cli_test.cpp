@@ -249,8 +249,10 @@ TEST(TrainCli, OutOfNegativesIsAClearStop) {
 }
 
 // --more-negatives: a tiny rendered dataset whose two backgrounds (one frame
-// of 245x163 and its one crop) are used up at stage 2; bootstrapping renders 8
-// negative frames per round from the spec (3 rounds) and trains a third stage.
+// of 245x163 and its one crop) are used up after one or two stages (198 of
+// the 200 windows at stage 1 on main: the render decides which);
+// bootstrapping renders 8 negative frames per round from the spec (3 rounds)
+// and trains further.
 // Two runs from scratch write the same cascade.xml; a rerun reuses the rounds.
 TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
   const fs::path dir = kOut / "more_negatives";
@@ -286,10 +288,12 @@ TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
   r = projmark(args("plain"));
   ASSERT_EQ(r.code, 0) << r.err;
   const int without = stages(r.out);
-  // The two backgrounds are used up at stage 2: too few windows the
-  // cascade accepts, or none at all (the acceptance ratio 0 reads as the
-  // false-alarm target reached).
-  EXPECT_TRUE(r.err.find("out of negatives at stage 2") != std::string::npos ||
+  // The two backgrounds are used up: too few windows the cascade accepts,
+  // or none at all (the acceptance ratio 0 reads as the false-alarm target
+  // reached).
+  ASSERT_TRUE(without == 1 || without == 2) << r.out;
+  EXPECT_TRUE(r.err.find("out of negatives at stage " + std::to_string(without)) !=
+                  std::string::npos ||
               r.err.find("acceptance ratio 0 <=") != std::string::npos)
       << r.err;
 
@@ -297,7 +301,6 @@ TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const int with = stages(r.out);
   std::printf("stages without --more-negatives %d, with %d\n", without, with);
-  EXPECT_EQ(without, 2);
   EXPECT_GT(with, without);
   for (int k = 1; k <= 3; ++k) {
     EXPECT_NE(r.out.find("more negatives round " + std::to_string(k) + ": 8 frames rendered"),
@@ -306,11 +309,17 @@ TEST(TrainCli, MoreNegativesRendersRoundsAndTrainsFurther) {
     EXPECT_TRUE(fs::exists(dir / "a" / "more-negatives" / ("round-" + std::to_string(k)) /
                            "manifest.json"));
   }
-  EXPECT_NE(r.out.find("more backgrounds round 1 (stage 2): +8 images"), std::string::npos)
+  EXPECT_NE(
+      r.out.find("more backgrounds round 1 (stage " + std::to_string(without) + "): +8 images"),
+      std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("acceptance ratio"), std::string::npos);
-  // The plain run's first stages are the bootstrapped run's.
-  EXPECT_EQ(slurp(dir / "plain" / "stage1.xml"), slurp(dir / "a" / "stage1.xml"));
+  // The plain run's stages are the bootstrapped run's first ones.
+  for (int k = 0; k < without; ++k) {
+    const std::string stage = "stage" + std::to_string(k) + ".xml";
+    EXPECT_FALSE(slurp(dir / "plain" / stage).empty()) << stage;
+    EXPECT_EQ(slurp(dir / "plain" / stage), slurp(dir / "a" / stage)) << stage;
+  }
 
   // Same seed, same rounds, same bytes (on another thread count too).
   r = projmark(args("b") + more + " -numThreads 1 --quiet");
