@@ -88,18 +88,7 @@ std::optional<Hit> probe(const SceneGeometry& geo, const V3& origin, const V3& d
 }  // namespace
 
 bool cellAppliesTo(const CellSpec& spec, SetKind set) {
-  if (!spec.enabled) return false;
-  switch (set) {
-    case SetKind::Positives:
-      return spec.positives;
-    case SetKind::Negatives:
-      return spec.negatives;
-    case SetKind::Validation:
-      return spec.validation;
-    case SetKind::Test:
-      return spec.test;
-  }
-  return false;
+  return spec.enabled && setSelected(spec, set);
 }
 
 nlohmann::json addCell(const CellSpec& spec, const LoadedPart& part, double lSat, Scene& scene,

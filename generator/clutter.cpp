@@ -204,18 +204,7 @@ nlohmann::json vec(const Eigen::Vector3d& v) {
 }  // namespace
 
 bool clutterAppliesTo(const ClutterSpec& spec, SetKind set) {
-  if (!spec.enabled) return false;
-  switch (set) {
-    case SetKind::Positives:
-      return spec.positives;
-    case SetKind::Negatives:
-      return spec.negatives;
-    case SetKind::Validation:
-      return spec.validation;
-    case SetKind::Test:
-      return spec.test;
-  }
-  return false;
+  return spec.enabled && setSelected(spec, set);
 }
 
 nlohmann::json addClutter(const ClutterSpec& spec, const SceneGeometry& geo,

@@ -29,6 +29,23 @@ inline const char* setName(SetKind s) {
   return kSetNames.name(s);
 }
 
+// Whether a spec object's "sets" (its positives / negatives / validation /
+// test flags, as CellSpec and ClutterSpec hold them) include `set`.
+template <class SetFlags>
+bool setSelected(const SetFlags& s, SetKind set) {
+  switch (set) {
+    case SetKind::Positives:
+      return s.positives;
+    case SetKind::Negatives:
+      return s.negatives;
+    case SetKind::Validation:
+      return s.validation;
+    case SetKind::Test:
+      return s.test;
+  }
+  return false;
+}
+
 struct WorkItem {
   SetKind set = SetKind::Positives;
   int index = 0;    // frame index within its set
