@@ -391,8 +391,12 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
       // bg.txt lists the one crop first, then the whole frames.
       std::vector<cv::Mat> images;
       for (auto it = list.end() - std::min<std::ptrdiff_t>(more.frames, list.size());
-           it != list.end(); ++it)
+           it != list.end(); ++it) {
         images.push_back(cv::imread(it->string(), cv::IMREAD_GRAYSCALE));
+        if (images.back().empty())
+          throwInputError((roundDir / "train" / "bg.txt").string(), "",
+                          "cannot read background image '" + it->string() + "'");
+      }
       r.moreNegativesSeconds += since(t);
       std::printf("  more negatives: round %d, %zu frames in %.1f s\n", round, images.size(),
                   since(t));
