@@ -727,6 +727,9 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
     if (!cellRecord.is_null()) r.sceneGeometry = std::make_shared<const SceneGeometry>(r.scene);
   }
   const SceneGeometry& frameGeo = r.geometry();
+  // The clutter below replaces r.sceneGeometry; frameGeo (the cell's, if
+  // any) stays alive for the rest of the plan.
+  const std::shared_ptr<const SceneGeometry> frameGeoOwner = r.sceneGeometry;
 
   placeSites(spec, set, base, frameGeo, rng, r);
 
