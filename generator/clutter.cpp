@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/enum_names.h"
 #include "core/math.h"
 #include "generator/frame_recipe.h"
 #include "renderer/mesh.h"
@@ -18,34 +19,16 @@ namespace projmark {
 namespace {
 
 enum class ObjectKind { Box, Cylinder, Label };
-
-const char* kindName(ObjectKind k) {
-  switch (k) {
-    case ObjectKind::Box:
-      return "box";
-    case ObjectKind::Cylinder:
-      return "cylinder";
-    case ObjectKind::Label:
-      return "label";
-  }
-  return "?";
-}
+constexpr EnumNames<ObjectKind, 3> kObjectKindNames{
+    "clutter object",
+    {{{ObjectKind::Box, "box"}, {ObjectKind::Cylinder, "cylinder"}, {ObjectKind::Label, "label"}}}};
 
 enum class PrintKind { Marks, Checker, Text, Barcode };
-
-const char* printName(PrintKind k) {
-  switch (k) {
-    case PrintKind::Marks:
-      return "marks";
-    case PrintKind::Checker:
-      return "checker";
-    case PrintKind::Text:
-      return "text";
-    case PrintKind::Barcode:
-      return "barcode";
-  }
-  return "?";
-}
+constexpr EnumNames<PrintKind, 4> kPrintKindNames{"label print",
+                                                  {{{PrintKind::Marks, "marks"},
+                                                    {PrintKind::Checker, "checker"},
+                                                    {PrintKind::Text, "text"},
+                                                    {PrintKind::Barcode, "barcode"}}}};
 
 // What is printed on a label: rectangles in the label's face coordinates
 // (centre, half sides, m), in one ink.
@@ -61,8 +44,6 @@ struct Object {
   ObjectKind kind = ObjectKind::Box;
   Eigen::Vector3d sides = Eigen::Vector3d::Zero();  // x, y footprint; z along the normal; m
   double yaw = 0;
-  bool metal = false;
-  double albedo = 0;
   Material material;
   nlohmann::json materialJson;
   std::optional<Print> print;  // labels only
@@ -172,13 +153,12 @@ Object drawObject(const ClutterSpec& spec, Rng& rng) {
       break;
   }
   o.yaw = rng.uniform(0, 2 * kPi);
-  o.metal = o.kind != ObjectKind::Label && rng.uniform() < spec.metalFraction;
+  const bool metal = o.kind != ObjectKind::Label && rng.uniform() < spec.metalFraction;
   // Both materials' numbers are drawn, so the stream does not depend on which.
   const double albedo = spec.albedo.sample(rng);
-  o.albedo = albedo;
   const double weight = rng.uniform(0, 0.3), paintAlpha = rng.uniform(0.1, 0.5);
   const double metalAlpha = rng.uniform(0.05, 0.4), f0 = rng.uniform(0.5, 0.95);
-  if (o.metal) {
+  if (metal) {
     o.material = ConductorMaterial{metalAlpha, f0};
     o.materialJson = {{"type", "conductor"}, {"roughness", round4(metalAlpha)}, {"f0", round4(f0)}};
   } else {
@@ -249,7 +229,7 @@ nlohmann::json addClutter(const ClutterSpec& spec, const SceneGeometry& geo,
       const double sink = std::min(2e-4, 0.25 * o.sides.z());
       pose.translation() = hit->position + (0.5 * o.sides.z() - sink) * z;
       Part p;
-      p.name = std::string("clutter_") + kindName(o.kind) + "_" + std::to_string(i);
+      p.name = std::string("clutter_") + kObjectKindNames.name(o.kind) + "_" + std::to_string(i);
       p.mesh = std::make_shared<const TriangleMesh>(
           o.kind == ObjectKind::Cylinder ? makeCylinderMesh(0.5 * o.sides.x(), o.sides.z())
                                          : makeBoxMesh(o.sides.x(), o.sides.y(), o.sides.z()));
@@ -257,7 +237,7 @@ nlohmann::json addClutter(const ClutterSpec& spec, const SceneGeometry& geo,
       p.material = o.material;
       const std::string on = scene.parts.at(static_cast<std::size_t>(hit->part)).name;
       scene.parts.push_back(std::move(p));
-      nlohmann::json entry = {{"kind", kindName(o.kind)},
+      nlohmann::json entry = {{"kind", kObjectKindNames.name(o.kind)},
                               {"size_mm", vec(o.sides * 1e3)},
                               {"position_m", vec(pose.translation())},
                               {"normal", vec(z)},
@@ -270,7 +250,7 @@ nlohmann::json addClutter(const ClutterSpec& spec, const SceneGeometry& geo,
         ink.worldFromPart = pose;
         ink.material = DiffuseSpecularMaterial{o.print->albedo, 0.05, 0.3, 0.9};
         scene.parts.push_back(std::move(ink));
-        entry["print"] = {{"kind", printName(o.print->kind)},
+        entry["print"] = {{"kind", kPrintKindNames.name(o.print->kind)},
                           {"marks", o.print->rects.size()},
                           {"albedo", round4(o.print->albedo)}};
       }
