@@ -290,9 +290,11 @@ struct Bootstrapping {
   int frames = 8;
 };
 
+// photoImages: the photographs' grey images, in the order of `photos`.
 ShapeResult runShape(const std::string& shape, const fs::path& out,
-                     const std::vector<fs::path>& photos, const fs::path& photoDir, int threads,
-                     bool quick, const std::string& variant, const Bootstrapping& more) {
+                     const std::vector<fs::path>& photos, const std::vector<cv::Mat>& photoImages,
+                     const fs::path& photoDir, int threads, bool quick, const std::string& variant,
+                     const Bootstrapping& more) {
   ShapeResult r;
   r.shape = shape;
   const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
@@ -426,8 +428,9 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   if (!cc.load(cascadeXml.string()))
     throw std::runtime_error(cascadeXml.string() + ": OpenCV cannot load the cascade just written");
   std::int64_t pixels = 0;
-  for (const fs::path& p : photos) {
-    const cv::Mat grey = loadGrey8(p);
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    const fs::path& p = photos[i];
+    const cv::Mat& grey = photoImages[i];
     std::vector<cv::Rect> found;
     cc.detectMultiScale(grey, found, 1.1, 3, 0, cv::Size(24, 24));
     r.photos.push_back({p, grey.cols, grey.rows, static_cast<int>(found.size())});
@@ -445,8 +448,6 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   // Stage by stage: the windows the cascade's first k stages accept, on the
   // rendered backgrounds and on the photographs (measured, never trained on).
   {
-    std::vector<cv::Mat> photoMats;
-    for (const fs::path& p : photos) photoMats.push_back(loadGrey8(p));
     const std::vector<trainer::HaarFeature> features =
         trainer::enumerateHaarFeatures(params.window, params.mode);
     const auto flatShare = [](const trainer::MinedNegatives& m) {
@@ -461,7 +462,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
                                       params.projmark.negScaleFactor, params.projmark.negStride, 1,
                                       stage);
       };
-      const trainer::MinedNegatives rendered = mine(backgrounds), real = mine(photoMats);
+      const trainer::MinedNegatives rendered = mine(backgrounds), real = mine(photoImages);
       // (`backgrounds`: the set's own, without the bootstrapping rounds.)
       r.acceptance.push_back({stage, rendered.acceptanceRatio(), real.acceptanceRatio(),
                               flatShare(rendered), flatShare(real)});
@@ -714,11 +715,15 @@ int run(int argc, char** argv) {
   const fs::path photoDir = fs::canonical(photosDir);
   const std::vector<fs::path> photos = listPhotos(photoDir);
   std::printf("photographs: %zu images in %s\n", photos.size(), photoDir.string().c_str());
+  // Read once, for every shape's detections and acceptance table.
+  std::vector<cv::Mat> photoImages;
+  for (const fs::path& p : photos) photoImages.push_back(loadGrey8(p));
   fs::create_directories(out);
 
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
-    rows.push_back(runShape(shape, out, photos, photoDir, nThreads, quick, variant, more));
+    rows.push_back(
+        runShape(shape, out, photos, photoImages, photoDir, nThreads, quick, variant, more));
 
   const std::string md = markdown(rows, quick);
   std::printf("\n%s", md.c_str());
