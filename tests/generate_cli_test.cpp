@@ -163,11 +163,14 @@ TEST(GenerateCli, KilledRunResumesToTheSameBytes) {
   CliRun ref = run("generate -q " + spec + " -o " + (d / "ref").string() + " --seed 4 --threads 2");
   ASSERT_EQ(ref.exitCode, 0) << ref.output;
 
-  // Start a run, SIGKILL it once it has finished a few items.
+  // Start a run, SIGKILL it once it has finished a few items. The run
+  // pauses 30 s after its second item (the Slurm test's hook), so that a
+  // loaded machine cannot let it finish between the poll and the kill.
   fs::path cut = d / "cut";
   pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
+    ::setenv("PROJMARK_PAUSE_AFTER_ITEMS", "2:30", 1);
     ::execl(PROJMARK_BINARY, PROJMARK_BINARY, "generate", "-q", spec.c_str(), "-o", cut.c_str(),
             "--seed", "4", "--threads", "2", static_cast<char*>(nullptr));
     ::_exit(127);
