@@ -1,6 +1,9 @@
 #include "eval/metrics.h"
 
 #include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
 #include <set>
 
 namespace projmark {
@@ -79,6 +82,11 @@ std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
   return out;
 }
 
+std::string markerSizeLabel(const SizeRow& r) {
+  auto n = [](double v) { return std::to_string(static_cast<long long>(v)); };
+  return std::isfinite(r.maxPx) ? n(r.minPx) + "-" + n(r.maxPx) : n(r.minPx) + "+";
+}
+
 Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   Metrics m;
   for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
@@ -88,6 +96,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
     for (const auto& [k, v] : ev.image->topLevelAttributes) keys.insert(k);
   }
   std::map<std::string, std::map<AttributeValue, GroupRow>> groups;
+  constexpr std::size_t nSizes = std::size(kMarkerSizeEdgesPx);
+  std::vector<Counts> bySize(nSizes);
 
   for (const ImageEvaluation& ev : images) {
     ++m.images;
@@ -117,10 +127,13 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
         ++m.excludedMarkers;
         continue;
       }
-      if (ev.match.markerMatchedBy[k] >= 0)
-        ++m.byExposure[e].tp;
-      else
-        ++m.byExposure[e].fn;
+      const double side = std::max(ev.truth[k].box.w, ev.truth[k].box.h);
+      const std::size_t bin = static_cast<std::size_t>(
+          std::upper_bound(std::begin(kMarkerSizeEdgesPx), std::end(kMarkerSizeEdgesPx), side) -
+          std::begin(kMarkerSizeEdgesPx) - 1);
+      const bool found = ev.match.markerMatchedBy[k] >= 0;
+      ++(found ? m.byExposure[e].tp : m.byExposure[e].fn);
+      ++(found ? bySize[bin].tp : bySize[bin].fn);
     }
     for (const std::string& key : keys) {
       const AttributeValue* a = ev.image->attribute(key);
@@ -131,6 +144,12 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
       row.counts += c;
     }
   }
+  for (std::size_t i = 0; i < nSizes; ++i)
+    if (bySize[i].tp + bySize[i].fn > 0)
+      m.byMarkerSize.push_back(
+          {kMarkerSizeEdgesPx[i],
+           i + 1 < nSizes ? kMarkerSizeEdgesPx[i + 1] : std::numeric_limits<double>::infinity(),
+           bySize[i]});
   for (auto& [key, rows] : groups) {
     AttributeBreakdown b{key, {}};
     for (auto& [v, row] : rows) b.rows.push_back(row);

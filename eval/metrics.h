@@ -53,6 +53,23 @@ struct AttributeBreakdown {
 // Images lacking an attribute other images have are grouped under this value.
 inline constexpr const char* kMissingAttribute = "(none)";
 
+// Recall by the marker's size in the image: its box's longer side in pixels,
+// in the bins [kMarkerSizeEdgesPx[i], kMarkerSizeEdgesPx[i + 1]) (the last
+// open-ended). A cascade cannot find a marker smaller than its window holds
+// one at the smallest scan (24 px window, 2:1 context: 12 px), and near that
+// size few scan positions and scales see it, so detectMultiScale's neighbour
+// grouping drops it: this table shows how much of a recall is that.
+inline constexpr double kMarkerSizeEdgesPx[] = {0, 8, 12, 16, 24, 32, 48, 64, 96, 128};
+
+struct SizeRow {
+  double minPx = 0;
+  double maxPx = 0;  // +inf for the last bin
+  Counts counts;     // tp and fn only, as per exposure class
+};
+
+// "12-16" for [12, 16), "128+" for the open last bin.
+std::string markerSizeLabel(const SizeRow& r);
+
 struct Metrics {
   std::int64_t images = 0;
   std::int64_t excludedMarkers = 0;
@@ -60,6 +77,8 @@ struct Metrics {
   FalsePositiveKinds falsePositives;
   // Underexposed, normal, overexposed: tp and fn only (see above).
   std::map<ExposureClass, Counts> byExposure;
+  // Scored (not excluded) markers by size, the bins that hold any, ascending.
+  std::vector<SizeRow> byMarkerSize;
   std::vector<AttributeBreakdown> byAttribute;  // sorted by key
 };
 

@@ -1,5 +1,6 @@
 #include "eval/metrics.h"
 
+#include <limits>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -92,6 +93,38 @@ TEST(Metrics, HandMadeSetGivesTheKnownAnswers) {
   EXPECT_EQ(m.byAttribute[1].rows[1].counts, (Counts{1, 2, 2, 0}));
 }
 
+TEST(Metrics, RecallByMarkerSizeBinsTheLongerSideAndSkipsEmptyBins) {
+  Fixture f;
+  // Markers 1, 2, 3, 5, 6 are 20 px (TP 1, 3, 6; FN 2, 5), marker 7 is 40 px
+  // (FN), marker 4 is excluded: bins [16, 24) and [32, 48) only.
+  const std::vector<SizeRow>& s = f.m.byMarkerSize;
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].minPx, 16);
+  EXPECT_EQ(s[0].maxPx, 24);
+  EXPECT_EQ(s[0].counts, (Counts{3, 0, 2, 0}));
+  EXPECT_EQ(markerSizeLabel(s[0]), "16-24");
+  EXPECT_EQ(s[1].counts, (Counts{0, 0, 1, 0}));
+  EXPECT_EQ(markerSizeLabel(s[1]), "32-48");
+  EXPECT_EQ(markerSizeLabel({128, std::numeric_limits<double>::infinity(), {}}), "128+");
+  // A box exactly on an edge belongs to the bin above it; a 7 x 30 box to 24-32.
+  CocoDataset truth = parseCoco(JsonDocument::parse(R"({
+    "categories": [{"id": 1, "name": "square"}],
+    "images": [{"id": 1, "file_name": "1.png", "width": 640, "height": 480}],
+    "annotations": [{"id": 1, "image_id": 1, "bbox": [10, 10, 12, 12]},
+                    {"id": 2, "image_id": 1, "bbox": [100, 10, 7, 30]},
+                    {"id": 3, "image_id": 1, "bbox": [200, 10, 200, 200]}]})",
+                                                    "t.json"),
+                                ".");
+  Metrics m = accumulate(matchDataset(truth, {}, ContainmentRule{}));
+  ASSERT_EQ(m.byMarkerSize.size(), 3u);
+  EXPECT_EQ(markerSizeLabel(m.byMarkerSize[0]), "12-16");
+  EXPECT_EQ(markerSizeLabel(m.byMarkerSize[1]), "24-32");
+  EXPECT_EQ(markerSizeLabel(m.byMarkerSize[2]), "128+");
+  EXPECT_NE(metricsToMarkdown(f.m, ContainmentRule{}, "t").find("| 16-24 | 5 | 3 | 2 | 60.0 % |"),
+            std::string::npos);
+  EXPECT_NE(metricsToCsv(f.m).find("marker_size_px,32-48,,0,,1,,0,,\n"), std::string::npos);
+}
+
 TEST(Metrics, BreakdownsSumToTheTotal) {
   Fixture f;
   Counts ex;
@@ -99,6 +132,10 @@ TEST(Metrics, BreakdownsSumToTheTotal) {
   EXPECT_EQ(ex.tp, f.m.overall.tp);
   EXPECT_EQ(ex.fn, f.m.overall.fn);
   EXPECT_EQ(f.m.falsePositives.total(), f.m.overall.fp);
+  Counts sizes;
+  for (const SizeRow& r : f.m.byMarkerSize) sizes += r.counts;
+  EXPECT_EQ(sizes.tp, f.m.overall.tp);
+  EXPECT_EQ(sizes.fn, f.m.overall.fn);
   for (const AttributeBreakdown& b : f.m.byAttribute) {
     Counts sum;
     std::int64_t images = 0;

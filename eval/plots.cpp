@@ -23,6 +23,13 @@ std::vector<BarDatum> recallByExposure(const Metrics& m) {
   return out;
 }
 
+std::vector<BarDatum> recallByMarkerSize(const Metrics& m) {
+  std::vector<BarDatum> out;
+  for (const SizeRow& r : m.byMarkerSize)
+    out.push_back({markerSizeLabel(r), r.counts.tp, r.counts.fn, r.counts.recall()});
+  return out;
+}
+
 std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b) {
   std::vector<BarDatum> out;
   for (const GroupRow& r : b.rows)
@@ -100,6 +107,11 @@ std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::pat
   std::vector<std::filesystem::path> stems;
   stems.push_back(dir / "recall_by_exposure");
   writeRecallPlot(stems.back(), "Recall per exposure class", "exposure", recallByExposure(m));
+  if (!m.byMarkerSize.empty()) {
+    stems.push_back(dir / "recall_by_marker_size");
+    writeRecallPlot(stems.back(), "Recall per marker size", "marker box side, px",
+                    recallByMarkerSize(m));
+  }
   for (const AttributeBreakdown& b : m.byAttribute) {
     // An identifier-like attribute (pose, session) has a value per image: a
     // bar per value would not be a readable chart; its rows stay in the tables.

@@ -23,6 +23,7 @@ struct BarDatum {
 };
 
 std::vector<BarDatum> recallByExposure(const Metrics& m);
+std::vector<BarDatum> recallByMarkerSize(const Metrics& m);
 std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b);
 
 // An 8-bit BGR chart: one bar per datum, recall axis 0..100 %, the value and
@@ -50,7 +51,8 @@ void writeGroupedBarPlot(const std::filesystem::path& stem, const std::string& t
                          const std::vector<std::string>& series,
                          const std::vector<std::vector<std::optional<double>>>& values);
 
-// DIR/recall_by_exposure.{png,csv} (Fig. 9) and DIR/recall_by_KEY.{png,csv}
+// DIR/recall_by_exposure.{png,csv} (Fig. 9), DIR/recall_by_marker_size.{png,csv}
+// (when any marker is scored) and DIR/recall_by_KEY.{png,csv}
 // for every image attribute KEY (tilt_deg: Fig. 15, sensor: Fig. 10, ...)
 // with at most kMaxPlotBars values.
 // Returns the stems written.

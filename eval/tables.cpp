@@ -1,5 +1,6 @@
 #include "eval/tables.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -95,6 +96,20 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
     ex.push_back(row);
   }
   j["by_exposure"] = ex;
+  nlohmann::ordered_json sizes = nlohmann::ordered_json::array();
+  for (const SizeRow& r : m.byMarkerSize) {
+    nlohmann::ordered_json row;
+    row["min_px"] = r.minPx;
+    if (std::isfinite(r.maxPx))
+      row["max_px"] = r.maxPx;
+    else
+      row["max_px"] = nullptr;
+    row["markers"] = r.counts.tp + r.counts.fn;
+    nlohmann::ordered_json counts = countsToJson(r.counts, false);
+    for (auto& [key, v] : counts.items()) row[key] = v;
+    sizes.push_back(row);
+  }
+  j["by_marker_size"] = sizes;
   nlohmann::ordered_json attrs = nlohmann::ordered_json::object();
   for (const AttributeBreakdown& b : m.byAttribute) {
     nlohmann::ordered_json rows = nlohmann::ordered_json::array();
@@ -129,6 +144,8 @@ std::string metricsToCsv(const Metrics& m) {
   row("overall", "all", std::to_string(m.images), m.overall, true);
   for (ExposureClass c : kScoredExposureClasses)
     row("exposure", std::string(exposureClassName(c)), "", m.byExposure.at(c), false);
+  for (const SizeRow& r : m.byMarkerSize)
+    row("marker_size_px", markerSizeLabel(r), "", r.counts, false);
   for (const AttributeBreakdown& b : m.byAttribute)
     for (const GroupRow& r : b.rows)
       row(b.key, r.value.text(), std::to_string(r.images), r.counts, true);
@@ -157,6 +174,14 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
     s << "| " << exposureClassName(c) << " | " << k.tp + k.fn << " | " << k.tp << " | " << k.fn
       << " | " << percentCell(k.recall()) << " |\n";
   }
+  s << "\n## Recall by marker size\n\n"
+       "The marker box's longer side, px. A cascade finds no marker smaller than its window "
+       "holds one at the smallest scan (24 px window, 2:1 context: 12 px), and few just "
+       "above.\n\n"
+       "| Size (px) | Markers | TP | FN | Recall |\n|---|---:|---:|---:|---:|\n";
+  for (const SizeRow& r : m.byMarkerSize)
+    s << "| " << markerSizeLabel(r) << " | " << r.counts.tp + r.counts.fn << " | " << r.counts.tp
+      << " | " << r.counts.fn << " | " << percentCell(r.counts.recall()) << " |\n";
   for (const AttributeBreakdown& b : m.byAttribute) {
     s << "\n## By " << mdEscape(b.key) << "\n\n| " << mdEscape(b.key)
       << " | Images | TP | FP | FN | Recall | Precision | F1 |\n"
