@@ -4,15 +4,16 @@
 # finding; the crashing input is left in WORK/ as crash-*/leak-*/timeout-*.
 # Usage: run_fuzzer.sh BINARY CORPUS_DIR WORK_DIR DEFAULT_SECONDS
 # Env: FUZZ_SECONDS overrides the time per target; FUZZ_SEED (default 1) seeds
-# libFuzzer's mutations so that CI explores the same inputs run after run (a
-# CI failure is then reproducible); FUZZ_SEED=0 lets libFuzzer pick a random
-# seed, for longer exploratory runs by hand.
+# libFuzzer's mutations, so one seed explores the same inputs every time (a
+# finding replays); .ci/fuzz sets it from the commit under test, so each
+# submission explores others. FUZZ_SEED=0 lets libFuzzer pick a random seed.
 set -eu
 bin=$1 corpus=$2 work=$3 seconds=${FUZZ_SECONDS:-$4}
 rm -rf "$work"
 mkdir -p "$work/corpus"
 cp "$corpus"/* "$work/corpus/"
 seeds=$(ls "$work/corpus" | wc -l)
+echo "$(basename "$bin"): FUZZ_SEED=${FUZZ_SEED:-1}, $seconds s"
 # -timeout: one input running 10 s is a hang; -rss_limit_mb: the limits of
 # core/limits.h must keep every parser far below 2 GB.
 set +e
