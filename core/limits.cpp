@@ -18,7 +18,7 @@ namespace {
 // Defaults: large enough that no honest run of the paper's experiments meets
 // them, small enough that a refused request would have exhausted memory or
 // run for weeks. See docs/reliability.md for the arithmetic.
-constexpr std::array<LimitInfo, 9> kLimits{{
+constexpr std::array<LimitInfo, 10> kLimits{{
     {Limit::ImagePixels, "image_pixels", "PROJMARK_MAX_IMAGE_PIXELS", 100'000'000, "px",
      "pixels of one image (width x height)"},
     {Limit::SamplesPerPixel, "samples_per_pixel", "PROJMARK_MAX_SAMPLES_PER_PIXEL", 65'536,
@@ -37,6 +37,8 @@ constexpr std::array<LimitInfo, 9> kLimits{{
      "side of the detection window"},
     {Limit::FileBytes, "file_bytes", "PROJMARK_MAX_FILE_BYTES", 4'294'967'296LL, "bytes",
      "size of one input file read into memory"},
+    {Limit::TexturePixels, "texture_pixels", "PROJMARK_MAX_TEXTURE_PIXELS", 16'777'216, "px",
+     "pixels of one texture image (width x height)"},
 }};
 
 constexpr std::size_t index(Limit l) {

@@ -20,6 +20,8 @@
 //   vec_samples        10,000,000       samples    a .vec header, trainer -numPos/-numNeg
 //   window_side        64               px         trainer -w/-h (features grow as side^4)
 //   file_bytes         4,294,967,296    bytes      one input file read whole into memory
+//   texture_pixels     16,777,216       px         one glTF texture image, width x height
+//                                                  (4096^2: its 11-channel float copy is 740 MB)
 //
 // docs/reliability.md repeats this table with the reasoning behind each value.
 #pragma once
@@ -41,6 +43,7 @@ enum class Limit {
   VecSamples,
   WindowSide,
   FileBytes,
+  TexturePixels,
 };
 
 struct LimitInfo {

@@ -23,7 +23,7 @@ std::string limitMessage(Limit limit, double value, std::string_view file, std::
 TEST(Limits, TableIsInEnumOrderWithPrefixedVariables) {
   std::size_t n = 0;
   const LimitInfo* table = limitTable(&n);
-  ASSERT_EQ(n, 9u);
+  ASSERT_EQ(n, 10u);
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_EQ(static_cast<std::size_t>(table[i].limit), i) << table[i].name;
     EXPECT_EQ(table[i].envVar.substr(0, 13), "PROJMARK_MAX_") << table[i].name;

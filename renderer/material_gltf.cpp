@@ -14,6 +14,7 @@
 #include <OpenImageIO/texture.h>
 
 #include "core/error.h"
+#include "core/limits.h"
 
 // tinygltf's implementation is compiled once, in assets/tools/tinygltf_impl.cpp.
 #include <tiny_gltf.h>
@@ -196,6 +197,13 @@ constexpr float kNeutral[GltfSurface::kChannels] = {1, 1, 1, 1, 1, 0.5f, 0.5f, 1
 OIIO::ImageBuf readImage(const std::filesystem::path& f) {
   if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
   OIIO::ImageBuf b(f.string());
+  // The header first: a file claiming 10^5 x 10^5 pixels is refused before
+  // its pixels (and the combined texture's 11 floats per pixel) are allocated.
+  const OIIO::ImageSpec& header = b.spec();
+  if (b.has_error() || header.width <= 0 || header.height <= 0)
+    throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
+  checkLimit(Limit::TexturePixels, double(header.width) * header.height, f.string(), "",
+             "texture width x height");
   if (!b.read(0, 0, true, OIIO::TypeDesc::FLOAT))
     throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
   return b;

@@ -16,6 +16,7 @@
 #include "assets/tools/parts.h"
 #include "assets/tools/sheet_textures.h"
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/rng.h"
 #include "renderer/mesh.h"
 #include "renderer/render.h"
@@ -100,6 +101,28 @@ TEST(GltfMaterial, MissingTextureIsAnInputErrorNamingTheFile) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/normal.png"), std::string::npos) << e.what();
   }
+}
+
+TEST(GltfMaterial, TextureOverThePixelLimitIsRefusedBeforeItsPixelsAreRead) {
+  const fs::path dir = outDir("limit");
+  const fs::path file = dir / "wide.png";
+  ASSERT_TRUE(cv::imwrite(file.string(), cv::Mat(32, 64, CV_8UC3, cv::Scalar(10, 20, 30))));
+  GltfPbrParams p;
+  p.baseColorTexture = file;
+  setLimitOverride(Limit::TexturePixels, 2047);  // 64 x 32 = 2048 px
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error";
+  } catch (const LimitError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("2048 px exceeds the texture_pixels limit of 2047 px"), std::string::npos)
+        << m;
+    EXPECT_NE(m.find("PROJMARK_MAX_TEXTURE_PIXELS"), std::string::npos) << m;
+  }
+  setLimitOverride(Limit::TexturePixels, 2048);
+  EXPECT_NO_THROW(GltfSurface{p});
+  setLimitOverride(Limit::TexturePixels, -1);
 }
 
 // Filtering conserves the mean: a lookup whose footprint covers the whole
