@@ -329,13 +329,16 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
     writeTable("comparison", md.str(), csv.str(), cj);
   }
 
+  // report.md depends only on the spec, the options and the steps' outputs, so
+  // the same experiment run locally, resumed, or as Slurm jobs gives the same
+  // bytes; what differs from run to run (this run's states, wall times) goes
+  // to timings.md.
   std::ostringstream rep;
-  char wall[32];
-  std::snprintf(wall, sizeof wall, "%.1f", wallSeconds);
   rep << "# Experiment " << spec.name << "\n\n"
       << "Seed " << options.seed << "; " << spec.models.size() << " models (" << spec.markers.size()
       << " marker kinds x " << spec.presets.size() << " presets), " << spec.testSets.size()
-      << " test sets, " << steps.size() << " steps. Wall time of this run: " << wall << " s.\n\n";
+      << " test sets, " << steps.size() << " steps. Step states and wall times: "
+      << "[timings.md](timings.md).\n\n";
   rep << "Tables: ";
   for (std::size_t i = 0; i < tableFiles.size(); ++i)
     rep << (i ? ", " : "") << "[" << tableFiles[i] << "](tables/" << tableFiles[i]
@@ -347,9 +350,17 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
     rep << "### " << caption << "\n\n![" << caption << "](" << rel.generic_string()
         << ".png) ([csv](" << rel.generic_string() << ".csv))\n\n";
   rep << "## Steps\n\nEach step's command is in `steps/ID/STEP.json`, its output in "
-         "`steps/ID/out/`, its log in `steps/ID/log.txt`; `DONE.json` marks it complete. "
-         "Seconds are those of the run that completed the step.\n\n"
-         "| # | step | this run | seconds | details |\n|---|---|---|---|---|\n";
+         "`steps/ID/out/`, its log in `steps/ID/log.txt`; `DONE.json` marks it complete.\n\n"
+         "| # | step | details |\n|---|---|---|\n";
+  std::ostringstream tim;
+  char wall[32];
+  std::snprintf(wall, sizeof wall, "%.1f", wallSeconds);
+  tim << "# Experiment " << spec.name << ": step times\n\n"
+      << (wallSeconds < 0
+              ? std::string("Written from the complete steps (`--report`); no step ran.")
+              : std::string("Wall time of this run: ") + wall + " s.")
+      << " Seconds are those of the run that completed the step.\n\n"
+         "| # | step | this run | seconds |\n|---|---|---|---|\n";
   double total = 0;
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const ExperimentStep& s = steps[i];
@@ -364,13 +375,14 @@ std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRu
       if (fs::exists(dir / s.stepDir() / "out" / "contact_sheet.png"))
         details += ", [contact sheet](steps/" + s.id + "/out/contact_sheet.png)";
     }
-    rep << "| " << i + 1 << " | " << s.id << " | "
-        << (o ? (o->skipped ? "skipped (complete)" : "ran") : "not run") << " | " << secs << " | "
-        << details << " |\n";
+    rep << "| " << i + 1 << " | " << s.id << " | " << details << " |\n";
+    tim << "| " << i + 1 << " | " << s.id << " | "
+        << (o ? (o->skipped ? "skipped (complete)" : "ran") : "not run") << " | " << secs << " |\n";
   }
   char tot[32];
   std::snprintf(tot, sizeof tot, "%.1f", total);
-  rep << "\nSum of step times: " << tot << " s.\n";
+  tim << "\nSum of step times: " << tot << " s.\n";
+  writeFileAtomic(dir / "timings.md", tim.str());
   writeFileAtomic(dir / "report.md", rep.str());
   return allTables;
 }

@@ -1,7 +1,8 @@
 // End-to-end: `projmark experiment scenes/experiments/tiny.json` runs the whole
 // grid (shared negatives, two training sets, two cascades, two test sets, four
 // evaluations) as a program, writes every table and plot and the report, and
-// a second run skips every step (resume). Bad specs exit 2 naming the field.
+// a second run skips every step (resume) and rewrites the same report bytes. Bad specs exit 2
+// naming the field.
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -131,7 +132,12 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(report.find("(tables/table3.md)"), std::string::npos);
   EXPECT_NE(report.find("(tables/feature_extraction.md)"), std::string::npos);
   EXPECT_NE(report.find("plots/door_square_recall_by_exposure.png"), std::string::npos);
-  EXPECT_NE(report.find("| train_square_full | ran |"), std::string::npos) << report;
+  EXPECT_NE(report.find("| train_square_full | [log](steps/train_square_full/log.txt) |"),
+            std::string::npos)
+      << report;
+  // The run's states and times are in timings.md, not in the report.
+  EXPECT_NE(slurp(dir / "timings.md").find("| train_square_full | ran |"), std::string::npos);
+  EXPECT_EQ(report.find("Wall time"), std::string::npos) << report;
 
   // Second run: every step is complete and skipped; DONE.json untouched.
   CmdResult second =
@@ -140,8 +146,11 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(second.out.find("11 steps (11 skipped as complete)"), std::string::npos) << second.out;
   EXPECT_EQ(second.out.find(": running"), std::string::npos) << second.out;
   EXPECT_EQ(doneFiles(dir), done);
-  EXPECT_NE(slurp(dir / "report.md").find("| train_square_full | skipped (complete) |"),
+  EXPECT_NE(slurp(dir / "timings.md").find("| train_square_full | skipped (complete) |"),
             std::string::npos);
+  // The report depends on the steps' outputs only: a resumed run (or one as
+  // Slurm jobs, tests/slurm/run.sh) writes the same bytes.
+  EXPECT_EQ(slurp(dir / "report.md"), report);
   EXPECT_EQ(slurp(dir / "tables/table3.md"), t3);
 
   CmdResult dry =
