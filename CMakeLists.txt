@@ -36,8 +36,10 @@ if(PROJMARK_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# Dependencies point one way: core <- scenes <- renderer <- generator <- eval;
-# trainer depends on core only. app/ holds the thin `projmark` main.
+# Dependencies point one way: core <- scenes <- renderer <- generator <- farm;
+# trainer and eval depend on core (+OpenCV) only; farm also uses eval's
+# experiment planner. app/ holds the thin `projmark` main and the experiment
+# command line, which combines eval and farm.
 foreach(module core scenes renderer assets trainer generator farm eval tests bench app fuzz)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "bench" AND NOT PROJMARK_BUILD_BENCH)

@@ -1,5 +1,8 @@
 # The thin `projmark` main: a dispatch table generated from the subcommands the
-# modules registered with projmark_command().
+# modules registered with projmark_command(), plus the command lines that
+# combine modules: `experiment` runs eval's experiment runner locally or
+# submits its steps through farm/ (Slurm).
+projmark_command(experiment runExperimentCommand "run an experiment grid end to end (generate, train, eval, Tables 3/5, report), resumable, or as Slurm jobs (--farm slurm)")
 get_property(commands GLOBAL PROPERTY PROJMARK_COMMANDS)
 set(PROJMARK_COMMAND_DECLS "")
 set(PROJMARK_COMMAND_ROWS "")
@@ -13,7 +16,7 @@ foreach(entry IN LISTS commands)
 endforeach()
 configure_file(commands.inc.in ${CMAKE_CURRENT_BINARY_DIR}/commands.inc @ONLY)
 
-add_executable(projmark projmark.cpp)
+add_executable(projmark projmark.cpp cli_experiment.cpp)
 target_include_directories(projmark PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(projmark PRIVATE PROJMARK_VERSION="${PROJECT_VERSION}")
 set(module_libs projmark_core)

@@ -1,5 +1,9 @@
 // `projmark experiment SPEC.json -o DIR [--threads T] [--seed S] [--dry-run]`:
-// the paper's experiment grid end to end (eval/experiment.h, docs/experiment.md).
+// the paper's experiment grid end to end (eval/experiment.h, docs/experiment.md),
+// locally or, with `--farm slurm`, as Slurm jobs (farm/farm_experiment.h). The
+// command line lives in app/ because it combines eval (the runner, which
+// depends on core and OpenCV only) with farm (Slurm), and farm already sits
+// above eval's planner: the arrows stay one way.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,8 +13,12 @@
 #include "core/error.h"
 #include "eval/experiment.h"
 #include "eval/refinement.h"
+#include "farm/farm_experiment.h"
+#include "farm/farm_slurm.h"
 
 namespace projmark {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -37,9 +45,150 @@ int runRefinementCommand(const RefinementSpec& spec, const ExperimentRunOptions&
   std::size_t skipped = 0;
   for (const auto& o : result.steps) skipped += o.skipped;
   std::cout << "\n" << table;
-  std::printf("%zu steps (%zu skipped as complete) in %.1f s; final row %zu; report: %s\n",
-              result.steps.size(), skipped, wall, result.finalRow,
-              (opt.outDir / "report.md").c_str());
+  std::printf("%zu steps (%zu skipped as complete) in %.1f s; report: %s\n", result.steps.size(),
+              skipped, wall, (opt.outDir / "report.md").c_str());
+  return kExitOk;
+}
+
+// The binary the jobs run: this very program, by absolute path, so that the
+// nodes run the build that submitted (on a shared file system).
+fs::path selfExecutable() {
+  std::error_code ec;
+  fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw std::runtime_error("cannot find the projmark binary (/proc/self/exe): " + ec.message());
+  return p;
+}
+
+// A grid spec (refinement specs cannot be farmed: their steps depend on results).
+ExperimentSpec loadGridSpec(const fs::path& specFile, const char* what) {
+  if (!fs::exists(specFile))
+    throw InputError(specFile.string() + ": experiment spec does not exist");
+  const JsonDocument doc = JsonDocument::load(specFile.string());
+  if (isRefinementSpec(doc))
+    throwInputError(specFile.string(), "/mode",
+                    std::string("a refinement spec cannot run ") + what +
+                        ": each candidate depends on the results before it; run it locally");
+  return parseExperimentSpec(doc);
+}
+
+// `--step ID`: one step with the local runner's bookkeeping (what a job runs).
+int runOneStep(const std::vector<ExperimentStep>& steps, const ExperimentRunOptions& opt,
+               const std::string& id) {
+  for (const ExperimentStep& s : steps) {
+    if (s.id != id) continue;
+    const StepOutcome o = runExperimentStep(s, opt);
+    if (o.skipped)
+      std::printf("%s: skipped (complete)\n", id.c_str());
+    else
+      std::printf("%s: done in %.1f s\n", id.c_str(), o.seconds);
+    return kExitOk;
+  }
+  std::string known;
+  for (const ExperimentStep& s : steps) known += (known.empty() ? "" : ", ") + s.id;
+  throwInputError("", "--step", "no step '" + id + "' in this experiment; its steps: " + known);
+}
+
+// `--report`: the report from complete steps only (the report job).
+int writeReportOnly(const ExperimentSpec& spec, const std::vector<ExperimentStep>& steps,
+                    const ExperimentRunOptions& opt) {
+  std::vector<StepOutcome> outcomes;
+  std::string missing;
+  for (const ExperimentStep& s : steps) {
+    if (!stepComplete(s, opt)) {
+      missing += " " + s.id;
+      continue;
+    }
+    outcomes.push_back(runExperimentStep(s, opt));  // complete: only reads DONE.json
+  }
+  if (!missing.empty())
+    throw std::runtime_error("cannot write the report: steps not complete:" + missing);
+  writeExperimentReport(spec, opt, steps, outcomes, -1.0);
+  std::printf("report: %s\n", (opt.outDir / "report.md").c_str());
+  return kExitOk;
+}
+
+struct FarmOptions {
+  std::string farm;  // "" = local, "slurm"
+  std::string partition, time = "04:00:00", mem = "4G";
+  int cpus = 2;
+};
+
+int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs::path& outDir,
+                  std::uint64_t seed, const FarmOptions& f, bool dryRun) {
+  const fs::path jobsFile = experimentJobsPath(outDir);
+  ExperimentJobs jobs;
+  if (fs::exists(jobsFile)) jobs = loadExperimentJobs(jobsFile);  // earlier submissions
+  jobs.spec = fs::absolute(specFile).lexically_normal();
+  jobs.output = outDir;
+  jobs.projmark = selfExecutable();
+  jobs.seed = seed;
+  jobs.partition = f.partition;
+  jobs.time = f.time;
+  jobs.mem = f.mem;
+  jobs.cpus = f.cpus;
+  const ExperimentRunOptions opt = experimentJobRunOptions(jobs);
+  const std::vector<ExperimentStep> steps = planExperiment(spec, opt);
+
+  PosixProcessRunner runner;
+  SlurmClient slurm(runner);
+  const auto result = submitExperiment(steps, jobs, slurm, dryRun);
+  std::size_t complete = 0, live = 0, submitted = 0;
+  for (const SubmittedStep& r : result) {
+    std::string line;
+    switch (r.action) {
+      case SubmittedStep::Action::Complete:
+        ++complete;
+        line = "complete, not submitted";
+        break;
+      case SubmittedStep::Action::Live:
+        ++live;
+        line = "still " + r.slurmState + " as job " + r.jobId;
+        break;
+      case SubmittedStep::Action::Submitted:
+        ++submitted;
+        line = (dryRun ? "would submit" : "submitted job " + r.jobId);
+        if (!r.after.empty()) {
+          line += " (afterok";
+          for (const std::string& a : r.after) line += ":" + a;
+          line += ")";
+        }
+        break;
+    }
+    std::printf("%-44s %s\n", r.step.c_str(), line.c_str());
+    if (dryRun && r.action == SubmittedStep::Action::Submitted)
+      std::cout << batchScript(r.step == kReportJobStep ? experimentReportJob(jobs, r.after)
+                                                        : experimentStepJob(jobs, r.step, r.after))
+                << "\n";
+  }
+  if (submitted == 0 && live == 0) {
+    // Everything is complete: the report is cheap, write it here.
+    if (!dryRun) writeReportOnly(spec, steps, opt);
+    std::printf("nothing to submit: all %zu steps complete\n", steps.size());
+    return kExitOk;
+  }
+  std::printf("%zu steps: %zu complete, %zu still queued or running, %zu jobs %s%s\n", steps.size(),
+              complete, live, submitted, dryRun ? "to submit" : "submitted",
+              dryRun ? "" : ("; recorded in " + jobsFile.string()).c_str());
+  if (!dryRun) std::printf("projmark experiment --status %s shows their state\n", outDir.c_str());
+  return kExitOk;
+}
+
+int showStatus(const fs::path& dirIn) {
+  const fs::path dir = fs::absolute(dirIn);
+  const fs::path jobsFile = experimentJobsPath(dir);
+  if (!fs::exists(jobsFile))
+    throwInputError(jobsFile.string(), "",
+                    "not found: --status reads the record of 'projmark experiment SPEC -o " +
+                        dir.string() +
+                        " --farm slurm'; for a local run, 'projmark experiment SPEC -o DIR "
+                        "--dry-run' shows each step's state");
+  const ExperimentJobs jobs = loadExperimentJobs(jobsFile);
+  const ExperimentSpec spec = loadGridSpec(jobs.spec, "as Slurm jobs");
+  const auto steps = planExperiment(spec, experimentJobRunOptions(jobs));
+  PosixProcessRunner runner;
+  SlurmClient slurm(runner);
+  printExperimentStatus(std::cout, experimentStatus(steps, jobs, slurm));
   return kExitOk;
 }
 
@@ -49,25 +198,76 @@ int runExperimentCommand(int argc, char** argv) {
   CLI::App app(
       "Run an experiment grid end to end: generate training sets, train a cascade per marker "
       "kind x preset, generate test sets, evaluate every model on its test sets, write the "
-      "paper's Tables 3/5 beside ours, plots and DIR/report.md. Completed steps are skipped.",
+      "paper's Tables 3/5 beside ours, plots and DIR/report.md. Completed steps are skipped. "
+      "With --farm slurm every step is a Slurm job (sbatch --dependency=afterok on the steps "
+      "it needs) and a last job writes the report; --status DIR shows each step's state.",
       argv[0]);
-  std::string specFile, outDir;
+  std::string specFile, outDir, statusDir, stepId;
   ExperimentRunOptions opt;
-  bool dryRun = false;
-  app.add_option("spec", specFile, "experiment spec JSON (scenes/experiments/*.json)")->required();
-  app.add_option("-o,--output", outDir, "output directory")->required();
+  bool dryRun = false, reportOnly = false;
+  FarmOptions farm;
+  app.add_option("spec", specFile, "experiment spec JSON (scenes/experiments/*.json)");
+  app.add_option("-o,--output", outDir, "output directory (with --farm: on a shared file system)");
   app.add_option("--seed", opt.seed, "seed passed to every generate and train step")
       ->capture_default_str();
-  app.add_option("--threads", opt.threads, "threads per step, 0 = all cores")
-      ->check(CLI::NonNegativeNumber)
+  auto* threads = app.add_option("--threads", opt.threads, "threads per step, 0 = all cores")
+                      ->check(CLI::NonNegativeNumber)
+                      ->capture_default_str();
+  app.add_flag("--dry-run", dryRun,
+               "print the steps, their commands and state (with --farm: the job scripts); "
+               "write and submit nothing");
+  app.add_option("--farm", farm.farm, "run the steps as jobs of a cluster: slurm")
+      ->check(CLI::IsMember({"slurm"}));
+  app.add_option("--partition", farm.partition, "--farm: Slurm partition (default: the cluster's)");
+  app.add_option("--time", farm.time, "--farm: time limit per job, Slurm syntax")
       ->capture_default_str();
-  app.add_flag("--dry-run", dryRun, "print the steps, their commands and state; write nothing");
+  app.add_option("--mem", farm.mem, "--farm: memory per job, Slurm syntax (e.g. 4G)")
+      ->capture_default_str();
+  app.add_option("--cpus", farm.cpus, "--farm: CPUs per job, also every step's --threads")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  app.add_option("--status", statusDir,
+                 "per-step state of DIR submitted with --farm slurm: done, submitted (job id, "
+                 "Slurm state), pending, failed");
+  app.add_option("--step", stepId, "run only step ID (what each Slurm job runs)");
+  app.add_flag("--report", reportOnly,
+               "only write the report, from complete steps (what the report job runs)");
   if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
 
-  if (!std::filesystem::exists(specFile))
-    throw InputError(specFile + ": experiment spec does not exist");
+  if (!statusDir.empty()) {
+    if (!specFile.empty() || !outDir.empty())
+      throwInputError("", "--status", "takes only DIR (the spec is in DIR/slurm/jobs.json)");
+    return showStatus(statusDir);
+  }
+  if (specFile.empty()) throwInputError("", "spec", "an experiment spec is required");
+  if (outDir.empty()) throwInputError("", "-o", "an output directory is required");
+  // Not normalized: the steps' commands (and so their signatures) hold this path.
+  const fs::path out = fs::absolute(outDir);
+  opt.outDir = out;
+
+  if (!farm.farm.empty()) {
+    if (!stepId.empty() || reportOnly)
+      throwInputError("", "--farm", "cannot be combined with --step or --report");
+    if (threads->count() > 0 && opt.threads != farm.cpus)
+      throwInputError("", "--threads",
+                      "with --farm every step runs with --threads = --cpus (" +
+                          std::to_string(farm.cpus) + "); give --cpus instead");
+    const ExperimentSpec spec = loadGridSpec(specFile, "as Slurm jobs");
+    return submitToSlurm(specFile, spec, out, opt.seed, farm, dryRun);
+  }
+  for (const char* o : {"--partition", "--time", "--mem", "--cpus"})
+    if (app.count(o) > 0) throwInputError("", o, "only applies with --farm slurm");
+
+  if (!stepId.empty() || reportOnly) {
+    if (!stepId.empty() && reportOnly)
+      throwInputError("", "--step", "cannot be combined with --report");
+    const ExperimentSpec spec = loadGridSpec(specFile, "step by step");
+    const auto steps = planExperiment(spec, opt);
+    return reportOnly ? writeReportOnly(spec, steps, opt) : runOneStep(steps, opt, stepId);
+  }
+
+  if (!fs::exists(specFile)) throw InputError(specFile + ": experiment spec does not exist");
   const JsonDocument doc = JsonDocument::load(specFile);
-  opt.outDir = std::filesystem::absolute(outDir);
   if (isRefinementSpec(doc)) return runRefinementCommand(parseRefinementSpec(doc), opt, dryRun);
   const ExperimentSpec spec = parseExperimentSpec(doc);
   if (dryRun) {

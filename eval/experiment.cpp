@@ -244,6 +244,22 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
   return (*done)["signature"] == stepSignature(step, options);
 }
 
+std::vector<std::size_t> stepDependencies(const std::vector<ExperimentStep>& steps, std::size_t i,
+                                          const fs::path& dir) {
+  std::vector<std::size_t> deps;
+  for (std::size_t j = 0; j < i && j < steps.size(); ++j) {
+    const fs::path out = stepOutDir(dir, steps[j].id);
+    for (const auto& in : steps[i].inputs) {
+      // Component-wise prefix: steps/generate_a/out is not a prefix of steps/generate_ab/out.
+      if (std::mismatch(out.begin(), out.end(), in.begin(), in.end()).first == out.end()) {
+        deps.push_back(j);
+        break;
+      }
+    }
+  }
+  return deps;
+}
+
 StepOutcome runExperimentStep(const ExperimentStep& s, const ExperimentRunOptions& options) {
   // /proc/self/exe itself, not the file it names: a rebuild that replaces the
   // binary mid-run cannot switch the remaining steps to another version.

@@ -150,6 +150,11 @@ std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
 nlohmann::json stepSignature(const ExperimentStep& step, const ExperimentRunOptions& options);
 bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& options);
 
+// Indices of the earlier steps of `steps` whose output (DIR/steps/ID/out) holds
+// one of step `i`'s inputs: what it must wait for (a farm's afterok jobs).
+std::vector<std::size_t> stepDependencies(const std::vector<ExperimentStep>& steps, std::size_t i,
+                                          const std::filesystem::path& dir);
+
 struct StepOutcome {
   std::string id;
   bool skipped = false;
@@ -199,7 +204,10 @@ std::optional<PaperResult> findPaperResult(const std::string& table, const std::
                                            const std::string& preset);
 
 // Writes DIR/tables/*, DIR/plots/* and DIR/report.md from the completed
-// evaluation steps. Returns the Markdown of the tables (for the terminal).
+// evaluation steps, and DIR/timings.md (this run's step states and times;
+// wallSeconds < 0: no step ran, the report was written from complete steps).
+// report.md depends on the steps' outputs only. Returns the Markdown of the
+// tables (for the terminal).
 std::string writeExperimentReport(const ExperimentSpec& spec, const ExperimentRunOptions& options,
                                   const std::vector<ExperimentStep>& steps,
                                   const std::vector<StepOutcome>& outcomes, double wallSeconds);

@@ -4,7 +4,11 @@
 # dataset must be byte-identical to a single-process run. Then a shard is
 # requeued while it runs (--requeue), and another is killed mid-run and
 # `projmark farm resume` resubmits it; both must again give identical bytes.
-# Merge must refuse a set with a missing or a corrupted shard. The Slurm
+# Merge must refuse a set with a missing or a corrupted shard. Last, a tiny
+# experiment (tests/slurm/experiment.json) runs as Slurm jobs
+# (`projmark experiment --farm slurm`) and must give the same report, tables
+# and plots, byte for byte, as the same experiment run locally; a step whose
+# completion is removed is resubmitted alone (with the report). The Slurm
 # daemons the test starts are stopped on exit.
 #
 # usage: sh tests/slurm/run.sh PROJMARK_BINARY [SPEC.json]
@@ -254,5 +258,53 @@ print_shard_times "$WORK/killed"
 "$PROJMARK" farm status "$WORK/killed"
 compare_datasets "$WORK/ref" "$WORK/killed"
 "$PROJMARK" farm resume "$WORK/killed" | grep -q "nothing to resume" || die "a second resume found work"
+
+# 6. An experiment as Slurm jobs: one job per step, afterok on the steps it
+# needs, a report job; the same report bytes as a local run (which runs
+# meanwhile, on the CPUs the jobs leave).
+EXP_SPEC=$here/experiment.json
+EXP=$WORK/exp-slurm
+# Every job id of an experiment's record, comma-separated.
+exp_job_ids() { awk '/"job_id":/ {id = $2; gsub(/[",]/, "", id); ids = ids (ids ? "," : "") id} END {print ids}' "$1/slurm/jobs.json"; }
+# report.md, timings.md aside (wall times), every table and plot.
+compare_reports() {
+  for f in report.md $(cd "$1" && find tables plots -type f | LC_ALL=C sort); do
+    [ -f "$2/$f" ] || die "$2/$f is missing (the local run has it)"
+    cmp -s "$1/$f" "$2/$f" || { diff "$1/$f" "$2/$f" | head -20 >&2 || true; die "$2/$f differs from the local run"; }
+  done
+  [ "$(cd "$1" && find tables plots -type f | wc -l)" = "$(cd "$2" && find tables plots -type f | wc -l)" ] ||
+    die "$2 has other tables or plots than the local run"
+  say "report.md and $(cd "$1" && find tables plots -type f | wc -l) table and plot files identical to the local run"
+}
+say "experiment --farm slurm $(basename "$EXP_SPEC"), and the same experiment locally"
+t=$(date +%s)
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 ||
+  die "experiment --farm slurm failed"
+ids=$(exp_job_ids "$EXP")
+[ "$(echo "$ids" | tr ',' '\n' | wc -l)" -eq 6 ] || die "expected 5 step jobs and a report job, got $ids"
+"$PROJMARK" experiment "$EXP_SPEC" -o "$WORK/exp-local" --threads 1 >"$WORK/exp-local.log" 2>&1 ||
+  { cat "$WORK/exp-local.log"; die "local experiment failed"; }
+wait_jobs "$ids" 300
+say "experiment jobs finished $(($(date +%s) - t)) s after the submission"
+"$PROJMARK" experiment --status "$EXP" | tee "$WORK/exp-status.log"
+grep -q "5 steps and the report: 6 done, 0 submitted, 0 failed, 0 pending" "$WORK/exp-status.log" ||
+  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "not every experiment job is done"; }
+compare_reports "$WORK/exp-local" "$EXP"
+
+# Resubmission reuses what is finished: only the step whose DONE.json went
+# (and the report after it) is submitted again.
+rm "$EXP/steps/eval_square_full_on_door/DONE.json" "$EXP/report.md"
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 |
+  tee "$WORK/exp-resubmit.log"
+grep -q "5 steps: 4 complete, 0 still queued or running, 2 jobs submitted" "$WORK/exp-resubmit.log" ||
+  die "the resubmission did not submit exactly the eval step and the report"
+t=$(date +%s)
+wait_jobs "$(exp_job_ids "$EXP")" 120
+say "resubmitted eval + report finished in $(($(date +%s) - t)) s"
+"$PROJMARK" experiment --status "$EXP" | grep -q "6 done, 0 submitted, 0 failed, 0 pending" ||
+  die "the resubmitted jobs did not finish the experiment"
+compare_reports "$WORK/exp-local" "$EXP"
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G | grep -q "nothing to submit" ||
+  die "a third submission found work"
 
 say "all Slurm checks passed in $(($(date +%s) - T0)) s"
