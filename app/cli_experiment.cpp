@@ -112,6 +112,7 @@ struct FarmOptions {
   std::string farm;  // "" = local, "slurm"
   std::string partition, time = "04:00:00", mem = "4G";
   int cpus = 2;
+  int shards = 1;
 };
 
 int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs::path& outDir,
@@ -127,6 +128,7 @@ int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs
   jobs.time = f.time;
   jobs.mem = f.mem;
   jobs.cpus = f.cpus;
+  jobs.shards = f.shards;
   const ExperimentRunOptions opt = experimentJobRunOptions(jobs);
   const std::vector<ExperimentStep> steps = planExperiment(spec, opt);
 
@@ -146,8 +148,13 @@ int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs
         line = "still " + r.slurmState + " as job " + r.jobId;
         break;
       case SubmittedStep::Action::Submitted:
-        ++submitted;
+        submitted += r.shardTasks > 0 ? 2 : 1;  // a shard array and its step job
         line = (dryRun ? "would submit" : "submitted job " + r.jobId);
+        if (r.shardTasks > 0)
+          line = (dryRun ? "would submit a shard array ("
+                         : "submitted shard array job " + r.shardsJobId + " (") +
+                 std::to_string(r.shardTasks) + " tasks) and " +
+                 (dryRun ? "the step job" : "job " + r.jobId);
         if (!r.after.empty()) {
           line += " (afterok";
           for (const std::string& a : r.after) line += ":" + a;
@@ -156,6 +163,10 @@ int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs
         break;
     }
     std::printf("%-44s %s\n", r.step.c_str(), line.c_str());
+    if (dryRun && r.shardTasks > 0)
+      for (const ExperimentStep& s : steps)
+        if (s.id == r.step)
+          std::cout << batchScript(experimentShardJob(jobs, s, r.shardTasks)) << "\n";
     if (dryRun && r.action == SubmittedStep::Action::Submitted)
       std::cout << batchScript(r.step == kReportJobStep ? experimentReportJob(jobs, r.after)
                                                         : experimentStepJob(jobs, r.step, r.after))
@@ -226,6 +237,10 @@ int runExperimentCommand(int argc, char** argv) {
   app.add_option("--cpus", farm.cpus, "--farm: CPUs per job, also every step's --threads")
       ->check(CLI::Range(1, 4096))
       ->capture_default_str();
+  app.add_option("--shards", farm.shards,
+                 "--farm: shard tasks per generate step (an array job; the step job merges)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   app.add_option("--status", statusDir,
                  "per-step state of DIR submitted with --farm slurm: done, submitted (job id, "
                  "Slurm state), pending, failed");
@@ -255,7 +270,7 @@ int runExperimentCommand(int argc, char** argv) {
     const ExperimentSpec spec = loadGridSpec(specFile, "as Slurm jobs");
     return submitToSlurm(specFile, spec, out, opt.seed, farm, dryRun);
   }
-  for (const char* o : {"--partition", "--time", "--mem", "--cpus"})
+  for (const char* o : {"--partition", "--time", "--mem", "--cpus", "--shards"})
     if (app.count(o) > 0) throwInputError("", o, "only applies with --farm slurm");
 
   if (!stepId.empty() || reportOnly) {

@@ -1,5 +1,6 @@
 #include "farm/farm_experiment.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <ostream>
@@ -8,6 +9,10 @@
 
 #include "core/atomic_file.h"
 #include "core/json_reader.h"
+#include "farm/farm_jobs.h"
+#include "farm/farm_plan.h"
+#include "generator/dataset_spec.h"
+#include "generator/work_plan.h"
 
 namespace projmark {
 
@@ -15,22 +20,44 @@ namespace fs = std::filesystem;
 
 namespace {
 
+struct SlurmView {
+  std::map<std::string, JobStatus> jobs;                   // step and report jobs
+  std::map<std::string, std::map<int, JobStatus>> arrays;  // shard arrays, per task
+};
+
 // Accounting first (often disabled), then the controller's view, which is
-// fresher for live jobs and overrides it. Step jobs are not arrays.
-std::map<std::string, JobStatus> jobStates(SlurmClient& slurm,
-                                           const std::vector<std::string>& ids) {
-  std::map<std::string, JobStatus> states;
-  if (ids.empty()) return states;
-  for (const JobStatus& s : slurm.accounting(ids))
-    if (!s.arrayTask) states[s.jobId] = s;
-  for (const JobStatus& s : slurm.queue(ids))
-    if (!s.arrayTask) states[s.jobId] = s;
-  return states;
+// fresher for live jobs and overrides it.
+SlurmView jobStates(SlurmClient& slurm, const std::vector<std::string>& ids) {
+  SlurmView v;
+  if (ids.empty()) return v;
+  auto put = [&](const JobStatus& s) {
+    if (s.arrayTask)
+      v.arrays[s.jobId][*s.arrayTask] = s;
+    else
+      v.jobs[s.jobId] = s;
+  };
+  for (const JobStatus& s : slurm.accounting(ids)) put(s);
+  for (const JobStatus& s : slurm.queue(ids)) put(s);
+  return v;
 }
 
-JobStatus stateOf(const std::map<std::string, JobStatus>& states, const std::string& id) {
-  auto it = states.find(id);
-  if (it != states.end()) return it->second;
+// "2 RUNNING, 1 PENDING, 1 COMPLETED" for a shard array's tasks.
+std::string arraySummary(const SlurmView& v, const std::string& id) {
+  auto it = v.arrays.find(id);
+  if (it == v.arrays.end()) return "not known to Slurm any more";
+  std::map<std::string, int> count;
+  std::vector<std::string> order;
+  for (const auto& [task, st] : it->second)
+    if (count[st.slurmState]++ == 0) order.push_back(st.slurmState);
+  std::string s;
+  for (const std::string& w : order)
+    s += (s.empty() ? "" : ", ") + std::to_string(count[w]) + " " + w;
+  return s;
+}
+
+JobStatus stateOf(const SlurmView& states, const std::string& id) {
+  auto it = states.jobs.find(id);
+  if (it != states.jobs.end()) return it->second;
   JobStatus unknown;
   unknown.jobId = id;
   unknown.slurmState = "not known to Slurm any more";
@@ -72,7 +99,14 @@ std::string freshScript(const ExperimentJobs& jobs, const std::string& name) {
 const ExperimentJob* ExperimentJobs::latest(const std::string& step) const {
   const ExperimentJob* last = nullptr;
   for (const ExperimentJob& j : jobs)
-    if (j.step == step) last = &j;
+    if (j.step == step && j.array.empty()) last = &j;
+  return last;
+}
+
+const ExperimentJob* ExperimentJobs::latestShards(const std::string& step) const {
+  const ExperimentJob* last = nullptr;
+  for (const ExperimentJob& j : jobs)
+    if (j.step == step && !j.array.empty()) last = &j;
   return last;
 }
 
@@ -101,10 +135,14 @@ std::string experimentJobsToJson(const ExperimentJobs& jobs) {
   j["time"] = jobs.time;
   j["mem"] = jobs.mem;
   j["cpus"] = jobs.cpus;
+  j["shards"] = jobs.shards;
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const ExperimentJob& e : jobs.jobs)
-    list.push_back(
-        {{"step", e.step}, {"job_id", e.jobId}, {"after", e.after}, {"script", e.script}});
+    list.push_back({{"step", e.step},
+                    {"job_id", e.jobId},
+                    {"after", e.after},
+                    {"script", e.script},
+                    {"array", e.array}});
   j["jobs"] = list;
   return j.dump(2) + "\n";
 }
@@ -124,6 +162,7 @@ ExperimentJobs parseExperimentJobs(std::string_view text, const std::string& nam
   jobs.time = r.string("time", "");
   jobs.mem = r.string("mem", "");
   jobs.cpus = static_cast<int>(r.integer("cpus", 1, {.min = 1, .max = 4096}));
+  jobs.shards = static_cast<int>(r.integer("shards", 1, {.min = 1, .max = 100000}));
   if (auto list = r.optionalArray("jobs")) {
     for (std::size_t i = 0; i < list->size(); ++i) {
       JsonReader e = (*list)[i];
@@ -134,6 +173,7 @@ ExperimentJobs parseExperimentJobs(std::string_view text, const std::string& nam
       JsonReader after = e.array("after");
       for (std::size_t k = 0; k < after.size(); ++k) job.after.push_back(after[k].asString());
       job.script = e.string("script");
+      job.array = e.string("array", "");
       e.finish();
       jobs.jobs.push_back(job);
     }
@@ -170,18 +210,71 @@ BatchJob experimentReportJob(const ExperimentJobs& jobs, const std::vector<std::
   return job;
 }
 
+BatchJob experimentShardJob(const ExperimentJobs& jobs, const ExperimentStep& step, int tasks) {
+  FarmJobs farm;
+  farm.spec = jobs.output / "specs" / (step.id + ".json");
+  farm.output = stepOutDir(jobs.output, step.id);
+  farm.projmark = jobs.projmark;
+  farm.shards = tasks;
+  farm.seed = jobs.seed;
+  farm.partition = jobs.partition;
+  farm.time = jobs.time;
+  farm.mem = jobs.mem;
+  farm.cpus = jobs.cpus;
+  std::vector<int> all(tasks);
+  for (int t = 0; t < tasks; ++t) all[t] = t;
+  BatchJob job = shardArrayJob(farm, all);
+  job.name = "projmark-" + step.id + "-shard";
+  job.output = experimentSlurmDirectory(jobs.output) / "logs" / (step.id + "-shard-%A_%a.out");
+  job.workdir = jobs.output;  // the step's folder may not exist before the first task
+  return job;
+}
+
+namespace {
+
+// Shard tasks for a generate step: the items of its plan, at most jobs.shards.
+int shardTasks(const ExperimentJobs& jobs, const ExperimentStep& step) {
+  if (jobs.shards <= 1 || step.kind != StepKind::Generate || !step.specToWrite) return 1;
+  const fs::path specFile = jobs.output / "specs" / (step.id + ".json");
+  const JsonDocument doc = JsonDocument::parse(step.specToWrite->dump(2), specFile.string());
+  const std::size_t items = buildPlan(parseDatasetSpec(doc.root())).size();
+  return static_cast<int>(std::min<std::size_t>(jobs.shards, std::max<std::size_t>(items, 1)));
+}
+
+// What runExperimentStep does before it runs the tool, done before the shard
+// tasks write into the step's folder: the spec file, and a fresh folder if the
+// step's signature changed (the step job would otherwise wipe their work).
+void prepareShardedStep(const ExperimentStep& step, const ExperimentRunOptions& opt) {
+  const fs::path specFile = opt.outDir / "specs" / (step.id + ".json");
+  const std::string text = step.specToWrite->dump(2) + "\n";
+  if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
+  const fs::path started = opt.outDir / step.stepDir() / "STEP.json";
+  if (!fs::exists(started)) return;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(readFile(started));
+  } catch (const std::exception&) {
+    return;  // torn: the step job starts over itself
+  }
+  if (j.value("signature", nlohmann::json()) != stepSignature(step, opt))
+    fs::remove_all(opt.outDir / step.stepDir());
+}
+
+}  // namespace
+
 std::vector<SubmittedStep> submitExperiment(const std::vector<ExperimentStep>& steps,
                                             ExperimentJobs& jobs, SlurmClient& slurm, bool dryRun) {
   const ExperimentRunOptions opt = experimentJobRunOptions(jobs);
   const auto states = jobStates(slurm, jobs.jobIds());
   const fs::path jobsFile = experimentJobsPath(jobs.output);
-  auto submit = [&](const std::string& step, const BatchJob& job) {
-    if (dryRun) return "DRY-" + step;
+  // Writes DIR/slurm/STEM.sbatch, submits it and records the job for `step`.
+  auto submit = [&](const std::string& step, const std::string& stem, const BatchJob& job) {
+    if (dryRun) return "DRY-" + stem;
     fs::create_directories(experimentSlurmDirectory(jobs.output) / "logs");  // Slurm won't
-    const std::string script = freshScript(jobs, step);
+    const std::string script = freshScript(jobs, stem);
     writeFileAtomic(jobs.output / script, batchScript(job));
     const std::string id = slurm.submit(job, jobs.output / script);
-    jobs.jobs.push_back({step, id, job.afterOk, script});
+    jobs.jobs.push_back({step, id, job.afterOk, script, job.array});
     writeFileAtomic(jobsFile, experimentJobsToJson(jobs));
     return id;
   };
@@ -214,7 +307,16 @@ std::vector<SubmittedStep> submitExperiment(const std::vector<ExperimentStep>& s
       // wait for the wrong (failed) run: replace it.
       if (last && active(st.state) && !dryRun) slurm.cancel({last->jobId});
       r.action = SubmittedStep::Action::Submitted;
-      r.jobId = submit(r.step, experimentStepJob(jobs, r.step, r.after));
+      // Sharded: the array renders the items, the step job after it merges.
+      const int tasks = stepComplete(steps[i], opt) ? 1 : shardTasks(jobs, steps[i]);
+      if (tasks > 1) {
+        if (!dryRun) prepareShardedStep(steps[i], opt);
+        r.shardTasks = tasks;
+        r.shardsJobId =
+            submit(r.step, r.step + "-shards", experimentShardJob(jobs, steps[i], tasks));
+        r.after.push_back(r.shardsJobId);
+      }
+      r.jobId = submit(r.step, r.step, experimentStepJob(jobs, r.step, r.after));
       waitOn[i] = r.jobId;
       fresh[i] = true;
     }
@@ -240,7 +342,7 @@ std::vector<SubmittedStep> submitExperiment(const std::vector<ExperimentStep>& s
   } else if (!report.after.empty()) {
     if (reportLive && !dryRun) slurm.cancel({lastReport->jobId});
     report.action = SubmittedStep::Action::Submitted;
-    report.jobId = submit(kReportJobStep, experimentReportJob(jobs, report.after));
+    report.jobId = submit(kReportJobStep, kReportJobStep, experimentReportJob(jobs, report.after));
     result.push_back(report);
   }
   return result;
@@ -287,6 +389,14 @@ std::vector<StepStatus> experimentStatus(const std::vector<ExperimentStep>& step
     StepStatus s;
     s.step = step.id;
     fromJob(s, stepComplete(step, opt));
+    // The shard array the step job (its merge) waits for.
+    const ExperimentJob* last = jobs.latest(step.id);
+    const ExperimentJob* shards = jobs.latestShards(step.id);
+    if (last && shards &&
+        std::find(last->after.begin(), last->after.end(), shards->jobId) != last->after.end()) {
+      s.shardsJobId = shards->jobId;
+      s.shardsState = arraySummary(states, shards->jobId);
+    }
     allDone = allDone && s.state == StepFarmState::Done;
     out.push_back(s);
   }
@@ -305,7 +415,11 @@ void printExperimentStatus(std::ostream& out, const std::vector<StepStatus>& sta
     char head[96];
     std::snprintf(head, sizeof head, "[%zu/%zu] %-44s ", i + 1, status.size(), s.step.c_str());
     out << head << stepFarmStateName(s.state);
-    if (!s.jobId.empty()) out << " (job " << s.jobId << ", " << s.slurmState << ")";
+    if (!s.jobId.empty()) {
+      out << " (job " << s.jobId << ", " << s.slurmState;
+      if (!s.shardsJobId.empty()) out << "; shards job " << s.shardsJobId << ": " << s.shardsState;
+      out << ")";
+    }
     if (s.state == StepFarmState::Failed)
       out << "; log slurm/logs/" << s.step << "-" << s.jobId << ".out";
     out << "\n";

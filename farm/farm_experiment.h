@@ -6,7 +6,11 @@
 // either kind of run resumes the other. A step waits (`--dependency=afterok`)
 // for the jobs of the steps that produce its inputs; a last job writes the
 // report (`--report`). Steps complete on disk are not submitted; a step whose
-// latest job is still pending or running is not submitted again.
+// latest job is still pending or running is not submitted again. With
+// shards > 1 a generate step is first an array job of `projmark generate
+// --shard i/N --no-merge` tasks (farm_plan.h's shardArrayJob), and its step
+// job, afterok on the array, finds every item rendered and only merges (the
+// generator resumes from its item records), giving the same bytes.
 //
 // DIR/slurm/jobs.json, written atomically after every sbatch:
 //
@@ -21,9 +25,11 @@
 // | time        | string   | ""       | --time per job                                    |
 // | mem         | string   | ""       | --mem per job                                     |
 // | cpus        | int      | 1        | --cpus-per-task, and --threads of every step      |
-// | jobs        | [object] | []       | in submission order: step (a step id, or "report"),
-// |             |          |          | job_id, after (job ids it waits for), script (relative to
-// DIR)
+// | shards      | int      | 1        | shard tasks per generate step (at most its items) |
+// | jobs        | [object] | []       | in submission order, see ExperimentJob            |
+//
+// ExperimentJob: step (a step id, or "report"), job_id, after (job ids it
+// waits for), script (relative to DIR), array ("" or a shard array's tasks).
 #pragma once
 
 #include <cstdint>
@@ -45,6 +51,7 @@ struct ExperimentJob {
   std::string jobId;
   std::vector<std::string> after;
   std::string script;  // relative to DIR
+  std::string array;   // a generate step's shard array job: its --array; "" otherwise
 };
 
 struct ExperimentJobs {
@@ -52,10 +59,13 @@ struct ExperimentJobs {
   std::uint64_t seed = 1;
   std::string partition, time, mem;
   int cpus = 1;
+  int shards = 1;
   std::vector<ExperimentJob> jobs;
 
-  // The latest job submitted for `step` (nullptr if none).
+  // The latest step job (not shard array) submitted for `step` (nullptr if none).
   const ExperimentJob* latest(const std::string& step) const;
+  // The latest shard array job of a generate step (nullptr if none).
+  const ExperimentJob* latestShards(const std::string& step) const;
   std::vector<std::string> jobIds() const;
 };
 
@@ -76,6 +86,9 @@ ExperimentRunOptions experimentJobRunOptions(const ExperimentJobs& jobs);
 BatchJob experimentStepJob(const ExperimentJobs& jobs, const std::string& stepId,
                            const std::vector<std::string>& after);
 BatchJob experimentReportJob(const ExperimentJobs& jobs, const std::vector<std::string>& after);
+// The shard array of generate step `step` with `tasks` shards (> 1): writes
+// nothing; logs go to DIR/slurm/logs/ID-shard-JOB_TASK.out.
+BatchJob experimentShardJob(const ExperimentJobs& jobs, const ExperimentStep& step, int tasks);
 
 // What a submission did with each step (and the report, last).
 struct SubmittedStep {
@@ -85,12 +98,14 @@ struct SubmittedStep {
   std::string jobId;               // Live / Submitted
   std::vector<std::string> after;  // Submitted: the job ids it waits for
   std::string slurmState;          // Live: what Slurm says
+  std::string shardsJobId;         // a generate step submitted with shards: the array job
+  int shardTasks = 0;              // and its number of tasks
 };
 
 // Submits the jobs `steps` (planExperiment with experimentJobRunOptions(jobs))
 // still need, records each in `jobs` and DIR/slurm/jobs.json as it goes
 // (unless dryRun: then nothing is written or submitted and the job ids are
-// "DRY-ID"). A step is submitted when it is not complete or a step it needs
+// "DRY-ID", "DRY-ID-shards"). A step is submitted when it is not complete or a step it needs
 // is submitted or still live; its job then skips it if it is complete by the
 // time it runs. A live report job is kept when nothing new was submitted,
 // else cancelled and replaced. Nothing left to do: no job, and the report is
@@ -103,8 +118,10 @@ enum class StepFarmState { Done, Submitted, Pending, Failed };
 struct StepStatus {
   std::string step;  // step id, or kReportJobStep
   StepFarmState state = StepFarmState::Pending;
-  std::string jobId;       // the latest job, if any
-  std::string slurmState;  // Slurm's word for it, or "not known to Slurm any more"
+  std::string jobId;        // the latest job, if any
+  std::string slurmState;   // Slurm's word for it, or "not known to Slurm any more"
+  std::string shardsJobId;  // a generate step's latest shard array, if any
+  std::string shardsState;  // its tasks by state, e.g. "2 RUNNING, 2 PENDING"
 };
 const char* stepFarmStateName(StepFarmState s);
 

@@ -153,6 +153,71 @@ TEST(ExperimentJobs, FirstSubmissionChainsEveryStepAndTheReport) {
   EXPECT_EQ(experimentJobsToJson(saved), experimentJobsToJson(f.jobs));
 }
 
+TEST(ExperimentJobs, ShardedGenerateStepsAreArraysWhoseStepJobMerges) {
+  Fixture f = fixture("shards");
+  f.jobs.shards = 4;
+  FakeRunner runner;
+  for (int id = 101; id <= 108; ++id) runner.answers.push_back({0, std::to_string(id) + "\n", ""});
+  SlurmClient slurm(runner);
+  const auto result = submitExperiment(f.steps, f.jobs, slurm, false);
+  const auto& c = runner.calls;
+  ASSERT_EQ(c.size(), 8u);
+  const fs::path dir = f.jobs.output;
+  // Shards = min(4, the items of the step's plan): the negatives and the
+  // training set (3 items) get arrays, the test set (1 frame) does not.
+  EXPECT_EQ(c[0].back(), (dir / "slurm/generate_negatives-shards.sbatch").string());
+  EXPECT_EQ(dependencyOf(c[0]), "");
+  EXPECT_EQ(dependencyOf(c[1]), "--dependency=afterok:101");
+  EXPECT_EQ(c[1].back(), (dir / "slurm/generate_negatives.sbatch").string());
+  EXPECT_EQ(dependencyOf(c[3]), "--dependency=afterok:103");
+  EXPECT_EQ(dependencyOf(c[4]), "--dependency=afterok:102:104");  // train after both merges
+  EXPECT_EQ(c[5].back(), (dir / "slurm/generate_test_door_square.sbatch").string());
+  EXPECT_EQ(dependencyOf(c[5]), "");
+  EXPECT_EQ(dependencyOf(c[6]), "--dependency=afterok:105:106");
+  EXPECT_EQ(dependencyOf(c[7]), "--dependency=afterok:102:104:105:106:107");
+  EXPECT_EQ(result[1].shardTasks, 3);
+  EXPECT_EQ(result[1].shardsJobId, "103");
+  EXPECT_EQ(result[3].shardTasks, 0);
+
+  const std::string array = readFile(dir / "slurm/generate_train_square_full-shards.sbatch");
+  EXPECT_NE(array.find("#SBATCH --array=0-2\n"), std::string::npos) << array;
+  EXPECT_NE(array.find("/opt/pm/projmark generate " +
+                       (dir / "specs/generate_train_square_full.json").string() + " -o " +
+                       (dir / "steps/generate_train_square_full/out").string() +
+                       " --shard \"${SLURM_ARRAY_TASK_ID}/3\" --threads 2 --no-merge --seed 7\n"),
+            std::string::npos)
+      << array;
+  EXPECT_NE(array.find("--output=" + (dir / "slurm/logs").string() +
+                       "/generate_train_square_full-shard-%A_%a.out"),
+            std::string::npos);
+  // The shards need their spec before any step job has written it.
+  EXPECT_EQ(readFile(dir / "specs/generate_train_square_full.json"),
+            f.steps[1].specToWrite->dump(2) + "\n");
+
+  const ExperimentJobs saved = loadExperimentJobs(experimentJobsPath(dir));
+  EXPECT_EQ(saved.shards, 4);
+  ASSERT_EQ(saved.jobs.size(), 8u);
+  EXPECT_EQ(saved.jobs[2].array, "0-2");
+  EXPECT_EQ(saved.latest("generate_train_square_full")->jobId, "104");
+  EXPECT_EQ(saved.latestShards("generate_train_square_full")->jobId, "103");
+
+  // Status names the array a pending merge waits for.
+  FakeRunner q;
+  q.answers.push_back({1, "", ""});
+  q.answers.push_back(
+      {0, "101_0|COMPLETED\n101_1|RUNNING\n101_2|RUNNING\n101_3|PENDING\n102|PENDING\n", ""});
+  SlurmClient slurm2(q);
+  const auto st = experimentStatus(f.steps, saved, slurm2);
+  EXPECT_EQ(st[0].shardsJobId, "101");
+  EXPECT_EQ(st[0].shardsState, "1 COMPLETED, 2 RUNNING, 1 PENDING");
+  std::ostringstream out;
+  printExperimentStatus(out, st);
+  EXPECT_NE(out.str().find("submitted (job 102, PENDING; shards job 101: 1 COMPLETED, 2 RUNNING, "
+                           "1 PENDING)"),
+            std::string::npos)
+      << out.str();
+}
+
 TEST(ExperimentJobs, CompleteStepsAreNotSubmittedAndNothingLeftSubmitsNothing) {
   Fixture f = fixture("complete");
   const ExperimentRunOptions opt = experimentJobRunOptions(f.jobs);

@@ -6,7 +6,7 @@
 # `projmark farm resume` resubmits it; both must again give identical bytes.
 # Merge must refuse a set with a missing or a corrupted shard. Last, a tiny
 # experiment (tests/slurm/experiment.json) runs as Slurm jobs
-# (`projmark experiment --farm slurm`) and must give the same report, tables
+# (`projmark experiment --farm slurm --shards 2`) and must give the same report, tables
 # and plots, byte for byte, as the same experiment run locally; a step whose
 # completion is removed is resubmitted alone (with the report). The Slurm
 # daemons the test starts are stopped on exit.
@@ -259,9 +259,10 @@ print_shard_times "$WORK/killed"
 compare_datasets "$WORK/ref" "$WORK/killed"
 "$PROJMARK" farm resume "$WORK/killed" | grep -q "nothing to resume" || die "a second resume found work"
 
-# 6. An experiment as Slurm jobs: one job per step, afterok on the steps it
-# needs, a report job; the same report bytes as a local run (which runs
-# meanwhile, on the CPUs the jobs leave).
+# 6. An experiment as Slurm jobs: one job per step (generate steps of several
+# items as a shard array plus the step job, which merges), afterok on the
+# steps it needs, a report job; the same report bytes as a local run (which
+# runs meanwhile, on the CPUs the jobs leave).
 EXP_SPEC=$here/experiment.json
 EXP=$WORK/exp-slurm
 # Every job id of an experiment's record, comma-separated.
@@ -278,10 +279,12 @@ compare_reports() {
 }
 say "experiment --farm slurm $(basename "$EXP_SPEC"), and the same experiment locally"
 t=$(date +%s)
-"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 ||
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 --shards 2 ||
   die "experiment --farm slurm failed"
 ids=$(exp_job_ids "$EXP")
-[ "$(echo "$ids" | tr ',' '\n' | wc -l)" -eq 6 ] || die "expected 5 step jobs and a report job, got $ids"
+# 5 step jobs, a report job, and 2-task shard arrays for the negatives and the
+# training set (the test set is a single frame: one item, no array).
+[ "$(echo "$ids" | tr ',' '\n' | wc -l)" -eq 8 ] || die "expected 8 jobs, got $ids"
 "$PROJMARK" experiment "$EXP_SPEC" -o "$WORK/exp-local" --threads 1 >"$WORK/exp-local.log" 2>&1 ||
   { cat "$WORK/exp-local.log"; die "local experiment failed"; }
 wait_jobs "$ids" 300
