@@ -246,4 +246,56 @@ TEST(ExperimentE2E, BadSpecExitsTwoNamingFileAndField) {
   EXPECT_FALSE(fs::exists(kOut / "bad_out"));
 }
 
+// `--farm slurm` checks its options and the spec before anything is
+// submitted (no Slurm needed: these all stop before sbatch), and the job
+// entry points refuse what they cannot do. tests/slurm/run.sh runs it for real.
+TEST(ExperimentE2E, FarmOptionsAreCheckedBeforeAnythingIsSubmitted) {
+  const fs::path spec = fs::path(PROJMARK_SOURCE_DIR) / "tests/slurm/experiment.json";
+  const fs::path dir = kOut / "farm_checks";
+  fs::remove_all(dir);
+  const std::string base = "experiment " + spec.string() + " -o " + dir.string();
+
+  CmdResult r = projmark(base + " --farm slurm --threads 3", "farm1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
+  r = projmark(base + " --cpus 2", "farm2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cpus: only applies with --farm slurm"), std::string::npos) << r.err;
+  r = projmark(base + " --farm pbs", "farm3");
+  EXPECT_EQ(r.code, 2);
+  const fs::path refine = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/refine_tiny.json";
+  r = projmark("experiment " + refine.string() + " -o " + dir.string() + " --farm slurm", "farm4");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("refine_tiny.json: /mode: a refinement spec cannot run as Slurm jobs"),
+            std::string::npos)
+      << r.err;
+  r = projmark("experiment --status " + dir.string(), "farm5");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find((dir / "slurm/jobs.json").string() + ": not found"), std::string::npos)
+      << r.err;
+  r = projmark(base + " --step train_square_ful", "farm6");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--step: no step 'train_square_ful'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir));
+
+  // The dry run prints every job's script and submits and writes nothing.
+  r = projmark(base + " --farm slurm --cpus 1 --shards 2 --dry-run", "farm7");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("eval_square_full_on_door                     would submit (afterok:"
+                       "DRY-train_square_full:DRY-generate_test_door_square)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(" --seed 1 --threads 1 --step train_square_full\n"), std::string::npos);
+  EXPECT_NE(r.out.find("#SBATCH --array=0-1\n"), std::string::npos);
+  EXPECT_NE(r.out.find(" --report\n"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir));
+
+  // The report job's entry point fails, naming the steps, until all are complete.
+  r = projmark(base + " --threads 1 --report", "farm8");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("steps not complete: generate_negatives generate_train_square_full"),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
