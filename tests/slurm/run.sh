@@ -7,8 +7,9 @@
 # Merge must refuse a set with a missing or a corrupted shard. Last, a tiny
 # experiment (tests/slurm/experiment.json) runs as Slurm jobs
 # (`projmark experiment --farm slurm --shards 2`) and must give the same report, tables
-# and plots, byte for byte, as the same experiment run locally; a step whose
-# completion is removed is resubmitted alone (with the report). The Slurm
+# and plots, byte for byte, as the same experiment run locally, after its
+# train job was cancelled and the resubmission sent only train, eval and the
+# report again. The Slurm
 # daemons the test starts are stopped on exit.
 #
 # usage: sh tests/slurm/run.sh PROJMARK_BINARY [SPEC.json]
@@ -277,7 +278,12 @@ compare_reports() {
     die "$2 has other tables or plots than the local run"
   say "report.md and $(cd "$1" && find tables plots -type f | wc -l) table and plot files identical to the local run"
 }
-say "experiment --farm slurm $(basename "$EXP_SPEC"), and the same experiment locally"
+# The job id of step $2 in experiment $1's record (its latest step job).
+exp_step_job() {
+  awk -v want="\"$2\"," '$1 == "\"step\":" {s = $2} $1 == "\"job_id\":" && s == want {id = $2; gsub(/[",]/, "", id)}
+    END {print id}' "$1/slurm/jobs.json"
+}
+say "experiment --farm slurm $(basename "$EXP_SPEC"), its train job cancelled; the same experiment locally"
 t=$(date +%s)
 "$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 --shards 2 ||
   die "experiment --farm slurm failed"
@@ -285,27 +291,32 @@ ids=$(exp_job_ids "$EXP")
 # 5 step jobs, a report job, and 2-task shard arrays for the negatives and the
 # training set (the test set is a single frame: one item, no array).
 [ "$(echo "$ids" | tr ',' '\n' | wc -l)" -eq 8 ] || die "expected 8 jobs, got $ids"
+# A failure: the train job, still waiting for its training data, is
+# cancelled; the eval and report jobs after it must be cancelled by Slurm
+# (--kill-on-invalid-dep), the generate steps must finish.
+train_job=$(exp_step_job "$EXP" train_square_full)
+scancel "$train_job" || die "scancel $train_job failed"
 "$PROJMARK" experiment "$EXP_SPEC" -o "$WORK/exp-local" --threads 1 >"$WORK/exp-local.log" 2>&1 ||
   { cat "$WORK/exp-local.log"; die "local experiment failed"; }
 wait_jobs "$ids" 300
-say "experiment jobs finished $(($(date +%s) - t)) s after the submission"
+say "experiment jobs ended $(($(date +%s) - t)) s after the submission"
 "$PROJMARK" experiment --status "$EXP" | tee "$WORK/exp-status.log"
-grep -q "5 steps and the report: 6 done, 0 submitted, 0 failed, 0 pending" "$WORK/exp-status.log" ||
-  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "not every experiment job is done"; }
-compare_reports "$WORK/exp-local" "$EXP"
+grep -q "5 steps and the report: 3 done, 0 submitted, 3 failed, 0 pending" "$WORK/exp-status.log" ||
+  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "expected the 3 generate steps done, train, eval and report failed"; }
+grep -q "train_square_full .* failed (job $train_job, CANCELLED" "$WORK/exp-status.log" ||
+  die "status does not show the cancelled train job $train_job"
 
-# Resubmission reuses what is finished: only the step whose DONE.json went
-# (and the report after it) is submitted again.
-rm "$EXP/steps/eval_square_full_on_door/DONE.json" "$EXP/report.md"
-"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 |
+# Resubmission after the failure submits only what is not finished.
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 --shards 2 |
   tee "$WORK/exp-resubmit.log"
-grep -q "5 steps: 4 complete, 0 still queued or running, 2 jobs submitted" "$WORK/exp-resubmit.log" ||
-  die "the resubmission did not submit exactly the eval step and the report"
+grep -q "5 steps: 3 complete, 0 still queued or running, 3 jobs submitted" "$WORK/exp-resubmit.log" ||
+  die "the resubmission did not submit exactly train, eval and the report"
 t=$(date +%s)
 wait_jobs "$(exp_job_ids "$EXP")" 120
-say "resubmitted eval + report finished in $(($(date +%s) - t)) s"
-"$PROJMARK" experiment --status "$EXP" | grep -q "6 done, 0 submitted, 0 failed, 0 pending" ||
-  die "the resubmitted jobs did not finish the experiment"
+say "resubmitted train + eval + report finished in $(($(date +%s) - t)) s"
+"$PROJMARK" experiment --status "$EXP" | tee "$WORK/exp-status2.log"
+grep -q "5 steps and the report: 6 done, 0 submitted, 0 failed, 0 pending" "$WORK/exp-status2.log" ||
+  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "the resubmitted jobs did not finish the experiment"; }
 compare_reports "$WORK/exp-local" "$EXP"
 "$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G | grep -q "nothing to submit" ||
   die "a third submission found work"
