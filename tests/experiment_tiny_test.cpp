@@ -1,7 +1,8 @@
 // End-to-end: `projmark experiment scenes/experiments/tiny.json` runs the whole
 // grid (shared negatives, two training sets, two cascades, two test sets, four
 // evaluations) as a program, writes every table and plot and the report, and
-// a second run skips every step (resume). Bad specs exit 2 naming the field.
+// a second run skips every step (resume) and rewrites the same report bytes. Bad specs exit 2
+// naming the field.
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -131,7 +132,12 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(report.find("(tables/table3.md)"), std::string::npos);
   EXPECT_NE(report.find("(tables/feature_extraction.md)"), std::string::npos);
   EXPECT_NE(report.find("plots/door_square_recall_by_exposure.png"), std::string::npos);
-  EXPECT_NE(report.find("| train_square_full | ran |"), std::string::npos) << report;
+  EXPECT_NE(report.find("| train_square_full | [log](steps/train_square_full/log.txt) |"),
+            std::string::npos)
+      << report;
+  // The run's states and times are in timings.md, not in the report.
+  EXPECT_NE(slurp(dir / "timings.md").find("| train_square_full | ran |"), std::string::npos);
+  EXPECT_EQ(report.find("Wall time"), std::string::npos) << report;
 
   // Second run: every step is complete and skipped; DONE.json untouched.
   CmdResult second =
@@ -140,8 +146,11 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(second.out.find("11 steps (11 skipped as complete)"), std::string::npos) << second.out;
   EXPECT_EQ(second.out.find(": running"), std::string::npos) << second.out;
   EXPECT_EQ(doneFiles(dir), done);
-  EXPECT_NE(slurp(dir / "report.md").find("| train_square_full | skipped (complete) |"),
+  EXPECT_NE(slurp(dir / "timings.md").find("| train_square_full | skipped (complete) |"),
             std::string::npos);
+  // The report depends on the steps' outputs only: a resumed run (or one as
+  // Slurm jobs, tests/slurm/run.sh) writes the same bytes.
+  EXPECT_EQ(slurp(dir / "report.md"), report);
   EXPECT_EQ(slurp(dir / "tables/table3.md"), t3);
 
   CmdResult dry =
@@ -235,6 +244,58 @@ TEST(ExperimentE2E, BadSpecExitsTwoNamingFileAndField) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("/models/circle_full"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(kOut / "bad_out"));
+}
+
+// `--farm slurm` checks its options and the spec before anything is
+// submitted (no Slurm needed: these all stop before sbatch), and the job
+// entry points refuse what they cannot do. tests/slurm/run.sh runs it for real.
+TEST(ExperimentE2E, FarmOptionsAreCheckedBeforeAnythingIsSubmitted) {
+  const fs::path spec = fs::path(PROJMARK_SOURCE_DIR) / "tests/slurm/experiment.json";
+  const fs::path dir = kOut / "farm_checks";
+  fs::remove_all(dir);
+  const std::string base = "experiment " + spec.string() + " -o " + dir.string();
+
+  CmdResult r = projmark(base + " --farm slurm --threads 3", "farm1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
+  r = projmark(base + " --cpus 2", "farm2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cpus: only applies with --farm slurm"), std::string::npos) << r.err;
+  r = projmark(base + " --farm pbs", "farm3");
+  EXPECT_EQ(r.code, 2);
+  const fs::path refine = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/refine_tiny.json";
+  r = projmark("experiment " + refine.string() + " -o " + dir.string() + " --farm slurm", "farm4");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("refine_tiny.json: /mode: a refinement spec cannot run as Slurm jobs"),
+            std::string::npos)
+      << r.err;
+  r = projmark("experiment --status " + dir.string(), "farm5");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find((dir / "slurm/jobs.json").string() + ": not found"), std::string::npos)
+      << r.err;
+  r = projmark(base + " --step train_square_ful", "farm6");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--step: no step 'train_square_ful'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir));
+
+  // The dry run prints every job's script and submits and writes nothing.
+  r = projmark(base + " --farm slurm --cpus 1 --shards 2 --dry-run", "farm7");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("eval_square_full_on_door                     would submit (afterok:"
+                       "DRY-train_square_full:DRY-generate_test_door_square)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(" --seed 1 --threads 1 --step train_square_full\n"), std::string::npos);
+  EXPECT_NE(r.out.find("#SBATCH --array=0-1\n"), std::string::npos);
+  EXPECT_NE(r.out.find(" --report\n"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir));
+
+  // The report job's entry point fails, naming the steps, until all are complete.
+  r = projmark(base + " --threads 1 --report", "farm8");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("steps not complete: generate_negatives generate_train_square_full"),
+            std::string::npos)
+      << r.err;
 }
 
 }  // namespace

@@ -4,7 +4,12 @@
 # dataset must be byte-identical to a single-process run. Then a shard is
 # requeued while it runs (--requeue), and another is killed mid-run and
 # `projmark farm resume` resubmits it; both must again give identical bytes.
-# Merge must refuse a set with a missing or a corrupted shard. The Slurm
+# Merge must refuse a set with a missing or a corrupted shard. Last, a tiny
+# experiment (tests/slurm/experiment.json) runs as Slurm jobs
+# (`projmark experiment --farm slurm --shards 2`) and must give the same report, tables
+# and plots, byte for byte, as the same experiment run locally, after its
+# train job was cancelled and the resubmission sent only train, eval and the
+# report again. The Slurm
 # daemons the test starts are stopped on exit.
 #
 # usage: sh tests/slurm/run.sh PROJMARK_BINARY [SPEC.json]
@@ -254,5 +259,66 @@ print_shard_times "$WORK/killed"
 "$PROJMARK" farm status "$WORK/killed"
 compare_datasets "$WORK/ref" "$WORK/killed"
 "$PROJMARK" farm resume "$WORK/killed" | grep -q "nothing to resume" || die "a second resume found work"
+
+# 6. An experiment as Slurm jobs: one job per step (generate steps of several
+# items as a shard array plus the step job, which merges), afterok on the
+# steps it needs, a report job; the same report bytes as a local run (which
+# runs meanwhile, on the CPUs the jobs leave).
+EXP_SPEC=$here/experiment.json
+EXP=$WORK/exp-slurm
+# Every job id of an experiment's record, comma-separated.
+exp_job_ids() { awk '/"job_id":/ {id = $2; gsub(/[",]/, "", id); ids = ids (ids ? "," : "") id} END {print ids}' "$1/slurm/jobs.json"; }
+# report.md, timings.md aside (wall times), every table and plot.
+compare_reports() {
+  for f in report.md $(cd "$1" && find tables plots -type f | LC_ALL=C sort); do
+    [ -f "$2/$f" ] || die "$2/$f is missing (the local run has it)"
+    cmp -s "$1/$f" "$2/$f" || { diff "$1/$f" "$2/$f" | head -20 >&2 || true; die "$2/$f differs from the local run"; }
+  done
+  [ "$(cd "$1" && find tables plots -type f | wc -l)" = "$(cd "$2" && find tables plots -type f | wc -l)" ] ||
+    die "$2 has other tables or plots than the local run"
+  say "report.md and $(cd "$1" && find tables plots -type f | wc -l) table and plot files identical to the local run"
+}
+# The job id of step $2 in experiment $1's record (its latest step job).
+exp_step_job() {
+  awk -v want="\"$2\"," '$1 == "\"step\":" {s = $2} $1 == "\"job_id\":" && s == want {id = $2; gsub(/[",]/, "", id)}
+    END {print id}' "$1/slurm/jobs.json"
+}
+say "experiment --farm slurm $(basename "$EXP_SPEC"), its train job cancelled; the same experiment locally"
+t=$(date +%s)
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 --shards 2 ||
+  die "experiment --farm slurm failed"
+ids=$(exp_job_ids "$EXP")
+# 5 step jobs, a report job, and 2-task shard arrays for the negatives and the
+# training set (the test set is a single frame: one item, no array).
+[ "$(echo "$ids" | tr ',' '\n' | wc -l)" -eq 8 ] || die "expected 8 jobs, got $ids"
+# A failure: the train job, still waiting for its training data, is
+# cancelled; the eval and report jobs after it must be cancelled by Slurm
+# (--kill-on-invalid-dep), the generate steps must finish.
+train_job=$(exp_step_job "$EXP" train_square_full)
+scancel "$train_job" || die "scancel $train_job failed"
+"$PROJMARK" experiment "$EXP_SPEC" -o "$WORK/exp-local" --threads 1 >"$WORK/exp-local.log" 2>&1 ||
+  { cat "$WORK/exp-local.log"; die "local experiment failed"; }
+wait_jobs "$ids" 300
+say "experiment jobs ended $(($(date +%s) - t)) s after the submission"
+"$PROJMARK" experiment --status "$EXP" | tee "$WORK/exp-status.log"
+grep -q "5 steps and the report: 3 done, 0 submitted, 3 failed, 0 pending" "$WORK/exp-status.log" ||
+  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "expected the 3 generate steps done, train, eval and report failed"; }
+grep -q "train_square_full .* failed (job $train_job, CANCELLED" "$WORK/exp-status.log" ||
+  die "status does not show the cancelled train job $train_job"
+
+# Resubmission after the failure submits only what is not finished.
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G --time 00:10:00 --shards 2 |
+  tee "$WORK/exp-resubmit.log"
+grep -q "5 steps: 3 complete, 0 still queued or running, 3 jobs submitted" "$WORK/exp-resubmit.log" ||
+  die "the resubmission did not submit exactly train, eval and the report"
+t=$(date +%s)
+wait_jobs "$(exp_job_ids "$EXP")" 120
+say "resubmitted train + eval + report finished in $(($(date +%s) - t)) s"
+"$PROJMARK" experiment --status "$EXP" | tee "$WORK/exp-status2.log"
+grep -q "5 steps and the report: 6 done, 0 submitted, 0 failed, 0 pending" "$WORK/exp-status2.log" ||
+  { cat "$EXP"/slurm/logs/*.out >&2 || true; die "the resubmitted jobs did not finish the experiment"; }
+compare_reports "$WORK/exp-local" "$EXP"
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G | grep -q "nothing to submit" ||
+  die "a third submission found work"
 
 say "all Slurm checks passed in $(($(date +%s) - T0)) s"
