@@ -11,6 +11,7 @@
 
 #include "core/cli.h"
 #include "core/error.h"
+#include "core/subprocess.h"
 #include "eval/experiment.h"
 #include "eval/refinement.h"
 #include "farm/farm_experiment.h"
@@ -48,16 +49,6 @@ int runRefinementCommand(const RefinementSpec& spec, const ExperimentRunOptions&
   std::printf("%zu steps (%zu skipped as complete) in %.1f s; report: %s\n", result.steps.size(),
               skipped, wall, (opt.outDir / "report.md").c_str());
   return kExitOk;
-}
-
-// The binary the jobs run: this very program, by absolute path, so that the
-// nodes run the build that submitted (on a shared file system).
-fs::path selfExecutable() {
-  std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec)
-    throw std::runtime_error("cannot find the projmark binary (/proc/self/exe): " + ec.message());
-  return p;
 }
 
 // A grid spec (refinement specs cannot be farmed: their steps depend on results).

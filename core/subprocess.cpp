@@ -49,4 +49,12 @@ std::string tailOfFile(const std::filesystem::path& file, std::size_t lines) {
   return out;
 }
 
+std::filesystem::path selfExecutable() {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw std::runtime_error("cannot find the projmark binary (/proc/self/exe): " + ec.message());
+  return p;
+}
+
 }  // namespace projmark

@@ -19,6 +19,12 @@ namespace projmark {
 int runSubprocess(const std::filesystem::path& exe, const std::string& argv0,
                   const std::vector<std::string>& args, const std::filesystem::path& log);
 
+// This very program, by absolute path (/proc/self/exe): what child processes
+// and farm jobs run, so that they run the build that started them (on a
+// cluster, from a shared file system). Throws std::runtime_error if the link
+// cannot be read.
+std::filesystem::path selfExecutable();
+
 // The last `lines` lines of a text file, each indented by two spaces ("" if
 // it cannot be read): the part of a child's log an error message quotes.
 std::string tailOfFile(const std::filesystem::path& file, std::size_t lines);

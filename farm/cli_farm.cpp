@@ -15,6 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/cli.h"
 #include "core/error.h"
+#include "core/subprocess.h"
 #include "farm/farm_dataset.h"
 #include "farm/farm_jobs.h"
 #include "farm/farm_plan.h"
@@ -25,16 +26,6 @@ namespace fs = std::filesystem;
 namespace projmark {
 
 namespace {
-
-// The binary the jobs run: this very program, by absolute path, so that the
-// cluster nodes run the build that submitted (on a shared file system).
-fs::path selfExecutable() {
-  std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec)
-    throw std::runtime_error("cannot find the projmark binary (/proc/self/exe): " + ec.message());
-  return p;
-}
 
 fs::path absoluteNormal(const fs::path& p) {
   return fs::absolute(p).lexically_normal();
