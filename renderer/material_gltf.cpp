@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <mutex>
 #include <sstream>
@@ -194,17 +195,84 @@ enum Channel {
 // Where a material has no texture: the value that leaves its factor as it is.
 constexpr float kNeutral[GltfSurface::kChannels] = {1, 1, 1, 1, 1, 0.5f, 0.5f, 1, 1, 0.5f, 1};
 
+// OpenEXR 3.1 sizes each header attribute's buffer by the size the file
+// claims before reading it: a 600-byte file claiming a 1.7 GB string
+// attribute allocated that much (found by fuzz_texture). An OpenEXR file's
+// headers are walked here first (name, type, int32 size, value; an empty
+// name ends a header, an empty header ends a multi-part file's list): every
+// value must fit in the file, and dataWindow's pixels within texture_pixels.
+void checkExrHeaders(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  unsigned char magic[8];
+  if (!in.read(reinterpret_cast<char*>(magic), 8)) return;
+  if (magic[0] != 0x76 || magic[1] != 0x2f || magic[2] != 0x31 || magic[3] != 0x01) return;
+  const bool multipart = magic[5] & 0x10;  // version flags, bit 12
+  const std::uintmax_t fileSize = std::filesystem::file_size(f);
+  auto fail = [&](const std::string& why) {
+    throwInputError(f.string(), "", "OpenEXR header: " + why);
+  };
+  auto readString = [&](std::string& out) {
+    out.clear();
+    for (char c; in.get(c);) {
+      if (c == 0) return true;
+      if (out.size() == 255) fail("a name longer than 255 bytes");
+      out += c;
+    }
+    return false;
+  };
+  std::string name, type;
+  for (;;) {
+    if (!readString(name)) fail("truncated");
+    if (name.empty()) return;  // the empty header ending a multi-part list (or no attribute)
+    do {
+      if (!readString(type)) fail("truncated");
+      unsigned char sz[4];
+      if (!in.read(reinterpret_cast<char*>(sz), 4)) fail("truncated");
+      const std::uint32_t size = sz[0] | sz[1] << 8 | sz[2] << 16 | std::uint32_t(sz[3]) << 24;
+      const std::uintmax_t pos = std::uintmax_t(in.tellg());
+      if (size > fileSize - pos)
+        fail("attribute '" + name + "' claims " + std::to_string(size) + " bytes, more than the " +
+             std::to_string(fileSize) + "-byte file holds");
+      if (name == "dataWindow" && type == "box2i" && size == 16) {
+        unsigned char b[16];
+        in.read(reinterpret_cast<char*>(b), 16);
+        std::int32_t v[4];
+        for (int k = 0; k < 4; ++k)
+          v[k] = std::int32_t(b[4 * k] | b[4 * k + 1] << 8 | b[4 * k + 2] << 16 |
+                              std::uint32_t(b[4 * k + 3]) << 24);
+        checkLimit(Limit::TexturePixels, (double(v[2]) - v[0] + 1) * (double(v[3]) - v[1] + 1),
+                   f.string(), "dataWindow", "texture width x height");
+      } else {
+        in.seekg(std::streamoff(size), std::ios::cur);
+      }
+      if (!readString(name)) fail("truncated");
+    } while (!name.empty());
+    if (!multipart) return;
+  }
+}
+
 OIIO::ImageBuf readImage(const std::filesystem::path& f) {
   if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
+  checkExrHeaders(f);
   OIIO::ImageBuf b(f.string());
   // The header first: a file claiming 10^5 x 10^5 pixels is refused before
   // its pixels (and the combined texture's 11 floats per pixel) are allocated.
   const OIIO::ImageSpec& header = b.spec();
   if (b.has_error() || header.width <= 0 || header.height <= 0)
     throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
+  if (header.depth > 1 || header.deep)
+    throwInputError(f.string(), "",
+                    "expected a 2D texture image, got " +
+                        (header.deep ? std::string("a deep image")
+                                     : "a volume of depth " + std::to_string(header.depth)));
   checkLimit(Limit::TexturePixels, double(header.width) * header.height, f.string(), "",
              "texture width x height");
-  if (!b.read(0, 0, true, OIIO::TypeDesc::FLOAT))
+  // At most the first four channels (the material reads three): a TIFF may
+  // claim up to OIIO's 1,024, which at the limit's 4096^2 px would be 64 GiB
+  // of floats.
+  const int channels = std::min(header.nchannels, 4);
+  if (channels <= 0) throwInputError(f.string(), "", "cannot read the texture: no channels");
+  if (!b.read(0, 0, 0, channels, true, OIIO::TypeDesc::FLOAT))
     throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
   return b;
 }

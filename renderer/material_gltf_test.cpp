@@ -7,8 +7,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 
+#include <OpenImageIO/imagebuf.h>
 #include <tiny_gltf.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -123,6 +126,81 @@ TEST(GltfMaterial, TextureOverThePixelLimitIsRefusedBeforeItsPixelsAreRead) {
   setLimitOverride(Limit::TexturePixels, 2048);
   EXPECT_NO_THROW(GltfSurface{p});
   setLimitOverride(Limit::TexturePixels, -1);
+}
+
+// A TIFF may claim up to OIIO's 1,024 channels: only the first four are
+// read (the material uses three), so a texture costs at most four floats a
+// pixel; a deep image has no one value per texel and is refused.
+TEST(GltfMaterial, TextureChannelsPastFourAreNotReadAndDeepImagesAreRefused) {
+  const fs::path dir = outDir("channels");
+  const fs::path wide = dir / "six.tif";
+  OIIO::ImageBuf six(OIIO::ImageSpec(4, 4, 6, OIIO::TypeDesc::FLOAT));
+  const float px[6] = {0.2f, 0.4f, 0.6f, 0.9f, 0.9f, 0.9f};
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) six.setpixel(x, y, px, 6);
+  ASSERT_TRUE(six.write(wide.string())) << six.geterror();
+  GltfPbrParams p;
+  p.baseColorTexture = wide;
+  const GltfSurface s(p);
+  const auto v = s.filteredChannels({0.5, 0.5}, {1, 0}, {0, 1});
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(v[std::size_t(c)], srgbToLinear(px[c]), 1e-4) << c;
+
+  const fs::path deepFile = dir / "deep.exr";
+  OIIO::ImageSpec spec(2, 2, 2, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"R", "Z"};
+  spec.z_channel = 1;
+  spec.deep = true;
+  OIIO::ImageBuf deep(spec);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 2; ++x) {
+      deep.set_deep_samples(x, y, 0, 1);
+      deep.set_deep_value(x, y, 0, 0, 0, 0.5f);
+      deep.set_deep_value(x, y, 0, 1, 0, 1.0f);
+    }
+  ASSERT_TRUE(deep.write(deepFile.string())) << deep.geterror();
+  p.baseColorTexture = deepFile;
+  try {
+    GltfSurface d(p);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(deepFile.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("expected a 2D texture image, got a deep image"), std::string::npos) << m;
+  }
+}
+
+// OpenEXR 3.1 allocates what a header attribute claims before reading it:
+// the header is walked first, a value larger than the file is refused, and
+// dataWindow is held to texture_pixels before OpenImageIO opens the file.
+TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
+  const fs::path dir = outDir("exr");
+  const fs::path good = dir / "good.exr";
+  OIIO::ImageBuf img(OIIO::ImageSpec(2, 2, 3, OIIO::TypeDesc::HALF));
+  ASSERT_TRUE(img.write(good.string())) << img.geterror();
+  GltfPbrParams p;
+  p.baseColorTexture = good;
+  EXPECT_NO_THROW(GltfSurface{p});
+  setLimitOverride(Limit::TexturePixels, 3);
+  EXPECT_THROW(GltfSurface{p}, LimitError);
+  setLimitOverride(Limit::TexturePixels, -1);
+
+  std::ifstream in(good, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string attr("dataWindow\0box2i\0", 17);
+  const std::size_t at = bytes.find(attr);
+  ASSERT_NE(at, std::string::npos);
+  bytes.replace(at + attr.size(), 4, "\xff\xff\xff\x7f");  // claims 2^31 - 1 bytes
+  const fs::path bad = dir / "bad.exr";
+  std::ofstream(bad, std::ios::binary) << bytes;
+  p.baseColorTexture = bad;
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("attribute 'dataWindow' claims 2147483647 bytes"), std::string::npos) << m;
+  }
 }
 
 // Filtering conserves the mean: a lookup whose footprint covers the whole
