@@ -25,10 +25,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-cv::Mat readGrey(const fs::path& file, const std::string& flag) {
-  cv::Mat img = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (img.empty()) throwInputError(file.string(), "", flag + ": cannot read the image");
-  return img;
+cv::Mat readTemplate(const fs::path& file) {
+  return trainer::decodeTemplate(readFile(file), file.string());
 }
 
 std::vector<cv::Mat> readBackgrounds(const fs::path& list) {
@@ -137,12 +135,14 @@ int createSamplesCommand(int argc, char** argv) {
 
   // The tool's order of modes.
   if (hasImg && hasVec) {
-    const cv::Mat marker = readGrey(flags.text("-img"), "-img");
+    const cv::Mat marker = readTemplate(flags.text("-img"));
     const std::vector<cv::Mat> bgs =
         hasBg ? readBackgrounds(flags.text("-bg")) : std::vector<cv::Mat>{};
     std::vector<cv::Mat> samples;
     try {
       samples = trainer::distortedSamples(marker, dp, bgs, num, size, seed);
+    } catch (const trainer::TemplateError& e) {
+      throwInputError(flags.text("-img"), "", std::string("-img: ") + e.what());
     } catch (const std::invalid_argument& e) {
       throwInputError(flags.text("-bg"), "", e.what());
     }
@@ -153,11 +153,13 @@ int createSamplesCommand(int argc, char** argv) {
     return kExitOk;
   }
   if (hasImg && hasBg && hasInfo) {
-    const cv::Mat marker = readGrey(flags.text("-img"), "-img");
+    const cv::Mat marker = readTemplate(flags.text("-img"));
     const std::vector<cv::Mat> bgs = readBackgrounds(flags.text("-bg"));
     std::vector<trainer::TestSample> tests;
     try {
       tests = trainer::testSamples(marker, dp, bgs, num, size, flags.real("-maxscale"), seed);
+    } catch (const trainer::TemplateError& e) {
+      throwInputError(flags.text("-img"), "", std::string("-img: ") + e.what());
     } catch (const std::invalid_argument& e) {
       throwInputError(flags.text("-bg"), "", e.what());
     }

@@ -1,13 +1,17 @@
 #include "trainer/createsamples.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
+#include "core/limits.h"
 #include "trainer/background_reader.h"
 
 namespace projmark::trainer {
@@ -21,6 +25,24 @@ cv::Mat infoSample(const cv::Mat& image, const cv::Rect& box, cv::Size window) {
   cv::Mat out;
   cv::resize(image(box), out, window, 0, 0, infoInterpolation(box.size(), window));
   return out;
+}
+
+cv::Mat decodeTemplate(std::string_view bytes, const std::string& file) {
+  if (bytes.empty()) throwInputError(file, "", "-img: the image file is empty");
+  if (bytes.size() > std::size_t(INT_MAX))
+    throwInputError(file, "", "-img: the image file is larger than 2 GiB");
+  cv::Mat img;
+  try {
+    const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1,
+                      const_cast<char*>(bytes.data()));  // read only
+    img = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    throwInputError(file, "", std::string("-img: cannot decode the image: ") + e.what());
+  }
+  if (img.empty()) throwInputError(file, "", "-img: cannot read the image");
+  checkLimit(Limit::ImagePixels, double(img.cols) * img.rows, file, "-img",
+             "marker template width x height");
+  return img;
 }
 
 SampleDistorter::SampleDistorter(const cv::Mat& marker, const DistortParams& params) : p_(params) {
@@ -60,8 +82,19 @@ void SampleDistorter::place(cv::Mat& target, cv::RNG& rng, bool inverse, bool in
   const double hw = 0.5 * w, hh = 0.5 * h;
   const cv::Vec3d corner[4] = {{-hw, -hh, 0}, {hw, -hh, 0}, {hw, hh, 0}, {-hw, hh, 0}};
   cv::Point2f quad[4];
+  auto unplaceable = [&](const std::string& why) {
+    char angles[96];
+    std::snprintf(angles, sizeof angles, " (rotation %.3g, %.3g, %.3g rad, distance %.3g px)", ax,
+                  ay, az, dist);
+    return TemplateError("the " + std::to_string(w) + "x" + std::to_string(h) + " template " + why +
+                         angles + ": the viewing distance is 2 to 4 template widths, so " +
+                         "use a template less tall against its width or smaller -maxxangle");
+  };
   for (int i = 0; i < 4; ++i) {
     const cv::Vec3d v = R * corner[i];
+    // A corner at or behind the viewpoint has no projection (the tool's
+    // formula would flip or blow it up).
+    if (!(dist + v[2] > 0)) throw unplaceable("passes behind the viewpoint at a drawn rotation");
     const double f = dist / (dist + v[2]);
     quad[i] =
         cv::Point2f(static_cast<float>(v[0] * f + hw + dx), static_cast<float>(v[1] * f + hh + dy));
@@ -97,6 +130,7 @@ void SampleDistorter::place(cv::Mat& target, cv::RNG& rng, bool inverse, bool in
                static_cast<int>(-0.5f * (scale * target.rows - cr.height) + cr.y),
                static_cast<int>(scale * target.cols), static_cast<int>(scale * target.rows));
   roi &= cv::Rect(cv::Point(0, 0), canvas);
+  if (roi.empty()) throw unplaceable("projects outside its canvas at a drawn rotation");
   cv::Mat fg, a;
   cv::resize(img(roi), fg, target.size(), 0, 0, cv::INTER_LINEAR_EXACT);
   cv::resize(alpha(roi), a, target.size(), 0, 0, cv::INTER_LINEAR_EXACT);

@@ -25,7 +25,9 @@
 // width.
 #pragma once
 
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -36,6 +38,13 @@ namespace projmark::trainer {
 int infoInterpolation(cv::Size box, cv::Size window);
 cv::Mat infoSample(const cv::Mat& image, const cv::Rect& box, cv::Size window);
 
+// A marker template (-img) from the bytes of its image file, decoded as grey
+// by cv::imdecode (any format OpenCV reads). InputError naming `file` when the
+// bytes do not decode; LimitError beyond image_pixels, checked before the
+// distortion allocates its canvas of twice the template's size. The decoding
+// itself is bounded by OpenCV's OPENCV_IO_MAX_IMAGE_PIXELS (2^30 px).
+cv::Mat decodeTemplate(std::string_view bytes, const std::string& file);
+
 enum class Invert { No, Yes, Random };
 
 struct DistortParams {
@@ -44,6 +53,14 @@ struct DistortParams {
   Invert invert = Invert::No;
   int maxIntensityDev = 40;
   double maxXAngle = 1.1, maxYAngle = 1.1, maxZAngle = 0.5;
+};
+
+// A template the distortion cannot place: at a drawn rotation a corner
+// passes behind the viewpoint, or the projected marker misses its canvas.
+// The viewing distance follows the template's width (2 to 4 widths), so a
+// template several times taller than wide, tilted about x, reaches it.
+struct TemplateError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
 };
 
 class SampleDistorter {
@@ -56,6 +73,7 @@ class SampleDistorter {
   // Draws one distortion from `rng` and blends it into `target` (CV_8UC1, any
   // size) in place. `inscribe`: fit the rotated marker's bounding box to the
   // target (test images) rather than the template's own box (.vec samples).
+  // TemplateError when the draw cannot be placed (see there).
   void place(cv::Mat& target, cv::RNG& rng, bool inverse, bool inscribe) const;
   const DistortParams& params() const { return p_; }
 

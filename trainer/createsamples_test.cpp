@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/vec_file.h"
 #include "trainer/background_reader.h"
 
@@ -240,6 +241,29 @@ TEST(CreateSamplesDistort, PlacesTheMarkerOnBackgroundWindows) {
     EXPECT_GT(cv::mean(x(cv::Rect(9, 9, 6, 6)))[0], corner + 20);  // the bright disc on it
   }
   EXPECT_EQ(seen.size(), 3u);
+}
+
+TEST(CreateSamplesTemplate, DecodesGreyAndRefusesBadBytesAndLargeTemplates) {
+  cv::Mat rgb(6, 9, CV_8UC3, cv::Scalar(10, 20, 30));
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", rgb, png));
+  const std::string bytes(png.begin(), png.end());
+  const cv::Mat grey = decodeTemplate(bytes, "m.png");
+  EXPECT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.size(), cv::Size(9, 6));
+  for (const std::string bad : {std::string(), std::string("not an image"), bytes.substr(0, 20)})
+    try {
+      decodeTemplate(bad, "m.png");
+      ADD_FAILURE() << "decoded " << bad.size() << " bad bytes";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("m.png"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("-img"), std::string::npos) << e.what();
+    }
+  setLimitOverride(Limit::ImagePixels, 53);
+  EXPECT_THROW(decodeTemplate(bytes, "m.png"), LimitError);
+  setLimitOverride(Limit::ImagePixels, 54);
+  EXPECT_EQ(decodeTemplate(bytes, "m.png").total(), 54u);
+  setLimitOverride(Limit::ImagePixels, -1);
 }
 
 TEST(BackgroundReader, TraincascadeOrderLevelsAndGrid) {
