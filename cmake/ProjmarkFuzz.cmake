@@ -26,9 +26,11 @@ if(PROJMARK_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# projmark_fuzz_target(NAME SOURCE DEPS ...)
+# projmark_fuzz_target(NAME SOURCE DEPS ... [ENV VAR=VALUE ...])
+# ENV: environment of the fuzz run only (fuzz_NAME), for limits a library
+# reads at load time, before LLVMFuzzerInitialize could set them.
 function(projmark_fuzz_target name source)
-  cmake_parse_arguments(F "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(F "" "" "DEPS;ENV" ${ARGN})
   set(corpus ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name})
   set(regressions ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
   if(PROJMARK_FUZZ)
@@ -40,6 +42,9 @@ function(projmark_fuzz_target name source)
              COMMAND sh ${PROJECT_SOURCE_DIR}/fuzz/run_fuzzer.sh $<TARGET_FILE:fuzz_${name}>
                      ${corpus} ${PROJECT_BINARY_DIR}/fuzz-work/${name} ${PROJMARK_FUZZ_SECONDS})
     set_tests_properties(fuzz_${name} PROPERTIES LABELS fuzz TIMEOUT 3600)
+    if(F_ENV)
+      set_tests_properties(fuzz_${name} PROPERTIES ENVIRONMENT "${F_ENV}")
+    endif()
   elseif(PROJMARK_BUILD_TESTS)
     add_executable(fuzz_replay_${name} ${source} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_support.cpp
                                        ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)

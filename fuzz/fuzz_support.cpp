@@ -38,8 +38,11 @@ const std::filesystem::path& scratchDir() {
 void fuzzInput(const char* target, const std::function<void()>& parse) {
   try {
     parse();
-  } catch (const InputError&) {
-    // The expected refusal of a bad input.
+  } catch (const InputError& e) {
+    // The expected refusal of a bad input. PROJMARK_FUZZ_VERBOSE=1 prints it,
+    // to see which seeds parse and which are refused, and why.
+    static const bool verbose = std::getenv("PROJMARK_FUZZ_VERBOSE") != nullptr;
+    if (verbose) std::fprintf(stderr, "%s: refused: %s\n", target, e.what());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: the parser let a non-InputError escape: %s\n", target, e.what());
     std::abort();
@@ -62,6 +65,21 @@ std::filesystem::path scratchFile(std::string_view name, std::string_view bytes)
   return p;
 }
 
+void usePrivateTempDir() {
+  static const bool done = [] {
+    const std::filesystem::path tmp = scratchDir() / "tmp";
+    std::filesystem::create_directories(tmp);
+    ::setenv("TMPDIR", tmp.c_str(), 1);
+    return true;
+  }();
+  (void)done;
+}
+
+void clearTextureCache() {
+  std::error_code ec;
+  std::filesystem::remove_all(scratchDir() / "tmp" / "projmark-textures", ec);
+}
+
 }  // namespace projmark::fuzz
 
 // libFuzzer calls this once before the first input (the replay tests never
@@ -71,9 +89,12 @@ std::filesystem::path scratchFile(std::string_view name, std::string_view bytes)
 // parser's own limit check refuses larger requests before allocating, so the
 // fuzzer spends its time on the parsing code and still reaches the panel
 // drawing with the small seeds (fuzz/corpus/scene/plate_small.json). An
-// explicit PROJMARK_MAX_IMAGE_PIXELS in the environment wins.
+// explicit PROJMARK_MAX_IMAGE_PIXELS in the environment wins. texture_pixels
+// is lowered the same way (kFuzzTexturePixels, PROJMARK_MAX_TEXTURE_PIXELS).
 extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
   if (!std::getenv("PROJMARK_MAX_IMAGE_PIXELS"))
     projmark::setLimitOverride(projmark::Limit::ImagePixels, projmark::fuzz::kFuzzImagePixels);
+  if (!std::getenv("PROJMARK_MAX_TEXTURE_PIXELS"))
+    projmark::setLimitOverride(projmark::Limit::TexturePixels, projmark::fuzz::kFuzzTexturePixels);
   return 0;
 }

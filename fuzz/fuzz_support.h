@@ -17,8 +17,8 @@
 
 namespace projmark::fuzz {
 
-// Runs `parse`, swallowing InputError and aborting (with the message) on any
-// other exception.
+// Runs `parse`, swallowing InputError (printed when PROJMARK_FUZZ_VERBOSE is
+// set) and aborting (with the message) on any other exception.
 void fuzzInput(const char* target, const std::function<void()>& parse);
 
 // Writes `bytes` to a scratch file of this process named `name` (for readers
@@ -26,10 +26,22 @@ void fuzzInput(const char* target, const std::function<void()>& parse);
 // process (under $TMPDIR, default /tmp) and removed at exit.
 std::filesystem::path scratchFile(std::string_view name, std::string_view bytes);
 
+// Points TMPDIR at a folder inside this process's scratch folder (once), so
+// the combined textures GltfSurface caches in TMPDIR/projmark-textures stay
+// private to the run and go with the scratch folder at exit.
+void usePrivateTempDir();
+// Empties that cache: each input that builds a combined texture has sources
+// of other sizes or times, hence another cache file, so the cache is
+// cleared after every input instead of growing with the run.
+void clearTextureCache();
+
 // The image_pixels limit while fuzzing (LLVMFuzzerInitialize in
 // fuzz_support.cpp): 256 x 256 px, so one input never spends more than a few
 // milliseconds allocating and drawing a projector panel under ASan.
 inline constexpr std::int64_t kFuzzImagePixels = 65536;
+// The texture_pixels limit while fuzzing, for the same reason: a 256 x 256
+// texture's 11-channel float copy and MIP levels take milliseconds.
+inline constexpr std::int64_t kFuzzTexturePixels = 65536;
 
 inline std::string_view asText(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};

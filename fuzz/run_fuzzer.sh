@@ -7,10 +7,18 @@
 # libFuzzer's mutations, so one seed explores the same inputs every time (a
 # finding replays); .ci/fuzz sets it from the commit under test, so each
 # submission explores others. FUZZ_SEED=0 lets libFuzzer pick a random seed.
+# LSAN_OPTIONS defaults to the suppressions of .ci/lsan.supp (third-party
+# leaks), as in the sanitizer stage.
 set -eu
+LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(cd "$(dirname "$0")/.." && pwd)/.ci/lsan.supp:print_suppressions=0}
+export LSAN_OPTIONS
 bin=$1 corpus=$2 work=$3 seconds=${FUZZ_SECONDS:-$4}
 rm -rf "$work"
-mkdir -p "$work/corpus"
+mkdir -p "$work/corpus" "$work/tmp"
+# The target's scratch files (fuzz_support.cpp) go below WORK: a process that
+# dies on a finding cannot remove them itself, the next run's rm -rf does.
+TMPDIR=$work/tmp
+export TMPDIR
 cp "$corpus"/* "$work/corpus/"
 seeds=$(ls "$work/corpus" | wc -l)
 echo "$(basename "$bin"): FUZZ_SEED=${FUZZ_SEED:-1}, $seconds s"
