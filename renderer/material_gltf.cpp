@@ -195,12 +195,15 @@ enum Channel {
 // Where a material has no texture: the value that leaves its factor as it is.
 constexpr float kNeutral[GltfSurface::kChannels] = {1, 1, 1, 1, 1, 0.5f, 0.5f, 1, 1, 0.5f, 1};
 
-// OpenEXR 3.1 sizes each header attribute's buffer by the size the file
-// claims before reading it: a 600-byte file claiming a 1.7 GB string
-// attribute allocated that much (found by fuzz_texture). An OpenEXR file's
-// headers are walked here first (name, type, int32 size, value; an empty
-// name ends a header, an empty header ends a multi-part file's list): every
-// value must fit in the file, and dataWindow's pixels within texture_pixels.
+// OpenEXR 3.1 sizes header buffers by what the file claims before reading
+// them: a 600-byte file claiming a 1.7 GB string attribute allocated that
+// much (found by fuzz_texture). An OpenEXR file's headers are walked here
+// first (name, type, int32 size, value; an empty name ends a header, an
+// empty header ends a multi-part file's list): every value must fit in the
+// file; a value OpenEXR reads by its type rather than by the size (fixed-size
+// types, chlist, preview, stringvector) must have the size its content takes,
+// or OpenEXR would read on from another offset than this walk; dataWindow's
+// pixels are held to texture_pixels.
 void checkExrHeaders(const std::filesystem::path& f) {
   std::ifstream in(f, std::ios::binary);
   unsigned char magic[8];
@@ -211,16 +214,50 @@ void checkExrHeaders(const std::filesystem::path& f) {
   auto fail = [&](const std::string& why) {
     throwInputError(f.string(), "", "OpenEXR header: " + why);
   };
+  auto u32 = [](const unsigned char* b) {
+    return std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 |
+           std::uint32_t(b[3]) << 24;
+  };
+  // Names as OpenEXR reads them: 31 bytes at most, 255 with the long-names
+  // flag (version bit 10); a longer one would put its reader off this walk.
+  const std::size_t maxName = magic[5] & 0x04 ? 255 : 31;
+  const std::string maxNameText = std::to_string(maxName) + " bytes";
   auto readString = [&](std::string& out) {
     out.clear();
     for (char c; in.get(c);) {
       if (c == 0) return true;
-      if (out.size() == 255) fail("a name longer than 255 bytes");
+      if (out.size() == maxName) fail("a name longer than " + maxNameText);
       out += c;
     }
     return false;
   };
+  // The bytes OpenEXR 3.1 reads for a value of a fixed-size type.
+  static const std::pair<const char*, std::uint32_t> kFixed[] = {{"box2i", 16},
+                                                                 {"box2f", 16},
+                                                                 {"chromaticities", 32},
+                                                                 {"compression", 1},
+                                                                 {"deepImageState", 1},
+                                                                 {"double", 8},
+                                                                 {"envmap", 1},
+                                                                 {"float", 4},
+                                                                 {"int", 4},
+                                                                 {"keycode", 28},
+                                                                 {"lineOrder", 1},
+                                                                 {"m33f", 36},
+                                                                 {"m33d", 72},
+                                                                 {"m44f", 64},
+                                                                 {"m44d", 128},
+                                                                 {"rational", 8},
+                                                                 {"tiledesc", 9},
+                                                                 {"timecode", 8},
+                                                                 {"v2i", 8},
+                                                                 {"v2f", 8},
+                                                                 {"v2d", 16},
+                                                                 {"v3i", 12},
+                                                                 {"v3f", 12},
+                                                                 {"v3d", 24}};
   std::string name, type;
+  std::vector<unsigned char> value;
   for (;;) {
     if (!readString(name)) fail("truncated");
     if (name.empty()) return;  // the empty header ending a multi-part list (or no attribute)
@@ -228,22 +265,45 @@ void checkExrHeaders(const std::filesystem::path& f) {
       if (!readString(type)) fail("truncated");
       unsigned char sz[4];
       if (!in.read(reinterpret_cast<char*>(sz), 4)) fail("truncated");
-      const std::uint32_t size = sz[0] | sz[1] << 8 | sz[2] << 16 | std::uint32_t(sz[3]) << 24;
+      const std::uint32_t size = u32(sz);
       const std::uintmax_t pos = std::uintmax_t(in.tellg());
+      const std::string what = "attribute '" + name + "' (" + type + ")";
       if (size > fileSize - pos)
-        fail("attribute '" + name + "' claims " + std::to_string(size) + " bytes, more than the " +
+        fail(what + " claims " + std::to_string(size) + " bytes, more than the " +
              std::to_string(fileSize) + "-byte file holds");
-      if (name == "dataWindow" && type == "box2i" && size == 16) {
-        unsigned char b[16];
-        in.read(reinterpret_cast<char*>(b), 16);
-        std::int32_t v[4];
-        for (int k = 0; k < 4; ++k)
-          v[k] = std::int32_t(b[4 * k] | b[4 * k + 1] << 8 | b[4 * k + 2] << 16 |
-                              std::uint32_t(b[4 * k + 3]) << 24);
-        checkLimit(Limit::TexturePixels, (double(v[2]) - v[0] + 1) * (double(v[3]) - v[1] + 1),
-                   f.string(), "dataWindow", "texture width x height");
-      } else {
-        in.seekg(std::streamoff(size), std::ios::cur);
+      value.resize(size);
+      if (!in.read(reinterpret_cast<char*>(value.data()), std::streamsize(size))) fail("truncated");
+      std::uintmax_t expected = size;
+      for (const auto& [t, n] : kFixed)
+        if (type == t) expected = n;
+      if (type == "chlist") {  // entries: name, 16 bytes; an empty name ends the list
+        std::size_t k = 0;
+        for (;;) {
+          if (k >= size) fail(what + ": unterminated channel list");
+          if (value[k] == 0) break;
+          const std::size_t begin = k;
+          while (k < size && value[k] != 0) ++k;
+          if (k - begin > maxName) fail(what + ": a channel name longer than " + maxNameText);
+          k += 1 + 16;
+        }
+        expected = k + 1;
+      } else if (type == "preview") {  // width, height, 4 bytes a pixel
+        if (size < 8) fail(what + ": truncated preview");
+        expected = 8 + 4 * std::uintmax_t(u32(&value[0])) * u32(&value[4]);
+      } else if (type == "stringvector") {  // (int32 length, bytes)...
+        std::uintmax_t k = 0;
+        while (k + 4 <= size) k += 4 + std::uintmax_t(u32(&value[k]));
+        if (k != size) fail(what + ": a string longer than the attribute");
+      } else if (type == "idmanifest") {
+        fail(what + ": ID manifests are not read in textures");
+      }
+      if (expected != size)
+        fail(what + " has " + std::to_string(size) + " bytes, its content " +
+             std::to_string(expected));
+      if (name == "dataWindow" && type == "box2i") {
+        const double w = double(std::int32_t(u32(&value[8]))) - std::int32_t(u32(&value[0])) + 1;
+        const double h = double(std::int32_t(u32(&value[12]))) - std::int32_t(u32(&value[4])) + 1;
+        checkLimit(Limit::TexturePixels, w * h, f.string(), "dataWindow", "texture width x height");
       }
       if (!readString(name)) fail("truncated");
     } while (!name.empty());
