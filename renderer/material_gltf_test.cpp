@@ -179,10 +179,11 @@ TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
   ASSERT_TRUE(img.write(good.string())) << img.geterror();
   GltfPbrParams p;
   p.baseColorTexture = good;
-  EXPECT_NO_THROW(GltfSurface{p});
+  // The limit first: once built, the combined texture is taken from the cache.
   setLimitOverride(Limit::TexturePixels, 3);
   EXPECT_THROW(GltfSurface{p}, LimitError);
   setLimitOverride(Limit::TexturePixels, -1);
+  EXPECT_NO_THROW(GltfSurface{p});
 
   std::ifstream in(good, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -199,7 +200,8 @@ TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
   } catch (const InputError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("attribute 'dataWindow' claims 2147483647 bytes"), std::string::npos) << m;
+    EXPECT_NE(m.find("attribute 'dataWindow' (box2i) claims 2147483647 bytes"), std::string::npos)
+        << m;
   }
 }
 

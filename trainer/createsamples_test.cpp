@@ -328,6 +328,22 @@ TEST(CreateSamplesCli, ShowWritesAMosaicAndBadInputExitsTwo) {
   EXPECT_EQ(code({"-img", img, "-vec", (dir / "y.vec").string(), "-maxidev", "300"}), 2);
   EXPECT_EQ(code({"-img", (dir / "missing.png").string(), "-vec", (dir / "y.vec").string()}), 2);
   EXPECT_EQ(code({"-bogus"}), 2);
+  // A template 10 times taller than wide, tilted about x by up to 1.5 rad:
+  // some draw passes behind the viewpoint; refused naming -img.
+  const fs::path tall = dir / "tall.png";
+  cv::Mat t(60, 6, CV_8UC1, cv::Scalar(0));
+  t(cv::Rect(1, 1, 4, 58)).setTo(255);
+  ASSERT_TRUE(cv::imwrite(tall.string(), t));
+  try {
+    run({"-img", tall.string(), "-vec", (dir / "t.vec").string(), "-num", "50", "-maxxangle", "1.5",
+         "-w", "20", "-h", "20"});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(tall.string() + ": -img: the 6x60 template passes behind the viewpoint"),
+              std::string::npos)
+        << m;
+  }
 }
 
 TEST(CreateSamplesCli, TestImagesAndTheirInfoList) {
