@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/limits.h"
 #include "core/vec_file.h"
 #include "trainer/background_reader.h"
 
@@ -242,6 +243,29 @@ TEST(CreateSamplesDistort, PlacesTheMarkerOnBackgroundWindows) {
   EXPECT_EQ(seen.size(), 3u);
 }
 
+TEST(CreateSamplesTemplate, DecodesGreyAndRefusesBadBytesAndLargeTemplates) {
+  cv::Mat rgb(6, 9, CV_8UC3, cv::Scalar(10, 20, 30));
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", rgb, png));
+  const std::string bytes(png.begin(), png.end());
+  const cv::Mat grey = decodeTemplate(bytes, "m.png");
+  EXPECT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.size(), cv::Size(9, 6));
+  for (const std::string bad : {std::string(), std::string("not an image"), bytes.substr(0, 20)})
+    try {
+      decodeTemplate(bad, "m.png");
+      ADD_FAILURE() << "decoded " << bad.size() << " bad bytes";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("m.png"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("-img"), std::string::npos) << e.what();
+    }
+  setLimitOverride(Limit::ImagePixels, 53);
+  EXPECT_THROW(decodeTemplate(bytes, "m.png"), LimitError);
+  setLimitOverride(Limit::ImagePixels, 54);
+  EXPECT_EQ(decodeTemplate(bytes, "m.png").total(), 54u);
+  setLimitOverride(Limit::ImagePixels, -1);
+}
+
 TEST(BackgroundReader, TraincascadeOrderLevelsAndGrid) {
   const std::vector<cv::Mat> imgs = {texture({100, 60}), texture({50, 50})};
   BackgroundWindowReader r(imgs, {20, 20}, BackgroundWindowReader::Order::Sequential);
@@ -304,6 +328,22 @@ TEST(CreateSamplesCli, ShowWritesAMosaicAndBadInputExitsTwo) {
   EXPECT_EQ(code({"-img", img, "-vec", (dir / "y.vec").string(), "-maxidev", "300"}), 2);
   EXPECT_EQ(code({"-img", (dir / "missing.png").string(), "-vec", (dir / "y.vec").string()}), 2);
   EXPECT_EQ(code({"-bogus"}), 2);
+  // A template 10 times taller than wide, tilted about x by up to 1.5 rad:
+  // some draw passes behind the viewpoint; refused naming -img.
+  const fs::path tall = dir / "tall.png";
+  cv::Mat t(60, 6, CV_8UC1, cv::Scalar(0));
+  t(cv::Rect(1, 1, 4, 58)).setTo(255);
+  ASSERT_TRUE(cv::imwrite(tall.string(), t));
+  try {
+    run({"-img", tall.string(), "-vec", (dir / "t.vec").string(), "-num", "50", "-maxxangle", "1.5",
+         "-w", "20", "-h", "20"});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(tall.string() + ": -img: the 6x60 template passes behind the viewpoint"),
+              std::string::npos)
+        << m;
+  }
 }
 
 TEST(CreateSamplesCli, TestImagesAndTheirInfoList) {
