@@ -127,7 +127,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
         ++m.excludedMarkers;
         continue;
       }
-      const double side = std::max(ev.truth[k].box.w, ev.truth[k].box.h);
+      // >= 0, so the bin index is too (the first edge is 0).
+      const double side = std::max({0.0, ev.truth[k].box.w, ev.truth[k].box.h});
       const std::size_t bin = static_cast<std::size_t>(
           std::upper_bound(std::begin(kMarkerSizeEdgesPx), std::end(kMarkerSizeEdgesPx), side) -
           std::begin(kMarkerSizeEdgesPx) - 1);
