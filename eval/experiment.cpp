@@ -73,6 +73,10 @@ fs::path stepOutDir(const fs::path& dir, const std::string& id) {
   return dir / outOf(id);
 }
 
+fs::path stepSpecFile(const fs::path& dir, const std::string& id) {
+  return dir / "specs" / (id + ".json");
+}
+
 ExperimentStep makeGenerateStep(const fs::path& dir, const std::string& id,
                                 const nlohmann::json& dataset,
                                 const ExperimentRunOptions& options) {
@@ -80,7 +84,7 @@ ExperimentStep makeGenerateStep(const fs::path& dir, const std::string& id,
   s.id = id;
   s.kind = StepKind::Generate;
   s.specToWrite = dataset;
-  const fs::path specFile = dir / "specs" / (s.id + ".json");
+  const fs::path specFile = stepSpecFile(dir, s.id);
   s.args = {"generate",  specFile.string(),
             "-o",        (dir / outOf(s.id)).string(),
             "--seed",    std::to_string(options.seed),
@@ -235,7 +239,7 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
   if (!done || !done->contains("signature")) return false;
   if (step.specToWrite) {
     // The spec file is an input: compare what we would write, not the file.
-    const fs::path specFile = options.outDir / "specs" / (step.id + ".json");
+    const fs::path specFile = stepSpecFile(options.outDir, step.id);
     if (!fs::exists(specFile) || readFile(specFile) != step.specToWrite->dump(2) + "\n")
       return false;
   }
@@ -260,6 +264,23 @@ std::vector<std::size_t> stepDependencies(const std::vector<ExperimentStep>& ste
   return deps;
 }
 
+void writeStepSpec(const ExperimentStep& step, const fs::path& dir) {
+  if (!step.specToWrite) return;
+  fs::create_directories(dir / "specs");
+  const fs::path specFile = stepSpecFile(dir, step.id);
+  const std::string text = step.specToWrite->dump(2) + "\n";
+  if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
+}
+
+nlohmann::json clearStaleStepFolder(const ExperimentStep& step,
+                                    const ExperimentRunOptions& options) {
+  const fs::path stepDir = options.outDir / step.stepDir();
+  nlohmann::json signature = stepSignature(step, options);
+  auto started = readJsonIfAny(stepDir / "STEP.json");
+  if (started && (*started)["signature"] != signature) fs::remove_all(stepDir);
+  return signature;
+}
+
 StepOutcome runExperimentStep(const ExperimentStep& s, const ExperimentRunOptions& options) {
   // /proc/self/exe itself, not the file it names: a rebuild that replaces the
   // binary mid-run cannot switch the remaining steps to another version.
@@ -274,22 +295,12 @@ StepOutcome runExperimentStep(const ExperimentStep& s, const ExperimentRunOption
     o.seconds = done->value("seconds", 0.0);
     return o;
   }
-  if (s.specToWrite) {
-    const fs::path specFile = options.outDir / "specs" / (s.id + ".json");
-    const std::string text = s.specToWrite->dump(2) + "\n";
-    if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
-  }
+  writeStepSpec(s, options.outDir);
   for (const auto& in : s.inputs)
     if (!fs::exists(in))
       throw std::runtime_error("step " + s.id + ": input " + in.string() +
                                " is missing (did an earlier step fail to write it?)");
-  const nlohmann::json signature = stepSignature(s, options);
-  auto started = readJsonIfAny(stepDir / "STEP.json");
-  if (started && (*started)["signature"] != signature) {
-    // Spec, parameters or inputs changed: the tools refuse to mix runs in
-    // one folder, so this step starts again from nothing.
-    fs::remove_all(stepDir);
-  }
+  const nlohmann::json signature = clearStaleStepFolder(s, options);
   fs::create_directories(stepDir);
   fs::remove(stepDir / "DONE.json");
   writeFileAtomic(stepDir / "STEP.json", nlohmann::json{{"signature", signature}}.dump(2) + "\n");

@@ -155,6 +155,17 @@ bool stepComplete(const ExperimentStep& step, const ExperimentRunOptions& option
 std::vector<std::size_t> stepDependencies(const std::vector<ExperimentStep>& steps, std::size_t i,
                                           const std::filesystem::path& dir);
 
+// What a step's tool needs in place before it runs (runExperimentStep, and a
+// farm before the shard tasks of a generate step write into its folder):
+// writeStepSpec writes DIR/specs/ID.json for a step with a spec (unchanged
+// bytes are not rewritten); clearStaleStepFolder removes the step's folder
+// when its STEP.json holds another signature (spec, parameters or inputs
+// changed: the tools refuse to mix runs in one folder) and returns the
+// step's signature.
+void writeStepSpec(const ExperimentStep& step, const std::filesystem::path& dir);
+nlohmann::json clearStaleStepFolder(const ExperimentStep& step,
+                                    const ExperimentRunOptions& options);
+
 struct StepOutcome {
   std::string id;
   bool skipped = false;
@@ -177,6 +188,8 @@ ExperimentStep makeEvalStep(const std::filesystem::path& dir, const std::string&
                             const ExperimentEvaluation& e);
 // The folder a step writes its tool's output into: DIR/steps/ID/out.
 std::filesystem::path stepOutDir(const std::filesystem::path& dir, const std::string& id);
+// The dataset spec a generate step writes and runs: DIR/specs/ID.json.
+std::filesystem::path stepSpecFile(const std::filesystem::path& dir, const std::string& id);
 
 using StepObserver = std::function<void(std::size_t index, std::size_t total,
                                         const ExperimentStep& step, const std::string& state)>;

@@ -212,7 +212,7 @@ BatchJob experimentReportJob(const ExperimentJobs& jobs, const std::vector<std::
 
 BatchJob experimentShardJob(const ExperimentJobs& jobs, const ExperimentStep& step, int tasks) {
   FarmJobs farm;
-  farm.spec = jobs.output / "specs" / (step.id + ".json");
+  farm.spec = stepSpecFile(jobs.output, step.id);
   farm.output = stepOutDir(jobs.output, step.id);
   farm.projmark = jobs.projmark;
   farm.shards = tasks;
@@ -235,7 +235,7 @@ namespace {
 // Shard tasks for a generate step: the items of its plan, at most jobs.shards.
 int shardTasks(const ExperimentJobs& jobs, const ExperimentStep& step) {
   if (jobs.shards <= 1 || step.kind != StepKind::Generate || !step.specToWrite) return 1;
-  const fs::path specFile = jobs.output / "specs" / (step.id + ".json");
+  const fs::path specFile = stepSpecFile(jobs.output, step.id);
   const JsonDocument doc = JsonDocument::parse(step.specToWrite->dump(2), specFile.string());
   const std::size_t items = buildPlan(parseDatasetSpec(doc.root())).size();
   return static_cast<int>(std::min<std::size_t>(jobs.shards, std::max<std::size_t>(items, 1)));
@@ -245,19 +245,8 @@ int shardTasks(const ExperimentJobs& jobs, const ExperimentStep& step) {
 // tasks write into the step's folder: the spec file, and a fresh folder if the
 // step's signature changed (the step job would otherwise wipe their work).
 void prepareShardedStep(const ExperimentStep& step, const ExperimentRunOptions& opt) {
-  const fs::path specFile = opt.outDir / "specs" / (step.id + ".json");
-  const std::string text = step.specToWrite->dump(2) + "\n";
-  if (!fs::exists(specFile) || readFile(specFile) != text) writeFileAtomic(specFile, text);
-  const fs::path started = opt.outDir / step.stepDir() / "STEP.json";
-  if (!fs::exists(started)) return;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(readFile(started));
-  } catch (const std::exception&) {
-    return;  // torn: the step job starts over itself
-  }
-  if (j.value("signature", nlohmann::json()) != stepSignature(step, opt))
-    fs::remove_all(opt.outDir / step.stepDir());
+  writeStepSpec(step, opt.outDir);
+  clearStaleStepFolder(step, opt);
 }
 
 }  // namespace
