@@ -4,12 +4,15 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <vector>
 
 #include <unistd.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/texture.h>
@@ -284,6 +287,21 @@ void checkExrHeaders(const std::filesystem::path& f) {
           const std::size_t begin = k;
           while (k < size && value[k] != 0) ++k;
           if (k - begin > maxName) fail(what + ": a channel name longer than " + maxNameText);
+          // pixel type (int32), pLinear, 3 reserved bytes, x and y sampling
+          // (int32): OpenImageIO 2.4 aborts on a pixel type it does not know.
+          if (k + 17 <= size) {
+            const std::uint32_t pixelType = u32(&value[k + 1]);
+            const std::string channel(value.begin() + std::ptrdiff_t(begin),
+                                      value.begin() + std::ptrdiff_t(k));
+            if (pixelType > 2)
+              fail(what + ": channel '" + channel + "' has pixel type " +
+                   std::to_string(pixelType) + ", expected 0 (uint), 1 (half) or 2 (float)");
+            const auto xs = std::int32_t(u32(&value[k + 9])),
+                       ys = std::int32_t(u32(&value[k + 13]));
+            if (xs < 1 || ys < 1)
+              fail(what + ": channel '" + channel + "' has sampling " + std::to_string(xs) + " x " +
+                   std::to_string(ys) + ", expected >= 1");
+          }
           k += 1 + 16;
         }
         expected = k + 1;
@@ -311,15 +329,89 @@ void checkExrHeaders(const std::filesystem::path& f) {
   }
 }
 
+// OpenImageIO 2.4's JPEG reader parses the metadata segments it saves
+// without holding them to their lengths: strcmp on unterminated bytes,
+// `length - 6` (Exif) and `length - 14` (ICC) underflows, an IPTC size read
+// from the bytes (a heap over-read past a saved segment, found by
+// fuzz_texture). A texture needs none of that metadata, so the reader gets a
+// copy without the segments it would parse (APP1 Exif/XMP, APP2 ICC, APP13
+// IPTC, COM) through a memory proxy; JFIF, Adobe's APP14 (which selects the
+// colour transform), the tables and the frame are kept. The walk stops at
+// the first scan: libjpeg hands the reader only the markers before it. A
+// segment that claims more bytes than the file holds, or bytes where a
+// marker belongs, is refused here rather than left to the decoder's
+// resynchronisation.
+std::vector<unsigned char> jpegWithoutMetadata(const std::filesystem::path& f,
+                                               const std::vector<unsigned char>& in) {
+  auto fail = [&](std::size_t at, const std::string& why) {
+    throwInputError(f.string(), "", "JPEG at byte " + std::to_string(at) + ": " + why);
+  };
+  std::vector<unsigned char> out(in.begin(), in.begin() + 2);  // SOI
+  std::size_t i = 2;
+  for (;;) {
+    if (i >= in.size()) fail(i, "the file ends before the image data (no SOS segment)");
+    if (in[i] != 0xff) fail(i, "expected a marker (0xFF), got " + std::to_string(in[i]));
+    const std::size_t start = i;
+    while (i < in.size() && in[i] == 0xff) ++i;  // fill bytes
+    if (i >= in.size()) fail(start, "the file ends inside a marker");
+    const unsigned m = in[i++];
+    if (m == 0x01 || (m >= 0xd0 && m <= 0xd8)) {  // TEM, RSTn, SOI: no length
+      out.insert(out.end(), {0xff, static_cast<unsigned char>(m)});
+      continue;
+    }
+    if (m == 0xd9) fail(start, "end of image before the image data");
+    if (i + 2 > in.size()) fail(start, "the file ends inside a segment's length");
+    const std::size_t length = std::size_t(in[i]) << 8 | in[i + 1];
+    if (length < 2) fail(start, "segment length " + std::to_string(length) + ", expected >= 2");
+    if (i + length > in.size())
+      fail(start, "a segment claims " + std::to_string(length) + " bytes, the " +
+                      std::to_string(in.size()) + "-byte file ends " +
+                      std::to_string(in.size() - i) + " bytes after it starts");
+    if (m == 0xda) {  // the first scan: the rest is the decoder's
+      out.insert(out.end(), in.begin() + std::ptrdiff_t(start), in.end());
+      return out;
+    }
+    if (m != 0xe1 && m != 0xe2 && m != 0xed && m != 0xfe)
+      out.insert(out.end(), in.begin() + std::ptrdiff_t(start),
+                 in.begin() + std::ptrdiff_t(i + length));
+    i += length;
+  }
+}
+
 OIIO::ImageBuf readImage(const std::filesystem::path& f) {
   if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
   checkExrHeaders(f);
-  OIIO::ImageBuf b(f.string());
+  // A JPEG by its content, whatever its name: OpenImageIO tries the other
+  // readers when the one its extension names refuses the bytes.
+  std::vector<unsigned char> jpeg;
+  {
+    std::ifstream in(f, std::ios::binary);
+    unsigned char magic[3] = {0, 0, 0};
+    if (in.read(reinterpret_cast<char*>(magic), 3) && magic[0] == 0xff && magic[1] == 0xd8 &&
+        magic[2] == 0xff) {
+      in.seekg(0);
+      const std::vector<unsigned char> bytes{std::istreambuf_iterator<char>(in),
+                                             std::istreambuf_iterator<char>()};
+      jpeg = jpegWithoutMetadata(f, bytes);
+    }
+  }
+  // An ImageInput, not an ImageBuf: an ImageBuf reads through the shared
+  // ImageCache, which kept every source's tiles after they were copied into
+  // the combined texture (up to its 1 GiB; the texture fuzzer ran out of
+  // memory on them).
+  OIIO::Filesystem::IOMemReader proxy(jpeg.data(), jpeg.size());
+  // With the proxy the name only picks the reader.
+  std::unique_ptr<OIIO::ImageInput> in =
+      jpeg.empty() ? OIIO::ImageInput::open(f.string())
+                   : OIIO::ImageInput::open(f.string() + ".jpg", nullptr, &proxy);
+  if (!in) throwInputError(f.string(), "", "cannot read the texture: " + OIIO::geterror());
   // The header first: a file claiming 10^5 x 10^5 pixels is refused before
   // its pixels (and the combined texture's 11 floats per pixel) are allocated.
-  const OIIO::ImageSpec& header = b.spec();
-  if (b.has_error() || header.width <= 0 || header.height <= 0)
-    throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
+  const OIIO::ImageSpec& header = in->spec();
+  if (header.width <= 0 || header.height <= 0)
+    throwInputError(f.string(), "",
+                    "cannot read the texture: " + std::to_string(header.width) + " x " +
+                        std::to_string(header.height) + " px");
   if (header.depth > 1 || header.deep)
     throwInputError(f.string(), "",
                     "expected a 2D texture image, got " +
@@ -332,8 +424,10 @@ OIIO::ImageBuf readImage(const std::filesystem::path& f) {
   // of floats.
   const int channels = std::min(header.nchannels, 4);
   if (channels <= 0) throwInputError(f.string(), "", "cannot read the texture: no channels");
-  if (!b.read(0, 0, 0, channels, true, OIIO::TypeDesc::FLOAT))
-    throwInputError(f.string(), "", "cannot read the texture: " + b.geterror());
+  // The texture is the data window's pixels, from (0, 0).
+  OIIO::ImageBuf b(OIIO::ImageSpec(header.width, header.height, channels, OIIO::TypeDesc::FLOAT));
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, b.localpixels()))
+    throwInputError(f.string(), "", "cannot read the texture: " + in->geterror());
   return b;
 }
 

@@ -203,6 +203,90 @@ TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
     EXPECT_NE(m.find("attribute 'dataWindow' (box2i) claims 2147483647 bytes"), std::string::npos)
         << m;
   }
+
+  // A channel of pixel type 3 (OpenImageIO 2.4 aborts on it).
+  std::string typed((std::istreambuf_iterator<char>(std::ifstream(good, std::ios::binary).rdbuf())),
+                    std::istreambuf_iterator<char>());
+  const std::string channels("channels\0chlist\0", 16);
+  const std::size_t list = typed.find(channels);
+  ASSERT_NE(list, std::string::npos);
+  const std::size_t first = list + channels.size() + 4;  // the first entry's name
+  const std::size_t type = typed.find('\0', first) + 1;
+  typed[type] = 3;
+  const fs::path badType = dir / "bad_type.exr";
+  std::ofstream(badType, std::ios::binary) << typed;
+  p.baseColorTexture = badType;
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(badType.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("has pixel type 3, expected 0 (uint), 1 (half) or 2 (float)"),
+              std::string::npos)
+        << m;
+  }
+}
+
+// OpenImageIO 2.4 parses a JPEG's Exif, XMP, ICC, IPTC and comment segments
+// without holding them to their lengths (an IPTC record claiming 64 KiB read
+// past its segment: fuzz/regressions/texture): the renderer reads a JPEG
+// texture without them. The pixels are those of the same JPEG without the
+// segments, whatever the file's extension, and a segment that claims more
+// bytes than the file holds is refused with the file and the byte.
+TEST(GltfMaterial, JpegTexturesAreReadWithoutTheirMetadataSegments) {
+  const fs::path dir = outDir("jpeg");
+  cv::Mat img(16, 16, CV_8UC3);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) img.at<cv::Vec3b>(y, x) = cv::Vec3b(16 * x, 16 * y, 128);
+  std::vector<unsigned char> plain;
+  ASSERT_TRUE(cv::imencode(".jpg", img, plain));
+  auto segment = [](unsigned char marker, const std::string& data) {
+    std::string s = {'\xff', char(marker), char((data.size() + 2) >> 8), char(data.size() + 2)};
+    return s + data;
+  };
+  const std::string iptc = std::string(
+                               "Photoshop 3.0\0"
+                               "8BIM\x04\x04\0\0\0\0\xff\xff",
+                               26) +
+                           std::string(
+                               "\x1c\x02\x05\xff\xff"
+                               "ab",
+                               7);  // a record past the segment
+  const std::string meta = segment(0xe1, std::string("Exif\0\0", 6)) +
+                           segment(0xe1, std::string("http://ns.adobe.com/xap/1.0/\0<x/>", 33)) +
+                           segment(0xe2, std::string("ICC_PROFILE\0\x01", 13)) +
+                           segment(0xed, iptc) + segment(0xfe, "a comment");
+  const std::string head(plain.begin(), plain.begin() + 2), rest(plain.begin() + 2, plain.end());
+  const fs::path reference = dir / "plain.jpg", tagged = dir / "tagged.jpg",
+                 named = dir / "named.png";
+  std::ofstream(reference, std::ios::binary) << head << rest;
+  std::ofstream(tagged, std::ios::binary) << head << meta << rest;
+  std::ofstream(named, std::ios::binary) << head << meta << rest;
+  auto channels = [](const fs::path& f) {
+    GltfPbrParams p;
+    p.baseColorTexture = f;
+    return GltfSurface(p).filteredChannels({0.3, 0.6}, {0.01, 0}, {0, 0.01});
+  };
+  const auto want = channels(reference);
+  for (const fs::path& f : {tagged, named}) {
+    const auto got = channels(f);
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(got[std::size_t(c)], want[std::size_t(c)]) << f << c;
+  }
+
+  const fs::path cut = dir / "cut.jpg";  // the COM segment claims 0x4000 bytes
+  std::ofstream(cut, std::ios::binary)
+      << head << segment(0xfe, "x").substr(0, 2) << "\x40" << '\0' << "x";
+  GltfPbrParams p;
+  p.baseColorTexture = cut;
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(cut.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("JPEG at byte 2: a segment claims 16384 bytes"), std::string::npos) << m;
+  }
 }
 
 // Filtering conserves the mean: a lookup whose footprint covers the whole
