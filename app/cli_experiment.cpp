@@ -194,6 +194,30 @@ int showStatus(const fs::path& dirIn) {
   return kExitOk;
 }
 
+// --cancel DIR: the jobs of DIR's record that are still queued or running.
+int cancelJobs(const fs::path& dirIn, bool dryRun) {
+  const fs::path dir = fs::absolute(dirIn);
+  const fs::path jobsFile = experimentJobsPath(dir);
+  if (!fs::exists(jobsFile))
+    throwInputError(jobsFile.string(), "",
+                    "not found: --cancel reads the record of 'projmark experiment SPEC -o " +
+                        dir.string() + " --farm slurm'");
+  const ExperimentJobs jobs = loadExperimentJobs(jobsFile);
+  PosixProcessRunner runner;
+  SlurmClient slurm(runner);
+  const auto live = cancelExperiment(jobs, slurm, dryRun);
+  for (const ExperimentJob& j : live)
+    std::printf("%s %-24s job %s%s\n", dryRun ? "would cancel" : "cancelled", j.step.c_str(),
+                j.jobId.c_str(), j.array.empty() ? "" : (" (shards " + j.array + ")").c_str());
+  std::printf(
+      "%zu of %zu recorded jobs %s; the steps already complete stay complete, and "
+      "'projmark experiment %s -o %s --farm slurm' submits the rest again\n",
+      live.size(), jobs.jobs.size(),
+      dryRun ? "still queued or running" : "were queued or running and are cancelled",
+      jobs.spec.c_str(), dir.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 int runExperimentCommand(int argc, char** argv) {
@@ -202,9 +226,10 @@ int runExperimentCommand(int argc, char** argv) {
       "kind x preset, generate test sets, evaluate every model on its test sets, write the "
       "paper's Tables 3/5 beside ours, plots and DIR/report.md. Completed steps are skipped. "
       "With --farm slurm every step is a Slurm job (sbatch --dependency=afterok on the steps "
-      "it needs) and a last job writes the report; --status DIR shows each step's state.",
+      "it needs) and a last job writes the report; --status DIR shows each step's state, "
+      "--cancel DIR cancels the jobs still queued or running.",
       argv[0]);
-  std::string specFile, outDir, statusDir, stepId;
+  std::string specFile, outDir, statusDir, cancelDir, stepId;
   ExperimentRunOptions opt;
   bool dryRun = false, reportOnly = false;
   FarmOptions farm;
@@ -235,11 +260,20 @@ int runExperimentCommand(int argc, char** argv) {
   app.add_option("--status", statusDir,
                  "per-step state of DIR submitted with --farm slurm: done, submitted (job id, "
                  "Slurm state), pending, failed");
+  app.add_option("--cancel", cancelDir,
+                 "cancel the jobs of DIR (submitted with --farm slurm) that are still queued or "
+                 "running; with --dry-run only list them");
   app.add_option("--step", stepId, "run only step ID (what each Slurm job runs)");
   app.add_flag("--report", reportOnly,
                "only write the report, from complete steps (what the report job runs)");
   if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
 
+  if (!cancelDir.empty()) {
+    if (!specFile.empty() || !outDir.empty() || !statusDir.empty())
+      throwInputError("", "--cancel",
+                      "takes only DIR (and --dry-run): the spec is in DIR/slurm/jobs.json");
+    return cancelJobs(cancelDir, dryRun);
+  }
   if (!statusDir.empty()) {
     if (!specFile.empty() || !outDir.empty())
       throwInputError("", "--status", "takes only DIR (the spec is in DIR/slurm/jobs.json)");

@@ -337,6 +337,24 @@ std::vector<SubmittedStep> submitExperiment(const std::vector<ExperimentStep>& s
   return result;
 }
 
+std::vector<ExperimentJob> cancelExperiment(const ExperimentJobs& jobs, SlurmClient& slurm,
+                                            bool dryRun) {
+  const SlurmView states = jobStates(slurm, jobs.jobIds());
+  std::vector<ExperimentJob> live;
+  for (const ExperimentJob& j : jobs.jobs) {
+    bool isLive = active(stateOf(states, j.jobId).state);
+    if (auto it = states.arrays.find(j.jobId); it != states.arrays.end())
+      for (const auto& [task, st] : it->second) isLive = isLive || active(st.state);
+    if (isLive) live.push_back(j);
+  }
+  if (!live.empty() && !dryRun) {
+    std::vector<std::string> ids;
+    for (const ExperimentJob& j : live) ids.push_back(j.jobId);
+    slurm.cancel(ids);
+  }
+  return live;
+}
+
 const char* stepFarmStateName(StepFarmState s) {
   switch (s) {
     case StepFarmState::Done:

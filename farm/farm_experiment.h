@@ -113,6 +113,14 @@ struct SubmittedStep {
 std::vector<SubmittedStep> submitExperiment(const std::vector<ExperimentStep>& steps,
                                             ExperimentJobs& jobs, SlurmClient& slurm, bool dryRun);
 
+// `projmark experiment --cancel DIR`: the recorded jobs (step jobs, shard
+// arrays, the report) Slurm still has pending or running, in submission
+// order; unless dryRun they are cancelled with one scancel. Jobs that ended
+// are left alone, and so is every file: the steps that completed stay
+// complete, a resubmission carries on from them.
+std::vector<ExperimentJob> cancelExperiment(const ExperimentJobs& jobs, SlurmClient& slurm,
+                                            bool dryRun);
+
 // Per-step state for `projmark experiment --status DIR`.
 enum class StepFarmState { Done, Submitted, Pending, Failed };
 struct StepStatus {

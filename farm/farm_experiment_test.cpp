@@ -357,6 +357,47 @@ TEST(ExperimentJobs, StatusCombinesTheDiskAndSlurm) {
   EXPECT_EQ(st2[2].slurmState, "COMPLETED");
 }
 
+TEST(ExperimentJobs, CancelCancelsOnlyTheJobsStillQueuedOrRunning) {
+  Fixture f = fixture("cancel");
+  ExperimentJob shards{"generate_negatives", "100", {}, "s"};
+  shards.array = "0-3";
+  f.jobs.jobs = {shards,
+                 {"generate_negatives", "101", {"100"}, "s"},
+                 {"generate_train_square_full", "102", {}, "s"},
+                 {"train_square_full", "103", {"101", "102"}, "s"},
+                 {"report", "106", {"103"}, "s"}};
+  FakeRunner runner;
+  runner.answers.push_back({1, "", ""});  // no accounting
+  // One shard task still runs; 102 ended, 101's own row says PENDING.
+  runner.answers.push_back({0,
+                            "100_0|COMPLETED\n100_1|COMPLETED\n100_2|RUNNING\n100_3|COMPLETED\n"
+                            "101|PENDING\n102|COMPLETED\n103|PENDING\n106|PENDING\n",
+                            ""});
+  runner.answers.push_back({0, "", ""});  // scancel
+  SlurmClient slurm(runner);
+  const auto live = cancelExperiment(f.jobs, slurm, false);
+  ASSERT_EQ(live.size(), 4u);
+  EXPECT_EQ(live[0].jobId, "100");
+  EXPECT_EQ(live[0].array, "0-3");
+  EXPECT_EQ(live[3].step, kReportJobStep);
+  ASSERT_EQ(runner.calls.size(), 3u);
+  EXPECT_EQ(runner.calls[2], (Argv{"scancel", "100", "101", "103", "106"}));
+
+  // --dry-run lists the same jobs and cancels nothing; nothing live: no scancel.
+  FakeRunner dry;
+  dry.answers.push_back({1, "", ""});
+  dry.answers.push_back({0, "100_2|RUNNING\n103|PENDING\n", ""});
+  SlurmClient slurmDry(dry);
+  EXPECT_EQ(cancelExperiment(f.jobs, slurmDry, true).size(), 2u);
+  EXPECT_TRUE(dry.callsOf("scancel").empty());
+  FakeRunner ended;
+  ended.answers.push_back({1, "", ""});
+  ended.answers.push_back({1, "", "slurm_load_jobs error: Invalid job id specified"});
+  SlurmClient slurmEnded(ended);
+  EXPECT_TRUE(cancelExperiment(f.jobs, slurmEnded, false).empty());
+  EXPECT_TRUE(ended.callsOf("scancel").empty());
+}
+
 TEST(ExperimentJobs, RecordRoundTripsAndBadRecordsNameTheField) {
   Fixture f = fixture("record");
   f.jobs.jobs = {{"train_square_full", "103", {"101", "102"}, "slurm/train_square_full.sbatch"}};

@@ -289,6 +289,36 @@ TEST(GltfMaterial, JpegTexturesAreReadWithoutTheirMetadataSegments) {
   }
 }
 
+// libpng allocates what a chunk claims before reading it (a 351-byte PNG's
+// tEXt chunk claimed 1.68 GB): the chunks are walked first, and one longer
+// than the file is refused with the file, the chunk and the byte.
+TEST(GltfMaterial, PngChunksLongerThanTheFileAreRefusedBeforeLibpngReadsThem) {
+  const fs::path dir = outDir("png");
+  std::vector<unsigned char> png;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(90)), png));
+  const fs::path good = dir / "good.png", bad = dir / "bad.png";
+  std::ofstream(good, std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+  GltfPbrParams p;
+  p.baseColorTexture = good;
+  EXPECT_NO_THROW(GltfSurface{p});
+  const std::size_t afterHeader = 8 + 12 + 13;  // signature, IHDR
+  std::string bytes(png.begin(), png.end());
+  bytes.insert(afterHeader, std::string("\x5e\x74\x45\x58tEXtab\0\0\0\0", 14));
+  std::ofstream(bad, std::ios::binary) << bytes;
+  p.baseColorTexture = bad;
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("PNG chunk 'tEXt' at byte 33 claims 1584678232 bytes, more than the"),
+              std::string::npos)
+        << m;
+  }
+}
+
 // Filtering conserves the mean: a lookup whose footprint covers the whole
 // tile returns the texel mean; lookups of a quarter-tile footprint at
 // random points average to it; a point lookup at a texel centre returns

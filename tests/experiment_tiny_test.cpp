@@ -273,6 +273,14 @@ TEST(ExperimentE2E, FarmOptionsAreCheckedBeforeAnythingIsSubmitted) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find((dir / "slurm/jobs.json").string() + ": not found"), std::string::npos)
       << r.err;
+  r = projmark("experiment --cancel " + dir.string(), "farm5c");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find((dir / "slurm/jobs.json").string() + ": not found: --cancel reads"),
+            std::string::npos)
+      << r.err;
+  r = projmark(base + " --cancel " + dir.string(), "farm5d");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cancel: takes only DIR"), std::string::npos) << r.err;
   r = projmark(base + " --step train_square_ful", "farm6");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--step: no step 'train_square_ful'"), std::string::npos) << r.err;

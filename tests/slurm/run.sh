@@ -321,4 +321,19 @@ compare_reports "$WORK/exp-local" "$EXP"
 "$PROJMARK" experiment "$EXP_SPEC" -o "$EXP" --farm slurm --cpus 1 --mem 1G | grep -q "nothing to submit" ||
   die "a third submission found work"
 
+# --cancel: a new submission cancelled at once leaves nothing queued; its
+# dry run lists, a second --cancel finds nothing left.
+EXP2=$WORK/exp-cancel
+"$PROJMARK" experiment "$EXP_SPEC" -o "$EXP2" --farm slurm --cpus 1 --mem 1G --time 00:10:00 >/dev/null ||
+  die "experiment --farm slurm (to cancel) failed"
+"$PROJMARK" experiment --cancel "$EXP2" --dry-run | tee "$WORK/exp-cancel-dry.log"
+grep -q "^would cancel report " "$WORK/exp-cancel-dry.log" || die "--cancel --dry-run does not list the report job"
+"$PROJMARK" experiment --cancel "$EXP2" | tee "$WORK/exp-cancel.log"
+grep -q "^cancelled report " "$WORK/exp-cancel.log" || die "--cancel did not cancel the report job"
+wait_jobs "$(exp_job_ids "$EXP2")" 60
+"$PROJMARK" experiment --cancel "$EXP2" | grep -q "^0 of 6 recorded jobs were queued or running" ||
+  die "jobs of $EXP2 still queued or running after --cancel"
+"$PROJMARK" experiment --status "$EXP2" | grep -q ", 0 submitted," || die "--status shows submitted jobs after --cancel"
+say "--cancel: $(grep -c '^cancelled' "$WORK/exp-cancel.log") of 6 jobs cancelled, none left"
+
 say "all Slurm checks passed in $(($(date +%s) - T0)) s"
