@@ -3,6 +3,7 @@
 // --feature-extraction, the local-versus-global feature extraction table.
 #include <cstdio>
 #include <iostream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,7 @@
 #include "eval/overlay.h"
 #include "eval/plots.h"
 #include "eval/tables.h"
+#include "eval/window_contrast.h"
 
 namespace projmark {
 
@@ -30,6 +32,7 @@ int runEval(int argc, char** argv) {
   ContainmentRule containment;
   DetectorCliOptions det;
   bool featureExtraction = false, noPlots = false;
+  double windowContext = 2;
   std::int64_t category = 0;
   auto* cascadeOpt = app.add_option("--cascade", cascade, "OpenCV cascade XML to run");
   auto* detOpt = app.add_option("--detections", detectionsFile,
@@ -60,6 +63,11 @@ int runEval(int argc, char** argv) {
   app.add_flag("--feature-extraction", featureExtraction,
                "Also measure Otsu/Canny feature extraction, local in each TP region vs global");
   app.add_flag("--no-plots", noPlots, "Do not write the PNG/CSV recall plots");
+  app.add_option("--context", windowContext,
+                 "Window side / marker box side the cascade was trained with (the dataset "
+                 "spec's primitive_to_background), for the recall by window contrast")
+      ->check(CLI::Range(1.0, 16.0))
+      ->capture_default_str();
   addDetectorOptions(app, det);
   if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
   if (cascade.empty() == detectionsFile.empty())
@@ -72,9 +80,17 @@ int runEval(int argc, char** argv) {
 
   ProgressBar bar;
   std::vector<Detection> detections;
+  // Annotation -> its detector window's grey-level std (Haar cascades).
+  std::map<const CocoAnnotation*, double> windowStd;
   if (!cascade.empty()) {
     CascadeDetector detector(cascade, toDetectorOptions(det));
-    detections = detectDataset(detector, dataset, category, bar.callback());
+    DetectedImageCallback measure;
+    if (detector.isHaar())
+      measure = [&](const CocoImage& image, const cv::Mat& grey) {
+        for (const CocoAnnotation* a : dataset.annotationsOf(image.id))
+          windowStd[a] = markerWindowStd(grey, a->bbox, windowContext, detector.windowSize());
+      };
+    detections = detectDataset(detector, dataset, category, bar.callback(), measure);
     bar.finish();
     writeFileAtomic(dir / "detections.json", detectionsToJson(detections));
   } else {
@@ -84,6 +100,10 @@ int runEval(int argc, char** argv) {
   MatchRule rule = containment;
   if (match == "iou") rule = IouRule{iouThreshold};
   std::vector<ImageEvaluation> evals = matchDataset(dataset, detections, rule);
+  for (ImageEvaluation& ev : evals)
+    for (std::size_t k = 0; k < ev.truth.size(); ++k)
+      if (auto it = windowStd.find(ev.annotations[k]); it != windowStd.end())
+        ev.truth[k].windowStd = it->second;
   Metrics metrics = accumulate(evals);
 
   nlohmann::ordered_json context;
@@ -92,6 +112,7 @@ int runEval(int argc, char** argv) {
   if (!cascade.empty()) {
     context["scale_factor"] = det.scaleFactor;
     context["min_neighbors"] = det.minNeighbors;
+    if (!windowStd.empty()) context["window_context"] = windowContext;
   }
   writeMetricsTables(dir, metrics, rule, context);
   if (!noPlots) writeStandardPlots(dir, metrics);

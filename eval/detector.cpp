@@ -36,6 +36,10 @@ cv::Size CascadeDetector::windowSize() const {
   return cascade_->getOriginalWindowSize();
 }
 
+bool CascadeDetector::isHaar() const {
+  return cascade_->getFeatureType() == 0;  // cv::FeatureEvaluator::HAAR
+}
+
 std::vector<Detection> CascadeDetector::detect(const cv::Mat& grey, std::int64_t imageId,
                                                std::int64_t categoryId) {
   CV_Assert(grey.type() == CV_8UC1);
@@ -78,7 +82,8 @@ cv::Mat loadGrey8(const std::filesystem::path& file) {
 }
 
 std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
-                                     std::int64_t categoryId, const ProgressCallback& progress) {
+                                     std::int64_t categoryId, const ProgressCallback& progress,
+                                     const DetectedImageCallback& onImage) {
   std::vector<Detection> all;
   std::uint64_t done = 0;
   for (std::size_t i = 0; i < dataset.images.size(); ++i) {
@@ -91,6 +96,7 @@ std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDatase
                           dataset.imagePath(image).string() + " (" + std::to_string(grey.cols) +
                           "x" + std::to_string(grey.rows) + ")");
     std::vector<Detection> d = detector.detect(grey, image.id, categoryId);
+    if (onImage) onImage(image, grey);
     all.insert(all.end(), d.begin(), d.end());
     if (progress) progress({"detect", ++done, dataset.images.size(), "images"});
   }

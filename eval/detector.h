@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -46,6 +47,8 @@ class CascadeDetector {
   std::vector<Detection> detect(const cv::Mat& grey, std::int64_t imageId,
                                 std::int64_t categoryId = 1);
   cv::Size windowSize() const;
+  // A Haar cascade (its evaluator has the variance gate of eval/window_contrast.h).
+  bool isHaar() const;
   const DetectorOptions& options() const { return options_; }
 
  private:
@@ -58,9 +61,12 @@ class CascadeDetector {
 // file if it cannot be read.
 cv::Mat loadGrey8(const std::filesystem::path& file);
 
-// Runs `detector` on every image of `dataset`.
+// Runs `detector` on every image of `dataset`; `onImage`, if given, sees
+// each image as the detector did (8-bit grey), so that a caller measuring
+// the images decodes them once.
+using DetectedImageCallback = std::function<void(const CocoImage&, const cv::Mat& grey)>;
 std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
-                                     std::int64_t categoryId,
-                                     const ProgressCallback& progress = {});
+                                     std::int64_t categoryId, const ProgressCallback& progress = {},
+                                     const DetectedImageCallback& onImage = {});
 
 }  // namespace projmark

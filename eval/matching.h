@@ -39,6 +39,8 @@
 // the most confident, tightest one is the TP.
 #pragma once
 
+#include <limits>
+
 #include <cstdint>
 #include <variant>
 #include <vector>
@@ -53,6 +55,9 @@ struct TruthMarker {
   Box box;
   ExposureClass exposure = ExposureClass::Normal;
   bool crowd = false;  // iscrowd 1 (then also excluded)
+  // The grey-level std of its detector window (eval/window_contrast.h);
+  // NaN when not measured (no images, or not a Haar cascade).
+  double windowStd = std::numeric_limits<double>::quiet_NaN();
   bool excluded() const { return exposure == ExposureClass::Excluded; }
 };
 

@@ -87,6 +87,15 @@ std::string markerSizeLabel(const SizeRow& r) {
   return std::isfinite(r.maxPx) ? n(r.minPx) + "-" + n(r.maxPx) : n(r.minPx) + "+";
 }
 
+bool ContrastRow::gated() const {
+  return maxStd <= kHaarVarianceGate;
+}
+
+std::string windowStdLabel(const ContrastRow& r) {
+  auto n = [](double v) { return std::to_string(static_cast<long long>(v)); };
+  return std::isfinite(r.maxStd) ? n(r.minStd) + "-" + n(r.maxStd) : n(r.minStd) + "+";
+}
+
 Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   Metrics m;
   for (ExposureClass c : kScoredExposureClasses) m.byExposure[c] = {};
@@ -98,6 +107,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
   std::map<std::string, std::map<AttributeValue, GroupRow>> groups;
   constexpr std::size_t nSizes = std::size(kMarkerSizeEdgesPx);
   std::vector<Counts> bySize(nSizes);
+  constexpr std::size_t nContrasts = std::size(kWindowStdEdges);
+  std::vector<Counts> byContrast(nContrasts);
 
   for (const ImageEvaluation& ev : images) {
     ++m.images;
@@ -135,6 +146,12 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
       const bool found = ev.match.markerMatchedBy[k] >= 0;
       ++(found ? m.byExposure[e].tp : m.byExposure[e].fn);
       ++(found ? bySize[bin].tp : bySize[bin].fn);
+      if (const double sd = ev.truth[k].windowStd; std::isfinite(sd)) {
+        // (edge[i], edge[i + 1]]; [0, edge[1]] for the first bin.
+        std::size_t c = 0;
+        while (c + 1 < nContrasts && sd > kWindowStdEdges[c + 1]) ++c;
+        ++(found ? byContrast[c].tp : byContrast[c].fn);
+      }
     }
     for (const std::string& key : keys) {
       const AttributeValue* a = ev.image->attribute(key);
@@ -151,6 +168,12 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
           {kMarkerSizeEdgesPx[i],
            i + 1 < nSizes ? kMarkerSizeEdgesPx[i + 1] : std::numeric_limits<double>::infinity(),
            bySize[i]});
+  for (std::size_t i = 0; i < nContrasts; ++i)
+    if (byContrast[i].tp + byContrast[i].fn > 0)
+      m.byWindowContrast.push_back(
+          {kWindowStdEdges[i],
+           i + 1 < nContrasts ? kWindowStdEdges[i + 1] : std::numeric_limits<double>::infinity(),
+           byContrast[i]});
   for (auto& [key, rows] : groups) {
     AttributeBreakdown b{key, {}};
     for (auto& [v, row] : rows) b.rows.push_back(row);

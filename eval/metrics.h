@@ -21,6 +21,7 @@
 
 #include "core/coco.h"
 #include "eval/matching.h"
+#include "eval/window_contrast.h"
 
 namespace projmark {
 
@@ -70,6 +71,18 @@ struct SizeRow {
 // "12-16" for [12, 16), "128+" for the open last bin.
 std::string markerSizeLabel(const SizeRow& r);
 
+// Recall by window contrast (eval/window_contrast.h): the bins of
+// kWindowStdEdges that hold a scored marker whose window was measured.
+struct ContrastRow {
+  double minStd = 0;
+  double maxStd = 0;  // +inf for the last bin
+  Counts counts;      // tp and fn only
+  // At or below kHaarVarianceGate: the Haar detector skips such windows.
+  bool gated() const;
+};
+// "0-5" for [0, 5], "5-10" for (5, 10], "50+" for the open last bin.
+std::string windowStdLabel(const ContrastRow& r);
+
 struct Metrics {
   std::int64_t images = 0;
   std::int64_t excludedMarkers = 0;
@@ -79,6 +92,8 @@ struct Metrics {
   std::map<ExposureClass, Counts> byExposure;
   // Scored (not excluded) markers by size, the bins that hold any, ascending.
   std::vector<SizeRow> byMarkerSize;
+  // Scored markers with a measured window, by its std; empty if none.
+  std::vector<ContrastRow> byWindowContrast;
   std::vector<AttributeBreakdown> byAttribute;  // sorted by key
 };
 

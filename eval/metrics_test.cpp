@@ -125,6 +125,46 @@ TEST(Metrics, RecallByMarkerSizeBinsTheLongerSideAndSkipsEmptyBins) {
   EXPECT_NE(metricsToCsv(f.m).find("marker_size_px,32-48,,0,,1,,0,,\n"), std::string::npos);
 }
 
+// Window contrast bins are (lo, hi]: a window std of exactly 10 is in the
+// gated 5-10 bin (the Haar detector skips it), 10.5 in 10-15; unmeasured
+// markers (NaN) and excluded ones are in no bin; no measured marker, no table.
+TEST(Metrics, RecallByWindowContrastBinsAtTheGate) {
+  CocoDataset truth = parseCoco(JsonDocument::parse(R"({
+    "categories": [{"id": 1, "name": "square"}],
+    "images": [{"id": 1, "file_name": "1.png", "width": 640, "height": 480}],
+    "annotations": [{"id": 1, "image_id": 1, "bbox": [10, 10, 20, 20]},
+                    {"id": 2, "image_id": 1, "bbox": [100, 10, 20, 20]},
+                    {"id": 3, "image_id": 1, "bbox": [200, 10, 20, 20]},
+                    {"id": 4, "image_id": 1, "bbox": [300, 10, 20, 20]},
+                    {"id": 5, "image_id": 1, "bbox": [400, 10, 20, 20],
+                     "attributes": {"exposure": "excluded"}}]})",
+                                                    "t.json"),
+                                ".");
+  std::vector<Detection> found = {{1, 1, {98, 8, 24, 24}, 3}};  // finds marker 2
+  std::vector<ImageEvaluation> evals = matchDataset(truth, found, ContainmentRule{});
+  EXPECT_TRUE(accumulate(evals).byWindowContrast.empty());
+  const double stds[] = {10, 10.5, 0, std::numeric_limits<double>::quiet_NaN(), 3};
+  for (std::size_t k = 0; k < 5; ++k) evals[0].truth[k].windowStd = stds[k];
+  const Metrics m = accumulate(evals);
+  ASSERT_EQ(m.byWindowContrast.size(), 3u);
+  EXPECT_EQ(windowStdLabel(m.byWindowContrast[0]), "0-5");
+  EXPECT_EQ(m.byWindowContrast[0].counts, (Counts{0, 0, 1, 0}));
+  EXPECT_TRUE(m.byWindowContrast[0].gated());
+  EXPECT_EQ(windowStdLabel(m.byWindowContrast[1]), "5-10");
+  EXPECT_EQ(m.byWindowContrast[1].counts, (Counts{0, 0, 1, 0}));
+  EXPECT_TRUE(m.byWindowContrast[1].gated());
+  EXPECT_EQ(windowStdLabel(m.byWindowContrast[2]), "10-15");
+  EXPECT_EQ(m.byWindowContrast[2].counts, (Counts{1, 0, 0, 0}));
+  EXPECT_FALSE(m.byWindowContrast[2].gated());
+  const std::string md = metricsToMarkdown(m, ContainmentRule{}, "t");
+  EXPECT_NE(md.find("Markers at or below it: 2 (0 found at another scale or position); recall "
+                    "of the markers above it: 100.0 %."),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| 5-10 (skipped) | 1 | 0 | 1 | 0.0 % |"), std::string::npos) << md;
+  EXPECT_NE(metricsToCsv(m).find("window_std,10-15,,1,,0,,1,,\n"), std::string::npos);
+}
+
 TEST(Metrics, BreakdownsSumToTheTotal) {
   Fixture f;
   Counts ex;

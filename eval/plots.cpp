@@ -30,6 +30,13 @@ std::vector<BarDatum> recallByMarkerSize(const Metrics& m) {
   return out;
 }
 
+std::vector<BarDatum> recallByWindowContrast(const Metrics& m) {
+  std::vector<BarDatum> out;
+  for (const ContrastRow& r : m.byWindowContrast)
+    out.push_back({windowStdLabel(r), r.counts.tp, r.counts.fn, r.counts.recall()});
+  return out;
+}
+
 std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b) {
   std::vector<BarDatum> out;
   for (const GroupRow& r : b.rows)
@@ -111,6 +118,11 @@ std::vector<std::filesystem::path> writeStandardPlots(const std::filesystem::pat
     stems.push_back(dir / "recall_by_marker_size");
     writeRecallPlot(stems.back(), "Recall per marker size", "marker box side, px",
                     recallByMarkerSize(m));
+  }
+  if (!m.byWindowContrast.empty()) {
+    stems.push_back(dir / "recall_by_window_contrast");
+    writeRecallPlot(stems.back(), "Recall per window contrast (Haar gate: std <= 10)",
+                    "window std, grey levels", recallByWindowContrast(m));
   }
   for (const AttributeBreakdown& b : m.byAttribute) {
     // An identifier-like attribute (pose, session) has a value per image: a

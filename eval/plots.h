@@ -24,6 +24,7 @@ struct BarDatum {
 
 std::vector<BarDatum> recallByExposure(const Metrics& m);
 std::vector<BarDatum> recallByMarkerSize(const Metrics& m);
+std::vector<BarDatum> recallByWindowContrast(const Metrics& m);
 std::vector<BarDatum> recallByAttribute(const AttributeBreakdown& b);
 
 // An 8-bit BGR chart: one bar per datum, recall axis 0..100 %, the value and

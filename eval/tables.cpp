@@ -110,6 +110,23 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
     sizes.push_back(row);
   }
   j["by_marker_size"] = sizes;
+  if (!m.byWindowContrast.empty()) {
+    nlohmann::ordered_json contrast = nlohmann::ordered_json::array();
+    for (const ContrastRow& r : m.byWindowContrast) {
+      nlohmann::ordered_json row;
+      row["min_std"] = r.minStd;
+      if (std::isfinite(r.maxStd))
+        row["max_std"] = r.maxStd;
+      else
+        row["max_std"] = nullptr;
+      row["below_haar_variance_gate"] = r.gated();
+      row["markers"] = r.counts.tp + r.counts.fn;
+      nlohmann::ordered_json counts = countsToJson(r.counts, false);
+      for (auto& [key, v] : counts.items()) row[key] = v;
+      contrast.push_back(row);
+    }
+    j["by_window_contrast"] = contrast;
+  }
   nlohmann::ordered_json attrs = nlohmann::ordered_json::object();
   for (const AttributeBreakdown& b : m.byAttribute) {
     nlohmann::ordered_json rows = nlohmann::ordered_json::array();
@@ -146,6 +163,8 @@ std::string metricsToCsv(const Metrics& m) {
     row("exposure", std::string(exposureClassName(c)), "", m.byExposure.at(c), false);
   for (const SizeRow& r : m.byMarkerSize)
     row("marker_size_px", markerSizeLabel(r), "", r.counts, false);
+  for (const ContrastRow& r : m.byWindowContrast)
+    row("window_std", windowStdLabel(r), "", r.counts, false);
   for (const AttributeBreakdown& b : m.byAttribute)
     for (const GroupRow& r : b.rows)
       row(b.key, r.value.text(), std::to_string(r.images), r.counts, true);
@@ -182,6 +201,24 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
   for (const SizeRow& r : m.byMarkerSize)
     s << "| " << markerSizeLabel(r) << " | " << r.counts.tp + r.counts.fn << " | " << r.counts.tp
       << " | " << r.counts.fn << " | " << percentCell(r.counts.recall()) << " |\n";
+  if (!m.byWindowContrast.empty()) {
+    Counts gated, seen;
+    for (const ContrastRow& r : m.byWindowContrast) (r.gated() ? gated : seen) += r.counts;
+    s << "\n## Recall by window contrast\n\n"
+         "The grey-level standard deviation of the marker's detector window (its box's longer "
+         "side x the context, at the cascade's window size). OpenCV's Haar detector skips a "
+         "window whose standard deviation is at most "
+      << static_cast<int>(kHaarVarianceGate)
+      << " before its first stage: a marker whose every window is that flat cannot be found "
+         "by any Haar cascade. Markers at or below it: "
+      << gated.tp + gated.fn << " (" << gated.tp << " found at another scale or position); "
+      << "recall of the markers above it: " << percentCell(seen.recall()) << ".\n\n"
+      << "| Window std | Markers | TP | FN | Recall |\n|---|---:|---:|---:|---:|\n";
+    for (const ContrastRow& r : m.byWindowContrast)
+      s << "| " << windowStdLabel(r) << (r.gated() ? " (skipped)" : "") << " | "
+        << r.counts.tp + r.counts.fn << " | " << r.counts.tp << " | " << r.counts.fn << " | "
+        << percentCell(r.counts.recall()) << " |\n";
+  }
   for (const AttributeBreakdown& b : m.byAttribute) {
     s << "\n## By " << mdEscape(b.key) << "\n\n| " << mdEscape(b.key)
       << " | Images | TP | FP | FN | Recall | Precision | F1 |\n"
