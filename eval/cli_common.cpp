@@ -25,6 +25,11 @@ void addDetectorOptions(CLI::App& app, DetectorCliOptions& o) {
       ->expected(1, 2);
   app.add_option("--max-size", o.maxSize, "Largest window: W H, or one number for a square (px)")
       ->expected(1, 2);
+  app.add_option("--stretch", o.stretch,
+                 "Percentile P: scale each image's grey levels so that its P-th percentile "
+                 "becomes 255 (gain 1-16, never darker) before detection; 0 = off (the paper's "
+                 "protocol)")
+      ->capture_default_str();
 }
 
 DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
@@ -33,8 +38,11 @@ DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
   d.minNeighbors = o.minNeighbors;
   d.minSize = toSize(o.minSize, "--min-size");
   d.maxSize = toSize(o.maxSize, "--max-size");
+  d.stretchPercentile = o.stretch;
   if (!(d.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
   if (d.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected an integer >= 0");
+  if (!(d.stretchPercentile >= 0 && d.stretchPercentile <= 100))
+    throwInputError("", "--stretch", "expected a percentile in (0, 100], or 0 for off");
   return d;
 }
 

@@ -16,6 +16,7 @@ struct DetectorCliOptions {
   double scaleFactor = 1.1;
   int minNeighbors = 3;
   std::vector<int> minSize, maxSize;
+  double stretch = 0;
 };
 
 void addDetectorOptions(CLI::App& app, DetectorCliOptions& o);

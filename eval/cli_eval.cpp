@@ -112,6 +112,7 @@ int runEval(int argc, char** argv) {
   if (!cascade.empty()) {
     context["scale_factor"] = det.scaleFactor;
     context["min_neighbors"] = det.minNeighbors;
+    if (det.stretch > 0) context["stretch_percentile"] = det.stretch;
     if (!windowStd.empty()) context["window_context"] = windowContext;
   }
   writeMetricsTables(dir, metrics, rule, context);

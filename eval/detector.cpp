@@ -1,6 +1,8 @@
 #include "eval/detector.h"
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,6 +16,8 @@ CascadeDetector::CascadeDetector(const std::filesystem::path& cascadeXml, Detect
     : cascade_(std::make_unique<cv::CascadeClassifier>()), options_(options) {
   if (!(options_.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
   if (options_.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected >= 0");
+  if (!(options_.stretchPercentile >= 0 && options_.stretchPercentile <= 100))
+    throwInputError("", "--stretch", "expected a percentile in (0, 100], or 0 for off");
   if (!std::filesystem::exists(cascadeXml))
     throwInputError(cascadeXml.string(), "", "cascade file does not exist");
   bool ok = false;
@@ -40,9 +44,35 @@ bool CascadeDetector::isHaar() const {
   return cascade_->getFeatureType() == 0;  // cv::FeatureEvaluator::HAAR
 }
 
-std::vector<Detection> CascadeDetector::detect(const cv::Mat& grey, std::int64_t imageId,
-                                               std::int64_t categoryId) {
+cv::Mat prepareForDetection(const cv::Mat& grey, const DetectorOptions& options) {
   CV_Assert(grey.type() == CV_8UC1);
+  if (!(options.stretchPercentile > 0) || grey.empty()) return grey;
+  std::array<std::uint64_t, 256> hist{};
+  for (int y = 0; y < grey.rows; ++y) {
+    const unsigned char* row = grey.ptr<unsigned char>(y);
+    for (int x = 0; x < grey.cols; ++x) ++hist[row[x]];
+  }
+  const double want = options.stretchPercentile / 100.0 * static_cast<double>(grey.total());
+  double cumulative = 0;
+  int level = 255;
+  for (int v = 0; v < 256; ++v) {
+    cumulative += static_cast<double>(hist[static_cast<std::size_t>(v)]);
+    if (cumulative >= want) {
+      level = v;
+      break;
+    }
+  }
+  const double gain = std::clamp(255.0 / std::max(level, 1), 1.0, 16.0);
+  if (gain == 1.0) return grey;
+  cv::Mat out;
+  grey.convertTo(out, CV_8U, gain);
+  return out;
+}
+
+std::vector<Detection> CascadeDetector::detect(const cv::Mat& greyIn, std::int64_t imageId,
+                                               std::int64_t categoryId) {
+  CV_Assert(greyIn.type() == CV_8UC1);
+  const cv::Mat grey = prepareForDetection(greyIn, options_);
   std::vector<cv::Rect> rects;
   std::vector<int> neighbours;
   cascade_->detectMultiScale(grey, rects, neighbours, options_.scaleFactor, options_.minNeighbors,
@@ -96,7 +126,7 @@ std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDatase
                           dataset.imagePath(image).string() + " (" + std::to_string(grey.cols) +
                           "x" + std::to_string(grey.rows) + ")");
     std::vector<Detection> d = detector.detect(grey, image.id, categoryId);
-    if (onImage) onImage(image, grey);
+    if (onImage) onImage(image, prepareForDetection(grey, detector.options()));
     all.insert(all.end(), d.begin(), d.end());
     if (progress) progress({"detect", ++done, dataset.images.size(), "images"});
   }

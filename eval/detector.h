@@ -5,6 +5,14 @@
 //   min_neighbors  int     -     3        raw windows a detection must group
 //   min_size       WxH     px    0x0      smallest window (0 = the cascade's)
 //   max_size       WxH     px    0x0      largest window (0 = the image)
+//   stretch        double  %     0        off (0), or: a linear gain on each image so
+//                                         that this percentile of its grey levels
+//                                         becomes 255 (gain in [1, 16]; never darkens)
+// The stretch is not the paper's protocol (off by default). It is for
+// studies of dim frames: cv::CascadeClassifier's Haar detector skips a window
+// whose grey-level std is at most 10 (eval/window_contrast.h), so in an
+// underexposed 8-bit frame a dim marker is seen by no Haar cascade until its
+// contrast is raised; the features themselves are gain-invariant.
 // The score of a detection is its neighbour count from detectMultiScale2
 // (how many raw windows were grouped into it): the same detections as
 // detectMultiScale, with a confidence that orders the matching. The level
@@ -34,7 +42,12 @@ struct DetectorOptions {
   int minNeighbors = 3;
   cv::Size minSize;
   cv::Size maxSize;
+  double stretchPercentile = 0;
 };
+
+// The image the cascade sees: `grey` itself, or with stretchPercentile > 0
+// the image times the gain described above (saturated at 255).
+cv::Mat prepareForDetection(const cv::Mat& grey, const DetectorOptions& options);
 
 class CascadeDetector {
  public:
@@ -62,8 +75,8 @@ class CascadeDetector {
 cv::Mat loadGrey8(const std::filesystem::path& file);
 
 // Runs `detector` on every image of `dataset`; `onImage`, if given, sees
-// each image as the detector did (8-bit grey), so that a caller measuring
-// the images decodes them once.
+// each image as the cascade did (8-bit grey, after prepareForDetection), so
+// that a caller measuring the images decodes them once.
 using DetectedImageCallback = std::function<void(const CocoImage&, const cv::Mat& grey)>;
 std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
                                      std::int64_t categoryId, const ProgressCallback& progress = {},

@@ -61,6 +61,44 @@ TEST(Detector, OptionsAreHonoured) {
   EXPECT_TRUE(strict.detect(squaresImage(), 1).empty());
 }
 
+// --stretch: the gain maps the percentile to 255, within [1, 16]; a frame
+// whose squares are too dim for the Haar detector's variance gate (window
+// std <= 10) gives nothing, and the same frame stretched gives both squares.
+TEST(Detector, StretchRaisesDimFramesAboveTheVarianceGate) {
+  DetectorOptions o;
+  o.stretchPercentile = 99.9;
+  cv::Mat ramp(100, 100, CV_8U);
+  for (int i = 0; i < 10000; ++i) ramp.at<unsigned char>(i / 100, i % 100) = i * 64 / 10000;
+  // 99.9 % of the pixels are at or below 63: gain 255 / 63.
+  const cv::Mat up = prepareForDetection(ramp, o);
+  EXPECT_EQ(up.at<unsigned char>(99, 99), 255);
+  EXPECT_EQ(up.at<unsigned char>(50, 0), cv::saturate_cast<unsigned char>(32 * 255.0 / 63));
+  const cv::Mat bright(10, 10, CV_8U, cv::Scalar(255));
+  EXPECT_EQ(cv::norm(prepareForDetection(bright, o), bright, cv::NORM_INF), 0);
+  const cv::Mat black(10, 10, CV_8U, cv::Scalar(2));
+  EXPECT_EQ(prepareForDetection(black, o).at<unsigned char>(0, 0), 32);  // capped at 16
+  o.stretchPercentile = 0;
+  EXPECT_EQ(cv::norm(prepareForDetection(ramp, o), ramp, cv::NORM_INF), 0);
+
+  cv::Mat dim(240, 360, CV_8U, cv::Scalar(30));
+  cv::rectangle(dim, cv::Rect(60, 80, 40, 40), cv::Scalar(46), cv::FILLED);
+  cv::rectangle(dim, cv::Rect(230, 60, 30, 30), cv::Scalar(46), cv::FILLED);
+  cv::Mat noise(dim.size(), CV_8U);
+  cv::randn(noise, 0, 1);
+  dim += noise;
+  CascadeDetector plain(kCascade, {});
+  EXPECT_TRUE(plain.detect(dim, 1).empty());
+  DetectorOptions stretched;
+  stretched.stretchPercentile = 99.9;
+  CascadeDetector det(kCascade, stretched);
+  std::vector<TruthMarker> truth = {{{60, 80, 40, 40}}, {{230, 60, 30, 30}}};
+  const MatchResult r = matchImage(truth, det.detect(dim, 1), ContainmentRule{});
+  EXPECT_EQ(r.tp, 2);
+  EXPECT_EQ(r.fp, 0);
+  stretched.stretchPercentile = 101;
+  EXPECT_THROW(CascadeDetector(kCascade, stretched), InputError);
+}
+
 TEST(Detector, BadCascadeFileIsInputErrorNamingIt) {
   std::filesystem::path bad = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "not_a_cascade.xml";
   std::filesystem::create_directories(bad.parent_path());
