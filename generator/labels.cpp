@@ -148,6 +148,11 @@ ExposureEvidence measureMarker(const LabelInputs& in, const MarkerRegion& region
 ExposureClass classifyExposure(const ExposureEvidence& e, const LabelThresholds& t) {
   if (e.touchesBorder || e.pixels < t.minPixels || e.reflectionRatio >= t.reflectionRatio)
     return ExposureClass::Excluded;
+  // Clipped into its surround: the marker and most of its ring saturated, so
+  // that it barely stands out; no gain recovers what the ADC clipped.
+  if (e.saturatedMarker >= t.saturatedMarkerFraction &&
+      e.saturatedRing >= t.clippedSurroundFraction && e.signalFraction < t.minSignalFraction)
+    return ExposureClass::Excluded;
   if (e.ringProjectorRatio >= t.ringProjectorFraction ||
       e.saturatedMarker >= t.saturatedMarkerFraction || e.saturatedRing >= t.saturatedRingFraction)
     return ExposureClass::Overexposed;

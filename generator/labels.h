@@ -9,6 +9,10 @@
 // | borderMarginPx              | 0       | box within this many px of the border: excluded      |
 // | reflectionRatio             | 1.0     | non-projector / projector radiance in the marker at  |
 // |                             |         | or above this: excluded (strong reflection)          |
+// | clippedSurroundFraction     | 0.5     | saturated ring pixels at or above, with a saturated  |
+// |                             |         | marker (saturatedMarkerFraction) whose signal is     |
+// |                             |         | below minSignalFraction: excluded (clipped into its  |
+// |                             |         | surround: nothing in the image shows it)             |
 // | ringInnerFraction           | 0.2     | ring starts this x box side outside the mask (>= 2px)|
 // | ringWidthFraction           | 0.3     | ring width x box side (>= 3 px)                      |
 // | ringProjectorFraction       | 0.15    | ring projector light / marker projector light at or  |
@@ -44,6 +48,7 @@ struct LabelThresholds {
   int minPixels = 9;
   int borderMarginPx = 0;
   double reflectionRatio = 1.0;
+  double clippedSurroundFraction = 0.5;
   double ringInnerFraction = 0.2;
   double ringWidthFraction = 0.3;
   double ringProjectorFraction = 0.15;

@@ -149,6 +149,37 @@ TEST(Labels, BorderAndReflectionAreExcluded) {
   EXPECT_EQ(r.classify(), ExposureClass::Excluded);
 }
 
+// A saturated marker whose surround is clipped too (an exposure several times
+// the nominal on a lit part) has no contrast left: excluded. With the ring
+// only partly saturated (a bloom halo) it stays overexposed, and so does a
+// saturated marker on a saturated ring that still stands out.
+TEST(Labels, MarkerClippedIntoItsSaturatedSurroundIsExcluded) {
+  Synthetic s;
+  s.in.dn.setTo(4000);  // marker and everything around it at the ADC's top
+  auto labels = labelMarkers(s.in);
+  ASSERT_EQ(labels.size(), 1u);
+  EXPECT_EQ(labels[0].exposure, ExposureClass::Excluded);
+  EXPECT_EQ(labels[0].evidence.saturatedRing, 1.0);
+  EXPECT_LT(labels[0].evidence.signalFraction, 0.05);
+
+  Synthetic halo;  // the marker saturated, a bloom over part of its ring only
+  halo.in.dn(halo.box).setTo(4000);
+  halo.in.dn(cv::Rect(14, 14, 24, 6)).setTo(4000);
+  EXPECT_EQ(halo.classify(), ExposureClass::Overexposed);
+
+  // The threshold: a ring at 3950 DN (saturated, 50 DN under the marker's
+  // 4000) excluded; the same ring well below saturation makes the marker
+  // stand out: overexposed.
+  Synthetic near;
+  near.in.dn.setTo(3950);
+  near.in.dn(near.box).setTo(4000);
+  EXPECT_EQ(near.classify(), ExposureClass::Excluded);
+  Synthetic lit;
+  lit.in.dn.setTo(3000);
+  lit.in.dn(lit.box).setTo(4000);
+  EXPECT_EQ(lit.classify(), ExposureClass::Overexposed);
+}
+
 TEST(Labels, PositiveCropIsCentredAtTheRatio) {
   EXPECT_EQ(positiveCropRect({20, 20, 10, 10}, 2.0, {100, 100}), cv::Rect(15, 15, 20, 20));
   EXPECT_EQ(positiveCropRect({20, 20, 10, 6}, 2.0, {100, 100}), cv::Rect(15, 13, 20, 20));
