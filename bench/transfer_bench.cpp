@@ -34,6 +34,11 @@
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
 //                  [--threads T] [--quick] [--variant NAME]
 //                  [--more-negatives-rounds R [--more-negatives-frames N]]
+//                  [--stretch P]
+//
+// --stretch P detects on images scaled so that their P-th grey-level
+// percentile is 255 (eval/detector.h, not the paper's protocol); the files
+// are then named transfer*-stretch.
 //
 // --more-negatives-rounds R bootstraps hard negatives as `projmark train
 // --more-negatives SPEC` does: when a stage's mining runs short, N (8) more
@@ -294,7 +299,7 @@ struct Bootstrapping {
 ShapeResult runShape(const std::string& shape, const fs::path& out,
                      const std::vector<fs::path>& photos, const std::vector<cv::Mat>& photoImages,
                      const fs::path& photoDir, int threads, bool quick, const std::string& variant,
-                     const Bootstrapping& more) {
+                     const Bootstrapping& more, double stretch) {
   ShapeResult r;
   r.shape = shape;
   const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
@@ -430,7 +435,9 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   std::int64_t pixels = 0;
   for (std::size_t i = 0; i < photos.size(); ++i) {
     const fs::path& p = photos[i];
-    const cv::Mat& grey = photoImages[i];
+    DetectorOptions photoOptions;
+    photoOptions.stretchPercentile = stretch;
+    const cv::Mat grey = prepareForDetection(photoImages[i], photoOptions);
     std::vector<cv::Rect> found;
     cc.detectMultiScale(grey, found, 1.1, 3, 0, cv::Size(24, 24));
     r.photos.push_back({p, grey.cols, grey.rows, static_cast<int>(found.size())});
@@ -479,6 +486,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   dopt.scaleFactor = 1.1;
   dopt.minNeighbors = 3;
   dopt.minSize = cv::Size(24, 24);
+  dopt.stretchPercentile = stretch;
   CascadeDetector detector(cascadeXml, dopt);
   const std::int64_t category = test.categories.empty() ? 1 : test.categories.front().id;
   const std::vector<Detection> dets = detectDataset(detector, test, category);
@@ -699,6 +707,12 @@ int run(int argc, char** argv) {
   app.add_option("--variant", variant,
                  "a variant of the Full sets: scenes/datasets/SHAPE_full_VARIANT.json into "
                  "OUT/SHAPE_VARIANT (e.g. clutter)");
+  double stretch = 0;
+  app.add_option("--stretch", stretch,
+                 "detect on images whose grey levels are scaled so that this percentile is 255 "
+                 "(gain 1-16; `projmark eval --stretch`), 0: off, the paper's protocol")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run, followed in a log file
   std::vector<std::string> shapes = splitShapes(shapesText);
@@ -722,13 +736,16 @@ int run(int argc, char** argv) {
 
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
-    rows.push_back(
-        runShape(shape, out, photos, photoImages, photoDir, nThreads, quick, variant, more));
+    rows.push_back(runShape(shape, out, photos, photoImages, photoDir, nThreads, quick, variant,
+                            more, stretch));
 
-  const std::string md = markdown(rows, quick);
+  std::string md = markdown(rows, quick);
+  if (stretch > 0)
+    md += "\nDetections on the photographs and the test set with `--stretch " + fmt("%g", stretch) +
+          "` (docs/eval.md): each image's grey levels scaled so that this percentile is 255.\n";
   std::printf("\n%s", md.c_str());
-  const std::string name =
-      std::string(quick ? "transfer-quick" : "transfer") + (variant.empty() ? "" : "-" + variant);
+  const std::string name = std::string(quick ? "transfer-quick" : "transfer") +
+                           (variant.empty() ? "" : "-" + variant) + (stretch > 0 ? "-stretch" : "");
   const fs::path dir(out);
   writeFileAtomic(dir / (name + ".md"), md);
   writeFileAtomic(dir / (name + ".csv"), summaryCsv(rows));
