@@ -37,6 +37,19 @@ fs::path outDir(const std::string& name) {
   return d;
 }
 
+// A GltfSurface of `p` must be refused with an InputError naming `file`
+// and containing `message`.
+void expectRefused(const GltfPbrParams& p, const fs::path& file, const std::string& message) {
+  try {
+    GltfSurface s(p);
+    ADD_FAILURE() << "no error for " << file;
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+    EXPECT_NE(m.find(message), std::string::npos) << m;
+  }
+}
+
 assets::SheetTextureSpec smallSpec() {
   assets::SheetTextureSpec s;
   s.sizePx = 128;
@@ -194,15 +207,7 @@ TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
   const fs::path bad = dir / "bad.exr";
   std::ofstream(bad, std::ios::binary) << bytes;
   p.baseColorTexture = bad;
-  try {
-    GltfSurface s(p);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("attribute 'dataWindow' (box2i) claims 2147483647 bytes"), std::string::npos)
-        << m;
-  }
+  expectRefused(p, bad, "attribute 'dataWindow' (box2i) claims 2147483647 bytes");
 
   // A channel of pixel type 3 (OpenImageIO 2.4 aborts on it).
   std::string typed((std::istreambuf_iterator<char>(std::ifstream(good, std::ios::binary).rdbuf())),
@@ -216,16 +221,7 @@ TEST(GltfMaterial, ExrHeaderClaimsAreCheckedBeforeOpenExrReadsThem) {
   const fs::path badType = dir / "bad_type.exr";
   std::ofstream(badType, std::ios::binary) << typed;
   p.baseColorTexture = badType;
-  try {
-    GltfSurface s(p);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(badType.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("has pixel type 3, expected 0 (uint), 1 (half) or 2 (float)"),
-              std::string::npos)
-        << m;
-  }
+  expectRefused(p, badType, "has pixel type 3, expected 0 (uint), 1 (half) or 2 (float)");
 }
 
 // OpenImageIO 2.4 parses a JPEG's Exif, XMP, ICC, IPTC and comment segments
@@ -279,14 +275,7 @@ TEST(GltfMaterial, JpegTexturesAreReadWithoutTheirMetadataSegments) {
       << head << segment(0xfe, "x").substr(0, 2) << "\x40" << '\0' << "x";
   GltfPbrParams p;
   p.baseColorTexture = cut;
-  try {
-    GltfSurface s(p);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(cut.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("JPEG at byte 2: a segment claims 16384 bytes"), std::string::npos) << m;
-  }
+  expectRefused(p, cut, "JPEG at byte 2: a segment claims 16384 bytes");
 }
 
 // libpng allocates what a chunk claims before reading it (a 351-byte PNG's
@@ -307,16 +296,7 @@ TEST(GltfMaterial, PngChunksLongerThanTheFileAreRefusedBeforeLibpngReadsThem) {
   bytes.insert(afterHeader, std::string("\x5e\x74\x45\x58tEXtab\0\0\0\0", 14));
   std::ofstream(bad, std::ios::binary) << bytes;
   p.baseColorTexture = bad;
-  try {
-    GltfSurface s(p);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("PNG chunk 'tEXt' at byte 33 claims 1584678232 bytes, more than the"),
-              std::string::npos)
-        << m;
-  }
+  expectRefused(p, bad, "PNG chunk 'tEXt' at byte 33 claims 1584678232 bytes, more than the");
 }
 
 // Filtering conserves the mean: a lookup whose footprint covers the whole
