@@ -149,6 +149,16 @@ int runEval(int argc, char** argv) {
                 percentCell(k.recall()).c_str(), static_cast<long long>(k.tp),
                 static_cast<long long>(k.tp + k.fn));
   }
+  if (!metrics.byWindowContrast.empty()) {
+    Counts gated, seen;
+    for (const ContrastRow& r : metrics.byWindowContrast) (r.gated() ? gated : seen) += r.counts;
+    std::printf(
+        "  window contrast: %lld of %lld markers at or below the Haar detector's variance gate "
+        "(std <= %g grey levels); recall of the rest %s\n",
+        static_cast<long long>(gated.tp + gated.fn),
+        static_cast<long long>(gated.tp + gated.fn + seen.tp + seen.fn), kHaarVarianceGate,
+        percentCell(seen.recall()).c_str());
+  }
   std::printf("tables: %s\n", (dir / "metrics.md").string().c_str());
   return kExitOk;
 }

@@ -154,8 +154,26 @@ TEST(EvalE2E, DetectThenEvalGivesTheKnownAnswers) {
   r = projmark("eval --cascade " + kCascade.string() + " --coco " + ann.string() + " -o " +
                ev2.string() + " --overlays none");
   ASSERT_EQ(r.code, 0) << r.err;
-  expectKnownAnswers(loadJson(ev2 / "metrics.json"));
+  const nlohmann::json m2 = loadJson(ev2 / "metrics.json");
+  expectKnownAnswers(m2);
   EXPECT_EQ(slurp(ev2 / "detections.json"), slurp(det / "detections.json"));
+  // A Haar cascade run here measures every scored marker's window contrast:
+  // the drawn squares stand far above the gate; the missed marker, labeled
+  // where nothing is drawn, is a flat window the detector never evaluates.
+  std::int64_t measured = 0;
+  for (const auto& row : m2["by_window_contrast"]) {
+    measured += row["markers"].get<std::int64_t>();
+    EXPECT_EQ(row["below_haar_variance_gate"].get<bool>(), row["min_std"] == 0) << row.dump();
+  }
+  EXPECT_EQ(measured, 4);
+  EXPECT_EQ(m2["by_window_contrast"][0]["fn"], 1);
+  EXPECT_NE(r.out.find("window contrast: 1 of 4 markers at or below the Haar detector's variance "
+                       "gate (std <= 10 grey levels); recall of the rest 100.0 %"),
+            std::string::npos)
+      << r.out;
+  EXPECT_TRUE(fs::exists(ev2 / "recall_by_window_contrast.png"));
+  // From a results file there is no window to measure.
+  EXPECT_FALSE(loadJson(ev / "metrics.json").contains("by_window_contrast"));
 
   // IoU matching rejects the loose 2:1 windows the paper's rule accepts.
   fs::path ev3 = kOut / "eval_iou";
