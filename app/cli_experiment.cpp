@@ -176,16 +176,24 @@ int submitToSlurm(const fs::path& specFile, const ExperimentSpec& spec, const fs
   return kExitOk;
 }
 
-int showStatus(const fs::path& dirIn) {
-  const fs::path dir = fs::absolute(dirIn);
+// The record of `projmark experiment SPEC -o DIR --farm slurm` that `option`
+// (--status, --cancel) reads; InputError naming DIR/slurm/jobs.json if there
+// is none, with `hint` after the message.
+ExperimentJobs loadJobRecord(const fs::path& dir, const std::string& option,
+                             const std::string& hint) {
   const fs::path jobsFile = experimentJobsPath(dir);
   if (!fs::exists(jobsFile))
     throwInputError(jobsFile.string(), "",
-                    "not found: --status reads the record of 'projmark experiment SPEC -o " +
-                        dir.string() +
-                        " --farm slurm'; for a local run, 'projmark experiment SPEC -o DIR "
-                        "--dry-run' shows each step's state");
-  const ExperimentJobs jobs = loadExperimentJobs(jobsFile);
+                    "not found: " + option + " reads the record of 'projmark experiment SPEC -o " +
+                        dir.string() + " --farm slurm'" + hint);
+  return loadExperimentJobs(jobsFile);
+}
+
+int showStatus(const fs::path& dirIn) {
+  const fs::path dir = fs::absolute(dirIn);
+  const ExperimentJobs jobs = loadJobRecord(
+      dir, "--status",
+      "; for a local run, 'projmark experiment SPEC -o DIR --dry-run' shows each step's state");
   const ExperimentSpec spec = loadGridSpec(jobs.spec, "as Slurm jobs");
   const auto steps = planExperiment(spec, experimentJobRunOptions(jobs));
   PosixProcessRunner runner;
@@ -197,12 +205,7 @@ int showStatus(const fs::path& dirIn) {
 // --cancel DIR: the jobs of DIR's record that are still queued or running.
 int cancelJobs(const fs::path& dirIn, bool dryRun) {
   const fs::path dir = fs::absolute(dirIn);
-  const fs::path jobsFile = experimentJobsPath(dir);
-  if (!fs::exists(jobsFile))
-    throwInputError(jobsFile.string(), "",
-                    "not found: --cancel reads the record of 'projmark experiment SPEC -o " +
-                        dir.string() + " --farm slurm'");
-  const ExperimentJobs jobs = loadExperimentJobs(jobsFile);
+  const ExperimentJobs jobs = loadJobRecord(dir, "--cancel", "");
   PosixProcessRunner runner;
   SlurmClient slurm(runner);
   const auto live = cancelExperiment(jobs, slurm, dryRun);

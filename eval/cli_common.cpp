@@ -41,8 +41,6 @@ DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
   d.stretchPercentile = o.stretch;
   if (!(d.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
   if (d.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected an integer >= 0");
-  if (!(d.stretchPercentile >= 0 && d.stretchPercentile <= 100))
-    throwInputError("", "--stretch", "expected a percentile in (0, 100], or 0 for off");
   return d;
 }
 

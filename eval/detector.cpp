@@ -69,10 +69,14 @@ cv::Mat prepareForDetection(const cv::Mat& grey, const DetectorOptions& options)
   return out;
 }
 
-std::vector<Detection> CascadeDetector::detect(const cv::Mat& greyIn, std::int64_t imageId,
+std::vector<Detection> CascadeDetector::detect(const cv::Mat& grey, std::int64_t imageId,
                                                std::int64_t categoryId) {
-  CV_Assert(greyIn.type() == CV_8UC1);
-  const cv::Mat grey = prepareForDetection(greyIn, options_);
+  return detectPrepared(prepareForDetection(grey, options_), imageId, categoryId);
+}
+
+std::vector<Detection> CascadeDetector::detectPrepared(const cv::Mat& grey, std::int64_t imageId,
+                                                       std::int64_t categoryId) {
+  CV_Assert(grey.type() == CV_8UC1);
   std::vector<cv::Rect> rects;
   std::vector<int> neighbours;
   cascade_->detectMultiScale(grey, rects, neighbours, options_.scaleFactor, options_.minNeighbors,
@@ -125,8 +129,9 @@ std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDatase
                           std::to_string(image.height) + " differ from the image file " +
                           dataset.imagePath(image).string() + " (" + std::to_string(grey.cols) +
                           "x" + std::to_string(grey.rows) + ")");
-    std::vector<Detection> d = detector.detect(grey, image.id, categoryId);
-    if (onImage) onImage(image, prepareForDetection(grey, detector.options()));
+    const cv::Mat seen = prepareForDetection(grey, detector.options());
+    std::vector<Detection> d = detector.detectPrepared(seen, image.id, categoryId);
+    if (onImage) onImage(image, seen);
     all.insert(all.end(), d.begin(), d.end());
     if (progress) progress({"detect", ++done, dataset.images.size(), "images"});
   }

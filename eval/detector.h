@@ -59,6 +59,10 @@ class CascadeDetector {
   // `grey` is CV_8UC1. Detections sorted by score, then position.
   std::vector<Detection> detect(const cv::Mat& grey, std::int64_t imageId,
                                 std::int64_t categoryId = 1);
+  // The same on `seen`, an image prepareForDetection(grey, options())
+  // already made (detect prepares and calls this).
+  std::vector<Detection> detectPrepared(const cv::Mat& seen, std::int64_t imageId,
+                                        std::int64_t categoryId = 1);
   cv::Size windowSize() const;
   // A Haar cascade (its evaluator has the variance gate of eval/window_contrast.h).
   bool isHaar() const;

@@ -82,9 +82,30 @@ std::vector<ImageEvaluation> matchDataset(const CocoDataset& truth,
   return out;
 }
 
-std::string markerSizeLabel(const SizeRow& r) {
+namespace {
+
+// "12-16" for a bin with both edges, "128+" for an open last bin.
+std::string binLabel(double lo, double hi) {
   auto n = [](double v) { return std::to_string(static_cast<long long>(v)); };
-  return std::isfinite(r.maxPx) ? n(r.minPx) + "-" + n(r.maxPx) : n(r.minPx) + "+";
+  return std::isfinite(hi) ? n(lo) + "-" + n(hi) : n(lo) + "+";
+}
+
+// The rows {edge[i], edge[i + 1] (+inf for the last), counts[i]} of the bins
+// that hold a marker.
+template <class Row, std::size_t N>
+std::vector<Row> nonEmptyBins(const double (&edges)[N], const std::vector<Counts>& counts) {
+  std::vector<Row> rows;
+  for (std::size_t i = 0; i < N; ++i)
+    if (counts[i].tp + counts[i].fn > 0)
+      rows.push_back({edges[i], i + 1 < N ? edges[i + 1] : std::numeric_limits<double>::infinity(),
+                      counts[i]});
+  return rows;
+}
+
+}  // namespace
+
+std::string markerSizeLabel(const SizeRow& r) {
+  return binLabel(r.minPx, r.maxPx);
 }
 
 bool ContrastRow::gated() const {
@@ -92,8 +113,7 @@ bool ContrastRow::gated() const {
 }
 
 std::string windowStdLabel(const ContrastRow& r) {
-  auto n = [](double v) { return std::to_string(static_cast<long long>(v)); };
-  return std::isfinite(r.maxStd) ? n(r.minStd) + "-" + n(r.maxStd) : n(r.minStd) + "+";
+  return binLabel(r.minStd, r.maxStd);
 }
 
 Metrics accumulate(const std::vector<ImageEvaluation>& images) {
@@ -162,18 +182,8 @@ Metrics accumulate(const std::vector<ImageEvaluation>& images) {
       row.counts += c;
     }
   }
-  for (std::size_t i = 0; i < nSizes; ++i)
-    if (bySize[i].tp + bySize[i].fn > 0)
-      m.byMarkerSize.push_back(
-          {kMarkerSizeEdgesPx[i],
-           i + 1 < nSizes ? kMarkerSizeEdgesPx[i + 1] : std::numeric_limits<double>::infinity(),
-           bySize[i]});
-  for (std::size_t i = 0; i < nContrasts; ++i)
-    if (byContrast[i].tp + byContrast[i].fn > 0)
-      m.byWindowContrast.push_back(
-          {kWindowStdEdges[i],
-           i + 1 < nContrasts ? kWindowStdEdges[i + 1] : std::numeric_limits<double>::infinity(),
-           byContrast[i]});
+  m.byMarkerSize = nonEmptyBins<SizeRow>(kMarkerSizeEdgesPx, bySize);
+  m.byWindowContrast = nonEmptyBins<ContrastRow>(kWindowStdEdges, byContrast);
   for (auto& [key, rows] : groups) {
     AttributeBreakdown b{key, {}};
     for (auto& [v, row] : rows) b.rows.push_back(row);

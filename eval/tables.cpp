@@ -26,6 +26,24 @@ nlohmann::ordered_json countsToJson(const Counts& c, bool withPrecision) {
   return j;
 }
 
+// A per-marker row's tail: "markers", then the recall-only counts.
+void appendMarkerCounts(nlohmann::ordered_json& row, const Counts& c) {
+  row["markers"] = c.tp + c.fn;
+  // Named: items() refers to the object, which a temporary would not outlive.
+  const nlohmann::ordered_json counts = countsToJson(c, false);
+  for (auto& [key, v] : counts.items()) row[key] = v;
+}
+
+// A bin's edges under `minKey` / `maxKey`, null for the open last bin's top.
+void appendBinEdges(nlohmann::ordered_json& row, const char* minKey, const char* maxKey, double lo,
+                    double hi) {
+  row[minKey] = lo;
+  if (std::isfinite(hi))
+    row[maxKey] = hi;
+  else
+    row[maxKey] = nullptr;
+}
+
 std::string mdEscape(const std::string& s) {
   std::string out;
   for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
@@ -89,24 +107,15 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
   for (ExposureClass c : kScoredExposureClasses) {
     nlohmann::ordered_json row;
     row["exposure"] = std::string(exposureClassName(c));
-    const Counts& k = m.byExposure.at(c);
-    row["markers"] = k.tp + k.fn;
-    nlohmann::ordered_json counts = countsToJson(k, false);
-    for (auto& [key, v] : counts.items()) row[key] = v;
+    appendMarkerCounts(row, m.byExposure.at(c));
     ex.push_back(row);
   }
   j["by_exposure"] = ex;
   nlohmann::ordered_json sizes = nlohmann::ordered_json::array();
   for (const SizeRow& r : m.byMarkerSize) {
     nlohmann::ordered_json row;
-    row["min_px"] = r.minPx;
-    if (std::isfinite(r.maxPx))
-      row["max_px"] = r.maxPx;
-    else
-      row["max_px"] = nullptr;
-    row["markers"] = r.counts.tp + r.counts.fn;
-    nlohmann::ordered_json counts = countsToJson(r.counts, false);
-    for (auto& [key, v] : counts.items()) row[key] = v;
+    appendBinEdges(row, "min_px", "max_px", r.minPx, r.maxPx);
+    appendMarkerCounts(row, r.counts);
     sizes.push_back(row);
   }
   j["by_marker_size"] = sizes;
@@ -114,15 +123,9 @@ nlohmann::ordered_json metricsToJson(const Metrics& m, const MatchRule& rule,
     nlohmann::ordered_json contrast = nlohmann::ordered_json::array();
     for (const ContrastRow& r : m.byWindowContrast) {
       nlohmann::ordered_json row;
-      row["min_std"] = r.minStd;
-      if (std::isfinite(r.maxStd))
-        row["max_std"] = r.maxStd;
-      else
-        row["max_std"] = nullptr;
+      appendBinEdges(row, "min_std", "max_std", r.minStd, r.maxStd);
       row["below_haar_variance_gate"] = r.gated();
-      row["markers"] = r.counts.tp + r.counts.fn;
-      nlohmann::ordered_json counts = countsToJson(r.counts, false);
-      for (auto& [key, v] : counts.items()) row[key] = v;
+      appendMarkerCounts(row, r.counts);
       contrast.push_back(row);
     }
     j["by_window_contrast"] = contrast;
