@@ -252,15 +252,41 @@ int removeStaleItemTemporaries(const fs::path& dir) {
   return removed;
 }
 
+// Files of a surplus item that no record lists: a run killed after the item
+// wrote its images and before its record, whose item the next run then
+// skipped as surplus (GenerateCli.KilledRunResumesToTheSameBytes found them
+// in the manifest). Named as writeItem (item_record.cpp) names an item's
+// files: train/pos/pNNNNNN_*, train/neg/nNNNNNN_* and train/neg/fNNNNNN.png.
+int removeSurplusLeftovers(const fs::path& dir, const WorkItem& item) {
+  const std::string stem = frameStem(item);
+  std::vector<std::pair<fs::path, std::string>> where;
+  if (item.set == SetKind::Positives) where = {{dir / "train/pos", "p" + stem + "_"}};
+  if (item.set == SetKind::Negatives)
+    where = {{dir / "train/neg", "n" + stem + "_"}, {dir / "train/neg", "f" + stem + "."}};
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& [folder, prefix] : where) {
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> found;
+    for (const auto& e : fs::directory_iterator(folder))
+      if (e.is_regular_file() && e.path().filename().string().rfind(prefix, 0) == 0)
+        found.push_back(e.path());
+    for (const fs::path& f : found) removed += fs::remove(f, ec) ? 1 : 0;
+  }
+  return removed;
+}
+
 // mergeDataset(): surplus items that ran (in another shard than the records
 // that make them surplus, or in flight when the quota was reached) lose
 // their files, then get the record a run that skipped them writes. In that
 // order: a kill in between leaves a record whose files are gone, an
 // incomplete item that the next run skips as surplus or renders again (and
-// its merge rewrites), never a file that no record lists. Returns how many
-// were rewritten.
+// its merge rewrites), never a file that no record lists; the files of a
+// surplus item that no record listed are removed too (removeSurplusLeftovers).
+// Returns how many were rewritten; adds the leftovers removed to `leftovers`.
 int rewriteSurplusItems(const fs::path& dir, const std::vector<WorkItem>& plan,
-                        std::vector<nlohmann::json>& records, int wantPos, int wantNeg) {
+                        std::vector<nlohmann::json>& records, int wantPos, int wantNeg,
+                        int& leftovers) {
   int rewritten = 0;
   for (SetKind set : {SetKind::Positives, SetKind::Negatives}) {
     const int quota = set == SetKind::Positives ? wantPos : wantNeg;
@@ -285,6 +311,7 @@ int rewriteSurplusItems(const fs::path& dir, const std::vector<WorkItem>& plan,
         writeFileAtomic(dir / rel, dumpJson(r));
         ++rewritten;
       }
+      if (surplus) leftovers += removeSurplusLeftovers(dir, plan[i]);
       before += static_cast<long>(r.at(key).size());
     }
   }
@@ -365,7 +392,8 @@ MergeSummary mergeDataset(const fs::path& dir) {
   const std::string category = planJson.at("category").get<std::string>();
   const std::string name = planJson.at("name").get<std::string>();
   const std::uint64_t seed = planJson.at("seed").get<std::uint64_t>();
-  sum.surplusRewritten = rewriteSurplusItems(dir, plan, records, wantPos, wantNeg);
+  sum.surplusRewritten =
+      rewriteSurplusItems(dir, plan, records, wantPos, wantNeg, sum.surplusLeftoversRemoved);
 
   // Positives and negatives in item order, the first `count` of each.
   std::vector<nlohmann::json> pos, neg, backgrounds;

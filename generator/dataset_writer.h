@@ -47,7 +47,8 @@ struct MergeSummary {
   int backgroundFrames = 0;                    // full negative frames in bg.txt
   int userNegatives = 0;                       // the user's photographs in bg.txt
   int staleTemporariesRemoved = 0;             // left in the item folders by killed writers
-  int surplusRewritten = 0;  // surplus items that ran, given the skipped form (work_plan.h)
+  int surplusRewritten = 0;         // surplus items that ran, given the skipped form (work_plan.h)
+  int surplusLeftoversRemoved = 0;  // files of surplus items that no record listed
 };
 
 // Items of the plan whose record is missing or fails its checksums.

@@ -210,6 +210,18 @@ TEST(DatasetWriter, SurplusItemsMergeToTheSameBytesWhetherTheyRanOrNot) {
   EXPECT_TRUE(readCompleteRecord(ran.dir, p1).has_value());
   // The same manifest (it holds the SHA-256 of every other file, records included).
   EXPECT_EQ(readFile(ran.dir / "manifest.json"), readFile(skipped.dir / "manifest.json"));
+  // A run killed after frame 1 wrote its crops and before its record, then
+  // resumed (which skips frame 1 as surplus): the same bytes again.
+  FakeDataset killed("surplus_killed", 2);
+  for (const auto& w : killed.plan) killed.writeItem(w);
+  writeFileAtomic(killed.dir / recordPath(p1), dumpJson(surplusRecord(p1)));
+  ASSERT_TRUE(fs::exists(killed.dir / "train/pos/p000001_00.png"));
+  const MergeSummary k = mergeDataset(killed.dir);
+  EXPECT_EQ(k.surplusRewritten, 0);
+  EXPECT_EQ(k.surplusLeftoversRemoved, 2);
+  EXPECT_FALSE(fs::exists(killed.dir / "train/pos/p000001_00.png"));
+  EXPECT_TRUE(fs::exists(killed.dir / "train/pos/p000000_01.png"));
+  EXPECT_EQ(readFile(killed.dir / "manifest.json"), readFile(skipped.dir / "manifest.json"));
   // The negative frame's 3 tiles are exactly the count asked for: it stays.
   EXPECT_TRUE(fs::exists(ran.dir / "train/neg/n000000_002.png"));
   // Merging again changes nothing.
