@@ -20,15 +20,18 @@
 //   bench_generate [SPEC] [--threads T] [--out DIR] [--scale F]
 //                  [--stride N] [--max-recorded M] [--rr]
 //                  [--in-flight K] [--min-spp N] [--tolerance X]
+//                  [--criterion variance|net_halves]
 //                  [--projector-lens-points K]
 //                  [--noise-study N [--pinhole camera|projector|both]
-//                  [--max-depth D]] [--sampler sobol|independent]
+//                  [--max-depth D] [--adaptive]] [--spp N]
+//                  [--sampler sobol|independent]
 //   --rr renders with Russian roulette (FrameOptions::russianRoulette; the
 //   renderer's default is off) to compare ray budgets.
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 //   --in-flight K items side by side (GenerateOptions::itemsInFlight; 0 =
 //   the default, 1 = one item at a time).
-//   --min-spp / --tolerance override the spec's adaptive sampling (0 = off).
+//   --min-spp / --tolerance / --criterion override the spec's adaptive
+//   sampling (min-spp 0 = off).
 //   --sampler sobol|independent overrides the renders' RenderSettings::sampler
 //   (FrameOptions::sampler) to compare the two.
 //   --noise-study N renders the first N frames of each set twice with
@@ -39,6 +42,11 @@
 //   power calibration and the focus stay the frame's) and --max-depth D caps
 //   the path length (1: direct light only), so that runs with and without
 //   them split the noise into the lenses' defocus and the indirect light.
+//   With --adaptive the study's renders use the spec's adaptive sampling
+//   (min_spp, tolerance, criterion; spp the cap) as the generator does, and
+//   it also prints the camera samples they traced against fixed spp: the
+//   error measured is the one the datasets carry. --spp N overrides the
+//   spec's spp (the adaptive cap) for the study and for a generate run.
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -154,22 +162,30 @@ void studyFrame(const projmark::RenderedFrame& a, const projmark::RenderedFrame&
 
 int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int minSpp,
                   double tolerance, std::optional<projmark::Sampler> sampler,
-                  const std::string& pinhole, int maxDepth) {
+                  const std::string& pinhole, int maxDepth, bool adaptive) {
   using namespace projmark;
   DatasetSpec spec = s;
-  spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
+  if (!adaptive) spec.adaptive.minSpp = 0;  // the study is of the fixed-spp render
   const std::vector<WorkItem> plan = buildPlan(spec);
   PartCache parts;
   std::printf(
       "noise study: %d frames per set, 2 renders each at %d spp, sampler %s; blocks of 8x8 px; "
       "predicted spp for min_spp %d, tolerance %.2f; pinhole %s, max depth %s, projector lens "
-      "points %d\n",
+      "points %d; %s\n",
       frames, spec.spp, sampler ? samplerName(*sampler) : "as the renders set it (default sobol)",
       minSpp, tolerance, pinhole.empty() ? "none" : pinhole.c_str(),
-      maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's", spec.projectorLensPoints);
+      maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's", spec.projectorLensPoints,
+      adaptive && spec.adaptive.minSpp > 0
+          ? ("adaptive: min_spp " + std::to_string(spec.adaptive.minSpp) + ", tolerance " +
+             std::to_string(spec.adaptive.tolerance) + ", criterion " +
+             (spec.adaptive.criterion == AdaptiveCriterion::NetHalves ? "net_halves" : "variance") +
+             ", spp the cap")
+                .c_str()
+          : "fixed spp");
   for (SetKind set : {SetKind::Positives, SetKind::Negatives, SetKind::Validation}) {
     NoiseStudy st;
     int n = 0;
+    double traced = 0, fixed = 0;
     for (const WorkItem& w : plan) {
       if (w.set != set || n >= frames) continue;
       ++n;
@@ -188,6 +204,8 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
       const RenderedFrame a = renderFrame(spec, ra, fo);
       const RenderedFrame b = renderFrame(spec, rb, fo);
       studyFrame(a, b, spec.spp, minSpp, tolerance, st);
+      traced += a.cameraRays + b.cameraRays;
+      fixed += a.fixedSppCameraRays + b.fixedSppCameraRays;
     }
     if (st.blockRatios.empty()) continue;
     std::vector<double>& v = st.blockRatios;
@@ -199,11 +217,11 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
     std::printf(
         "  %-10s %d frames, %.2f M px: se/sigma RMS %.3f (marker pixels %.3f); blocks p10 %.3f "
         "p50 %.3f p90 %.3f p99 %.3f max %.3f; blocks below 0.25: %.1f%%, below 0.5: %.1f%%; "
-        "predicted samples %.3f of fixed\n",
+        "predicted samples %.3f of fixed; traced %.3f of fixed\n",
         setName(set), n, st.pixels * 1e-6, std::sqrt(st.sumRatio2 / st.pixels),
         st.markerPixels > 0 ? std::sqrt(st.markerSumRatio2 / st.markerPixels) : 0.0, pct(0.1),
         pct(0.5), pct(0.9), pct(0.99), v.back(), below(0.25), below(0.5),
-        st.predictedSamples / st.fixedSamples);
+        st.predictedSamples / st.fixedSamples, fixed > 0 ? traced / fixed : 1.0);
     std::vector<double>& m = st.markerBlockRatios;
     if (m.empty()) continue;
     std::sort(m.begin(), m.end());
@@ -239,8 +257,9 @@ int main(int argc, char** argv) {
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1, maxDepth = 0;
-  int lensPoints = 0;
-  std::string pinhole;
+  int lensPoints = 0, spp = 0;
+  bool adaptiveStudy = false;
+  std::string pinhole, criterion;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
   bool rr = false, pointPanel = false;
   std::string samplerName;  // empty: the renders' own (RenderSettings default)
@@ -295,6 +314,15 @@ int main(int argc, char** argv) {
                  "only; 0 = the frame's)")
       ->check(CLI::Range(0, 64))
       ->capture_default_str();
+  app.add_option("--criterion", criterion,
+                 "overrides the spec's adaptive sampling criterion (variance or net_halves)")
+      ->check(CLI::IsMember({"variance", "net_halves"}));
+  app.add_flag("--adaptive", adaptiveStudy,
+               "--noise-study: render with the spec's adaptive sampling (spp the cap), as the "
+               "generator does, instead of at fixed spp");
+  app.add_option("--spp", spp, "overrides the spec's spp (the adaptive cap; 0 = the spec's)")
+      ->check(CLI::Range(0, 1 << 16))
+      ->capture_default_str();
   app.add_option("--sampler", samplerName,
                  "overrides the renders' depth-0 sampler: sobol or independent (default: the "
                  "renders' own, sobol)")
@@ -306,6 +334,7 @@ int main(int argc, char** argv) {
   projmark::DatasetSpec s = projmark::loadDatasetSpec(spec);
   if (pointPanel) s.projectorFootprint = false;
   if (lensPoints > 0) s.projectorLensPoints = lensPoints;
+  if (spp > 0) s.spp = spp;
   s.positives.count = static_cast<int>(s.positives.count * scale);
   s.negatives.count = static_cast<int>(s.negatives.count * scale);
   s.test.clear();
@@ -315,10 +344,12 @@ int main(int argc, char** argv) {
   s.validation[0].tiltDeg = {0, 15};
   if (minSpp >= 0) s.adaptive.minSpp = minSpp;
   if (tolerance > 0) s.adaptive.tolerance = tolerance;
+  if (criterion == "variance") s.adaptive.criterion = projmark::AdaptiveCriterion::SampleVariance;
+  if (criterion == "net_halves") s.adaptive.criterion = projmark::AdaptiveCriterion::NetHalves;
   if (noiseStudy > 0)
     return runNoiseStudy(s, noiseStudy, projmark::resolveThreads(threads),
                          s.adaptive.minSpp > 0 ? s.adaptive.minSpp : 4, s.adaptive.tolerance,
-                         sampler, pinhole, maxDepth);
+                         sampler, pinhole, maxDepth, adaptiveStudy);
   std::filesystem::remove_all(out);
   projmark::GenerateOptions o;
   o.seed = 1;
