@@ -393,20 +393,19 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
       const auto t = std::chrono::steady_clock::now();
       const GenerateReport g = generateDataset(derived, roundDir, o);
       if (!g.merged) throw std::runtime_error(roundDir.string() + ": the round is not complete");
-      const std::vector<fs::path> list = readBackgroundList(roundDir / "train" / "bg.txt");
+      const std::vector<fs::path> list = roundBackgrounds(roundDir, more.frames);
       assertPhotosNotInTraining(roundDir / "train" / "bg.txt", list, photoSet, photoDir);
-      // bg.txt lists the one crop first, then the whole frames.
+      // Any centred crops of the round's frames, then its whole frames.
       std::vector<cv::Mat> images;
-      for (auto it = list.end() - std::min<std::ptrdiff_t>(more.frames, list.size());
-           it != list.end(); ++it) {
-        images.push_back(cv::imread(it->string(), cv::IMREAD_GRAYSCALE));
+      for (const fs::path& f : list) {
+        images.push_back(cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
         if (images.back().empty())
           throwInputError((roundDir / "train" / "bg.txt").string(), "",
-                          "cannot read background image '" + it->string() + "'");
+                          "cannot read background image '" + f.string() + "'");
       }
       r.moreNegativesSeconds += since(t);
-      std::printf("  more negatives: round %d, %zu frames in %.1f s\n", round, images.size(),
-                  since(t));
+      std::printf("  more negatives: round %d, %zu backgrounds (%d whole frames) in %.1f s\n",
+                  round, images.size(), more.frames, since(t));
       return images;
     };
   }

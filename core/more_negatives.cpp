@@ -3,6 +3,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "core/vec_file.h"
 
 namespace projmark {
 
@@ -41,6 +42,25 @@ nlohmann::json moreNegativesSpec(const std::filesystem::path& file, int frames) 
   n["full_frames"] = frames;
   n["spare_frames"] = 0;
   return spec;
+}
+
+std::vector<std::filesystem::path> roundBackgrounds(const std::filesystem::path& roundDir,
+                                                    int frames) {
+  const std::filesystem::path manifest = roundDir / "manifest.json", bg = roundDir / "train/bg.txt";
+  long crops = 0;
+  try {
+    crops = nlohmann::json::parse(readFile(manifest)).at("counts").at("negatives").get<long>();
+  } catch (const nlohmann::json::exception& e) {
+    throwInputError(manifest.string(), "/counts/negatives",
+                    std::string("expected the round's crop count: ") + e.what());
+  }
+  const std::vector<std::filesystem::path> list = readBackgroundList(bg);
+  if (crops < 0 || static_cast<long>(list.size()) < crops + frames)
+    throwInputError(bg.string(), "",
+                    "expected " + std::to_string(crops) + " crops and then at least " +
+                        std::to_string(frames) + " whole frames, found " +
+                        std::to_string(list.size()) + " lines");
+  return {list.begin() + crops, list.end()};
 }
 
 std::uint64_t moreNegativesSeed(std::uint64_t seed, int round) {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -18,6 +19,15 @@ namespace projmark {
 // absolute, since the derived spec lives elsewhere. Throws InputError naming
 // the file for a spec that is not a JSON object.
 nlohmann::json moreNegativesSpec(const std::filesystem::path& file, int frames);
+
+// What a complete round directory (`projmark generate` of the spec above)
+// gives the trainer: its train/bg.txt after the manifest's negatives.count
+// crops (the one crop is not used), i.e. the crops centred on the frames'
+// most marker-like spots (negatives.centred_crops) and then the `frames`
+// whole frames. Throws InputError naming the file when the manifest or
+// bg.txt is unreadable or holds fewer than `frames` images after the crops.
+std::vector<std::filesystem::path> roundBackgrounds(const std::filesystem::path& roundDir,
+                                                    int frames);
 
 // Round K's generator seed: from the training seed and K only (53 bits, so
 // that every JSON reader keeps it exact).

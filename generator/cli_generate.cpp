@@ -93,10 +93,14 @@ int generateCommand(int argc, char** argv) {
                  r.merged ? "" : " (not merged: other shards incomplete)");
     if (r.merged)
       std::fprintf(stderr,
-                   "dataset: %d positives, %d negatives, %d validation frames (%d markers), %d "
+                   "dataset: %d positives, %d negatives%s, %d validation frames (%d markers), %d "
                    "test frames (%d markers)%s\n",
-                   r.summary.positives, r.summary.negatives, r.summary.validationFrames,
-                   r.summary.validationMarkers, r.summary.testFrames, r.summary.testMarkers,
+                   r.summary.positives, r.summary.negatives,
+                   r.summary.centredNegatives > 0
+                       ? (" (+ " + std::to_string(r.summary.centredNegatives) + " centred)").c_str()
+                       : "",
+                   r.summary.validationFrames, r.summary.validationMarkers, r.summary.testFrames,
+                   r.summary.testMarkers,
                    (r.summary.positivesShort || r.summary.negativesShort)
                        ? " -- SHORT of the spec's counts, see manifest.json"
                        : "");

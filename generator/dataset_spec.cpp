@@ -393,6 +393,9 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     }
     s.litFraction = n->number("lit_fraction", 0, {.min = 0, .max = 1});
     s.litLevel = parseDistribution(*n, "lit_level", s.litLevel, {.min = 0, .max = 1});
+    s.centredCrops = static_cast<int>(n->integer("centred_crops", 0, {.min = 0, .max = 1000}));
+    s.centredSidePx = parseRange(*n, "centred_side_px", s.centredSidePx, {.min = 2, .max = 1000});
+    s.centredMinScore = n->number("centred_min_score", 0.5, {.min = 0, .max = 100});
     n->finish();
     if (s.fullFrames > 0 && s.count == 0)
       n->failAt("full_frames", "needs negatives.count > 0 (full frames come with the crops)");

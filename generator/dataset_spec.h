@@ -241,6 +241,16 @@ struct NegativeSet {
   std::vector<std::filesystem::path> photoDirs;
   double litFraction = 0;
   Distribution litLevel = Distribution::uniform(0.2, 1.0);
+  // centred_crops    | int            | -  | 0       | per frame, up to N more crops
+  //                  |                |    |         | centred on its most marker-like
+  //                  |                |    |         | spots, framed as the positives
+  //                  |                |    |         | (generator/centred_crops.h)
+  // centred_side_px  | [int, int]     | px | [6, 40] | spot sides tried, frame pixels
+  // centred_min_score| number         | -  | 0.5     | centre-surround contrast / window
+  //                  |                |    |         | std a spot must exceed
+  int centredCrops = 0;
+  std::array<double, 2> centredSidePx{6, 40};
+  double centredMinScore = 0.5;
 };
 
 // One acquisition session of a validation or test set (paper Table 4): every

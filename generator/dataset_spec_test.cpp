@@ -155,6 +155,30 @@ TEST(DatasetSpec, BadSpecsNameTheFieldAndWhatWasExpected) {
   }
 }
 
+TEST(DatasetSpec, CentredNegativeCrops) {
+  const std::string part = partFile();
+  const std::string head =
+      R"({"marker": "square", "negatives": {"count": 4, "parts": [")" + part + R"("])";
+  DatasetSpec d = parse(head + "}}");
+  EXPECT_EQ(d.negatives.centredCrops, 0);
+  EXPECT_EQ(d.negatives.centredSidePx[0], 6);
+  EXPECT_EQ(d.negatives.centredSidePx[1], 40);
+  EXPECT_EQ(d.negatives.centredMinScore, 0.5);
+  d = parse(head + R"(, "centred_crops": 12, "centred_side_px": [8, 30], "centred_min_score": 1})" +
+            "}");
+  EXPECT_EQ(d.negatives.centredCrops, 12);
+  EXPECT_EQ(d.negatives.centredSidePx[0], 8);
+  EXPECT_EQ(d.negatives.centredSidePx[1], 30);
+  EXPECT_EQ(d.negatives.centredMinScore, 1);
+  std::string e = errorOf(head + R"(, "centred_side_px": [30, 8]}})");
+  EXPECT_NE(e.find("spec.json: /negatives/centred_side_px: inverted range"), std::string::npos)
+      << e;
+  e = errorOf(head + R"(, "centred_crops": -1}})");
+  EXPECT_NE(e.find("/negatives/centred_crops"), std::string::npos) << e;
+  e = errorOf(head + R"(, "centred_side_px": [1, 8]}})");
+  EXPECT_NE(e.find("/negatives/centred_side_px"), std::string::npos) << e;
+}
+
 TEST(DatasetSpec, AdaptiveSampling) {
   const std::string part = partFile();
   auto spec = [&](const std::string& extra) {

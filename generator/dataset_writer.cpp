@@ -262,7 +262,9 @@ int removeSurplusLeftovers(const fs::path& dir, const WorkItem& item) {
   std::vector<std::pair<fs::path, std::string>> where;
   if (item.set == SetKind::Positives) where = {{dir / "train/pos", "p" + stem + "_"}};
   if (item.set == SetKind::Negatives)
-    where = {{dir / "train/neg", "n" + stem + "_"}, {dir / "train/neg", "f" + stem + "."}};
+    where = {{dir / "train/neg", "n" + stem + "_"},
+             {dir / "train/neg", "c" + stem + "_"},
+             {dir / "train/neg", "f" + stem + "."}};
   int removed = 0;
   std::error_code ec;
   for (const auto& [folder, prefix] : where) {
@@ -396,7 +398,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       rewriteSurplusItems(dir, plan, records, wantPos, wantNeg, sum.surplusLeftoversRemoved);
 
   // Positives and negatives in item order, the first `count` of each.
-  std::vector<nlohmann::json> pos, neg, backgrounds;
+  std::vector<nlohmann::json> pos, neg, centred, backgrounds;
   std::vector<nlohmann::json> val, test;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const auto& r = records[i];
@@ -408,6 +410,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       case SetKind::Negatives:
         for (const auto& n : r.at("negatives"))
           if (static_cast<int>(neg.size()) < wantNeg) neg.push_back(n);
+        for (const auto& c : r.value("centred", nlohmann::json::array())) centred.push_back(c);
         if (r.contains("background")) backgrounds.push_back(r.at("background"));
         break;
       case SetKind::Validation:
@@ -465,7 +468,11 @@ MergeSummary mergeDataset(const fs::path& dir) {
       bg.push_back(file);
       negImages.push_back(readGrey8(file));
     }
-    // Full negative frames after the crops.
+    // The centred crops of every frame that is not surplus (not counted in
+    // negatives.count), then the full negative frames.
+    for (const auto& c : centred)
+      bg.push_back(resolveInside(dir, c.at("file").get<std::string>(), "item record", "/file"));
+    sum.centredNegatives = static_cast<int>(centred.size());
     for (const auto& b : backgrounds)
       bg.push_back(resolveInside(dir, b.at("file").get<std::string>(), "item record", "/file"));
     sum.backgroundFrames = static_cast<int>(backgrounds.size());
@@ -540,6 +547,7 @@ MergeSummary mergeDataset(const fs::path& dir) {
       {"items", plan.size()},
       {"files", files}};
   if (sum.backgroundFrames > 0) manifest["counts"]["background_frames"] = sum.backgroundFrames;
+  if (sum.centredNegatives > 0) manifest["counts"]["centred_negatives"] = sum.centredNegatives;
   if (sum.userNegatives > 0) manifest["counts"]["user_negatives"] = sum.userNegatives;
   writeFileAtomic(dir / "manifest.json", dumpJson(manifest));
   return sum;

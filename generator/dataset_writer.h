@@ -45,6 +45,7 @@ struct MergeSummary {
   int validationMarkers = 0, testMarkers = 0;
   int positivesShort = 0, negativesShort = 0;  // asked for but not produced
   int backgroundFrames = 0;                    // full negative frames in bg.txt
+  int centredNegatives = 0;                    // negatives.centred_crops in bg.txt
   int userNegatives = 0;                       // the user's photographs in bg.txt
   int staleTemporariesRemoved = 0;             // left in the item folders by killed writers
   int surplusRewritten = 0;         // surplus items that ran, given the skipped form (work_plan.h)

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 #include <opencv2/imgproc.hpp>
 
+#include "generator/centred_crops.h"
 #include "generator/dataset_writer.h"
 
 namespace projmark {
@@ -130,6 +132,28 @@ nlohmann::json writeItem(const DatasetSpec& spec, const WorkItem& item, const Re
                           {"p95", round4(p95)}});
         }
       rec["negatives"] = list;
+      // Crops centred on the frame's most marker-like spots, framed as the
+      // positives (generator/centred_crops.h); after the count's tiles in bg.txt.
+      if (spec.negatives.centredCrops > 0) {
+        CentredCropParams cp;
+        cp.count = spec.negatives.centredCrops;
+        cp.minSide = static_cast<int>(std::lround(spec.negatives.centredSidePx[0]));
+        cp.maxSide = static_cast<int>(std::lround(spec.negatives.centredSidePx[1]));
+        cp.minScore = spec.negatives.centredMinScore;
+        cp.ratio = spec.primitiveToBackground;
+        nlohmann::json centred = nlohmann::json::array();
+        int k = 0;
+        for (const CentredCrop& c : findCentredCrops(fr.output, cp)) {
+          char name[48];
+          std::snprintf(name, sizeof name, "train/neg/c%s_%02d.png", stem.c_str(), k++);
+          write(name, resizeTo(fr.output(c.crop), spec.sampleSize));
+          centred.push_back({{"file", name},
+                             {"crop", {c.crop.x, c.crop.y, c.crop.width, c.crop.height}},
+                             {"spot_side", c.side},
+                             {"score", round4(c.score)}});
+        }
+        rec["centred"] = centred;
+      }
       // Grey-level evidence of the set (docs/dataset-spec.md, Lighting).
       rec["black_tiles_omitted"] = black;
       // The whole frame as a background for the trainer's sliding-window

@@ -58,7 +58,7 @@ gtest_discover_tests(reliability_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK r
 # generator: `projmark generate` (bad spec -> exit 2 and nothing written; same
 # bytes on 1/2 threads and 1/3 shards; SIGKILL part way, resume, same bytes).
 add_executable(generate_e2e_tests generate_cli_test.cpp)
-target_link_libraries(generate_e2e_tests PRIVATE GTest::gtest GTest::gtest_main)
+target_link_libraries(generate_e2e_tests PRIVATE projmark_opencv GTest::gtest GTest::gtest_main)
 target_compile_definitions(generate_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "cli_support.h"
 
@@ -57,8 +58,9 @@ void expectSameTree(const fs::path& a, const fs::path& b) {
   }
 }
 
-// Small: 12 positives, 12 negatives + 2 whole negative frames (some with the
-// projector's flat light), 2 test frames with rotated markers, at 4 spp.
+// Small: 12 positives, 12 negatives + up to 2 crops per negative frame
+// centred on its most marker-like spots + 2 whole negative frames (some with
+// the projector's flat light), 2 test frames with rotated markers, at 4 spp.
 constexpr const char* kSpec = R"({
   "name": "e2e",
   "marker": {"shape": "square", "size_px": 26},
@@ -66,7 +68,7 @@ constexpr const char* kSpec = R"({
   "spp": 4,
   "positives": {"count": 12, "part": "plate", "markers_per_frame": 6, "resolution_scale": 0.3},
   "negatives": {"count": 12, "parts": ["door_inside", "door_outside"], "resolution_scale": 0.08,
-                "full_frames": 2, "lit_fraction": 0.5},
+                "full_frames": 2, "lit_fraction": 0.5, "centred_crops": 2, "centred_side_px": [4, 16]},
   "test": [{"part": "door_inside", "poses": 1, "exposure_ms": [100, 400], "resolution_scale": 0.12,
             "rotation_deg": [0, 45]}]
 })";
@@ -129,6 +131,15 @@ TEST(GenerateCli, SameBytesOnOneAndTwoThreadsAndAcrossShards) {
   EXPECT_NE(bg.find("neg/f000000.png\n"), std::string::npos) << bg;
   EXPECT_NE(bg.find("neg/f000001.png\n"), std::string::npos) << bg;
   EXPECT_GT(bg.find("neg/f000000.png"), bg.find("neg/n")) << bg;
+  // The centred crops (generator/centred_crops.h) come between the tiles
+  // and the whole frames, and are counted apart from negatives.count.
+  const auto firstCentred = bg.find("neg/c000000_00.png\n");
+  EXPECT_NE(firstCentred, std::string::npos) << bg;
+  EXPECT_GT(firstCentred, bg.rfind("neg/n")) << bg;
+  EXPECT_LT(bg.rfind("neg/c"), bg.find("neg/f000000.png")) << bg;
+  EXPECT_NE(pmtest::slurp(d / "t1/manifest.json").find("\"centred_negatives\""), std::string::npos);
+  EXPECT_EQ(cv::imread((d / "t1/train/neg/c000000_00.png").string(), cv::IMREAD_UNCHANGED).size(),
+            cv::imread((d / "t1/train/neg/n000000_000.png").string(), cv::IMREAD_UNCHANGED).size());
   EXPECT_NE(pmtest::slurp(d / "t1/test/annotations.json").find("\"rotation_deg\""),
             std::string::npos);
   // Surplus (generator/work_plan.h): positive frames 0 and 1 hold the 12

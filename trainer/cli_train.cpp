@@ -294,26 +294,26 @@ int trainCommand(int argc, char** argv) {
         if (rc == kExitBadInput) throw InputError(msg);
         throw std::runtime_error(msg);
       }
-      const auto list = readBackgroundList(out / "train" / "bg.txt");
-      if (static_cast<int>(list.size()) < frames)
-        throwInputError((out / "train" / "bg.txt").string(), "",
-                        "expected at least " + std::to_string(frames) + " whole frames, found " +
-                            std::to_string(list.size()) + " lines");
-      // bg.txt lists the crops first, then the whole frames.
+      // Any centred crops of the round's frames, then its whole frames.
       std::vector<cv::Mat> images;
-      for (auto it = list.end() - frames; it != list.end(); ++it) {
-        cv::Mat img = cv::imread(it->string(), cv::IMREAD_GRAYSCALE);
+      for (const std::filesystem::path& f : roundBackgrounds(out, frames)) {
+        cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
         if (img.empty())
           throwInputError((out / "train" / "bg.txt").string(), "",
-                          "cannot read background image '" + it->string() + "'");
+                          "cannot read background image '" + f.string() + "'");
         images.push_back(img);
       }
       const double secs =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const cv::Mat& frame = images.back();
       log("more negatives round " + std::to_string(round) + ": " + std::to_string(frames) +
-          " frames " + (complete ? "reused from " : "rendered into ") + out.string() + " (seed " +
-          std::to_string(roundSeed) + ", " + std::to_string(images[0].cols) + "x" +
-          std::to_string(images[0].rows) + ", " + std::to_string(secs) + " s)");
+          " frames" +
+          (images.size() > static_cast<std::size_t>(frames)
+               ? " + " + std::to_string(images.size() - frames) + " centred crops"
+               : std::string()) +
+          " " + (complete ? "reused from " : "rendered into ") + out.string() + " (seed " +
+          std::to_string(roundSeed) + ", " + std::to_string(frame.cols) + "x" +
+          std::to_string(frame.rows) + ", " + std::to_string(secs) + " s)");
       return images;
     };
   }
