@@ -21,6 +21,7 @@
 //                  [--stride N] [--max-recorded M] [--rr]
 //                  [--in-flight K] [--min-spp N] [--tolerance X]
 //                  [--criterion variance|net_halves]
+//                  [--marker-tolerance X] [--marker-spp N]
 //                  [--projector-lens-points K]
 //                  [--noise-study N [--pinhole camera|projector|both]
 //                  [--max-depth D] [--adaptive]] [--spp N]
@@ -30,8 +31,8 @@
 //   --scale F multiplies the counts (e.g. 0.1 for a quick check).
 //   --in-flight K items side by side (GenerateOptions::itemsInFlight; 0 =
 //   the default, 1 = one item at a time).
-//   --min-spp / --tolerance / --criterion override the spec's adaptive
-//   sampling (min-spp 0 = off).
+//   --min-spp / --tolerance / --criterion / --marker-tolerance /
+//   --marker-spp override the spec's adaptive sampling (min-spp 0 = off).
 //   --sampler sobol|independent overrides the renders' RenderSettings::sampler
 //   (FrameOptions::sampler) to compare the two.
 //   --noise-study N renders the first N frames of each set twice with
@@ -177,7 +178,11 @@ int runNoiseStudy(const projmark::DatasetSpec& s, int frames, int threads, int m
       maxDepth > 0 ? std::to_string(maxDepth).c_str() : "the frame's", spec.projectorLensPoints,
       adaptive && spec.adaptive.minSpp > 0
           ? ("adaptive: min_spp " + std::to_string(spec.adaptive.minSpp) + ", tolerance " +
-             std::to_string(spec.adaptive.tolerance) + ", criterion " +
+             std::to_string(spec.adaptive.tolerance) + " (markers " +
+             std::to_string(spec.adaptive.markerTolerance > 0 ? spec.adaptive.markerTolerance
+                                                              : spec.adaptive.tolerance) +
+             ", up to " + std::to_string(std::max(spec.spp, spec.adaptive.markerSpp)) +
+             " spp), criterion " +
              (spec.adaptive.criterion == AdaptiveCriterion::NetHalves ? "net_halves" : "variance") +
              ", spp the cap")
                 .c_str()
@@ -257,7 +262,8 @@ int main(int argc, char** argv) {
   std::string spec = std::string(PROJMARK_SOURCE_DIR) + "/scenes/datasets/square_full.json";
   std::string out = "bench-generate-out";
   int threads = 0, stride = 61, inFlight = 0, noiseStudy = 0, minSpp = -1, maxDepth = 0;
-  int lensPoints = 0, spp = 0;
+  int lensPoints = 0, spp = 0, markerSpp = 0;
+  double markerTolerance = 0;
   bool adaptiveStudy = false;
   std::string pinhole, criterion;
   double scale = 1.0, maxRecorded = 3e7, tolerance = -1;
@@ -317,6 +323,12 @@ int main(int argc, char** argv) {
   app.add_option("--criterion", criterion,
                  "overrides the spec's adaptive sampling criterion (variance or net_halves)")
       ->check(CLI::IsMember({"variance", "net_halves"}));
+  app.add_option("--marker-tolerance", markerTolerance,
+                 "overrides the spec's adaptive sampling marker_tolerance (0 = the spec's)")
+      ->check(CLI::Range(0.0, 10.0));
+  app.add_option("--marker-spp", markerSpp,
+                 "overrides the spec's adaptive sampling marker_spp (0 = the spec's)")
+      ->check(CLI::Range(0, 1 << 16));
   app.add_flag("--adaptive", adaptiveStudy,
                "--noise-study: render with the spec's adaptive sampling (spp the cap), as the "
                "generator does, instead of at fixed spp");
@@ -344,6 +356,8 @@ int main(int argc, char** argv) {
   s.validation[0].tiltDeg = {0, 15};
   if (minSpp >= 0) s.adaptive.minSpp = minSpp;
   if (tolerance > 0) s.adaptive.tolerance = tolerance;
+  if (markerTolerance > 0) s.adaptive.markerTolerance = markerTolerance;
+  if (markerSpp > 0) s.adaptive.markerSpp = markerSpp;
   if (criterion == "variance") s.adaptive.criterion = projmark::AdaptiveCriterion::SampleVariance;
   if (criterion == "net_halves") s.adaptive.criterion = projmark::AdaptiveCriterion::NetHalves;
   if (noiseStudy > 0)

@@ -273,6 +273,15 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
       if (d.adaptive.minSpp % 2 != 0)
         a->failAt("min_spp", "expected an even number with criterion \"net_halves\"");
     }
+    if (a->has("marker_tolerance"))
+      d.adaptive.markerTolerance =
+          a->number("marker_tolerance", 0, {.min = 0.0, .max = 10.0, .exclusiveMin = true});
+    if (a->has("marker_spp")) {
+      d.adaptive.markerSpp =
+          static_cast<int>(a->integer("marker_spp", d.spp, {.min = 1, .max = 65536}));
+      if (d.adaptive.markerSpp < d.spp)
+        a->failAt("marker_spp", "expected at least spp (" + std::to_string(d.spp) + ")");
+    }
     a->finish();
   }
 

@@ -293,11 +293,15 @@ struct FrameSession {
 // | min_spp   | int    | -    | 0          | samples before the first check; 0 = off              |
 // | tolerance | number | -    | 0.5        | standard error / sensor sigma to stop at             |
 // | criterion | string | -    | "variance" | "variance": per pixel, s^2 / n; "net_halves": per 4x4 block, the two halves' difference (min_spp even) |
+// | marker_tolerance | number | - | tolerance | the same for marker pixels (a 4x4 block holding one, with net_halves) |
+// | marker_spp | int  | -    | spp        | the most samples a marker pixel (block) takes, >= spp |
 // clang-format on
 struct AdaptiveSpec {
   int minSpp = 0;
   double tolerance = 0.5;
   AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
+  double markerTolerance = 0;  // 0: tolerance
+  int markerSpp = 0;           // 0: spp
 };
 
 // "distractors": marker-like clutter (generator/distractors.h has the table).

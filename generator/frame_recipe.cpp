@@ -791,6 +791,8 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   rs.adaptive.minSpp = spec.adaptive.minSpp;
   rs.adaptive.tolerance = spec.adaptive.tolerance;
   rs.adaptive.criterion = spec.adaptive.criterion;
+  rs.adaptive.markerTolerance = spec.adaptive.markerTolerance;
+  rs.adaptive.markerSpp = spec.adaptive.markerSpp;
   r.probeSeed = hashKey({seed, setKey, idx, kTagProbe});
   r.sensorSeed = hashKey({seed, setKey, idx, kTagSensor});
   reseedRender(r, 0);

@@ -843,9 +843,13 @@ void validate(const Scene& scene, const RenderSettings& s) {
         "adaptive sampling (net halves): minSpp must be even and pixelFactor finite and >= 1");
   auto finiteNonNegative = [](double v) { return std::isfinite(v) && v >= 0; };
   if (!finiteNonNegative(a.tolerance) || !finiteNonNegative(a.varConst) ||
-      !finiteNonNegative(a.varPerRadiance))
+      !finiteNonNegative(a.varPerRadiance) || !finiteNonNegative(a.markerTolerance))
     throw InputError(
-        "adaptive sampling: tolerance, varConst and varPerRadiance must be finite and >= 0");
+        "adaptive sampling: tolerance, markerTolerance, varConst and varPerRadiance must be finite "
+        "and >= 0");
+  if (a.markerSpp < 0) throw InputError("adaptive sampling: markerSpp must be >= 0 (0: spp)");
+  checkLimit(Limit::CameraSamples, double(c.width) * c.height * std::max(s.spp, a.markerSpp), "",
+             "markerSpp", "camera width x height x marker samples per pixel");
   if (!s.sampleCap.empty() && (s.sampleCap.type() != CV_8UC1 || s.sampleCap.cols != c.width ||
                                s.sampleCap.rows != c.height))
     throw InputError("sample cap: must be CV_8UC1 of the camera's " + std::to_string(c.width) +
@@ -880,13 +884,13 @@ struct TileJob {
 
 // Whether a pixel with n samples of sum `sum` and sum of squares `sumSq`
 // may stop (AdaptiveCriterion::SampleVariance): s^2 / n <= tolerance^2 sigma^2(mean).
-bool converged(const AdaptiveSampling& a, int n, double sum, double sumSq) {
+bool converged(const AdaptiveSampling& a, double tolerance, int n, double sum, double sumSq) {
   if (n < 2) return false;
   const double mean = sum / n;
   const double sigma2 = a.varConst + a.varPerRadiance * std::max(mean, 0.0);
   if (!(sigma2 > 0)) return false;
   const double s2 = std::max(0.0, (sumSq - sum * mean) / (n - 1));
-  return s2 / n <= a.tolerance * a.tolerance * sigma2;
+  return s2 / n <= tolerance * tolerance * sigma2;
 }
 
 // A pixel's running sums while it is sampled.
@@ -916,8 +920,9 @@ double halvesErrorRatio(const AdaptiveSampling& a, const PixelSums& p) {
 
 // AdaptiveCriterion::NetHalves: a block stops when the mean of its pixels'
 // ratios is at most tolerance^2 and none exceeds pixelFactor x tolerance^2.
-bool blockConverged(const AdaptiveSampling& a, const PixelSums* pixels, int count) {
-  const double t2 = a.tolerance * a.tolerance;
+bool blockConverged(const AdaptiveSampling& a, double tolerance, const PixelSums* pixels,
+                    int count) {
+  const double t2 = tolerance * tolerance;
   double sum = 0;
   for (int i = 0; i < count; ++i) {
     const double r = halvesErrorRatio(a, pixels[i]);
@@ -1012,13 +1017,14 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       for (std::size_t i = logStart; i < pixelLog->size(); ++i)
         (*pixelLog)[i].pixel = std::uint32_t(pixel);
   };
-  auto finish = [&](int x, int y, const PixelSums& p) {
-    stats.cameraSamples += std::uint64_t(p.n);
-    const double invN = 1.0 / p.n;
-    r.radiance.at<float>(y, x) = float(p.sum * invN);
-    r.projectorLight.at<float>(y, x) = float(p.sumProj * invN);
-    // Off: the AOV images keep renderInto's "no hit" fill.
-    if (!job.aovs) return;
+  // AdaptiveSampling::markerTolerance / markerSpp: a marker pixel's AOVs are
+  // traced before its samples, to know it is one.
+  const double markerTolerance =
+      job.adaptive.markerTolerance > 0 ? job.adaptive.markerTolerance : job.adaptive.tolerance;
+  const int markerSpp = std::max(job.spp, job.adaptive.markerSpp);
+  const bool markersFirst =
+      adaptive && job.aovs && (markerSpp > job.spp || markerTolerance != job.adaptive.tolerance);
+  auto traceAovs = [&](int x, int y) {
     const std::uint64_t pixel = std::uint64_t(y) * job.w + x;
     std::vector<RecordedRay>* pixelLog = pixelLogOf(pixel);
     const std::size_t logStart = pixelLog ? pixelLog->size() : 0;
@@ -1027,21 +1033,41 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
       for (std::size_t i = logStart; i < pixelLog->size(); ++i)
         (*pixelLog)[i].pixel = std::uint32_t(pixel);
   };
-  // RenderSettings::sampleCap: the most samples pixel (x, y) may take.
-  auto sampleLimit = [&](int x, int y) {
-    if (!job.sampleCap) return job.spp;
+  auto finish = [&](int x, int y, const PixelSums& p) {
+    stats.cameraSamples += std::uint64_t(p.n);
+    const double invN = 1.0 / p.n;
+    r.radiance.at<float>(y, x) = float(p.sum * invN);
+    r.projectorLight.at<float>(y, x) = float(p.sumProj * invN);
+    // Off: the AOV images keep renderInto's "no hit" fill.
+    if (job.aovs && !markersFirst) traceAovs(x, y);
+  };
+  // Traces the AOVs first where markers sample differently; true for a
+  // marker pixel then.
+  auto markerPixel = [&](int x, int y) {
+    if (!markersFirst) return false;
+    traceAovs(x, y);
+    return r.markerId.at<std::int32_t>(y, x) >= 0;
+  };
+  // RenderSettings::sampleCap: the most samples pixel (x, y) may take; a
+  // marker pixel's own most is markerSpp.
+  auto sampleLimit = [&](int x, int y, bool marker) {
+    const int most = marker ? markerSpp : job.spp;
+    if (!job.sampleCap) return most;
     const int cap = job.sampleCap->at<std::uint8_t>(y, x);
-    return cap > 0 ? std::min(cap, job.spp) : job.spp;
+    return cap > 0 ? std::min(cap, most) : most;
   };
   if (!byBlock) {
     // Pixel by pixel, each stopping on its own.
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
         PixelSums p;
-        const int limit = sampleLimit(x, y);
+        const bool marker = markerPixel(x, y);
+        const int limit = sampleLimit(x, y, marker);
+        const double tolerance = marker ? markerTolerance : job.adaptive.tolerance;
         while (p.n < limit) {
           traceBatch(x, y, std::min(batch, limit - p.n), p);
-          if (adaptive && p.n < limit && converged(job.adaptive, p.n, p.sum, p.sumSq)) break;
+          if (adaptive && p.n < limit && converged(job.adaptive, tolerance, p.n, p.sum, p.sumSq))
+            break;
         }
         finish(x, y, p);
       }
@@ -1062,16 +1088,20 @@ void renderTile(const TileJob& job, int tile, RenderStats& stats) {
         p.n = 0;
         p.runs.clear();  // keeps its capacity from block to block
       }
-      // The block's pixels share the largest of their caps.
+      // The block's pixels share the largest of their caps; a block holding
+      // a marker pixel is a marker block.
+      bool marker = false;
+      for (int i = 0; i < count; ++i) marker |= markerPixel(bx + i % bw, by + i / bw);
       int limit = 0;
       for (int i = 0; i < count; ++i)
-        limit = std::max(limit, sampleLimit(bx + i % bw, by + i / bw));
+        limit = std::max(limit, sampleLimit(bx + i % bw, by + i / bw, marker));
+      const double tolerance = marker ? markerTolerance : job.adaptive.tolerance;
       int n = 0;
       while (n < limit) {
         const int m = std::min(batch, limit - n);
         for (int i = 0; i < count; ++i) traceBatch(bx + i % bw, by + i / bw, m, pixels[i]);
         n += m;
-        if (n < limit && blockConverged(job.adaptive, pixels, count)) break;
+        if (n < limit && blockConverged(job.adaptive, tolerance, pixels, count)) break;
       }
       for (int i = 0; i < count; ++i) finish(bx + i % bw, by + i / bw, pixels[i]);
     }

@@ -99,6 +99,16 @@ struct AdaptiveSampling {
   // = 0 keeps its block going.
   AdaptiveCriterion criterion = AdaptiveCriterion::SampleVariance;
   double pixelFactor = 8;
+  // Marker pixels (the pixel's AOV ray, traced before its samples, finds a
+  // marker: markerId >= 0) stop against markerTolerance instead and may take
+  // up to markerSpp samples instead of RenderSettings::spp (a sampleCap
+  // still applies; NetHalves: a block holding a marker pixel is a marker
+  // block). The markers are what a dataset's labels and crops are about, a
+  // few percent of a frame's pixels: their render noise can sit well below
+  // the sensor's at little cost. 0 (the defaults): tolerance and spp, the
+  // bytes of a render without them. Needs RenderSettings::aovs.
+  double markerTolerance = 0;
+  int markerSpp = 0;
 };
 
 struct RenderSettings {

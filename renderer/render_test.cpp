@@ -631,6 +631,70 @@ TEST(AdaptiveSampling, BadSettingsAreInputErrors) {
   EXPECT_THROW(render(s, rs), InputError);
 }
 
+// AdaptiveSampling::markerTolerance / markerSpp: with a noise floor that
+// stops every other pixel at minSpp, marker pixels (markerId >= 0) held to a
+// tolerance they cannot meet run on to markerSpp, so each has the bytes of
+// the markerSpp render and the rest those of the minSpp render; the AOVs do
+// not change. Per pixel and per 4 x 4 block (a block holding a marker
+// pixel is a marker block), on 1 and 2 threads.
+TEST(AdaptiveSampling, MarkerPixelsRunToMarkerSppAgainstTheirOwnTolerance) {
+  Scene s = determinismScene();
+  ProjectorModel& p = s.projectors[0];
+  p.markerIds = cv::Mat(p.panel.size(), CV_32SC1, cv::Scalar(-1));
+  for (int i = 0; i < 20; ++i) p.markerIds(cv::Rect(100 + 80 * i, 500, 30, 30)).setTo(i);
+  RenderSettings rs;
+  rs.seed = 13;
+  rs.spp = 32;
+  const RenderResult many = render(s, rs);
+  rs.spp = 4;
+  const RenderResult four = render(s, rs);
+  const cv::Mat marker = many.markerId >= 0;
+  const int markers = cv::countNonZero(marker);
+  ASSERT_GE(markers, 8);
+  ASSERT_LT(markers, 64 * 40 / 4);
+  for (AdaptiveCriterion criterion :
+       {AdaptiveCriterion::SampleVariance, AdaptiveCriterion::NetHalves}) {
+    rs.spp = 8;
+    rs.adaptive.minSpp = 4;
+    rs.adaptive.criterion = criterion;
+    rs.adaptive.varConst = 1e30;          // every pixel meets tolerance 0.5 at once
+    rs.adaptive.markerTolerance = 1e-30;  // no marker pixel with any variance meets this
+    rs.adaptive.markerSpp = 32;
+    const bool blocks = criterion == AdaptiveCriterion::NetHalves;
+    for (int threads : {1, 2}) {
+      rs.threads = threads;
+      const RenderResult r = render(s, rs);
+      int wrong = 0;
+      for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 64; ++x) {
+          bool inMarkerBlock = marker.at<std::uint8_t>(y, x) != 0;
+          if (blocks) {
+            const cv::Rect b(x / 4 * 4, y / 4 * 4, 4, 4);
+            inMarkerBlock = cv::countNonZero(marker(b & cv::Rect(0, 0, 64, 40))) > 0;
+          }
+          const RenderResult& ref = inMarkerBlock ? many : four;
+          wrong += r.radiance.at<float>(y, x) != ref.radiance.at<float>(y, x);
+        }
+      EXPECT_EQ(wrong, 0) << (blocks ? "blocks, " : "pixels, ") << threads << " threads";
+      EXPECT_TRUE(sameBytes(r.markerId, many.markerId));
+      EXPECT_TRUE(sameBytes(r.depth, many.depth));
+      EXPECT_GT(r.stats.cameraSamples, 64u * 40u * 4u + std::uint64_t(markers) * 20u);
+      if (HasFailure()) writeFailure("marker_spp", r.radiance);
+    }
+  }
+  // Off (0, 0): the bytes of the plain adaptive render.
+  rs.adaptive.criterion = AdaptiveCriterion::SampleVariance;
+  rs.adaptive.markerTolerance = 0;
+  rs.adaptive.markerSpp = 0;
+  RenderResult off = render(s, rs);
+  EXPECT_TRUE(sameBytes(off.radiance, four.radiance));
+  rs.adaptive.markerSpp = -1;
+  EXPECT_THROW(render(s, rs), InputError);
+  rs.adaptive.markerSpp = 0;
+  rs.adaptive.markerTolerance = -1;
+  EXPECT_THROW(render(s, rs), InputError);
+}
+
 // RenderSettings::sampleCap: a pixel with cap v > 0 has the bytes of the
 // spp = min(v, spp) render, a pixel with cap 0 those of the spp render, and
 // the camera samples add up pixel by pixel (determinismScene's 64 x 40).
