@@ -206,6 +206,20 @@ TEST(DatasetSpec, AdaptiveSampling) {
   EXPECT_NE(errorOf(spec(R"(, "adaptive": {"min_spp": 3, "criterion": "net_halves"})"))
                 .find("/adaptive/min_spp: expected an even number"),
             std::string::npos);
+  // Marker pixels' own tolerance and most samples (0: the others').
+  EXPECT_EQ(on.adaptive.markerTolerance, 0);
+  EXPECT_EQ(on.adaptive.markerSpp, 0);
+  DatasetSpec markers = parse(spec(
+      R"(, "spp": 16, "adaptive": {"min_spp": 8, "marker_tolerance": 0.25, "marker_spp": 128})"));
+  EXPECT_DOUBLE_EQ(markers.adaptive.markerTolerance, 0.25);
+  EXPECT_EQ(markers.adaptive.markerSpp, 128);
+  const std::string fewer = errorOf(spec(R"(, "spp": 16, "adaptive": {"marker_spp": 8})"));
+  EXPECT_NE(fewer.find("spec.json: /adaptive/marker_spp: expected at least spp (16)"),
+            std::string::npos)
+      << fewer;
+  EXPECT_NE(
+      errorOf(spec(R"(, "adaptive": {"marker_tolerance": 0})")).find("/adaptive/marker_tolerance"),
+      std::string::npos);
 }
 
 }  // namespace
