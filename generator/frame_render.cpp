@@ -120,6 +120,12 @@ void labelGridAtSensorResolution(const FrameRecipe& recipe, const Scene& scene,
     zoom.camera = cameraWindow(sensorCam, w);
     RenderSettings zs = rs;
     zs.seed = gridRenderSeed(recipe, l.region.id);
+    // The window measures the grid's contrast for the label and is never an
+    // output pixel: the marker pixels' lower tolerance (adaptive.
+    // marker_tolerance / marker_spp) buys nothing here, and without it the
+    // evidence is that of a spec without them.
+    zs.adaptive.markerTolerance = 0;
+    zs.adaptive.markerSpp = 0;
     RenderResult z = render(zoom, geo, zs);
     out.embreeRays += double(z.stats.intersectRays + z.stats.shadowRays);
     if (!spread.empty())
