@@ -127,8 +127,8 @@ void writeCurve(const std::string& stem, const std::vector<Sample>& s, int warmu
     lo = std::min({lo, x.rss, x.heap, x.trimmed > 0 ? x.trimmed : x.rss});
     hi = std::max({hi, x.rss, x.heap, x.trimmed});
   }
-  lo = std::floor(lo / 8) * 8;
-  hi = std::max(lo + 8, std::ceil(hi / 8) * 8);
+  lo = std::floor(lo / 8) * 8 - 8;  // a margin, so no curve runs along the frame
+  hi = std::max(lo + 16, std::ceil(hi / 8) * 8 + 8);
   const double n = std::max<std::size_t>(1, s.size() - 1);
   auto px = [&](std::size_t i, double v) {
     return cv::Point(left + static_cast<int>((w - left - right) * (i / n)),
@@ -152,9 +152,7 @@ void writeCurve(const std::string& stem, const std::vector<Sample>& s, int warmu
     if (s[i].trimmed > 0)
       cv::line(img, px(i - 1, s[i - 1].trimmed), px(i, s[i].trimmed), cv::Scalar(0, 0, 200), 1);
   }
-  cv::putText(img,
-              "bench_soak, MiB per iteration: resident set (blue), heap in use (green), resident "
-              "after malloc_trim (red)",
+  cv::putText(img, "bench_soak, MiB: resident set (blue), heap in use (green), after trim (red)",
               {left, 25}, font, 0.5, cv::Scalar(0, 0, 0), 1);
   cv::putText(img, "iteration (grey line: end of warm-up)", {w / 2 - 150, h - 15}, font, 0.5,
               cv::Scalar(0, 0, 0), 1);
