@@ -69,25 +69,18 @@ using namespace projmark;
 
 namespace {
 
-constexpr const char* kSpec = R"({
-  "name": "soak",
-  "marker": {"shape": "square", "size_px": 26},
-  "effects": "full",
-  "spp": 2,
-  "positives": {"count": 8, "part": "plate", "markers_per_frame": 8},
-  "negatives": {"count": 8, "parts": ["door_inside"], "resolution_scale": 0.1}
-})";
-
-// The same on the textured parts (assets/parts/*_textured.gltf): every frame
-// opens, filters and drops the parts' four texture images.
-constexpr const char* kTexturedSpec = R"({
-  "name": "soak_textured",
-  "marker": {"shape": "square", "size_px": 26},
-  "effects": "full",
-  "spp": 2,
-  "positives": {"count": 8, "part": "plate_textured", "markers_per_frame": 8},
-  "negatives": {"count": 8, "parts": ["door_textured_inside"], "resolution_scale": 0.1}
-})";
+// The built-in spec; textured: on the textured parts
+// (assets/parts/*_textured.gltf), so that every frame opens, filters and
+// drops the parts' four texture images.
+std::string builtinSpec(bool textured) {
+  const std::string suffix = textured ? "_textured" : "";
+  return R"({"name": "soak)" + suffix + R"(", "marker": {"shape": "square", "size_px": 26},
+  "effects": "full", "spp": 2,
+  "positives": {"count": 8, "part": "plate)" +
+         suffix + R"(", "markers_per_frame": 8},
+  "negatives": {"count": 8, "parts": ["door)" +
+         suffix + R"(_inside"], "resolution_scale": 0.1}})";
+}
 
 double rssMb() {
   std::ifstream statm("/proc/self/statm");
@@ -204,7 +197,7 @@ int main(int argc, char** argv) try {
   JsonDocument doc =
       argc > 1 ? JsonDocument::load(argv[1])
                : JsonDocument::parse(
-                     textured ? kTexturedSpec : kSpec,
+                     builtinSpec(textured),
                      (scratch / (textured ? "soak_textured.json" : "soak.json")).string());
   const DatasetSpec spec = parseDatasetSpec(doc.root());
 
