@@ -351,12 +351,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
 
   const std::vector<cv::Mat> positives =
       readVecFile(dataDir / "train" / "positives.vec", params.window.width, params.window.height);
-  std::vector<cv::Mat> backgrounds;
-  for (const fs::path& p : bgPaths) {
-    cv::Mat img = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
-    if (img.empty()) throwInputError(bgList.string(), "", "cannot read '" + p.string() + "'");
-    backgrounds.push_back(img);
-  }
+  const std::vector<cv::Mat> backgrounds = readBackgroundImages(bgPaths, bgList);
   r.positives = static_cast<int>(positives.size());
   r.backgrounds = static_cast<int>(backgrounds.size());
   trainer::TrainOptions topt;
@@ -396,13 +391,7 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
       const std::vector<fs::path> list = roundBackgrounds(roundDir, more.frames);
       assertPhotosNotInTraining(roundDir / "train" / "bg.txt", list, photoSet, photoDir);
       // Any centred crops of the round's frames, then its whole frames.
-      std::vector<cv::Mat> images;
-      for (const fs::path& f : list) {
-        images.push_back(cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
-        if (images.back().empty())
-          throwInputError((roundDir / "train" / "bg.txt").string(), "",
-                          "cannot read background image '" + f.string() + "'");
-      }
+      std::vector<cv::Mat> images = readBackgroundImages(list, roundDir / "train" / "bg.txt");
       r.moreNegativesSeconds += since(t);
       std::printf("  more negatives: round %d, %zu backgrounds (%d whole frames) in %.1f s\n",
                   round, images.size(), more.frames, since(t));

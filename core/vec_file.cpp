@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/limits.h"
@@ -244,6 +246,19 @@ std::vector<std::filesystem::path> readBackgroundList(const std::filesystem::pat
   }
   if (out.empty())
     throwInputError(path.string(), "", "expected at least one background image path");
+  return out;
+}
+
+std::vector<cv::Mat> readBackgroundImages(const std::vector<std::filesystem::path>& images,
+                                          const std::filesystem::path& listFile) {
+  std::vector<cv::Mat> out;
+  out.reserve(images.size());
+  for (const auto& p : images) {
+    cv::Mat img = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+    if (img.empty())
+      throwInputError(listFile.string(), "", "cannot read background image '" + p.string() + "'");
+    out.push_back(img);
+  }
   return out;
 }
 

@@ -71,6 +71,12 @@ void writeInfoFile(const std::filesystem::path& path, const std::vector<InfoEntr
 // Parses a bg.txt; paths are resolved against the list's folder.
 std::vector<std::filesystem::path> readBackgroundList(const std::filesystem::path& path);
 
+// Decodes each listed background image as 8-bit grey (cv::IMREAD_GRAYSCALE,
+// as opencv_traincascade reads them). Throws InputError naming `listFile`
+// and the image when one cannot be read.
+std::vector<cv::Mat> readBackgroundImages(const std::vector<std::filesystem::path>& images,
+                                          const std::filesystem::path& listFile);
+
 // Writes a bg.txt, paths made relative to the list's folder when below it.
 void writeBackgroundList(const std::filesystem::path& path,
                          const std::vector<std::filesystem::path>& images);

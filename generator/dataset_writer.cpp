@@ -256,7 +256,8 @@ int removeStaleItemTemporaries(const fs::path& dir) {
 // wrote its images and before its record, whose item the next run then
 // skipped as surplus (GenerateCli.KilledRunResumesToTheSameBytes found them
 // in the manifest). Named as writeItem (item_record.cpp) names an item's
-// files: train/pos/pNNNNNN_*, train/neg/nNNNNNN_* and train/neg/fNNNNNN.png.
+// files: train/pos/pNNNNNN_*, train/neg/nNNNNNN_*, train/neg/cNNNNNN_* and
+// train/neg/fNNNNNN.png.
 int removeSurplusLeftovers(const fs::path& dir, const WorkItem& item) {
   const std::string stem = frameStem(item);
   std::vector<std::pair<fs::path, std::string>> where;

@@ -30,13 +30,7 @@ cv::Mat readTemplate(const fs::path& file) {
 }
 
 std::vector<cv::Mat> readBackgrounds(const fs::path& list) {
-  std::vector<cv::Mat> out;
-  for (const fs::path& p : readBackgroundList(list)) {
-    cv::Mat img = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
-    if (img.empty())
-      throwInputError(list.string(), "", "cannot read background image '" + p.string() + "'");
-    out.push_back(img);
-  }
+  std::vector<cv::Mat> out = readBackgroundImages(readBackgroundList(list), list);
   if (out.empty()) throwInputError(list.string(), "", "-bg: the list names no image");
   return out;
 }

@@ -212,13 +212,7 @@ int trainCommand(int argc, char** argv) {
     if (!quiet) std::cout << s << std::endl;
   };
   std::vector<cv::Mat> positives = readVecFile(vecPath, p.window.width, p.window.height);
-  std::vector<cv::Mat> backgrounds;
-  for (const auto& path : readBackgroundList(bgPath)) {
-    cv::Mat img = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-    if (img.empty())
-      throwInputError(bgPath.string(), "", "cannot read background image '" + path.string() + "'");
-    backgrounds.push_back(img);
-  }
+  std::vector<cv::Mat> backgrounds = readBackgroundImages(readBackgroundList(bgPath), bgPath);
   log("positives: " + std::to_string(positives.size()) + " from " + vecPath.string() +
       "; backgrounds: " + std::to_string(backgrounds.size()) + " from " + bgPath.string());
 
@@ -295,14 +289,8 @@ int trainCommand(int argc, char** argv) {
         throw std::runtime_error(msg);
       }
       // Any centred crops of the round's frames, then its whole frames.
-      std::vector<cv::Mat> images;
-      for (const std::filesystem::path& f : roundBackgrounds(out, frames)) {
-        cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
-        if (img.empty())
-          throwInputError((out / "train" / "bg.txt").string(), "",
-                          "cannot read background image '" + f.string() + "'");
-        images.push_back(img);
-      }
+      const std::vector<cv::Mat> images =
+          readBackgroundImages(roundBackgrounds(out, frames), out / "train" / "bg.txt");
       const double secs =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const cv::Mat& frame = images.back();
