@@ -16,6 +16,7 @@ option(PROJMARK_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments e
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ProjmarkDependencies)
+include(ProjmarkPch)
 include(ProjmarkModule)
 # -march for every target alike (cmake/ProjmarkIsa.cmake); before any add_subdirectory().
 include(ProjmarkIsa)

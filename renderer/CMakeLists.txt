@@ -13,3 +13,5 @@ projmark_module(renderer
 # (GCC's default) every std::sqrt carries a compare and a libm fallback
 # call for negative input, which nothing here reads. Same results.
 set_source_files_properties(render.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# The flag defines __NO_MATH_ERRNO__, which the shared PCH was built without.
+set_source_files_properties(render.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -12,6 +12,7 @@ target_compile_definitions(eval_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(eval_e2e_tests projmark)
+projmark_pch(eval_e2e_tests GTEST_ONLY)
 gtest_discover_tests(eval_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK eval_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -28,6 +29,7 @@ target_compile_definitions(train_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(train_e2e_tests projmark)
+projmark_pch(train_e2e_tests GTEST_ONLY)
 gtest_discover_tests(train_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK train_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -39,6 +41,7 @@ target_compile_definitions(render_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(render_e2e_tests projmark)
+projmark_pch(render_e2e_tests GTEST_ONLY)
 gtest_discover_tests(render_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK render_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -52,6 +55,7 @@ target_compile_definitions(reliability_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(reliability_e2e_tests projmark)
+projmark_pch(reliability_e2e_tests GTEST_ONLY)
 gtest_discover_tests(reliability_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK reliability_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -63,6 +67,7 @@ target_compile_definitions(generate_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(generate_e2e_tests projmark)
+projmark_pch(generate_e2e_tests GTEST_ONLY)
 gtest_discover_tests(generate_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK generate_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -75,5 +80,6 @@ target_compile_definitions(experiment_e2e_tests PRIVATE
   PROJMARK_BINARY="$<TARGET_FILE:projmark>" PROJMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROJMARK_TEST_OUTPUT_DIR="${PROJECT_BINARY_DIR}/test-output")
 add_dependencies(experiment_e2e_tests projmark)
+projmark_pch(experiment_e2e_tests GTEST_ONLY)
 gtest_discover_tests(experiment_e2e_tests PROPERTIES LABELS e2e RESOURCE_LOCK experiment_e2e_tests DISCOVERY_TIMEOUT 120
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
