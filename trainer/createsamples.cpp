@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/png_chunks.h"
 #include "trainer/background_reader.h"
 
 namespace projmark::trainer {
@@ -31,6 +32,9 @@ cv::Mat decodeTemplate(std::string_view bytes, const std::string& file) {
   if (bytes.empty()) throwInputError(file, "", "-img: the image file is empty");
   if (bytes.size() > std::size_t(INT_MAX))
     throwInputError(file, "", "-img: the image file is larger than 2 GiB");
+  // Before the decoder: libpng allocates what a chunk declares (core/png_chunks.h).
+  if (const std::string problem = pngChunkProblem(bytes); !problem.empty())
+    throwInputError(file, "", "-img: " + problem);
   cv::Mat img;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1,

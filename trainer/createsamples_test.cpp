@@ -259,6 +259,20 @@ TEST(CreateSamplesTemplate, DecodesGreyAndRefusesBadBytesAndLargeTemplates) {
       EXPECT_NE(std::string(e.what()).find("m.png"), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("-img"), std::string::npos) << e.what();
     }
+  // A chunk declaring more than the file holds is refused before libpng
+  // allocates it (core/png_chunks.h): here 1426063455 bytes, as the fuzz
+  // finding fuzz/regressions/createsamples/text_chunk_declaring_1_4_gb.png.
+  const std::string huge =
+      bytes.substr(0, 33) + std::string("\x55\x00\x00\x5f", 4) + "tEXt" + "Exif" + bytes.substr(33);
+  try {
+    decodeTemplate(huge, "m.png");
+    ADD_FAILURE() << "decoded a PNG whose text chunk declares 1.4 GB";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("m.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("-img: PNG chunk 'tEXt' at byte 33 declares 1426063455"),
+              std::string::npos)
+        << e.what();
+  }
   setLimitOverride(Limit::ImagePixels, 53);
   EXPECT_THROW(decodeTemplate(bytes, "m.png"), LimitError);
   setLimitOverride(Limit::ImagePixels, 54);
