@@ -1,6 +1,8 @@
 #include "core/png_chunks.h"
 
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 
 namespace projmark {
 
@@ -30,16 +32,20 @@ std::string typeName(std::string_view type) {
   return out;
 }
 
-}  // namespace
-
-std::string pngChunkProblem(std::string_view bytes) {
-  if (bytes.substr(0, kSignature.size()) != kSignature) return {};
-  std::size_t at = kSignature.size();
+// The walk over a file of `size` bytes whose 8 bytes at an offset
+// `readAt(offset, out)` reads (false: cannot).
+template <class ReadAt>
+std::string walkChunks(std::uint64_t size, const ReadAt& readAt) {
+  char head[8];
+  if (size < kSignature.size() || !readAt(0, head) || std::string_view(head, 8) != kSignature)
+    return {};
+  std::uint64_t at = kSignature.size();
   // A chunk: 4-byte length, 4-byte type, `length` bytes of data, 4-byte CRC.
-  while (at + 8 <= bytes.size()) {
-    const std::uint64_t length = bigEndian32(bytes, at);
-    const std::string_view type = bytes.substr(at + 4, 4);
-    const std::uint64_t after = bytes.size() - (at + 8);
+  while (at + 8 <= size && readAt(at, head)) {
+    const std::string_view view(head, 8);
+    const std::uint64_t length = bigEndian32(view, 0);
+    const std::string_view type = view.substr(4, 4);
+    const std::uint64_t after = size - (at + 8);
     if (type == "IEND") return {};  // no data, nothing allocated: a missing CRC is the decoder's
     if (length > 0x7fffffffu)
       return "PNG chunk " + typeName(type) + " at byte " + std::to_string(at) + " declares " +
@@ -51,6 +57,26 @@ std::string pngChunkProblem(std::string_view bytes) {
     at += 12 + length;
   }
   return {};
+}
+
+}  // namespace
+
+std::string pngChunkProblem(std::string_view bytes) {
+  return walkChunks(bytes.size(), [&](std::uint64_t at, char* out) {
+    if (at + 8 > bytes.size()) return false;
+    std::memcpy(out, bytes.data() + at, 8);
+    return true;
+  });
+}
+
+std::string pngFileChunkProblem(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (!in || ec) return {};
+  return walkChunks(size, [&](std::uint64_t at, char* out) {
+    return static_cast<bool>(in.seekg(static_cast<std::streamoff>(at)) && in.read(out, 8));
+  });
 }
 
 }  // namespace projmark

@@ -1,6 +1,8 @@
 #include "core/png_chunks.h"
 
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -64,6 +66,20 @@ TEST(PngChunks, LengthsOverTheFormatsMaximumAndUnprintableTypes) {
   const std::string binary = withChunk(png, "\x01\x02\xfe\xff", 1000, "");
   EXPECT_NE(pngChunkProblem(binary).find("PNG chunk 0x0102feff at byte 33"), std::string::npos)
       << pngChunkProblem(binary);
+}
+
+TEST(PngChunks, AFileIsWalkedAsItsBytesAre) {
+  const std::filesystem::path dir = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "png_chunks";
+  std::filesystem::create_directories(dir);
+  const std::string png = encoded(".png");
+  const std::string bad = withChunk(png, "tEXt", 1426063455u, "Exif");
+  const std::string cut = png.substr(0, png.find("IDAT") + 6);  // inside IDAT
+  for (const std::string& bytes : {png, bad, cut}) {
+    std::ofstream(dir / "t.png", std::ios::binary) << bytes;
+    EXPECT_EQ(pngFileChunkProblem(dir / "t.png"), pngChunkProblem(bytes));
+  }
+  EXPECT_NE(pngFileChunkProblem(dir / "t.png"), "");        // the last, cut one
+  EXPECT_EQ(pngFileChunkProblem(dir / "missing.png"), "");  // the decoder's to report
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 
 #include "core/error.h"
 #include "core/limits.h"
+#include "core/png_chunks.h"
 
 // tinygltf's implementation is compiled once, in assets/tools/tinygltf_impl.cpp.
 #include <tiny_gltf.h>
@@ -330,36 +331,6 @@ void checkExrHeaders(const std::filesystem::path& f) {
   }
 }
 
-// libpng 1.6 as Debian builds it allocates a chunk's claimed length before
-// reading it: a 351-byte PNG whose tEXt chunk claims 1.68 GB allocated that
-// much (found by fuzz_texture). The chunks are walked first (length, type,
-// data, CRC): each must fit in the file. The walk ends at IEND or where the
-// file ends; libpng reports a file that ends early itself.
-void checkPngChunks(const std::filesystem::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  unsigned char magic[8];
-  if (!in.read(reinterpret_cast<char*>(magic), 8)) return;
-  if (std::memcmp(magic, "\x89PNG\r\n\x1a\n", 8) != 0) return;
-  const std::uintmax_t fileSize = std::filesystem::file_size(f);
-  std::uintmax_t pos = 8;
-  unsigned char head[8];
-  while (pos + 8 <= fileSize && in.seekg(std::streamoff(pos)) &&
-         in.read(reinterpret_cast<char*>(head), 8)) {
-    const std::uintmax_t length = std::uintmax_t(head[0]) << 24 | std::uintmax_t(head[1]) << 16 |
-                                  std::uintmax_t(head[2]) << 8 | head[3];
-    std::string type(reinterpret_cast<const char*>(head + 4), 4);
-    for (char& c : type)
-      if (c < 0x20 || c > 0x7e) c = '?';
-    if (length + 12 > fileSize - pos)
-      throwInputError(f.string(), "",
-                      "PNG chunk '" + type + "' at byte " + std::to_string(pos) + " claims " +
-                          std::to_string(length) + " bytes, more than the " +
-                          std::to_string(fileSize) + "-byte file holds");
-    if (type == "IEND") return;
-    pos += length + 12;
-  }
-}
-
 // OpenImageIO 2.4's JPEG reader parses the metadata segments it saves
 // without holding them to their lengths: strcmp on unterminated bytes,
 // `length - 6` (Exif) and `length - 14` (ICC) underflows, an IPTC size read
@@ -412,7 +383,9 @@ std::vector<unsigned char> jpegWithoutMetadata(const std::filesystem::path& f,
 OIIO::ImageBuf readImage(const std::filesystem::path& f) {
   if (!std::filesystem::exists(f)) throwInputError(f.string(), "", "texture file does not exist");
   checkExrHeaders(f);
-  checkPngChunks(f);
+  // libpng allocates what a chunk declares before reading it (core/png_chunks.h).
+  if (const std::string problem = pngFileChunkProblem(f); !problem.empty())
+    throwInputError(f.string(), "", problem);
   // A JPEG by its content, whatever its name: OpenImageIO tries the other
   // readers when the one its extension names refuses the bytes.
   std::vector<unsigned char> jpeg;

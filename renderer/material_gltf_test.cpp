@@ -296,7 +296,7 @@ TEST(GltfMaterial, PngChunksLongerThanTheFileAreRefusedBeforeLibpngReadsThem) {
   bytes.insert(afterHeader, std::string("\x5e\x74\x45\x58tEXtab\0\0\0\0", 14));
   std::ofstream(bad, std::ios::binary) << bytes;
   p.baseColorTexture = bad;
-  expectRefused(p, bad, "PNG chunk 'tEXt' at byte 33 claims 1584678232 bytes, more than the");
+  expectRefused(p, bad, "PNG chunk 'tEXt' at byte 33 declares 1584678232 bytes of data, but only");
 }
 
 // Filtering conserves the mean: a lookup whose footprint covers the whole
