@@ -21,7 +21,10 @@ include(ProjmarkModule)
 # -march for every target alike (cmake/ProjmarkIsa.cmake); before any add_subdirectory().
 include(ProjmarkIsa)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# -Wno-missing-field-initializers: tables such as the trainer's flag specs
+# and the JSON readers' ranges are aggregates whose trailing members keep
+# their defaults when a row leaves them out; -Wextra would flag every row.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 if(PROJMARK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

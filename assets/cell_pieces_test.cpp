@@ -52,8 +52,8 @@ SheetMesh loadPiece(const std::filesystem::path& file, tinygltf::Model& model) {
       m.positions.resize(np);
       m.normals.resize(nn);
       m.indices.resize(ni);
-      std::memcpy(m.positions.data(), pos.data(), pos.size());
-      std::memcpy(m.normals.data(), nrm.data(), nrm.size());
+      std::memcpy(static_cast<void*>(m.positions.data()), pos.data(), pos.size());
+      std::memcpy(static_cast<void*>(m.normals.data()), nrm.data(), nrm.size());
       std::memcpy(m.indices.data(), idx.data(), idx.size());
     }
   return m;

@@ -129,7 +129,9 @@ TEST(CellRender, NegativesShowThePartAgainstTheCell) {
   const double offBg = cv::mean(off.aov.radiance, offVoid)[0];
   EXPECT_GT(cv::countNonZero(offVoid), 0.2 * offVoid.total());
   EXPECT_GT(finiteShare(on.aov.depth), 0.6);
-  if (cv::countNonZero(onVoid) > 0) EXPECT_GT(cv::mean(on.aov.radiance, onVoid)[0], 5 * offBg);
+  if (cv::countNonZero(onVoid) > 0) {
+    EXPECT_GT(cv::mean(on.aov.radiance, onVoid)[0], 5 * offBg);
+  }
   // Where the void was, the cell is lit: its radiance is the cell's, not the
   // dome's.
   const double onBg = cv::mean(on.aov.radiance, offVoid)[0];

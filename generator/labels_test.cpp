@@ -214,9 +214,13 @@ TEST(Labels, MarkerRleIsTheAovMaskAndACircleFillsPiOverFourOfItsBox) {
     EXPECT_EQ(cv::countNonZero(mask != truth), 0) << "marker " << r.id;
     EXPECT_EQ(cv::countNonZero(mask), r.pixels);
     EXPECT_EQ(cv::boundingRect(mask), r.box);
-    if (r.id == 5) EXPECT_EQ(counts[0], 0u);
+    if (r.id == 5) {
+      EXPECT_EQ(counts[0], 0u);
+    }
     // A digital disc of radius 20 px: pi r^2 pixels in a (2r + 1)^2 box, ~pi/4.
-    if (r.id == 3) EXPECT_NEAR(double(r.pixels) / r.box.area(), kPi * 400 / (41.0 * 41.0), 0.01);
+    if (r.id == 3) {
+      EXPECT_NEAR(double(r.pixels) / r.box.area(), kPi * 400 / (41.0 * 41.0), 0.01);
+    }
   }
   // An absent id: one run of zeros over the whole image.
   EXPECT_EQ(markerRleCounts(ids, 9), std::vector<std::uint32_t>{90u * 120u});

@@ -47,7 +47,7 @@ std::vector<fs::path> listUserPhotos(const std::vector<fs::path>& dirs) {
 nlohmann::json userNegativesPlan(const std::vector<fs::path>& photos) {
   nlohmann::json list = nlohmann::json::array();
   for (std::size_t i = 0; i < photos.size(); ++i) {
-    char name[40];
+    char name[48];  // 16 + up to 20 digits + 4 + NUL
     std::snprintf(name, sizeof name, "train/neg/user/u%06zu.png", i);
     list.push_back({{"source", photos[i].string()}, {"file", name}});
   }

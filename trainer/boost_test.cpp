@@ -124,7 +124,9 @@ TEST(Boost, StopsAtTheFalseAlarmTarget) {
   StageTrace trace;
   Stage s = trainStage(data().samples, data().features, p, &trace);
   EXPECT_LE(trace.falseAlarm.back(), 0.5);
-  if (s.weak.size() > 1) EXPECT_GT(trace.falseAlarm[trace.falseAlarm.size() - 2], 0.5);
+  if (s.weak.size() > 1) {
+    EXPECT_GT(trace.falseAlarm[trace.falseAlarm.size() - 2], 0.5);
+  }
   EXPECT_GE(trace.hitRate.back(), 0.995);
 }
 

@@ -49,7 +49,9 @@ TEST(Effects, PresetsFollowFig4) {
   EXPECT_TRUE(extended.perspective && extended.overexposure);
   EXPECT_FALSE(extended.unevenIllumination || extended.pixelation || extended.edgeDistortion);
   for (Effect e : kAllEffects)
-    if (e != Effect::CameraDefects) EXPECT_TRUE(full.enabled(e)) << effectName(e);
+    if (e != Effect::CameraDefects) {
+      EXPECT_TRUE(full.enabled(e)) << effectName(e);
+    }
   // Camera defects are not the paper's: in no preset.
   for (const EffectSwitches* e : {&minimal, &reduced, &extended, &full})
     EXPECT_FALSE(e->cameraDefects) << e->preset;
