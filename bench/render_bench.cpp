@@ -149,7 +149,7 @@ int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geom
   std::printf("%-9s %6s %14s %12s %12s\n", "footprint", "spp", "marker noise", "CPU s", "mean");
   const char* names[3] = {"off", "1 point", "on"};
   const int lensPoints = rs.projectorLensPoints;
-  double toOnePercent[3] = {0, 0, 0}, slopes[3] = {0, 0, 0}, means[3] = {0, 0, 0};
+  double toOnePercent[3] = {0, 0, 0}, means[3] = {0, 0, 0};
   for (int on = 0; on < 3; ++on) {
     rs.projectorFootprint = on > 0;
     rs.projectorLensPoints = on == 2 ? lensPoints : 1;
@@ -204,7 +204,6 @@ int noiseCurve(const projmark::Scene& scene, const projmark::SceneGeometry& geom
     double logC, slope, a, b;
     fit(lx, ly, logC, slope);
     fit(sx, st, a, b);
-    slopes[on] = slope;
     // spp at 1 %: log 0.01 = log C + slope log spp.
     const double sppAt1 = slope < 0 ? std::exp((std::log(0.01) - logC) / slope) : HUGE_VAL;
     toOnePercent[on] = a + b * sppAt1;

@@ -251,7 +251,7 @@ TEST(CreateSamplesTemplate, DecodesGreyAndRefusesBadBytesAndLargeTemplates) {
   const cv::Mat grey = decodeTemplate(bytes, "m.png");
   EXPECT_EQ(grey.type(), CV_8UC1);
   EXPECT_EQ(grey.size(), cv::Size(9, 6));
-  for (const std::string bad : {std::string(), std::string("not an image"), bytes.substr(0, 20)})
+  for (const std::string& bad : {std::string(), std::string("not an image"), bytes.substr(0, 20)})
     try {
       decodeTemplate(bad, "m.png");
       ADD_FAILURE() << "decoded " << bad.size() << " bad bytes";
