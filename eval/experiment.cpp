@@ -94,19 +94,19 @@ ExperimentStep makeGenerateStep(const fs::path& dir, const std::string& id,
   return s;
 }
 
-ExperimentStep makeTrainStep(const fs::path& dir, const std::string& id, const fs::path& data,
-                             const std::optional<fs::path>& negatives, const TrainingParams& t,
-                             const ExperimentRunOptions& options) {
+ExperimentStep makeTrainStep(const fs::path& dir, const std::string& id, const fs::path& vec,
+                             const fs::path& vecInput, const fs::path& negatives,
+                             const TrainingParams& t, const ExperimentRunOptions& options) {
   ExperimentStep s;
   s.id = id;
   s.kind = StepKind::Train;
-  const fs::path neg = negatives ? *negatives : data;
+  const fs::path& neg = negatives;
   const std::string threads = std::to_string(options.threads);
   s.args = {"train",
             "-data",
             (dir / outOf(s.id)).string(),
             "-vec",
-            (data / "train" / "positives.vec").string(),
+            vec.string(),
             "-bg",
             (neg / "train" / "bg.txt").string(),
             "-numPos",
@@ -139,8 +139,48 @@ ExperimentStep makeTrainStep(const fs::path& dir, const std::string& id, const f
                                  std::to_string(t.rotateCopies)});
   // The manifests list the SHA-256 of every dataset file, so they stand
   // for the whole dataset.
-  s.inputs = {data / "manifest.json"};
-  if (negatives) s.inputs.push_back(neg / "manifest.json");
+  s.inputs = {vecInput};
+  if (neg / "manifest.json" != vecInput) s.inputs.push_back(neg / "manifest.json");
+  return s;
+}
+
+// `projmark createsamples -img TEMPLATE -bg NEGATIVES -vec OUT/positives.vec`:
+// the template distorted in 2-D onto windows of the shared negatives.
+ExperimentStep makeCreateSamplesStep(const fs::path& dir, const std::string& id,
+                                     const CreateSamplesPositives& c, const fs::path& negatives,
+                                     const TrainingParams& t, const ExperimentRunOptions& options) {
+  ExperimentStep s;
+  s.id = id;
+  s.kind = StepKind::CreateSamples;
+  s.args = {"createsamples",
+            "-img",
+            c.templateFile.string(),
+            "-bg",
+            (negatives / "train" / "bg.txt").string(),
+            "-vec",
+            (dir / outOf(s.id) / "positives.vec").string(),
+            "-num",
+            std::to_string(c.num),
+            "-w",
+            std::to_string(t.w),
+            "-h",
+            std::to_string(t.h),
+            "-maxxangle",
+            num(c.maxXAngle),
+            "-maxyangle",
+            num(c.maxYAngle),
+            "-maxzangle",
+            num(c.maxZAngle),
+            "-maxidev",
+            std::to_string(c.maxIDev),
+            "-bgcolor",
+            std::to_string(c.bgColor),
+            "-bgthresh",
+            std::to_string(c.bgThresh),
+            "-rngseed",
+            std::to_string(options.seed)};
+  if (c.randInv) s.args.push_back("-randinv");
+  s.inputs = {c.templateFile, negatives / "manifest.json"};
   return s;
 }
 
@@ -180,17 +220,30 @@ std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
     steps.push_back(makeGenerateStep(dir, generateId("negatives"), *spec.negatives, options));
   std::set<std::string> sets;
   for (const auto& m : spec.models) {
-    if (!sets.insert(m.trainingSet).second) continue;  // shared by variants
+    if (m.createsamples || !sets.insert(m.trainingSet).second) continue;  // shared by variants
     ExperimentStep s = makeGenerateStep(dir, generateId(m.trainingSet), m.dataset, options);
+    s.model = m.name;
+    s.marker = m.marker;
+    steps.push_back(s);
+  }
+  const fs::path sharedNeg = dir / outOf(generateId("negatives"));
+  std::set<std::string> made;
+  for (const auto& m : spec.models) {
+    if (!m.createsamples || !made.insert(m.createsamplesStep).second) continue;  // one per marker
+    ExperimentStep s = makeCreateSamplesStep(dir, m.createsamplesStep, *m.createsamples, sharedNeg,
+                                             m.training, options);
     s.model = m.name;
     s.marker = m.marker;
     steps.push_back(s);
   }
   for (const auto& m : spec.models) {
     const fs::path data = dir / outOf(generateId(m.trainingSet));
-    std::optional<fs::path> neg;
-    if (spec.negatives) neg = dir / outOf(generateId("negatives"));
-    ExperimentStep s = makeTrainStep(dir, "train_" + m.name, data, neg, m.training, options);
+    const fs::path neg = spec.negatives ? sharedNeg : data;
+    // A training set's manifest stands for its .vec; a createsamples .vec for itself.
+    fs::path vec = data / "train" / "positives.vec", vecInput = data / "manifest.json";
+    if (m.createsamples) vec = vecInput = dir / outOf(m.createsamplesStep) / "positives.vec";
+    ExperimentStep s =
+        makeTrainStep(dir, "train_" + m.name, vec, vecInput, neg, m.training, options);
     s.model = m.name;
     s.marker = m.marker;
     steps.push_back(s);

@@ -64,13 +64,31 @@ struct TrainingParams {
 // (names as traincascade's flags, plus rotateDeg / rotateCopies); finish()es r.
 TrainingParams parseTrainingParams(const JsonReader& r, TrainingParams defaults);
 
+// Positives made the way most OpenCV users make them: `projmark createsamples
+// -img TEMPLATE -bg NEGATIVES` (2-D distortions of the marker template
+// composited onto windows of the shared negatives) instead of rendered. A
+// variant's `createsamples` object; flags as the tool's (docs/trainer.md).
+struct CreateSamplesPositives {
+  std::filesystem::path templateFile;  // the marker template, per marker ({marker} replaced)
+  int num = 0;                         // samples: numPos + 10 % + 2
+  double maxXAngle = 1.1, maxYAngle = 1.1, maxZAngle = 0.5;  // radians
+  int maxIDev = 40;
+  int bgColor = 0, bgThresh = 80;
+  bool randInv = false;
+};
+
 struct ExperimentModel {
   std::string name;  // MARKER_PRESET, or MARKER_PRESET_VARIANT with `variants`
   std::string marker, preset;
-  std::string variant;      // "" without `variants`
-  std::string trainingSet;  // generate step suffix: train_MARKER_PRESET[_VARIANT]
+  std::string variant;  // "" without `variants`
+  std::string
+      trainingSet;  // generate step suffix: train_MARKER_PRESET[_VARIANT]; "" with createsamples
   TrainingParams training;
-  nlohmann::json dataset;  // full dataset spec of its training set
+  nlohmann::json dataset;  // full dataset spec of its training set (unused with createsamples)
+  // Set: the positives come from a createsamples step (createsamples_MARKER_VARIANT,
+  // shared by the presets: the effect presets do not apply to it).
+  std::optional<CreateSamplesPositives> createsamples;
+  std::string createsamplesStep;
 };
 
 struct ExperimentTestSet {
@@ -120,7 +138,7 @@ nlohmann::json negativesSpec(const nlohmann::json& base, const std::string& name
                              const std::string& marker, int numNeg);
 ExperimentSpec loadExperimentSpec(const std::filesystem::path& file);
 
-enum class StepKind { Generate, Train, Evaluate };
+enum class StepKind { Generate, CreateSamples, Train, Evaluate };
 
 // One unit of work: a `projmark` subcommand writing into DIR/steps/ID/out.
 struct ExperimentStep {
@@ -140,8 +158,8 @@ struct ExperimentRunOptions {
   std::filesystem::path executable;  // default /proc/self/exe
 };
 
-// Steps in dependency order: negatives, training sets, cascades, test sets,
-// evaluations. Pure: writes nothing.
+// Steps in dependency order: negatives, training sets, createsamples
+// positives, cascades, test sets, evaluations. Pure: writes nothing.
 std::vector<ExperimentStep> planExperiment(const ExperimentSpec& spec,
                                            const ExperimentRunOptions& options);
 
@@ -176,10 +194,15 @@ struct StepOutcome {
 // output folder; ids name DIR/steps/ID.
 ExperimentStep makeGenerateStep(const std::filesystem::path& dir, const std::string& id,
                                 const nlohmann::json& dataset, const ExperimentRunOptions& options);
+// `vec` the positives, `vecInput` the file whose checksum stands for them (a
+// training set's manifest.json, or the .vec itself), `negatives` the dataset
+// whose train/bg.txt the cascade mines (the training set itself when the
+// negatives are not shared).
 ExperimentStep makeTrainStep(const std::filesystem::path& dir, const std::string& id,
-                             const std::filesystem::path& trainingSet,
-                             const std::optional<std::filesystem::path>& negatives,
-                             const TrainingParams& t, const ExperimentRunOptions& options);
+                             const std::filesystem::path& vec,
+                             const std::filesystem::path& vecInput,
+                             const std::filesystem::path& negatives, const TrainingParams& t,
+                             const ExperimentRunOptions& options);
 // `annotations` is the COCO file to score, `datasetManifest` its dataset's manifest.
 ExperimentStep makeEvalStep(const std::filesystem::path& dir, const std::string& id,
                             const std::filesystem::path& cascade,

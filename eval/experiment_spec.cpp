@@ -51,6 +51,28 @@ nlohmann::json patchObject(const JsonReader& r, const std::string& key) {
   return m->json();
 }
 
+// A variant's `createsamples` object (docs/experiment.md). The template path
+// keeps "{marker}"; each model replaces it with its marker.
+CreateSamplesPositives parseCreateSamples(const JsonReader& c) {
+  CreateSamplesPositives p;
+  p.templateFile = c.filePath("template");
+  p.maxXAngle = c.number("maxxangle", p.maxXAngle, {0.0, 3.2});
+  p.maxYAngle = c.number("maxyangle", p.maxYAngle, {0.0, 3.2});
+  p.maxZAngle = c.number("maxzangle", p.maxZAngle, {0.0, 3.2});
+  p.maxIDev = static_cast<int>(c.integer("maxidev", p.maxIDev, {0.0, 255.0}));
+  p.bgColor = static_cast<int>(c.integer("bgcolor", p.bgColor, {0.0, 255.0}));
+  p.bgThresh = static_cast<int>(c.integer("bgthresh", p.bgThresh, {0.0, 255.0}));
+  p.randInv = c.boolean("randinv", p.randInv);
+  c.finish();
+  return p;
+}
+
+std::filesystem::path templateFor(const std::filesystem::path& pattern, const std::string& marker) {
+  std::string s = pattern.string();
+  for (std::size_t at; (at = s.find("{marker}")) != std::string::npos;) s.replace(at, 8, marker);
+  return std::filesystem::absolute(s).lexically_normal();
+}
+
 }  // namespace
 
 nlohmann::json trainingSetSpec(const nlohmann::json& base, const std::string& name,
@@ -154,6 +176,8 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
     std::string name;
     std::optional<JsonReader> training;
     nlohmann::json dataset = nlohmann::json::object();
+    std::optional<CreateSamplesPositives> createsamples;
+    std::optional<JsonReader> createsamplesReader;  // for errors naming the field
   };
   std::vector<Variant> variants;
   if (auto va = r.optionalArray("variants")) {
@@ -171,6 +195,16 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
       x.training = v.optionalObject("training");
       if (x.training) parseTrainingParams(*x.training, defaults);  // checks fields now
       x.dataset = patchObject(v, "dataset");
+      if ((x.createsamplesReader = v.optionalObject("createsamples"))) {
+        x.createsamples = parseCreateSamples(*x.createsamplesReader);
+        if (!x.dataset.empty())
+          throwInputError(v.file(), v.path() + "/dataset",
+                          "a createsamples variant renders no training set to patch");
+        if (!shared)
+          throwInputError(x.createsamplesReader->file(), x.createsamplesReader->path(),
+                          "needs shared_negatives: the templates are composited onto the shared "
+                          "negatives' windows, and the cascade is trained against them");
+      }
       v.finish();
       variants.push_back(std::move(x));
     }
@@ -201,6 +235,19 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
         m.variant = v.name;
         m.name = v.name.empty() ? gridName : gridName + "_" + v.name;
         m.training = v.training ? parseTrainingParams(*v.training, gridTraining) : gridTraining;
+        maxNeg = std::max(maxNeg, m.training.numNeg);
+        if (v.createsamples) {
+          m.createsamples = *v.createsamples;
+          m.createsamples->templateFile = templateFor(v.createsamples->templateFile, marker);
+          if (!std::filesystem::is_regular_file(m.createsamples->templateFile))
+            throwInputError(
+                v.createsamplesReader->file(), v.createsamplesReader->path() + "/template",
+                "marker template '" + m.createsamples->templateFile.string() + "' does not exist");
+          m.createsamples->num = m.training.numPos + m.training.numPos / 10 + 2;
+          m.createsamplesStep = "createsamples_" + marker + "_" + v.name;
+          s.models.push_back(std::move(m));
+          continue;
+        }
         // Variants that change only training flags share one training set.
         const bool ownSet = !v.dataset.empty();
         m.trainingSet = "train_" + (ownSet ? m.name : gridName);
@@ -209,7 +256,6 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
         d.merge_patch(patch);
         d.merge_patch(v.dataset);
         m.dataset = d;
-        maxNeg = std::max(maxNeg, m.training.numNeg);
         s.models.push_back(std::move(m));
       }
     }
@@ -217,7 +263,7 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
   // Variants sharing a training set need it large enough for each of them.
   for (auto& m : s.models)
     for (const auto& o : s.models)
-      if (o.trainingSet == m.trainingSet &&
+      if (!m.trainingSet.empty() && o.trainingSet == m.trainingSet &&
           o.dataset["positives"]["count"] > m.dataset["positives"]["count"])
         m.dataset["positives"]["count"] = o.dataset["positives"]["count"];
   if (modelsReader) {

@@ -217,6 +217,117 @@ TEST(ExperimentSpec, BadVariantsNameThePath) {
   EXPECT_NE(err("[]").find("/variants"), std::string::npos);
 }
 
+TEST(ExperimentSpec, CreateSamplesVariantTrainsOnTheTemplateCompositedOntoTheSharedNegatives) {
+  const ExperimentSpec s = loadExperimentSpec(kSource / "scenes/experiments/ablation.json");
+  ASSERT_EQ(s.models.size(), 30u);  // 3 markers x 1 preset x 10 variants
+  const ExperimentModel& cs = model(s, "circle_full_createsamples");
+  ASSERT_TRUE(cs.createsamples.has_value());
+  EXPECT_EQ(cs.createsamples->templateFile,
+            std::filesystem::absolute(kSource / "assets/markers/circle.png").lexically_normal());
+  EXPECT_EQ(cs.createsamples->num, 1000 + 100 + 2);
+  EXPECT_EQ(cs.createsamples->maxZAngle, 0.3);
+  EXPECT_EQ(cs.trainingSet, "");
+  EXPECT_FALSE(model(s, "circle_full_rendered").createsamples.has_value());
+  // An effect-off arm renders its own training set with that effect off.
+  EXPECT_EQ(model(s, "cross_full_noblur").dataset["effects"]["blur"], false);
+  EXPECT_EQ(model(s, "cross_full_noblur").trainingSet, "train_cross_full_noblur");
+
+  ExperimentRunOptions opt;
+  opt.outDir = "/tmp/ablation";
+  opt.seed = 5;
+  const auto steps = planExperiment(s, opt);
+  auto index = [&](const std::string& id) {
+    for (std::size_t i = 0; i < steps.size(); ++i)
+      if (steps[i].id == id) return i;
+    throw std::runtime_error("no step " + id);
+  };
+  // No training set is rendered for a createsamples arm; one createsamples
+  // step per marker, after the negatives it composites onto.
+  EXPECT_THROW(index("generate_train_circle_full_createsamples"), std::runtime_error);
+  const ExperimentStep& c = steps[index("createsamples_circle_createsamples")];
+  EXPECT_EQ(c.kind, StepKind::CreateSamples);
+  EXPECT_EQ(c.args.front(), "createsamples");
+  EXPECT_EQ(argAfter(c, "-img"), cs.createsamples->templateFile.string());
+  EXPECT_EQ(argAfter(c, "-bg"), "/tmp/ablation/steps/generate_negatives/out/train/bg.txt");
+  EXPECT_EQ(argAfter(c, "-vec"),
+            "/tmp/ablation/steps/createsamples_circle_createsamples/out/positives.vec");
+  EXPECT_EQ(argAfter(c, "-num"), "1102");
+  EXPECT_EQ(argAfter(c, "-maxxangle"), "0.5");
+  EXPECT_EQ(argAfter(c, "-rngseed"), "5");
+  EXPECT_EQ(std::count(c.args.begin(), c.args.end(), "-randinv"), 0);
+  const std::size_t train = index("train_circle_full_createsamples");
+  EXPECT_EQ(argAfter(steps[train], "-vec"), argAfter(c, "-vec"));
+  EXPECT_EQ(argAfter(steps[train], "-bg"), argAfter(c, "-bg"));
+  // What the step waits for (a farm's afterok): the negatives, then the samples.
+  EXPECT_EQ(stepDependencies(steps, index("createsamples_circle_createsamples"), opt.outDir),
+            std::vector<std::size_t>{index("generate_negatives")});
+  const std::vector<std::size_t> deps = stepDependencies(steps, train, opt.outDir);
+  EXPECT_EQ(deps, (std::vector<std::size_t>{index("generate_negatives"),
+                                            index("createsamples_circle_createsamples")}));
+  // Every arm is scored on the same test frames of its marker.
+  EXPECT_EQ(argAfter(steps[index("eval_circle_full_createsamples_on_door")], "--coco"),
+            argAfter(steps[index("eval_circle_full_nonoise_on_door")], "--coco"));
+  // 1 negatives + 3 x 9 rendered training sets + 3 createsamples + 30 cascades
+  // + 3 x 2 test sets + 30 x 2 evaluations.
+  EXPECT_EQ(steps.size(), 1u + 27u + 3u + 30u + 6u + 60u);
+}
+
+TEST(ExperimentSpec, BadCreateSamplesVariantsNameThePath) {
+  auto err = [](const std::string& variant, const std::string& shared = "true") {
+    const std::string text =
+        R"({"markers": ["square"], "presets": ["full"], "training_set": {"marker": "square"},
+            "shared_negatives": )" +
+        shared + R"(, "test_sets": [{"name": "t", "sessions": [{"part": "plate"}]}],
+            "variants": [)" +
+        variant + "]}";
+    try {
+      parseExperimentSpec(
+          JsonDocument::parse(text, (kSource / "scenes/experiments/v.json").string()));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::string ok =
+      R"({"name": "cs", "createsamples": {"template": "../../assets/markers/{marker}.png"}})";
+  EXPECT_EQ(err(ok), "(no error)");
+  EXPECT_NE(err(ok, "false").find("/variants/0/createsamples: needs shared_negatives"),
+            std::string::npos)
+      << err(ok, "false");
+  EXPECT_NE(err(R"({"name": "cs", "createsamples": {"template": "nothere/{marker}.png"}})")
+                .find("/variants/0/createsamples/template: marker template '"),
+            std::string::npos);
+  EXPECT_NE(
+      err(R"({"name": "cs", "createsamples": {"template": "../../assets/markers/{marker}.png", "maxzangle": 9}})")
+          .find("/variants/0/createsamples/maxzangle"),
+      std::string::npos);
+  EXPECT_NE(
+      err(R"({"name": "cs", "createsamples": {"template": "../../assets/markers/{marker}.png", "randinvv": true}})")
+          .find("/variants/0/createsamples/randinvv"),
+      std::string::npos);
+  EXPECT_NE(
+      err(R"({"name": "cs", "dataset": {"effects": "full"}, "createsamples": {"template": "../../assets/markers/{marker}.png"}})")
+          .find("/variants/0/dataset: a createsamples variant renders no training set"),
+      std::string::npos);
+  EXPECT_NE(
+      err(R"({"name": "cs", "createsamples": {}})").find("/variants/0/createsamples/template"),
+      std::string::npos);
+}
+
+TEST(ExperimentSpec, EveryShippedGridSpecParsesAndPlans) {
+  int grids = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kSource / "scenes/experiments")) {
+    if (e.path().extension() != ".json") continue;
+    if (JsonDocument::load(e.path()).json().contains("mode")) continue;  // refinement specs
+    const ExperimentSpec s = loadExperimentSpec(e.path());
+    ExperimentRunOptions opt;
+    opt.outDir = "/nonexistent/out";
+    EXPECT_FALSE(planExperiment(s, opt).empty()) << e.path();
+    ++grids;
+  }
+  EXPECT_GE(grids, 8);  // tiny, paper, paper_fraction, rotation(_tiny), ablation(_small, _tiny)
+}
+
 TEST(ExperimentSpec, FeatureExtractionFlagReachesTheEvalSteps) {
   const ExperimentSpec s = loadExperimentSpec(kSource / "scenes/experiments/tiny.json");
   EXPECT_TRUE(s.evaluation.featureExtraction);

@@ -229,8 +229,9 @@ RefinementResult runRefinement(const RefinementSpec& spec, const ExperimentRunOp
     std::snprintf(id, sizeof id, "%02d", row.index);
     row.trainStep = std::string("train_") + id;
     row.evalStep = std::string("eval_") + id;
-    const StepOutcome t =
-        run(makeTrainStep(dir, row.trainStep, data, negatives, row.training, options));
+    const StepOutcome t = run(makeTrainStep(dir, row.trainStep, data / "train" / "positives.vec",
+                                            data / "manifest.json", negatives ? *negatives : data,
+                                            row.training, options));
     const fs::path cascade = stepOutDir(dir, row.trainStep) / "cascade.xml";
     const StepOutcome e =
         run(makeEvalStep(dir, row.evalStep, cascade, valDir / "val" / "annotations.json",

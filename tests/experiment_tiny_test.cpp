@@ -159,6 +159,51 @@ TEST(ExperimentE2E, TinyGridWritesEveryTableAndPlotAndResumes) {
   EXPECT_NE(dry.out.find("11 steps, 11 complete, 0 to run"), std::string::npos) << dry.out;
 }
 
+// The ablation's createsamples arm (scenes/experiments/ablation_tiny.json):
+// positives made by `projmark createsamples -img` from the marker template on
+// the shared negatives' windows, trained and scored on the same test frames as
+// the rendered arm; the comparison table holds both; a rerun skips all.
+TEST(ExperimentE2E, CreateSamplesArmTrainsOnTheTemplateAndIsScoredBesideTheRenderedOne) {
+  const fs::path spec = fs::path(PROJMARK_SOURCE_DIR) / "scenes/experiments/ablation_tiny.json";
+  const fs::path dir = kOut / "ablation_tiny";
+  fs::remove_all(dir);
+  CmdResult first =
+      projmark("experiment " + spec.string() + " -o " + dir.string() + " --seed 1", "ablation");
+  ASSERT_EQ(first.code, 0) << first.out << first.err;
+  // negatives, one rendered training set, one createsamples, 2 cascades, 1 test set, 2 evals.
+  const auto done = doneFiles(dir);
+  EXPECT_EQ(done.size(), 8u);
+  EXPECT_FALSE(done.count("generate_train_square_full_createsamples"));
+  const fs::path vec = dir / "steps/createsamples_square_createsamples/out/positives.vec";
+  ASSERT_TRUE(fs::exists(vec));
+  // A .vec: 12-byte header (count, sample area), then 35 samples of 24 x 24
+  // (numPos 30 + 10 % + 2), each a 0 byte and 576 16-bit values.
+  EXPECT_EQ(fs::file_size(vec), 12u + 35u * (1u + 2u * 576u));
+  const std::string log = slurp(dir / "steps/createsamples_square_createsamples/log.txt");
+  EXPECT_NE(log.find("-img " + (fs::path(PROJMARK_SOURCE_DIR) / "assets/markers/square.png")
+                                   .lexically_normal()
+                                   .string()),
+            std::string::npos)
+      << log;
+  EXPECT_NE(
+      slurp(dir / "steps/train_square_full_createsamples/log.txt").find("-vec " + vec.string()),
+      std::string::npos);
+  const auto table = nlohmann::json::parse(slurp(dir / "tables/comparison.json"));
+  std::string rows = table.dump();
+  EXPECT_NE(rows.find("square_full_createsamples"), std::string::npos) << rows;
+  EXPECT_NE(rows.find("square_full_rendered"), std::string::npos) << rows;
+  for (const char* m : {"square_full_createsamples", "square_full_rendered"}) {
+    const auto metrics = nlohmann::json::parse(
+        slurp(dir / "steps" / ("eval_" + std::string(m) + "_on_door") / "out/metrics.json"));
+    EXPECT_GT(metrics["overall"]["tp"].get<int>() + metrics["overall"]["fn"].get<int>(), 0) << m;
+  }
+  CmdResult second =
+      projmark("experiment " + spec.string() + " -o " + dir.string() + " --seed 1", "ablation2");
+  ASSERT_EQ(second.code, 0) << second.out << second.err;
+  EXPECT_NE(second.out.find("8 steps (8 skipped as complete)"), std::string::npos) << second.out;
+  EXPECT_EQ(doneFiles(dir), done);
+}
+
 // The refinement mode (paper Sect. 3.3): base + one candidate per factor
 // value, each trained and scored on the validation set; every decision in the
 // table follows the rule (recomputed here from the table's own numbers), the
