@@ -1,7 +1,11 @@
 # The part and cell generators (sheet meshes, cell pieces, glTF writers) as a library, the
 # make_assets program that regenerates the committed assets, and the tests
 # that check the committed files.
-projmark_module(assets
+# NO_PCH: the parts must come out bit for bit (-ffp-contract=off below). GCC
+# does not hold a PCH to the optimisation flags of the unit that includes it,
+# and with the shared PCH (built without -ffp-contract=off) the generated
+# plate, door, B-pillar and cell pieces differed from the committed files.
+projmark_module(assets NO_PCH
   SOURCES tools/sheet_mesh.cpp tools/parts.cpp tools/gltf_writer.cpp tools/sheet_textures.cpp
           tools/cell_pieces.cpp tools/tinygltf_impl.cpp
   DEPS projmark_core projmark_tinygltf Eigen3::Eigen projmark_opencv

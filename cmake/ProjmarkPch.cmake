@@ -37,6 +37,11 @@ set(PROJMARK_PCH_GTEST_ONLY ${PROJMARK_PCH_STD} <gtest/gtest.h>)
 # checks the reuse: a target whose flags would change the PCH's meaning
 # (render.cpp's -fno-math-errno) falls back to the headers and says so
 # (-Winvalid-pch); such sources are marked SKIP_PRECOMPILE_HEADERS instead.
+# GCC does not hold a PCH to the optimisation flags of the unit that
+# includes it, so a target whose bits depend on its own such flags
+# (projmark_assets, -ffp-contract=off: with the shared PCH its generated
+# parts differed from the committed ones) takes no PCH (projmark_module
+# NO_PCH).
 set(PROJMARK_PCH_DEPS_LIB nlohmann_json::nlohmann_json projmark_opencv Eigen3::Eigen)
 set(PROJMARK_PCH_DEPS_TEST ${PROJMARK_PCH_DEPS_LIB} GTest::gtest)
 set(PROJMARK_PCH_DEPS_GTEST_ONLY GTest::gtest)
