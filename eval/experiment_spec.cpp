@@ -260,12 +260,16 @@ ExperimentSpec parseExperimentSpec(const JsonDocument& doc) {
       }
     }
   }
-  // Variants sharing a training set need it large enough for each of them.
+  // Variants sharing a training set (presets sharing a createsamples step)
+  // need it large enough for each of them.
   for (auto& m : s.models)
-    for (const auto& o : s.models)
+    for (const auto& o : s.models) {
       if (!m.trainingSet.empty() && o.trainingSet == m.trainingSet &&
           o.dataset["positives"]["count"] > m.dataset["positives"]["count"])
         m.dataset["positives"]["count"] = o.dataset["positives"]["count"];
+      if (m.createsamples && o.createsamples && o.createsamplesStep == m.createsamplesStep)
+        m.createsamples->num = std::max(m.createsamples->num, o.createsamples->num);
+    }
   if (modelsReader) {
     for (auto it = modelsReader->json().begin(); it != modelsReader->json().end(); ++it)
       if (!known.count(it.key()))

@@ -291,6 +291,19 @@ TEST(ExperimentSpec, BadCreateSamplesVariantsNameThePath) {
   const std::string ok =
       R"({"name": "cs", "createsamples": {"template": "../../assets/markers/{marker}.png"}})";
   EXPECT_EQ(err(ok), "(no error)");
+  // Presets share the marker's createsamples step: it makes enough samples
+  // for the largest numPos among them.
+  const ExperimentSpec two = parseExperimentSpec(JsonDocument::parse(
+      R"({"markers": ["square"], "presets": ["minimal", "full"], "training_set": {"marker": "square"},
+          "models": {"square_full": {"training": {"numPos": 1500}}},
+          "test_sets": [{"name": "t", "sessions": [{"part": "plate"}]}], "variants": [)" +
+          ok + "]}",
+      (kSource / "scenes/experiments/v.json").string()));
+  ASSERT_EQ(two.models.size(), 2u);
+  for (const auto& m : two.models) {
+    EXPECT_EQ(m.createsamplesStep, "createsamples_square_cs");
+    EXPECT_EQ(m.createsamples->num, 1500 + 150 + 2) << m.name;  // minimal: 1000
+  }
   EXPECT_NE(err(ok, "false").find("/variants/0/createsamples: needs shared_negatives"),
             std::string::npos)
       << err(ok, "false");
