@@ -428,6 +428,11 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.patches = parseDistribution(*x, "patches", s.patches, {.min = 0, .max = 64});
     s.patchSize = parseDistribution(*x, "patch_size", s.patchSize, {.min = 0.1, .max = 50});
     s.patchLevel = parseDistribution(*x, "patch_level", s.patchLevel, {.min = 0, .max = 1});
+    s.lines = parseDistribution(*x, "lines", s.lines, {.min = 0, .max = 64});
+    s.lineLength = parseDistribution(*x, "line_length", s.lineLength, {.min = 0.1, .max = 50});
+    s.lineWidth = parseDistribution(*x, "line_width", s.lineWidth, {.min = 0.01, .max = 5});
+    s.lineLevel = parseDistribution(*x, "line_level", s.lineLevel, {.min = 0, .max = 1});
+    s.linePairFraction = x->number("line_pair_fraction", 0.8, {.min = 0, .max = 1});
     s.leds = parseDistribution(*x, "leds", s.leds, {.min = 0, .max = 64});
     s.ledSizeMm = parseDistribution(*x, "led_size_mm", s.ledSizeMm, {.min = 0.1, .max = 100});
     s.ledRadiance = parseDistribution(*x, "led_radiance", s.ledRadiance, kNonNegative);

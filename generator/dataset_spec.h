@@ -318,13 +318,18 @@ struct DistractorSpec {
   Distribution patches = Distribution::fixed(0);
   Distribution patchSize = Distribution::uniform(0.5, 4);
   Distribution patchLevel = Distribution::uniform(0.3, 1);
+  Distribution lines = Distribution::fixed(0);
+  Distribution lineLength = Distribution::uniform(1.5, 6);
+  Distribution lineWidth = Distribution::uniform(0.05, 0.4);
+  Distribution lineLevel = Distribution::uniform(0.3, 1);
+  double linePairFraction = 0.8;
   Distribution leds = Distribution::fixed(0);
   Distribution ledSizeMm = Distribution::uniform(2, 6);
   Distribution ledRadiance = Distribution::uniform(1, 20);
   // Whether any distractor can occur (else nothing is drawn, not even a count).
   bool any() const {
     return fringeFraction > 0 || shapes.maxValue() > 0 || partialMarkers.maxValue() > 0 ||
-           patches.maxValue() > 0 || leds.maxValue() > 0;
+           patches.maxValue() > 0 || lines.maxValue() > 0 || leds.maxValue() > 0;
   }
 };
 

@@ -179,6 +179,32 @@ TEST(DatasetSpec, CentredNegativeCrops) {
   EXPECT_NE(e.find("/negatives/centred_side_px"), std::string::npos) << e;
 }
 
+TEST(DatasetSpec, LineDistractors) {
+  const std::string part = partFile();
+  const std::string head =
+      R"({"marker": "cross", "negatives": {"count": 4, "parts": [")" + part + R"("]})";
+  DatasetSpec d = parse(head + "}");
+  EXPECT_FALSE(d.distractors.any());
+  EXPECT_EQ(d.distractors.lines.maxValue(), 0);
+  EXPECT_EQ(d.distractors.linePairFraction, 0.8);
+  d = parse(head +
+            R"(, "distractors": {"lines": {"range": [4, 12]}, "line_length": {"range": [2, 3]},
+                       "line_width": 0.2, "line_level": 0.9, "line_pair_fraction": 0.5}})");
+  EXPECT_TRUE(d.distractors.any());
+  EXPECT_EQ(d.distractors.lines.minValue(), 4);
+  EXPECT_EQ(d.distractors.lines.maxValue(), 12);
+  EXPECT_EQ(d.distractors.lineLength.maxValue(), 3);
+  EXPECT_EQ(d.distractors.lineWidth.minValue(), 0.2);
+  EXPECT_EQ(d.distractors.lineLevel.minValue(), 0.9);
+  EXPECT_EQ(d.distractors.linePairFraction, 0.5);
+  std::string e = errorOf(head + R"(, "distractors": {"lines": -1}})");
+  EXPECT_NE(e.find("spec.json: /distractors/lines"), std::string::npos) << e;
+  e = errorOf(head + R"(, "distractors": {"line_pair_fraction": 1.5}})");
+  EXPECT_NE(e.find("spec.json: /distractors/line_pair_fraction"), std::string::npos) << e;
+  e = errorOf(head + R"(, "distractors": {"line_width": 0}})");
+  EXPECT_NE(e.find("spec.json: /distractors/line_width"), std::string::npos) << e;
+}
+
 TEST(DatasetSpec, AdaptiveSampling) {
   const std::string part = partFile();
   auto spec = [&](const std::string& extra) {

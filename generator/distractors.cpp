@@ -93,6 +93,39 @@ void drawRectangle(const PanelDistractor& d, cv::Mat& panel) {
   }
 }
 
+// Lines: each bar a rotated rectangle of constant level.
+void drawLines(const PanelDistractor& d, cv::Mat& panel) {
+  for (int k = 0; k < d.lineCount; ++k) {
+    const double a = d.lineAngleDeg[k] * kDegToRad;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    PanelDistractor bar;
+    bar.kind = PanelDistractor::Kind::Patch;
+    bar.centerPx = d.centerPx + (0.5 - d.lineAt[k]) * d.lineLengthPx[k] * dir;
+    bar.halfWidthPx = 0.5 * d.lineLengthPx[k];
+    bar.halfHeightPx = 0.5 * d.lineWidthPx;
+    bar.angleDeg = d.lineAngleDeg[k];
+    bar.level = d.level;
+    drawRectangle(bar, panel);
+  }
+}
+
+// How far a line figure reaches from its junction.
+double linesReach(const PanelDistractor& d) {
+  double r = 0;
+  for (int k = 0; k < d.lineCount; ++k)
+    r = std::max(r, std::max(d.lineAt[k], 1 - d.lineAt[k]) * d.lineLengthPx[k]);
+  return r + 0.5 * d.lineWidthPx;
+}
+
+// Where a line meets the junction: at one of its ends (a T or an L) in 30 %
+// of the lines, else anywhere along it.
+double junctionAt(Rng& rng) {
+  const double u = rng.uniform();
+  if (u < 0.15) return 0;
+  if (u < 0.3) return 1;
+  return rng.uniform();
+}
+
 }  // namespace
 
 const char* panelDistractorKindName(PanelDistractor::Kind k) {
@@ -105,6 +138,8 @@ const char* panelDistractorKindName(PanelDistractor::Kind k) {
       return "partial_marker";
     case PanelDistractor::Kind::Patch:
       return "patch";
+    case PanelDistractor::Kind::Lines:
+      return "lines";
   }
   return "?";
 }
@@ -131,6 +166,17 @@ nlohmann::json PanelDistractor::toJson() const {
     case Kind::PartialMarker:
       j["keep"] = r4(keep);
       break;
+    case Kind::Lines: {
+      j["width_px"] = r4(lineWidthPx);
+      nlohmann::json ls = nlohmann::json::array();
+      for (int k = 0; k < lineCount; ++k)
+        ls.push_back({{"angle_deg", r4(lineAngleDeg[k])},
+                      {"length_px", r4(lineLengthPx[k])},
+                      {"at", r4(lineAt[k])}});
+      j["lines"] = ls;
+      j.erase("angle_deg");
+      break;
+    }
   }
   return j;
 }
@@ -145,6 +191,9 @@ void drawPanelDistractor(const PanelDistractor& d, cv::Mat& panel) {
     case PanelDistractor::Kind::Fringe:
     case PanelDistractor::Kind::Patch:
       drawRectangle(d, panel);
+      break;
+    case PanelDistractor::Kind::Lines:
+      drawLines(d, panel);
       break;
   }
 }
@@ -213,6 +262,32 @@ std::vector<PanelDistractor> samplePanelDistractors(const DistractorSpec& spec,
     d.level = spec.patchLevel.sample(rng);
     if (placeInView(region, std::hypot(d.halfWidthPx, d.halfHeightPx), rng, d.centerPx))
       out.push_back(d);
+  }
+  const int nLines = count(spec.lines, rng);
+  for (int i = 0; i < nLines; ++i) {
+    PanelDistractor d;
+    d.kind = PanelDistractor::Kind::Lines;
+    d.lineCount = rng.uniform() < spec.linePairFraction ? 2 : 1;
+    d.lineWidthPx = std::max(1.0, spec.lineWidth.sample(rng) * marker.sizePx);
+    d.level = spec.lineLevel.sample(rng);
+    d.lineAngleDeg[0] = rng.uniform(0, 180);
+    // The second line at 20-160 degrees to the first: crossings of any
+    // angle, not only right ones.
+    d.lineAngleDeg[1] = d.lineAngleDeg[0] + rng.uniform(20, 160);
+    for (int k = 0; k < 2; ++k) {
+      d.lineLengthPx[k] = std::max(2.0, spec.lineLength.sample(rng) * marker.sizePx);
+      d.lineAt[k] = junctionAt(rng);
+    }
+    if (d.lineCount == 1) d.lineAt[0] = 0.5;
+    // Two lines crossing near both midpoints at near right angles are a
+    // cross (at some size and rotation): for a cross dataset, a cross
+    // marker to find, not a negative. Such a junction moves out to
+    // 0-0.2 or 0.8-1 of the first line.
+    const double between = std::abs(std::remainder(d.lineAngleDeg[1] - d.lineAngleDeg[0], 180.0));
+    if (marker.shape == MarkerShape::Cross && d.lineCount == 2 && between > 70 &&
+        std::abs(d.lineAt[0] - 0.5) < 0.2 && std::abs(d.lineAt[1] - 0.5) < 0.2)
+      d.lineAt[0] += d.lineAt[0] < 0.5 ? -0.3 : 0.3;
+    if (placeInView(region, linesReach(d), rng, d.centerPx)) out.push_back(d);
   }
   return out;
 }

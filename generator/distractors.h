@@ -11,7 +11,10 @@
 //     coded ring), of other sizes and rotations;
 //   - partial markers: the dataset's marker cut by a straight line (a
 //     detection on part of a marker is a false positive, paper Sect. 3.4);
-//   - patches: lit rectangles whose edges and corners are marker-sized.
+//   - patches: lit rectangles whose edges and corners are marker-sized;
+//   - lines: one or two lit bars meeting in a crossing, a T or an L (seams,
+//     panel edges, grid and cable lines: what a cross is made of, with
+//     arms that are not a cross's).
 // In the scene:
 //   - LEDs: small emitting rectangles (indicator lights) on the part.
 //
@@ -33,6 +36,11 @@
 // | patches                | dist   | -             | 0              | lit rectangles per frame                    |
 // | patch_size             | dist   | x marker size | range 0.5-4    | their sides                                 |
 // | patch_level            | dist   | -             | range 0.3-1    | their panel value                           |
+// | lines                  | dist   | -             | 0              | line figures per frame                      |
+// | line_length            | dist   | x marker size | range 1.5-6    | each line's length                          |
+// | line_width             | dist   | x marker size | range 0.05-0.4 | the lines' width                            |
+// | line_level             | dist   | -             | range 0.3-1    | their panel value                           |
+// | line_pair_fraction     | number | -             | 0.8            | share of figures that are two lines meeting |
 // | leds                   | dist   | -             | 0              | indicator LEDs on the part per frame        |
 // | led_size_mm            | dist   | mm            | range 2-6      | LED side                                    |
 // | led_radiance           | dist   | x L_sat       | range 1-20     | LED radiance (L_sat: docs/dataset-spec.md)  |
@@ -57,7 +65,7 @@ namespace projmark {
 
 // One projected distractor, fully decided (a frame recipe holds them).
 struct PanelDistractor {
-  enum class Kind { Fringe, Shape, PartialMarker, Patch };
+  enum class Kind { Fringe, Shape, PartialMarker, Patch, Lines };
   Kind kind = Kind::Shape;
   Eigen::Vector2d centerPx = Eigen::Vector2d::Zero();  // panel px
   double level = 1;                                    // panel value (crest for fringes)
@@ -68,6 +76,12 @@ struct PanelDistractor {
   bool binary = false;             // Fringe: stripes instead of a sinusoid
   MarkerSpec shape;                // Shape, PartialMarker
   double keep = 1;                 // PartialMarker: share of the extent kept
+  // Lines: `lineCount` (1 or 2) bars of width lineWidthPx through centerPx,
+  // line k along lineAngleDeg[k], lineLengthPx[k] long, with the share
+  // lineAt[k] of its length before centerPx (0 or 1: the line ends there).
+  int lineCount = 0;
+  double lineWidthPx = 0;
+  double lineAngleDeg[2] = {0, 0}, lineLengthPx[2] = {0, 0}, lineAt[2] = {0.5, 0.5};
   nlohmann::json toJson() const;
 };
 

@@ -77,11 +77,88 @@ TEST(Distractors, APartialMarkerKeepsItsShareOfTheMarker) {
   }
 }
 
+TEST(Distractors, LinesCoverTheirBarsAndMeetWhereTheySay) {
+  cv::Mat panel(300, 300, CV_32FC1, cv::Scalar(0));
+  PanelDistractor d;
+  d.kind = PanelDistractor::Kind::Lines;
+  d.centerPx = {150, 150};
+  d.level = 0.7;
+  d.lineCount = 2;
+  d.lineWidthPx = 6;
+  d.lineAngleDeg[0] = 0;   // along x, ending at the junction (a T)
+  d.lineAngleDeg[1] = 90;  // along y, crossed at a quarter of its length
+  d.lineLengthPx[0] = 100;
+  d.lineLengthPx[1] = 160;
+  d.lineAt[0] = 1;
+  d.lineAt[1] = 0.25;
+  drawPanelDistractor(d, panel);
+  writeDebug("lines_t", panel * 255);
+  // Lit area: both bars less their overlap at the junction (half the
+  // horizontal bar's width square lies beyond its end).
+  const double lit = cv::countNonZero(panel);
+  EXPECT_NEAR(lit, 100 * 6 + 160 * 6 - 3 * 6, 30);
+  double lo, hi;
+  cv::minMaxLoc(panel, &lo, &hi);
+  EXPECT_FLOAT_EQ(static_cast<float>(hi), 0.7f);
+  // The horizontal bar lies left of the junction only; the vertical one runs
+  // 40 px above it and 120 px below.
+  EXPECT_GT(panel.at<float>(150, 60), 0);
+  EXPECT_EQ(panel.at<float>(150, 200), 0);
+  EXPECT_GT(panel.at<float>(115, 150), 0);
+  EXPECT_EQ(panel.at<float>(100, 150), 0);
+  EXPECT_GT(panel.at<float>(265, 150), 0);
+  EXPECT_EQ(panel.at<float>(280, 150), 0);
+}
+
+TEST(Distractors, LinesForACrossNeverMakeACross) {
+  DistractorSpec spec;
+  spec.lines = Distribution::fixed(20);
+  spec.linePairFraction = 1;
+  DistractorRegion region;
+  region.centerPx = {960, 600};
+  region.halfWidthPx = 900;
+  region.halfHeightPx = 580;
+  region.panelWidth = 1920;
+  region.panelHeight = 1200;
+  MarkerSpec cross = square(26);
+  cross.shape = MarkerShape::Cross;
+  int lines = 0, pairs = 0, ends = 0, nearRight = 0;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    Rng rng{seed, 7};
+    for (const PanelDistractor& d : samplePanelDistractors(spec, cross, region, rng)) {
+      ASSERT_EQ(d.kind, PanelDistractor::Kind::Lines);
+      ++lines;
+      pairs += d.lineCount == 2;
+      EXPECT_GE(d.lineWidthPx, 0.05 * 26 - 1e-9);
+      EXPECT_LE(d.lineWidthPx, 0.4 * 26 + 1e-9);
+      for (int k = 0; k < 2; ++k) {
+        EXPECT_GE(d.lineLengthPx[k], 1.5 * 26 - 1e-9);
+        EXPECT_LE(d.lineLengthPx[k], 6 * 26 + 1e-9);
+        ends += d.lineAt[k] == 0 || d.lineAt[k] == 1;
+      }
+      const double between = std::abs(std::remainder(d.lineAngleDeg[1] - d.lineAngleDeg[0], 180.0));
+      EXPECT_GE(between, 20 - 1e-9);
+      if (between > 70) {
+        ++nearRight;
+        EXPECT_FALSE(std::abs(d.lineAt[0] - 0.5) < 0.2 && std::abs(d.lineAt[1] - 0.5) < 0.2)
+            << "seed " << seed << ": a cross";
+      }
+    }
+  }
+  EXPECT_EQ(lines, 400);
+  EXPECT_EQ(pairs, 400);
+  EXPECT_GT(ends, 150);  // T and L junctions: 30 % of 800 line ends
+  EXPECT_LT(ends, 330);
+  EXPECT_GT(nearRight, 50);
+}
+
 TEST(Distractors, SamplingGivesTheCountsOtherShapesAndKeepsClearOfMarkers) {
   DistractorSpec spec;
   spec.shapes = Distribution::fixed(6);
   spec.partialMarkers = Distribution::fixed(3);
   spec.patches = Distribution::fixed(2);
+  spec.lines = Distribution::fixed(2);
+  spec.lineLength = Distribution::uniform(1.5, 3);
   DistractorRegion region;
   region.centerPx = {960, 600};
   region.halfWidthPx = 600;
@@ -94,7 +171,7 @@ TEST(Distractors, SamplingGivesTheCountsOtherShapesAndKeepsClearOfMarkers) {
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
     Rng rng{seed, 5};
     const std::vector<PanelDistractor> ds = samplePanelDistractors(spec, marker, region, rng);
-    int shapes = 0, partial = 0, patches = 0;
+    int shapes = 0, partial = 0, patches = 0, lines = 0;
     for (const PanelDistractor& d : ds) {
       if (d.kind == PanelDistractor::Kind::Shape) {
         ++shapes;
@@ -102,9 +179,21 @@ TEST(Distractors, SamplingGivesTheCountsOtherShapesAndKeepsClearOfMarkers) {
       }
       partial += d.kind == PanelDistractor::Kind::PartialMarker;
       patches += d.kind == PanelDistractor::Kind::Patch;
-      const double reach = d.kind == PanelDistractor::Kind::Patch
-                               ? std::hypot(d.halfWidthPx, d.halfHeightPx)
-                               : markerBoundingRadius(d.shape);
+      lines += d.kind == PanelDistractor::Kind::Lines;
+      double reach = d.kind == PanelDistractor::Kind::Patch
+                         ? std::hypot(d.halfWidthPx, d.halfHeightPx)
+                         : markerBoundingRadius(d.shape);
+      if (d.kind == PanelDistractor::Kind::Lines) {
+        // Every lit panel pixel of the figure lies within its reach.
+        cv::Mat drawn(1200, 1920, CV_32FC1, cv::Scalar(0));
+        drawPanelDistractor(d, drawn);
+        std::vector<cv::Point> lit;
+        cv::findNonZero(drawn, lit);
+        ASSERT_FALSE(lit.empty());
+        reach = 0;
+        for (const cv::Point& p : lit)
+          reach = std::max(reach, (Eigen::Vector2d(p.x + 0.5, p.y + 0.5) - d.centerPx).norm());
+      }
       for (const Eigen::Vector2d& m : region.keepClear)
         EXPECT_GT((d.centerPx - m).norm(), reach + 3 * region.keepClearRadiusPx);
     }
@@ -112,6 +201,7 @@ TEST(Distractors, SamplingGivesTheCountsOtherShapesAndKeepsClearOfMarkers) {
     EXPECT_EQ(shapes, 6);
     EXPECT_EQ(partial, 3);
     EXPECT_EQ(patches, 2);
+    EXPECT_EQ(lines, 2);
     Rng again{seed, 5};
     EXPECT_EQ(samplePanelDistractors(spec, marker, region, again).size(), ds.size());
   }
@@ -161,12 +251,12 @@ TEST(DistractorsRender, NegativesShowEveryKindAndNoMarker) {
   const DatasetSpec plain = clutterSpec("");
   const DatasetSpec clutter = clutterSpec(
       R"(, "distractors": {"fringe_fraction": 1, "shapes": 4, "partial_markers": 2,
-                           "patches": 2, "leds": 3})");
+                           "patches": 2, "lines": 2, "leds": 3})");
   const WorkItem w{SetKind::Negatives, 0, 1};
   const FrameRecipe r = planFrame(clutter, w, 3, parts);
   std::set<std::string> kinds;
   for (const PanelDistractor& d : r.distractors) kinds.insert(panelDistractorKindName(d.kind));
-  EXPECT_EQ(kinds, (std::set<std::string>{"fringe", "shape", "partial_marker", "patch"}));
+  EXPECT_EQ(kinds, (std::set<std::string>{"fringe", "shape", "partial_marker", "patch", "lines"}));
   EXPECT_EQ(r.parameters["leds"].size(), 3u);
   EXPECT_EQ(r.scene.lamps.size(), 3u);  // variation.lamps 0: the LEDs alone
   double lo, hi;
