@@ -180,6 +180,10 @@ ExperimentStep makeCreateSamplesStep(const fs::path& dir, const std::string& id,
             "-rngseed",
             std::to_string(options.seed)};
   if (c.randInv) s.args.push_back("-randinv");
+  if (c.context != 1) {
+    s.args.push_back("--context");
+    s.args.push_back(num(c.context));
+  }
   s.inputs = {c.templateFile, negatives / "manifest.json"};
   return s;
 }

@@ -75,6 +75,10 @@ struct CreateSamplesPositives {
   int maxIDev = 40;
   int bgColor = 0, bgThresh = 80;
   bool randInv = false;
+  // The template padded to this x its size (createsamples --context): the
+  // marker at 1/context of each sample, as the rendered 2:1 positives and
+  // the evaluation's matching expect.
+  double context = 2;
 };
 
 struct ExperimentModel {

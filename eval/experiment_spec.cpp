@@ -63,6 +63,7 @@ CreateSamplesPositives parseCreateSamples(const JsonReader& c) {
   p.bgColor = static_cast<int>(c.integer("bgcolor", p.bgColor, {0.0, 255.0}));
   p.bgThresh = static_cast<int>(c.integer("bgthresh", p.bgThresh, {0.0, 255.0}));
   p.randInv = c.boolean("randinv", p.randInv);
+  p.context = c.number("context", p.context, {1.0, 16.0});
   c.finish();
   return p;
 }

@@ -254,6 +254,9 @@ TEST(ExperimentSpec, CreateSamplesVariantTrainsOnTheTemplateCompositedOntoTheSha
   EXPECT_EQ(argAfter(c, "-num"), "1102");
   EXPECT_EQ(argAfter(c, "-maxxangle"), "0.5");
   EXPECT_EQ(argAfter(c, "-rngseed"), "5");
+  // The marker at half the sample, as in the rendered 2:1 positives.
+  EXPECT_EQ(cs.createsamples->context, 2);
+  EXPECT_EQ(argAfter(c, "--context"), "2");
   EXPECT_EQ(std::count(c.args.begin(), c.args.end(), "-randinv"), 0);
   const std::size_t train = index("train_circle_full_createsamples");
   EXPECT_EQ(argAfter(steps[train], "-vec"), argAfter(c, "-vec"));
@@ -321,6 +324,10 @@ TEST(ExperimentSpec, BadCreateSamplesVariantsNameThePath) {
   EXPECT_NE(
       err(R"({"name": "cs", "dataset": {"effects": "full"}, "createsamples": {"template": "../../assets/markers/{marker}.png"}})")
           .find("/variants/0/dataset: a createsamples variant renders no training set"),
+      std::string::npos);
+  EXPECT_NE(
+      err(R"({"name": "cs", "createsamples": {"template": "../../assets/markers/{marker}.png", "context": 0.5}})")
+          .find("/variants/0/createsamples/context"),
       std::string::npos);
   EXPECT_NE(
       err(R"({"name": "cs", "createsamples": {}})").find("/variants/0/createsamples/template"),

@@ -419,6 +419,9 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
     s.fringeCoverage =
         parseDistribution(*x, "fringe_coverage", s.fringeCoverage, {.min = 0.01, .max = 2});
     s.fringeLevel = parseDistribution(*x, "fringe_level", s.fringeLevel, {.min = 0, .max = 1});
+    s.fringeCheckerFraction = x->number("fringe_checker_fraction", 0, {.min = 0, .max = 1});
+    s.checkerSquare =
+        parseDistribution(*x, "checker_square", s.checkerSquare, {.min = 0.1, .max = 20});
     s.shapes = parseDistribution(*x, "shapes", s.shapes, {.min = 0, .max = 64});
     s.shapeSize = parseDistribution(*x, "shape_size", s.shapeSize, {.min = 0.1, .max = 20});
     s.partialMarkers =

@@ -311,6 +311,8 @@ struct DistractorSpec {
   double fringeBinaryFraction = 0.5;
   Distribution fringeCoverage = Distribution::uniform(0.2, 0.8);
   Distribution fringeLevel = Distribution::uniform(0.3, 1);
+  double fringeCheckerFraction = 0;
+  Distribution checkerSquare = Distribution::uniform(0.5, 2);
   Distribution shapes = Distribution::fixed(0);
   Distribution shapeSize = Distribution::uniform(0.4, 2.5);
   Distribution partialMarkers = Distribution::fixed(0);

@@ -205,6 +205,24 @@ TEST(DatasetSpec, LineDistractors) {
   EXPECT_NE(e.find("spec.json: /distractors/line_width"), std::string::npos) << e;
 }
 
+TEST(DatasetSpec, CheckerboardFringes) {
+  const std::string part = partFile();
+  const std::string head =
+      R"({"marker": "square", "negatives": {"count": 4, "parts": [")" + part + R"("]})";
+  DatasetSpec d = parse(head + "}");
+  EXPECT_EQ(d.distractors.fringeCheckerFraction, 0);
+  EXPECT_EQ(d.distractors.checkerSquare.minValue(), 0.5);
+  EXPECT_EQ(d.distractors.checkerSquare.maxValue(), 2);
+  d = parse(head + R"(, "distractors": {"fringe_fraction": 0.3, "fringe_checker_fraction": 0.5,
+                       "checker_square": {"range": [0.8, 1.5]}}})");
+  EXPECT_EQ(d.distractors.fringeCheckerFraction, 0.5);
+  EXPECT_EQ(d.distractors.checkerSquare.minValue(), 0.8);
+  std::string e = errorOf(head + R"(, "distractors": {"fringe_checker_fraction": -0.1}})");
+  EXPECT_NE(e.find("spec.json: /distractors/fringe_checker_fraction"), std::string::npos) << e;
+  e = errorOf(head + R"(, "distractors": {"checker_square": 0}})");
+  EXPECT_NE(e.find("spec.json: /distractors/checker_square"), std::string::npos) << e;
+}
+
 TEST(DatasetSpec, AdaptiveSampling) {
   const std::string part = partFile();
   auto spec = [&](const std::string& extra) {

@@ -86,7 +86,12 @@ void drawRectangle(const PanelDistractor& d, cv::Mat& panel) {
       double value = d.level;
       if (d.kind == PanelDistractor::Kind::Fringe) {
         const double wave = std::cos(2 * kPi * u / d.periodPx + d.phase);
-        value *= d.binary ? (wave >= 0 ? 1.0 : 0.0) : 0.5 + 0.5 * wave;
+        if (d.checker) {
+          const double across = std::cos(2 * kPi * v / d.periodPx + d.phase);
+          value *= (wave >= 0) == (across >= 0) ? 1.0 : 0.0;
+        } else {
+          value *= d.binary ? (wave >= 0 ? 1.0 : 0.0) : 0.5 + 0.5 * wave;
+        }
       }
       p[x] = std::max(p[x], static_cast<float>(value));
     }
@@ -155,6 +160,7 @@ nlohmann::json PanelDistractor::toJson() const {
       j["size_px"] = {r4(2 * halfWidthPx), r4(2 * halfHeightPx)};
       j["period_px"] = r4(periodPx);
       j["binary"] = binary;
+      if (checker) j["checker"] = true;
       break;
     case Kind::Patch:
       j["size_px"] = {r4(2 * halfWidthPx), r4(2 * halfHeightPx)};
@@ -214,6 +220,13 @@ std::vector<PanelDistractor> samplePanelDistractors(const DistractorSpec& spec,
     d.level = spec.fringeLevel.sample(rng);
     d.angleDeg = rng.uniform(0, 180);
     d.phase = rng.uniform(0, 2 * kPi);
+    // A checkerboard (drawn only when asked for, so that specs without
+    // them keep their draws): squares of about the marker's size.
+    if (spec.fringeCheckerFraction > 0 && rng.uniform() < spec.fringeCheckerFraction) {
+      d.checker = true;
+      d.binary = true;
+      d.periodPx = std::max(2.0, 2 * spec.checkerSquare.sample(rng) * marker.sizePx);
+    }
     // In a frame with labelled markers the field keeps clear of them,
     // halving its size until it fits (or is dropped).
     bool placed = false;

@@ -6,7 +6,8 @@
 // Projected by the projector (drawn into its panel, no marker id, so they
 // are background to the labels):
 //   - fringe fields: the structured-light sensor's own sinusoidal fringes or
-//     binary stripes over a rectangle of the view;
+//     binary stripes over a rectangle of the view, or the checkerboard a
+//     projector-camera calibration projects;
 //   - shapes: other marker shapes than the dataset's (square, circle, cross,
 //     coded ring), of other sizes and rotations;
 //   - partial markers: the dataset's marker cut by a straight line (a
@@ -29,6 +30,8 @@
 // | fringe_binary_fraction | number | -             | 0.5            | share of fields that are binary stripes     |
 // | fringe_coverage        | dist   | -             | range 0.2-0.8  | field side / view side on the panel         |
 // | fringe_level           | dist   | -             | range 0.3-1    | panel value of the fringes' crests          |
+// | fringe_checker_fraction| number | -             | 0              | share of fields that are checkerboards      |
+// | checker_square         | dist   | x marker size | range 0.5-2    | a checkerboard's square side                |
 // | shapes                 | dist   | -             | 0              | other shapes per frame                      |
 // | shape_size             | dist   | x marker size | range 0.4-2.5  | their size (side or diameter)               |
 // | partial_markers        | dist   | -             | 0              | cut markers per frame                       |
@@ -74,6 +77,7 @@ struct PanelDistractor {
   double halfWidthPx = 0, halfHeightPx = 0;
   double periodPx = 0, phase = 0;  // Fringe
   bool binary = false;             // Fringe: stripes instead of a sinusoid
+  bool checker = false;            // Fringe: a checkerboard of side periodPx / 2
   MarkerSpec shape;                // Shape, PartialMarker
   double keep = 1;                 // PartialMarker: share of the extent kept
   // Lines: `lineCount` (1 or 2) bars of width lineWidthPx through centerPx,

@@ -56,6 +56,36 @@ TEST(Distractors, BinaryFringesHaveTheirPeriodAndLevel) {
   EXPECT_NEAR(cv::mean(sine(cv::Rect(100, 30, 200, 140)))[0], 0.4, 0.01);
 }
 
+TEST(Distractors, ACheckerboardAlternatesAlongBothAxes) {
+  cv::Mat panel(240, 240, CV_32FC1, cv::Scalar(0));
+  PanelDistractor d;
+  d.kind = PanelDistractor::Kind::Fringe;
+  d.centerPx = {120, 120};
+  d.halfWidthPx = d.halfHeightPx = 100;
+  d.periodPx = 40;  // squares of 20 px
+  d.binary = d.checker = true;
+  d.level = 0.9;
+  drawPanelDistractor(d, panel);
+  writeDebug("checker", panel * 255);
+  int alongX = 0, alongY = 0;
+  for (int i = 31; i < 210; ++i) {
+    alongX += panel.at<float>(120, i) != panel.at<float>(120, i - 1);
+    alongY += panel.at<float>(i, 120) != panel.at<float>(i - 1, 120);
+  }
+  EXPECT_NEAR(alongX, 180 / 20.0, 1);
+  EXPECT_NEAR(alongY, 180 / 20.0, 1);
+  // Half the field lit; a square's neighbours across an edge differ, across
+  // a corner they agree.
+  EXPECT_NEAR(cv::mean(panel(cv::Rect(40, 40, 160, 160)))[0], 0.45, 0.02);
+  for (int y = 40; y < 180; y += 20)
+    for (int x = 40; x < 180; x += 20) {
+      const float here = panel.at<float>(y + 10, x + 10);
+      EXPECT_NE(here, panel.at<float>(y + 10, x + 30)) << x << "," << y;
+      EXPECT_NE(here, panel.at<float>(y + 30, x + 10)) << x << "," << y;
+      EXPECT_EQ(here, panel.at<float>(y + 30, x + 30)) << x << "," << y;
+    }
+}
+
 TEST(Distractors, APartialMarkerKeepsItsShareOfTheMarker) {
   for (double keep : {0.3, 0.5, 0.7}) {
     PanelDistractor d;
@@ -205,6 +235,21 @@ TEST(Distractors, SamplingGivesTheCountsOtherShapesAndKeepsClearOfMarkers) {
     Rng again{seed, 5};
     EXPECT_EQ(samplePanelDistractors(spec, marker, region, again).size(), ds.size());
   }
+  // Checkerboards: every field one when asked for, squares of their size.
+  DistractorSpec boards;
+  boards.fringeFraction = 1;
+  boards.fringeCheckerFraction = 1;
+  int checkers = 0;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    Rng rng{seed, 6};
+    for (const PanelDistractor& d : samplePanelDistractors(boards, marker, region, rng)) {
+      ASSERT_TRUE(d.checker);
+      ++checkers;
+      EXPECT_GE(d.periodPx / 2, 0.5 * 26 - 1e-9);
+      EXPECT_LE(d.periodPx / 2, 2 * 26 + 1e-9);
+    }
+  }
+  EXPECT_GT(checkers, 10);
   // Off: nothing, and no draw at all.
   Rng a{1}, b{1};
   EXPECT_TRUE(samplePanelDistractors(DistractorSpec{}, marker, region, a).empty());

@@ -91,6 +91,10 @@ int createSamplesCommand(int argc, char** argv) {
            "write a PNG mosaic of the .vec (-o, default the .vec's name with .png); an optional "
            "number after it is the tile scale"},
           {"--show-scale", FlagType::Double, "4", "tile scale of the -show mosaic", 0.01, 64},
+          {"--context", FlagType::Double, "1",
+           "-img -vec: pad the template with -bgcolor to this x its size first, so that the "
+           "marker fills 1/context of each sample (2: the rendered positives' 2:1 crops)",
+           1, 16},
           {"-o", FlagType::String, "", "the -show mosaic's path"},
           {"-w", FlagType::Int, "24", "sample width", 1, 1024},
           {"-h", FlagType::Int, "24", "sample height", 1, 1024},
@@ -128,8 +132,12 @@ int createSamplesCommand(int argc, char** argv) {
   const int seed = static_cast<int>(flags.integer("-rngseed"));
 
   // The tool's order of modes.
+  const double context = flags.real("--context");
+  if (context != 1 && !(hasImg && hasVec))
+    throw InputError("--context: only for -img -vec (distorted samples)");
   if (hasImg && hasVec) {
-    const cv::Mat marker = readTemplate(flags.text("-img"));
+    const cv::Mat marker =
+        trainer::padTemplate(readTemplate(flags.text("-img")), context, dp.bgColor);
     const std::vector<cv::Mat> bgs =
         hasBg ? readBackgrounds(flags.text("-bg")) : std::vector<cv::Mat>{};
     std::vector<cv::Mat> samples;

@@ -160,6 +160,17 @@ bool drawInverse(const DistortParams& p, cv::RNG& rng) {
 
 }  // namespace
 
+cv::Mat padTemplate(const cv::Mat& marker, double context, int bgColor) {
+  CV_Assert(marker.type() == CV_8UC1 && context >= 1);
+  if (context == 1) return marker;
+  const int w = std::max(marker.cols, static_cast<int>(std::lround(context * marker.cols)));
+  const int h = std::max(marker.rows, static_cast<int>(std::lround(context * marker.rows)));
+  cv::Mat out(h, w, CV_8UC1, cv::Scalar(bgColor));
+  marker.copyTo(
+      out(cv::Rect((w - marker.cols) / 2, (h - marker.rows) / 2, marker.cols, marker.rows)));
+  return out;
+}
+
 std::vector<cv::Mat> distortedSamples(const cv::Mat& marker, const DistortParams& params,
                                       const std::vector<cv::Mat>& backgrounds, int count,
                                       cv::Size window, int rngSeed) {

@@ -82,6 +82,13 @@ class SampleDistorter {
   cv::Mat src_, mask_;
 };
 
+// The template centred on a canvas `context` times its size (rounded, at
+// least its own), the margin bgColor: transparent to the distortion, so the
+// samples show the marker at 1/context of the window with the background
+// around it, as the rendered positives show it (their crop is
+// primitive_to_background x the marker box). `context` 1: the template.
+cv::Mat padTemplate(const cv::Mat& marker, double context, int bgColor);
+
 // -img -vec: `count` window-sized samples. Backgrounds (CV_8UC1) are read as
 // opencv_createsamples reads them (BackgroundWindowReader, Random order);
 // none: the samples start as bgColor.

@@ -243,6 +243,40 @@ TEST(CreateSamplesDistort, PlacesTheMarkerOnBackgroundWindows) {
   EXPECT_EQ(seen.size(), 3u);
 }
 
+TEST(CreateSamplesDistort, AContextMarginShowsTheBackgroundAroundTheMarker) {
+  const cv::Mat m = marker("square.png");
+  const cv::Mat padded = padTemplate(m, 2, 0);
+  ASSERT_EQ(padded.size(), cv::Size(2 * m.cols, 2 * m.rows));
+  EXPECT_EQ(cv::norm(padded(cv::Rect(m.cols / 2, m.rows / 2, m.cols, m.rows)), m, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::countNonZero(padded), cv::countNonZero(m));  // the margin is bgcolor
+  EXPECT_EQ(padTemplate(m, 1, 0).data, m.data);
+  // Undistorted samples on a flat grey: the square covers the middle half of
+  // the window, the grey shows around it.
+  std::vector<cv::Mat> bgs = {cv::Mat(100, 80, CV_8UC1, cv::Scalar(70))};
+  DistortParams p;
+  p.maxXAngle = p.maxYAngle = p.maxZAngle = 0;
+  p.maxIntensityDev = 0;
+  for (const cv::Mat& x : distortedSamples(padded, p, bgs, 5, {24, 24}, 3)) {
+    EXPECT_NEAR(cv::mean(x(cv::Rect(8, 8, 8, 8)))[0], 255, 8);
+    for (const cv::Rect band : {cv::Rect(0, 0, 24, 4), cv::Rect(0, 20, 24, 4),
+                                cv::Rect(0, 0, 4, 24), cv::Rect(20, 0, 4, 24)})
+      EXPECT_NEAR(cv::mean(x(band))[0], 70, 3);
+    // A sample the detector's variance check keeps (std > 10), unlike a
+    // square that fills the window.
+    cv::Scalar mean, sd;
+    cv::meanStdDev(x, mean, sd);
+    EXPECT_GT(sd[0], 50);
+  }
+  // From the command line; and only for -img -vec.
+  fs::create_directories(kOut);
+  EXPECT_EQ(
+      run({"-img", (kMarkers / "square.png").string(), "-vec", (kOut / "context.vec").string(),
+           "-num", "3", "--context", "2", "-maxxangle", "0", "-maxyangle", "0", "-maxzangle", "0"}),
+      0);
+  EXPECT_THROW(run({"-vec", (kOut / "context.vec").string(), "-show", "--context", "2"}),
+               InputError);
+}
+
 TEST(CreateSamplesTemplate, DecodesGreyAndRefusesBadBytesAndLargeTemplates) {
   cv::Mat rgb(6, 9, CV_8UC3, cv::Scalar(10, 20, 30));
   std::vector<uchar> png;
