@@ -30,7 +30,7 @@
 // | fringe_binary_fraction | number | -             | 0.5            | share of fields that are binary stripes     |
 // | fringe_coverage        | dist   | -             | range 0.2-0.8  | field side / view side on the panel         |
 // | fringe_level           | dist   | -             | range 0.3-1    | panel value of the fringes' crests          |
-// | fringe_checker_fraction| number | -             | 0              | share of fields that are checkerboards      |
+// | fringe_checker_fraction | number | -            | 0              | share of fields that are checkerboards      |
 // | checker_square         | dist   | x marker size | range 0.5-2    | a checkerboard's square side                |
 // | shapes                 | dist   | -             | 0              | other shapes per frame                      |
 // | shape_size             | dist   | x marker size | range 0.4-2.5  | their size (side or diameter)               |
