@@ -8,7 +8,9 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/opencv_xml.h"
 
 namespace projmark {
 
@@ -20,6 +22,9 @@ CascadeDetector::CascadeDetector(const std::filesystem::path& cascadeXml, Detect
     throwInputError("", "--stretch", "expected a percentile in (0, 100], or 0 for off");
   if (!std::filesystem::exists(cascadeXml))
     throwInputError(cascadeXml.string(), "", "cascade file does not exist");
+  // Text OpenCV's parser would crash on is refused first (core/opencv_xml.h).
+  if (const std::string problem = openCvXmlProblem(readFile(cascadeXml)); !problem.empty())
+    throwInputError(cascadeXml.string(), "", problem);
   bool ok = false;
   try {
     ok = cascade_->load(cascadeXml.string());

@@ -111,6 +111,21 @@ TEST(Detector, BadCascadeFileIsInputErrorNamingIt) {
   }
   EXPECT_THROW(CascadeDetector("/nonexistent/c.xml", {}), InputError);
   EXPECT_THROW(loadGrey8("/nonexistent/i.png"), InputError);
+  // Text OpenCV 4.6's XML parser crashes on (fuzz_cascade_xml findings) is
+  // refused before it: an exit-2 error, not a segmentation fault.
+  const std::filesystem::path regressions =
+      std::filesystem::path(PROJMARK_SOURCE_DIR) / "fuzz" / "regressions" / "cascade_xml";
+  for (const char* name : {"carriage_returns_after_attribute.xml", "truncated_attribute.xml",
+                           "nul_after_attribute.xml"}) {
+    try {
+      CascadeDetector det(regressions / name, {});
+      FAIL() << name << ": no error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("not an OpenCV XML file"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/opencv_xml.h"
 
 namespace projmark::trainer {
 
@@ -314,18 +315,9 @@ namespace {
 
 cv::FileStorage openForReading(const std::filesystem::path& file) {
   std::string text = readFile(file);  // InputError if missing
-  // OpenCV 4.6's XML parser dereferences a null pointer when the text ends
-  // right after an attribute's '=' (fuzz/regressions/cascade_xml/
-  // truncated_attribute*.xml); a NUL byte ends its text early the same way
-  // (nul_after_attribute.xml). A complete XML text file ends with a tag's '>'
-  // and holds no NUL, so anything else is refused before OpenCV sees it.
-  if (const auto nul = text.find('\0'); nul != std::string::npos)
-    throwInputError(file.string(), "",
-                    "not an OpenCV XML file (a NUL byte at offset " + std::to_string(nul) + ")");
-  const auto last = text.find_last_not_of(" \t\r\n");
-  if (last == std::string::npos || text[last] != '>')
-    throwInputError(file.string(), "",
-                    "not an OpenCV XML file (truncated: it does not end with '>')");
+  // Text OpenCV's parser would crash on is refused first (core/opencv_xml.h).
+  if (const std::string problem = openCvXmlProblem(text); !problem.empty())
+    throwInputError(file.string(), "", problem);
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) throwInputError(file.string(), "", "not an OpenCV XML file");
