@@ -34,7 +34,11 @@
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
 //                  [--threads T] [--quick] [--variant NAME]
 //                  [--more-negatives-rounds R [--more-negatives-frames N]]
-//                  [--stretch P]
+//                  [--stretch P] [--neg-transforms N]
+//
+// --neg-transforms N mines the negatives of every stage from each background
+// and its first N - 1 mirror images and turns (trainer/mining.h
+// dihedralTransform); the files are then named transfer*-neg-transforms-N.
 //
 // --stretch P detects on images scaled so that their P-th grey-level
 // percentile is 255 (eval/detector.h, not the paper's protocol); the files
@@ -299,7 +303,7 @@ struct Bootstrapping {
 ShapeResult runShape(const std::string& shape, const fs::path& out,
                      const std::vector<fs::path>& photos, const std::vector<cv::Mat>& photoImages,
                      const fs::path& photoDir, int threads, bool quick, const std::string& variant,
-                     const Bootstrapping& more, double stretch) {
+                     const Bootstrapping& more, double stretch, int negTransforms) {
   ShapeResult r;
   r.shape = shape;
   const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
@@ -309,7 +313,8 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
     throwInputError(
         specFile.string(), variant.empty() ? "--shapes" : "--variant",
         "no Full set for shape '" + shape + "' (expected scenes/datasets/" + stem + ".json)");
-  const trainer::CascadeParams params = paperParams(shape, quick);
+  trainer::CascadeParams params = paperParams(shape, quick);
+  params.projmark.negTransforms = negTransforms;
   r.maxFalseAlarm = params.stage.maxFalseAlarm;
   r.numPos = params.projmark.numPos;
   r.numNeg = params.projmark.numNeg;
@@ -413,7 +418,9 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
     std::printf("no stage trained: nothing to detect with\n");
     return r;
   }
-  const fs::path cascadeXml = out / (tag + "-cascade.xml");
+  const fs::path cascadeXml =
+      out / (tag + (negTransforms != 1 ? "-neg-transforms-" + std::to_string(negTransforms) : "") +
+             "-cascade.xml");
   trainer::writeCascade(cascadeXml, {params, tr.stages});
 
   // The photographs: detectMultiScale exactly as the issue measured it.
@@ -695,6 +702,12 @@ int run(int argc, char** argv) {
   app.add_option("--variant", variant,
                  "a variant of the Full sets: scenes/datasets/SHAPE_full_VARIANT.json into "
                  "OUT/SHAPE_VARIANT (e.g. clutter)");
+  int negTransforms = 1;
+  app.add_option("--neg-transforms", negTransforms,
+                 "negatives also mined from each background mirrored and turned (`projmark train "
+                 "--neg-transforms`): 1, 2, 4 or 8 images per background")
+      ->capture_default_str()
+      ->check(CLI::IsMember({1, 2, 4, 8}));
   double stretch = 0;
   app.add_option("--stretch", stretch,
                  "detect on images whose grey levels are scaled so that this percentile is 255 "
@@ -725,15 +738,21 @@ int run(int argc, char** argv) {
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
     rows.push_back(runShape(shape, out, photos, photoImages, photoDir, nThreads, quick, variant,
-                            more, stretch));
+                            more, stretch, negTransforms));
 
   std::string md = markdown(rows, quick);
+  if (negTransforms != 1)
+    md += "\nNegatives mined from each background and " + std::to_string(negTransforms - 1) +
+          " of its mirror images and turns (`--neg-transforms " + std::to_string(negTransforms) +
+          "`, trainer/mining.h).\n";
   if (stretch > 0)
     md += "\nDetections on the photographs and the test set with `--stretch " + fmt("%g", stretch) +
           "` (docs/eval.md): each image's grey levels scaled so that this percentile is 255.\n";
   std::printf("\n%s", md.c_str());
-  const std::string name = std::string(quick ? "transfer-quick" : "transfer") +
-                           (variant.empty() ? "" : "-" + variant) + (stretch > 0 ? "-stretch" : "");
+  const std::string name =
+      std::string(quick ? "transfer-quick" : "transfer") + (variant.empty() ? "" : "-" + variant) +
+      (negTransforms != 1 ? "-neg-transforms-" + std::to_string(negTransforms) : "") +
+      (stretch > 0 ? "-stretch" : "");
   const fs::path dir(out);
   writeFileAtomic(dir / (name + ".md"), md);
   writeFileAtomic(dir / (name + ".csv"), summaryCsv(rows));

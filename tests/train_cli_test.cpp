@@ -377,8 +377,15 @@ TEST(TrainCli, FlagErrorsExitWithTwo) {
   r = projmark("train -data x -vec y -bg z --neg-sampling random");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("expected one of dense, traincascade"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z --neg-transforms 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--neg-transforms 3: expected 1, 2, 4 or 8"), std::string::npos) << r.err;
+  r = projmark("train -data x -vec y -bg z --neg-transforms 8 --neg-sampling traincascade");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("only with --neg-sampling dense"), std::string::npos) << r.err;
   r = projmark("train --help");
   EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("--neg-transforms N"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("-maxFalseAlarmRate R"), std::string::npos);
   EXPECT_NE(r.out.find("[default 0.5]"), std::string::npos);
   EXPECT_NE(r.out.find("(HAAR|LBP|HOG)"), std::string::npos) << r.out;

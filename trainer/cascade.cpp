@@ -288,6 +288,7 @@ std::string paramsXml(const CascadeParams& p) {
   // Only when not the default, so params.xml of dense runs keep their bytes.
   if (p.projmark.negSampling != NegSampling::Dense)
     fs << "negSampling" << std::string(negSamplingName(p.projmark.negSampling));
+  if (p.projmark.negTransforms != 1) fs << "negTransforms" << p.projmark.negTransforms;
   fs << "minSplitSamples" << p.stage.minSplitSamples << "}";
   fs << "}";
   return fs.releaseAndGetString();
@@ -400,6 +401,12 @@ CascadeParams readParams(const std::filesystem::path& file) try {
           parseNegSampling(text(file, pm["negSampling"], "/params/projmark/negSampling"),
                            file.string(), "/params/projmark/negSampling");
     }
+    if (!pm["negTransforms"].empty()) {
+      const double t = number(file, pm["negTransforms"], "/params/projmark/negTransforms");
+      if (t != 1 && t != 2 && t != 4 && t != 8)
+        bad(file, "/params/projmark/negTransforms", "expected 1, 2, 4 or 8");
+      out.projmark.negTransforms = static_cast<int>(t);
+    }
   }
   return out;
 } catch (const cv::Exception& e) {
@@ -490,6 +497,7 @@ std::vector<std::string> paramDifferences(const CascadeParams& a, const CascadeP
   check(a.projmark.numPos == b.projmark.numPos, "numPos");
   check(a.projmark.numNeg == b.projmark.numNeg, "numNeg");
   check(a.projmark.negSampling == b.projmark.negSampling, "--neg-sampling");
+  check(a.projmark.negTransforms == b.projmark.negTransforms, "--neg-transforms");
   return d;
 }
 

@@ -83,6 +83,9 @@ struct ProjmarkOptions {
   int numPos = 2000;
   int numNeg = 1000;
   NegSampling negSampling = NegSampling::Dense;
+  // --neg-transforms: each background also mined under the first N of the
+  // square's symmetries (1, 2, 4 or 8; trainer/mining.h dihedralTransform).
+  int negTransforms = 1;
 };
 
 struct CascadeParams {

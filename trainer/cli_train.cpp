@@ -104,6 +104,11 @@ std::vector<FlagSpec> trainFlags() {
        0,
        0,
        {"dense", "traincascade"}},
+      {"--neg-transforms", FlagType::Int, "1",
+       "dense mining also takes each background mirrored and turned: 1 as it is, 2 with its "
+       "mirror image, 4 also turned by 180 degrees and mirrored top-bottom, 8 every rotation by "
+       "90 degrees and mirror (8 times the negative windows of each rendered frame)",
+       1, 8},
       {"--more-negatives", FlagType::String, "",
        "hard-negative bootstrapping: when a stage runs short of negatives, render more negative "
        "frames with `projmark generate` from this dataset spec (its negatives only) into "
@@ -193,6 +198,15 @@ int trainCommand(int argc, char** argv) {
   p.projmark.numNeg = static_cast<int>(flags.integer("-numNeg"));
   p.projmark.negSampling =
       trainer::parseNegSampling(flags.text("--neg-sampling"), "", "--neg-sampling");
+  p.projmark.negTransforms = static_cast<int>(flags.integer("--neg-transforms"));
+  if (p.projmark.negTransforms != 1 && p.projmark.negTransforms != 2 &&
+      p.projmark.negTransforms != 4 && p.projmark.negTransforms != 8)
+    throw InputError("--neg-transforms " + std::to_string(p.projmark.negTransforms) +
+                     ": expected 1, 2, 4 or 8 (the subgroups of the square's symmetries)");
+  if (p.projmark.negTransforms != 1 && p.projmark.negSampling == trainer::NegSampling::Traincascade)
+    throw InputError("--neg-transforms " + std::to_string(p.projmark.negTransforms) +
+                     ": only with --neg-sampling dense (opencv_traincascade's reader takes the "
+                     "images as they are)");
   // Refused before the .vec is read or features are enumerated (core/limits.h):
   // features grow as side^4, samples as numPos + numNeg.
   checkLimit(Limit::WindowSide, p.window.width, "", "-w", "detection window width");

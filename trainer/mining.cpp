@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <queue>
+#include <stdexcept>
 #include <tuple>
 
 #include <opencv2/imgproc.hpp>
@@ -20,22 +21,23 @@ namespace {
 
 struct Candidate {
   std::uint64_t key;
-  int image, level, x, y;
+  int image, level, transform, x, y;
   bool operator<(const Candidate& o) const {
-    return std::tie(key, image, level, y, x) < std::tie(o.key, o.image, o.level, o.y, o.x);
+    return std::tie(key, image, level, transform, y, x) <
+           std::tie(o.key, o.image, o.level, o.transform, o.y, o.x);
   }
 };
 
 struct Level {
-  int image, level;
-  cv::Size size;
+  int image, level, transform;
+  cv::Size size;  // before the transform
 };
 
-cv::Mat levelImage(const cv::Mat& img, cv::Size size) {
-  if (size == img.size()) return img;
-  cv::Mat out;
-  cv::resize(img, out, size, 0, 0, cv::INTER_LINEAR);
-  return out;
+// The level resized from its background, then transformed (dihedralTransform).
+cv::Mat levelImage(const cv::Mat& img, cv::Size size, int transform) {
+  cv::Mat out = img;
+  if (size != img.size()) cv::resize(img, out, size, 0, 0, cv::INTER_LINEAR);
+  return dihedralTransform(out, transform);
 }
 
 // One pyramid level as the Haar detector sees it: the variance check skips
@@ -85,17 +87,25 @@ class LbpLevel {
 template <class MakeLevel>
 MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size window, int count,
                          double scaleFactor, int stride, std::uint64_t seed, int stageIndex,
-                         const MakeLevel& makeLevel) {
+                         int transforms, const MakeLevel& makeLevel) {
+  if (transforms != 1 && transforms != 2 && transforms != 4 && transforms != 8)
+    throw std::invalid_argument("mineNegatives: transforms must be 1, 2, 4 or 8");
   std::vector<Level> levels;
   for (int i = 0; i < static_cast<int>(backgrounds.size()); ++i) {
     const cv::Mat& b = backgrounds[i];
-    for (int l = 0;; ++l) {
-      const double s = std::pow(scaleFactor, l);
-      cv::Size sz(static_cast<int>(std::lround(b.cols / s)),
-                  static_cast<int>(std::lround(b.rows / s)));
-      if (sz.width < window.width || sz.height < window.height) break;
-      levels.push_back({i, l, sz});
-      if (scaleFactor <= 1.0) break;
+    for (int t = 0; t < transforms; ++t) {
+      // A quarter turn swaps the level's sides: it holds the window if the
+      // level's sides hold the window's swapped.
+      const bool swaps = t >= 4;
+      for (int l = 0;; ++l) {
+        const double s = std::pow(scaleFactor, l);
+        cv::Size sz(static_cast<int>(std::lround(b.cols / s)),
+                    static_cast<int>(std::lround(b.rows / s)));
+        const int w = swaps ? sz.height : sz.width, h = swaps ? sz.width : sz.height;
+        if (w < window.width || h < window.height) break;
+        levels.push_back({i, l, t, sz});
+        if (scaleFactor <= 1.0) break;
+      }
     }
   }
   std::vector<std::vector<Candidate>> found(levels.size());
@@ -103,7 +113,7 @@ MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size windo
       flat(levels.size(), 0);
   tbb::parallel_for(std::size_t{0}, levels.size(), [&](std::size_t li) {
     const Level& L = levels[li];
-    cv::Mat img = levelImage(backgrounds[L.image], L.size);
+    cv::Mat img = levelImage(backgrounds[L.image], L.size, L.transform);
     const auto test = makeLevel(img);
     // A max-heap of the `count` smallest keys seen on this level.
     std::priority_queue<Candidate> heap;
@@ -118,11 +128,17 @@ MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size windo
         ++sc;
         if (verdict == 0) continue;
         ++acc;
-        Candidate c{
-            hashKey({seed, 0x6E6567ull, static_cast<std::uint64_t>(stageIndex),
-                     static_cast<std::uint64_t>(L.image), static_cast<std::uint64_t>(L.level),
-                     static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(x)}),
-            L.image, L.level, x, y};
+        // The identity's keys are those of mining without transforms.
+        const std::uint64_t key =
+            L.transform == 0
+                ? hashKey({seed, 0x6E6567ull, static_cast<std::uint64_t>(stageIndex),
+                           static_cast<std::uint64_t>(L.image), static_cast<std::uint64_t>(L.level),
+                           static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(x)})
+                : hashKey({seed, 0x6E6567ull, static_cast<std::uint64_t>(stageIndex),
+                           static_cast<std::uint64_t>(L.image), static_cast<std::uint64_t>(L.level),
+                           static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(x),
+                           static_cast<std::uint64_t>(L.transform)});
+        Candidate c{key, L.image, L.level, L.transform, x, y};
         if (static_cast<int>(heap.size()) < count) {
           heap.push(c);
         } else if (count > 0 && c < heap.top()) {
@@ -151,18 +167,20 @@ MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size windo
   if (static_cast<int>(all.size()) > count) all.resize(count);
 
   // Cut the chosen windows out of their levels, one resize per level.
-  std::map<std::pair<int, int>, std::vector<int>> byLevel;
+  std::map<std::tuple<int, int, int>, std::vector<int>> byLevel;
   for (int k = 0; k < static_cast<int>(all.size()); ++k)
-    byLevel[{all[k].image, all[k].level}].push_back(k);
-  std::vector<std::pair<std::pair<int, int>, std::vector<int>>> groups(byLevel.begin(),
-                                                                       byLevel.end());
+    byLevel[{all[k].image, all[k].level, all[k].transform}].push_back(k);
+  std::vector<std::pair<std::tuple<int, int, int>, std::vector<int>>> groups(byLevel.begin(),
+                                                                             byLevel.end());
   result.windows.resize(all.size());
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t g) {
-    const auto [image, level] = groups[g].first;
+    const auto [image, level, transform] = groups[g].first;
     const cv::Mat& b = backgrounds[image];
     const double s = std::pow(scaleFactor, level);
-    cv::Mat img = levelImage(b, cv::Size(static_cast<int>(std::lround(b.cols / s)),
-                                         static_cast<int>(std::lround(b.rows / s))));
+    cv::Mat img = levelImage(b,
+                             cv::Size(static_cast<int>(std::lround(b.cols / s)),
+                                      static_cast<int>(std::lround(b.rows / s))),
+                             transform);
     for (int k : groups[g].second)
       result.windows[k] = img(cv::Rect(all[k].x, all[k].y, window.width, window.height)).clone();
   });
@@ -181,19 +199,52 @@ struct LbpWindowTest {
 
 }  // namespace
 
+cv::Mat dihedralTransform(const cv::Mat& img, int transform) {
+  cv::Mat out;
+  switch (transform) {
+    case 0:
+      return img;
+    case 1:
+      cv::flip(img, out, 1);
+      return out;  // mirrored left-right
+    case 2:
+      cv::flip(img, out, -1);
+      return out;  // turned by 180 degrees
+    case 3:
+      cv::flip(img, out, 0);
+      return out;  // mirrored top-bottom
+    case 4:
+      cv::transpose(img, out);
+      return out;  // mirrored about the main diagonal
+    case 5:
+      cv::rotate(img, out, cv::ROTATE_90_CLOCKWISE);
+      return out;
+    case 6:
+      cv::rotate(img, out, cv::ROTATE_90_COUNTERCLOCKWISE);
+      return out;
+    case 7:  // mirrored about the other diagonal
+      cv::transpose(img, out);
+      cv::flip(out, out, -1);
+      return out;
+    default:
+      throw std::invalid_argument("dihedralTransform: transform must be in [0, 7]");
+  }
+}
+
 MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
                              const std::vector<Stage>& stages,
                              const std::vector<HaarFeature>& features, int count,
-                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex) {
-  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex,
+                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex,
+                             int transforms) {
+  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex, transforms,
                    [&](const cv::Mat& img) { return HaarLevel(img, stages, features, window); });
 }
 
 MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
                              const std::vector<Stage>& stages,
                              const std::vector<LbpFeature>& features, int count, double scaleFactor,
-                             int stride, std::uint64_t seed, int stageIndex) {
-  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex,
+                             int stride, std::uint64_t seed, int stageIndex, int transforms) {
+  return mineDense(backgrounds, window, count, scaleFactor, stride, seed, stageIndex, transforms,
                    [&](const cv::Mat& img) { return LbpLevel(img, stages, features); });
 }
 

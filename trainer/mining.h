@@ -7,6 +7,8 @@
 //   scaleFactor  double  -        1.1      ratio between pyramid levels of a background
 //   stride       int     pixels   1        step of the sliding window on each level
 //   count        int     windows  numNeg   how many accepted windows to return
+//   transforms   int     -        1        each background also mined mirrored and turned
+//                                          (dihedralTransform): 1, 2, 4 or 8 images
 // Every window of every level is evaluated with the current cascade in place
 // (integral images of the level, the detector's variance check first); among
 // the accepted windows the `count` with the smallest hash key
@@ -43,12 +45,27 @@ struct MinedNegatives {
 MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
                              const std::vector<Stage>& stages,
                              const std::vector<HaarFeature>& features, int count,
-                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex);
+                             double scaleFactor, int stride, std::uint64_t seed, int stageIndex,
+                             int transforms = 1);
 // The same for an LBP cascade (no window is flat for the LBP detector).
 MinedNegatives mineNegatives(const std::vector<cv::Mat>& backgrounds, cv::Size window,
                              const std::vector<Stage>& stages,
                              const std::vector<LbpFeature>& features, int count, double scaleFactor,
-                             int stride, std::uint64_t seed, int stageIndex);
+                             int stride, std::uint64_t seed, int stageIndex, int transforms = 1);
+
+// The eight symmetries of the square applied to an image (the dihedral group
+// D4), numbered so that the first 1, 2 and 4 are subgroups: 0 identity,
+// 1 mirrored left-right, 2 turned by 180 degrees, 3 mirrored top-bottom,
+// 4 mirrored about the main diagonal (transposed), 5 turned 90 degrees
+// clockwise, 6 turned 90 degrees counter-clockwise, 7 mirrored about the
+// other diagonal. Why negatives may be mined so (--neg-transforms): squares,
+// circles and crosses are closed under these symmetries, so a frame without
+// one stays without one (a coded ring mirrored is a ring with another code,
+// and the generator's negatives never show a coded ring for a coded
+// dataset); a camera on a robot sees the part at any roll. The 8 images give
+// 8 times the windows of one rendered frame, for hard-negative mining at
+// depth.
+cv::Mat dihedralTransform(const cv::Mat& img, int transform);
 
 // opencv_traincascade's negatives (--neg-sampling traincascade): the windows
 // of its background reader (BackgroundWindowReader, Sequential: sqrt(2)

@@ -116,9 +116,9 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
     if (stream) return stream->take(stages, features, count, budget, stop);
     if (lbp)
       return mineNegatives(bgs, win, stages, lbpFeatures, count, pm.negScaleFactor, pm.negStride,
-                           pm.seed, s);
+                           pm.seed, s, pm.negTransforms);
     return mineNegatives(bgs, win, stages, features, count, pm.negScaleFactor, pm.negStride,
-                         pm.seed, s);
+                         pm.seed, s, pm.negTransforms);
   };
   bool moreSupply = static_cast<bool>(cb.moreBackgrounds);
   // The stage's negatives, with bootstrapping rounds while it runs short.
@@ -259,7 +259,11 @@ TrainResult trainCascade(const std::vector<cv::Mat>& positives,
           std::to_string(pm.numNeg) + ". Stopped with " + std::to_string(s) + " of " +
           std::to_string(options.numStages) +
           " stages; the false alarm target was not reached. Add marker-free background images, "
-          "lower -numNeg, or use a smaller --neg-stride/--neg-scale-factor.";
+          "lower -numNeg, use a smaller --neg-stride/--neg-scale-factor" +
+          (pm.negSampling == NegSampling::Dense && pm.negTransforms < 8
+               ? std::string(", mine the images mirrored and turned (--neg-transforms 8)")
+               : std::string()) +
+          " or render more (--more-negatives SPEC).";
       log(result.message);
       return result;
     }
