@@ -129,6 +129,11 @@ TEST(Mining, TransformsLetATrainingThatRanOutGoDeeper) {
   const std::filesystem::path file = testing::outDir("mining") / "params.xml";
   writeFileAtomic(file, params);
   EXPECT_EQ(readParams(file).projmark.negTransforms, 8);
+  // projmark train refuses to resume a directory trained with another N.
+  EXPECT_EQ(paramDifferences(readParams(file), p), std::vector<std::string>{});
+  CascadeParams four = p;
+  four.projmark.negTransforms = 4;
+  EXPECT_EQ(paramDifferences(readParams(file), four), std::vector<std::string>{"--neg-transforms"});
   CascadeParams one = p;
   one.projmark.negTransforms = 1;
   EXPECT_EQ(paramsXml(one).find("negTransforms"), std::string::npos);
