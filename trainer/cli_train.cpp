@@ -201,8 +201,9 @@ int trainCommand(int argc, char** argv) {
   p.projmark.negTransforms = static_cast<int>(flags.integer("--neg-transforms"));
   if (p.projmark.negTransforms != 1 && p.projmark.negTransforms != 2 &&
       p.projmark.negTransforms != 4 && p.projmark.negTransforms != 8)
-    throw InputError("--neg-transforms " + std::to_string(p.projmark.negTransforms) +
-                     ": expected 1, 2, 4 or 8 (the subgroups of the square's symmetries)");
+    throw InputError(
+        "--neg-transforms " + std::to_string(p.projmark.negTransforms) +
+        ": expected 1, 2, 4 or 8 (the first N of the square's eight symmetries, trainer/mining.h)");
   if (p.projmark.negTransforms != 1 && p.projmark.negSampling == trainer::NegSampling::Traincascade)
     throw InputError("--neg-transforms " + std::to_string(p.projmark.negTransforms) +
                      ": only with --neg-sampling dense (opencv_traincascade's reader takes the "
