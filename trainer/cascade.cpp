@@ -403,7 +403,7 @@ CascadeParams readParams(const std::filesystem::path& file) try {
     }
     if (!pm["negTransforms"].empty()) {
       const double t = number(file, pm["negTransforms"], "/params/projmark/negTransforms");
-      if (t != 1 && t != 2 && t != 4 && t != 8)
+      if (!(t >= 1 && t <= 8) || t != std::floor(t) || !isNegTransformCount(static_cast<int>(t)))
         bad(file, "/params/projmark/negTransforms", "expected 1, 2, 4 or 8");
       out.projmark.negTransforms = static_cast<int>(t);
     }

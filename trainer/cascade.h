@@ -88,6 +88,12 @@ struct ProjmarkOptions {
   int negTransforms = 1;
 };
 
+// The counts --neg-transforms takes: the first 1, 2, 4 or 8 of the square's
+// symmetries, the prefixes of dihedralTransform's order that are groups.
+constexpr bool isNegTransformCount(int n) {
+  return n == 1 || n == 2 || n == 4 || n == 8;
+}
+
 struct CascadeParams {
   cv::Size window{24, 24};
   FeatureType featureType = FeatureType::Haar;

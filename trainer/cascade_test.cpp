@@ -21,18 +21,7 @@ namespace projmark::trainer {
 namespace {
 
 using testing::outDir;
-
-CascadeParams smallParams(cv::Size win, HaarMode mode) {
-  CascadeParams p;
-  p.window = win;
-  p.mode = mode;
-  p.projmark.numPos = 250;
-  p.projmark.numNeg = 500;
-  p.projmark.seed = 7;
-  p.projmark.negStride = 2;
-  p.projmark.negScaleFactor = 1.25;
-  return p;
-}
+using testing::smallParams;
 
 struct SmallSet {
   std::vector<cv::Mat> positives, backgrounds;

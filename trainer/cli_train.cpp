@@ -199,8 +199,7 @@ int trainCommand(int argc, char** argv) {
   p.projmark.negSampling =
       trainer::parseNegSampling(flags.text("--neg-sampling"), "", "--neg-sampling");
   p.projmark.negTransforms = static_cast<int>(flags.integer("--neg-transforms"));
-  if (p.projmark.negTransforms != 1 && p.projmark.negTransforms != 2 &&
-      p.projmark.negTransforms != 4 && p.projmark.negTransforms != 8)
+  if (!trainer::isNegTransformCount(p.projmark.negTransforms))
     throw InputError(
         "--neg-transforms " + std::to_string(p.projmark.negTransforms) +
         ": expected 1, 2, 4 or 8 (the first N of the square's eight symmetries, trainer/mining.h)");

@@ -88,7 +88,7 @@ template <class MakeLevel>
 MinedNegatives mineDense(const std::vector<cv::Mat>& backgrounds, cv::Size window, int count,
                          double scaleFactor, int stride, std::uint64_t seed, int stageIndex,
                          int transforms, const MakeLevel& makeLevel) {
-  if (transforms != 1 && transforms != 2 && transforms != 4 && transforms != 8)
+  if (!isNegTransformCount(transforms))
     throw std::invalid_argument("mineNegatives: transforms must be 1, 2, 4 or 8");
   std::vector<Level> levels;
   for (int i = 0; i < static_cast<int>(backgrounds.size()); ++i) {

@@ -105,14 +105,7 @@ TEST(Mining, TransformsMineTheTransformedImages) {
 // symmetries they hold eight times the windows and the training goes on,
 // and params.xml keeps the setting (a resume with another refuses).
 TEST(Mining, TransformsLetATrainingThatRanOutGoDeeper) {
-  CascadeParams p;
-  p.window = {16, 16};
-  p.mode = HaarMode::All;
-  p.projmark.numPos = 250;
-  p.projmark.numNeg = 500;
-  p.projmark.seed = 7;
-  p.projmark.negStride = 2;
-  p.projmark.negScaleFactor = 1.25;
+  CascadeParams p = testing::smallParams({16, 16}, HaarMode::All);
   const auto positives = testing::drawnPositives(DrawnShape::Square, {16, 16}, 270);
   const auto bgs = testing::drawnBackgrounds(DrawnShape::Square, {200, 150}, 2);
   TrainOptions o;

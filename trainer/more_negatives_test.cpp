@@ -14,14 +14,7 @@ namespace projmark::trainer {
 namespace {
 
 CascadeParams smallParams(NegSampling sampling) {
-  CascadeParams p;
-  p.window = {16, 16};
-  p.mode = HaarMode::All;
-  p.projmark.numPos = 250;
-  p.projmark.numNeg = 500;
-  p.projmark.seed = 7;
-  p.projmark.negStride = 2;
-  p.projmark.negScaleFactor = 1.25;
+  CascadeParams p = testing::smallParams({16, 16}, HaarMode::All);
   p.projmark.negSampling = sampling;
   return p;
 }

@@ -48,6 +48,21 @@ inline std::vector<cv::Mat> randomCrops(const std::vector<cv::Mat>& bgs, cv::Siz
   return out;
 }
 
+// The small Haar cascade the trainer's tests train: `win` window, 250
+// positives and 500 negatives per stage, seed 7, negatives mined at stride 2
+// on a 1.25 pyramid.
+inline CascadeParams smallParams(cv::Size win, HaarMode mode) {
+  CascadeParams p;
+  p.window = win;
+  p.mode = mode;
+  p.projmark.numPos = 250;
+  p.projmark.numNeg = 500;
+  p.projmark.seed = 7;
+  p.projmark.negStride = 2;
+  p.projmark.negScaleFactor = 1.25;
+  return p;
+}
+
 // A fresh folder under the test output directory (trainer/NAME).
 inline std::filesystem::path outDir(const std::string& name) {
   auto d = std::filesystem::path(PROJMARK_TEST_OUTPUT_DIR) / "trainer" / name;
