@@ -366,6 +366,9 @@ DatasetSpec parseDatasetSpec(const JsonReader& root) {
                                         {.min = 0.001, .max = 100});
     s.surroundLevel =
         parseDistribution(*p, "surround_level", s.surroundLevel, {.min = 0, .max = 1});
+    if (p->has("marker_size_px"))
+      s.markerSizePx = parseDistribution(*p, "marker_size_px", Distribution::fixed(26),
+                                         {.min = 0.5, .max = 4096});
     p->finish();
   }
 

@@ -191,6 +191,10 @@ struct PositiveSet {
   //                |      |   |                        | (a lit surround: low contrast)
   std::optional<Distribution> markerLevel;
   Distribution surroundLevel = Distribution::fixed(0);
+  // marker_size_px | dist | projector px | marker.size_px | the frame's marker
+  //                |      |              |                | size on the panel (the
+  //                |      |              |                | markers' sizes in camera px)
+  std::optional<Distribution> markerSizePx;
   // grid_spacing | number | marker extents | 2.5 | centre distance of the grid's
   // markers, in units of the longer side of a marker's panel extent (its
   // axis-aligned box at its rotation; docs/dataset-spec.md, positives)

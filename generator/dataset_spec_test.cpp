@@ -148,6 +148,15 @@ TEST(DatasetSpec, BadSpecsNameTheFieldAndWhatWasExpected) {
   EXPECT_NE(e.find("asks for nothing"), std::string::npos) << e;
   e = errorOf(R"({"marker": "square", "test": [{"part": ")" + part + R"(", "sensor": "webcam"}]})");
   EXPECT_NE(e.find("/test/0/sensor"), std::string::npos) << e;
+  e = errorOf(R"({"marker": "square", "positives": {"count": 1, "part": ")" + part +
+              R"(", "marker_size_px": {"range": [0, 30]}}})");
+  EXPECT_NE(e.find("/positives/marker_size_px"), std::string::npos) << e;
+  const DatasetSpec sized = parse(R"({"marker": "square", "positives": {"count": 1, "part": ")" +
+                                  part + R"(", "marker_size_px": {"range": [16, 40]}}})");
+  ASSERT_TRUE(sized.positives.markerSizePx);
+  EXPECT_EQ(sized.positives.markerSizePx->maxValue(), 40);
+  EXPECT_FALSE(parse(R"({"marker": "square", "positives": {"count": 1, "part": ")" + part + "\"}}")
+                   .positives.markerSizePx);
   for (const char* rate : {"0", "1.5"}) {
     e = errorOf(std::string(R"({"marker": "square", "black_level_ray_rate": )") + rate +
                 R"(, "positives": {"count": 1, "part": ")" + part + "\"}}");

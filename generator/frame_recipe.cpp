@@ -516,10 +516,12 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
   const ProjectorModel& proj = r.scene.projectors[0];
   const CameraModel& cam = r.scene.camera;
   const SetKind kind = r.item.set;
-  const double radius = markerBoundingRadius(spec.marker);
+  // The frame's marker: the spec's, at the positives' drawn size.
+  const MarkerSpec& marker = r.marker;
+  const double radius = markerBoundingRadius(marker);
   std::vector<Eigen::Vector2d> sites;
   if (set.markers > 0) {
-    const double spacing = 3.0 * spec.marker.sizePx;
+    const double spacing = 3.0 * marker.sizePx;
     auto qt = projectToPanel(proj, base.target);
     Eigen::Vector2d c = qt ? *qt : Eigen::Vector2d(proj.cxPx(), proj.cyPx());
     if (kind == SetKind::Positives) {
@@ -527,9 +529,8 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
       // grid_spacing x the marker's longest panel extent at the worst
       // rotation of the range, so the crops (primitive_to_background x that
       // extent wide) keep a gap to every neighbour (docs/dataset-spec.md).
-      const double pitch =
-          spec.positives.gridSpacing * 2 *
-          maxPanelHalfExtent(spec.marker, set.rotationRange[0], set.rotationRange[1]);
+      const double pitch = spec.positives.gridSpacing * 2 *
+                           maxPanelHalfExtent(marker, set.rotationRange[0], set.rotationRange[1]);
       int cols = static_cast<int>(std::ceil(std::sqrt(set.markers * 1.5)));
       int rows = (set.markers + cols - 1) / cols;
       for (int y = 0; y < rows; ++y)
@@ -545,7 +546,7 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
       // part where the marker's footprint is flat, lit and visible from the
       // camera, in the pose's seeded order, at least 3 marker sizes apart.
       MarkerPlacementSpec ps;
-      ps.marker = spec.marker;
+      ps.marker = marker;
       ps.count = set.markers;
       ps.allowFewer = true;
       ps.seed = set.poseKey;
@@ -553,7 +554,7 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
       // On the part, not on the cell's pieces around it.
       if (r.sceneGeometry) ps.parts = {r.scene.parts[0].name};
       ps.imageMarginPx = std::ceil(2 * radius * cameraPxPerPanelPx(proj, cam, geo, c));
-      ps.candidateStepPx = std::max(4.0, 0.5 * spec.marker.sizePx);
+      ps.candidateStepPx = std::max(4.0, 0.5 * marker.sizePx);
       const double metresPerPanelPx = (base.target - proj.worldFromProjector.translation()).norm() *
                                       2 * std::tan(0.5 * proj.horizontalFovDeg * kDegToRad) /
                                       proj.panelWidth;
@@ -573,7 +574,7 @@ void placeSites(const DatasetSpec& spec, const SetChoice& set, const BaseFrame& 
         Rng rotRng{set.poseKey, kTagRotation, static_cast<std::uint64_t>(i)};
         s.rotationDeg = rotRng.uniform(set.rotationRange[0], set.rotationRange[1]);
       }
-      MarkerSpec m = spec.marker;
+      MarkerSpec m = marker;
       m.rotationDeg += s.rotationDeg;
       s.halfExtentPx = maxPanelHalfExtent(m, 0, 0);
       r.sites.push_back(s);
@@ -688,6 +689,12 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   r.seed = seed;
   r.effects = effectsFor(spec, item.set);
   r.marker = spec.marker;
+  // Positives: the frame's marker size on the panel, from its own stream
+  // (absent: nothing drawn, the spec's size).
+  if (item.set == SetKind::Positives && spec.positives.markerSizePx) {
+    Rng sizeRng{seed, setKey, idx, kTagSize};
+    r.marker.sizePx = spec.positives.markerSizePx->sample(sizeRng);
+  }
   const SetChoice set = chooseForSet(spec, item, seed, rng);
   r.partName = set.partName;
   r.sensorName = set.sensorName;
@@ -745,6 +752,8 @@ FrameRecipe planFrame(const DatasetSpec& spec, const WorkItem& item, std::uint64
   if (!cellRecord.is_null()) r.parameters["cell"] = cellRecord;
   // Positives: the frame's marker level and lit surround, from their own
   // stream (absent fields draw nothing).
+  if (item.set == SetKind::Positives && spec.positives.markerSizePx)
+    r.parameters["marker_size_px"] = round4(r.marker.sizePx);
   r.markerLevel = spec.projector.markerLevel;
   if (item.set == SetKind::Positives &&
       (spec.positives.markerLevel || spec.positives.surroundLevel.maxValue() > 0)) {

@@ -96,7 +96,7 @@ struct FrameRecipe {
   SensorParams sensor;  // effects applied, sized to the whole frame, fixed-pattern seed set
   double nominalExposureS = 0.25;  // the sensor preset's, for the power calibration
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // where the camera looks
-  MarkerSpec marker;                                 // the spec's marker (sites add their rotation)
+  MarkerSpec marker;                                 // spec's, at frame's size; sites add rotation
   std::vector<MarkerSite> sites;                     // index = marker id
   double litLevel = -1;      // negatives lit by a flat panel: its level; else -1
   double surroundLevel = 0;  // positives: the panel's value around the markers

@@ -163,6 +163,66 @@ TEST(FrameRecipe, PositiveSitesLieInTheirCropsInsideTheWindow) {
   }
 }
 
+// positives.marker_size_px: each positive frame draws its marker's panel
+// size from its own stream; the markers on the panel, the grid pitch and the
+// crops scale with it, and every other draw is that of the spec without it.
+TEST(FrameRecipe, PositiveMarkerSizeIsDrawnPerFrameAndScalesItsMarkersAndCrops) {
+  const DatasetSpec plain = recipeSpec("");
+  auto sizedSpec = [](const std::string& sizes) {
+    return recipeSpec(R"(, "positives": {"count": 6, "part": "plate", "markers_per_frame": 6,
+                          "resolution_scale": 0.3, "marker_size_px": )" +
+                      sizes + "}");
+  };
+  PartCache parts;
+  auto panelArea = [](const FrameRecipe& r, int id) {
+    return cv::countNonZero(r.scene.projectors[0].markerIds == id);
+  };
+  std::set<double> sizes;
+  for (int index = 0; index < 4; ++index) {
+    const WorkItem item{SetKind::Positives, index, index};
+    const FrameRecipe a = planFrame(plain, item, 3, parts);
+    EXPECT_FALSE(a.parameters.contains("marker_size_px"));
+    for (double size : {13.0, 52.0}) {
+      const DatasetSpec sized =
+          sizedSpec(size == 13 ? R"({"values": [13]})" : R"({"values": [52]})");
+      const FrameRecipe b = planFrame(sized, item, 3, parts);
+      EXPECT_EQ(b.marker.sizePx, size);
+      EXPECT_EQ(b.parameters.at("marker_size_px").get<double>(), size);
+      EXPECT_EQ(a.render.seed, b.render.seed);
+      EXPECT_EQ(a.values.toJson(), b.values.toJson());
+      ASSERT_GE(b.sites.size(), 1u);
+      // A square of side s covers s^2 panel pixels (1 % for the rounding
+      // of its edges); the crop's side scales with the marker's.
+      const double ratio = size / 26.0;
+      EXPECT_NEAR(panelArea(b, 0), size * size, 0.1 * size + 2) << index;
+      EXPECT_NEAR(b.sites[0].halfExtentPx, a.sites[0].halfExtentPx * ratio, 1e-9);
+      EXPECT_NEAR(double(b.cropRects[0].width - 11) / (a.cropRects[0].width - 11), ratio,
+                  0.15 * ratio)
+          << index;
+      // The grid's pitch scales too: the crops keep their gaps.
+      if (b.sites.size() >= 2 && a.sites.size() >= 2) {
+        EXPECT_NEAR((b.sites[1].panelPx - b.sites[0].panelPx).norm(),
+                    ratio * (a.sites[1].panelPx - a.sites[0].panelPx).norm(), 1.5);
+      }
+    }
+    const DatasetSpec ranged = sizedSpec(R"({"range": [16, 40]})");
+    const FrameRecipe c = planFrame(ranged, item, 3, parts), d = planFrame(ranged, item, 3, parts);
+    EXPECT_GE(c.marker.sizePx, 16);
+    EXPECT_LE(c.marker.sizePx, 40);
+    EXPECT_EQ(c.marker.sizePx, d.marker.sizePx);
+    sizes.insert(c.marker.sizePx);
+  }
+  EXPECT_EQ(sizes.size(), 4u);  // one draw per frame
+  // The other sets keep the spec's marker.
+  const DatasetSpec sized = sizedSpec(R"({"values": [52]})");
+  for (const WorkItem& w : buildPlan(sized)) {
+    if (w.set == SetKind::Positives) continue;
+    const FrameRecipe v = planFrame(sized, w, 3, parts);
+    EXPECT_EQ(v.marker.sizePx, 26);
+    EXPECT_FALSE(v.parameters.contains("marker_size_px"));
+  }
+}
+
 // The effects are in the scene once: the camera looks at the target at the
 // drawn tilt from the surface normal (the plate is flat), with the drawn
 // exposure, fill factor and roughness; an unset value keeps the base's.

@@ -22,5 +22,6 @@ inline constexpr std::uint64_t kTagLevel = 0x4C45564Cull;       // "LEVL"
 inline constexpr std::uint64_t kTagCell = 0x43454C4Cull;        // "CELL"
 inline constexpr std::uint64_t kTagObjects = 0x4F424A53ull;     // "OBJS"
 inline constexpr std::uint64_t kTagPart = 0x50415254ull;        // "PART"
+inline constexpr std::uint64_t kTagSize = 0x53495A45ull;        // "SIZE"
 
 }  // namespace projmark
