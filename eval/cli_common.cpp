@@ -30,6 +30,10 @@ void addDetectorOptions(CLI::App& app, DetectorCliOptions& o) {
                  "becomes 255 (gain 1-16, never darker) before detection; 0 = off (the paper's "
                  "protocol)")
       ->capture_default_str();
+  app.add_option("--stages", o.stages,
+                 "Run the cascade's first N stages only (0 = all): the cascade as training "
+                 "left it after N stages")
+      ->capture_default_str();
 }
 
 DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
@@ -39,8 +43,10 @@ DetectorOptions toDetectorOptions(const DetectorCliOptions& o) {
   d.minSize = toSize(o.minSize, "--min-size");
   d.maxSize = toSize(o.maxSize, "--max-size");
   d.stretchPercentile = o.stretch;
+  d.stages = o.stages;
   if (!(d.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
   if (d.minNeighbors < 0) throwInputError("", "--min-neighbors", "expected an integer >= 0");
+  if (d.stages < 0) throwInputError("", "--stages", "expected a number of stages >= 0");
   return d;
 }
 

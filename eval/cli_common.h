@@ -17,6 +17,7 @@ struct DetectorCliOptions {
   int minNeighbors = 3;
   std::vector<int> minSize, maxSize;
   double stretch = 0;
+  int stages = 0;
 };
 
 void addDetectorOptions(CLI::App& app, DetectorCliOptions& o);

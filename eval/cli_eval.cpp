@@ -31,7 +31,7 @@ int runEval(int argc, char** argv) {
   double iouThreshold = 0.5;
   ContainmentRule containment;
   DetectorCliOptions det;
-  bool featureExtraction = false, noPlots = false;
+  bool featureExtraction = false, noPlots = false, depthCurve = false;
   double windowContext = 2;
   std::int64_t category = 0;
   auto* cascadeOpt = app.add_option("--cascade", cascade, "OpenCV cascade XML to run");
@@ -63,6 +63,10 @@ int runEval(int argc, char** argv) {
   app.add_flag("--feature-extraction", featureExtraction,
                "Also measure Otsu/Canny feature extraction, local in each TP region vs global");
   app.add_flag("--no-plots", noPlots, "Do not write the PNG/CSV recall plots");
+  app.add_flag("--depth-curve", depthCurve,
+               "Also score the cascade cut to each depth 1..N (its first K stages): "
+               "depth_curve.{csv,png,md}, recall and precision by stages (one detection pass per "
+               "depth)");
   app.add_option("--context", windowContext,
                  "Window side / marker box side the cascade was trained with (the dataset "
                  "spec's primitive_to_background), for the recall by window contrast")
@@ -72,6 +76,8 @@ int runEval(int argc, char** argv) {
   if (auto rc = parseCommandLine(app, argc, argv)) return *rc;
   if (cascade.empty() == detectionsFile.empty())
     throwInputError("", "", "give exactly one of --cascade X.xml or --detections RESULTS.json");
+  if (depthCurve && cascade.empty())
+    throwInputError("", "--depth-curve", "needs --cascade (it runs the cascade at each depth)");
 
   CocoDataset dataset = readCocoForCommand(coco, images);
   if (category == 0) category = dataset.categories.empty() ? 1 : dataset.categories.front().id;
@@ -82,8 +88,10 @@ int runEval(int argc, char** argv) {
   std::vector<Detection> detections;
   // Annotation -> its detector window's grey-level std (Haar cascades).
   std::map<const CocoAnnotation*, double> windowStd;
+  int depth = 0;
   if (!cascade.empty()) {
     CascadeDetector detector(cascade, toDetectorOptions(det));
+    depth = detector.stages();
     DetectedImageCallback measure;
     if (detector.isHaar())
       measure = [&](const CocoImage& image, const cv::Mat& grey) {
@@ -115,8 +123,23 @@ int runEval(int argc, char** argv) {
     if (det.stretch > 0) context["stretch_percentile"] = det.stretch;
     if (!windowStd.empty()) context["window_context"] = windowContext;
   }
+  if (!cascade.empty() && det.stages > 0) context["stages"] = depth;
   writeMetricsTables(dir, metrics, rule, context);
   if (!noPlots) writeStandardPlots(dir, metrics);
+  if (depthCurve) {
+    std::vector<DepthPoint> curve;
+    for (int k = 1; k < depth; ++k) {
+      DetectorCliOptions cut = det;
+      cut.stages = k;
+      CascadeDetector shallow(cascade, toDetectorOptions(cut));
+      const std::vector<Detection> d = detectDataset(shallow, dataset, category, bar.callback());
+      bar.finish();
+      curve.push_back({k, accumulate(matchDataset(dataset, d, rule)).overall});
+    }
+    curve.push_back({depth, metrics.overall});
+    writeDepthCurve(dir / "depth_curve", curve, dataset);
+    std::printf("depth curve: %s\n", (dir / "depth_curve.md").string().c_str());
+  }
 
   bool needImages = overlays != "none" || featureExtraction;
   FeatureTable features;

@@ -14,6 +14,47 @@
 
 namespace projmark {
 
+namespace {
+
+// Writes `node` into `out` as `name` ("" inside a sequence), with the
+// cascade's "stages" sequence cut to its first `stages` entries and
+// "stageNum" set to match. A generic copy (not the trainer's writer: eval/
+// reads any OpenCV cascade and depends on core/ only); numbers keep their
+// type and value.
+void copyCutNode(cv::FileStorage& out, const std::string& name, const cv::FileNode& node,
+                 int stages) {
+  auto key = [&] {
+    if (!name.empty()) out << name;
+  };
+  if (node.isMap() || node.isSeq()) {
+    key();
+    out << (node.isMap() ? "{" : "[");
+    int i = 0;
+    for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it, ++i) {
+      const cv::FileNode child = *it;
+      if (node.isSeq() && name == "stages" && i >= stages) break;
+      const std::string childName = node.isMap() ? child.name() : "";
+      if (node.isMap() && childName == "stageNum") {
+        out << childName << stages;
+        continue;
+      }
+      copyCutNode(out, childName, child, stages);
+    }
+    out << (node.isMap() ? "}" : "]");
+  } else if (node.isInt()) {
+    key();
+    out << static_cast<int>(node);
+  } else if (node.isReal()) {
+    key();
+    out << static_cast<double>(node);
+  } else if (node.isString()) {
+    key();
+    out << static_cast<std::string>(node);
+  }
+}
+
+}  // namespace
+
 CascadeDetector::CascadeDetector(const std::filesystem::path& cascadeXml, DetectorOptions options)
     : cascade_(std::make_unique<cv::CascadeClassifier>()), options_(options) {
   if (!(options_.scaleFactor > 1.0)) throwInputError("", "--scale-factor", "expected a number > 1");
@@ -36,6 +77,35 @@ CascadeDetector::CascadeDetector(const std::filesystem::path& cascadeXml, Detect
     throwInputError(cascadeXml.string(), "",
                     "OpenCV cannot load this as a cascade classifier (expected an OpenCV "
                     "cascade XML)");
+  if (options_.stages < 0) throwInputError("", "--stages", "expected a number of stages >= 0");
+  // The stages are counted (and cut) in OpenCV's current format; the old
+  // one (opencv_haartraining's) loads above but is not cut.
+  cv::FileStorage in(cascadeXml.string(), cv::FileStorage::READ);
+  const cv::FileNode top = in.getFirstTopLevelNode();
+  const bool current =
+      !top.empty() && top.isMap() && !top["stageType"].empty() && top["stages"].isSeq();
+  fileStages_ = current ? static_cast<int>(top["stages"].size()) : 0;
+  stages_ = fileStages_;
+  if (options_.stages == 0 || options_.stages == fileStages_) return;
+  if (!current)
+    throwInputError(cascadeXml.string(), "--stages",
+                    "a cascade is cut to its first stages only in OpenCV's current format "
+                    "(stageType, stages); this file is in the old one");
+  if (options_.stages > fileStages_)
+    throwInputError(cascadeXml.string(), "--stages",
+                    "expected at most the cascade's " + std::to_string(fileStages_) +
+                        " stages, got " + std::to_string(options_.stages));
+  cv::FileStorage cut(".xml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  copyCutNode(cut, top.name(), top, options_.stages);
+  const std::string text = cut.releaseAndGetString();
+  cv::FileStorage back(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  auto shallow = std::make_unique<cv::CascadeClassifier>();
+  if (!shallow->read(back.getFirstTopLevelNode()) || shallow->empty())
+    throwInputError(cascadeXml.string(), "--stages",
+                    "OpenCV cannot read the cascade cut to its first " +
+                        std::to_string(options_.stages) + " stages");
+  cascade_ = std::move(shallow);
+  stages_ = options_.stages;
 }
 
 CascadeDetector::~CascadeDetector() = default;

@@ -8,6 +8,9 @@
 //   stretch        double  %     0        off (0), or: a linear gain on each image so
 //                                         that this percentile of its grey levels
 //                                         becomes 255 (gain in [1, 16]; never darkens)
+//   stages         int     -     0        the cascade's first N stages only (0 = all):
+//                                         a cascade cut to its depth N, as training
+//                                         would have left it after N stages
 // The stretch is not the paper's protocol (off by default). It is for
 // studies of dim frames: cv::CascadeClassifier's Haar detector skips a window
 // whose grey-level std is at most 10 (eval/window_contrast.h), so in an
@@ -43,6 +46,7 @@ struct DetectorOptions {
   cv::Size minSize;
   cv::Size maxSize;
   double stretchPercentile = 0;
+  int stages = 0;
 };
 
 // The image the cascade sees: `grey` itself, or with stretchPercentile > 0
@@ -66,11 +70,15 @@ class CascadeDetector {
   cv::Size windowSize() const;
   // A Haar cascade (its evaluator has the variance gate of eval/window_contrast.h).
   bool isHaar() const;
+  // The stages run (options().stages when set) and the file's own number.
+  int stages() const { return stages_; }
+  int fileStages() const { return fileStages_; }
   const DetectorOptions& options() const { return options_; }
 
  private:
   std::unique_ptr<cv::CascadeClassifier> cascade_;
   DetectorOptions options_;
+  int stages_ = 0, fileStages_ = 0;
 };
 
 // Loads an image as 8-bit grey (16-bit images are scaled by 255/65535,

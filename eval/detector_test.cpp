@@ -61,6 +61,47 @@ TEST(Detector, OptionsAreHonoured) {
   EXPECT_TRUE(strict.detect(squaresImage(), 1).empty());
 }
 
+// --stages N runs the cascade's first N stages: the second stage of the test
+// file rejects every window and silences the cascade; cut to one stage it
+// finds the squares as the one-stage file does.
+TEST(Detector, StagesCutTheCascadeToItsFirstStages) {
+  const std::filesystem::path two = kCascade.parent_path() / "center_surround_then_reject_24.xml";
+  const cv::Mat image = squaresImage();  // one draw of its noise for every run
+
+  const std::vector<Detection> one = CascadeDetector(kCascade, {}).detect(image, 1);
+  ASSERT_FALSE(one.empty());
+  CascadeDetector both(two, {});
+  EXPECT_EQ(both.stages(), 2);
+  EXPECT_EQ(both.fileStages(), 2);
+  EXPECT_TRUE(both.detect(image, 1).empty());
+  DetectorOptions o;
+  o.stages = 1;
+  CascadeDetector cut(two, o);
+  EXPECT_EQ(cut.stages(), 1);
+  EXPECT_EQ(cut.fileStages(), 2);
+  const std::vector<Detection> d = cut.detect(image, 1);
+  ASSERT_EQ(d.size(), one.size());
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    EXPECT_EQ(d[i].bbox.x, one[i].bbox.x);
+    EXPECT_EQ(d[i].bbox.w, one[i].bbox.w);
+    EXPECT_EQ(d[i].score, one[i].score);
+  }
+  o.stages = 2;
+  EXPECT_TRUE(CascadeDetector(two, o).detect(image, 1).empty());
+  o.stages = 3;
+  try {
+    CascadeDetector(two, o);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("center_surround_then_reject_24.xml"), std::string::npos) << what;
+    EXPECT_NE(what.find("--stages"), std::string::npos) << what;
+    EXPECT_NE(what.find("at most the cascade's 2 stages"), std::string::npos) << what;
+  }
+  o.stages = -1;
+  EXPECT_THROW(CascadeDetector(two, o), InputError);
+}
+
 // --stretch: the gain maps the percentile to 255, within [1, 16]; a frame
 // whose squares are too dim for the Haar detector's variance gate (window
 // std <= 10) gives nothing, and the same frame stretched gives both squares.

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "eval/plots.h"
 
 namespace projmark {
 
@@ -239,6 +240,56 @@ void writeMetricsTables(const std::filesystem::path& dir, const Metrics& m, cons
   writeFileAtomic(dir / "metrics.json", metricsToJson(m, rule, context).dump(2) + "\n");
   writeFileAtomic(dir / "metrics.csv", metricsToCsv(m));
   writeFileAtomic(dir / "metrics.md", metricsToMarkdown(m, rule, "Detection metrics"));
+}
+
+std::string depthCurveToCsv(const std::vector<DepthPoint>& curve, double megapixels) {
+  std::ostringstream out;
+  out << "stages,tp,fp,fn,recall,precision,f1,fp_per_mpix\n";
+  for (const DepthPoint& p : curve) {
+    const Counts& c = p.counts;
+    out << p.stages << ',' << c.tp << ',' << c.fp << ',' << c.fn << ',' << csvNumber(c.recall())
+        << ',' << csvNumber(c.precision()) << ',' << csvNumber(c.f1()) << ','
+        << csvNumber(megapixels > 0 ? std::optional<double>(c.fp / megapixels) : std::nullopt)
+        << '\n';
+  }
+  return out.str();
+}
+
+std::string depthCurveToMarkdown(const std::vector<DepthPoint>& curve, double megapixels) {
+  std::ostringstream out;
+  out << "# Recall and precision by cascade depth\n\n"
+      << "The cascade cut to its first K stages (`projmark eval --depth-curve`); "
+      << "false positives per megapixel over " << formatNumber(megapixels) << " MPix.\n\n"
+      << "| stages | TP | FP | FN | recall | precision | F1 | FP/MPix |\n"
+      << "|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const DepthPoint& p : curve) {
+    const Counts& c = p.counts;
+    char fpm[32] = "–";
+    if (megapixels > 0) std::snprintf(fpm, sizeof fpm, "%.2f", c.fp / megapixels);
+    out << "| " << p.stages << " | " << c.tp << " | " << c.fp << " | " << c.fn << " | "
+        << percentCell(c.recall()) << " | " << percentCell(c.precision()) << " | "
+        << percentCell(c.f1()) << " | " << fpm << " |\n";
+  }
+  return out.str();
+}
+
+void writeDepthCurve(const std::filesystem::path& stem, const std::vector<DepthPoint>& curve,
+                     const CocoDataset& dataset) {
+  double pixels = 0;
+  for (const CocoImage& image : dataset.images)
+    pixels += static_cast<double>(image.width) * image.height;
+  const double megapixels = pixels / 1e6;
+  std::vector<std::string> groups;
+  std::vector<std::vector<std::optional<double>>> values;
+  for (const DepthPoint& p : curve) {
+    groups.push_back(std::to_string(p.stages));
+    values.push_back({p.counts.recall(), p.counts.precision()});
+  }
+  writeFileAtomic(stem.string() + ".csv", depthCurveToCsv(curve, megapixels));
+  writeFileAtomic(stem.string() + ".md", depthCurveToMarkdown(curve, megapixels));
+  writePngImage(stem.string() + ".png",
+                drawGroupedBars("Recall and precision by cascade depth (stages)", "fraction",
+                                groups, {"recall", "precision"}, values));
 }
 
 }  // namespace projmark

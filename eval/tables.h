@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -29,6 +30,21 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
 // Writes DIR/metrics.json, DIR/metrics.csv, DIR/metrics.md.
 void writeMetricsTables(const std::filesystem::path& dir, const Metrics& m, const MatchRule& rule,
                         const nlohmann::ordered_json& context = {});
+
+// The cascade's metrics cut to each depth (`projmark eval --depth-curve`):
+// how recall falls and precision rises with its stages, the curve a
+// training's stop rule picks a point on.
+struct DepthPoint {
+  int stages = 0;
+  Counts counts;
+};
+// CSV columns: stages,tp,fp,fn,recall,precision,f1,fp_per_mpix (undefined
+// metrics empty); `megapixels` is the images' total area.
+std::string depthCurveToCsv(const std::vector<DepthPoint>& curve, double megapixels);
+std::string depthCurveToMarkdown(const std::vector<DepthPoint>& curve, double megapixels);
+// Writes STEM.csv, STEM.md and STEM.png (recall and precision bars by depth).
+void writeDepthCurve(const std::filesystem::path& stem, const std::vector<DepthPoint>& curve,
+                     const CocoDataset& dataset);
 
 // A text CSV cell: quoted (with "" for ") when it holds a comma, quote or
 // newline, as RFC 4180 asks; unchanged otherwise.

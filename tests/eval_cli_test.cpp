@@ -183,6 +183,58 @@ TEST(EvalE2E, DetectThenEvalGivesTheKnownAnswers) {
   EXPECT_EQ(loadJson(ev3 / "metrics.json")["overall"]["tp"], 0);
 }
 
+// --stages and --depth-curve on a cascade whose second stage rejects every
+// window: cut to one stage it gives the known answers, whole it finds
+// nothing, and the depth curve holds both, its numbers those of the runs.
+TEST(EvalE2E, DepthCurveScoresTheCascadeCutToEachDepth) {
+  const fs::path ann = writeDataset();
+  const fs::path two = kCascade.parent_path() / "center_surround_then_reject_24.xml";
+  const fs::path ev = kOut / "eval_depth";
+  fs::remove_all(ev);
+  CmdResult r = projmark("eval --cascade " + two.string() + " --coco " + ann.string() + " -o " +
+                         ev.string() + " --overlays none --depth-curve");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json whole = loadJson(ev / "metrics.json");
+  EXPECT_EQ(whole["overall"]["tp"], 0);
+  EXPECT_EQ(whole["overall"]["fp"], 0);
+  EXPECT_EQ(whole["overall"]["fn"], 4);
+  std::istringstream csv(slurp(ev / "depth_curve.csv"));
+  std::string header, one, both, extra;
+  std::getline(csv, header);
+  std::getline(csv, one);
+  std::getline(csv, both);
+  EXPECT_FALSE(std::getline(csv, extra));
+  EXPECT_EQ(header, "stages,tp,fp,fn,recall,precision,f1,fp_per_mpix");
+  // 1 false positive on three 360 x 240 images (0.2592 MPix).
+  const std::string prefix = "1,3,1,1,0.75,0.75,0.75,";
+  ASSERT_EQ(one.substr(0, prefix.size()), prefix) << one;
+  EXPECT_NEAR(std::stod(one.substr(prefix.size())), 1 / 0.2592, 1e-9) << one;
+  EXPECT_EQ(both, "2,0,0,4,0,,0,0");  // no proposal: precision undefined, F1 0
+  EXPECT_TRUE(fs::exists(ev / "depth_curve.png"));
+  EXPECT_NE(
+      slurp(ev / "depth_curve.md").find("| 1 | 3 | 1 | 1 | 75.0 % | 75.0 % | 75.0 % | 3.86 |"),
+      std::string::npos);
+
+  const fs::path cut = kOut / "eval_stages_1";
+  fs::remove_all(cut);
+  r = projmark("eval --cascade " + two.string() + " --coco " + ann.string() + " -o " +
+               cut.string() + " --overlays none --stages 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json m = loadJson(cut / "metrics.json");
+  expectKnownAnswers(m);
+  EXPECT_EQ(m["run"]["stages"], 1);
+
+  r = projmark("eval --cascade " + two.string() + " --coco " + ann.string() + " -o " +
+               cut.string() + " --stages 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("center_surround_then_reject_24.xml"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at most the cascade's 2 stages"), std::string::npos) << r.err;
+  r = projmark("eval --detections " + (cut / "detections.json").string() + " --coco " +
+               ann.string() + " -o " + cut.string() + " --depth-curve");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--depth-curve"), std::string::npos) << r.err;
+}
+
 TEST(EvalE2E, DetectOnPlainImageFiles) {
   fs::path ann = writeDataset();
   fs::path det = kOut / "detect_files";
