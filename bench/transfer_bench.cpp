@@ -34,7 +34,12 @@
 //   bench_transfer --photos DIR [--shapes square,circle,cross] [--out DIR]
 //                  [--threads T] [--quick] [--variant NAME]
 //                  [--more-negatives-rounds R [--more-negatives-frames N]]
-//                  [--stretch P] [--neg-transforms N]
+//                  [--stretch P] [--neg-transforms N] [--depth-curve]
+//
+// --depth-curve also scores the cascade cut to each depth 1..N on the test
+// set (`projmark eval --depth-curve`, one detection pass per depth): the
+// recall a shallower cascade keeps and the precision it gives up, in
+// transfer.md and transfer_depth.csv.
 //
 // --neg-transforms N mines the negatives of every stage from each background
 // and its first N - 1 mirror images and turns (trainer/mining.h
@@ -101,6 +106,7 @@
 #include "eval/detector.h"
 #include "eval/matching.h"
 #include "eval/metrics.h"
+#include "eval/tables.h"
 #include "generator/generate.h"
 #include "trainer/mining.h"
 #include "trainer/train.h"
@@ -187,6 +193,7 @@ struct ShapeResult {
   double moreNegativesSeconds = 0;           // rendering them (part of trainSeconds)
   // Test set.
   std::optional<Metrics> metrics;
+  std::vector<DepthPoint> depth;  // --depth-curve: the cascade cut to 1..N stages
 
   std::optional<double> stageFa(int k) const {
     if (k < static_cast<int>(stages.size())) return stages[k].falseAlarm;
@@ -303,7 +310,8 @@ struct Bootstrapping {
 ShapeResult runShape(const std::string& shape, const fs::path& out,
                      const std::vector<fs::path>& photos, const std::vector<cv::Mat>& photoImages,
                      const fs::path& photoDir, int threads, bool quick, const std::string& variant,
-                     const Bootstrapping& more, double stretch, int negTransforms) {
+                     const Bootstrapping& more, double stretch, int negTransforms,
+                     bool depthCurve) {
   ShapeResult r;
   r.shape = shape;
   const std::string stem = shape + "_full" + (variant.empty() ? "" : "_" + variant);
@@ -491,6 +499,20 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
               static_cast<long long>(r.metrics->images), static_cast<long long>(c.tp),
               static_cast<long long>(c.fp), static_cast<long long>(c.fn), cell(c.recall()).c_str(),
               cell(c.precision()).c_str());
+  if (depthCurve) {
+    for (int k = 1; k < detector.stages(); ++k) {
+      DetectorOptions cut = dopt;
+      cut.stages = k;
+      CascadeDetector shallow(cascadeXml, cut);
+      const Counts ck =
+          accumulate(matchDataset(test, detectDataset(shallow, test, category), ContainmentRule{}))
+              .overall;
+      r.depth.push_back({k, ck});
+      std::printf("test set, first %d stages: recall %s, precision %s\n", k,
+                  cell(ck.recall()).c_str(), cell(ck.precision()).c_str());
+    }
+    r.depth.push_back({detector.stages(), c});
+  }
   std::fflush(stdout);
   return r;
 }
@@ -594,6 +616,15 @@ std::string markdown(const std::vector<ShapeResult>& rows, bool quick) {
     md << "| flat | " << fmt("%.3f", r.acceptance.front().renderedFlat) << " | "
        << fmt("%.3f", r.acceptance.front().photosFlat) << " | – |\n";
   }
+  for (const ShapeResult& r : rows) {
+    if (r.depth.empty()) continue;
+    md << "\n"
+       << r.shape << ", the cascade cut to its first k stages on the test set:\n\n"
+       << "| k | TP | FP | FN | recall | precision |\n|---|---|---|---|---|---|\n";
+    for (const DepthPoint& p : r.depth)
+      md << "| " << p.stages << " | " << p.counts.tp << " | " << p.counts.fp << " | " << p.counts.fn
+         << " | " << cell(p.counts.recall()) << " | " << cell(p.counts.precision()) << " |\n";
+  }
   return md.str();
 }
 
@@ -646,6 +677,17 @@ std::string acceptanceCsv(const std::vector<ShapeResult>& rows) {
       c << r.shape << "," << a.stages << "," << fmt("%.6g", a.rendered) << ","
         << fmt("%.6g", a.photos) << "," << fmt("%.6g", a.renderedFlat) << ","
         << fmt("%.6g", a.photosFlat) << "\n";
+  return c.str();
+}
+
+std::string depthCsv(const std::vector<ShapeResult>& rows) {
+  std::ostringstream c;
+  c << "shape,stages,tp,fp,fn,recall,precision\n";
+  for (const ShapeResult& r : rows)
+    for (const DepthPoint& p : r.depth)
+      c << r.shape << "," << p.stages << "," << p.counts.tp << "," << p.counts.fp << ","
+        << p.counts.fn << "," << csvCell(p.counts.recall()) << "," << csvCell(p.counts.precision())
+        << "\n";
   return c.str();
 }
 
@@ -714,6 +756,10 @@ int run(int argc, char** argv) {
                  "(gain 1-16; `projmark eval --stretch`), 0: off, the paper's protocol")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  bool depthCurve = false;
+  app.add_flag("--depth-curve", depthCurve,
+               "also score the cascade cut to each depth 1..N on the test set (one detection "
+               "pass per depth; OUT/transfer*_depth.csv)");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run, followed in a log file
   std::vector<std::string> shapes = splitShapes(shapesText);
@@ -738,7 +784,7 @@ int run(int argc, char** argv) {
   std::vector<ShapeResult> rows;
   for (const std::string& shape : shapes)
     rows.push_back(runShape(shape, out, photos, photoImages, photoDir, nThreads, quick, variant,
-                            more, stretch, negTransforms));
+                            more, stretch, negTransforms, depthCurve));
 
   std::string md = markdown(rows, quick);
   if (negTransforms != 1)
@@ -759,8 +805,9 @@ int run(int argc, char** argv) {
   writeFileAtomic(dir / (name + "_stages.csv"), stagesCsv(rows));
   writeFileAtomic(dir / (name + "_photos.csv"), photosCsv(rows));
   writeFileAtomic(dir / (name + "_acceptance.csv"), acceptanceCsv(rows));
-  std::printf("\nwrote %s/%s.md, .csv, _stages.csv, _photos.csv, _acceptance.csv\n", out.c_str(),
-              name.c_str());
+  if (depthCurve) writeFileAtomic(dir / (name + "_depth.csv"), depthCsv(rows));
+  std::printf("\nwrote %s/%s.md, .csv, _stages.csv, _photos.csv, _acceptance.csv%s\n", out.c_str(),
+              name.c_str(), depthCurve ? ", _depth.csv" : "");
   return kExitOk;
 }
 
