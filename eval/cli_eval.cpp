@@ -92,6 +92,10 @@ int runEval(int argc, char** argv) {
   if (!cascade.empty()) {
     CascadeDetector detector(cascade, toDetectorOptions(det));
     depth = detector.stages();
+    if (depthCurve && depth == 0)
+      throwInputError(cascade, "--depth-curve",
+                      "a cascade is cut to its first stages only in OpenCV's current format "
+                      "(stageType, stages); this file is in the old one");
     DetectedImageCallback measure;
     if (detector.isHaar())
       measure = [&](const CocoImage& image, const cv::Mat& grey) {

@@ -165,6 +165,18 @@ TEST(TrainCli, TrainsACascadeOpenCvLoads) {
   std::sort(fb.begin(), fb.end(), byPos);
   EXPECT_FALSE(fa.empty());
   EXPECT_TRUE(fa == fb) << fa.size() << " vs " << fb.size() << " detections";
+  // `projmark detect` runs the old format whole but cuts only the current
+  // one to its first stages (eval/detector.h): --stages exits 2 naming it.
+  const fs::path png = kOut / "old_format_scene.png";
+  ASSERT_TRUE(cv::imwrite(png.string(), scene.image));
+  const std::string detect = "detect --cascade " + (data / "cascade.xml").string() + " -o " +
+                             (kOut / "old_detect").string();
+  r = projmark(detect + " " + png.string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = projmark(detect + " --stages 1 " + png.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("cascade.xml"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("current format"), std::string::npos) << r.err;
   // Different parameters in the same directory are refused.
   r = projmark(trainArgs(data, 3) + " -minHitRate 0.99");
   EXPECT_EQ(r.code, 2);
