@@ -367,6 +367,12 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
   const std::vector<cv::Mat> backgrounds = readBackgroundImages(bgPaths, bgList);
   r.positives = static_cast<int>(positives.size());
   r.backgrounds = static_cast<int>(backgrounds.size());
+  // A smoke run's 200 planned crops may come out fewer (markers that fall
+  // off curved parts): it trains on 90 % of what it got, as a full run does.
+  if (quick) {
+    params.projmark.numPos = std::min(params.projmark.numPos, r.positives * 9 / 10);
+    r.numPos = params.projmark.numPos;
+  }
   trainer::TrainOptions topt;
   topt.numStages = kGoalStages;
   // The smoke run stops after 6 stages but keeps the 17-stage false alarm
