@@ -506,17 +506,12 @@ ShapeResult runShape(const std::string& shape, const fs::path& out,
               static_cast<long long>(c.fp), static_cast<long long>(c.fn), cell(c.recall()).c_str(),
               cell(c.precision()).c_str());
   if (depthCurve) {
-    for (int k = 1; k < detector.stages(); ++k) {
-      DetectorOptions cut = dopt;
-      cut.stages = k;
-      CascadeDetector shallow(cascadeXml, cut);
-      const Counts ck =
-          accumulate(matchDataset(test, detectDataset(shallow, test, category), ContainmentRule{}))
-              .overall;
-      r.depth.push_back({k, ck});
-      std::printf("test set, first %d stages: recall %s, precision %s\n", k,
-                  cell(ck.recall()).c_str(), cell(ck.precision()).c_str());
-    }
+    r.depth = scoreShallowerDepths(
+        cascadeXml, dopt, detector.stages(), test, category, ContainmentRule{},
+        [](const DepthPoint& p) {
+          std::printf("test set, first %d stages: recall %s, precision %s\n", p.stages,
+                      cell(p.counts.recall()).c_str(), cell(p.counts.precision()).c_str());
+        });
     r.depth.push_back({detector.stages(), c});
   }
   std::fflush(stdout);

@@ -131,15 +131,9 @@ int runEval(int argc, char** argv) {
   writeMetricsTables(dir, metrics, rule, context);
   if (!noPlots) writeStandardPlots(dir, metrics);
   if (depthCurve) {
-    std::vector<DepthPoint> curve;
-    for (int k = 1; k < depth; ++k) {
-      DetectorCliOptions cut = det;
-      cut.stages = k;
-      CascadeDetector shallow(cascade, toDetectorOptions(cut));
-      const std::vector<Detection> d = detectDataset(shallow, dataset, category, bar.callback());
-      bar.finish();
-      curve.push_back({k, accumulate(matchDataset(dataset, d, rule)).overall});
-    }
+    std::vector<DepthPoint> curve = scoreShallowerDepths(
+        cascade, toDetectorOptions(det), depth, dataset, category, rule,
+        [&](const DepthPoint&) { bar.finish(); }, bar.callback());
     curve.push_back({depth, metrics.overall});
     writeDepthCurve(dir / "depth_curve", curve, dataset);
     std::printf("depth curve: %s\n", (dir / "depth_curve.md").string().c_str());

@@ -213,4 +213,22 @@ std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDatase
   return all;
 }
 
+std::vector<DepthPoint> scoreShallowerDepths(const std::filesystem::path& cascadeXml,
+                                             const DetectorOptions& options, int stages,
+                                             const CocoDataset& dataset, std::int64_t categoryId,
+                                             const MatchRule& rule,
+                                             const std::function<void(const DepthPoint&)>& onDepth,
+                                             const ProgressCallback& progress) {
+  std::vector<DepthPoint> curve;
+  for (int k = 1; k < stages; ++k) {
+    DetectorOptions cut = options;
+    cut.stages = k;
+    CascadeDetector shallow(cascadeXml, cut);
+    const std::vector<Detection> d = detectDataset(shallow, dataset, categoryId, progress);
+    curve.push_back({k, accumulate(matchDataset(dataset, d, rule)).overall});
+    if (onDepth) onDepth(curve.back());
+  }
+  return curve;
+}
+
 }  // namespace projmark

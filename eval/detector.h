@@ -33,6 +33,8 @@
 
 #include "core/coco.h"
 #include "core/progress.h"
+#include "eval/matching.h"
+#include "eval/metrics.h"
 
 namespace cv {
 class CascadeClassifier;
@@ -93,5 +95,16 @@ using DetectedImageCallback = std::function<void(const CocoImage&, const cv::Mat
 std::vector<Detection> detectDataset(CascadeDetector& detector, const CocoDataset& dataset,
                                      std::int64_t categoryId, const ProgressCallback& progress = {},
                                      const DetectedImageCallback& onImage = {});
+
+// The cascade in `cascadeXml` cut to each depth 1 .. stages - 1 (its first
+// K stages, DetectorOptions::stages), run on `dataset` with `options` and
+// matched by `rule`: one detection pass per depth. The whole cascade's
+// point is the caller's (it has run it already). `onDepth` sees each point
+// as it is scored; `progress` each pass's images.
+std::vector<DepthPoint> scoreShallowerDepths(
+    const std::filesystem::path& cascadeXml, const DetectorOptions& options, int stages,
+    const CocoDataset& dataset, std::int64_t categoryId, const MatchRule& rule,
+    const std::function<void(const DepthPoint&)>& onDepth = {},
+    const ProgressCallback& progress = {});
 
 }  // namespace projmark

@@ -35,6 +35,14 @@ struct Counts {
   bool operator==(const Counts&) const = default;
 };
 
+// The overall counts of a cascade cut to its first `stages` stages
+// (`projmark eval --depth-curve`): how recall falls and precision rises with
+// its stages, the curve a training's stop rule picks a point on.
+struct DepthPoint {
+  int stages = 0;
+  Counts counts;
+};
+
 struct FalsePositiveKinds {
   std::int64_t duplicate = 0, several = 0, partial = 0, background = 0;
   std::int64_t total() const { return duplicate + several + partial + background; }

@@ -31,15 +31,9 @@ std::string metricsToMarkdown(const Metrics& m, const MatchRule& rule, const std
 void writeMetricsTables(const std::filesystem::path& dir, const Metrics& m, const MatchRule& rule,
                         const nlohmann::ordered_json& context = {});
 
-// The cascade's metrics cut to each depth (`projmark eval --depth-curve`):
-// how recall falls and precision rises with its stages, the curve a
-// training's stop rule picks a point on.
-struct DepthPoint {
-  int stages = 0;
-  Counts counts;
-};
-// CSV columns: stages,tp,fp,fn,recall,precision,f1,fp_per_mpix (undefined
-// metrics empty); `megapixels` is the images' total area.
+// The depth curve (eval/metrics.h DepthPoint) as tables. CSV columns:
+// stages,tp,fp,fn,recall,precision,f1,fp_per_mpix (undefined metrics empty); `megapixels` is the
+// images' total area.
 std::string depthCurveToCsv(const std::vector<DepthPoint>& curve, double megapixels);
 std::string depthCurveToMarkdown(const std::vector<DepthPoint>& curve, double megapixels);
 // Writes STEM.csv, STEM.md and STEM.png (recall and precision bars by depth).
